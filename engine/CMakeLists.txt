@@ -1,0 +1,1 @@
+# The Vulkan engine (filled in by the engine work).

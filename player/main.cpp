@@ -1,0 +1,52 @@
+// densehead: one program, one subcommand per stage (see `densehead --help`).
+#include <algorithm>
+#include <cstdio>
+#include <exception>
+#include <memory>
+
+#include "command.h"
+#include "common/error.h"
+
+namespace dh {
+std::vector<Command>& command_registry() {
+  static std::vector<Command> commands;
+  return commands;
+}
+}  // namespace dh
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "densehead " DENSEHEAD_VERSION
+      " - dense 3D talking heads from a marker capture and a few static scans\n"
+      "(Densification of sparse speech modes, paper §3-§4). Run `densehead <command> --help` for details."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", DENSEHEAD_VERSION);
+
+  auto& commands = dh::command_registry();
+  std::stable_sort(commands.begin(), commands.end(),
+                   [](const dh::Command& a, const dh::Command& b) { return a.order < b.order; });
+  std::vector<std::function<int()>> runners(commands.size());
+  std::vector<CLI::App*> subcommands;
+  for (size_t i = 0; i < commands.size(); ++i) {
+    CLI::App* sub = app.add_subcommand(commands[i].name, commands[i].summary);
+    runners[i] = commands[i].setup(*sub);
+    subcommands.push_back(sub);
+  }
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    for (size_t i = 0; i < subcommands.size(); ++i)
+      if (subcommands[i]->parsed()) return runners[i]();
+  } catch (const dh::Error& e) {
+    std::fprintf(stderr, "densehead: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "densehead: internal error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

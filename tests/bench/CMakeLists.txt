@@ -1,0 +1,1 @@
+# Benchmarks: their own executables (never timed tests). See README "Benchmarks".
