@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# The whole test suite: installs what is missing (Debian 12, as root), builds (Release) and runs every test,
+# then builds again with AddressSanitizer + UndefinedBehaviorSanitizer and runs every test there too.
+# Any failing test or any sanitizer report fails the command.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+start=$(date +%s)
+tools/install-deps.sh test
+source tools/env.sh
+if [ -f tests/node/package-lock.json ] && [ ! -d tests/node/node_modules ]; then
+  (cd tests/node && npm ci --no-audit --no-fund --loglevel=error)
+fi
+jobs=$(nproc)
+
+echo "== Release build and tests"
+cmake -S . -B build/release -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build/release -j "$jobs"
+ctest --test-dir build/release --output-on-failure -j "$jobs"
+
+echo "== AddressSanitizer + UndefinedBehaviorSanitizer build and tests"
+cmake -S . -B build/sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDENSEHEAD_SANITIZE=ON \
+  -DDENSEHEAD_BENCHMARKS=OFF >/dev/null
+cmake --build build/sanitize -j "$jobs"
+export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=1:strict_string_checks=1"
+export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
+export LSAN_OPTIONS="suppressions=$PWD/tools/lsan.supp:print_suppressions=0"
+ctest --test-dir build/sanitize --output-on-failure -j "$jobs"
+
+echo "== all tests passed in $(( $(date +%s) - start )) s"
