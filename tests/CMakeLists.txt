@@ -20,6 +20,7 @@ function(dh_test_area area)
                          PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}")
 endfunction()
 
+dh_test_area(common offline_common)
 dh_test_area(formats offline_formats)
 dh_test_area(synth offline_synth)
 dh_test_area(sparse offline_sparse offline_synth)

@@ -1,0 +1,111 @@
+// `densehead demo`: the main job on the bundled sample, as the sequence of subcommands a user would type.
+// Each step is printed before it runs, so the demo doubles as a worked example; steps whose subcommand is not
+// built into this binary are skipped with a note.
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "command.h"
+#include "common/error.h"
+
+extern char** environ;
+
+namespace dh {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct DemoOptions {
+  std::string out = "out/demo";
+  int seed = 1;
+  double render_seconds = 3.0;
+};
+
+bool has_command(const std::string& name) {
+  for (const Command& command : command_registry())
+    if (command.name == name) return true;
+  return false;
+}
+
+// Runs this very program with `arguments` (a child process, so each step is exactly what a user would run).
+void run_step(const std::vector<std::string>& arguments) {
+  std::string shown = "densehead";
+  for (const std::string& a : arguments) shown += " " + a;
+  std::fprintf(stderr, "\n$ %s\n", shown.c_str());
+  std::fflush(stderr);
+
+  const std::string self = fs::read_symlink("/proc/self/exe").string();
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(self.c_str()));
+  for (const std::string& a : arguments) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  const auto start = std::chrono::steady_clock::now();
+  pid_t pid = 0;
+  if (posix_spawn(&pid, self.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
+    throw Error("demo: cannot start " + self);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw Error("demo: step failed: " + shown);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::fprintf(stderr, "  (%.1f s)\n", seconds);
+}
+
+int run_demo(const DemoOptions& options) {
+  const fs::path out = options.out;
+  fs::create_directories(out);
+  const std::string sample = (out / "sample").string();
+  const std::string markers = (out / "sample" / "markers.c3d").string();
+  const std::string sparse = (out / "sparse.json").string();
+  const std::string model = (out / "model.glb").string();
+  const std::string coefficients = (out / "sparse_coefficients.csv").string();
+
+  std::vector<std::string> skipped;
+  run_step({"synth", "--out", sample, "--seed", std::to_string(options.seed)});
+  if (has_command("sparse")) {
+    std::vector<std::string> step = {"sparse", "--markers", markers, "--out", sparse};
+    run_step(step);
+  } else {
+    skipped.push_back("sparse");
+  }
+  if (has_command("build")) {
+    run_step({"build", "--markers", markers, "--scans", sample + "/scans", "--out", model, "--report",
+              (out / "report.html").string()});
+  } else {
+    skipped.push_back("build");
+  }
+  if (has_command("render") && fs::exists(model)) {
+    run_step({"render", "--model", model, "--mode-sheet", (out / "modes.png").string()});
+  } else {
+    skipped.push_back("render");
+  }
+
+  std::printf("\ndemo: done; everything is in %s\n", out.string().c_str());
+  std::printf("  sample dataset  %s (see its README)\n", sample.c_str());
+  for (const char* name : {"sparse.json", "model.glb", "report.html", "modes.png"})
+    if (fs::exists(out / name)) std::printf("  %-15s %s\n", name, (out / name).string().c_str());
+  (void)coefficients;
+  for (const std::string& s : skipped) std::printf("  (step '%s' is not built into this version)\n", s.c_str());
+  return 0;
+}
+
+std::function<int()> setup_demo(CLI::App& app) {
+  auto options = std::make_shared<DemoOptions>();
+  app.add_option("--out", options->out, "Output folder")->capture_default_str();
+  app.add_option("--seed", options->seed, "Seed of the synthetic sample dataset")->capture_default_str();
+  app.footer(
+      "Runs the whole pipeline on the bundled sample: synth (sample dataset from the ICT face and a Live Link\n"
+      "capture) -> sparse (speech modes) -> build (dense model.glb + report) -> render (EXR frames, mode sheet).");
+  return [options] { return run_demo(*options); };
+}
+
+const CommandRegistration registration{{"demo", "Run the whole pipeline on the bundled sample", 0, setup_demo}};
+
+}  // namespace
+}  // namespace dh
