@@ -33,6 +33,11 @@ int main(int argc, char** argv) {
     subcommands.push_back(sub);
   }
 
+  if (argc > 1 && argv[1][0] != '-' &&
+      std::none_of(commands.begin(), commands.end(), [&](const dh::Command& c) { return c.name == argv[1]; })) {
+    std::fprintf(stderr, "densehead: unknown command '%s'; `densehead --help` lists the commands\n", argv[1]);
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
