@@ -3,7 +3,11 @@
 // throws dh::Error naming the file, the place and what was expected.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
 
 #include "common/mesh.h"
 
@@ -25,5 +29,9 @@ void write_ply(const std::filesystem::path& path, const Mesh& mesh, const PlyWri
 
 Image read_image(const std::filesystem::path& path);                // PNG or JPEG, any channel count
 void write_png(const std::filesystem::path& path, const Image& image);  // atomic
+
+// In-memory forms (glTF embeds its texture). `name` is what errors call the data (file or "image 0").
+Image decode_image(std::span<const std::uint8_t> bytes, const std::string& name);  // PNG or JPEG
+std::vector<std::uint8_t> encode_png(const Image& image);  // throws dh::Error on an inconsistent Image
 
 }  // namespace dh

@@ -1,0 +1,86 @@
+// PNG/JPEG read and PNG write through stb (the implementation is Debian's libstb, linked as PkgConfig::stb).
+#include <stb_image.h>
+#include <stb_image_write.h>
+
+#include <climits>
+#include <cstring>
+#include <string>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "formats/mesh_io.h"
+
+namespace dh {
+
+namespace {
+
+// Largest decoded image we accept (bytes). A header asking for more is refused before stb allocates:
+// a 1 KB PNG can claim 16384² × 4 channels.
+constexpr std::size_t kMaxImageBytes = std::size_t(1) << 30;
+
+void check_image(const Image& image, const std::string& name) {
+  if (image.width <= 0 || image.height <= 0 || image.channels < 1 || image.channels > 4)
+    throw Error(name + ": cannot encode image: size " + std::to_string(image.width) + "x" +
+                std::to_string(image.height) + "x" + std::to_string(image.channels) +
+                ", expected width, height > 0 and 1..4 channels");
+  const std::size_t expected =
+      std::size_t(image.width) * std::size_t(image.height) * std::size_t(image.channels);
+  if (image.pixels.size() != expected)
+    throw Error(name + ": cannot encode image: " + std::to_string(image.pixels.size()) +
+                " pixel bytes, expected width*height*channels = " + std::to_string(expected));
+}
+
+void append_bytes(void* context, void* data, int size) {
+  auto* out = static_cast<std::vector<std::uint8_t>*>(context);
+  const auto* bytes = static_cast<const std::uint8_t*>(data);
+  out->insert(out->end(), bytes, bytes + size);
+}
+
+}  // namespace
+
+Image decode_image(std::span<const std::uint8_t> bytes, const std::string& name) {
+  if (bytes.size() > std::size_t(INT_MAX))
+    throw file_error(name, "", "image of " + std::to_string(bytes.size()) + " bytes is too large");
+  const int len = static_cast<int>(bytes.size());
+  int w = 0, h = 0, c = 0;
+  if (!stbi_info_from_memory(bytes.data(), len, &w, &h, &c))
+    throw file_error(name, "byte 0", std::string("not a readable PNG or JPEG image (") +
+                                         stbi_failure_reason() + ")");
+  if (w <= 0 || h <= 0 || c < 1 || c > 4 || std::size_t(w) * std::size_t(h) * std::size_t(c) > kMaxImageBytes)
+    throw file_error(name, "image header", "size " + std::to_string(w) + "x" + std::to_string(h) + "x" +
+                                               std::to_string(c) + " is out of range (at most " +
+                                               std::to_string(kMaxImageBytes) + " bytes decoded)");
+  unsigned char* data = stbi_load_from_memory(bytes.data(), len, &w, &h, &c, 0);
+  if (!data)
+    throw file_error(name, "image data", std::string("cannot decode image (") + stbi_failure_reason() + ")");
+  Image image;
+  image.width = w;
+  image.height = h;
+  image.channels = c;
+  image.pixels.assign(data, data + std::size_t(w) * std::size_t(h) * std::size_t(c));
+  stbi_image_free(data);
+  return image;
+}
+
+Image read_image(const std::filesystem::path& path) {
+  const std::string bytes = read_file_bytes(path);
+  return decode_image(std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()),
+                      path.string());
+}
+
+std::vector<std::uint8_t> encode_png(const Image& image) {
+  check_image(image, "PNG");
+  std::vector<std::uint8_t> out;
+  if (!stbi_write_png_to_func(append_bytes, &out, image.width, image.height, image.channels,
+                              image.pixels.data(), image.width * image.channels))
+    throw Error("cannot encode PNG image");
+  return out;
+}
+
+void write_png(const std::filesystem::path& path, const Image& image) {
+  check_image(image, path.string());
+  const std::vector<std::uint8_t> png = encode_png(image);
+  write_file_atomic(path, std::as_bytes(std::span(png)));
+}
+
+}  // namespace dh
