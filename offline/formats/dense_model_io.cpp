@@ -1,14 +1,436 @@
+// model.glb: DenseModel <-> glTF 2.0 binary (spec: registry.khronos.org/glTF/specs/2.0).
+//
+// Layout written: one buffer (the BIN chunk), one bufferView per accessor, 4-byte aligned.
+//   accessors: POSITION (min/max), NORMAL, [TEXCOORD_0], indices (UNSIGNED_INT), then per mode k
+//   POSITION delta (min/max, as the spec requires of every POSITION accessor) and NORMAL delta.
+//   meshes[0]: one TRIANGLES primitive with `targets`, `weights` all 0, `extras.targetNames`.
+//   images/textures/samplers/materials: the mean mesh's texture as PNG (none when it has none).
+//   extras (top level, "densehead_model" = 1): units, sigma, explained_variance, visemes [{label, alpha}],
+//   sparse {labels, rate_hz, mean, modes, sigma, explained_variance, rigid_markers, rigid_reference,
+//   always_observed, observation_rate, triangles}. Matrices are {"rows", "cols", "data" row-major}.
+// Binary data round-trips bit for bit; JSON doubles too (nlohmann writes the shortest form that reads back
+// exactly). Index: normals (for NORMAL targets when the model has none), writer, reader.
 #include "formats/dense_model_io.h"
 
+#include <nlohmann/json.hpp>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "common/atomic_file.h"
 #include "common/error.h"
+#include "formats/gltf_access.h"
+#include "formats/mesh_io.h"
 
 namespace dh {
 
-void write_dense_model_glb(const std::filesystem::path& path, const DenseModel&) {
-  throw Error(path.string() + ": write_dense_model_glb is not written yet");
+namespace {
+
+using nlohmann::json;
+
+constexpr int kFloat = 5126;
+constexpr int kUnsignedInt = 5125;
+constexpr int kArrayBuffer = 34962;
+constexpr int kElementArrayBuffer = 34963;
+
+// Area-weighted vertex normals (V × 3): Σ over incident triangles of the (unnormalised) face normal, whose
+// length is twice the area, then normalised. A vertex no triangle uses gets (0, 0, 1).
+RowMatrixX3f vertex_normals(const RowMatrixX3f& positions, const RowMatrixX3i& triangles) {
+  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> sum =
+      Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>::Zero(positions.rows(), 3);
+  for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
+    const Eigen::Vector3d a = positions.row(triangles(f, 0)).cast<double>().transpose();
+    const Eigen::Vector3d b = positions.row(triangles(f, 1)).cast<double>().transpose();
+    const Eigen::Vector3d c = positions.row(triangles(f, 2)).cast<double>().transpose();
+    const Eigen::RowVector3d n = (b - a).cross(c - a).transpose();
+    for (int k = 0; k < 3; ++k) sum.row(triangles(f, k)) += n;
+  }
+  RowMatrixX3f out(positions.rows(), 3);
+  for (Eigen::Index v = 0; v < positions.rows(); ++v) {
+    const double length = sum.row(v).norm();
+    out.row(v) = length > 0 ? (sum.row(v) / length).cast<float>() : Eigen::RowVector3f(0, 0, 1);
+  }
+  return out;
 }
+
+json to_json(const Eigen::VectorXd& v) { return json(std::vector<double>(v.data(), v.data() + v.size())); }
+
+template <typename Matrix>
+json matrix_json(const Matrix& m) {
+  json data = json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c) data.push_back(m(r, c));
+  return {{"rows", m.rows()}, {"cols", m.cols()}, {"data", std::move(data)}};
+}
+
+void require_finite(const Eigen::Ref<const Eigen::MatrixXd>& m, const std::string& file, const char* what) {
+  if (!m.allFinite()) throw Error(file + ": cannot write model: " + what + " has NaN or infinite values");
+}
+
+// The BIN chunk under construction: each view 4-byte aligned.
+struct BinBuilder {
+  std::string bytes;
+  json views = json::array();
+  int add(const void* data, std::size_t size, int target) {
+    while (bytes.size() % 4) bytes += '\0';
+    json view = {{"buffer", 0}, {"byteOffset", bytes.size()}, {"byteLength", size}};
+    if (target) view["target"] = target;
+    bytes.append(static_cast<const char*>(data), size);
+    views.push_back(std::move(view));
+    return static_cast<int>(views.size()) - 1;
+  }
+};
+
+struct AccessorBuilder {
+  BinBuilder& bin;
+  json accessors = json::array();
+  // A float VECn accessor of `rows` elements; POSITION ones carry min/max.
+  int add_floats(const float* data, Eigen::Index rows, int components, bool min_max) {
+    const int view = bin.add(data, std::size_t(rows) * components * sizeof(float), kArrayBuffer);
+    json a = {{"bufferView", view}, {"componentType", kFloat}, {"count", rows},
+              {"type", components == 3 ? "VEC3" : "VEC2"}};
+    if (min_max) {
+      std::vector<double> lo(components, std::numeric_limits<double>::infinity());
+      std::vector<double> hi(components, -std::numeric_limits<double>::infinity());
+      for (Eigen::Index r = 0; r < rows; ++r)
+        for (int c = 0; c < components; ++c) {
+          const double x = data[r * components + c];
+          lo[c] = std::min(lo[c], x);
+          hi[c] = std::max(hi[c], x);
+        }
+      a["min"] = lo;
+      a["max"] = hi;
+    }
+    accessors.push_back(std::move(a));
+    return static_cast<int>(accessors.size()) - 1;
+  }
+};
+
+}  // namespace
+
+void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& model) {
+  const std::string file = path.string();
+  const Mesh& mean = model.mean;
+  const int V = mean.vertex_count();
+  const int F = mean.triangle_count();
+  const int q = model.mode_count();
+  const auto fail = [&](const std::string& message) { return Error(file + ": cannot write model: " + message); };
+  if (V == 0 || F == 0) throw fail("the mean mesh has no vertices or no triangles");
+  if (q == 0) throw fail("the model has no dense modes (expected at least one morph target)");
+  if (model.position_modes.rows() != 3 * V)
+    throw fail("position_modes has " + std::to_string(model.position_modes.rows()) + " rows, expected 3V = " +
+               std::to_string(3 * V));
+  if (model.normal_modes.cols() != 0 && (model.normal_modes.cols() != q || model.normal_modes.rows() != 3 * V))
+    throw fail("normal_modes is " + std::to_string(model.normal_modes.rows()) + " × " +
+               std::to_string(model.normal_modes.cols()) + ", expected 3V × q or empty");
+  if (model.sigma.size() != q || model.explained_variance.size() != q)
+    throw fail("sigma and explained_variance need " + std::to_string(q) + " values each");
+  if (!model.mode_names.empty() && static_cast<int>(model.mode_names.size()) != q)
+    throw fail(std::to_string(model.mode_names.size()) + " mode names for " + std::to_string(q) + " modes");
+  if (mean.triangles.minCoeff() < 0 || mean.triangles.maxCoeff() >= V) throw fail("a triangle index is out of range");
+  if (mean.normals.rows() != 0 && mean.normals.rows() != V) throw fail("normals do not match the vertex count");
+  if (mean.uvs.rows() != 0 && mean.uvs.rows() != V) throw fail("UVs do not match the vertex count");
+  if (!mean.texture.empty() && mean.uvs.rows() == 0) throw fail("the mean mesh has a texture but no UVs");
+  require_finite(mean.positions.cast<double>(), file, "the mean mesh's positions");
+  require_finite(model.position_modes.cast<double>(), file, "position_modes");
+  require_finite(model.normal_modes.cast<double>(), file, "normal_modes");
+  require_finite(model.sigma, file, "sigma");
+  require_finite(model.explained_variance, file, "explained_variance");
+  for (const auto& [label, alpha] : model.visemes) {
+    if (alpha.size() != q) throw fail("viseme '" + label + "' has " + std::to_string(alpha.size()) + " coefficients, expected " + std::to_string(q));
+    require_finite(alpha, file, "a viseme's coefficients");
+  }
+
+  // NORMAL: the mesh's own when it has unit normals; a zero normal (unused vertex) would fail validation.
+  RowMatrixX3f normals = mean.normals.rows() == V ? mean.normals : vertex_normals(mean.positions, mean.triangles);
+  for (int v = 0; v < V; ++v)
+    if (!(std::abs(normals.row(v).norm() - 1.0f) < 1e-3f)) normals.row(v) << 0, 0, 1;
+  // NORMAL deltas by finite difference when the model has none: N(mean + Δ_k) − N(mean).
+  Eigen::MatrixXf normal_modes = model.normal_modes;
+  if (normal_modes.cols() == 0) {
+    normal_modes.resize(3 * V, q);
+    const RowMatrixX3f base = vertex_normals(mean.positions, mean.triangles);
+    for (int k = 0; k < q; ++k) {
+      const RowMatrixX3f moved =
+          mean.positions + Eigen::Map<const RowMatrixX3f>(model.position_modes.col(k).data(), V, 3);
+      const RowMatrixX3f delta = vertex_normals(moved, mean.triangles) - base;
+      normal_modes.col(k) = Eigen::Map<const Eigen::VectorXf>(delta.data(), 3 * V);
+    }
+  }
+
+  BinBuilder bin;
+  AccessorBuilder acc{bin};
+  json attributes = {{"POSITION", acc.add_floats(mean.positions.data(), V, 3, true)},
+                     {"NORMAL", acc.add_floats(normals.data(), V, 3, false)}};
+  if (mean.uvs.rows() == V) attributes["TEXCOORD_0"] = acc.add_floats(mean.uvs.data(), V, 2, false);
+  {
+    const int view = bin.add(mean.triangles.data(), std::size_t(F) * 3 * sizeof(std::int32_t), kElementArrayBuffer);
+    acc.accessors.push_back({{"bufferView", view}, {"componentType", kUnsignedInt}, {"count", 3 * F},
+                             {"type", "SCALAR"}});
+  }
+  const int indices = static_cast<int>(acc.accessors.size()) - 1;
+  json targets = json::array();
+  json names = json::array();
+  for (int k = 0; k < q; ++k) {
+    const Eigen::VectorXf dp = model.position_modes.col(k);  // 3V contiguous: x0 y0 z0 x1 …
+    const Eigen::VectorXf dn = normal_modes.col(k);
+    targets.push_back({{"POSITION", acc.add_floats(dp.data(), V, 3, true)},
+                       {"NORMAL", acc.add_floats(dn.data(), V, 3, false)}});
+    names.push_back(model.mode_names.empty() ? "mode" + std::to_string(k + 1) : model.mode_names[k]);
+  }
+
+  json primitive = {{"attributes", attributes}, {"indices", indices}, {"mode", 4}, {"targets", targets}};
+  json doc = {{"asset", {{"version", "2.0"}, {"generator", "densehead"}}}, {"scene", 0},
+              {"scenes", json::array({{{"nodes", {0}}}})},
+              {"nodes", json::array({{{"mesh", 0}, {"name", "head"}}})}};
+  json material = {{"name", "skin"}, {"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 0.6}}}};
+  if (!mean.texture.empty()) {
+    const std::vector<std::uint8_t> png = encode_png(mean.texture);
+    const int view = bin.add(png.data(), png.size(), 0);
+    json image = {{"bufferView", view}, {"mimeType", "image/png"}};
+    if (!mean.texture_name.empty()) image["name"] = mean.texture_name;
+    doc["images"] = json::array({image});
+    doc["samplers"] = json::array({{{"magFilter", 9729}, {"minFilter", 9987}, {"wrapS", 33071}, {"wrapT", 33071}}});
+    doc["textures"] = json::array({{{"source", 0}, {"sampler", 0}}});
+    material["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}};
+  }
+  doc["materials"] = json::array({material});
+  primitive["material"] = 0;
+  doc["meshes"] = json::array({{{"name", "dense_head"},
+                                {"primitives", json::array({primitive})},
+                                {"weights", std::vector<double>(q, 0.0)},
+                                {"extras", {{"targetNames", names}}}}});
+  doc["accessors"] = std::move(acc.accessors);
+  while (bin.bytes.size() % 4) bin.bytes += '\0';
+  doc["bufferViews"] = std::move(bin.views);
+  doc["buffers"] = json::array({{{"byteLength", bin.bytes.size()}}});
+
+  json extras = {{"densehead_model", 1}, {"units", model.units}, {"sigma", to_json(model.sigma)},
+                 {"explained_variance", to_json(model.explained_variance)}};
+  json visemes = json::array();
+  for (const auto& [label, alpha] : model.visemes) visemes.push_back({{"label", label}, {"alpha", to_json(alpha)}});
+  extras["visemes"] = std::move(visemes);
+  if (model.sparse) {
+    const SparseModel& s = *model.sparse;
+    require_finite(s.mean, file, "the sparse mean");
+    require_finite(s.modes, file, "the sparse modes");
+    require_finite(s.rigid_reference, file, "the rigid reference");
+    extras["sparse"] = {{"labels", s.labels},
+                        {"rate_hz", s.rate_hz},
+                        {"mean", to_json(s.mean)},
+                        {"modes", matrix_json(s.modes)},
+                        {"sigma", to_json(s.sigma)},
+                        {"explained_variance", to_json(s.explained_variance)},
+                        {"rigid_markers", s.rigid_markers},
+                        {"rigid_reference", matrix_json(s.rigid_reference)},
+                        {"always_observed", s.always_observed},
+                        {"observation_rate", to_json(s.observation_rate)},
+                        {"triangles", matrix_json(s.triangles)}};
+  }
+  doc["extras"] = std::move(extras);
+
+  std::string text = doc.dump();
+  while (text.size() % 4) text += ' ';  // JSON chunk padded with spaces, BIN with zeros (spec §4.4.3)
+  const std::size_t total = 12 + 8 + text.size() + 8 + bin.bytes.size();
+  if (total > std::numeric_limits<std::uint32_t>::max()) throw fail("model larger than 4 GiB");
+  std::string out;
+  out.reserve(total);
+  const auto u32 = [&](std::uint32_t v) {
+    char b[4];
+    std::memcpy(b, &v, 4);
+    out.append(b, 4);
+  };
+  out += "glTF";
+  u32(2);
+  u32(static_cast<std::uint32_t>(total));
+  u32(static_cast<std::uint32_t>(text.size()));
+  out += "JSON";
+  out += text;
+  u32(static_cast<std::uint32_t>(bin.bytes.size()));
+  out.append("BIN\0", 4);
+  out += bin.bytes;
+  write_file_atomic(path, out);
+}
+
+namespace {
+
+// Checked access to the extras JSON: every failure names the key path and what was expected.
+struct JsonReader {
+  const std::string& file;
+
+  [[noreturn]] void fail(const std::string& key, const std::string& expected) const {
+    throw file_error(file, key, "expected " + expected);
+  }
+  const json& member(const json& parent, const std::string& parent_key, const char* name) const {
+    const std::string key = parent_key + "." + name;
+    if (!parent.is_object() || !parent.contains(name)) fail(key, "this key (missing)");
+    return parent[name];
+  }
+  double number(const json& j, const std::string& key) const {
+    if (!j.is_number()) fail(key, "a number");
+    return j.get<double>();
+  }
+  Eigen::VectorXd vector(const json& j, const std::string& key, Eigen::Index size = -1) const {
+    if (!j.is_array()) fail(key, "an array of numbers");
+    if (size >= 0 && static_cast<Eigen::Index>(j.size()) != size)
+      fail(key, std::to_string(size) + " numbers, found " + std::to_string(j.size()));
+    Eigen::VectorXd v(j.size());
+    for (std::size_t i = 0; i < j.size(); ++i) v[i] = number(j[i], key + "[" + std::to_string(i) + "]");
+    return v;
+  }
+  std::vector<int> ints(const json& j, const std::string& key) const {
+    if (!j.is_array()) fail(key, "an array of integers");
+    std::vector<int> out;
+    for (std::size_t i = 0; i < j.size(); ++i) {
+      if (!j[i].is_number_integer()) fail(key + "[" + std::to_string(i) + "]", "an integer");
+      out.push_back(j[i].get<int>());
+    }
+    return out;
+  }
+  std::vector<std::string> strings(const json& j, const std::string& key) const {
+    if (!j.is_array()) fail(key, "an array of strings");
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < j.size(); ++i) {
+      if (!j[i].is_string()) fail(key + "[" + std::to_string(i) + "]", "a string");
+      out.push_back(j[i].get<std::string>());
+    }
+    return out;
+  }
+  template <typename Matrix>
+  Matrix matrix(const json& j, const std::string& key) const {
+    const double rows = number(member(j, key, "rows"), key + ".rows");
+    const double cols = number(member(j, key, "cols"), key + ".cols");
+    const json& data = member(j, key, "data");
+    if (rows < 0 || cols < 0 || rows != std::floor(rows) || cols != std::floor(cols) || !data.is_array() ||
+        static_cast<double>(data.size()) != rows * cols)
+      fail(key, "rows × cols numbers in data (" + std::to_string(rows) + " × " + std::to_string(cols) + ", found " +
+                    std::to_string(data.size()) + ")");
+    constexpr int fixed_cols = Matrix::ColsAtCompileTime;
+    if (fixed_cols != Eigen::Dynamic && cols != static_cast<double>(fixed_cols))
+      fail(key + ".cols", std::to_string(fixed_cols) + ", found " + std::to_string(cols));
+    Matrix m(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
+    for (Eigen::Index r = 0; r < m.rows(); ++r)
+      for (Eigen::Index c = 0; c < m.cols(); ++c) {
+        const json& x = data[std::size_t(r * m.cols() + c)];
+        if constexpr (std::is_integral_v<typename Matrix::Scalar>) {
+          if (!x.is_number_integer()) fail(key + ".data", "integers");
+          m(r, c) = x.get<typename Matrix::Scalar>();
+        } else {
+          m(r, c) = number(x, key + ".data");
+        }
+      }
+    return m;
+  }
+};
+
+}  // namespace
+
 DenseModel read_dense_model_glb(const std::filesystem::path& path) {
-  throw Error(path.string() + ": read_dense_model_glb is not written yet");
+  const std::string file = path.string();
+  const std::string raw = read_file_bytes(path);
+  const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(raw.data()), raw.size());
+  const gltf::GlbChunks chunks = gltf::split_glb(bytes, file);
+  json doc;
+  try {
+    doc = json::parse(chunks.json);
+  } catch (const json::parse_error& e) {
+    throw file_error(file, "JSON chunk byte " + std::to_string(e.byte), "invalid JSON (" + std::string(e.what()) + ")");
+  }
+  const std::string base_dir = path.has_parent_path() ? path.parent_path().string() : ".";
+  const tinygltf::Model model = gltf::load_model(bytes, true, base_dir, file);
+  if (model.meshes.empty() || model.meshes[0].primitives.empty())
+    throw file_error(file, "meshes", "no mesh with a primitive, expected the dense head");
+  const tinygltf::Primitive& primitive = model.meshes[0].primitives[0];
+
+  DenseModel out;
+  out.mean = gltf::read_primitive(model, primitive, file);
+  const int V = out.mean.vertex_count();
+  const int q = static_cast<int>(primitive.targets.size());
+  if (q == 0)
+    throw file_error(file, "meshes[0].primitives[0]",
+                     "no morph targets, expected one per dense mode (is this a densehead model.glb?)");
+  out.position_modes.resize(3 * V, q);
+  bool all_normals = true;
+  for (int k = 0; k < q; ++k) all_normals = all_normals && primitive.targets[k].count("NORMAL");
+  if (all_normals) out.normal_modes.resize(3 * V, q);
+  for (int k = 0; k < q; ++k) {
+    const auto& target = primitive.targets[k];
+    const std::string what = "morph target " + std::to_string(k);
+    const auto it = target.find("POSITION");
+    if (it == target.end()) throw file_error(file, what, "no POSITION delta");
+    const gltf::RowMatrixXf dp = gltf::read_floats(model, it->second, 3, file, what + " POSITION");
+    if (dp.rows() != V)
+      throw file_error(file, what + " POSITION", std::to_string(dp.rows()) + " elements, expected " +
+                                                     std::to_string(V) + " (the POSITION count)");
+    out.position_modes.col(k) = Eigen::Map<const Eigen::VectorXf>(dp.data(), 3 * V);
+    if (all_normals) {
+      const gltf::RowMatrixXf dn = gltf::read_floats(model, target.at("NORMAL"), 3, file, what + " NORMAL");
+      if (dn.rows() != V)
+        throw file_error(file, what + " NORMAL", std::to_string(dn.rows()) + " elements, expected " +
+                                                     std::to_string(V) + " (the POSITION count)");
+      out.normal_modes.col(k) = Eigen::Map<const Eigen::VectorXf>(dn.data(), 3 * V);
+    }
+  }
+
+  const JsonReader r{file};
+  const json& mesh_json = doc["meshes"][0];
+  if (mesh_json.contains("extras") && mesh_json["extras"].contains("targetNames")) {
+    out.mode_names = r.strings(mesh_json["extras"]["targetNames"], "meshes[0].extras.targetNames");
+    if (static_cast<int>(out.mode_names.size()) != q)
+      r.fail("meshes[0].extras.targetNames", std::to_string(q) + " names (one per morph target), found " +
+                                                 std::to_string(out.mode_names.size()));
+  } else {
+    for (int k = 0; k < q; ++k) out.mode_names.push_back("mode" + std::to_string(k + 1));
+  }
+  if (mesh_json.contains("weights")) r.vector(mesh_json["weights"], "meshes[0].weights", q);
+
+  if (!doc.contains("extras") || !doc["extras"].is_object() || !doc["extras"].contains("densehead_model"))
+    throw file_error(file, "extras", "no densehead model data (extras.densehead_model), expected a densehead model.glb");
+  const json& extras = doc["extras"];
+  const json& units = r.member(extras, "extras", "units");
+  if (!units.is_string()) r.fail("extras.units", "a string");
+  out.units = units.get<std::string>();
+  out.sigma = r.vector(r.member(extras, "extras", "sigma"), "extras.sigma", q);
+  out.explained_variance = r.vector(r.member(extras, "extras", "explained_variance"), "extras.explained_variance", q);
+  const json& visemes = r.member(extras, "extras", "visemes");
+  if (!visemes.is_array()) r.fail("extras.visemes", "an array of {label, alpha}");
+  for (std::size_t i = 0; i < visemes.size(); ++i) {
+    const std::string key = "extras.visemes[" + std::to_string(i) + "]";
+    const json& label = r.member(visemes[i], key, "label");
+    if (!label.is_string()) r.fail(key + ".label", "a string");
+    out.visemes.emplace_back(label.get<std::string>(), r.vector(r.member(visemes[i], key, "alpha"), key + ".alpha", q));
+  }
+  if (extras.contains("sparse")) {
+    const json& s = extras["sparse"];
+    const std::string key = "extras.sparse";
+    SparseModel sparse;
+    sparse.labels = r.strings(r.member(s, key, "labels"), key + ".labels");
+    const Eigen::Index N = static_cast<Eigen::Index>(sparse.labels.size());
+    sparse.rate_hz = r.number(r.member(s, key, "rate_hz"), key + ".rate_hz");
+    sparse.mean = r.vector(r.member(s, key, "mean"), key + ".mean", 3 * N);
+    sparse.modes = r.matrix<Eigen::MatrixXd>(r.member(s, key, "modes"), key + ".modes");
+    if (sparse.modes.rows() != 3 * N) r.fail(key + ".modes", std::to_string(3 * N) + " rows (3 per marker)");
+    const Eigen::Index qs = sparse.modes.cols();
+    sparse.sigma = r.vector(r.member(s, key, "sigma"), key + ".sigma", qs);
+    sparse.explained_variance = r.vector(r.member(s, key, "explained_variance"), key + ".explained_variance", qs);
+    sparse.rigid_markers = r.ints(r.member(s, key, "rigid_markers"), key + ".rigid_markers");
+    sparse.rigid_reference = r.matrix<Eigen::MatrixX3d>(r.member(s, key, "rigid_reference"), key + ".rigid_reference");
+    if (sparse.rigid_reference.rows() != static_cast<Eigen::Index>(sparse.rigid_markers.size()))
+      r.fail(key + ".rigid_reference", "one row per rigid marker");
+    sparse.always_observed = r.ints(r.member(s, key, "always_observed"), key + ".always_observed");
+    sparse.observation_rate = r.vector(r.member(s, key, "observation_rate"), key + ".observation_rate", N);
+    using Tri = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;
+    sparse.triangles = r.matrix<Tri>(r.member(s, key, "triangles"), key + ".triangles");
+    for (const std::vector<int>* list : {&sparse.rigid_markers, &sparse.always_observed})
+      for (const int i : *list)
+        if (i < 0 || i >= N) r.fail(key, "marker indices in 0.." + std::to_string(N - 1) + ", found " + std::to_string(i));
+    if (sparse.triangles.size() && (sparse.triangles.minCoeff() < 0 || sparse.triangles.maxCoeff() >= N))
+      r.fail(key + ".triangles", "marker indices in 0.." + std::to_string(N - 1));
+    out.sparse = std::move(sparse);
+  }
+  return out;
 }
 
 }  // namespace dh

@@ -301,7 +301,7 @@ Mesh read_primitive(const tinygltf::Model& model, const tinygltf::Primitive& pri
       mesh.texture.height = image.height;
       mesh.texture.channels = image.component;
       mesh.texture.pixels = image.image;
-      mesh.texture_name = image.uri.empty() ? (image.name.empty() ? "texture.png" : image.name + ".png") : image.uri;
+      mesh.texture_name = !image.uri.empty() ? image.uri : !image.name.empty() ? image.name : "texture.png";
     }
   }
   return mesh;
