@@ -1,0 +1,321 @@
+#include "synth/sample_dataset.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "formats/marker_io.h"
+#include "formats/mesh_io.h"
+#include "synth/random.h"
+#include "synth/sample_truth.h"
+
+namespace dh {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void say(const SynthOptions& options, const std::string& line) {
+  if (options.progress) options.progress(line);
+}
+
+std::string fmt(const char* f, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, x);
+  return buf;
+}
+
+}  // namespace
+
+fs::path capture_path(const SynthOptions& options) {
+  if (options.capture == "apfel" || options.capture == "facial") {
+    const fs::path p = options.assets_dir / "livelink" / (options.capture + ".csv");
+    if (!fs::exists(p)) throw Error(p.string() + ": bundled capture not found (is --assets right?)");
+    return p;
+  }
+  const fs::path p(options.capture);
+  if (!fs::exists(p))
+    throw Error("--capture: '" + options.capture + "' is neither a bundled capture (apfel, facial) nor a file");
+  return p;
+}
+
+SampleDataset synthesize_sample(const SynthOptions& options) {
+  if (!(options.marker_noise_mm >= 0) || !(options.scan_noise_mm >= 0)) throw Error("noise must be >= 0");
+  if (options.texture_size < 16 || options.texture_size > 8192) throw Error("texture size must be in [16, 8192]");
+  SampleDataset d;
+  d.options = options;
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return fmt("%.2f s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  };
+
+  d.face = load_face_basis(options.assets_dir / "ict-face" / "ict_face_basis.bin");
+  d.layout = make_marker_layout(d.face);
+  say(options, "face: " + std::to_string(d.face.vertex_count()) + " vertices, " +
+                   std::to_string(d.face.shape_count()) + " shapes; " + std::to_string(d.layout.marker_count()) +
+                   " markers (" + std::to_string(d.layout.lip_markers().size()) + " on the lips, " +
+                   std::to_string(d.layout.head_markers().size()) + " HEAD) [" + elapsed() + "]");
+
+  const fs::path csv = capture_path(options);
+  const LiveLinkCapture capture = read_live_link_csv(csv, d.face.shape_names);
+  d.capture_name = capture.name;
+  d.track = resample_capture(capture, {options.rate_hz, options.repeat, options.frames});
+  HeadMotionOptions head_options;
+  head_options.seed = options.seed;
+  d.head = synthesize_head_motion(d.track, head_options);
+  const int T = d.track.frame_count(), N = d.layout.marker_count();
+  say(options, "capture " + capture.name + ": " + std::to_string(capture.times.size()) + " rows (" +
+                   std::to_string(capture.empty_rows) + " empty), " + fmt("%.1f s", d.track.source_duration_s) +
+                   " -> " + std::to_string(T) + " frames at " + fmt("%g Hz", options.rate_hz) + "; head motion " +
+                   (d.head.from_capture ? "from the capture" : "synthesized (the capture's head angles are all 0)") +
+                   " [" + elapsed() + "]");
+
+  // Markers: truth in the head frame and the capture frame, then occlusion and noise.
+  d.markers_head = d.layout.positions(d.track.weights);
+  d.markers_capture.resize(T, 3 * N);
+  for (int t = 0; t < T; ++t) {
+    const Eigen::Matrix3f R = d.head.rotation[t].cast<float>();
+    const Eigen::Vector3f tr = d.head.translation[t].cast<float>();
+    for (int i = 0; i < N; ++i)
+      d.markers_capture.block<1, 3>(t, 3 * i) =
+          (R * d.markers_head.block<1, 3>(t, 3 * i).transpose() + tr).transpose();
+  }
+  OcclusionOptions occlusion_options;
+  occlusion_options.seed = options.seed;
+  d.occlusion = simulate_occlusion(d.layout, d.track, d.head, occlusion_options);
+  d.markers = MarkerSequence::with_size(T, d.layout.labels, options.rate_hz);
+  d.markers.observed = d.occlusion.observed;
+  Rng noise(options.seed, "marker noise");
+  for (int t = 0; t < T; ++t)
+    for (int i = 0; i < N; ++i)
+      for (int k = 0; k < 3; ++k) {
+        const double e = options.marker_noise_mm * noise.normal();  // drawn for every entry: stable streams
+        if (d.markers.observed(t, i))
+          d.markers.positions(t, 3 * i + k) = static_cast<float>(d.markers_capture(t, 3 * i + k) + e);
+      }
+  say(options, "markers: " + std::to_string(T) + " × " + std::to_string(N) + ", " +
+                   fmt("%.1f %% of entries missing", 100.0 * (1.0 - d.occlusion.observed.cast<double>().mean())) +
+                   " [" + elapsed() + "]");
+
+  if (options.scans) {
+    SkinTextureOptions texture_options;
+    texture_options.size = options.texture_size;
+    texture_options.seed = options.seed;
+    d.texture = make_skin_texture(d.face, d.layout, texture_options);
+    ScanOptions scan_options;
+    scan_options.seed = options.seed;
+    scan_options.noise_mm = options.scan_noise_mm;
+    for (const VisemeSpec& v : sample_visemes()) {
+      d.scans.push_back(synthesize_scan(d.face, d.layout, v, scan_options, d.texture.uv_transform));
+      d.scan_descriptions.push_back(v.description);
+    }
+    std::string counts;
+    for (const auto& s : d.scans) counts += (counts.empty() ? "" : " ") + std::to_string(s.mesh.vertex_count());
+    say(options, std::to_string(d.scans.size()) + " scans, vertices: " + counts + " [" + elapsed() + "]");
+  }
+  d.stats = measure_statistics(d);
+  return d;
+}
+
+SampleStatistics measure_statistics(const SampleDataset& d) {
+  SampleStatistics s;
+  const int T = d.markers.frame_count(), N = d.markers.marker_count();
+  s.frames = T;
+  s.markers = N;
+  const std::vector<int> lips = d.layout.lip_markers();
+  s.lip_markers = static_cast<int>(lips.size());
+  s.head_markers = static_cast<int>(d.layout.head_markers().size());
+  std::vector<char> is_lip_marker(N, 0);
+  for (int i : lips) is_lip_marker[i] = 1;
+  double missing = 0, lip_missing = 0, corr_sum = 0;
+  int corr_n = 0;
+  const Eigen::VectorXd& mouth = d.occlusion.mouth_closure;
+  for (int i = 0; i < N && T > 0; ++i) {
+    const int seen = d.markers.observed.col(i).cast<int>().sum();
+    const double rate = static_cast<double>(seen) / T;
+    if (seen == T)
+      s.always_fraction += 1;
+    else if (rate >= 0.70 && rate <= 0.95)
+      s.partly_fraction += 1;
+    else if (rate < 0.5)
+      s.rarely_fraction += 1;
+    else
+      s.other_fraction += 1;
+    missing += T - seen;
+    if (is_lip_marker[i]) lip_missing += T - seen;
+    if (is_lip_marker[i] && seen < T) {
+      const Eigen::VectorXd m = (1.0 - d.markers.observed.col(i).cast<double>().array()).matrix();
+      const Eigen::VectorXd a = m.array() - m.mean(), b = mouth.array() - mouth.mean();
+      const double denom = std::sqrt(a.squaredNorm() * b.squaredNorm());
+      if (denom > 0) {
+        corr_sum += a.dot(b) / denom;
+        ++corr_n;
+      }
+    }
+  }
+  if (N > 0) {
+    s.always_fraction /= N;
+    s.partly_fraction /= N;
+    s.rarely_fraction /= N;
+    s.other_fraction /= N;
+  }
+  s.missing_fraction = T * N > 0 ? missing / (static_cast<double>(T) * N) : 0;
+  s.lip_share_of_missing = missing > 0 ? lip_missing / missing : 0;
+  s.mouth_correlation = corr_n > 0 ? corr_sum / corr_n : 0;
+  double se = 0;
+  long count = 0;
+  for (int t = 0; t < T; ++t)
+    for (int i = 0; i < N; ++i)
+      if (d.markers.observed(t, i))
+        for (int k = 0; k < 3; ++k) {
+          const double e = d.markers.positions(t, 3 * i + k) - d.markers_capture(t, 3 * i + k);
+          se += e * e;
+          ++count;
+        }
+  s.marker_noise_rms_mm = count > 0 ? std::sqrt(se / count) : 0;
+  for (int i : d.layout.head_markers())
+    for (int t = 0; t < T; ++t)
+      s.head_marker_max_motion_mm =
+          std::max<double>(s.head_marker_max_motion_mm,
+                           (d.markers_head.block<1, 3>(t, 3 * i) - d.layout.neutral.row(i)).norm());
+  s.head_max_angle_deg = d.head.max_angle_deg;
+  s.head_max_translation_mm = d.head.max_translation_mm;
+  se = 0;
+  count = 0;
+  for (const auto& scan : d.scans) {
+    s.scan_vertex_counts.push_back(scan.mesh.vertex_count());
+    for (int v = 0; v < scan.mesh.vertex_count(); ++v) {
+      const Eigen::Vector3d head =
+          scan.rotation.transpose() * (scan.mesh.positions.row(v).cast<double>().transpose() - scan.translation);
+      se += (head - scan.true_positions.row(v).cast<double>().transpose()).squaredNorm();
+      count += 3;
+    }
+  }
+  s.scan_noise_rms_mm = count > 0 ? std::sqrt(se / count) : 0;
+  return s;
+}
+
+std::string sample_readme(const SampleDataset& d) {
+  const SampleStatistics& s = d.stats;
+  const int T = s.frames, N = s.markers, S = d.face.shape_count();
+  std::ostringstream o;
+  o << "densehead sample dataset\n"
+       "========================\n\n"
+       "Made by `densehead synth` (seed "
+    << d.options.seed << ", capture " << d.capture_name << ", " << T << " frames at " << d.options.rate_hz
+    << " Hz = " << fmt("%.1f", T / d.options.rate_hz)
+    << " s).\n"
+       "The same seed and options give byte-identical files.\n\n"
+       "Ground truth: the ICT-FaceKit face area (neutral + "
+    << S
+    << " mouth shapes, MIT, USC ICT) driven by a real Live Link\n"
+       "Face capture (MIT, A. Donciu-Julin), resampled from ~30 fps to the marker rate by a cubic Hermite\n"
+       "(Catmull-Rom) spline per weight, bridging the capture's empty rows. Units: mm everywhere\n"
+       "(ICT cm x 10). Head frame = ICT coordinates (x: ICT's left/right, y up, z out of the face).\n\n"
+       "Files\n"
+       "-----\n"
+       "markers.c3d   "
+    << N << " markers x " << T
+    << " frames, float storage, POINT:UNITS mm, missing = residual -1.\n"
+       "markers.trc   the same markers, OpenSim TRC (missing = empty fields).\n"
+       "              The markers are what a stereo system would deliver: capture frame (head motion\n"
+       "              applied), Gaussian noise sigma = "
+    << d.options.marker_noise_mm
+    << " mm per axis on every observed coordinate, and the\n"
+       "              paper's occlusions. Labels: LIP_UO01-13 / LIP_LO01-12 (upper / lower outer lip\n"
+       "              contour, left to right), LIP_UI01-10 / LIP_LI01-10 (inner contours), FACE001-156,\n"
+       "              HEAD_* (rigid: forehead, temples, nose bridge; use them to undo head motion).\n";
+  if (!d.scans.empty()) {
+    o << "scans/<label>.ply + <label>.png\n"
+         "              "
+      << d.scans.size()
+      << " static scans of sustained sounds (binary PLY: positions, normals, per-vertex UVs,\n"
+         "              comment TextureFile). Each is re-tessellated (no vertex corresponds to an ICT\n"
+         "              vertex or to another scan's), in its own scanner coordinates (random rotation,\n"
+         "              translation up to 0.5 m), with Gaussian noise sigma = "
+      << d.options.scan_noise_mm
+      << " mm per axis and a few small\n"
+         "              holes away from the lips. Texture: procedural skin, redder lips, darker brows,\n"
+         "              painted white markers.\n";
+    for (std::size_t i = 0; i < d.scans.size(); ++i)
+      o << "                " << d.scans[i].label << std::string(8 - std::min<std::size_t>(7, d.scans[i].label.size()), ' ')
+        << d.scans[i].mesh.vertex_count() << " vertices, " << d.scans[i].mesh.triangle_count() << " triangles, "
+        << d.scans[i].holes << " holes: " << d.scan_descriptions[i] << "\n";
+  }
+  o << "truth/        the ground truth (format below).\n"
+       "README        this file.\n\n"
+       "Truth (truth/truth.json is the index; arrays are raw little-endian, C order)\n"
+       "---------------------------------------------------------------------------\n"
+       "face_basis.bin                   ICT face: neutral, triangles, corner UVs, "
+    << S
+    << " shape deltas (mm)\n"
+       "marker_positions_head.bin        float32 [T, N, 3] noise-free markers, head frame\n"
+       "marker_positions_capture.bin     float32 [T, N, 3] noise-free markers, capture frame\n"
+       "observed.bin                     uint8   [T, N]    1 = marker present in markers.c3d/.trc\n"
+       "weights.bin                      float32 [T, S]    ICT shape weights per frame\n"
+       "head_rotation.bin                float64 [T, 3, 3] R_t, head_translation.bin float64 [T, 3] t_t:\n"
+       "                                 capture = R_t * head + t_t\n"
+       "scans/<label>_triangles.bin      int32   [V]       true surface location of each scan vertex:\n"
+       "scans/<label>_barycentrics.bin   float32 [V, 3]    ICT triangle + barycentrics\n"
+       "scans/<label>_true_positions.bin float32 [V, 3]    noise-free scan vertex, head frame\n"
+       "truth.json: labels, marker regions, triangles, barycentrics, occlusion buckets, per scan its\n"
+       "weights, rotation and translation (scan = R * head + t), noise levels, statistics.\n\n"
+       "Ground-truth dense face of frame t (head frame):\n"
+       "    X_t = neutral + sum_k weights[t, k] * delta_k\n"
+       "a surface location (f, b) on it: sum_j b_j * X_t[triangles[f, j]]; capture frame: R_t X_t + t_t.\n"
+       "A scan vertex with location (f, b): R_scan * (its point on X(scan weights)) + t_scan, plus noise.\n"
+       "C++: dh::load_sample_truth(DIR) (offline/synth/sample_truth.h).\n\n"
+       "Measured statistics\n"
+       "-------------------\n";
+  o << "markers: " << N << " (" << s.lip_markers << " on the lips, " << s.head_markers << " HEAD)\n";
+  o << "always seen:            " << fmt("%.1f %%", 100 * s.always_fraction) << " of the markers (paper: 77 %)\n";
+  o << "seen in 70-95 % frames: " << fmt("%.1f %%", 100 * s.partly_fraction) << " (paper: 17 %)\n";
+  o << "seen in < 50 % frames:  " << fmt("%.1f %%", 100 * s.rarely_fraction) << " (paper: 6 %, mostly lips)\n";
+  o << "other rates:            " << fmt("%.1f %%", 100 * s.other_fraction) << "\n";
+  o << "missing entries:        " << fmt("%.2f %%", 100 * s.missing_fraction) << ", of which "
+    << fmt("%.1f %%", 100 * s.lip_share_of_missing) << " on lip markers\n";
+  o << "correlation of a lip marker's missing with the mouth state (closed + pressed + rounded): "
+    << fmt("%.2f", s.mouth_correlation) << " (mean over lip markers that go missing)\n";
+  o << "marker noise RMS per axis: " << fmt("%.3f mm", s.marker_noise_rms_mm) << "\n";
+  o << "head motion: " << (d.head.from_capture ? "from the capture" : "synthesized (capture head angles are 0)")
+    << ", up to " << fmt("%.1f deg", s.head_max_angle_deg) << " and " << fmt("%.1f mm", s.head_max_translation_mm)
+    << "; HEAD markers move at most " << fmt("%.3f mm", s.head_marker_max_motion_mm) << " in the head frame\n";
+  if (!d.scans.empty()) {
+    int lo = *std::min_element(s.scan_vertex_counts.begin(), s.scan_vertex_counts.end());
+    int hi = *std::max_element(s.scan_vertex_counts.begin(), s.scan_vertex_counts.end());
+    o << "scan vertices: " << lo << " - " << hi << "; scan noise RMS per axis: " << fmt("%.3f mm", s.scan_noise_rms_mm)
+      << "\n";
+  }
+  return o.str();
+}
+
+void write_sample(const fs::path& dir, const SampleDataset& d) {
+  std::error_code ec;
+  fs::create_directories(dir / "truth" / "scans", ec);
+  if (!d.scans.empty()) fs::create_directories(dir / "scans", ec);
+  if (ec || !fs::is_directory(dir / "truth"))
+    throw Error(dir.string() + ": cannot create the output folder: " + ec.message());
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return fmt("%.2f s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  };
+  write_c3d(dir / "markers.c3d", d.markers);
+  write_trc(dir / "markers.trc", d.markers);
+  say(d.options, "wrote markers.c3d, markers.trc [" + elapsed() + "]");
+  for (const auto& scan : d.scans) {
+    Mesh mesh = scan.mesh;
+    mesh.texture = d.texture.image;
+    mesh.texture_name = scan.label + ".png";
+    write_ply(dir / "scans" / (scan.label + ".ply"), mesh);
+  }
+  if (!d.scans.empty()) say(d.options, "wrote scans/ [" + elapsed() + "]");
+  write_sample_truth(dir, d);
+  write_file_atomic(dir / "README", sample_readme(d));
+  say(d.options, "wrote truth/, README [" + elapsed() + "]");
+}
+
+}  // namespace dh

@@ -1,0 +1,281 @@
+#include "synth/scan_synthesis.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "common/error.h"
+#include "synth/face_geometry.h"
+#include "synth/random.h"
+
+namespace dh {
+
+const std::vector<VisemeSpec>& sample_visemes() {
+  // Blends of the ICT mouth shapes that look like each sound (French SAMPA labels).
+  static const std::vector<VisemeSpec> visemes{
+      {"a", "open /a/: jaw open", {{"jawOpen", 0.55f}, {"mouthLowerDown_L", 0.3f}, {"mouthLowerDown_R", 0.3f},
+                                   {"mouthUpperUp_L", 0.12f}, {"mouthUpperUp_R", 0.12f}, {"mouthStretch_L", 0.1f},
+                                   {"mouthStretch_R", 0.1f}}},
+      {"e", "close-mid /e/: spread, half open", {{"jawOpen", 0.22f}, {"mouthSmile_L", 0.35f}, {"mouthSmile_R", 0.35f},
+                                                 {"mouthStretch_L", 0.25f}, {"mouthStretch_R", 0.25f},
+                                                 {"mouthLowerDown_L", 0.15f}, {"mouthLowerDown_R", 0.15f}}},
+      {"E", "open-mid /ɛ/: spread, open", {{"jawOpen", 0.36f}, {"mouthSmile_L", 0.2f}, {"mouthSmile_R", 0.2f},
+                                           {"mouthStretch_L", 0.2f}, {"mouthStretch_R", 0.2f},
+                                           {"mouthLowerDown_L", 0.25f}, {"mouthLowerDown_R", 0.25f}}},
+      {"i", "close /i/: spread (smile), nearly closed", {{"jawOpen", 0.08f}, {"mouthSmile_L", 0.6f},
+                                                         {"mouthSmile_R", 0.6f}, {"mouthStretch_L", 0.45f},
+                                                         {"mouthStretch_R", 0.45f}, {"mouthUpperUp_L", 0.1f},
+                                                         {"mouthUpperUp_R", 0.1f}}},
+      {"o", "close-mid rounded /o/: funnel, half open", {{"jawOpen", 0.25f}, {"mouthFunnel", 0.55f},
+                                                         {"mouthPucker", 0.35f}}},
+      {"O", "open-mid rounded /ɔ/: funnel, open", {{"jawOpen", 0.42f}, {"mouthFunnel", 0.55f}, {"mouthPucker", 0.1f},
+                                                   {"mouthLowerDown_L", 0.15f}, {"mouthLowerDown_R", 0.15f}}},
+      {"u", "close rounded /u/: pucker", {{"jawOpen", 0.08f}, {"mouthPucker", 0.85f}, {"mouthFunnel", 0.3f}}},
+      {"y", "close front rounded /y/: pucker", {{"jawOpen", 0.1f}, {"mouthPucker", 0.7f}, {"mouthFunnel", 0.15f},
+                                               {"mouthShrugUpper", 0.15f}}},
+      {"2", "close-mid front rounded /ø/", {{"jawOpen", 0.18f}, {"mouthPucker", 0.55f}, {"mouthFunnel", 0.4f}}},
+      {"9", "open-mid front rounded /œ/", {{"jawOpen", 0.32f}, {"mouthFunnel", 0.45f}, {"mouthPucker", 0.25f},
+                                           {"mouthLowerDown_L", 0.1f}, {"mouthLowerDown_R", 0.1f}}},
+      {"f", "/f/: lower lip up to the upper teeth", {{"jawOpen", 0.06f}, {"mouthRollLower", 0.6f},
+                                                     {"mouthUpperUp_L", 0.3f}, {"mouthUpperUp_R", 0.3f},
+                                                     {"mouthShrugLower", 0.2f}}},
+      {"s", "/s/: teeth close, lips slightly open and spread", {{"jawOpen", 0.08f}, {"mouthSmile_L", 0.25f},
+                                                                {"mouthSmile_R", 0.25f}, {"mouthStretch_L", 0.3f},
+                                                                {"mouthStretch_R", 0.3f}, {"mouthUpperUp_L", 0.1f},
+                                                                {"mouthUpperUp_R", 0.1f}, {"mouthLowerDown_L", 0.15f},
+                                                                {"mouthLowerDown_R", 0.15f}}},
+      {"S", "/ʃ/: slightly open, rounded and protruded", {{"jawOpen", 0.1f}, {"mouthFunnel", 0.6f},
+                                                          {"mouthPucker", 0.3f}, {"mouthUpperUp_L", 0.2f},
+                                                          {"mouthUpperUp_R", 0.2f}, {"mouthLowerDown_L", 0.2f},
+                                                          {"mouthLowerDown_R", 0.2f}}},
+      {"m", "/m/: lips closed and pressed", {{"jawOpen", 0.08f}, {"mouthClose", 0.08f}, {"mouthPress_L", 0.5f},
+                                             {"mouthPress_R", 0.5f}, {"mouthRollLower", 0.1f},
+                                             {"mouthRollUpper", 0.1f}}},
+      {"neutral", "rest: all weights 0", {}},
+  };
+  return visemes;
+}
+
+std::vector<float> viseme_weights(const VisemeSpec& spec, const FaceBasis& face) {
+  std::vector<float> w(face.shape_count(), 0.0f);
+  for (const auto& [name, value] : spec.shape_weights) {
+    const int k = face.shape_index(name);
+    if (k < 0) throw Error("viseme " + spec.label + ": the face has no shape '" + name + "'");
+    w[k] = value;
+  }
+  return w;
+}
+
+namespace {
+
+// A working triangle: its ICT parent and the barycentrics of its three corners in that parent.
+struct WorkTriangle {
+  int v[3];
+  int parent;
+  Eigen::Matrix3f corner_bary;  // row j = corner j's barycentrics in the parent
+};
+
+Eigen::Matrix3d random_rotation(Rng& rng) {
+  // Uniform on SO(3): a normalised Gaussian quaternion.
+  Eigen::Quaterniond q(rng.normal(), rng.normal(), rng.normal(), rng.normal());
+  q.normalize();
+  return q.toRotationMatrix();
+}
+
+}  // namespace
+
+SynthScan synthesize_scan(const FaceBasis& face, const MarkerLayout& layout, const VisemeSpec& viseme,
+                          const ScanOptions& options, const Eigen::Vector4f& uv_transform) {
+  Rng rng(options.seed, "scan:" + viseme.label);
+  SynthScan scan;
+  scan.label = viseme.label;
+  scan.weights = viseme_weights(viseme, face);
+  const int V0 = face.vertex_count(), F0 = face.triangle_count();
+
+  // Working mesh: vertex locations as (parent triangle, barycentrics).
+  std::vector<int> loc_tri(V0);
+  std::vector<Eigen::Vector3f> loc_bary(V0);
+  {
+    std::vector<char> seen(V0, 0);
+    for (int f = 0; f < F0; ++f)
+      for (int j = 0; j < 3; ++j) {
+        const int v = face.triangles(f, j);
+        if (seen[v]) continue;
+        seen[v] = 1;
+        loc_tri[v] = f;
+        loc_bary[v] = Eigen::Vector3f::Unit(j);
+      }
+  }
+  std::vector<WorkTriangle> tris(F0);
+  for (int f = 0; f < F0; ++f) {
+    tris[f] = {{face.triangles(f, 0), face.triangles(f, 1), face.triangles(f, 2)}, f, Eigen::Matrix3f::Identity()};
+  }
+
+  // (1) Split a random subset 1 -> 3 at interior points away from the edges.
+  std::vector<int> order(F0);
+  std::iota(order.begin(), order.end(), 0);
+  for (int i = F0 - 1; i > 0; --i) std::swap(order[i], order[rng.below(i + 1)]);
+  scan.splits = std::min(F0, options.min_splits + rng.below(options.max_splits - options.min_splits + 1));
+  for (int s = 0; s < scan.splits; ++s) {
+    const int f = order[s];
+    Eigen::Vector3f b;
+    do {
+      b = Eigen::Vector3f(static_cast<float>(rng.uniform()), static_cast<float>(rng.uniform()),
+                          static_cast<float>(rng.uniform()));
+      b /= b.sum();
+    } while (b.minCoeff() < 0.15f);
+    const int p = static_cast<int>(loc_tri.size());
+    loc_tri.push_back(f);
+    loc_bary.push_back(b);
+    const WorkTriangle t = tris[f];
+    // (a b c) -> (a b p), (b c p), (c a p)
+    for (int e = 0; e < 3; ++e) {
+      WorkTriangle n;
+      n.v[0] = t.v[e];
+      n.v[1] = t.v[(e + 1) % 3];
+      n.v[2] = p;
+      n.parent = f;
+      n.corner_bary.row(0) = t.corner_bary.row(e);
+      n.corner_bary.row(1) = t.corner_bary.row((e + 1) % 3);
+      n.corner_bary.row(2) = b.transpose();
+      if (e == 0)
+        tris[f] = n;
+      else
+        tris.push_back(n);
+    }
+  }
+  const int V = static_cast<int>(loc_tri.size());
+  const int F = static_cast<int>(tris.size());
+
+  // (2) Relocate every vertex within its one-ring; shorten moves that fold a triangle.
+  std::vector<std::vector<std::pair<int, int>>> ring(V);  // vertex -> (triangle, corner)
+  for (int f = 0; f < F; ++f)
+    for (int j = 0; j < 3; ++j) ring[tris[f].v[j]].push_back({f, j});
+  std::vector<int> move_tri(V);
+  std::vector<Eigen::Vector3f> move_target(V);  // barycentrics in the working triangle move_tri
+  std::vector<float> move_amount(V);
+  for (int v = 0; v < V; ++v) {
+    const auto [f, j] = ring[v][rng.below(static_cast<int>(ring[v].size()))];
+    Eigen::Vector3f lambda;
+    do {
+      lambda = Eigen::Vector3f(static_cast<float>(rng.uniform()), static_cast<float>(rng.uniform()),
+                               static_cast<float>(rng.uniform()));
+      lambda /= lambda.sum();
+    } while (lambda[j] > 0.5f);  // a point well away from the vertex itself
+    move_tri[v] = f;
+    move_target[v] = lambda;
+    move_amount[v] = static_cast<float>(rng.uniform(options.relocate_min, options.relocate_max));
+  }
+  std::vector<int> new_tri(V);
+  std::vector<Eigen::Vector3f> new_bary(V);
+  RowMatrixX3f neutral_pos(V, 3);
+  const RowMatrixX3f parent_normals = triangle_normals(face.neutral, face.triangles);
+  auto relocate = [&](int v) {
+    const WorkTriangle& t = tris[move_tri[v]];
+    int j = 0;
+    while (t.v[j] != v) ++j;
+    const Eigen::Vector3f in_work = (1 - move_amount[v]) * Eigen::Vector3f::Unit(j) + move_amount[v] * move_target[v];
+    new_tri[v] = t.parent;
+    new_bary[v] = (in_work.transpose() * t.corner_bary).transpose();
+    neutral_pos.row(v) = face.surface_point(face.neutral, new_tri[v], new_bary[v]).transpose();
+  };
+  for (int v = 0; v < V; ++v) relocate(v);
+  for (int pass = 0; pass < 8; ++pass) {
+    std::vector<char> shrink(V, 0);
+    int folded = 0;
+    for (int f = 0; f < F; ++f) {
+      const Eigen::Vector3f a = neutral_pos.row(tris[f].v[0]), b = neutral_pos.row(tris[f].v[1]),
+                            c = neutral_pos.row(tris[f].v[2]);
+      const Eigen::Vector3f n = (b - a).cross(c - a);
+      const float len = n.norm();
+      // Parent normal as the reference; a triangle turned by more than ~60° or collapsed counts as folded.
+      if (len < 1e-4f || n.dot(parent_normals.row(tris[f].parent).transpose()) < 0.5f * len) {
+        ++folded;
+        for (int k = 0; k < 3; ++k) shrink[tris[f].v[k]] = 1;
+      }
+    }
+    if (folded == 0) break;
+    for (int v = 0; v < V; ++v)
+      if (shrink[v]) {
+        move_amount[v] *= pass < 6 ? 0.5f : 0.0f;
+        relocate(v);
+      }
+  }
+
+  // (3) Holes: small disks, away from the lips, on the front of the face.
+  const RowMatrixX3f work_normals = [&] {
+    RowMatrixX3i t(F, 3);
+    for (int f = 0; f < F; ++f) t.row(f) << tris[f].v[0], tris[f].v[1], tris[f].v[2];
+    return vertex_normals(neutral_pos, t);
+  }();
+  std::vector<char> removed(F, 0);
+  scan.holes = options.min_holes + rng.below(options.max_holes - options.min_holes + 1);
+  const std::vector<int> lips = layout.lip_markers();
+  for (int h = 0, tries = 0; h < scan.holes && tries < 10000; ++tries) {
+    const int v = rng.below(V);
+    const Eigen::Vector3f c = neutral_pos.row(v);
+    if (work_normals(v, 2) < 0.5f) continue;
+    double lip_distance = 1e30;
+    for (int m : lips) lip_distance = std::min<double>(lip_distance, (layout.neutral.row(m) - c.transpose()).norm());
+    if (lip_distance < options.hole_lip_clearance_mm) continue;
+    const double r = rng.uniform(options.hole_min_radius_mm, options.hole_max_radius_mm);
+    for (int f = 0; f < F; ++f) {
+      const Eigen::Vector3f centroid =
+          (neutral_pos.row(tris[f].v[0]) + neutral_pos.row(tris[f].v[1]) + neutral_pos.row(tris[f].v[2])) / 3.0f;
+      if ((centroid.transpose() - c.transpose()).norm() < r) removed[f] = 1;
+    }
+    ++h;
+  }
+
+  // (4) Compact and shuffle the vertex and triangle orders.
+  std::vector<int> kept_tris;
+  std::vector<char> used(V, 0);
+  for (int f = 0; f < F; ++f)
+    if (!removed[f]) {
+      kept_tris.push_back(f);
+      for (int k = 0; k < 3; ++k) used[tris[f].v[k]] = 1;
+    }
+  std::vector<int> kept_vertices;
+  for (int v = 0; v < V; ++v)
+    if (used[v]) kept_vertices.push_back(v);
+  const int n = static_cast<int>(kept_vertices.size());
+  for (int i = n - 1; i > 0; --i) std::swap(kept_vertices[i], kept_vertices[rng.below(i + 1)]);
+  for (int i = static_cast<int>(kept_tris.size()) - 1; i > 0; --i) std::swap(kept_tris[i], kept_tris[rng.below(i + 1)]);
+  std::vector<int> new_index(V, -1);
+  for (int i = 0; i < n; ++i) new_index[kept_vertices[i]] = i;
+
+  // (5) Positions on the deformed face, noise, scanner transform; normals and UVs.
+  const RowMatrixX3f deformed = face.deformed(scan.weights);
+  scan.rotation = random_rotation(rng);
+  Eigen::Vector3d t;
+  do {
+    t = Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+  } while (t.norm() > 1.0);
+  scan.translation = t * options.max_translation_mm;
+  scan.location_triangles.resize(n);
+  scan.location_barycentrics.resize(n, 3);
+  scan.true_positions.resize(n, 3);
+  Mesh& mesh = scan.mesh;
+  mesh.positions.resize(n, 3);
+  mesh.uvs.resize(n, 2);
+  for (int i = 0; i < n; ++i) {
+    const int v = kept_vertices[i];
+    scan.location_triangles[i] = new_tri[v];
+    scan.location_barycentrics.row(i) = new_bary[v].transpose();
+    const Eigen::Vector3f p = face.surface_point(deformed, new_tri[v], new_bary[v]);
+    scan.true_positions.row(i) = p.transpose();
+    const Eigen::Vector3d noisy =
+        p.cast<double>() + options.noise_mm * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
+    mesh.positions.row(i) = (scan.rotation * noisy + scan.translation).cast<float>().transpose();
+    const Eigen::Vector2f uv = face.surface_uv(new_tri[v], new_bary[v]);
+    mesh.uvs.row(i) << uv.x() * uv_transform[0] + uv_transform[2], uv.y() * uv_transform[1] + uv_transform[3];
+  }
+  mesh.triangles.resize(static_cast<Eigen::Index>(kept_tris.size()), 3);
+  for (std::size_t i = 0; i < kept_tris.size(); ++i)
+    for (int k = 0; k < 3; ++k) mesh.triangles(static_cast<Eigen::Index>(i), k) = new_index[tris[kept_tris[i]].v[k]];
+  mesh.normals = vertex_normals(mesh.positions, mesh.triangles);
+  return scan;
+}
+
+}  // namespace dh

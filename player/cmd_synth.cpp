@@ -1,0 +1,69 @@
+// densehead synth: writes the sample dataset with ground truth (offline/synth/sample_dataset.h).
+#include <cstdio>
+#include <string>
+
+#include "command.h"
+#include "common/error.h"
+#include "synth/face_basis.h"
+#include "synth/sample_dataset.h"
+
+namespace {
+
+std::function<int()> setup(CLI::App& app) {
+  struct Args {
+    std::string out, capture = "apfel", assets;
+    std::uint64_t seed = 1;
+    int repeat = 1, frames = 0, texture = 1024;
+    bool no_scans = false, quiet = false;
+  };
+  auto args = std::make_shared<Args>();
+  app.description(
+      "Write the sample dataset with ground truth: the ICT face driven by a real Live Link capture, seen as\n"
+      "a 120 Hz marker capture (~209 markers, 45 on the lips, HEAD* rigid markers; head motion, 0.2 mm\n"
+      "noise, the paper's occlusions) and as 15 re-tessellated, textured viseme scans in their own scanner\n"
+      "coordinates. Same seed and options -> byte-identical files. DIR/README says what each file is.");
+  app.add_option("--out", args->out, "Output folder (created if needed)")->required();
+  app.add_option("--capture", args->capture,
+                 "Live Link capture driving the face: apfel or facial (bundled), or a Live Link Face CSV")
+      ->capture_default_str();
+  app.add_option("--seed", args->seed, "Seed of every random choice (noise, occlusion, scans)")->capture_default_str();
+  auto* repeat = app.add_option("--repeat", args->repeat, "Play the capture K times (forward, backward, …)")
+                     ->check(CLI::PositiveNumber)
+                     ->capture_default_str();
+  app.add_option("--frames", args->frames, "Exactly T frames at 120 Hz instead (the capture extended or cut)")
+      ->check(CLI::PositiveNumber)
+      ->excludes(repeat);
+  app.add_option("--texture-size", args->texture, "Scan texture width = height (texels)")
+      ->check(CLI::Range(16, 8192))
+      ->capture_default_str();
+  app.add_flag("--no-scans", args->no_scans, "Markers and truth only");
+  app.add_option("--assets", args->assets, "Assets folder (default: $DENSEHEAD_ASSETS or the source tree's assets/)");
+  app.add_flag("-q,--quiet", args->quiet, "No progress on stderr");
+  return [args]() {
+    dh::SynthOptions options;
+    options.assets_dir = args->assets.empty() ? dh::default_assets_dir(DENSEHEAD_SOURCE_DIR "/assets")
+                                              : std::filesystem::path(args->assets);
+    options.capture = args->capture;
+    options.seed = args->seed;
+    options.repeat = args->repeat;
+    options.frames = args->frames;
+    options.texture_size = args->texture;
+    options.scans = !args->no_scans;
+    if (!args->quiet) options.progress = [](std::string_view line) {
+      std::fprintf(stderr, "synth: %.*s\n", static_cast<int>(line.size()), line.data());
+    };
+    const dh::SampleDataset dataset = dh::synthesize_sample(options);
+    dh::write_sample(args->out, dataset);
+    const auto& s = dataset.stats;
+    std::printf("wrote %s: %d frames x %d markers, %zu scans (seed %llu, capture %s)\n"
+                "  always seen %.1f %%, seen 70-95 %% %.1f %%, seen < 50 %% %.1f %%; %.1f %% of missing on lips\n",
+                args->out.c_str(), s.frames, s.markers, dataset.scans.size(),
+                static_cast<unsigned long long>(args->seed), dataset.capture_name.c_str(), 100 * s.always_fraction,
+                100 * s.partly_fraction, 100 * s.rarely_fraction, 100 * s.lip_share_of_missing);
+    return 0;
+  };
+}
+
+const dh::CommandRegistration registration{{"synth", "Write the sample dataset with ground truth", 10, setup}};
+
+}  // namespace
