@@ -190,11 +190,15 @@ tinygltf::Model load_model(std::span<const std::uint8_t> bytes, bool binary, con
   loader.SetImageLoader(decode_image_callback, nullptr);
   tinygltf::Model model;
   std::string err, warn;
-  const bool ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(),
-                                                       static_cast<unsigned int>(bytes.size()), base_dir)
-                         : loader.LoadASCIIFromString(&model, &err, &warn,
-                                                      reinterpret_cast<const char*>(bytes.data()),
-                                                      static_cast<unsigned int>(bytes.size()), base_dir);
+  bool ok = false;
+  try {  // tinygltf reports through `err`, but a library exception (e.g. from its JSON parser) must not escape
+    ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(),
+                                              static_cast<unsigned int>(bytes.size()), base_dir)
+                : loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()),
+                                             static_cast<unsigned int>(bytes.size()), base_dir);
+  } catch (const std::exception& e) {
+    throw file_error(file, "", std::string("cannot parse glTF: ") + e.what());
+  }
   if (!ok) throw file_error(file, "", "cannot parse glTF: " + (err.empty() ? warn : err));
   return model;
 }

@@ -346,6 +346,8 @@ Mesh read_ply(const std::filesystem::path& path) {
       face_element->count > std::uint64_t(std::numeric_limits<int>::max() / 3))
     throw file_error(file, "header", "too many vertices or faces for one mesh");
   const int vertex_count = static_cast<int>(vertex_element->count);
+  if (vertex_count == 0 || face_element->count == 0)
+    throw file_error(file, "header", "element vertex or face has count 0, expected a mesh");
 
   Mesh mesh;
   std::vector<std::int32_t> tri;
