@@ -300,7 +300,7 @@ Mesh read_primitive(const tinygltf::Model& model, const tinygltf::Primitive& pri
       const tinygltf::Image& image = model.images[source];
       if (image.image.empty() || image.bits != 8)
         throw file_error(file, "images[" + std::to_string(source) + "]",
-                         "base colour image '" + image.uri + "' could not be loaded as 8-bit");
+                         "base colour image '" + image.uri + "' was not loaded (file missing, or not an 8-bit PNG/JPEG)");
       mesh.texture.width = image.width;
       mesh.texture.height = image.height;
       mesh.texture.channels = image.component;

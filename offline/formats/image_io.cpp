@@ -14,9 +14,9 @@ namespace dh {
 
 namespace {
 
-// Largest decoded image we accept (bytes). A header asking for more is refused before stb allocates:
-// a 1 KB PNG can claim 16384² × 4 channels.
-constexpr std::size_t kMaxImageBytes = std::size_t(1) << 30;
+// Largest decoded image we accept: 256 MB (8192² RGBA). A header asking for more is refused before stb
+// allocates: a 1 KB PNG can claim 16000² pixels.
+constexpr std::size_t kMaxImageBytes = std::size_t(1) << 28;
 
 void check_image(const Image& image, const std::string& name) {
   if (image.width <= 0 || image.height <= 0 || image.channels < 1 || image.channels > 4)

@@ -62,6 +62,10 @@ void check_index(std::string_view text, long long count, const std::string& file
     throw file_error(file, "line " + std::to_string(line),
                      "'" + std::string(text) + "' is not an integer " + kind + " index");
   const long long resolved = index < 0 ? count + index + 1 : index;
+  if (count == 0)
+    throw file_error(file, "line " + std::to_string(line),
+                     std::string(kind) + " index " + std::to_string(index) + " refers to none: no " + kind +
+                         " is defined before this line");
   if (index == 0 || resolved < 1 || resolved > count)
     throw file_error(file, "line " + std::to_string(line),
                      std::string(kind) + " index " + std::to_string(index) + " is out of range (" +

@@ -149,6 +149,22 @@ TEST_CASE("glTF: interleaved floats, normalized integers, byte indices and an em
   CHECK(same.triangles == mesh.triangles);
   CHECK(same.texture.pixels == mesh.texture.pixels);
 
+  // .gltf with an external .bin buffer and an external PNG, both beside it.
+  json external = g.doc;
+  external["buffers"][0]["uri"] = "small data.bin";  // percent-decoding is tinygltf's: use a plain space
+  write_bytes(dir / "small data.bin", g.bin);
+  const std::size_t png_at = external["bufferViews"][3]["byteOffset"];
+  const std::size_t png_size = external["bufferViews"][3]["byteLength"];
+  write_bytes(dir / "albedo.png", g.bin.substr(png_at, png_size));
+  external["images"][0] = {{"uri", "albedo.png"}};
+  write_bytes(dir / "external.gltf", external.dump(1));
+  const dh::Mesh outside = dh::read_gltf_mesh(dir / "external.gltf");
+  CHECK(outside.positions == mesh.positions);
+  CHECK(outside.texture.pixels == mesh.texture.pixels);
+  CHECK(outside.texture_name == "albedo.png");
+  std::filesystem::remove(dir / "albedo.png");
+  check_error([&] { dh::read_gltf_mesh(dir / "external.gltf"); }, {"external.gltf", "albedo.png"});
+
   // No indices: vertices 0,1,2 / 3,… taken in order (here 3 of the 4 would not divide; use 3 vertices).
   json no_indices = g.doc;
   no_indices["meshes"][0]["primitives"][0].erase("indices");

@@ -1,0 +1,90 @@
+// Images through stb: PNG write/read exact for 1-4 channels, the real JPEG colour map, and bad images.
+#include <doctest/doctest.h>
+
+#include <random>
+
+#include "common/atomic_file.h"
+#include "formats/mesh_io.h"
+#include "test_mesh_util.h"
+
+using dh::test::check_error;
+using dh::test::mesh_test_dir;
+using dh::test::write_bytes;
+
+TEST_CASE("Images: PNG round trip is exact for 1 to 4 channels") {
+  const auto dir = mesh_test_dir("image_png");
+  std::mt19937 rng(9);
+  for (int channels = 1; channels <= 4; ++channels) {
+    CAPTURE(channels);
+    dh::Image image;
+    image.width = 13;
+    image.height = 7;
+    image.channels = channels;
+    for (int i = 0; i < 13 * 7 * channels; ++i) image.pixels.push_back(static_cast<std::uint8_t>(rng()));
+    std::string name = std::to_string(channels);
+    name += "_channels.png";  // (not "c" + to_string(): GCC 12 warns falsely, -Wrestrict)
+    const auto path = dir / name;
+    dh::write_png(path, image);
+    const dh::Image back = dh::read_image(path);
+    CHECK(back.width == 13);
+    CHECK(back.height == 7);
+    CHECK(back.channels == channels);
+    CHECK(back.pixels == image.pixels);
+    const std::vector<std::uint8_t> png = dh::encode_png(image);
+    CHECK(dh::decode_image(png, "memory").pixels == image.pixels);
+  }
+}
+
+TEST_CASE("Images: the Lee Perry-Smith JPEG colour map reads") {
+  const std::filesystem::path path = std::filesystem::path(DENSEHEAD_SHARED_DATA_DIR) / "leeperrysmith/Map-COL.jpg";
+  REQUIRE_MESSAGE(std::filesystem::exists(path), "shared data missing: " << path);
+  const dh::Image image = dh::read_image(path);
+  CHECK(image.width == 1024);
+  CHECK(image.height == 1024);
+  CHECK(image.channels == 3);
+  REQUIRE(image.pixels.size() == 1024u * 1024u * 3u);
+  // A photographic skin map: neither black nor saturated on average, red above blue.
+  double r = 0, b = 0;
+  for (std::size_t i = 0; i < image.pixels.size(); i += 3) {
+    r += image.pixels[i];
+    b += image.pixels[i + 2];
+  }
+  r /= 1024.0 * 1024.0;
+  b /= 1024.0 * 1024.0;
+  CHECK(r > 40);
+  CHECK(r < 250);
+  CHECK(r > b);
+}
+
+TEST_CASE("Images: bad files and bad images are refused") {
+  const auto dir = mesh_test_dir("image_bad");
+  dh::Image image;
+  image.width = 4;
+  image.height = 4;
+  image.channels = 3;
+  image.pixels.assign(48, 7);
+  const std::vector<std::uint8_t> png = dh::encode_png(image);
+  const std::string good(png.begin(), png.end());
+  write_bytes(dir / "text.png", "hello");
+  check_error([&] { dh::read_image(dir / "text.png"); }, {"text.png", "byte 0", "not a readable PNG or JPEG"});
+  write_bytes(dir / "truncated.png", good.substr(0, good.size() / 2));
+  check_error([&] { dh::read_image(dir / "truncated.png"); }, {"truncated.png", "cannot decode"});
+  // IHDR claiming 16000 × 16000 RGB pixels = 768 MB (stb does not check CRCs): refused before decoding.
+  std::string huge = good;
+  for (const std::size_t at : {std::size_t(16), std::size_t(20)}) {
+    huge[at] = 0;
+    huge[at + 1] = 0;
+    huge[at + 2] = char(0x3e);
+    huge[at + 3] = char(0x80);
+  }
+  write_bytes(dir / "huge.png", huge);
+  check_error([&] { dh::read_image(dir / "huge.png"); }, {"huge.png", "image header", "16000x16000x3", "out of range"});
+  check_error([&] { dh::read_image(dir / "absent.png"); }, {"absent.png", "cannot open"});
+  dh::Image inconsistent = image;
+  inconsistent.pixels.pop_back();
+  check_error([&] { dh::write_png(dir / "x.png", inconsistent); }, {"x.png", "47 pixel bytes", "48"});
+  inconsistent = image;
+  inconsistent.channels = 5;
+  check_error([&] { dh::encode_png(inconsistent); }, {"1..4 channels"});
+  CHECK_FALSE(std::filesystem::exists(dir / "x.png"));
+}
