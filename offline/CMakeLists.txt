@@ -15,7 +15,7 @@ function(dh_offline_component name)
 endfunction()
 
 dh_offline_component(common)
-dh_offline_component(formats offline_common nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF
+dh_offline_component(formats offline_common nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF OpenEXR::OpenEXR
                      tinyobjloader::tinyobjloader PkgConfig::stb)
 dh_offline_component(sparse offline_common nlohmann_json::nlohmann_json)
 dh_offline_component(synth offline_formats)

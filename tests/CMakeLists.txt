@@ -26,6 +26,7 @@ dh_test_area(synth offline_synth)
 dh_test_area(sparse offline_sparse offline_synth)
 dh_test_area(dense offline_dense offline_synth)
 dh_test_area(player offline)
+dh_test_area(engine engine offline_formats)
 
 if(DENSEHEAD_BENCHMARKS)
   add_subdirectory(bench)

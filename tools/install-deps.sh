@@ -4,7 +4,7 @@
 set -euo pipefail
 build_packages=(cmake g++ ninja-build pkg-config doctest-dev libeigen3-dev libglm-dev libnanoflann-dev
   libembree-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libtinyobjloader-dev libopenexr-dev
-  libcli11-dev libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools spirv-tools
+  libcli11-dev libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-validationlayers-dev glslang-tools spirv-tools
   libglfw3-dev libimgui-dev ffmpeg)
 test_packages=(xvfb xauth openexr openimageio-tools nodejs npm)
 packages=("${build_packages[@]}")

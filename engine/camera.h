@@ -1,0 +1,30 @@
+// Camera framing: a perspective camera looking at the face from the front, three-quarter (35°) or in
+// profile (90°), at the distance that fits the face's bounding box (taken in the camera's orientation)
+// into the image with a margin. Model convention (glTF/ICT): y up, the face looks along +z, mm.
+#pragma once
+
+#include <glm/glm.hpp>
+#include <span>
+#include <string>
+
+namespace dh {
+
+enum class CameraView { front, three_quarter, profile };
+CameraView parse_camera_view(const std::string& name);  // "front" | "three-quarter" | "profile"
+
+struct Camera {
+  glm::mat4 view{1.0f};  // model -> camera (right-handed, looking down -z)
+  glm::mat4 proj{1.0f};  // camera -> Vulkan clip (y down, depth 0..1)
+  glm::vec3 eye{0.0f};   // camera centre in model coordinates, mm
+};
+
+struct CameraOptions {
+  CameraView view = CameraView::front;
+  float vertical_fov_deg = 25.0f;  // a portrait lens: little perspective distortion
+  float margin = 1.08f;            // bounding box × margin fits the frame
+};
+
+// positions: 3V floats (x0 y0 z0 …, mm), the shape to frame (usually the mean).
+Camera frame_camera(std::span<const float> positions, float aspect, const CameraOptions& options = {});
+
+}  // namespace dh

@@ -1,0 +1,262 @@
+#include "dense_blender.h"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstring>
+
+#include "common/error.h"
+#include "embedded_shaders.h"
+#include "gpu_context.h"
+#include "shared_layout.h"
+#include "vk_check.h"
+
+namespace dh {
+
+namespace {
+uint32_t groups(int n, int size) { return static_cast<uint32_t>((n + size - 1) / size); }
+constexpr VkBufferUsageFlags kStorage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+}  // namespace
+
+BlendGeometry blend_geometry(const DenseModel& model) {
+  BlendGeometry g;
+  g.vertex_count = model.vertex_count();
+  g.mode_count = model.mode_count();
+  g.mean = {model.mean.positions.data(), static_cast<size_t>(model.mean.positions.size())};
+  g.modes = {model.position_modes.data(), static_cast<size_t>(model.position_modes.size())};
+  g.triangles = {model.mean.triangles.data(), static_cast<size_t>(model.mean.triangles.size())};
+  return g;
+}
+
+VertexFaceAdjacency vertex_face_adjacency(int vertex_count, std::span<const std::int32_t> triangles) {
+  VertexFaceAdjacency adj;
+  adj.offsets.assign(vertex_count + 1, 0);
+  for (std::int32_t v : triangles) adj.offsets[v + 1]++;
+  for (int v = 0; v < vertex_count; ++v) adj.offsets[v + 1] += adj.offsets[v];
+  adj.faces.resize(triangles.size());
+  std::vector<std::uint32_t> cursor(adj.offsets.begin(), adj.offsets.end() - 1);
+  for (size_t i = 0; i < triangles.size(); ++i) adj.faces[cursor[triangles[i]]++] = static_cast<uint32_t>(i / 3);
+  return adj;
+}
+
+DenseBlender::DenseBlender(const GpuContext& ctx, const BlendGeometry& g)
+    : ctx_(ctx), vertex_count_(g.vertex_count), mode_count_(g.mode_count),
+      triangle_count_(static_cast<int>(g.triangles.size() / 3)) {
+  const size_t n3 = 3 * static_cast<size_t>(vertex_count_);
+  if (vertex_count_ <= 0) throw Error("engine: the model has no vertices");
+  if (g.mean.size() != n3) throw Error("engine: mean has " + std::to_string(g.mean.size()) + " floats, expected 3V");
+  if (!g.modes.empty() && g.modes.size() != n3 * mode_count_)
+    throw Error("engine: modes have " + std::to_string(g.modes.size()) + " floats, expected 3V·q");
+  for (std::int32_t v : g.triangles)
+    if (v < 0 || v >= vertex_count_) throw Error("engine: triangle index " + std::to_string(v) + " out of range");
+
+  try {
+    mean_ = upload_buffer(ctx, g.mean, kStorage);
+    const VkDeviceSize mode_bytes = std::max<VkDeviceSize>(4, n3 * mode_count_ * sizeof(float));
+    if (!g.modes.empty()) {
+      modes_ = upload_buffer(ctx, g.modes, kStorage);
+    } else {
+      modes_ = GpuBuffer(ctx, mode_bytes, kStorage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
+      uint32_t bits;
+      std::memcpy(&bits, &g.synthetic_mode_value, 4);
+      ctx.submit_and_wait([&](VkCommandBuffer cmd) { vkCmdFillBuffer(cmd, modes_.buffer(), 0, VK_WHOLE_SIZE, bits); });
+    }
+    coeffs_ = GpuBuffer(ctx, std::max<VkDeviceSize>(4, mode_count_ * sizeof(float)),
+                        kStorage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
+    const VkBufferUsageFlags vertex_out = kStorage | VK_BUFFER_USAGE_VERTEX_BUFFER_BIT |
+                                          VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+    positions_ = GpuBuffer(ctx, n3 * sizeof(float), vertex_out, false);
+    normals_ = GpuBuffer(ctx, n3 * sizeof(float), vertex_out, false);
+    triangles_ = upload_buffer(ctx, g.triangles, kStorage | VK_BUFFER_USAGE_INDEX_BUFFER_BIT);
+    face_normals_ = GpuBuffer(ctx, std::max<VkDeviceSize>(4, g.triangles.size() * sizeof(float)), kStorage, false);
+    const VertexFaceAdjacency adj = vertex_face_adjacency(vertex_count_, g.triangles);
+    adj_offsets_ = upload_buffer(ctx, std::span<const uint32_t>(adj.offsets), kStorage);
+    adj_faces_ = upload_buffer(ctx, std::span<const uint32_t>(adj.faces), kStorage);
+
+    const VkDevice dev = ctx.device();
+    const uint32_t bindings[] = {DH_BIND_MEAN,         DH_BIND_MODES,       DH_BIND_COEFFS,
+                                 DH_BIND_POSITIONS,    DH_BIND_TRIANGLES,   DH_BIND_FACE_NORMALS,
+                                 DH_BIND_ADJ_OFFSETS,  DH_BIND_ADJ_FACES,   DH_BIND_NORMALS};
+    const GpuBuffer* buffers[] = {&mean_,         &modes_,        &coeffs_,      &positions_, &triangles_,
+                                  &face_normals_, &adj_offsets_, &adj_faces_,   &normals_};
+    constexpr int kBindings = 9;
+    VkDescriptorSetLayoutBinding layout_bindings[kBindings];
+    for (int i = 0; i < kBindings; ++i)
+      layout_bindings[i] = {bindings[i], VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    auto set_info = vk_info<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
+    set_info.bindingCount = kBindings;
+    set_info.pBindings = layout_bindings;
+    VK_CHECK(vkCreateDescriptorSetLayout(dev, &set_info, nullptr, &set_layout_));
+
+    VkDescriptorPoolSize pool_size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBindings};
+    auto pool_info = vk_info<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
+    pool_info.maxSets = 1;
+    pool_info.poolSizeCount = 1;
+    pool_info.pPoolSizes = &pool_size;
+    VK_CHECK(vkCreateDescriptorPool(dev, &pool_info, nullptr, &pool_));
+    auto alloc = vk_info<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
+    alloc.descriptorPool = pool_;
+    alloc.descriptorSetCount = 1;
+    alloc.pSetLayouts = &set_layout_;
+    VK_CHECK(vkAllocateDescriptorSets(dev, &alloc, &set_));
+    VkDescriptorBufferInfo infos[kBindings];
+    VkWriteDescriptorSet writes[kBindings];
+    for (int i = 0; i < kBindings; ++i) {
+      infos[i] = {buffers[i]->buffer(), 0, VK_WHOLE_SIZE};
+      writes[i] = vk_info<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
+      writes[i].dstSet = set_;
+      writes[i].dstBinding = bindings[i];
+      writes[i].descriptorCount = 1;
+      writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+      writes[i].pBufferInfo = &infos[i];
+    }
+    vkUpdateDescriptorSets(dev, kBindings, writes, 0, nullptr);
+
+    VkPushConstantRange push{VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(gpu::BlendPush)};
+    static_assert(sizeof(gpu::BlendPush) == sizeof(gpu::NormalsPush));
+    auto layout_info = vk_info<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
+    layout_info.setLayoutCount = 1;
+    layout_info.pSetLayouts = &set_layout_;
+    layout_info.pushConstantRangeCount = 1;
+    layout_info.pPushConstantRanges = &push;
+    VK_CHECK(vkCreatePipelineLayout(dev, &layout_info, nullptr, &layout_));
+
+    auto make = [&](std::span<const uint32_t> spirv) {
+      VkShaderModule module = create_shader_module(dev, spirv);
+      auto info = vk_info<VkComputePipelineCreateInfo>(VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO);
+      info.stage = vk_info<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
+      info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+      info.stage.module = module;
+      info.stage.pName = "main";
+      info.layout = layout_;
+      VkPipeline pipeline = VK_NULL_HANDLE;
+      const VkResult r = vkCreateComputePipelines(dev, VK_NULL_HANDLE, 1, &info, nullptr, &pipeline);
+      vkDestroyShaderModule(dev, module, nullptr);
+      VK_CHECK(r);
+      return pipeline;
+    };
+    blend_ = make(shaders::blend_comp());
+    face_normals_pipeline_ = make(shaders::face_normals_comp());
+    vertex_normals_ = make(shaders::vertex_normals_comp());
+  } catch (...) {
+    destroy();
+    throw;
+  }
+}
+
+DenseBlender::~DenseBlender() { destroy(); }
+
+void DenseBlender::destroy() {
+  const VkDevice dev = ctx_.device();
+  if (vertex_normals_) vkDestroyPipeline(dev, vertex_normals_, nullptr);
+  if (face_normals_pipeline_) vkDestroyPipeline(dev, face_normals_pipeline_, nullptr);
+  if (blend_) vkDestroyPipeline(dev, blend_, nullptr);
+  if (layout_) vkDestroyPipelineLayout(dev, layout_, nullptr);
+  if (pool_) vkDestroyDescriptorPool(dev, pool_, nullptr);  // frees set_
+  if (set_layout_) vkDestroyDescriptorSetLayout(dev, set_layout_, nullptr);
+  vertex_normals_ = face_normals_pipeline_ = blend_ = VK_NULL_HANDLE;
+  layout_ = VK_NULL_HANDLE;
+  pool_ = VK_NULL_HANDLE;
+  set_layout_ = VK_NULL_HANDLE;
+  // GpuBuffer members release themselves (reverse declaration order) after this.
+}
+
+void DenseBlender::record_blend(VkCommandBuffer cmd, std::span<const float> alpha) const {
+  if (static_cast<int>(alpha.size()) != mode_count_)
+    throw Error("engine: got " + std::to_string(alpha.size()) + " coefficients for a model with " +
+                std::to_string(mode_count_) + " modes");
+  // The previous frame may still read coefficients / positions: order our writes after those reads.
+  memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT |
+                          VK_PIPELINE_STAGE_2_TRANSFER_BIT,
+                 0, VK_PIPELINE_STAGE_2_TRANSFER_BIT | VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, 0);
+  if (mode_count_ > 0) {
+    vkCmdUpdateBuffer(cmd, coeffs_.buffer(), 0, alpha.size_bytes(), alpha.data());
+    memory_barrier(cmd, VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                   VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+  }
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, blend_);
+  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0, nullptr);
+  const gpu::BlendPush push{static_cast<uint32_t>(vertex_count_), static_cast<uint32_t>(mode_count_), 0, 0};
+  vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(push), &push);
+  vkCmdDispatch(cmd, groups(vertex_count_, DH_BLEND_WORKGROUP_SIZE), 1, 1);
+  memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                 VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT |
+                     VK_PIPELINE_STAGE_2_TRANSFER_BIT,
+                 VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT |
+                     VK_ACCESS_2_TRANSFER_READ_BIT);
+}
+
+void DenseBlender::record_normals(VkCommandBuffer cmd) const {
+  if (triangle_count_ == 0) return;
+  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0, nullptr);
+  const gpu::NormalsPush push{static_cast<uint32_t>(vertex_count_), static_cast<uint32_t>(triangle_count_), 0, 0};
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, face_normals_pipeline_);
+  vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(push), &push);
+  vkCmdDispatch(cmd, groups(triangle_count_, DH_NORMALS_WORKGROUP_SIZE), 1, 1);
+  memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                 VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, vertex_normals_);
+  vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(push), &push);
+  vkCmdDispatch(cmd, groups(vertex_count_, DH_NORMALS_WORKGROUP_SIZE), 1, 1);
+  memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                 VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT | VK_PIPELINE_STAGE_2_TRANSFER_BIT |
+                     VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                 VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_2_TRANSFER_READ_BIT |
+                     VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+}
+
+void DenseBlender::record(VkCommandBuffer cmd, std::span<const float> alpha) const {
+  record_blend(cmd, alpha);
+  record_normals(cmd);
+}
+
+namespace {
+std::vector<float> read_back(const GpuContext& ctx, const GpuBuffer& buffer) {
+  GpuBuffer host(ctx, buffer.size(), VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  ctx.submit_and_wait([&](VkCommandBuffer cmd) {
+    VkBufferCopy region{0, 0, buffer.size()};
+    vkCmdCopyBuffer(cmd, buffer.buffer(), host.buffer(), 1, &region);
+    memory_barrier(cmd, VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                   VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_HOST_READ_BIT);
+  });
+  std::vector<float> out(buffer.size() / sizeof(float));
+  std::memcpy(out.data(), host.mapped(), out.size() * sizeof(float));
+  return out;
+}
+}  // namespace
+
+std::vector<float> DenseBlender::read_positions() const { return read_back(ctx_, positions_); }
+std::vector<float> DenseBlender::read_normals() const { return read_back(ctx_, normals_); }
+
+std::vector<float> blend_positions_cpu(const BlendGeometry& g, std::span<const float> alpha) {
+  const size_t n3 = 3 * static_cast<size_t>(g.vertex_count);
+  std::vector<float> out(n3);
+  for (size_t i = 0; i < n3; ++i) {
+    double x = g.mean[i];
+    for (int k = 0; k < g.mode_count; ++k) x += double(alpha[k]) * g.modes[k * n3 + i];
+    out[i] = static_cast<float>(x);
+  }
+  return out;
+}
+
+std::vector<float> vertex_normals_cpu(int vertex_count, std::span<const float> p,
+                                      std::span<const std::int32_t> triangles) {
+  std::vector<double> acc(3 * static_cast<size_t>(vertex_count), 0.0);
+  for (size_t f = 0; f + 2 < triangles.size(); f += 3) {
+    const Eigen::Vector3d p0(p[3 * triangles[f]], p[3 * triangles[f] + 1], p[3 * triangles[f] + 2]);
+    const Eigen::Vector3d p1(p[3 * triangles[f + 1]], p[3 * triangles[f + 1] + 1], p[3 * triangles[f + 1] + 2]);
+    const Eigen::Vector3d p2(p[3 * triangles[f + 2]], p[3 * triangles[f + 2] + 1], p[3 * triangles[f + 2] + 2]);
+    const Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);  // |n| = 2·area: area weighting
+    for (int c = 0; c < 3; ++c)
+      for (int d = 0; d < 3; ++d) acc[3 * triangles[f + c] + d] += n[d];
+  }
+  std::vector<float> out(acc.size());
+  for (int v = 0; v < vertex_count; ++v) {
+    const Eigen::Vector3d n(acc[3 * v], acc[3 * v + 1], acc[3 * v + 2]);
+    const double len = n.norm();
+    const Eigen::Vector3d u = len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d(0, 0, 1);
+    for (int d = 0; d < 3; ++d) out[3 * v + d] = static_cast<float>(u[d]);
+  }
+  return out;
+}
+
+}  // namespace dh

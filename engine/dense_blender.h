@@ -1,0 +1,84 @@
+// DenseBlender: positions = mean + Σ_k α_k Δ_k (paper eq. 3) and area-weighted vertex normals, both on the
+// GPU every frame (shaders/blend.comp.glsl, face_normals.comp.glsl, vertex_normals.comp.glsl). The model
+// (mean, modes, triangles, vertex->face CSR) is uploaded once; per frame only the q coefficients travel,
+// inside the command buffer (vkCmdUpdateBuffer), so no host buffer is shared between frames in flight.
+// The output buffers are also the vertex buffers of the face pass.
+#pragma once
+
+#include <vulkan/vulkan.h>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "common/dense_model.h"
+#include "gpu_resources.h"
+
+namespace dh {
+
+class GpuContext;
+
+// Views of the model data the blender uploads (not owned).
+struct BlendGeometry {
+  int vertex_count = 0;
+  int mode_count = 0;
+  std::span<const float> mean;              // 3V, mm
+  std::span<const float> modes;             // 3V·q, mode-major (column-major 3V × q); empty: see below
+  std::span<const std::int32_t> triangles;  // 3F
+  // Benchmarks: when `modes` is empty, the modes buffer is filled on the GPU with this value instead of
+  // uploading 3V·q floats from the host.
+  float synthetic_mode_value = 0.01f;
+};
+
+BlendGeometry blend_geometry(const DenseModel& model);  // views into `model`
+
+// CSR vertex -> incident faces: faces of vertex v are faces[offsets[v] .. offsets[v+1]).
+struct VertexFaceAdjacency {
+  std::vector<std::uint32_t> offsets;  // V + 1
+  std::vector<std::uint32_t> faces;    // 3F
+};
+VertexFaceAdjacency vertex_face_adjacency(int vertex_count, std::span<const std::int32_t> triangles);
+
+class DenseBlender {
+ public:
+  DenseBlender(const GpuContext& ctx, const BlendGeometry& geometry);
+  ~DenseBlender();
+  DenseBlender(const DenseBlender&) = delete;
+  DenseBlender& operator=(const DenseBlender&) = delete;
+
+  // blend + normals, ending with a barrier that makes positions/normals visible to vertex input, compute
+  // and transfer. alpha.size() must equal mode_count().
+  void record(VkCommandBuffer cmd, std::span<const float> alpha) const;
+  void record_blend(VkCommandBuffer cmd, std::span<const float> alpha) const;  // positions only
+  void record_normals(VkCommandBuffer cmd) const;  // from the current positions
+
+  int vertex_count() const { return vertex_count_; }
+  int mode_count() const { return mode_count_; }
+  int triangle_count() const { return triangle_count_; }
+  const GpuBuffer& positions() const { return positions_; }  // float 3V, storage + vertex buffer
+  const GpuBuffer& normals() const { return normals_; }      // float 3V, storage + vertex buffer
+  const GpuBuffer& modes() const { return modes_; }
+  const GpuBuffer& triangles() const { return triangles_; }  // uint 3F, storage + index buffer
+
+  // Test/diagnostic readbacks (wait for the queue).
+  std::vector<float> read_positions() const;
+  std::vector<float> read_normals() const;
+
+ private:
+  const GpuContext& ctx_;
+  int vertex_count_ = 0, mode_count_ = 0, triangle_count_ = 0;
+  GpuBuffer mean_, modes_, coeffs_, positions_, triangles_, face_normals_, adj_offsets_, adj_faces_, normals_;
+  VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
+  VkDescriptorPool pool_ = VK_NULL_HANDLE;
+  VkDescriptorSet set_ = VK_NULL_HANDLE;
+  VkPipelineLayout layout_ = VK_NULL_HANDLE;
+  VkPipeline blend_ = VK_NULL_HANDLE, face_normals_pipeline_ = VK_NULL_HANDLE, vertex_normals_ = VK_NULL_HANDLE;
+  void destroy();
+};
+
+// CPU references (tests): the same sums in double, and area-weighted normals of a position array.
+std::vector<float> blend_positions_cpu(const BlendGeometry& geometry, std::span<const float> alpha);
+std::vector<float> vertex_normals_cpu(int vertex_count, std::span<const float> positions,
+                                      std::span<const std::int32_t> triangles);
+
+}  // namespace dh

@@ -1,0 +1,334 @@
+#include "face_renderer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "common/error.h"
+#include "dense_blender.h"
+#include "embedded_shaders.h"
+#include "gpu_context.h"
+#include "vk_check.h"
+
+namespace dh {
+
+namespace {
+
+// RGBA8 copy of the texture (any channel count), or a 1×1 skin tone when the mesh has none.
+Image rgba_texture(const Mesh& mesh) {
+  Image out;
+  if (mesh.texture.empty() || mesh.texture.channels < 1) {
+    out = {1, 1, 4, {200, 160, 140, 255}};
+    return out;
+  }
+  const Image& in = mesh.texture;
+  out.width = in.width;
+  out.height = in.height;
+  out.channels = 4;
+  out.pixels.resize(size_t(in.width) * in.height * 4);
+  for (size_t i = 0; i < size_t(in.width) * in.height; ++i) {
+    const uint8_t* p = &in.pixels[i * in.channels];
+    uint8_t* q = &out.pixels[i * 4];
+    if (in.channels >= 3) {
+      q[0] = p[0], q[1] = p[1], q[2] = p[2];
+    } else {
+      q[0] = q[1] = q[2] = p[0];
+    }
+    q[3] = in.channels == 4 ? p[3] : in.channels == 2 ? p[1] : 255;
+  }
+  return out;
+}
+
+}  // namespace
+
+FaceRenderer::FaceRenderer(const GpuContext& ctx, const RenderTarget& target, const Mesh& mesh) : ctx_(ctx) {
+  const VkDevice dev = ctx.device();
+  try {
+    // UVs: per vertex, or zeros (the 1×1 texture then gives a flat skin tone).
+    std::vector<float> uvs(2 * size_t(mesh.vertex_count()), 0.0f);
+    if (mesh.uvs.rows() == mesh.vertex_count()) std::memcpy(uvs.data(), mesh.uvs.data(), uvs.size() * sizeof(float));
+    uvs_ = upload_buffer(ctx, std::span<const float>(uvs), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+    frame_ubo_ = GpuBuffer(ctx, sizeof(gpu::FrameUniforms),
+                           VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
+    markers_ = GpuBuffer(ctx, kMaxMarkers * 3 * sizeof(float),
+                         VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
+
+    // Texture: staging copy into an sRGB image (sampling returns linear values).
+    const Image tex = rgba_texture(mesh);
+    texture_ = GpuImage(ctx, {uint32_t(tex.width), uint32_t(tex.height), VK_FORMAT_R8G8B8A8_SRGB,
+                              VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT});
+    {
+      GpuBuffer staging(ctx, tex.pixels.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+      std::memcpy(staging.mapped(), tex.pixels.data(), tex.pixels.size());
+      ctx.submit_and_wait([&](VkCommandBuffer cmd) {
+        image_barrier(cmd, texture_.image(), VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                      VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, 0,
+                      VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+        VkBufferImageCopy region{};
+        region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        region.imageExtent = {uint32_t(tex.width), uint32_t(tex.height), 1};
+        vkCmdCopyBufferToImage(cmd, staging.buffer(), texture_.image(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1,
+                               &region);
+        image_barrier(cmd, texture_.image(), VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                      VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_TRANSFER_BIT,
+                      VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                      VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+      });
+    }
+    auto sampler_info = vk_info<VkSamplerCreateInfo>(VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO);
+    sampler_info.magFilter = VK_FILTER_LINEAR;
+    sampler_info.minFilter = VK_FILTER_LINEAR;
+    sampler_info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
+    sampler_info.addressModeU = sampler_info.addressModeV = sampler_info.addressModeW =
+        VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+    sampler_info.maxLod = 0.0f;
+    VK_CHECK(vkCreateSampler(dev, &sampler_info, nullptr, &sampler_));
+
+    const VkDescriptorSetLayoutBinding bindings[] = {
+        {DH_BIND_FRAME, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
+         nullptr},
+        {DH_BIND_TEXTURE, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}};
+    auto set_info = vk_info<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
+    set_info.bindingCount = 2;
+    set_info.pBindings = bindings;
+    VK_CHECK(vkCreateDescriptorSetLayout(dev, &set_info, nullptr, &set_layout_));
+    const VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1},
+                                          {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1}};
+    auto pool_info = vk_info<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
+    pool_info.maxSets = 1;
+    pool_info.poolSizeCount = 2;
+    pool_info.pPoolSizes = sizes;
+    VK_CHECK(vkCreateDescriptorPool(dev, &pool_info, nullptr, &pool_));
+    auto alloc = vk_info<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
+    alloc.descriptorPool = pool_;
+    alloc.descriptorSetCount = 1;
+    alloc.pSetLayouts = &set_layout_;
+    VK_CHECK(vkAllocateDescriptorSets(dev, &alloc, &set_));
+    VkDescriptorBufferInfo ubo_info{frame_ubo_.buffer(), 0, VK_WHOLE_SIZE};
+    VkDescriptorImageInfo image_info{sampler_, texture_.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    VkWriteDescriptorSet writes[2] = {vk_info<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET),
+                                      vk_info<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET)};
+    writes[0].dstSet = set_;
+    writes[0].dstBinding = DH_BIND_FRAME;
+    writes[0].descriptorCount = 1;
+    writes[0].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+    writes[0].pBufferInfo = &ubo_info;
+    writes[1].dstSet = set_;
+    writes[1].dstBinding = DH_BIND_TEXTURE;
+    writes[1].descriptorCount = 1;
+    writes[1].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+    writes[1].pImageInfo = &image_info;
+    vkUpdateDescriptorSets(dev, 2, writes, 0, nullptr);
+
+    auto layout_info = vk_info<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
+    layout_info.setLayoutCount = 1;
+    layout_info.pSetLayouts = &set_layout_;
+    VK_CHECK(vkCreatePipelineLayout(dev, &layout_info, nullptr, &layout_));
+
+    // Pipelines for the target's formats (dynamic rendering: no render pass objects).
+    VkPhysicalDeviceFeatures features;
+    vkGetPhysicalDeviceFeatures(ctx.physical_device(), &features);
+    const std::array<VkFormat, 3> formats = target.color_formats();
+    enum class Kind { face, wire, marker };
+    auto make = [&](Kind kind) {
+      VkShaderModule vert = create_shader_module(dev, kind == Kind::marker ? shaders::marker_vert() : shaders::face_vert());
+      VkShaderModule frag = VK_NULL_HANDLE;
+      try {
+        frag = create_shader_module(dev, kind == Kind::face     ? shaders::face_frag()
+                                         : kind == Kind::wire ? shaders::overlay_frag()
+                                                              : shaders::marker_frag());
+      } catch (...) {
+        vkDestroyShaderModule(dev, vert, nullptr);
+        throw;
+      }
+      VkPipelineShaderStageCreateInfo stages[2];
+      for (auto& stage : stages)
+        stage = vk_info<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
+      stages[0].stage = VK_SHADER_STAGE_VERTEX_BIT;
+      stages[0].module = vert;
+      stages[0].pName = "main";
+      stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
+      stages[1].module = frag;
+      stages[1].pName = "main";
+
+      const VkVertexInputBindingDescription vbind[] = {{0, 12, VK_VERTEX_INPUT_RATE_VERTEX},
+                                                       {1, 12, VK_VERTEX_INPUT_RATE_VERTEX},
+                                                       {2, 8, VK_VERTEX_INPUT_RATE_VERTEX}};
+      const VkVertexInputAttributeDescription vattr[] = {{DH_LOC_POSITION, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
+                                                         {DH_LOC_NORMAL, 1, VK_FORMAT_R32G32B32_SFLOAT, 0},
+                                                         {DH_LOC_UV, 2, VK_FORMAT_R32G32_SFLOAT, 0}};
+      auto vertex_input = vk_info<VkPipelineVertexInputStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO);
+      vertex_input.vertexBindingDescriptionCount = kind == Kind::marker ? 1 : 3;
+      vertex_input.pVertexBindingDescriptions = vbind;
+      vertex_input.vertexAttributeDescriptionCount = kind == Kind::marker ? 1 : 3;
+      vertex_input.pVertexAttributeDescriptions = vattr;
+      auto assembly = vk_info<VkPipelineInputAssemblyStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO);
+      assembly.topology = kind == Kind::marker ? VK_PRIMITIVE_TOPOLOGY_POINT_LIST : VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
+      auto viewport = vk_info<VkPipelineViewportStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO);
+      viewport.viewportCount = 1;
+      viewport.scissorCount = 1;
+      auto raster = vk_info<VkPipelineRasterizationStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO);
+      raster.polygonMode = kind == Kind::wire ? VK_POLYGON_MODE_LINE : VK_POLYGON_MODE_FILL;
+      raster.cullMode = VK_CULL_MODE_NONE;  // open mesh: back faces (inside the lips) are shaded too
+      raster.frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;  // as in the model (glTF): the y flip in proj keeps it
+      raster.lineWidth = 1.0f;
+      if (kind == Kind::wire) {  // pull the lines in front of the surface they lie on
+        raster.depthBiasEnable = VK_TRUE;
+        raster.depthBiasConstantFactor = -1.0f;
+        raster.depthBiasSlopeFactor = -1.0f;
+      }
+      auto multisample = vk_info<VkPipelineMultisampleStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO);
+      multisample.rasterizationSamples = target.samples();
+      auto depth = vk_info<VkPipelineDepthStencilStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO);
+      depth.depthTestEnable = VK_TRUE;
+      depth.depthWriteEnable = kind == Kind::face ? VK_TRUE : VK_FALSE;
+      depth.depthCompareOp = kind == Kind::face ? VK_COMPARE_OP_LESS : VK_COMPARE_OP_LESS_OR_EQUAL;
+      VkPipelineColorBlendAttachmentState blend[3] = {};
+      for (int i = 0; i < 3; ++i)
+        blend[i].colorWriteMask = (kind == Kind::face || i == DH_OUT_COLOR)
+                                      ? VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT |
+                                            VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT
+                                      : 0;  // overlays change the picture, not the data channels
+      auto blend_state = vk_info<VkPipelineColorBlendStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO);
+      blend_state.attachmentCount = 3;
+      blend_state.pAttachments = blend;
+      const VkDynamicState dynamic_states[] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
+      auto dynamic = vk_info<VkPipelineDynamicStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO);
+      dynamic.dynamicStateCount = 2;
+      dynamic.pDynamicStates = dynamic_states;
+      auto rendering = vk_info<VkPipelineRenderingCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO);
+      rendering.colorAttachmentCount = 3;
+      rendering.pColorAttachmentFormats = formats.data();
+      rendering.depthAttachmentFormat = target.depth_format();
+
+      auto info = vk_info<VkGraphicsPipelineCreateInfo>(VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO);
+      info.pNext = &rendering;
+      info.stageCount = 2;
+      info.pStages = stages;
+      info.pVertexInputState = &vertex_input;
+      info.pInputAssemblyState = &assembly;
+      info.pViewportState = &viewport;
+      info.pRasterizationState = &raster;
+      info.pMultisampleState = &multisample;
+      info.pDepthStencilState = &depth;
+      info.pColorBlendState = &blend_state;
+      info.pDynamicState = &dynamic;
+      info.layout = layout_;
+      VkPipeline pipeline = VK_NULL_HANDLE;
+      const VkResult r = vkCreateGraphicsPipelines(dev, VK_NULL_HANDLE, 1, &info, nullptr, &pipeline);
+      vkDestroyShaderModule(dev, frag, nullptr);
+      vkDestroyShaderModule(dev, vert, nullptr);
+      VK_CHECK(r);
+      return pipeline;
+    };
+    face_pipeline_ = make(Kind::face);
+    if (features.fillModeNonSolid) wire_pipeline_ = make(Kind::wire);
+    marker_pipeline_ = make(Kind::marker);
+  } catch (...) {
+    destroy();
+    throw;
+  }
+}
+
+FaceRenderer::~FaceRenderer() { destroy(); }
+
+void FaceRenderer::destroy() {
+  const VkDevice dev = ctx_.device();
+  for (VkPipeline* p : {&marker_pipeline_, &wire_pipeline_, &face_pipeline_}) {
+    if (*p) vkDestroyPipeline(dev, *p, nullptr);
+    *p = VK_NULL_HANDLE;
+  }
+  if (layout_) vkDestroyPipelineLayout(dev, layout_, nullptr);
+  if (pool_) vkDestroyDescriptorPool(dev, pool_, nullptr);
+  if (set_layout_) vkDestroyDescriptorSetLayout(dev, set_layout_, nullptr);
+  if (sampler_) vkDestroySampler(dev, sampler_, nullptr);
+  layout_ = VK_NULL_HANDLE;
+  pool_ = VK_NULL_HANDLE;
+  set_layout_ = VK_NULL_HANDLE;
+  sampler_ = VK_NULL_HANDLE;
+}
+
+void FaceRenderer::record(VkCommandBuffer cmd, RenderTarget& target, const DenseBlender& blender,
+                          const glm::mat4& view, const glm::mat4& proj, const Lighting& lighting,
+                          const Overlays& overlays) const {
+  gpu::FrameUniforms frame{};
+  frame.view = view;
+  frame.proj = proj;
+  frame.key_light = lighting.key_light;
+  frame.fill_light = lighting.fill_light;
+  frame.shading = {lighting.ambient, lighting.specular, lighting.shininess, lighting.wrap};
+  frame.overlay_color = {overlays.color, overlays.marker_size_px};
+  const uint32_t marker_count = static_cast<uint32_t>(std::min<size_t>(overlays.markers.size() / 3, kMaxMarkers));
+
+  // Per-frame data travels in the command buffer; order after the previous frame's reads.
+  memory_barrier(cmd, VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT |
+                          VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT,
+                 0, VK_PIPELINE_STAGE_2_TRANSFER_BIT, 0);
+  vkCmdUpdateBuffer(cmd, frame_ubo_.buffer(), 0, sizeof(frame), &frame);
+  if (marker_count > 0) vkCmdUpdateBuffer(cmd, markers_.buffer(), 0, marker_count * 12, overlays.markers.data());
+  memory_barrier(cmd, VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                 VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT |
+                     VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT,
+                 VK_ACCESS_2_UNIFORM_READ_BIT | VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT);
+
+  const FrameAttachments att = target.begin_frame(cmd);
+  const VkExtent2D extent = target.extent();
+  const bool resolve = target.samples() > VK_SAMPLE_COUNT_1_BIT;
+  VkRenderingAttachmentInfo color[3];
+  const float inf = std::numeric_limits<float>::infinity();
+  const VkClearColorValue clears[3] = {{{0.0f, 0.0f, 0.0f, 0.0f}}, {{0.0f, 0.0f, 0.0f, 0.0f}}, {{inf, 0.0f, 0.0f, 0.0f}}};
+  for (int i = 0; i < 3; ++i) {
+    color[i] = vk_info<VkRenderingAttachmentInfo>(VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO);
+    color[i].imageView = att.color[i].view;
+    color[i].imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+    if (resolve && att.color[i].resolve_view != VK_NULL_HANDLE) {
+      color[i].resolveMode = VK_RESOLVE_MODE_AVERAGE_BIT;
+      color[i].resolveImageView = att.color[i].resolve_view;
+      color[i].resolveImageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+    }
+    color[i].loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    color[i].storeOp = resolve ? VK_ATTACHMENT_STORE_OP_DONT_CARE : VK_ATTACHMENT_STORE_OP_STORE;
+    color[i].clearValue.color = clears[i];
+  }
+  auto depth = vk_info<VkRenderingAttachmentInfo>(VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO);
+  depth.imageView = att.depth;
+  depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+  depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+  depth.storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+  depth.clearValue.depthStencil = {1.0f, 0};
+  auto rendering = vk_info<VkRenderingInfo>(VK_STRUCTURE_TYPE_RENDERING_INFO);
+  rendering.renderArea = {{0, 0}, extent};
+  rendering.layerCount = 1;
+  rendering.colorAttachmentCount = 3;
+  rendering.pColorAttachments = color;
+  rendering.pDepthAttachment = &depth;
+  vkCmdBeginRendering(cmd, &rendering);
+
+  const VkViewport viewport{0.0f, 0.0f, float(extent.width), float(extent.height), 0.0f, 1.0f};
+  const VkRect2D scissor{{0, 0}, extent};
+  vkCmdSetViewport(cmd, 0, 1, &viewport);
+  vkCmdSetScissor(cmd, 0, 1, &scissor);
+  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set_, 0, nullptr);
+  const VkBuffer vertex_buffers[] = {blender.positions().buffer(), blender.normals().buffer(), uvs_.buffer()};
+  const VkDeviceSize offsets[] = {0, 0, 0};
+  vkCmdBindVertexBuffers(cmd, 0, 3, vertex_buffers, offsets);
+  vkCmdBindIndexBuffer(cmd, blender.triangles().buffer(), 0, VK_INDEX_TYPE_UINT32);
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, face_pipeline_);
+  vkCmdDrawIndexed(cmd, 3 * uint32_t(blender.triangle_count()), 1, 0, 0, 0);
+  if (overlays.wireframe && wire_pipeline_) {
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, wire_pipeline_);
+    vkCmdDrawIndexed(cmd, 3 * uint32_t(blender.triangle_count()), 1, 0, 0, 0);
+  }
+  if (marker_count > 0) {
+    const VkBuffer marker_buffer = markers_.buffer();
+    vkCmdBindVertexBuffers(cmd, 0, 1, &marker_buffer, offsets);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, marker_pipeline_);
+    vkCmdDraw(cmd, marker_count, 1, 0, 0);
+  }
+  vkCmdEndRendering(cmd);
+  target.end_frame(cmd);
+}
+
+}  // namespace dh

@@ -1,0 +1,64 @@
+// FaceRenderer: the graphics pass (shaders/face.*.glsl): the blended mesh with its texture, skin-like
+// shading from a key and a fill light, depth test, MSAA (resolved by the target), and optional overlays
+// (wireframe, sparse markers as dots). Records into any RenderTarget with dynamic rendering.
+#pragma once
+
+#include <vulkan/vulkan.h>
+
+#include <span>
+
+#include "common/mesh.h"
+#include "gpu_resources.h"
+#include "render_target.h"
+#include "shared_layout.h"
+
+namespace dh {
+
+class GpuContext;
+class DenseBlender;
+
+struct Lighting {
+  glm::vec4 key_light{-0.45f, 0.55f, 0.70f, 0.95f};  // camera space direction towards light, intensity
+  glm::vec4 fill_light{0.75f, 0.05f, 0.65f, 0.30f};
+  float ambient = 0.10f;
+  float specular = 0.10f;
+  float shininess = 24.0f;
+  float wrap = 0.35f;
+};
+
+struct Overlays {
+  bool wireframe = false;
+  std::span<const float> markers;  // 3N positions (mm); empty: none
+  glm::vec3 color{0.05f, 0.35f, 0.9f};
+  float marker_size_px = 6.0f;
+};
+
+class FaceRenderer {
+ public:
+  static constexpr int kMaxMarkers = 4096;  // vkCmdUpdateBuffer carries ≤ 64 KiB
+
+  // `mesh` provides UVs and the texture (positions and normals come from the blender every frame).
+  FaceRenderer(const GpuContext& ctx, const RenderTarget& target, const Mesh& mesh);
+  ~FaceRenderer();
+  FaceRenderer(const FaceRenderer&) = delete;
+  FaceRenderer& operator=(const FaceRenderer&) = delete;
+
+  void record(VkCommandBuffer cmd, RenderTarget& target, const DenseBlender& blender, const glm::mat4& view,
+              const glm::mat4& proj, const Lighting& lighting = {}, const Overlays& overlays = {}) const;
+
+  bool has_wireframe() const { return wire_pipeline_ != VK_NULL_HANDLE; }
+
+ private:
+  void destroy();
+  const GpuContext& ctx_;
+  GpuBuffer uvs_, frame_ubo_, markers_;
+  GpuImage texture_;
+  VkSampler sampler_ = VK_NULL_HANDLE;
+  VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
+  VkDescriptorPool pool_ = VK_NULL_HANDLE;
+  VkDescriptorSet set_ = VK_NULL_HANDLE;
+  VkPipelineLayout layout_ = VK_NULL_HANDLE;
+  VkPipeline face_pipeline_ = VK_NULL_HANDLE, wire_pipeline_ = VK_NULL_HANDLE, marker_pipeline_ = VK_NULL_HANDLE;
+};
+
+}  // namespace dh

@@ -1,0 +1,194 @@
+// The face pass: golden image, locality of a mode's effect, attachments, overlays, validation and leaks.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <glm/glm.hpp>
+
+#include "common/error.h"
+#include "engine_test_support.h"
+#include "formats/mesh_io.h"
+#include "srgb_image.h"
+#include "vk_check.h"
+
+using namespace dh;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kGolden = fs::path(DENSEHEAD_SOURCE_DIR) / "tests/engine/golden/test_face_256.png";
+const std::vector<float> kGoldenAlpha = {0.6f, 0.5f, -0.3f};
+
+// Pixel of a model point under the renderer's camera (x right, y down).
+glm::vec2 project(const HeadlessRenderer& r, glm::vec3 p, int width, int height) {
+  const glm::vec4 clip = r.camera().proj * r.camera().view * glm::vec4(p, 1.0f);
+  return {(clip.x / clip.w * 0.5f + 0.5f) * width, (clip.y / clip.w * 0.5f + 0.5f) * height};
+}
+
+// Mean |Δ| of the sRGB colour (0..255) in a square window around `centre`.
+double window_change(const Image& a, const Image& b, glm::vec2 centre, int half) {
+  double sum = 0;
+  int count = 0;
+  for (int y = int(centre.y) - half; y <= int(centre.y) + half; ++y)
+    for (int x = int(centre.x) - half; x <= int(centre.x) + half; ++x) {
+      if (x < 0 || y < 0 || x >= a.width || y >= a.height) continue;
+      for (int c = 0; c < 3; ++c) sum += std::abs(int(a.pixels[(y * a.width + x) * 3 + c]) - int(b.pixels[(y * b.width + x) * 3 + c]));
+      count += 3;
+    }
+  return count ? sum / count : 0.0;
+}
+
+fs::path output_dir() {
+  const fs::path dir = fs::path(DENSEHEAD_TEST_OUTPUT_DIR) / "engine";
+  fs::create_directories(dir);
+  return dir;
+}
+
+}  // namespace
+
+TEST_CASE("golden image of a fixed frame") {
+  test::ValidationGuard guard;
+  {
+    const DenseModel model = test::make_test_face();
+    HeadlessRenderer renderer(model, test::test_render_options(256, 256));
+    const Image actual = srgb8_image(renderer.render(kGoldenAlpha), false);
+    if (std::getenv("DENSEHEAD_UPDATE_GOLDEN")) {
+      write_png(kGolden, actual);
+      MESSAGE("golden image rewritten: " << kGolden);
+    }
+    REQUIRE_MESSAGE(fs::exists(kGolden), "missing " << kGolden << " (run with DENSEHEAD_UPDATE_GOLDEN=1)");
+    const Image expected = read_image(kGolden);
+    REQUIRE(expected.width == actual.width);
+    REQUIRE(expected.height == actual.height);
+    REQUIRE(expected.channels == 3);
+    // Tolerance: rasterisation and float differences between Vulkan implementations move edge pixels by a
+    // little; a wrong UV, light, normal or camera changes many pixels by a lot.
+    Image diff = actual;
+    double sum = 0;
+    size_t large = 0;
+    const size_t n = size_t(actual.width) * actual.height;
+    for (size_t i = 0; i < n * 3; ++i) {
+      const int d = std::abs(int(actual.pixels[i]) - int(expected.pixels[i]));
+      diff.pixels[i] = static_cast<uint8_t>(std::min(255, d * 8));
+      sum += d;
+      large += d > 24;
+    }
+    const double mean = sum / double(n * 3);
+    INFO("mean |diff| = ", mean, "/255, channels off by > 24: ", large);
+    const bool ok = mean < 1.0 && large < n * 3 / 200;
+    if (!ok) {
+      write_png(output_dir() / "golden_actual.png", actual);
+      write_png(output_dir() / "golden_diff.png", diff);
+      MESSAGE("wrote golden_actual.png and golden_diff.png into " << output_dir());
+    }
+    CHECK(ok);
+  }
+  guard.check();
+}
+
+TEST_CASE("one coefficient changes the mouth region and not the forehead") {
+  test::ValidationGuard guard;
+  {
+    const DenseModel model = test::make_test_face();
+    const int w = 192, h = 192;
+    HeadlessRenderer renderer(model, test::test_render_options(w, h));
+    const Image neutral = srgb8_image(renderer.render(std::vector<float>{0, 0, 0}), false);
+    const Image jaw = srgb8_image(renderer.render(std::vector<float>{1.5f, 0, 0}), false);
+    // Points on the surface of the test face (z from its height field, roughly).
+    const glm::vec2 mouth = project(renderer, {0.0f, -52.0f, 50.0f}, w, h);
+    const glm::vec2 forehead = project(renderer, {0.0f, 60.0f, 45.0f}, w, h);
+    const double mouth_change = window_change(neutral, jaw, mouth, 6);
+    const double forehead_change = window_change(neutral, jaw, forehead, 6);
+    INFO("mouth change ", mouth_change, ", forehead change ", forehead_change);
+    CHECK(mouth_change > 5.0);
+    CHECK(forehead_change == 0.0);
+  }
+  guard.check();
+}
+
+TEST_CASE("attachments: coverage, camera distance and camera-space normals") {
+  test::ValidationGuard guard;
+  {
+    const DenseModel model = test::make_test_face();
+    const int w = 96, h = 96;
+    HeadlessRenderer renderer(model, test::test_render_options(w, h));
+    CHECK(renderer.samples() == VK_SAMPLE_COUNT_4_BIT);  // lavapipe supports 4x MSAA
+    const FrameImages f = renderer.render(std::vector<float>{0, 0, 0});
+    REQUIRE(f.rgba.size() == size_t(4 * w * h));
+    // Corner: background. Centre (nose tip region): covered, finite distance, normal towards the camera.
+    CHECK(f.rgba[3] == 0.0f);
+    CHECK(std::isinf(f.distance[0]));
+    const size_t c = size_t(h / 2) * w + w / 2;
+    CHECK(f.rgba[4 * c + 3] == doctest::Approx(1.0f));
+    // Distance at the centre pixel equals |eye - surface point| along the central ray: compare with the
+    // surface point of the height field under it (x ≈ 0, y ≈ centre of the box).
+    const glm::vec3 eye = renderer.camera().eye;
+    CHECK(f.distance[c] > 0.0f);
+    CHECK(f.distance[c] < eye.z);                  // in front of the z = 0 plane...
+    CHECK(f.distance[c] > eye.z - 80.0f);          // ...and behind the nose tip (z ≤ 78)
+    const float nz = f.normal[3 * c + 2];
+    CHECK(nz > 0.7f);  // the front of the face looks at the camera
+    const float len = std::sqrt(f.normal[3 * c] * f.normal[3 * c] + f.normal[3 * c + 1] * f.normal[3 * c + 1] + nz * nz);
+    CHECK(len == doctest::Approx(1.0f).epsilon(0.01));
+    // A point on the face's right side (+x) has a normal pointing right in camera space.
+    const glm::vec2 side = project(renderer, {55.0f, 0.0f, 40.0f}, w, h);
+    const size_t s = size_t(side.y) * w + size_t(side.x);
+    CHECK(f.normal[3 * s] > 0.3f);
+  }
+  guard.check();
+}
+
+TEST_CASE("camera views and overlays render without validation messages") {
+  test::ValidationGuard guard;
+  {
+    DenseModel model = test::make_test_face(20, 24);
+    SparseModel sparse;
+    sparse.labels = {"A", "B"};
+    sparse.mean = Eigen::VectorXd::Zero(6);
+    sparse.mean << 0, -45, 60, 20, 0, 70;
+    sparse.modes = Eigen::MatrixXd::Zero(6, 3);
+    sparse.modes(1, 0) = -14;
+    sparse.sigma = Eigen::VectorXd::Ones(3);
+    model.sparse = sparse;
+    for (const char* view : {"front", "three-quarter", "profile"}) {
+      HeadlessOptions options = test::test_render_options(64, 64);
+      options.camera.view = parse_camera_view(view);
+      options.wireframe = true;
+      options.markers = true;
+      HeadlessRenderer renderer(model, options);
+      const FrameImages f = renderer.render(std::vector<float>{0.5f, 0, 0});
+      double covered = 0;
+      for (int i = 0; i < 64 * 64; ++i) covered += f.rgba[4 * i + 3];
+      INFO(view);
+      CHECK(covered > 0.1 * 64 * 64);  // the face is framed, whatever the view
+    }
+    CHECK_THROWS_WITH_AS(parse_camera_view("top"), doctest::Contains("front, three-quarter or profile"), dh::Error);
+  }
+  guard.check();
+}
+
+TEST_CASE("validation catches a leaked Vulkan object (the zero-message checks can fail)") {
+  const ValidationCounts before = validation_totals();
+  {
+    GpuContext ctx(test::test_gpu_options());
+    auto info = vk_info<VkFenceCreateInfo>(VK_STRUCTURE_TYPE_FENCE_CREATE_INFO);
+    VkFence fence = VK_NULL_HANDLE;
+    VK_CHECK(vkCreateFence(ctx.device(), &info, nullptr, &fence));
+    // not destroyed: vkDestroyDevice must report it
+  }
+  const ValidationCounts after = validation_totals();
+  CHECK(after.errors + after.warnings > before.errors + before.warnings);
+}
+
+TEST_CASE("VK_CHECK names the call, the place and the VkResult") {
+  try {
+    VK_CHECK(VK_ERROR_OUT_OF_DEVICE_MEMORY);
+    FAIL("no throw");
+  } catch (const VulkanError& e) {
+    const std::string what = e.what();
+    CHECK(what.find("VK_ERROR_OUT_OF_DEVICE_MEMORY") != std::string::npos);
+    CHECK(what.find("render_test.cpp:") != std::string::npos);
+    CHECK(e.result() == VK_ERROR_OUT_OF_DEVICE_MEMORY);
+  }
+}
