@@ -1,0 +1,78 @@
+// Physically matched visemes by the paper's affine transfer (§4.2, Fig. 3).
+//
+// Reference viseme: for each of its vertices M find a facet ABC of the fitted sparse mesh and affine
+// coordinates (α, β) such that, with γ = 1 − α − β,
+//
+//   H = αA + βB + γC,   N(α, β) = αN_A + βN_B + γN_C,   M = H + t·N(α, β)            (Fig. 3)
+//
+// i.e. HM is collinear with the blended normal. That is 3 non-linear equations in (α, β, t) — the paper's
+// 2 unknowns plus the position t along the line, which makes the system square; solved by Newton with a
+// backtracking line search from several starts. The facet whose coordinates are inside (α, β, γ ≥ 0) and
+// whose |HM| is smallest wins. In every other viseme H′ and N′ come from the same (α, β) on its fitted
+// facet A′B′C′, and M′ is where the line H′ + s·N′ meets that scan, nearest to H′ in either direction
+// within a maximum distance (Embree). No facet, or no hit, = missing for that viseme.
+//
+// Everything is in the head frame (mm): scans registered by their fits (T⁻¹ applied).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "common/mesh.h"
+#include "dense/sparse_triangulation.h"
+
+namespace dh {
+
+struct FacetCoordinates {
+  int facet = -1;       // sparse triangle, -1 = none (outside the sparse coverage)
+  double alpha = 0, beta = 0;
+  double offset = 0;    // t in M = H + t·N(α,β), N the blended (unnormalised) normal
+  double distance = 0;  // |HM| (mm)
+};
+
+struct NormalTransferOptions {
+  int candidate_facets = 12;          // nearest facets (by centroid) tried per vertex
+  double inside_tolerance = 1e-3;     // α, β, γ ≥ −tolerance counts as inside
+  double max_attach_distance = 12.0;  // |HM| above this (mm) = not covered by the sparse mesh
+  double max_hit_distance = 8.0;      // search along the line ±this (mm)
+  int newton_iterations = 30;
+  // Search along the line from P′ = H′ + t·N′ (t the reference offset) rather than from H′: the same line,
+  // but the nearest crossing is then the sheet of skin the reference point lay on.
+  bool search_from_prediction = true;
+};
+
+// Solves M = H(α,β) + t·N(α,β) for one facet. Returns false when no start converges.
+bool solve_facet_coordinates(const Eigen::Vector3d& M, const Eigen::Matrix3d& corners /* cols A B C */,
+                             const Eigen::Matrix3d& normals /* cols N_A N_B N_C */, int iterations,
+                             double* alpha, double* beta, double* t);
+
+// Facet and coordinates of every vertex of `vertices` (V × 3) on the sparse mesh `sparse` (N × 3) with
+// per-vertex `sparse_normals` (N × 3).
+std::vector<FacetCoordinates> attach_to_sparse_mesh(const RowMatrixX3f& vertices, const Eigen::MatrixX3d& sparse,
+                                                    const Eigen::MatrixX3d& sparse_normals,
+                                                    const SparseTriangles& triangles,
+                                                    const NormalTransferOptions& options = {});
+
+// One viseme as seen by the transfer: its fitted sparse shape and its scan, both in the head frame.
+struct TransferViseme {
+  Eigen::MatrixX3d sparse;  // N × 3, fitted sparse mesh X̄ + U α
+  const RowMatrixX3f* positions = nullptr;   // scan vertices, head frame
+  const RowMatrixX3i* triangles = nullptr;   // scan triangles
+};
+
+struct MatchedVisemes {
+  std::vector<FacetCoordinates> coordinates;            // V (reference vertices)
+  std::vector<Eigen::MatrixX3d> positions;              // d × (V × 3), head frame; rows valid where present
+  std::vector<std::vector<std::uint8_t>> present;       // d × V
+  std::vector<double> hit_rate;                         // d: hits / covered reference vertices
+  int covered = 0;                                      // reference vertices with a facet
+};
+
+// reference: index into visemes; reference_vertices: its scan vertices (head frame). Visemes are processed
+// in parallel over `threads` workers (results do not depend on it).
+MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int reference,
+                                const SparseTriangles& triangles, const NormalTransferOptions& options = {},
+                                int threads = 2);
+
+}  // namespace dh

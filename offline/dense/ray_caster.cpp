@@ -1,0 +1,58 @@
+// Embree 3 ray casting (see ray_caster.h).
+#include "dense/ray_caster.h"
+
+#include <embree3/rtcore.h>
+
+#include <cstring>
+
+#include "common/error.h"
+
+namespace dh {
+
+RayCaster::RayCaster(const RowMatrixX3f& positions, const RowMatrixX3i& triangles) {
+  // One thread for the build keeps the BVH (and so hit order on ties) the same from run to run; builds
+  // are parallel across scans instead.
+  device_ = rtcNewDevice("threads=1");
+  if (!device_) throw Error("Embree: cannot create a device (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")");
+  scene_ = rtcNewScene(device_);
+  RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                         3 * sizeof(float), positions.rows()));
+  auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                            3 * sizeof(unsigned), triangles.rows()));
+  if (!vb || !ib) throw Error("Embree: cannot allocate geometry buffers");
+  std::memcpy(vb, positions.data(), sizeof(float) * 3 * positions.rows());
+  for (Eigen::Index i = 0; i < triangles.size(); ++i) ib[i] = static_cast<unsigned>(triangles.data()[i]);
+  rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(scene_, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(scene_);
+}
+
+RayCaster::~RayCaster() {
+  if (scene_) rtcReleaseScene(scene_);
+  if (device_) rtcReleaseDevice(device_);
+}
+
+float RayCaster::intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float max_t, int* triangle) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh;
+  rh.ray.org_x = o.x(), rh.ray.org_y = o.y(), rh.ray.org_z = o.z();
+  rh.ray.dir_x = d.x(), rh.ray.dir_y = d.y(), rh.ray.dir_z = d.z();
+  rh.ray.tnear = 0.0f;
+  rh.ray.tfar = max_t;
+  rh.ray.time = 0.0f;
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene_, &context, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::numeric_limits<float>::infinity();
+  if (triangle) *triangle = static_cast<int>(rh.hit.primID);
+  return rh.ray.tfar;
+}
+
+}  // namespace dh

@@ -1,0 +1,32 @@
+// Ray–mesh intersection with Embree 3: one BVH per mesh, nearest hit along a ray (thread-safe queries).
+#pragma once
+
+#include <Eigen/Core>
+#include <limits>
+
+#include "common/mesh.h"
+
+struct RTCDeviceTy;
+struct RTCSceneTy;
+
+namespace dh {
+
+class RayCaster {
+ public:
+  // positions: V × 3, triangles: F × 3 (same frame as the rays).
+  RayCaster(const RowMatrixX3f& positions, const RowMatrixX3i& triangles);
+  ~RayCaster();
+  RayCaster(const RayCaster&) = delete;
+  RayCaster& operator=(const RayCaster&) = delete;
+
+  // Nearest hit of origin + t·direction for t in (0, max_t]; direction need not be unit (t is in its
+  // units). Returns t, or +inf when nothing is hit. `triangle` gets the triangle id when given.
+  float intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, float max_t,
+                  int* triangle = nullptr) const;
+
+ private:
+  RTCDeviceTy* device_ = nullptr;
+  RTCSceneTy* scene_ = nullptr;
+};
+
+}  // namespace dh

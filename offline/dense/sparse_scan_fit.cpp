@@ -1,0 +1,408 @@
+// Sparse model ↔ scan fit by trimmed point-to-plane ICP (paper §4.2; see sparse_scan_fit.h).
+#include "dense/sparse_scan_fit.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
+namespace dh {
+namespace {
+
+struct Frame {
+  Eigen::Vector3d centroid;
+  Eigen::Matrix3d axes;  // columns = principal axes, largest variance first, right-handed
+  double spread;         // sqrt(total variance)
+};
+
+Frame principal_frame(const Eigen::MatrixX3d& x, const Eigen::VectorXd& w) {
+  const double wsum = w.sum();
+  Frame f;
+  f.centroid = (x.transpose() * w) / wsum;
+  const Eigen::MatrixX3d xc = x.rowwise() - f.centroid.transpose();
+  const Eigen::Matrix3d cov = xc.transpose() * w.asDiagonal() * xc / wsum;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  f.axes.col(0) = eig.eigenvectors().col(2);
+  f.axes.col(1) = eig.eigenvectors().col(1);
+  f.axes.col(2) = f.axes.col(0).cross(f.axes.col(1));
+  f.spread = std::sqrt(std::max(0.0, cov.trace()));
+  return f;
+}
+
+// The 24 rotations that map coordinate axes onto coordinate axes (signed permutations with det +1).
+std::vector<Eigen::Matrix3d> axis_rotations() {
+  std::vector<Eigen::Matrix3d> out;
+  const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  for (const auto& p : perms)
+    for (int signs = 0; signs < 8; ++signs) {
+      Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+      for (int r = 0; r < 3; ++r) m(r, p[r]) = (signs >> r & 1) ? -1 : 1;
+      if (m.determinant() > 0) out.push_back(m);
+    }
+  return out;
+}
+
+Eigen::Matrix3d exp_so3(const Eigen::Vector3d& w) {
+  const double a = w.norm();
+  if (a < 1e-15) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(a, w / a).toRotationMatrix();
+}
+
+struct State {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  double s = 1;
+  Eigen::VectorXd alpha;
+};
+
+struct Correspondences {
+  std::vector<Eigen::Vector3d> y, c, n;  // per used marker, scan units
+  std::vector<double> dist_mm;
+  std::vector<std::uint8_t> valid;       // closest point not on the boundary
+};
+
+class Fitter {
+ public:
+  Fitter(const SparseModel& model, const MeshSurface& scan, const ScanFitOptions& opt)
+      : model_(model), scan_(scan), opt_(opt) {
+    if (opt.markers.empty()) {
+      for (int i = 0; i < model.marker_count(); ++i) markers_.push_back(i);
+    } else {
+      markers_ = opt.markers;
+    }
+    q_ = model.mode_count();
+  }
+
+  Eigen::Vector3d marker(int i, const Eigen::VectorXd& alpha) const {
+    Eigen::Vector3d p = model_.mean.segment<3>(3 * i);
+    if (q_ > 0) p += model_.modes.middleRows<3>(3 * i) * alpha;
+    return p;
+  }
+
+  Correspondences match(const State& st) const {
+    Correspondences m;
+    const size_t n = markers_.size();
+    m.y.resize(n), m.c.resize(n), m.n.resize(n), m.dist_mm.resize(n), m.valid.resize(n);
+    for (size_t k = 0; k < n; ++k) {
+      const Eigen::Vector3d y = st.s * st.R * marker(markers_[k], st.alpha) + st.t;
+      const int hint = hints_.empty() ? -1 : hints_[k];
+      const ClosestPointHit hit = scan_.bvh.closest_with_hint(y.cast<float>(), hint);
+      if (!hints_.empty()) hints_[k] = hit.triangle;
+      m.y[k] = y;
+      if (hit.triangle < 0) {
+        m.valid[k] = 0;
+        m.dist_mm[k] = std::numeric_limits<double>::infinity();
+        continue;
+      }
+      m.c[k] = hit.point.cast<double>();
+      m.n[k] = scan_.normal_at(hit).cast<double>();
+      m.dist_mm[k] = std::sqrt(static_cast<double>(hit.distance_squared)) / unit_;
+      m.valid[k] = !scan_.on_boundary(hit);
+    }
+    return m;
+  }
+
+  // One Gauss–Newton step over the markers with weight 1; returns the step sizes.
+  struct Step {
+    double rotation = 0, translation_mm = 0, alpha = 0;
+  };
+  Step step(State& st, const Correspondences& m, const std::vector<std::uint8_t>& w, bool with_alpha,
+            bool with_scale = false) const {
+    const int nq = with_alpha ? q_ : 0;
+    const int dim = 6 + nq + (with_scale ? 1 : 0);
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(dim, dim);
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(dim);
+    Eigen::Vector3d ybar = Eigen::Vector3d::Zero();
+    int count = 0;
+    for (size_t k = 0; k < w.size(); ++k)
+      if (w[k]) ybar += m.y[k], ++count;
+    if (count < 6) return {};
+    ybar /= count;
+    // Jp: d(y − c)/d(ω, δt, δα, δlog s) in fit units (3 × dim); the point-to-plane row is nᵀ·Jp, the
+    // point-to-point rows √η·Jp. Point-to-plane alone leaves sliding along a flat patch — and a scale
+    // about it — nearly free; the small point-to-point share pins those.
+    const double eta = with_scale ? std::max(opt_.point_to_point_weight, 0.3) : opt_.point_to_point_weight;
+    Eigen::MatrixXd Jp(3, dim);
+    for (size_t k = 0; k < w.size(); ++k) {
+      if (!w[k]) continue;
+      const Eigen::Vector3d& nn = m.n[k];
+      const Eigen::Vector3d e = (m.y[k] - m.c[k]) / unit_;
+      const Eigen::Vector3d qv = (m.y[k] - ybar) / unit_;
+      Jp.block<3, 3>(0, 0) << 0, qv.z(), -qv.y(), -qv.z(), 0, qv.x(), qv.y(), -qv.x(), 0;  // −[q]×
+      Jp.block<3, 3>(0, 3) = Eigen::Matrix3d::Identity() / unit_;
+      if (nq > 0) Jp.block(0, 6, 3, nq) = (st.s / unit_) * st.R * model_.modes.middleRows<3>(3 * markers_[k]);
+      if (with_scale) Jp.col(6 + nq) = (st.s / unit_) * st.R * marker(markers_[k], st.alpha);
+      const Eigen::VectorXd J = Jp.transpose() * nn;
+      A.selfadjointView<Eigen::Lower>().rankUpdate(J);
+      b -= J * nn.dot(e);
+      if (eta > 0) {
+        A.selfadjointView<Eigen::Lower>().rankUpdate(Jp.transpose(), eta);
+        b -= eta * Jp.transpose() * e;
+      }
+    }
+    A = A.selfadjointView<Eigen::Lower>();
+    for (int k = 0; k < nq; ++k) {  // prior λ Σ (α_k/σ_k)²
+      const double inv_var = opt_.prior_weight / std::max(1e-12, model_.sigma[k] * model_.sigma[k]);
+      A(6 + k, 6 + k) += inv_var;
+      b[6 + k] -= inv_var * st.alpha[k];
+    }
+    // Damping of the scale step (a trust region, no pull toward any value): trimming must not buy a
+    // collapse of the face by a run of small shrinking steps.
+    if (with_scale) A(6 + nq, 6 + nq) += opt_.scale_damping;
+    // A whisker of damping keeps a step defined when a direction is unobserved (e.g. a flat patch).
+    A.diagonal().array() += 1e-9 * (A.diagonal().array().abs().maxCoeff() + 1);
+    const Eigen::VectorXd x = A.ldlt().solve(b);
+    if (!x.allFinite()) return {};
+    const Eigen::Matrix3d dR = exp_so3(x.segment<3>(0));
+    st.t = dR * (st.t - ybar) + ybar + x.segment<3>(3);
+    st.R = dR * st.R;
+    // Re-orthonormalise against drift.
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(st.R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    st.R = svd.matrixU() * svd.matrixV().transpose();
+    Step out;
+    out.rotation = x.segment<3>(0).norm();
+    out.translation_mm = x.segment<3>(3).norm() / unit_;
+    if (nq > 0) {
+      st.alpha += x.segment(6, nq);
+      out.alpha = (x.segment(6, nq).array() / model_.sigma.head(nq).array().max(1e-12)).matrix().norm();
+    }
+    if (with_scale) {
+      // Scale about the marker centroid so the step does not drag the face sideways.
+      const double ds = std::exp(std::clamp(x[6 + nq], -0.5, 0.5));
+      st.t = ybar + ds * (st.t - ybar);
+      st.s *= ds;
+      out.translation_mm = std::max(out.translation_mm, std::abs(x[6 + nq]) * 100);
+    }
+    return out;
+  }
+
+  // Trimmed RMS over the nearest `keep` fraction of markers with valid matches (mm).
+  double trimmed_score(const Correspondences& m, double keep, std::vector<std::uint8_t>* w) const {
+    std::vector<double> d;
+    for (size_t k = 0; k < m.valid.size(); ++k)
+      if (m.valid[k]) d.push_back(m.dist_mm[k]);
+    const size_t n = m.valid.size();
+    // Markers with no valid match count as far: a pose that leaves markers off the scan scores badly.
+    const size_t kept = std::max<size_t>(1, static_cast<size_t>(keep * n));
+    std::vector<double> all = d;
+    while (all.size() < n) all.push_back(1e6);
+    std::nth_element(all.begin(), all.begin() + (kept - 1), all.end());
+    const double cut = all[kept - 1];
+    double sum = 0;
+    size_t cnt = 0;
+    w->assign(n, 0);
+    for (size_t k = 0; k < n; ++k)
+      if (m.valid[k] && m.dist_mm[k] <= cut) {
+        (*w)[k] = 1;
+        sum += m.dist_mm[k] * m.dist_mm[k];
+        ++cnt;
+      }
+    const double penalty = static_cast<double>(kept > cnt ? kept - cnt : 0) * 1e4;
+    return std::sqrt((sum + penalty) / static_cast<double>(kept));
+  }
+
+  // The objective the starts are compared by: truncated quadratic over all markers (an off-surface or
+  // boundary match costs the cap) plus the α prior, mm².
+  double energy(const Correspondences& m, const State& st) const {
+    const double cap = opt_.max_inlier_distance * opt_.max_inlier_distance;
+    double e = 0;
+    for (size_t k = 0; k < m.valid.size(); ++k)
+      e += m.valid[k] ? std::min(cap, m.dist_mm[k] * m.dist_mm[k]) : cap;
+    for (int k = 0; k < q_; ++k) e += opt_.prior_weight * std::pow(st.alpha[k] / std::max(1e-12, model_.sigma[k]), 2);
+    return e;
+  }
+
+  std::vector<std::uint8_t> robust_weights(const Correspondences& m) const {
+    std::vector<double> d;
+    for (size_t k = 0; k < m.valid.size(); ++k)
+      if (m.valid[k]) d.push_back(m.dist_mm[k]);
+    std::vector<std::uint8_t> w(m.valid.size(), 0);
+    if (d.empty()) return w;
+    std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+    const double tau = std::clamp(opt_.trim_factor * d[d.size() / 2], opt_.min_inlier_distance, opt_.max_inlier_distance);
+    for (size_t k = 0; k < w.size(); ++k) w[k] = m.valid[k] && m.dist_mm[k] <= tau;
+    return w;
+  }
+
+  ScanFitResult run() const {
+    ScanFitResult res;
+    res.alpha = Eigen::VectorXd::Zero(q_);
+    // Coarse alignment: centroids + principal axes (scan: area-weighted triangle centroids).
+    const Eigen::Index f = scan_.triangles.rows();
+    Eigen::MatrixX3d cent(f, 3);
+    Eigen::VectorXd area(f);
+    for (Eigen::Index i = 0; i < f; ++i) {
+      const Eigen::Vector3d a = scan_.positions.row(scan_.triangles(i, 0)).cast<double>().transpose();
+      const Eigen::Vector3d b = scan_.positions.row(scan_.triangles(i, 1)).cast<double>().transpose();
+      const Eigen::Vector3d c = scan_.positions.row(scan_.triangles(i, 2)).cast<double>().transpose();
+      cent.row(i) = ((a + b + c) / 3).transpose();
+      area[i] = 0.5 * (b - a).cross(c - a).norm() + 1e-30;
+    }
+    Eigen::MatrixX3d mk(markers_.size(), 3);
+    for (size_t k = 0; k < markers_.size(); ++k) mk.row(k) = marker(markers_[k], res.alpha).transpose();
+    const Frame fs = principal_frame(cent, area);
+    const Frame fm = principal_frame(mk, Eigen::VectorXd::Ones(mk.rows()));
+    std::vector<double> scales{1.0};
+    if (opt_.estimate_scale) {
+      // Coarse scales on a grid around the ratio of spreads (steps of 2^¼), each at fixed scale.
+      const double s0 = fs.spread / std::max(1e-12, fm.spread);
+      unit_ = s0;
+      scales.clear();
+      for (int k = -4; k <= 4; ++k) scales.push_back(s0 * std::pow(2.0, k / 4.0));
+    }
+    const auto rots = axis_rotations();
+    // Coarse search on a subsample of the markers (every k-th, ~64), a few rigid steps per candidate;
+    // the best few candidates are then refined on all markers.
+    const std::vector<int> all_markers = markers_;
+    {
+      std::vector<int> sub;
+      const size_t stride = std::max<size_t>(1, all_markers.size() / 64);
+      for (size_t k = 0; k < all_markers.size(); k += stride) sub.push_back(all_markers[k]);
+      markers_ = sub;
+    }
+    struct Candidate {
+      double score;
+      int id;
+      State st;
+    };
+    std::vector<Candidate> cands;
+    int cand = 0;
+    for (double s0 : scales)
+      for (size_t r = 0; r < rots.size(); ++r, ++cand) {
+        State st;
+        st.R = fs.axes * rots[r] * fm.axes.transpose();
+        st.s = s0;
+        st.t = fs.centroid - s0 * st.R * fm.centroid;
+        st.alpha = res.alpha;
+        std::vector<std::uint8_t> w;
+        hints_.clear();
+        for (int it = 0; it < opt_.coarse_iterations; ++it) {
+          const Correspondences m = match(st);
+          trimmed_score(m, opt_.coarse_keep_fraction, &w);
+          step(st, m, w, false);
+        }
+        cands.push_back({trimmed_score(match(st), opt_.coarse_keep_fraction, &w), cand, st});
+      }
+    std::stable_sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
+    markers_ = all_markers;
+    double best = std::numeric_limits<double>::infinity();
+    State best_state;
+    for (size_t c = 0; c < std::min<size_t>(3, cands.size()); ++c) {
+      State st = cands[c].st;
+      std::vector<std::uint8_t> w;
+      hints_.assign(markers_.size(), -1);
+      for (int it = 0; it < opt_.coarse_iterations; ++it) {
+        const Correspondences m = match(st);
+        trimmed_score(m, opt_.coarse_keep_fraction, &w);
+        step(st, m, w, false);
+      }
+      const double score = trimmed_score(match(st), opt_.coarse_keep_fraction, &w);
+      if (score < best) {
+        best = score;
+        best_state = st;
+        res.candidate = cands[c].id;
+      }
+    }
+    res.coarse_score = best;
+    // Full fit from several starts of α (the point-to-surface distance leaves markers free to slide along
+    // the skin, so a large mouth opening seen from α = 0 can settle in a wrong but locally flat minimum):
+    // α = 0 and ±1.5σ_k along the first modes, unless given. Each start gets a few iterations; the one
+    // with the lowest energy then runs to convergence.
+    std::vector<Eigen::VectorXd> starts = opt_.alpha_starts;
+    if (starts.empty()) {
+      starts.push_back(Eigen::VectorXd::Zero(q_));
+      if (opt_.multi_start)
+        for (int k = 0; k < std::min(q_, opt_.start_modes); ++k)
+          for (double sgn : {-1.5, 1.5}) {
+            Eigen::VectorXd a = Eigen::VectorXd::Zero(q_);
+            a[k] = sgn * model_.sigma[k];
+            starts.push_back(a);
+          }
+    }
+    auto run_fit = [&](State& cur, int max_iterations, std::vector<double>* history, std::string* reason) {
+      int iterations = 0;
+      *reason = "iteration cap";
+      for (int it = 0; it < max_iterations; ++it) {
+        const Correspondences m = match(cur);
+        const auto w = robust_weights(m);
+        double sum = 0;
+        int cnt = 0;
+        for (size_t k = 0; k < w.size(); ++k)
+          if (w[k]) sum += m.dist_mm[k] * m.dist_mm[k], ++cnt;
+        history->push_back(cnt ? std::sqrt(sum / cnt) : std::numeric_limits<double>::infinity());
+        const Step s = step(cur, m, w, true, opt_.estimate_scale);
+        iterations = it + 1;
+        if (cnt < 6) {
+          *reason = "too few inliers to continue";
+          break;
+        }
+        if (s.rotation < opt_.step_tolerance && s.translation_mm < opt_.step_tolerance * 10 &&
+            s.alpha < opt_.step_tolerance * 10) {
+          *reason = "converged (step below tolerance)";
+          break;
+        }
+      }
+      return iterations;
+    };
+    double best_energy = std::numeric_limits<double>::infinity();
+    State st = best_state;
+    std::vector<double> best_history;
+    for (const Eigen::VectorXd& a0 : starts) {
+      State cur = best_state;
+      cur.alpha = a0;
+      std::vector<double> history;
+      std::string reason;
+      hints_.assign(markers_.size(), -1);
+      run_fit(cur, starts.size() > 1 ? opt_.start_iterations : 0, &history, &reason);
+      const double e = energy(match(cur), cur);
+      if (e < best_energy) {
+        best_energy = e;
+        st = cur;
+        best_history = history;
+      }
+    }
+    hints_.assign(markers_.size(), -1);
+    std::string reason;
+    res.iterations = run_fit(st, opt_.max_iterations, &best_history, &reason) +
+                     (starts.size() > 1 ? opt_.start_iterations : 0);
+    res.rms_history = best_history;
+    res.stop_reason = reason;
+    const Correspondences m = match(st);
+    const auto w = robust_weights(m);
+    double sum = 0;
+    int cnt = 0;
+    for (size_t k = 0; k < w.size(); ++k)
+      if (w[k]) sum += m.dist_mm[k] * m.dist_mm[k], ++cnt;
+    res.rotation = st.R;
+    res.translation = st.t;
+    res.scale = st.s;
+    res.alpha = st.alpha;
+    // Reported in mm of the head frame: scan distances divided by the fitted scale.
+    res.rms = cnt ? std::sqrt(sum / cnt) * unit_ / st.s : std::numeric_limits<double>::infinity();
+    res.inlier_fraction = markers_.empty() ? 0 : static_cast<double>(cnt) / static_cast<double>(markers_.size());
+    res.inlier.assign(model_.marker_count(), 0);
+    for (size_t k = 0; k < w.size(); ++k) res.inlier[markers_[k]] = w[k];
+    res.ok = res.rms <= opt_.max_rms && res.inlier_fraction >= opt_.min_inlier_fraction;
+    return res;
+  }
+
+ private:
+  const SparseModel& model_;
+  const MeshSurface& scan_;
+  const ScanFitOptions& opt_;
+  // Scan units per mm used to measure distances during the fit: fixed (1, or the coarse scale estimate),
+  // so a growing scale cannot shrink the residuals it is judged by.
+  mutable double unit_ = 1.0;
+  mutable std::vector<int> hints_;  // per marker, last closest triangle (empty = no hints)
+  mutable std::vector<int> markers_;
+  int q_ = 0;
+};
+
+}  // namespace
+
+ScanFitResult fit_sparse_model_to_scan(const SparseModel& model, const MeshSurface& scan,
+                                       const ScanFitOptions& options) {
+  return Fitter(model, scan, options).run();
+}
+
+}  // namespace dh

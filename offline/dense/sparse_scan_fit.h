@@ -1,0 +1,70 @@
+// Fit of the sparse model to one scan (paper §4.2):
+//
+//   min over T, α of  distance( T⁻¹(X̄ + Σ_k α_k u_k), scan )
+//
+// written here with T mapping the head frame into the scan's coordinates, y = s·R·x + t (s = 1 unless
+// the scan's units differ). Energy per iteration (point-to-plane, Gauss–Newton):
+//
+//   E = Σ_i w_i (n_i · (y_i − c_i) / s)²  +  λ Σ_k (α_k / σ_k)²        (mm²)
+//
+// c_i = closest point of the scan to marker i, n_i the scan normal there, w_i ∈ {0,1} trimmed: markers
+// whose closest point lies on the rim of a hole or of the scanned area, or farther than a robust threshold
+// (a multiple of the median distance), do not pull. The σ_k prior keeps α in the range the capture saw.
+// Fully automatic: a coarse alignment by centroids and principal axes tries all 24 axis-aligned rotations
+// (the "candidate flips"), each refined by a few rigid trimmed ICP steps; the best then gets the full fit.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+#include "common/sparse_model.h"
+#include "dense/closest_point.h"
+
+namespace dh {
+
+struct ScanFitOptions {
+  bool estimate_scale = false;       // also fit a uniform scale s (scanner units ≠ mm)
+  int coarse_iterations = 6;         // rigid ICP steps per coarse candidate
+  double coarse_keep_fraction = 0.8; // coarse score = RMS of this fraction of nearest markers
+  int max_iterations = 80;           // full fit
+  double point_to_point_weight = 0.05;  // η: share of point-to-point next to point-to-plane (0.3+ with scale)
+  double prior_weight = 0.25;        // λ (mm²): marker noise variance relative to the σ_k prior
+  double trim_factor = 3.0;          // inlier when distance < trim_factor × median distance …
+  double min_inlier_distance = 1.0;  // … but never below this (mm)
+  double max_inlier_distance = 8.0;  // … nor above this (mm)
+  double step_tolerance = 1e-6;      // stop when rotation (rad), translation (mm), α/σ steps are all below
+  double max_rms = 2.5;              // a fit with a larger inlier RMS (mm) has failed
+  double min_inlier_fraction = 0.5;  // … or with fewer inliers
+  std::vector<int> markers;          // markers that take part (empty = all)
+  bool multi_start = true;           // full fit from α = 0 and ±1.5σ_k per mode, best energy wins
+  std::vector<Eigen::VectorXd> alpha_starts;  // explicit starts instead (q each)
+  int start_modes = 3;               // starts ±1.5σ along this many leading modes
+  int start_iterations = 6;          // iterations each start gets before the best is run to the end
+  double scale_damping = 1e3;        // mm² per (δ log s)², a trust region on the scale step
+};
+
+struct ScanFitResult {
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  // head frame → scan: y = s R x + t
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();    // scan units
+  double scale = 1.0;
+  Eigen::VectorXd alpha;         // q, sparse coefficients of this scan
+  double rms = 0;                // inlier point-to-surface RMS, mm (head frame)
+  double inlier_fraction = 0;    // of the markers taking part
+  int iterations = 0;            // full-fit iterations
+  int candidate = -1;            // which coarse rotation won (0..23)
+  double coarse_score = 0;       // its trimmed RMS (mm)
+  bool ok = false;               // rms ≤ max_rms and inlier_fraction ≥ min_inlier_fraction
+  std::string stop_reason;       // "converged (step below tolerance)", "iteration cap", …
+  std::vector<double> rms_history;  // per full-fit iteration
+  std::vector<std::uint8_t> inlier;  // N, per marker (0 for markers not taking part)
+
+  // Scan point → head frame (mm).
+  Eigen::Vector3d to_head(const Eigen::Vector3d& y) const { return rotation.transpose() * (y - translation) / scale; }
+};
+
+ScanFitResult fit_sparse_model_to_scan(const SparseModel& model, const MeshSurface& scan,
+                                       const ScanFitOptions& options = {});
+
+}  // namespace dh
