@@ -71,8 +71,10 @@ void write_exr(const std::filesystem::path& path, const ExrFrame& f) {
     header.insert("coefficientNames", Imf::StringVectorAttribute(f.coefficient_names));
   if (!f.phoneme.empty()) header.insert("phoneme", Imf::StringAttribute(f.phoneme));
   if (f.fps > 0) {
-    // Rational with a denominator that keeps e.g. 29.97 exact enough.
-    Imf::addFramesPerSecond(header, Imf::Rational(static_cast<int>(std::lround(f.fps * 1000.0)), 1000));
+    // Integer rates exactly (120/1), others (29.97) to 1/1000.
+    const bool integer = std::abs(f.fps - std::round(f.fps)) < 1e-9;
+    Imf::addFramesPerSecond(header, integer ? Imf::Rational(static_cast<int>(std::lround(f.fps)), 1)
+                                            : Imf::Rational(static_cast<int>(std::lround(f.fps * 1000.0)), 1000));
   }
 
   AtomicFile out(path);

@@ -1,0 +1,380 @@
+// densehead render: plays a coefficient track on a dense model with the Vulkan engine and writes frames
+// (EXR with data layers, or PNG), optionally an MP4 (ffmpeg), or a mode sheet (mean and mean ± 3σ_k).
+//
+//   densehead render --model model.glb --track TRACK.csv --out DIR [--format exr|png] [--fps F] ...
+//   densehead render --model model.glb --mode-sheet modes.png
+//
+// Track (until the tracks issue lands): CSV with header `time,<one column per mode>[,phoneme]`, time in
+// seconds, increasing. Without --fps one frame per row; with --fps the coefficients are linearly
+// interpolated at t0 + i/F (the phoneme is the one of the row at or before t).
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "command.h"
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "formats/dense_model_io.h"
+#include "formats/exr_io.h"
+#include "formats/mesh_io.h"
+#include "headless_renderer.h"
+#include "srgb_image.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Track {
+  std::vector<double> times;                // T, s
+  std::vector<std::vector<float>> alphas;   // T × q
+  std::vector<std::string> phonemes;        // T, or empty
+};
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream in(line);
+  while (std::getline(in, cell, ',')) {
+    const auto b = cell.find_first_not_of(" \t\r"), e = cell.find_last_not_of(" \t\r");
+    out.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
+  }
+  if (!line.empty() && line.back() == ',') out.push_back("");
+  return out;
+}
+
+Track read_track_csv(const fs::path& path, int mode_count) {
+  std::ifstream in(path);
+  if (!in) throw dh::file_error(path.string(), "", "cannot open for reading");
+  std::string line;
+  if (!std::getline(in, line)) throw dh::file_error(path.string(), "line 1", "empty file; expected a header `time,<modes>`");
+  std::vector<std::string> header = split_csv(line);
+  if (header.empty() || header[0] != "time")
+    throw dh::file_error(path.string(), "line 1", "expected the first column to be `time`, got '" +
+                                                      (header.empty() ? "" : header[0]) + "'");
+  const bool has_phoneme = header.back() == "phoneme";
+  const int columns = static_cast<int>(header.size()) - 1 - (has_phoneme ? 1 : 0);
+  if (columns != mode_count)
+    throw dh::file_error(path.string(), "line 1",
+                         "the track has " + std::to_string(columns) + " coefficient column(s) but the model has " +
+                             std::to_string(mode_count) + " mode(s); expected `time` + one column per mode" +
+                             " [+ `phoneme`]");
+  Track track;
+  for (int row = 2; std::getline(in, line); ++row) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const std::vector<std::string> cells = split_csv(line);
+    const std::string place = "line " + std::to_string(row);
+    if (cells.size() != header.size())
+      throw dh::file_error(path.string(), place,
+                           "expected " + std::to_string(header.size()) + " values, got " + std::to_string(cells.size()));
+    auto number = [&](const std::string& s, const std::string& column) {
+      try {
+        size_t used = 0;
+        const double v = std::stod(s, &used);
+        if (used != s.size() || !std::isfinite(v)) throw std::invalid_argument(s);
+        return v;
+      } catch (const std::exception&) {
+        throw dh::file_error(path.string(), place + ", column " + column, "expected a number, got '" + s + "'");
+      }
+    };
+    const double t = number(cells[0], "time");
+    if (!track.times.empty() && t <= track.times.back())
+      throw dh::file_error(path.string(), place, "times must increase");
+    track.times.push_back(t);
+    std::vector<float> alpha(mode_count);
+    for (int k = 0; k < mode_count; ++k) alpha[k] = static_cast<float>(number(cells[1 + k], header[1 + k]));
+    track.alphas.push_back(std::move(alpha));
+    if (has_phoneme) track.phonemes.push_back(cells.back());
+  }
+  if (track.times.empty()) throw dh::file_error(path.string(), "", "no frames after the header");
+  return track;
+}
+
+// Frame i of the output: time, coefficients, phoneme.
+struct Frame {
+  int index;
+  double time;
+  std::vector<float> alpha;
+  std::string phoneme;
+};
+
+std::vector<Frame> frames_of(const Track& track, double fps) {
+  std::vector<Frame> frames;
+  if (fps <= 0) {
+    for (size_t i = 0; i < track.times.size(); ++i)
+      frames.push_back({int(i), track.times[i], track.alphas[i], track.phonemes.empty() ? "" : track.phonemes[i]});
+    return frames;
+  }
+  const double t0 = track.times.front(), t1 = track.times.back();
+  const int count = static_cast<int>(std::floor((t1 - t0) * fps + 1e-9)) + 1;
+  size_t j = 0;
+  for (int i = 0; i < count; ++i) {
+    const double t = t0 + i / fps;
+    while (j + 1 < track.times.size() && track.times[j + 1] <= t) ++j;
+    Frame f{i, t, track.alphas[j], track.phonemes.empty() ? "" : track.phonemes[j]};
+    if (j + 1 < track.times.size()) {  // linear interpolation between rows j and j+1
+      const double w = (t - track.times[j]) / (track.times[j + 1] - track.times[j]);
+      for (size_t k = 0; k < f.alpha.size(); ++k)
+        f.alpha[k] = static_cast<float>((1 - w) * track.alphas[j][k] + w * track.alphas[j + 1][k]);
+    }
+    frames.push_back(std::move(f));
+  }
+  return frames;
+}
+
+// "A:B" (B exclusive; either may be empty) -> [a, b) clamped to [0, count).
+std::pair<int, int> parse_range(const std::string& text, int count) {
+  const auto colon = text.find(':');
+  if (colon == std::string::npos) throw dh::Error("--frames: expected A:B (first frame, one past the last), got '" + text + "'");
+  auto part = [&](const std::string& s, int fallback) {
+    if (s.empty()) return fallback;
+    try {
+      size_t used = 0;
+      const int v = std::stoi(s, &used);
+      if (used != s.size() || v < 0) throw std::invalid_argument(s);
+      return v;
+    } catch (const std::exception&) {
+      throw dh::Error("--frames: expected non-negative integers in A:B, got '" + text + "'");
+    }
+  };
+  const int a = part(text.substr(0, colon), 0), b = std::min(part(text.substr(colon + 1), count), count);
+  if (a >= b) throw dh::Error("--frames " + text + ": empty range (the track has " + std::to_string(count) + " frames)");
+  return {a, b};
+}
+
+// Creates `dir` if needed and checks that files can be created in it, before any rendering starts.
+void prepare_output_folder(const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) throw dh::Error(dir.string() + ": cannot create the output folder" + (ec ? ": " + ec.message() : ""));
+  const fs::path probe = dir / (".densehead-probe-" + std::to_string(::getpid()));
+  std::FILE* f = std::fopen(probe.c_str(), "wb");
+  if (!f) throw dh::Error(dir.string() + ": output folder is not writable");
+  std::fclose(f);
+  fs::remove(probe, ec);
+}
+
+void check_model(const dh::DenseModel& model, const fs::path& path) {
+  if (model.vertex_count() == 0 || model.mean.triangle_count() == 0)
+    throw dh::file_error(path.string(), "", "the model has no triangle mesh");
+  if (model.mode_count() == 0)
+    throw dh::file_error(path.string(), "",
+                         "the model has no morph targets (dense modes); render needs a model written by "
+                         "`densehead build`");
+}
+
+int run_ffmpeg(const std::string& command) {
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string quote(const fs::path& p) {
+  std::string s = "'";
+  for (char c : p.string()) s += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return s + "'";
+}
+
+void check_validation(const dh::HeadlessRenderer& /*renderer*/) {
+  const dh::ValidationCounts counts = dh::validation_totals();
+  if (counts.errors + counts.warnings > 0)
+    throw dh::Error("Vulkan validation reported " + std::to_string(counts.errors) + " error(s) and " +
+                    std::to_string(counts.warnings) + " warning(s) (see above)");
+}
+
+// Mode sheet (paper Fig. 4): one column per mode, rows mean − 3σ_k, mean, mean + 3σ_k.
+void write_mode_sheet(const dh::DenseModel& model, const fs::path& out, dh::HeadlessOptions options, int cell,
+                      bool quiet) {
+  options.width = options.height = cell;
+  dh::HeadlessRenderer renderer(model, options);
+  const int q = model.mode_count(), gap = 4;
+  dh::Image sheet;
+  sheet.width = q * cell + (q + 1) * gap;
+  sheet.height = 3 * cell + 4 * gap;
+  sheet.channels = 3;
+  sheet.pixels.assign(size_t(sheet.width) * sheet.height * 3, 255);
+  for (int k = 0; k < q; ++k) {
+    double sigma = k < model.sigma.size() ? model.sigma[k] : 0.0;
+    if (!(sigma > 0)) sigma = 1.0;  // no σ recorded: one unit of α
+    for (int row = 0; row < 3; ++row) {
+      std::vector<float> alpha(q, 0.0f);
+      alpha[k] = static_cast<float>((row - 1) * 3.0 * sigma);
+      const dh::Image img = dh::srgb8_image(renderer.render(alpha), false, 0.02f);
+      const int x0 = gap + k * (cell + gap), y0 = gap + row * (cell + gap);
+      for (int y = 0; y < cell; ++y)
+        std::copy_n(&img.pixels[size_t(y) * cell * 3], size_t(cell) * 3,
+                    &sheet.pixels[(size_t(y0 + y) * sheet.width + x0) * 3]);
+    }
+    if (!quiet) std::fprintf(stderr, "render: mode sheet %d/%d\n", k + 1, q);
+  }
+  if (renderer.context().validation_enabled()) check_validation(renderer);
+  dh::write_png(out, sheet);
+  std::printf("wrote %s: %d modes x (mean - 3 sigma, mean, mean + 3 sigma), %dx%d\n", out.c_str(), q, sheet.width,
+              sheet.height);
+}
+
+std::function<int()> setup(CLI::App& app) {
+  struct Args {
+    std::string model, track, out, format = "exr", frames, camera = "front", mode_sheet, video, audio;
+    int width = 1280, height = 720, msaa = 4, cell = 256;
+    double fps = 0;
+    bool wireframe = false, markers = false, validate = false, quiet = false;
+  };
+  auto args = std::make_shared<Args>();
+  app.description(
+      "Render a dense model with the Vulkan engine (GPU blending and normals, textured skin shading, 4x MSAA).\n"
+      "Frames: EXR (R G B A half linear, Z float = camera distance in mm, N.X N.Y N.Z = camera-space normal;\n"
+      "attributes frameIndex, time, coefficients, phoneme) or PNG (sRGB). Track: CSV `time,<one column per\n"
+      "mode>[,phoneme]`. --mode-sheet writes mean and mean +- 3 sigma of every mode as one PNG.");
+  app.add_option("--model", args->model, "Dense model (model.glb from `densehead build`)")->required();
+  app.add_option("--track", args->track, "Coefficient track (CSV)");
+  app.add_option("--out", args->out, "Output folder for frame_00000.exr … (created if needed)");
+  app.add_option("--format", args->format, "Frame format")->check(CLI::IsMember({"exr", "png"}))->capture_default_str();
+  app.add_option("--width", args->width, "Image width")->check(CLI::Range(16, 16384))->capture_default_str();
+  app.add_option("--height", args->height, "Image height")->check(CLI::Range(16, 16384))->capture_default_str();
+  app.add_option("--frames", args->frames, "Frame range A:B (B exclusive), e.g. 0:240");
+  app.add_option("--fps", args->fps, "Resample the track at F frames/s (linear interpolation)")->check(CLI::PositiveNumber);
+  app.add_option("--camera", args->camera, "front, three-quarter or profile")->capture_default_str();
+  app.add_option("--msaa", args->msaa, "Samples per pixel (highest supported <= this)")->check(CLI::Range(1, 64))->capture_default_str();
+  app.add_flag("--wireframe", args->wireframe, "Overlay the mesh edges");
+  app.add_flag("--markers", args->markers, "Overlay the sparse markers (when the model has a sparse model)");
+  app.add_option("--mode-sheet", args->mode_sheet, "Write the mode sheet PNG instead of a track");
+  app.add_option("--cell", args->cell, "Mode sheet cell size (pixels)")->check(CLI::Range(32, 2048))->capture_default_str();
+  app.add_option("--video", args->video, "Also encode the frames to this MP4 (ffmpeg, H.264)");
+  app.add_option("--audio", args->audio, "Audio file muxed into the video");
+  app.add_flag("--validate", args->validate, "Vulkan validation layer on (also DENSEHEAD_VALIDATION=1); any message fails");
+  app.add_flag("-q,--quiet", args->quiet, "No progress on stderr");
+  return [args]() {
+    const fs::path model_path = args->model;
+    dh::HeadlessOptions options;
+    options.width = args->width;
+    options.height = args->height;
+    options.msaa = args->msaa;
+    options.camera.view = dh::parse_camera_view(args->camera);
+    options.wireframe = args->wireframe;
+    options.markers = args->markers;
+    if (args->validate) options.gpu.validation = true;
+    if (args->quiet) options.gpu.log = [](const std::string&) {};
+
+    // Everything the user gave is checked before anything is written.
+    if (args->mode_sheet.empty() && args->track.empty()) throw dh::Error("render: give --track (with --out or --video) or --mode-sheet");
+    if (!args->mode_sheet.empty() && !args->track.empty()) throw dh::Error("render: --track and --mode-sheet exclude each other");
+    if (!args->track.empty() && args->out.empty() && args->video.empty()) throw dh::Error("render: --track needs --out DIR or --video OUT.mp4");
+    if (!args->audio.empty() && args->video.empty()) throw dh::Error("render: --audio needs --video");
+    if (!args->audio.empty() && !fs::is_regular_file(args->audio)) throw dh::Error(args->audio + ": cannot open the audio file");
+    const dh::DenseModel model = dh::read_dense_model_glb(model_path);
+    check_model(model, model_path);
+
+    if (!args->mode_sheet.empty()) {
+      const fs::path folder = fs::absolute(args->mode_sheet).parent_path();
+      if (!fs::is_directory(folder))
+        throw dh::Error(args->mode_sheet + ": cannot write: folder '" + folder.string() + "' does not exist");
+      write_mode_sheet(model, args->mode_sheet, options, args->cell, args->quiet);
+      return 0;
+    }
+
+    const Track track = read_track_csv(args->track, model.mode_count());
+    std::vector<Frame> frames = frames_of(track, args->fps);
+    if (!args->frames.empty()) {
+      const auto [a, b] = parse_range(args->frames, int(frames.size()));
+      frames = std::vector<Frame>(frames.begin() + a, frames.begin() + b);
+    }
+    double fps = args->fps;
+    if (fps <= 0 && track.times.size() > 1)  // the track's own rate
+      fps = double(track.times.size() - 1) / (track.times.back() - track.times.front());
+    if (!args->video.empty() && run_ffmpeg("ffmpeg -version > /dev/null 2>&1") != 0)
+      throw dh::Error("--video: ffmpeg not found (Debian: apt-get install ffmpeg)");
+
+    if (!args->out.empty()) prepare_output_folder(args->out);
+    // The video's frames go to a private folder beside it, removed afterwards.
+    fs::path video_frames;
+    if (!args->video.empty()) {
+      const fs::path video = fs::absolute(args->video);
+      if (!fs::is_directory(video.parent_path())) throw dh::Error(args->video + ": cannot write: folder '" + video.parent_path().string() + "' does not exist");
+      video_frames = video.parent_path() / (video.filename().string() + ".frames-" + std::to_string(::getpid()));
+      prepare_output_folder(video_frames);
+    }
+    struct Cleanup {
+      fs::path dir;
+      ~Cleanup() {
+        std::error_code ec;
+        if (!dir.empty()) fs::remove_all(dir, ec);
+      }
+    } cleanup{video_frames};
+
+    dh::HeadlessRenderer renderer(model, options);
+    const auto start = std::chrono::steady_clock::now();
+    for (size_t i = 0; i < frames.size(); ++i) {
+      const Frame& f = frames[i];
+      dh::FrameImages images = renderer.render(f.alpha);
+      char name[32];
+      if (!args->out.empty()) {
+        if (args->format == "png") {
+          std::snprintf(name, sizeof name, "frame_%05d.png", f.index);
+          dh::write_png(fs::path(args->out) / name, dh::srgb8_image(images, false, 0.02f));
+        } else {
+          std::snprintf(name, sizeof name, "frame_%05d.exr", f.index);
+          dh::ExrFrame exr;
+          exr.width = images.width;
+          exr.height = images.height;
+          exr.rgba = images.rgba;
+          exr.depth = images.distance;
+          exr.normal = images.normal;
+          exr.frame_index = f.index;
+          exr.time = f.time;
+          exr.coefficients = f.alpha;
+          exr.coefficient_names = model.mode_names;
+          exr.phoneme = f.phoneme;
+          exr.fps = fps;
+          dh::write_exr(fs::path(args->out) / name, exr);
+        }
+      }
+      if (!video_frames.empty()) {
+        std::snprintf(name, sizeof name, "frame_%05zu.png", i);
+        dh::write_png(video_frames / name, dh::srgb8_image(images, false, 0.02f));
+      }
+      if (!args->quiet && (i + 1 == frames.size() || (i + 1) % 10 == 0)) {
+        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::fprintf(stderr, "render: frame %zu/%zu (%.1f frames/s)\n", i + 1, frames.size(), (i + 1) / s);
+      }
+    }
+    if (renderer.context().validation_enabled()) check_validation(renderer);
+
+    if (!video_frames.empty()) {
+      const fs::path video = fs::absolute(args->video);
+      const fs::path temp = video.parent_path() / (video.stem().string() + ".tmp-" + std::to_string(::getpid()) + ".mp4");
+      char rate[32];
+      std::snprintf(rate, sizeof rate, "%.6g", fps > 0 ? fps : 30.0);
+      std::string command = "ffmpeg -loglevel error -y -framerate " + std::string(rate) + " -i " +
+                            quote(video_frames / "frame_%05d.png");
+      if (!args->audio.empty()) command += " -i " + quote(args->audio) + " -c:a aac -shortest";
+      // yuv420p needs even sizes: pad by one pixel when odd.
+      command += " -vf pad=ceil(iw/2)*2:ceil(ih/2)*2 -c:v libx264 -pix_fmt yuv420p -movflags +faststart " + quote(temp);
+      if (run_ffmpeg(command) != 0) {
+        std::error_code ec;
+        fs::remove(temp, ec);
+        throw dh::Error(args->video + ": ffmpeg failed (command: " + command + ")");
+      }
+      std::error_code ec;
+      fs::rename(temp, video, ec);
+      if (ec) throw dh::Error(args->video + ": cannot write: " + ec.message());
+      std::printf("wrote %s (%zu frames at %s frames/s%s)\n", args->video.c_str(), frames.size(), rate,
+                  args->audio.empty() ? "" : ", with audio");
+    }
+    if (!args->out.empty())
+      std::printf("wrote %zu %s frames to %s (%dx%d, %s camera)\n", frames.size(), args->format.c_str(),
+                  args->out.c_str(), args->width, args->height, args->camera.c_str());
+    return 0;
+  };
+}
+
+const dh::CommandRegistration registration{{"render", "Render a dense model: frames (EXR/PNG), video, mode sheet", 60, setup}};
+
+}  // namespace
