@@ -4,7 +4,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -27,6 +30,40 @@ std::string fmt(const char* f, double x) {
   char buf[64];
   std::snprintf(buf, sizeof buf, f, x);
   return buf;
+}
+
+// Runs task(0) … task(n - 1) on up to `threads` threads; the first exception is rethrown. Every task writes
+// only its own outputs, so the results do not depend on the scheduling.
+void parallel_for(int n, int threads, const std::function<void(int)>& task) {
+  if (threads <= 0) threads = static_cast<int>(std::min(4u, std::max(1u, std::thread::hardware_concurrency())));
+  threads = std::min(threads, n);
+  if (threads <= 1) {
+    for (int i = 0; i < n; ++i) task(i);
+    return;
+  }
+  std::mutex mutex;
+  std::exception_ptr error;
+  int next = 0;
+  auto worker = [&] {
+    while (true) {
+      int i;
+      {
+        std::lock_guard lock(mutex);
+        if (next >= n || error) return;
+        i = next++;
+      }
+      try {
+        task(i);
+      } catch (...) {
+        std::lock_guard lock(mutex);
+        if (!error) error = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace
@@ -109,10 +146,12 @@ SampleDataset synthesize_sample(const SynthOptions& options) {
     ScanOptions scan_options;
     scan_options.seed = options.seed;
     scan_options.noise_mm = options.scan_noise_mm;
-    for (const VisemeSpec& v : sample_visemes()) {
-      d.scans.push_back(synthesize_scan(d.face, d.layout, v, scan_options, d.texture.uv_transform));
-      d.scan_descriptions.push_back(v.description);
-    }
+    const auto& visemes = sample_visemes();
+    d.scans.resize(visemes.size());
+    parallel_for(static_cast<int>(visemes.size()), options.threads, [&](int i) {
+      d.scans[i] = synthesize_scan(d.face, d.layout, visemes[i], scan_options, d.texture.uv_transform);
+    });
+    for (const VisemeSpec& v : visemes) d.scan_descriptions.push_back(v.description);
     std::string counts;
     for (const auto& s : d.scans) counts += (counts.empty() ? "" : " ") + std::to_string(s.mesh.vertex_count());
     say(options, std::to_string(d.scans.size()) + " scans, vertices: " + counts + " [" + elapsed() + "]");
@@ -303,19 +342,27 @@ void write_sample(const fs::path& dir, const SampleDataset& d) {
   auto elapsed = [&] {
     return fmt("%.2f s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   };
-  write_c3d(dir / "markers.c3d", d.markers);
-  write_trc(dir / "markers.trc", d.markers);
-  say(d.options, "wrote markers.c3d, markers.trc [" + elapsed() + "]");
-  for (const auto& scan : d.scans) {
-    Mesh mesh = scan.mesh;
-    mesh.texture = d.texture.image;
-    mesh.texture_name = scan.label + ".png";
-    write_ply(dir / "scans" / (scan.label + ".ply"), mesh);
-  }
-  if (!d.scans.empty()) say(d.options, "wrote scans/ [" + elapsed() + "]");
-  write_sample_truth(dir, d);
+  // Tasks: 0 markers.c3d, 1 markers.trc, 2 truth/, 3… one scan each (PLY + its texture PNG).
+  const int tasks = 3 + static_cast<int>(d.scans.size());
+  parallel_for(tasks, d.options.threads, [&](int i) {
+    if (i == 0) {
+      write_c3d(dir / "markers.c3d", d.markers);
+    } else if (i == 1) {
+      write_trc(dir / "markers.trc", d.markers);
+    } else if (i == 2) {
+      write_sample_truth(dir, d);
+    } else {
+      const SynthScan& scan = d.scans[i - 3];
+      Mesh mesh = scan.mesh;
+      mesh.texture = d.texture.image;
+      mesh.texture_name = scan.label + ".png";
+      write_ply(dir / "scans" / (scan.label + ".ply"), mesh);
+    }
+  });
+  // The README goes last: a folder with a README is complete.
   write_file_atomic(dir / "README", sample_readme(d));
-  say(d.options, "wrote truth/, README [" + elapsed() + "]");
+  say(d.options, "wrote markers.c3d, markers.trc, " + std::string(d.scans.empty() ? "" : "scans/, ") +
+                     "truth/, README [" + elapsed() + "]");
 }
 
 }  // namespace dh

@@ -155,7 +155,7 @@ SynthScan synthesize_scan(const FaceBasis& face, const MarkerLayout& layout, con
   std::vector<int> move_tri(V);
   std::vector<Eigen::Vector3f> move_target(V);  // barycentrics in the working triangle move_tri
   std::vector<float> move_amount(V);
-  for (int v = 0; v < V; ++v) {
+  auto draw_move = [&](int v, double scale) {
     const auto [f, j] = ring[v][rng.below(static_cast<int>(ring[v].size()))];
     Eigen::Vector3f lambda;
     do {
@@ -165,8 +165,9 @@ SynthScan synthesize_scan(const FaceBasis& face, const MarkerLayout& layout, con
     } while (lambda[j] > 0.5f);  // a point well away from the vertex itself
     move_tri[v] = f;
     move_target[v] = lambda;
-    move_amount[v] = static_cast<float>(rng.uniform(options.relocate_min, options.relocate_max));
-  }
+    move_amount[v] = static_cast<float>(scale * rng.uniform(options.relocate_min, options.relocate_max));
+  };
+  for (int v = 0; v < V; ++v) draw_move(v, 1.0);
   std::vector<int> new_tri(V);
   std::vector<Eigen::Vector3f> new_bary(V);
   RowMatrixX3f neutral_pos(V, 3);
@@ -181,8 +182,10 @@ SynthScan synthesize_scan(const FaceBasis& face, const MarkerLayout& layout, con
     neutral_pos.row(v) = face.surface_point(face.neutral, new_tri[v], new_bary[v]).transpose();
   };
   for (int v = 0; v < V; ++v) relocate(v);
-  for (int pass = 0; pass < 8; ++pass) {
-    std::vector<char> shrink(V, 0);
+  // A move that folds a triangle is drawn again, a little shorter each pass, but never shorter than
+  // half the minimum: a vertex never stays on its ICT vertex.
+  for (int pass = 0; pass < 12; ++pass) {
+    std::vector<char> redraw(V, 0);
     int folded = 0;
     for (int f = 0; f < F; ++f) {
       const Eigen::Vector3f a = neutral_pos.row(tris[f].v[0]), b = neutral_pos.row(tris[f].v[1]),
@@ -192,13 +195,14 @@ SynthScan synthesize_scan(const FaceBasis& face, const MarkerLayout& layout, con
       // Parent normal as the reference; a triangle turned by more than ~60° or collapsed counts as folded.
       if (len < 1e-4f || n.dot(parent_normals.row(tris[f].parent).transpose()) < 0.5f * len) {
         ++folded;
-        for (int k = 0; k < 3; ++k) shrink[tris[f].v[k]] = 1;
+        for (int k = 0; k < 3; ++k) redraw[tris[f].v[k]] = 1;
       }
     }
+    scan.folded = folded;
     if (folded == 0) break;
     for (int v = 0; v < V; ++v)
-      if (shrink[v]) {
-        move_amount[v] *= pass < 6 ? 0.5f : 0.0f;
+      if (redraw[v]) {
+        draw_move(v, std::max(0.5, std::pow(0.85, pass + 1)));
         relocate(v);
       }
   }

@@ -53,6 +53,7 @@ struct SynthScan {
   RowMatrixX3f location_barycentrics;   // V × 3
   RowMatrixX3f true_positions;          // V × 3, noise-free, head frame (= location on the deformed face)
   int splits = 0, holes = 0;
+  int folded = 0;  // triangles still folded after relocation (reported; expected 0)
 };
 
 // `uv_transform`: UV' = uv · scale + offset applied to the ICT UVs (the texture covers the face's UV box).

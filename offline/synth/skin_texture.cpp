@@ -78,7 +78,7 @@ SkinTexture make_skin_texture(const FaceBasis& face, const MarkerLayout& layout,
       if ((a.y() > q.y()) != (b.y() > q.y()) && q.x() < a.x() + (q.y() - a.y()) / (b.y() - a.y()) * ab.x())
         inside = !inside;
     }
-    if (p.z() < lip_front_z) return -1e30;
+    if (p.z() < lip_front_z - 17.0) return -1e30;  // the inner lip, not what lies behind the mouth
     return inside ? d : -d;
   };
   const std::vector<int>& brow = ict_brow_landmarks();
