@@ -356,7 +356,7 @@ std::function<int()> setup(CLI::App& app) {
                             quote(video_frames / "frame_%05d.png");
       if (!args->audio.empty()) command += " -i " + quote(args->audio) + " -c:a aac -shortest";
       // yuv420p needs even sizes: pad by one pixel when odd.
-      command += " -vf pad=ceil(iw/2)*2:ceil(ih/2)*2 -c:v libx264 -pix_fmt yuv420p -movflags +faststart " + quote(temp);
+      command += " -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -c:v libx264 -pix_fmt yuv420p -movflags +faststart " + quote(temp);
       if (run_ffmpeg(command) != 0) {
         std::error_code ec;
         fs::remove(temp, ec);

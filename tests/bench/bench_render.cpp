@@ -43,8 +43,11 @@ DenseModel sample_like_model(int q) {
   DenseModel m;
   m.mean = read_gltf_mesh(fs::path(DENSEHEAD_SHARED_DATA_DIR) / "leeperrysmith/LeePerrySmith.glb");
   m.mean.positions *= 25.0f;
-  if (m.mean.texture.empty())  // the colour map ships beside the .glb
+  if (m.mean.texture.empty()) {  // the colour map ships beside the .glb...
     m.mean.texture = read_image(fs::path(DENSEHEAD_SHARED_DATA_DIR) / "leeperrysmith/Map-COL.jpg");
+    // ...for UVs in the OpenGL convention (three.js loads it with flipY), not glTF's top-down one.
+    m.mean.uvs.col(1) = (1.0f - m.mean.uvs.col(1).array()).matrix();
+  }
   const int V = m.vertex_count();
   std::mt19937 rng(3);
   std::uniform_int_distribution<int> pick(0, V - 1);
@@ -103,7 +106,7 @@ struct Timestamps {
 
 int main(int argc, char** argv) {
   int frames = 240, reps = 15, big_vertices = 1000000, big_modes = 64;
-  bool big = true;
+  bool big = true, sample = true;
   std::string png;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -113,15 +116,17 @@ int main(int argc, char** argv) {
     else if (a == "--vertices") big_vertices = std::atoi(next().c_str());
     else if (a == "--modes") big_modes = std::atoi(next().c_str());
     else if (a == "--no-big") big = false;
+    else if (a == "--no-sample") sample = false;
     else if (a == "--png") png = next();
     else {
-      std::fprintf(stderr, "usage: bench_render [--frames N] [--reps R] [--vertices V] [--modes Q] [--no-big] [--png OUT]\n");
+      std::fprintf(stderr, "usage: bench_render [--frames N] [--reps R] [--vertices V] [--modes Q] [--no-big] [--no-sample] [--png OUT]\n");
       return 2;
     }
   }
   try {
     std::printf("bench_render: medians; GPU times from timestamps where the device has them\n\n");
     // ---- 1. sample-like model at 1280×720 ------------------------------------------------------------
+    if (sample) {
     const DenseModel model = sample_like_model(7);
     HeadlessOptions options;
     options.width = 1280;
@@ -167,6 +172,7 @@ int main(int argc, char** argv) {
     std::printf("| ... + readback (%d frames) | %.2f | %.1f |\n", exr_frames, median(readback_only),
                 1000.0 / median(readback_only));
     std::printf("| ... + readback + EXR write (ZIP) | %.2f | %.1f |\n", median(with_exr), 1000.0 / median(with_exr));
+    }
 
     // ---- 2. synthetic 1 M × 64 blend vs a plain copy -------------------------------------------------
     if (big) {

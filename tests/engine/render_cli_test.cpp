@@ -1,0 +1,179 @@
+// `densehead render` as a user meets it (through DENSEHEAD_BINARY, validation on): frames, formats,
+// ranges, mode sheet, video, and bad input (no morph targets, wrong track width, unwritable folder).
+#include <doctest/doctest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "common/error.h"
+#include "engine_test_support.h"
+#include "formats/dense_model_io.h"
+#include "formats/exr_io.h"
+#include "formats/mesh_io.h"
+
+using namespace dh;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Run {
+  int exit_code;
+  std::string output;
+};
+
+Run densehead(const std::string& arguments) {
+  const std::string command = std::string(DENSEHEAD_BINARY) + " " + arguments + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  std::string output;
+  std::array<char, 4096> buffer{};
+  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::path(DENSEHEAD_TEST_OUTPUT_DIR) / "engine_cli" / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Writes the test face as model.glb; false when the glb writer is not there yet (formats work in progress).
+bool write_model(const fs::path& path, const DenseModel& model) {
+  try {
+    write_dense_model_glb(path, model);
+    return true;
+  } catch (const dh::Error& e) {
+    if (std::string(e.what()).find("not written yet") == std::string::npos) throw;
+    MESSAGE("skipped: " << e.what());
+    return false;
+  }
+}
+
+void write_text(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
+
+const char* kTrack =
+    "time,jaw,smile,pucker\n"
+    "0.0,0,0,0\n"
+    "0.1,1,0,0.5\n"
+    "0.2,0,1,0\n";
+
+std::vector<std::string> files_in(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+}  // namespace
+
+TEST_CASE("render: EXR frames resampled with --fps carry the interpolated coefficients") {
+  const fs::path dir = fresh_dir("exr");
+  if (!write_model(dir / "model.glb", test::make_test_face(24, 30))) return;
+  write_text(dir / "track.csv", kTrack);
+  const Run run = densehead("render --validate --model " + (dir / "model.glb").string() + " --track " +
+                            (dir / "track.csv").string() + " --out " + (dir / "frames").string() +
+                            " --width 64 --height 48 --fps 20");
+  INFO(run.output);
+  REQUIRE(run.exit_code == 0);
+  CHECK(run.output.find("validation") == std::string::npos);
+  // 0.0 .. 0.2 s at 20 frames/s: 5 frames.
+  CHECK(files_in(dir / "frames") == std::vector<std::string>{"frame_00000.exr", "frame_00001.exr", "frame_00002.exr",
+                                                             "frame_00003.exr", "frame_00004.exr"});
+  const ExrFrame f1 = read_exr(dir / "frames/frame_00001.exr");  // t = 0.05: halfway between rows 1 and 2
+  CHECK(f1.width == 64);
+  CHECK(f1.height == 48);
+  CHECK(f1.frame_index == 1);
+  CHECK(f1.time == doctest::Approx(0.05));
+  REQUIRE(f1.coefficients.size() == 3);
+  CHECK(f1.coefficients[0] == doctest::Approx(0.5f));
+  CHECK(f1.coefficients[2] == doctest::Approx(0.25f));
+  CHECK(f1.fps == doctest::Approx(20.0));
+}
+
+TEST_CASE("render: PNG frames of a range; a mode sheet") {
+  const fs::path dir = fresh_dir("png");
+  if (!write_model(dir / "model.glb", test::make_test_face(24, 30))) return;
+  write_text(dir / "track.csv", kTrack);
+  const Run run = densehead("render --validate -q --model " + (dir / "model.glb").string() + " --track " +
+                            (dir / "track.csv").string() + " --out " + (dir / "frames").string() +
+                            " --width 40 --height 40 --format png --frames 1:3 --camera three-quarter");
+  INFO(run.output);
+  REQUIRE(run.exit_code == 0);
+  CHECK(files_in(dir / "frames") == std::vector<std::string>{"frame_00001.png", "frame_00002.png"});
+  const Image png = read_image(dir / "frames/frame_00001.png");
+  CHECK(png.width == 40);
+
+  const Run sheet = densehead("render --validate -q --model " + (dir / "model.glb").string() + " --mode-sheet " +
+                              (dir / "modes.png").string() + " --cell 48");
+  INFO(sheet.output);
+  REQUIRE(sheet.exit_code == 0);
+  const Image modes = read_image(dir / "modes.png");
+  CHECK(modes.width == 3 * 48 + 4 * 4);   // one column per mode
+  CHECK(modes.height == 3 * 48 + 4 * 4);  // −3σ, mean, +3σ
+}
+
+TEST_CASE("render: an MP4 with audio through ffmpeg, no temporary frames left") {
+  if (std::system("ffmpeg -version > /dev/null 2>&1") != 0) {
+    MESSAGE("skipped: ffmpeg not installed");
+    return;
+  }
+  const fs::path dir = fresh_dir("video");
+  if (!write_model(dir / "model.glb", test::make_test_face(24, 30))) return;
+  write_text(dir / "track.csv", kTrack);
+  fs::path wav;
+  for (const auto& e : fs::recursive_directory_iterator(fs::path(DENSEHEAD_SHARED_DATA_DIR) / "mfa-english"))
+    if (e.path().extension() == ".wav") {
+      wav = e.path();
+      break;
+    }
+  const Run run = densehead("render --validate -q --model " + (dir / "model.glb").string() + " --track " +
+                            (dir / "track.csv").string() + " --video " + (dir / "out.mp4").string() +
+                            " --width 48 --height 32 --fps 30" + (wav.empty() ? "" : " --audio '" + wav.string() + "'"));
+  INFO(run.output);
+  REQUIRE(run.exit_code == 0);
+  CHECK(fs::file_size(dir / "out.mp4") > 1000);
+  for (const auto& name : files_in(dir)) CHECK(name.find(".frames-") == std::string::npos);
+  for (const auto& name : files_in(dir)) CHECK(name.find(".tmp") == std::string::npos);
+}
+
+TEST_CASE("render: bad input gives a clear error and writes nothing") {
+  const fs::path dir = fresh_dir("bad");
+  DenseModel model = test::make_test_face(12, 12);
+  if (!write_model(dir / "model.glb", model)) return;
+  // A real glTF head scan without morph targets (our writer refuses to write such a model.glb).
+  const fs::path rigid = fs::path(DENSEHEAD_SHARED_DATA_DIR) / "leeperrysmith/LeePerrySmith.glb";
+  write_text(dir / "track.csv", kTrack);
+  write_text(dir / "narrow.csv", "time,jaw,smile\n0,0,0\n");
+  write_text(dir / "a_file", "x");
+  const std::string common = " --width 32 --height 32 --out " + (dir / "frames").string();
+
+  SUBCASE("a model without morph targets") {
+    const Run r = densehead("render --model " + rigid.string() + " --track " + (dir / "track.csv").string() + common);
+    CHECK(r.exit_code == 1);
+    CHECK(r.output.find("LeePerrySmith.glb") != std::string::npos);
+    CHECK(r.output.find("no morph targets") != std::string::npos);
+  }
+  SUBCASE("a track whose column count differs from the mode count") {
+    const Run r = densehead("render --model " + (dir / "model.glb").string() + " --track " + (dir / "narrow.csv").string() + common);
+    CHECK(r.exit_code == 1);
+    CHECK(r.output.find("narrow.csv: at line 1: the track has 2 coefficient column(s) but the model has 3") != std::string::npos);
+  }
+  SUBCASE("an output folder that cannot be created") {
+    const Run r = densehead("render --model " + (dir / "model.glb").string() + " --track " + (dir / "track.csv").string() +
+                            " --width 32 --height 32 --out " + (dir / "a_file/frames").string());
+    CHECK(r.exit_code == 1);
+    CHECK(r.output.find("cannot create the output folder") != std::string::npos);
+  }
+  SUBCASE("a mode sheet into a missing folder") {
+    const Run r = densehead("render --model " + (dir / "model.glb").string() + " --mode-sheet " + (dir / "nope/m.png").string());
+    CHECK(r.exit_code == 1);
+    CHECK(r.output.find("does not exist") != std::string::npos);
+  }
+  CHECK_FALSE(fs::exists(dir / "frames"));
+  CHECK(files_in(dir) == std::vector<std::string>{"a_file", "model.glb", "narrow.csv", "track.csv"});
+}
