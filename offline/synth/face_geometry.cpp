@@ -6,7 +6,7 @@
 #include <map>
 #include <unordered_map>
 
-namespace dh {
+namespace dh::synth {
 
 RowMatrixX3f triangle_normals(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles) {
   RowMatrixX3f n(triangles.rows(), 3);
@@ -132,4 +132,4 @@ std::vector<std::vector<int>> vertex_triangles(const RowMatrixX3i& triangles, in
   return vt;
 }
 
-}  // namespace dh
+}  // namespace dh::synth

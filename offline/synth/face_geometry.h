@@ -1,5 +1,6 @@
 // Small geometry helpers over the face's triangle mesh, shared by the marker layout, the scan synthesis
-// and the texture: normals, closest points, boundary loops, one-rings.
+// and the texture: normals, closest points, boundary loops, one-rings. In dh::synth, so they never clash with
+// the dense stage's helpers of the same names.
 #pragma once
 
 #include <Eigen/Core>
@@ -7,7 +8,7 @@
 
 #include "common/mesh.h"
 
-namespace dh {
+namespace dh::synth {
 
 // F × 3 unit normals (counter-clockwise front); degenerate triangles get 0.
 RowMatrixX3f triangle_normals(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles);
@@ -39,4 +40,4 @@ std::vector<BoundaryLoop> boundary_loops(const RowMatrixX3i& triangles, int vert
 // vertex -> incident triangles.
 std::vector<std::vector<int>> vertex_triangles(const RowMatrixX3i& triangles, int vertex_count);
 
-}  // namespace dh
+}  // namespace dh::synth

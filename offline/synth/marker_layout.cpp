@@ -11,6 +11,8 @@
 
 namespace dh {
 
+using namespace synth;
+
 namespace {
 
 // Sign of x on the side ICT calls "_L" (the side mouthSmile_L moves).

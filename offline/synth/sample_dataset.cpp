@@ -307,7 +307,12 @@ std::string sample_readme(const SampleDataset& d) {
        "    X_t = neutral + sum_k weights[t, k] * delta_k\n"
        "a surface location (f, b) on it: sum_j b_j * X_t[triangles[f, j]]; capture frame: R_t X_t + t_t.\n"
        "A scan vertex with location (f, b): R_scan * (its point on X(scan weights)) + t_scan, plus noise.\n"
-       "C++: dh::load_sample_truth(DIR) (offline/synth/sample_truth.h).\n\n"
+       "C++: dh::load_sample_truth(DIR) (offline/synth/sample_truth.h).\n"
+       "A model aligned to the HEAD markers of frame r lives in that frame's capture coordinates, i.e. it is\n"
+       "the head frame moved by (R_r, t_r); compose with it when comparing fitted transforms to the truth.\n\n"
+       "Sources and licences: ICT-FaceKit face (MIT, (c) 2020 USC Institute for Creative Technologies) and\n"
+       "Live Link Face captures (MIT, (c) 2021 Alexandre Donciu-Julin); everything here is derived from them\n"
+       "(see assets/ATTRIBUTION.md in the densehead sources).\n\n"
        "Measured statistics\n"
        "-------------------\n";
   o << "markers: " << N << " (" << s.lip_markers << " on the lips, " << s.head_markers << " HEAD)\n";

@@ -11,6 +11,8 @@
 
 namespace dh {
 
+using namespace synth;
+
 const std::vector<VisemeSpec>& sample_visemes() {
   // Blends of the ICT mouth shapes that look like each sound (French SAMPA labels).
   static const std::vector<VisemeSpec> visemes{

@@ -140,6 +140,20 @@ void check_paper_statistics(const SampleDataset& d) {
   MESSAGE("corr(missing, mouth state) over " << n << " lip markers: " << corr << " (random drops: " << corr_random << ")");
   CHECK(corr > 0.3);
   CHECK(std::abs(corr_random) < 0.1);
+  // The face markers that go missing do so with the mouth state or, at the sides, with head yaw (the side
+  // turning away from the cameras: yaw > 0 turns +x away).
+  int yaw_driven = 0;
+  for (int i = 0; i < d.markers.marker_count(); ++i) {
+    if (d.layout.regions[i] != MarkerRegion::Face) continue;
+    const Eigen::VectorXd m = (1.0 - d.markers.observed.col(i).cast<double>().array()).matrix();
+    if (m.sum() == 0) continue;
+    const double with_yaw = correlation(m, (d.layout.neutral(i, 0) > 0 ? 1.0 : -1.0) * d.head.yaw_rad);
+    const double with_mouth = correlation(m, d.occlusion.mouth_closure);
+    CAPTURE(d.layout.labels[i]);
+    CHECK(std::max(with_yaw, with_mouth) > 0.15);  // random drops: ~0 ± 0.03
+    yaw_driven += with_yaw > 0.5;
+  }
+  CHECK(yaw_driven >= 2);
   // The inner-lip markers are gone in frames where the mouth is clearly closed, seen where it is wide open.
   const Eigen::VectorXd& mouth = d.occlusion.mouth_closure;
   std::vector<int> order(T);

@@ -12,6 +12,7 @@
 #include "synth_test_util.h"
 
 using namespace dh;
+using namespace dh::synth;
 
 namespace {
 
