@@ -22,7 +22,7 @@ double angle_deg(const float* a, const float* b) {
 }
 }  // namespace
 
-TEST_CASE("GPU blend equals the CPU reference, GPU normals equal CPU normals") {
+TEST_CASE("GPU blend equals the CPU reference and GPU normals equal CPU normals") {
   test::ValidationGuard guard;
   {
     // Random dense modes on top of the test face (all vertices move), several coefficient vectors.
@@ -77,7 +77,7 @@ TEST_CASE("vertex->face adjacency lists every incident face once") {
   CHECK(adj.offsets[interior + 1] - adj.offsets[interior] == 6);
 }
 
-TEST_CASE("GPU normals of a flat patch point along +z; area weighting matters") {
+TEST_CASE("GPU normals are area weighted") {
   test::ValidationGuard guard;
   {
     // Vertex 0 shared by a big triangle tilted one way and a tiny one tilted the other: the area-weighted

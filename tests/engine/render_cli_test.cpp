@@ -95,7 +95,7 @@ TEST_CASE("render: EXR frames resampled with --fps carry the interpolated coeffi
   CHECK(f1.fps == doctest::Approx(20.0));
 }
 
-TEST_CASE("render: PNG frames of a range; a mode sheet") {
+TEST_CASE("render: PNG frames of a range and a mode sheet") {
   const fs::path dir = fresh_dir("png");
   if (!write_model(dir / "model.glb", test::make_test_face(24, 30))) return;
   write_text(dir / "track.csv", kTrack);
@@ -117,7 +117,7 @@ TEST_CASE("render: PNG frames of a range; a mode sheet") {
   CHECK(modes.height == 3 * 48 + 4 * 4);  // −3σ, mean, +3σ
 }
 
-TEST_CASE("render: an MP4 with audio through ffmpeg, no temporary frames left") {
+TEST_CASE("render: an MP4 with audio through ffmpeg and no temporary frames left") {
   if (std::system("ffmpeg -version > /dev/null 2>&1") != 0) {
     MESSAGE("skipped: ffmpeg not installed");
     return;

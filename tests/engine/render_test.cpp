@@ -107,7 +107,7 @@ TEST_CASE("one coefficient changes the mouth region and not the forehead") {
   guard.check();
 }
 
-TEST_CASE("attachments: coverage, camera distance and camera-space normals") {
+TEST_CASE("attachments: coverage and camera distance and camera-space normals") {
   test::ValidationGuard guard;
   {
     const DenseModel model = test::make_test_face();
@@ -168,7 +168,7 @@ TEST_CASE("camera views and overlays render without validation messages") {
   guard.check();
 }
 
-TEST_CASE("validation catches a leaked Vulkan object (the zero-message checks can fail)") {
+TEST_CASE("validation catches a leaked Vulkan object so the zero-message checks can fail") {
   const ValidationCounts before = validation_totals();
   {
     GpuContext ctx(test::test_gpu_options());
@@ -181,7 +181,7 @@ TEST_CASE("validation catches a leaked Vulkan object (the zero-message checks ca
   CHECK(after.errors + after.warnings > before.errors + before.warnings);
 }
 
-TEST_CASE("VK_CHECK names the call, the place and the VkResult") {
+TEST_CASE("VK_CHECK names the call and the place and the VkResult") {
   try {
     VK_CHECK(VK_ERROR_OUT_OF_DEVICE_MEMORY);
     FAIL("no throw");
