@@ -1,0 +1,299 @@
+// The whole offline stage (see build_model.h).
+#include "dense/build_model.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <set>
+#include <thread>
+
+#include "common/error.h"
+#include "formats/mesh_io.h"
+
+namespace dh {
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Runs f(i) for i in [0, n) over `threads` workers, round-robin (results independent of the split).
+template <class F>
+void parallel_for(int n, int threads, F&& f) {
+  threads = std::max(1, std::min(threads, n));
+  std::vector<std::thread> pool;
+  std::vector<std::exception_ptr> errors(threads);
+  for (int w = 0; w < threads; ++w) {
+    auto body = [&, w] {
+      try {
+        for (int i = w; i < n; i += threads) f(i);
+      } catch (...) {
+        errors[w] = std::current_exception();
+      }
+    };
+    if (w + 1 < threads) pool.emplace_back(body);
+    else body();
+  }
+  for (auto& t : pool) t.join();
+  for (auto& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+
+}  // namespace
+
+std::vector<LabelledScan> read_scan_folder(const std::filesystem::path& dir) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) throw file_error(dir.string(), "", "is not a folder of scans");
+  std::vector<std::filesystem::path> files;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    if (!entry.is_regular_file()) continue;
+    std::string ext = entry.path().extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    if (ext == ".ply" || ext == ".obj" || ext == ".glb" || ext == ".gltf") files.push_back(entry.path());
+  }
+  std::sort(files.begin(), files.end());
+  if (files.empty()) throw file_error(dir.string(), "", "no scans (.ply, .obj, .glb, .gltf) in this folder");
+  std::vector<LabelledScan> scans;
+  std::set<std::string> seen;
+  for (const auto& f : files) {
+    const std::string label = f.stem().string();
+    if (!seen.insert(label).second)
+      throw file_error(f.string(), "", "a second scan labelled '" + label + "' (labels are file stems)");
+    LabelledScan s;
+    s.label = label;
+    s.file = f;
+    s.mesh = read_mesh(f);
+    if (s.mesh.triangle_count() == 0) throw file_error(f.string(), "", "the scan has no triangles");
+    scans.push_back(std::move(s));
+  }
+  return scans;
+}
+
+std::vector<double> distances_to_scan(const Eigen::MatrixX3d& points, const MeshSurface& scan, const ScanFitResult& fit) {
+  std::vector<double> d(points.rows());
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const Eigen::Vector3d y = fit.scale * fit.rotation * points.row(i).transpose() + fit.translation;
+    const ClosestPointHit hit = scan.bvh.closest(y.cast<float>());
+    d[i] = std::sqrt(static_cast<double>(hit.distance_squared)) / fit.scale;
+  }
+  return d;
+}
+
+BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<LabelledScan>& scans,
+                              const BuildOptions& opt) {
+  BuildResult r;
+  auto say = [&](const std::string& line) {
+    if (opt.progress) opt.progress(line);
+  };
+  auto stage_done = [&](const std::string& stage, std::chrono::steady_clock::time_point t0) {
+    r.timings.push_back({stage, seconds_since(t0)});
+    char buf[64];
+    std::snprintf(buf, sizeof buf, " (%.3f s)", r.timings.back().seconds);
+    return std::string(buf);
+  };
+  const int d = static_cast<int>(scans.size());
+  const int q_requested = opt.sparse.variance > 0 ? 0 : opt.sparse.modes;
+  // Check what can be checked before the expensive stages.
+  if (q_requested > 0 && d < q_requested + 1)
+    throw Error("build: " + std::to_string(d) + " viseme scan" + (d == 1 ? "" : "s") + " cannot determine a dense mean and " +
+                std::to_string(q_requested) + " dense modes: need at least " + std::to_string(q_requested + 1) +
+                " (q + 1); give more scans or fewer --modes");
+  r.reference = -1;
+  for (int i = 0; i < d; ++i)
+    if (scans[i].label == opt.reference) r.reference = i;
+  if (r.reference < 0) {
+    std::string have;
+    for (const auto& s : scans) have += (have.empty() ? "" : ", ") + s.label;
+    throw Error("build: no scan labelled '" + opt.reference + "' for --reference (scans: " + have + ")");
+  }
+
+  // 1. Sparse modes (paper §3).
+  auto t0 = std::chrono::steady_clock::now();
+  const auto t_start = t0;
+  r.sparse = compute_sparse_modes(markers, opt.sparse);
+  SparseModel& model = r.sparse.model;
+  const int q = model.mode_count();
+  say("sparse modes: " + std::to_string(model.marker_count()) + " markers, " + std::to_string(q) + " modes, " +
+      std::to_string(r.sparse.pca.iterations) + " EM iterations (" + r.sparse.pca.stop_message + ")" +
+      stage_done("sparse modes", t0));
+  if (d < q + 1)
+    throw Error("build: " + std::to_string(d) + " viseme scans cannot determine a dense mean and " + std::to_string(q) +
+                " dense modes: need at least " + std::to_string(q + 1) + " (q + 1)");
+  for (const auto& w : r.sparse.warnings) r.warnings.push_back(w);
+
+  // 2. Sparse triangulation.
+  t0 = std::chrono::steady_clock::now();
+  if (!opt.triangulation_file.empty()) {
+    r.triangulation.triangles = read_triangulation_file(opt.triangulation_file, model.labels);
+    // Orient every triangle like the automatic one: counter-clockwise seen from the front.
+    const SparseTriangulationResult automatic = triangulate_sparse_model(model, opt.triangulation);
+    r.triangulation.frontal_axis = automatic.frontal_axis;
+    const Eigen::MatrixX3d mean = model.shape(Eigen::VectorXd::Zero(q));
+    for (int f = 0; f < r.triangulation.triangles.rows(); ++f) {
+      auto t = r.triangulation.triangles.row(f);
+      const Eigen::Vector3d a = mean.row(t(0)), b = mean.row(t(1)), c = mean.row(t(2));
+      if ((b - a).cross(c - a).dot(automatic.frontal_axis) < 0) std::swap(t(1), t(2));
+    }
+  } else {
+    r.triangulation = triangulate_sparse_model(model, opt.triangulation);
+  }
+  model.triangles = r.triangulation.triangles;
+  say("sparse triangulation: " + std::to_string(model.triangles.rows()) + " triangles" +
+      (opt.triangulation_file.empty()
+           ? ", " + std::to_string(r.triangulation.mouth_edges.size()) + " lip-gap edges left open"
+           : " from " + opt.triangulation_file.string()) +
+      stage_done("sparse triangulation", t0));
+
+  // 3. Fit the sparse model to each scan (§4.2), scans in parallel.
+  t0 = std::chrono::steady_clock::now();
+  std::vector<std::unique_ptr<MeshSurface>> surfaces(d);
+  r.visemes.resize(d);
+  parallel_for(d, opt.threads, [&](int i) {
+    surfaces[i] = std::make_unique<MeshSurface>(scans[i].mesh.positions, scans[i].mesh.triangles);
+    VisemeBuildInfo& v = r.visemes[i];
+    v.label = scans[i].label;
+    v.file = scans[i].file;
+    v.vertices = scans[i].mesh.vertex_count();
+    v.triangles = scans[i].mesh.triangle_count();
+    v.fit = fit_sparse_model_to_scan(model, *surfaces[i], opt.fit);
+  });
+  for (const auto& v : r.visemes)
+    if (!v.fit.ok) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "the sparse model does not fit this scan: inlier RMS %.2f mm (limit %.2f), %.0f %% of the markers "
+                    "on the surface (need %.0f %%); is it a scan of the captured face?",
+                    v.fit.rms, opt.fit.max_rms, 100 * v.fit.inlier_fraction, 100 * opt.fit.min_inlier_fraction);
+      throw file_error((v.file.empty() ? v.label : v.file.string()), "", buf);
+    }
+  {
+    double worst = 0;
+    for (const auto& v : r.visemes) worst = std::max(worst, v.fit.rms);
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "fits: %d scans, worst inlier RMS %.3f mm", d, worst);
+    say(buf + stage_done("scan fits", t0));
+  }
+
+  // 4. Register (head frame) and transfer (§4.2, Fig. 3).
+  t0 = std::chrono::steady_clock::now();
+  std::vector<RowMatrixX3f> registered(d);
+  parallel_for(d, opt.threads, [&](int i) {
+    const ScanFitResult& f = r.visemes[i].fit;
+    const Eigen::Matrix3d A = f.rotation.transpose() / f.scale;
+    const Eigen::Vector3d b = -A * f.translation;
+    const RowMatrixX3f& p = scans[i].mesh.positions;
+    registered[i].resize(p.rows(), 3);
+    for (Eigen::Index v = 0; v < p.rows(); ++v)
+      registered[i].row(v) = (A * p.row(v).cast<double>().transpose() + b).cast<float>().transpose();
+  });
+  std::vector<TransferViseme> tv(d);
+  for (int i = 0; i < d; ++i) {
+    tv[i].sparse = model.shape(r.visemes[i].fit.alpha);
+    tv[i].positions = &registered[i];
+    tv[i].triangles = &scans[i].mesh.triangles;
+  }
+  r.matched = transfer_visemes(tv, r.reference, model.triangles, opt.transfer, opt.threads);
+  for (int i = 0; i < d; ++i) r.visemes[i].hit_rate = r.matched.hit_rate[i];
+  {
+    double worst = 1;
+    for (int i = 0; i < d; ++i)
+      if (i != r.reference) worst = std::min(worst, r.matched.hit_rate[i]);
+    char buf[128];
+    std::snprintf(buf, sizeof buf, "transfer: %d of %d reference vertices covered, lowest hit rate %.1f %%",
+                  r.matched.covered, static_cast<int>(registered[r.reference].rows()), 100 * worst);
+    say(buf + stage_done("transfer", t0));
+  }
+
+  // 5. Densify (§4.1, eq. 3).
+  t0 = std::chrono::steady_clock::now();
+  Eigen::MatrixXd alpha(d, q);
+  for (int i = 0; i < d; ++i) alpha.row(i) = r.visemes[i].fit.alpha.transpose();
+  const RowMatrixX3i& ref_tris = scans[r.reference].mesh.triangles;
+  r.reference_head = registered[r.reference];
+  r.dense = densify(r.matched, alpha, r.reference_head, ref_tris, opt.densify);
+  say("densify: " + std::to_string(r.dense.solved_count) + " vertices solved" + stage_done("densify", t0));
+
+  // 6. Leave-one-viseme-out: the held-out viseme from its own sparse fit through modes built without it.
+  if (opt.leave_one_out) {
+    t0 = std::chrono::steady_clock::now();
+    DensifyOptions lo = opt.densify;
+    lo.falloff_width = 0;  // the solved vertices are what is measured
+    lo.smoothing_iterations = 0;
+    parallel_for(d, opt.threads, [&](int i) {
+      MatchedVisemes m;
+      Eigen::MatrixXd a(d - 1, q);
+      for (int j = 0, k = 0; j < d; ++j) {
+        if (j == i) continue;
+        m.positions.push_back(r.matched.positions[j]);
+        m.present.push_back(r.matched.present[j]);
+        a.row(k++) = alpha.row(j);
+      }
+      if (d - 1 < q + 1) return;
+      const DensifyResult held = densify(m, a, r.reference_head, ref_tris, lo);
+      const Eigen::MatrixX3d pred = dense_shape(held, alpha.row(i).transpose());
+      Eigen::MatrixX3d pts(held.solved_count, 3);
+      for (Eigen::Index v = 0, k = 0; v < pred.rows(); ++v)
+        if (held.solved[v]) pts.row(k++) = pred.row(v);
+      const std::vector<double> dist = distances_to_scan(pts, *surfaces[i], r.visemes[i].fit);
+      r.visemes[i].loo_median = percentile(dist, 0.5);
+      r.visemes[i].loo_p95 = percentile(dist, 0.95);
+    });
+    std::vector<double> med;
+    for (const auto& v : r.visemes) med.push_back(v.loo_median);
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "leave-one-viseme-out: median of medians %.3f mm", percentile(med, 0.5));
+    say(buf + stage_done("leave-one-out", t0));
+  }
+
+  // 7. The DenseModel: reference topology, UVs and texture; normals and their per-mode deltas.
+  t0 = std::chrono::steady_clock::now();
+  DenseModel& dm = r.model;
+  const Mesh& ref = scans[r.reference].mesh;
+  dm.mean.positions = r.dense.mean.cast<float>();
+  dm.mean.triangles = ref.triangles;
+  dm.mean.uvs = ref.uvs;
+  dm.mean.corner_uvs = ref.corner_uvs;
+  dm.mean.texture = ref.texture;
+  dm.mean.texture_name = ref.texture_name;
+  dm.mean.normals = vertex_normals(dm.mean.positions, dm.mean.triangles);
+  dm.position_modes = r.dense.modes.cast<float>();
+  dm.normal_modes.resize(dm.position_modes.rows(), q);
+  parallel_for(q, opt.threads, [&](int k) {
+    // glTF blends NORMAL deltas linearly in the weight (α_k): the delta per unit α, taken as the change
+    // of the normals over ±1σ (a secant, so it stays a good fit across the range the face moves in).
+    const double s = std::max(1e-6, model.sigma[k]);
+    RowMatrixX3f plus = dm.mean.positions, minus = dm.mean.positions;
+    for (Eigen::Index v = 0; v < plus.rows(); ++v) {
+      const Eigen::RowVector3f delta = (s * r.dense.modes.block<3, 1>(3 * v, k)).cast<float>().transpose();
+      plus.row(v) += delta;
+      minus.row(v) -= delta;
+    }
+    const RowMatrixX3f np = vertex_normals(plus, dm.mean.triangles), nm = vertex_normals(minus, dm.mean.triangles);
+    for (Eigen::Index v = 0; v < plus.rows(); ++v)
+      dm.normal_modes.block<3, 1>(3 * v, k) = ((np.row(v) - nm.row(v)) / static_cast<float>(2 * s)).transpose();
+  });
+  dm.mode_names.clear();
+  for (int k = 0; k < q; ++k) dm.mode_names.push_back("mode" + std::to_string(k + 1));
+  dm.sigma = model.sigma;
+  dm.explained_variance = model.explained_variance;
+  for (int i = 0; i < d; ++i) dm.visemes.emplace_back(r.visemes[i].label, r.visemes[i].fit.alpha);
+  dm.sparse = model;
+  dm.units = "mm";
+  say("model: " + std::to_string(dm.vertex_count()) + " vertices, " + std::to_string(dm.mean.triangle_count()) +
+      " triangles, " + std::to_string(q) + " morph targets" + stage_done("model", t0));
+  r.timings.push_back({"total", seconds_since(t_start)});
+  return r;
+}
+
+}  // namespace dh

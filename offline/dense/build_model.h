@@ -1,0 +1,87 @@
+// The whole offline stage (paper §3 + §4): marker capture + viseme scans → DenseModel.
+//
+//   markers ─ compute_sparse_modes (sparse/) ─▶ SparseModel ─ triangulate (or a file) ─▶ sparse mesh
+//   scans ─ fit_sparse_model_to_scan (per scan, in parallel) ─▶ T, α per viseme ─ register (T⁻¹) ─▶
+//   transfer_visemes (reference = --reference) ─▶ matched visemes ─ densify (β = α) ─▶ dense mean + modes
+//   ─▶ DenseModel (reference topology, UVs, texture; normal deltas per mode) + leave-one-viseme-out errors.
+//
+// Nothing is written here: `densehead build` (player/cmd_build.cpp) reads the files, calls this, and
+// writes model.glb and the reports atomically, so a failure leaves no partial output.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "common/dense_model.h"
+#include "common/marker_sequence.h"
+#include "common/mesh.h"
+#include "dense/densify.h"
+#include "dense/normal_transfer.h"
+#include "dense/sparse_scan_fit.h"
+#include "dense/sparse_triangulation.h"
+#include "sparse/sparse_modes.h"
+
+namespace dh {
+
+struct LabelledScan {
+  std::string label;            // file stem, e.g. "a"
+  std::filesystem::path file;   // for messages
+  Mesh mesh;                    // scanner coordinates
+};
+
+// All *.ply, *.obj, *.glb, *.gltf in `dir`, sorted by label; throws dh::Error for a missing folder, an
+// empty one, two files with the same stem, or an unreadable scan (the reader's message names the file).
+std::vector<LabelledScan> read_scan_folder(const std::filesystem::path& dir);
+
+struct BuildOptions {
+  SparseModesOptions sparse;                 // modes (q), rigid pattern, EM settings
+  std::string reference = "a";               // reference viseme label (its topology becomes the model's)
+  std::filesystem::path triangulation_file;  // empty = Delaunay of the mean sparse shape
+  SparseTriangulationOptions triangulation;
+  ScanFitOptions fit;                        // estimate_scale = --scale
+  NormalTransferOptions transfer;
+  DensifyOptions densify;
+  bool leave_one_out = true;                 // leave-one-viseme-out errors (report)
+  int threads = 2;                           // per-scan work in parallel; results do not depend on it
+  std::function<void(const std::string&)> progress;  // one line per stage (optional)
+};
+
+struct StageTime {
+  std::string stage;
+  double seconds = 0;
+};
+
+struct VisemeBuildInfo {
+  std::string label;
+  std::filesystem::path file;
+  int vertices = 0, triangles = 0;
+  ScanFitResult fit;
+  double hit_rate = 0;               // transfer hits / covered reference vertices
+  double loo_median = -1, loo_p95 = -1;  // leave-one-out point-to-surface error (mm), −1 = not computed
+};
+
+struct BuildResult {
+  SparseModesResult sparse;
+  SparseTriangulationResult triangulation;  // from the file: only `triangles` and `frontal_axis` set
+  std::vector<VisemeBuildInfo> visemes;     // in scan order
+  int reference = 0;                         // index into visemes
+  RowMatrixX3f reference_head;               // reference scan in the head frame
+  MatchedVisemes matched;
+  DensifyResult dense;
+  DenseModel model;
+  std::vector<StageTime> timings;
+  std::vector<std::string> warnings;
+};
+
+// Throws dh::Error with a clear message for: fewer visemes than q + 1, a missing reference label, a scan
+// whose fit fails (names the scan, its residual and inlier share: e.g. a scan that does not show the face).
+BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<LabelledScan>& scans,
+                              const BuildOptions& options = {});
+
+// Point-to-surface distances (mm) of `points` (head frame) to a scan, through its fit (y = sRx + t).
+std::vector<double> distances_to_scan(const Eigen::MatrixX3d& points, const MeshSurface& scan,
+                                      const ScanFitResult& fit);
+
+}  // namespace dh

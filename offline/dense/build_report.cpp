@@ -1,0 +1,272 @@
+// Build reports (see build_report.h).
+#include "dense/build_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace dh {
+namespace {
+
+using nlohmann::json;
+
+json vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+std::string fmt(const char* f, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, x);
+  return buf;
+}
+
+std::string escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '<') o += "&lt;";
+    else if (c == '>') o += "&gt;";
+    else if (c == '&') o += "&amp;";
+    else if (c == '"') o += "&quot;";
+    else o += c;
+  }
+  return o;
+}
+
+// A line or bar chart 420 × 220 with axes and labels.
+std::string chart(const std::string& title, const std::vector<double>& y, const std::vector<std::string>& xlabels,
+                  bool bars, const std::string& ylabel, bool log_scale = false) {
+  const double W = 420, H = 220, L = 56, R = 10, T = 26, B = 36;
+  std::ostringstream s;
+  s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H << "' viewBox='0 0 " << W << ' '
+    << H << "'><rect width='100%' height='100%' fill='white'/>";
+  s << "<text x='" << W / 2 << "' y='16' text-anchor='middle' font-size='13'>" << escape(title) << "</text>";
+  if (y.empty()) return s.str() + "<text x='20' y='100'>no data</text></svg>";
+  auto tr = [&](double v) { return log_scale ? std::log10(std::max(v, 1e-300)) : v; };
+  double lo = tr(y[0]), hi = tr(y[0]);
+  for (double v : y) lo = std::min(lo, tr(v)), hi = std::max(hi, tr(v));
+  if (bars) lo = std::min(lo, 0.0);
+  if (hi - lo < 1e-12) hi = lo + 1;
+  const double n = static_cast<double>(y.size());
+  auto X = [&](double i) { return L + (W - L - R) * (bars ? (i + 0.5) / n : (n > 1 ? i / (n - 1) : 0.5)); };
+  auto Y = [&](double v) { return T + (H - T - B) * (1 - (tr(v) - lo) / (hi - lo)); };
+  s << "<line x1='" << L << "' y1='" << H - B << "' x2='" << W - R << "' y2='" << H - B << "' stroke='black'/>";
+  s << "<line x1='" << L << "' y1='" << T << "' x2='" << L << "' y2='" << H - B << "' stroke='black'/>";
+  for (int k = 0; k <= 4; ++k) {
+    const double v = lo + (hi - lo) * k / 4;
+    const double yy = T + (H - T - B) * (1 - k / 4.0);
+    const double shown = log_scale ? std::pow(10, v) : v;
+    s << "<text x='" << L - 4 << "' y='" << yy + 4 << "' text-anchor='end' font-size='10'>"
+      << fmt(std::abs(shown) >= 100 || (std::abs(shown) < 0.01 && shown != 0) ? "%.3g" : "%.3f", shown) << "</text>";
+  }
+  s << "<text x='12' y='" << (T + H - B) / 2 << "' font-size='10' transform='rotate(-90 12 " << (T + H - B) / 2
+    << ")' text-anchor='middle'>" << escape(ylabel) << "</text>";
+  if (bars) {
+    const double bw = (W - L - R) / n * 0.7;
+    for (size_t i = 0; i < y.size(); ++i)
+      s << "<rect x='" << X(static_cast<double>(i)) - bw / 2 << "' y='" << std::min(Y(y[i]), Y(0)) << "' width='" << bw
+        << "' height='" << std::abs(Y(0) - Y(y[i])) << "' fill='#4a7ab7'><title>" << escape(xlabels[i]) << ": "
+        << fmt("%.4g", y[i]) << "</title></rect>";
+  } else {
+    s << "<polyline fill='none' stroke='#c0392b' stroke-width='1.5' points='";
+    for (size_t i = 0; i < y.size(); ++i) s << X(static_cast<double>(i)) << ',' << Y(y[i]) << ' ';
+    s << "'/>";
+  }
+  const size_t step = std::max<size_t>(1, xlabels.size() / 16);
+  for (size_t i = 0; i < xlabels.size(); i += step)
+    s << "<text x='" << X(static_cast<double>(i)) << "' y='" << H - B + 14 << "' text-anchor='middle' font-size='10'>"
+      << escape(xlabels[i]) << "</text>";
+  s << "</svg>";
+  return s.str();
+}
+
+// Markers in the frontal view (the triangulation's frontal axis), coloured by observation rate.
+std::string marker_view(const BuildResult& r) {
+  const SparseModel& m = r.sparse.model;
+  const double W = 420, H = 460;
+  std::ostringstream s;
+  s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H << "' viewBox='0 0 " << W << ' '
+    << H << "'><rect width='100%' height='100%' fill='white'/>";
+  s << "<text x='" << W / 2 << "' y='16' text-anchor='middle' font-size='13'>Markers (frontal view), colour = "
+       "observation rate</text>";
+  if (m.marker_count() == 0) return s.str() + "</svg>";
+  const Eigen::MatrixX3d x = m.shape(Eigen::VectorXd::Zero(m.mode_count()));
+  Eigen::Vector3d f = r.triangulation.frontal_axis;
+  if (!(f.norm() > 0.5)) f = Eigen::Vector3d::UnitZ();
+  // Screen axes: 'up' = the head frame's y made orthogonal to the frontal axis (ICT-like frames keep y up).
+  Eigen::Vector3d up = Eigen::Vector3d::UnitY() - f * f.y();
+  if (up.norm() < 1e-3) up = Eigen::Vector3d::UnitZ() - f * f.z();
+  up.normalize();
+  const Eigen::Vector3d right = up.cross(f).normalized();
+  Eigen::MatrixX2d p(x.rows(), 2);
+  for (int i = 0; i < x.rows(); ++i) p.row(i) << x.row(i).dot(right), x.row(i).dot(up);
+  const Eigen::RowVector2d lo = p.colwise().minCoeff(), hi = p.colwise().maxCoeff();
+  const double scale = std::min((W - 40) / std::max(1e-9, hi.x() - lo.x()), (H - 90) / std::max(1e-9, hi.y() - lo.y()));
+  auto X = [&](double v) { return 20 + (v - lo.x()) * scale; };
+  auto Y = [&](double v) { return 30 + (hi.y() - v) * scale; };
+  for (int t = 0; t < m.triangles.rows(); ++t) {
+    s << "<polygon fill='none' stroke='#ccc' stroke-width='0.6' points='";
+    for (int k = 0; k < 3; ++k) s << X(p(m.triangles(t, k), 0)) << ',' << Y(p(m.triangles(t, k), 1)) << ' ';
+    s << "'/>";
+  }
+  auto colour = [](double rate) {  // red (rarely seen) → yellow → green (always)
+    const double c = std::clamp(rate, 0.0, 1.0);
+    const int red = static_cast<int>(255 * std::min(1.0, 2 * (1 - c)));
+    const int green = static_cast<int>(200 * std::min(1.0, 2 * c));
+    char buf[16];
+    std::snprintf(buf, sizeof buf, "#%02x%02x30", red, green);
+    return std::string(buf);
+  };
+  for (int i = 0; i < x.rows(); ++i) {
+    const double rate = i < m.observation_rate.size() ? m.observation_rate[i] : 1.0;
+    s << "<circle cx='" << X(p(i, 0)) << "' cy='" << Y(p(i, 1)) << "' r='3.2' fill='" << colour(rate)
+      << "' stroke='black' stroke-width='0.3'><title>" << escape(m.labels[i]) << ": " << fmt("%.1f", 100 * rate)
+      << " %</title></circle>";
+  }
+  const double ly = H - 30;
+  for (int k = 0; k <= 10; ++k)
+    s << "<rect x='" << 60 + k * 28 << "' y='" << ly << "' width='28' height='10' fill='" << colour(k / 10.0) << "'/>";
+  s << "<text x='60' y='" << ly + 24 << "' font-size='10'>0 %</text><text x='" << 60 + 11 * 28
+    << "' y='" << ly + 24 << "' font-size='10' text-anchor='end'>100 % of frames</text></svg>";
+  return s.str();
+}
+
+}  // namespace
+
+json build_report_json(const BuildResult& r) {
+  const SparseModel& m = r.sparse.model;
+  json j;
+  j["timings_s"] = json::object();
+  for (const auto& t : r.timings) j["timings_s"][t.stage] = t.seconds;
+  json sp;
+  sp["markers"] = m.marker_count();
+  sp["modes"] = m.mode_count();
+  sp["labels"] = m.labels;
+  sp["sigma_mm"] = vec(m.sigma);
+  sp["explained_variance"] = vec(m.explained_variance);
+  sp["observation_rate"] = vec(m.observation_rate);
+  sp["always_observed"] = m.always_observed;
+  sp["input_frames"] = r.sparse.input_frames;
+  sp["used_frames"] = r.sparse.pca_frames.size();
+  sp["excluded_frames"] = r.sparse.excluded_frames.size();
+  sp["dropped_markers"] = r.sparse.dropped_markers;
+  sp["head_residual_median_mm"] = r.sparse.head.residual_median_mm;
+  sp["head_residual_max_mm"] = r.sparse.head.residual_max_mm;
+  sp["em_iterations"] = r.sparse.pca.iterations;
+  sp["em_stop_reason"] = to_string(r.sparse.pca.stop_reason);
+  sp["em_stop_message"] = r.sparse.pca.stop_message;
+  sp["initialisation"] = to_string(r.sparse.pca.initialisation);
+  json log = json::array();
+  for (const auto& it : r.sparse.pca.log)
+    log.push_back({{"iteration", it.iteration}, {"objective_mm2", it.objective}, {"rms_mm", it.rms_mm},
+                   {"relative_decrease", it.relative_decrease}});
+  sp["em_log"] = log;
+  j["sparse"] = sp;
+  json tri;
+  tri["triangles"] = r.triangulation.triangles.rows();
+  tri["frontal_axis"] = {r.triangulation.frontal_axis.x(), r.triangulation.frontal_axis.y(),
+                         r.triangulation.frontal_axis.z()};
+  json gaps = json::array();
+  for (const auto& [a, b] : r.triangulation.mouth_edges) gaps.push_back({m.labels[a], m.labels[b]});
+  tri["lip_gap_edges"] = gaps;
+  tri["removed_mouth"] = r.triangulation.removed_mouth;
+  tri["removed_border"] = r.triangulation.removed_border;
+  j["triangulation"] = tri;
+  json vis = json::array();
+  for (const auto& v : r.visemes) {
+    const auto& f = v.fit;
+    const Eigen::AngleAxisd aa(f.rotation);
+    vis.push_back({{"label", v.label},
+                   {"file", v.file.string()},
+                   {"vertices", v.vertices},
+                   {"triangles", v.triangles},
+                   {"alpha", vec(f.alpha)},
+                   {"rotation", {{f.rotation(0, 0), f.rotation(0, 1), f.rotation(0, 2)},
+                                 {f.rotation(1, 0), f.rotation(1, 1), f.rotation(1, 2)},
+                                 {f.rotation(2, 0), f.rotation(2, 1), f.rotation(2, 2)}}},
+                   {"translation", {f.translation.x(), f.translation.y(), f.translation.z()}},
+                   {"scale", f.scale},
+                   {"icp_rms_mm", f.rms},
+                   {"inlier_fraction", f.inlier_fraction},
+                   {"iterations", f.iterations},
+                   {"stop_reason", f.stop_reason},
+                   {"coarse_candidate", f.candidate},
+                   {"transfer_hit_rate", v.hit_rate},
+                   {"leave_one_out_median_mm", v.loo_median},
+                   {"leave_one_out_p95_mm", v.loo_p95}});
+  }
+  j["visemes"] = vis;
+  j["reference"] = r.visemes.empty() ? "" : r.visemes[r.reference].label;
+  json dn;
+  dn["vertices"] = r.model.vertex_count();
+  dn["covered"] = r.matched.covered;
+  dn["solved"] = r.dense.solved_count;
+  dn["fit_residual_mm"] = r.dense.residual_history;
+  std::vector<int> hist(r.visemes.size() + 1, 0);
+  for (int c : r.dense.viseme_count) ++hist[std::min<size_t>(static_cast<size_t>(c), hist.size() - 1)];
+  dn["viseme_count_histogram"] = hist;
+  dn["viseme_count"] = r.dense.viseme_count;
+  j["dense"] = dn;
+  j["warnings"] = r.warnings;
+  return j;
+}
+
+std::string build_summary(const BuildResult& r) {
+  std::ostringstream s;
+  const SparseModel& m = r.sparse.model;
+  s << "sparse: " << m.marker_count() << " markers, " << m.mode_count() << " modes, explained";
+  double cum = 0;
+  for (int k = 0; k < m.mode_count(); ++k) cum += m.explained_variance[k];
+  s << fmt(" %.1f %%", 100 * cum) << ", EM " << r.sparse.pca.iterations << " iterations ("
+    << to_string(r.sparse.pca.stop_reason) << ")\n";
+  s << "viseme  vertices  ICP rms  inliers  iters  hit rate  LOO median / p95 (mm)\n";
+  for (const auto& v : r.visemes) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "%-7s %8d  %7.3f  %6.1f%%  %5d  %7.2f%%  %6.3f / %.3f%s\n", v.label.c_str(), v.vertices,
+                  v.fit.rms, 100 * v.fit.inlier_fraction, v.fit.iterations, 100 * v.hit_rate, v.loo_median, v.loo_p95,
+                  &v == &r.visemes[r.reference] ? "  (reference)" : "");
+    s << buf;
+  }
+  s << "dense: " << r.model.vertex_count() << " vertices, " << r.matched.covered << " inside the sparse coverage, "
+    << r.dense.solved_count << " solved\n";
+  s << "time:";
+  for (const auto& t : r.timings) s << fmt(" %.3f s", t.seconds).insert(0, " " + t.stage);
+  s << "\n";
+  return s.str();
+}
+
+std::string build_report_html(const BuildResult& r) {
+  const SparseModel& m = r.sparse.model;
+  std::ostringstream h;
+  h << "<!DOCTYPE html><html><head><meta charset='utf-8'><title>densehead build report</title><style>"
+       "body{font-family:sans-serif;margin:24px;max-width:1000px}svg{margin:6px;border:1px solid #ddd}"
+       "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}"
+       "</style></head><body><h1>densehead build report</h1>";
+  std::vector<double> obj;
+  std::vector<std::string> it;
+  for (const auto& e : r.sparse.pca.log) obj.push_back(e.objective), it.push_back(std::to_string(e.iteration));
+  h << chart("EM objective per iteration (paper §3)", obj, it, false, "J (mm²)", true);
+  h << marker_view(r);
+  std::vector<double> ev;
+  std::vector<std::string> modes;
+  for (int k = 0; k < m.mode_count(); ++k) ev.push_back(100 * m.explained_variance[k]), modes.push_back(std::to_string(k + 1));
+  h << chart("Explained variance per mode", ev, modes, true, "%");
+  std::vector<double> rms, loo, hit;
+  std::vector<std::string> labels;
+  for (const auto& v : r.visemes) {
+    rms.push_back(v.fit.rms), loo.push_back(std::max(0.0, v.loo_median)), hit.push_back(100 * v.hit_rate);
+    labels.push_back(v.label);
+  }
+  h << chart("ICP residual per viseme", rms, labels, true, "RMS (mm)");
+  h << chart("Leave-one-viseme-out error (median)", loo, labels, true, "mm");
+  h << chart("Transfer hit rate per viseme", hit, labels, true, "%");
+  h << "<h2>Visemes</h2><table><tr><th>label</th><th>vertices</th><th>ICP RMS (mm)</th><th>inliers</th>"
+       "<th>iterations</th><th>hit rate</th><th>LOO median (mm)</th><th>LOO p95 (mm)</th></tr>";
+  for (const auto& v : r.visemes)
+    h << "<tr><td>" << escape(v.label) << "</td><td>" << v.vertices << "</td><td>" << fmt("%.3f", v.fit.rms) << "</td><td>"
+      << fmt("%.1f %%", 100 * v.fit.inlier_fraction) << "</td><td>" << v.fit.iterations << "</td><td>"
+      << fmt("%.2f %%", 100 * v.hit_rate) << "</td><td>" << fmt("%.3f", v.loo_median) << "</td><td>"
+      << fmt("%.3f", v.loo_p95) << "</td></tr>";
+  h << "</table><h2>Summary</h2><pre>" << escape(build_summary(r)) << "</pre></body></html>\n";
+  return h.str();
+}
+
+}  // namespace dh
