@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <bit>
 #include <cctype>
+#include <cerrno>
+#include <cstdio>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -48,28 +50,42 @@ std::string trim(std::string s) {
   return s.substr(first);
 }
 
-// Whole file in one buffer (sized from the file, so no header can make us allocate more than it holds).
-std::string load(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path.string() + ": cannot open for reading");
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
+// The header and parameter sections lie within the first 510 blocks (parameter block byte <= 255, at most 255
+// parameter blocks), so that prefix is all parse_c3d needs; the data section is streamed in chunks. Nothing
+// is allocated from a count in the file before the count has been checked against the file's size.
+constexpr std::size_t kPrefixBytes = 510 * kBlock;
+
+struct OpenC3d {
+  std::ifstream in;
+  std::size_t size = 0;
+  std::string prefix;
+};
+
+OpenC3d open_c3d(const std::filesystem::path& path) {
+  OpenC3d f;
+  f.in.open(path, std::ios::binary);
+  if (!f.in) throw Error(path.string() + ": cannot open for reading");
+  f.in.seekg(0, std::ios::end);
+  const std::streamoff size = f.in.tellg();
   if (size < 0) throw Error(path.string() + ": cannot read");
-  in.seekg(0, std::ios::beg);
-  std::string bytes(static_cast<std::size_t>(size), '\0');
-  if (size > 0 && !in.read(bytes.data(), size)) throw Error(path.string() + ": cannot read");
-  return bytes;
+  f.size = static_cast<std::size_t>(size);
+  f.in.seekg(0, std::ios::beg);
+  f.prefix.resize(std::min(f.size, kPrefixBytes));
+  if (!f.prefix.empty() && !f.in.read(f.prefix.data(), static_cast<std::streamsize>(f.prefix.size())))
+    throw Error(path.string() + ": cannot read");
+  return f;
 }
 
 // ---- parameter parsing ---------------------------------------------------------------------------------
 
-C3dInfo parse_c3d(Bytes bytes, const std::string& file) {
+// `bytes` holds the file's first min(file_size, kPrefixBytes) bytes.
+C3dInfo parse_c3d(Bytes bytes, std::size_t file_size, const std::string& file) {
   C3dInfo info;
-  info.file_size = bytes.size();
-  if (bytes.size() < kBlock)
-    throw file_error(file, at_byte(bytes.size()),
+  info.file_size = file_size;
+  if (file_size < kBlock)
+    throw file_error(file, at_byte(file_size),
                      "truncated: a C3D file starts with a 512-byte header, the file has only " +
-                         std::to_string(bytes.size()) + " bytes");
+                         std::to_string(file_size) + " bytes");
   info.parameter_block = bytes[0];
   info.key = bytes[1];
   if (info.key != kKey)
@@ -80,10 +96,10 @@ C3dInfo parse_c3d(Bytes bytes, const std::string& file) {
                      "header byte 1 (parameter block) is " + std::to_string(info.parameter_block) +
                          ", expected a block number >= 2");
   const std::size_t param_start = (static_cast<std::size_t>(info.parameter_block) - 1) * kBlock;
-  if (param_start + 4 > bytes.size())
+  if (param_start + 4 > file_size)
     throw file_error(file, at_byte(param_start),
                      "truncated: the parameter section (block " + std::to_string(info.parameter_block) +
-                         ") lies beyond the end of the file (" + std::to_string(bytes.size()) + " bytes)");
+                         ") lies beyond the end of the file (" + std::to_string(file_size) + " bytes)");
   info.parameter_header_byte1 = bytes[param_start];
   info.parameter_header_byte2 = bytes[param_start + 1];
   info.parameter_blocks = bytes[param_start + 2];
@@ -109,11 +125,12 @@ C3dInfo parse_c3d(Bytes bytes, const std::string& file) {
   if (info.parameter_blocks == 0)
     throw file_error(file, at_byte(param_start + 2), "parameter block count is 0, expected at least 1");
   const std::size_t section_end = param_start + static_cast<std::size_t>(info.parameter_blocks) * kBlock;
-  if (section_end > bytes.size())
+  if (section_end > file_size)
     throw file_error(file, at_byte(param_start + 2),
                      "truncated: the parameter section declares " + std::to_string(info.parameter_blocks) +
                          " blocks (to byte " + std::to_string(section_end) + ") but the file has only " +
-                         std::to_string(bytes.size()) + " bytes");
+                         std::to_string(file_size) + " bytes");
+  // Within the prefix by construction: section_end <= (254 + 255) blocks and <= file_size.
 
   std::vector<std::pair<int, std::string>> groups;  // id (positive), name
   std::size_t pos = param_start + 4;
@@ -397,18 +414,20 @@ std::vector<std::string> point_labels(const C3dInfo& info, const std::string& fi
   return labels;
 }
 
-// Per frame, per point: 4 values. Templated so the inner loop has no branches on format.
+// Frames [t0, t1) from `chunk`, which holds them contiguously starting at file byte `chunk_offset`. Per
+// frame, per point: 4 values. Templated so the inner loop has no branches on format.
 template <C3dProcessor P, bool kFloat>
-void decode_points(Bytes bytes, const C3dInfo& info, float factor, MarkerSequence& out, const std::string& file) {
-  const std::size_t value_size = kFloat ? 4 : 2;
+void decode_points(const unsigned char* chunk, std::size_t chunk_offset, int t0, int t1, const C3dInfo& info,
+                   float factor, MarkerSequence& out, const std::string& file) {
+  constexpr std::size_t value_size = kFloat ? 4 : 2;
   const std::size_t frame_bytes =
       (4 * static_cast<std::size_t>(info.points) + static_cast<std::size_t>(info.analog_values_per_frame)) *
       value_size;
   const float int_scale = info.scale * factor;
   const int n = info.points;
-  for (int t = 0; t < out.frame_count(); ++t) {
-    const std::size_t frame_offset = info.data_offset + static_cast<std::size_t>(t) * frame_bytes;
-    const unsigned char* frame = bytes.data() + frame_offset;
+  for (int t = t0; t < t1; ++t) {
+    const std::size_t in_chunk = static_cast<std::size_t>(t - t0) * frame_bytes;
+    const unsigned char* frame = chunk + in_chunk;
     float* row = out.positions.row(t).data();
     std::uint8_t* seen = out.observed.row(t).data();
     for (int m = 0; m < n; ++m) {
@@ -418,7 +437,7 @@ void decode_points(Bytes bytes, const C3dInfo& info, float factor, MarkerSequenc
       if constexpr (kFloat) {
         const float residual = c3d::decode_f32(p + 12, P);
         if (std::isnan(residual))
-          throw file_error(file, at_byte(frame_offset + static_cast<std::size_t>(m) * 16 + 12),
+          throw file_error(file, at_byte(chunk_offset + in_chunk + static_cast<std::size_t>(m) * 16 + 12),
                            "residual of point " + std::to_string(m + 1) + " in frame " + std::to_string(t + 1) +
                                " is NaN, expected a number (< 0 = missing)");
         missing = residual < 0;
@@ -431,7 +450,7 @@ void decode_points(Bytes bytes, const C3dInfo& info, float factor, MarkerSequenc
       }
       if (missing) continue;  // positions and observed were zeroed by with_size
       if (!std::isfinite(xyz[0]) || !std::isfinite(xyz[1]) || !std::isfinite(xyz[2]))
-        throw file_error(file, at_byte(frame_offset + static_cast<std::size_t>(m) * 4 * value_size),
+        throw file_error(file, at_byte(chunk_offset + in_chunk + static_cast<std::size_t>(m) * 4 * value_size),
                          "point " + std::to_string(m + 1) + " (" + out.labels[static_cast<std::size_t>(m)] +
                              ") in frame " + std::to_string(t + 1) +
                              " is marked valid but has a NaN or infinite coordinate");
@@ -444,10 +463,10 @@ void decode_points(Bytes bytes, const C3dInfo& info, float factor, MarkerSequenc
 }
 
 template <C3dProcessor P>
-void decode_points_for(Bytes bytes, const C3dInfo& info, float factor, MarkerSequence& out,
-                       const std::string& file) {
-  if (info.float_storage) decode_points<P, true>(bytes, info, factor, out, file);
-  else decode_points<P, false>(bytes, info, factor, out, file);
+void decode_points_for(const unsigned char* chunk, std::size_t chunk_offset, int t0, int t1, const C3dInfo& info,
+                       float factor, MarkerSequence& out, const std::string& file) {
+  if (info.float_storage) decode_points<P, true>(chunk, chunk_offset, t0, t1, info, factor, out, file);
+  else decode_points<P, false>(chunk, chunk_offset, t0, t1, info, factor, out, file);
 }
 
 // ---- writing --------------------------------------------------------------------------------------------
@@ -554,29 +573,45 @@ const C3dParameter* C3dInfo::find(std::string_view group, std::string_view name)
 
 C3dInfo inspect_c3d(const std::filesystem::path& path) {
   const std::string file = path.string();
-  const std::string data = load(path);
-  const Bytes bytes(reinterpret_cast<const unsigned char*>(data.data()), data.size());
-  C3dInfo info = parse_c3d(bytes, file);
+  const OpenC3d f = open_c3d(path);
+  C3dInfo info = parse_c3d(Bytes(reinterpret_cast<const unsigned char*>(f.prefix.data()), f.prefix.size()), f.size,
+                           file);
   resolve_layout(info, file);
   return info;
 }
 
 MarkerSequence read_c3d(const std::filesystem::path& path) {
   const std::string file = path.string();
-  const std::string data = load(path);
-  const Bytes bytes(reinterpret_cast<const unsigned char*>(data.data()), data.size());
-  C3dInfo info = parse_c3d(bytes, file);
-  resolve_layout(info, file);
+  OpenC3d f = open_c3d(path);
+  C3dInfo info = parse_c3d(Bytes(reinterpret_cast<const unsigned char*>(f.prefix.data()), f.prefix.size()), f.size,
+                           file);
+  resolve_layout(info, file);  // checks frames × frame size against the file size
   const float factor = units_to_mm(info, file);
   if (info.frames > std::numeric_limits<int>::max())
     throw file_error(file, at_byte(info.data_offset),
                      std::to_string(info.frames) + " frames is more than this program can hold");
-  MarkerSequence out =
-      MarkerSequence::with_size(static_cast<int>(info.frames), point_labels(info, file), info.rate_hz);
-  switch (info.processor) {
-    case C3dProcessor::Intel: decode_points_for<C3dProcessor::Intel>(bytes, info, factor, out, file); break;
-    case C3dProcessor::Dec: decode_points_for<C3dProcessor::Dec>(bytes, info, factor, out, file); break;
-    case C3dProcessor::Mips: decode_points_for<C3dProcessor::Mips>(bytes, info, factor, out, file); break;
+  const int frames = static_cast<int>(info.frames);
+  MarkerSequence out = MarkerSequence::with_size(frames, point_labels(info, file), info.rate_hz);
+
+  const std::size_t frame_bytes =
+      (4 * static_cast<std::size_t>(info.points) + static_cast<std::size_t>(info.analog_values_per_frame)) *
+      (info.float_storage ? 4 : 2);
+  if (frame_bytes == 0 || frames == 0) return out;
+  const int chunk_frames = static_cast<int>(std::max<std::size_t>(1, (std::size_t{4} << 20) / frame_bytes));
+  std::string chunk(static_cast<std::size_t>(std::min(chunk_frames, frames)) * frame_bytes, '\0');
+  f.in.seekg(static_cast<std::streamoff>(info.data_offset));
+  for (int t0 = 0; t0 < frames; t0 += chunk_frames) {
+    const int t1 = std::min(frames, t0 + chunk_frames);
+    const std::size_t offset = info.data_offset + static_cast<std::size_t>(t0) * frame_bytes;
+    const std::size_t length = static_cast<std::size_t>(t1 - t0) * frame_bytes;
+    if (!f.in.read(chunk.data(), static_cast<std::streamsize>(length)))
+      throw file_error(file, at_byte(offset), "cannot read the data section (file changed while reading?)");
+    const auto* p = reinterpret_cast<const unsigned char*>(chunk.data());
+    switch (info.processor) {
+      case C3dProcessor::Intel: decode_points_for<C3dProcessor::Intel>(p, offset, t0, t1, info, factor, out, file); break;
+      case C3dProcessor::Dec: decode_points_for<C3dProcessor::Dec>(p, offset, t0, t1, info, factor, out, file); break;
+      case C3dProcessor::Mips: decode_points_for<C3dProcessor::Mips>(p, offset, t0, t1, info, factor, out, file); break;
+    }
   }
   return out;
 }
@@ -673,52 +708,70 @@ void write_c3d(const std::filesystem::path& path, const MarkerSequence& markers,
   const std::vector<unsigned char> records = build_parameters(data_start);
 
   const std::size_t value_size = use_float ? 4 : 2;
-  const std::size_t data_bytes = static_cast<std::size_t>(frames) * static_cast<std::size_t>(n) * 4 * value_size;
+  const std::size_t frame_bytes = static_cast<std::size_t>(n) * 4 * value_size;
   const std::size_t data_offset = static_cast<std::size_t>(data_start - 1) * kBlock;
-  const std::size_t total = (data_offset + data_bytes + kBlock - 1) / kBlock * kBlock;
-  std::vector<unsigned char> out(total, 0);
+  std::vector<unsigned char> head(data_offset, 0);
 
   // Header (block 1).
-  out[0] = 2;
-  out[1] = kKey;
-  set_u16(&out[2], static_cast<std::uint16_t>(n));
-  set_u16(&out[4], 0);
-  set_u16(&out[6], 1);
-  set_u16(&out[8], static_cast<std::uint16_t>(std::min(frames, 65535)));
-  set_u16(&out[10], 0);
-  set_f32(&out[12], scale);
-  set_u16(&out[16], static_cast<std::uint16_t>(data_start));
-  set_u16(&out[18], 0);
-  set_f32(&out[20], static_cast<float>(markers.rate_hz));
+  head[0] = 2;
+  head[1] = kKey;
+  set_u16(&head[2], static_cast<std::uint16_t>(n));
+  set_u16(&head[4], 0);
+  set_u16(&head[6], 1);
+  set_u16(&head[8], static_cast<std::uint16_t>(std::min(frames, 65535)));
+  set_u16(&head[10], 0);
+  set_f32(&head[12], scale);
+  set_u16(&head[16], static_cast<std::uint16_t>(data_start));
+  set_u16(&head[18], 0);
+  set_f32(&head[20], static_cast<float>(markers.rate_hz));
 
   // Parameter section (block 2…).
-  out[kBlock + 0] = 0x01;
-  out[kBlock + 1] = kKey;
-  out[kBlock + 2] = static_cast<unsigned char>(parameter_blocks);
-  out[kBlock + 3] = static_cast<unsigned char>(C3dProcessor::Intel);
-  std::memcpy(&out[kBlock + 4], records.data(), records.size());
+  head[kBlock + 0] = 0x01;
+  head[kBlock + 1] = kKey;
+  head[kBlock + 2] = static_cast<unsigned char>(parameter_blocks);
+  head[kBlock + 3] = static_cast<unsigned char>(C3dProcessor::Intel);
+  std::memcpy(&head[kBlock + 4], records.data(), records.size());
 
-  // Data.
-  unsigned char* p = out.data() + data_offset;
-  for (int t = 0; t < frames; ++t) {
-    const float* row = markers.positions.row(t).data();
-    for (int m = 0; m < n; ++m) {
-      const bool seen = markers.observed(t, m) != 0;
-      if (use_float) {
-        for (int c = 0; c < 3; ++c) set_f32(p + 4 * c, seen ? row[3 * m + c] : 0.0f);
-        set_f32(p + 12, seen ? 0.0f : -1.0f);
-        p += 16;
-      } else {
-        for (int c = 0; c < 3; ++c) {
-          const long v = seen ? std::lround(row[3 * m + c] / scale) : 0;
-          set_u16(p + 2 * c, static_cast<std::uint16_t>(static_cast<std::int16_t>(v)));
+  // Data, streamed in chunks of frames so memory stays small; the file is padded to whole blocks.
+  AtomicFile atomic(path);
+  std::FILE* out = std::fopen(atomic.temp_path().c_str(), "wb");
+  if (!out) throw Error(file + ": cannot write: " + std::strerror(errno));
+  bool ok = std::fwrite(head.data(), 1, head.size(), out) == head.size();
+  const int chunk_frames = static_cast<int>(std::max<std::size_t>(1, (std::size_t{4} << 20) / std::max<std::size_t>(frame_bytes, 1)));
+  std::vector<unsigned char> chunk(static_cast<std::size_t>(std::min(chunk_frames, std::max(frames, 1))) * frame_bytes);
+  for (int t0 = 0; ok && t0 < frames; t0 += chunk_frames) {
+    const int t1 = std::min(frames, t0 + chunk_frames);
+    unsigned char* p = chunk.data();
+    for (int t = t0; t < t1; ++t) {
+      const float* row = markers.positions.row(t).data();
+      for (int m = 0; m < n; ++m) {
+        const bool seen = markers.observed(t, m) != 0;
+        if (use_float) {
+          for (int c = 0; c < 3; ++c) set_f32(p + 4 * c, seen ? row[3 * m + c] : 0.0f);
+          set_f32(p + 12, seen ? 0.0f : -1.0f);
+          p += 16;
+        } else {
+          for (int c = 0; c < 3; ++c) {
+            const long v = seen ? std::lround(row[3 * m + c] / scale) : 0;
+            set_u16(p + 2 * c, static_cast<std::uint16_t>(static_cast<std::int16_t>(v)));
+          }
+          set_u16(p + 6, static_cast<std::uint16_t>(static_cast<std::int16_t>(seen ? 0 : -1)));
+          p += 8;
         }
-        set_u16(p + 6, static_cast<std::uint16_t>(static_cast<std::int16_t>(seen ? 0 : -1)));
-        p += 8;
       }
     }
+    const std::size_t length = static_cast<std::size_t>(p - chunk.data());
+    ok = std::fwrite(chunk.data(), 1, length, out) == length;
   }
-  write_file_atomic(path, std::as_bytes(std::span<const unsigned char>(out)));
+  const std::size_t data_bytes = static_cast<std::size_t>(frames) * frame_bytes;
+  const std::size_t padding = (kBlock - data_bytes % kBlock) % kBlock;
+  const std::vector<unsigned char> zeros(padding, 0);
+  if (ok && padding) ok = std::fwrite(zeros.data(), 1, padding, out) == padding;
+  ok = ok && std::fflush(out) == 0;
+  const int saved_errno = errno;
+  ok = std::fclose(out) == 0 && ok;
+  if (!ok) throw Error(file + ": cannot write: " + std::strerror(saved_errno));
+  atomic.commit();
 }
 
 }  // namespace dh

@@ -170,15 +170,21 @@ MarkerSequence read_marker_csv(const std::filesystem::path& path) {
     }
   }
 
-  // Rate from the time column, which must be uniformly spaced.
+  // Rate from the time column, which must be uniformly spaced: each step within half the median step of it
+  // (the median, so a dropped frame cannot hide by stretching the mean).
   if (frames >= 2) {
     const double mean_step = (times.back() - times.front()) / static_cast<double>(frames - 1);
+    std::vector<double> steps(frames - 1);
+    for (std::size_t t = 1; t < frames; ++t) steps[t - 1] = times[t] - times[t - 1];
+    std::vector<double> sorted = steps;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+    const double median_step = sorted[sorted.size() / 2];
     for (std::size_t t = 1; t < frames; ++t) {
-      const double step = times[t] - times[t - 1];
-      if (std::abs(step - mean_step) > 0.5 * mean_step)
+      const double step = steps[t - 1];
+      if (std::abs(step - median_step) > 0.5 * median_step)
         throw file_error(file, at(lines[t + 1].number, 2),
-                         "time step " + std::to_string(step) + " s differs from the mean step " +
-                             std::to_string(mean_step) + " s by more than half: frames are not evenly spaced");
+                         "time step " + std::to_string(step) + " s differs from the median step " +
+                             std::to_string(median_step) + " s by more than half: frames are not evenly spaced");
     }
     double rate = 1.0 / mean_step;
     if (std::abs(rate - std::round(rate)) <= 1e-3 * rate) rate = std::round(rate);

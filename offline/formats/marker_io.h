@@ -152,7 +152,7 @@ void write_trc(const std::filesystem::path& path, const MarkerSequence& markers)
 // - Header names are matched case-insensitively; each marker has three columns `<label>_x`, `_y`, `_z` in
 //   that order; fields may be wrapped in double quotes; lines may end in CRLF; blank lines are skipped.
 // - `frame` is any number (not checked); `time` is in seconds, strictly increasing, uniformly spaced
-//   (each step within 50 % of the mean step, so a dropped frame is an error). The rate is
+//   (each step within 50 % of the median step, so a dropped frame is an error). The rate is
 //   (T - 1) / (t_last - t_first), rounded to the nearest integer Hz when within 0.1 % of it; with one
 //   frame the rate is 120 Hz.
 // - Every row has exactly as many fields as the header.
