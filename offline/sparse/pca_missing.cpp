@@ -1,0 +1,803 @@
+// PCA with missing data (paper §3, eqs. 1-2; Roweis 1998 "EM algorithms for PCA and SPCA"). See
+// pca_missing.h for the algorithm and the contract.
+//
+// Index: mask patterns (MaskPatterns) · per-pattern sums · data statistics · subspace iteration (step 1) ·
+// E-step pattern systems · M-step · pca_with_missing.
+//
+// Notation: D = 3N coordinates, q modes, K = q + 1 (modes + the mean column). The model matrix is stored
+// row-major as D × kp doubles (kp = K rounded up to a multiple of 4): row j = [u_1,j … u_q,j, X̄_j, 0…].
+#include "sparse/pca_missing.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <unordered_map>
+
+#include "common/error.h"
+#include "sparse/canonical_modes.h"
+#include "sparse/data_pass.h"
+#include "sparse/parallel_chunks.h"
+
+namespace dh {
+
+const char* to_string(PcaInitialisation initialisation) {
+  return initialisation == PcaInitialisation::ReducedPca ? "reduced-pca" : "mean-imputed-pca";
+}
+
+const char* to_string(PcaStopReason reason) {
+  switch (reason) {
+    case PcaStopReason::Tolerance: return "tolerance";
+    case PcaStopReason::MaxIterations: return "max-iterations";
+    case PcaStopReason::ZeroResidual: return "zero-residual";
+  }
+  return "?";
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+std::string format(const char* fmt, double a, double b = 0, double c = 0) {
+  char buffer[256];
+  std::snprintf(buffer, sizeof buffer, fmt, a, b, c);
+  return buffer;
+}
+
+// Fixed number of chunks for every pass: the split, hence every sum, is the same whatever the thread count.
+constexpr int kChunks = 8;
+
+int round_up4(int k) { return (k + 3) / 4 * 4; }
+
+// ---------------------------------------------------------------------------------------------------------
+// Frames grouped by observed-mask pattern. Most frames of a capture share a few patterns; everything that
+// depends only on which markers are seen (the E-step's q × q system, the M-step's exclusions) is computed
+// per pattern.
+struct MaskPatterns {
+  int markers = 0;
+  std::vector<int> of_frame;      // T: pattern id of each frame
+  std::vector<int> first_frame;   // P: a frame showing the pattern (its mask row is the pattern)
+  std::vector<int> frame_count;   // P
+  std::vector<int> miss_begin;    // P + 1: CSR of the missing markers of each pattern
+  std::vector<int> miss;
+  std::vector<int> marker_begin;  // N + 1: CSR of the patterns in which each marker is missing
+  std::vector<int> marker_miss;
+  int empty = -1;                 // id of the pattern with nothing observed, or -1
+
+  int count() const { return static_cast<int>(first_frame.size()); }
+  int missing_count(int p) const { return miss_begin[p + 1] - miss_begin[p]; }
+};
+
+MaskPatterns group_mask_patterns(const RowMatrixXu8& observed) {
+  const int T = static_cast<int>(observed.rows());
+  const int N = static_cast<int>(observed.cols());
+  MaskPatterns pat;
+  pat.markers = N;
+  pat.of_frame.resize(T);
+  std::unordered_map<std::uint64_t, std::vector<int>> buckets;
+  for (int t = 0; t < T; ++t) {
+    const std::uint8_t* row = observed.row(t).data();
+    std::uint64_t h = 1469598103934665603ull;
+    int j = 0;
+    for (; j + 8 <= N; j += 8) {
+      std::uint64_t w;
+      std::memcpy(&w, row + j, 8);
+      h = (h ^ w) * 0x9E3779B97F4A7C15ull;
+      h ^= h >> 29;
+    }
+    for (; j < N; ++j) h = (h ^ row[j]) * 1099511628211ull;
+    auto& bucket = buckets[h];
+    int id = -1;
+    for (int candidate : bucket)
+      if (std::memcmp(observed.row(pat.first_frame[candidate]).data(), row, N) == 0) {
+        id = candidate;
+        break;
+      }
+    if (id < 0) {
+      id = pat.count();
+      bucket.push_back(id);
+      pat.first_frame.push_back(t);
+      pat.frame_count.push_back(0);
+    }
+    pat.of_frame[t] = id;
+    ++pat.frame_count[id];
+  }
+  const int P = pat.count();
+  pat.miss_begin.assign(P + 1, 0);
+  std::vector<int> per_marker(N, 0);
+  for (int p = 0; p < P; ++p) {
+    const std::uint8_t* row = observed.row(pat.first_frame[p]).data();
+    int missing = 0;
+    for (int i = 0; i < N; ++i)
+      if (!row[i]) {
+        pat.miss.push_back(i);
+        ++per_marker[i];
+        ++missing;
+      }
+    pat.miss_begin[p + 1] = pat.miss_begin[p] + missing;
+    if (missing == N) pat.empty = p;
+  }
+  pat.marker_begin.assign(N + 1, 0);
+  for (int i = 0; i < N; ++i) pat.marker_begin[i + 1] = pat.marker_begin[i] + per_marker[i];
+  pat.marker_miss.resize(pat.marker_begin[N]);
+  std::vector<int> fill(pat.marker_begin.begin(), pat.marker_begin.end() - 1);
+  for (int p = 0; p < P; ++p)
+    for (int k = pat.miss_begin[p]; k < pat.miss_begin[p + 1]; ++k) pat.marker_miss[fill[pat.miss[k]]++] = p;
+  return pat;
+}
+
+// Per pattern p, the sum over its observed markers of per-marker vectors (N × width, row-major): from the
+// total minus the missing ones, or directly when fewer markers are seen than missing (no cancellation for
+// nearly empty patterns). Output P × width.
+void sum_over_observed_markers(const MaskPatterns& pat, const std::vector<double>& per_marker, int width,
+                               std::vector<double>& per_pattern) {
+  const int N = pat.markers;
+  const int P = pat.count();
+  std::vector<double> total(width, 0.0);
+  for (int i = 0; i < N; ++i)
+    for (int k = 0; k < width; ++k) total[k] += per_marker[static_cast<size_t>(i) * width + k];
+  per_pattern.assign(static_cast<size_t>(P) * width, 0.0);
+  std::vector<char> missing(N, 0);
+  for (int p = 0; p < P; ++p) {
+    double* out = per_pattern.data() + static_cast<size_t>(p) * width;
+    const int nm = pat.missing_count(p);
+    if (nm <= N - nm) {
+      std::copy(total.begin(), total.end(), out);
+      for (int m = pat.miss_begin[p]; m < pat.miss_begin[p + 1]; ++m) {
+        const double* v = per_marker.data() + static_cast<size_t>(pat.miss[m]) * width;
+        for (int k = 0; k < width; ++k) out[k] -= v[k];
+      }
+    } else {
+      for (int m = pat.miss_begin[p]; m < pat.miss_begin[p + 1]; ++m) missing[pat.miss[m]] = 1;
+      for (int i = 0; i < N; ++i) {
+        if (missing[i]) continue;
+        const double* v = per_marker.data() + static_cast<size_t>(i) * width;
+        for (int k = 0; k < width; ++k) out[k] += v[k];
+      }
+      for (int m = pat.miss_begin[p]; m < pat.miss_begin[p + 1]; ++m) missing[pat.miss[m]] = 0;
+    }
+  }
+}
+
+// Per marker i, the sum over the frames where it is seen of per-frame vectors, from per-pattern sums
+// (P × width): total minus the patterns where it is missing, or directly when it is missing more often
+// than seen. Output N × width.
+void sum_over_observed_frames(const MaskPatterns& pat, const RowMatrixXu8& observed,
+                              const std::vector<int>& seen_frames, const std::vector<double>& per_pattern,
+                              int width, std::vector<double>& per_marker) {
+  const int N = pat.markers;
+  const int P = pat.count();
+  std::vector<double> total(width, 0.0);
+  for (int p = 0; p < P; ++p)
+    for (int k = 0; k < width; ++k) total[k] += per_pattern[static_cast<size_t>(p) * width + k];
+  const int T = static_cast<int>(pat.of_frame.size());
+  per_marker.assign(static_cast<size_t>(N) * width, 0.0);
+  for (int i = 0; i < N; ++i) {
+    double* out = per_marker.data() + static_cast<size_t>(i) * width;
+    if (2 * seen_frames[i] >= T) {
+      std::copy(total.begin(), total.end(), out);
+      for (int m = pat.marker_begin[i]; m < pat.marker_begin[i + 1]; ++m) {
+        const double* v = per_pattern.data() + static_cast<size_t>(pat.marker_miss[m]) * width;
+        for (int k = 0; k < width; ++k) out[k] -= v[k];
+      }
+    } else {
+      for (int p = 0; p < P; ++p) {
+        if (!observed(pat.first_frame[p], i)) continue;
+        const double* v = per_pattern.data() + static_cast<size_t>(p) * width;
+        for (int k = 0; k < width; ++k) out[k] += v[k];
+      }
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// What the iterations need from the data, computed in one pass: per-coordinate sums over observed frames
+// and each frame's squared norm.
+struct DataStatistics {
+  std::vector<double> sum;          // D: Σ_t y_j,t (missing entries are 0)
+  std::vector<double> sum_squares;  // D
+  std::vector<double> frame_norm2;  // T: ‖y_t‖²
+  std::vector<int> seen_frames;     // N: frames in which marker i is seen
+  std::vector<double> mean;         // D: observed mean of each coordinate
+};
+
+DataStatistics data_statistics(const RowMatrixXf& Y, const MaskPatterns& pat, int threads) {
+  const int T = static_cast<int>(Y.rows());
+  const int D = static_cast<int>(Y.cols());
+  DataStatistics s;
+  s.frame_norm2.resize(T);
+  std::vector<std::vector<double>> sums(kChunks, std::vector<double>(2 * D, 0.0));
+  for_each_chunk(kChunks, threads, [&](int chunk) {
+    const auto [begin, end] = chunk_range(T, kChunks, chunk);
+    double* s1 = sums[chunk].data();
+    double* s2 = s1 + D;
+    for (int t = begin; t < end; ++t) {
+      const float* y = Y.row(t).data();
+      double n2 = 0;
+      for (int j = 0; j < D; ++j) {
+        const double v = y[j];
+        s1[j] += v;
+        s2[j] += v * v;
+        n2 += v * v;
+      }
+      s.frame_norm2[t] = n2;
+      // The passes rely on missing entries being stored as 0 (they then drop out of every product).
+      const int p = pat.of_frame[t];
+      for (int m = pat.miss_begin[p]; m < pat.miss_begin[p + 1]; ++m) {
+        const int i = pat.miss[m];
+        if (y[3 * i] != 0 || y[3 * i + 1] != 0 || y[3 * i + 2] != 0)
+          throw Error("PCA with missing data: frame " + std::to_string(t) + ", marker #" + std::to_string(i) +
+                      " is marked missing but its position is not 0 (missing entries must be stored as 0)");
+      }
+    }
+  });
+  s.sum.assign(D, 0.0);
+  s.sum_squares.assign(D, 0.0);
+  for (int c = 0; c < kChunks; ++c)
+    for (int j = 0; j < D; ++j) {
+      s.sum[j] += sums[c][j];
+      s.sum_squares[j] += sums[c][D + j];
+    }
+  const int N = pat.markers;
+  s.seen_frames.assign(N, T);
+  for (int i = 0; i < N; ++i)
+    for (int m = pat.marker_begin[i]; m < pat.marker_begin[i + 1]; ++m)
+      s.seen_frames[i] -= pat.frame_count[pat.marker_miss[m]];
+  s.mean.assign(D, 0.0);
+  for (int j = 0; j < D; ++j)
+    if (s.seen_frames[j / 3] > 0) s.mean[j] = s.sum[j] / s.seen_frames[j / 3];
+  return s;
+}
+
+// Runs one pass over all frames in kChunks chunks; per chunk its own B (D × kp), summed in chunk order.
+// frame_for_chunk(chunk) returns the per-frame function of that chunk (so per-chunk accumulators stay
+// private to a thread).
+std::vector<double> run_pass(const RowMatrixXf& Y, const std::vector<double>& U, int kp, int threads,
+                             const std::function<PassFrameFunction(int)>& frame_for_chunk) {
+  const int T = static_cast<int>(Y.rows());
+  const int D = static_cast<int>(Y.cols());
+  std::vector<std::vector<double>> partial(kChunks);
+  for_each_chunk(kChunks, threads, [&](int chunk) {
+    const auto [begin, end] = chunk_range(T, kChunks, chunk);
+    partial[chunk].assign(static_cast<size_t>(D) * kp, 0.0);
+    const PassFrameFunction frame = frame_for_chunk(chunk);
+    accumulate_pass(Y.data(), D, begin, end, U.data(), kp, partial[chunk].data(), frame);
+  });
+  std::vector<double> B = std::move(partial[0]);
+  for (int c = 1; c < kChunks; ++c)
+    for (size_t k = 0; k < B.size(); ++k) B[k] += partial[c][k];
+  return B;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Step 1: leading eigenvectors of the covariance of the selected coordinates (R, or all of them with
+// missing entries imputed by the mean) by subspace iteration with Rayleigh-Ritz, one data pass per
+// iteration: (C U)_j = Σ_t (y_j,t − m_j)[seen] · w_t with w_t = U_Sᵀ (y_t − m)_S.
+struct Spectrum {
+  Eigen::VectorXd values;   // K, descending, per frame (mm²)
+  Eigen::MatrixXd vectors;  // D × K, zero outside the selected coordinates
+  int passes = 0;
+  bool converged = false;
+};
+
+Spectrum leading_eigenvectors(const RowMatrixXf& Y, const RowMatrixXu8& observed, const MaskPatterns& pat,
+                              const DataStatistics& stats, const std::vector<int>& selected_markers, int K,
+                              int wanted, int frames_used, int threads) {
+  const int T = static_cast<int>(Y.rows());
+  const int D = static_cast<int>(Y.cols());
+  const int N = pat.markers;
+  const int rs = 3 * static_cast<int>(selected_markers.size());
+  const int kp = round_up4(K);
+  std::vector<int> rows;
+  for (int i : selected_markers)
+    for (int c = 0; c < 3; ++c) rows.push_back(3 * i + c);
+
+  // Deterministic start (xorshift), orthonormalised.
+  Eigen::MatrixXd Us(rs, K);
+  std::uint64_t state = 0x2545F4914F6CDD1Dull;
+  for (int k = 0; k < K; ++k)
+    for (int r = 0; r < rs; ++r) {
+      state ^= state << 13;
+      state ^= state >> 7;
+      state ^= state << 17;
+      Us(r, k) = static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
+    }
+  Us = Eigen::HouseholderQR<Eigen::MatrixXd>(Us).householderQ() * Eigen::MatrixXd::Identity(rs, K);
+
+  Spectrum out;
+  Eigen::VectorXd previous;
+  std::vector<double> U(static_cast<size_t>(D) * kp, 0.0);
+  std::vector<double> w_frames(static_cast<size_t>(T) * K);
+  std::vector<double> g_marker(static_cast<size_t>(N) * K), c_pattern, w_pattern, w_marker;
+  constexpr int kMaxPasses = 100;
+  for (int pass = 1; pass <= kMaxPasses; ++pass) {
+    std::fill(U.begin(), U.end(), 0.0);
+    for (int r = 0; r < rs; ++r)
+      for (int k = 0; k < K; ++k) U[static_cast<size_t>(rows[r]) * kp + k] = Us(r, k);
+    // c_p = U_Sᵀ m_S per pattern.
+    std::fill(g_marker.begin(), g_marker.end(), 0.0);
+    for (int j : rows)
+      for (int k = 0; k < K; ++k) g_marker[static_cast<size_t>(j / 3) * K + k] += U[static_cast<size_t>(j) * kp + k] * stats.mean[j];
+    sum_over_observed_markers(pat, g_marker, K, c_pattern);
+    const std::vector<double> B = run_pass(Y, U, kp, threads, [&](int) {
+      return [&](int t, const double* z, double* a) {
+        const double* c = c_pattern.data() + static_cast<size_t>(pat.of_frame[t]) * K;
+        double* w = w_frames.data() + static_cast<size_t>(t) * K;
+        for (int k = 0; k < K; ++k) a[k] = w[k] = z[k] - c[k];
+        for (int k = K; k < kp; ++k) a[k] = 0;
+      };
+    });
+    ++out.passes;
+    // Σ_{t ∈ O_i} w_t per marker, for the mean correction.
+    w_pattern.assign(static_cast<size_t>(pat.count()) * K, 0.0);
+    for (int t = 0; t < T; ++t) {
+      double* dst = w_pattern.data() + static_cast<size_t>(pat.of_frame[t]) * K;
+      const double* w = w_frames.data() + static_cast<size_t>(t) * K;
+      for (int k = 0; k < K; ++k) dst[k] += w[k];
+    }
+    sum_over_observed_frames(pat, observed, stats.seen_frames, w_pattern, K, w_marker);
+    Eigen::MatrixXd X(rs, K);
+    for (int r = 0; r < rs; ++r) {
+      const int j = rows[r];
+      for (int k = 0; k < K; ++k)
+        X(r, k) = B[static_cast<size_t>(j) * kp + k] - stats.mean[j] * w_marker[static_cast<size_t>(j / 3) * K + k];
+    }
+    Eigen::MatrixXd H = Us.transpose() * X;
+    H = 0.5 * (H + H.transpose());
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H);
+    const Eigen::VectorXd lambda = eig.eigenvalues().reverse();
+    const Eigen::MatrixXd V = eig.eigenvectors().rowwise().reverse();
+    bool converged = false;
+    if (previous.size() == K) {
+      double change = 0;
+      for (int k = 0; k < std::min(wanted, K); ++k)
+        change = std::max(change, std::abs(lambda(k) - previous(k)) / std::max(std::abs(lambda(k)), 1e-300));
+      converged = change < 1e-10;
+    }
+    previous = lambda;
+    if (converged || pass == kMaxPasses || rs == K) {
+      // With K = all selected coordinates the first pass is already exact.
+      out.converged = converged || rs == K;
+      out.values = lambda / std::max(frames_used, 1);
+      const Eigen::MatrixXd ritz = Us * V;
+      out.vectors = Eigen::MatrixXd::Zero(D, K);
+      for (int r = 0; r < rs; ++r) out.vectors.row(rows[r]) = ritz.row(r);
+      break;
+    }
+    Us = Eigen::HouseholderQR<Eigen::MatrixXd>(X * V).householderQ() * Eigen::MatrixXd::Identity(rs, K);
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// E-step systems per pattern: G_p = U_Sᵀ U_S (+ a tiny ridge so a nearly empty pattern stays finite),
+// its inverse, c_p = U_Sᵀ X̄_S and e_p = ‖X̄_S‖², all from per-marker terms.
+struct PatternSystems {
+  int q = 0;
+  std::vector<double> inverse;  // P × q × q
+  std::vector<double> c;        // P × q
+  std::vector<double> e;        // P
+};
+
+PatternSystems pattern_systems(const MaskPatterns& pat, const std::vector<double>& U, int kp, int q) {
+  const int N = pat.markers;
+  const int width = q * q + q + 1;
+  std::vector<double> per_marker(static_cast<size_t>(N) * width, 0.0);
+  for (int i = 0; i < N; ++i) {
+    double* out = per_marker.data() + static_cast<size_t>(i) * width;
+    for (int c = 0; c < 3; ++c) {
+      const double* u = U.data() + static_cast<size_t>(3 * i + c) * kp;
+      for (int a = 0; a < q; ++a) {
+        for (int b = 0; b < q; ++b) out[a * q + b] += u[a] * u[b];
+        out[q * q + a] += u[a] * u[q];
+      }
+      out[q * q + q] += u[q] * u[q];
+    }
+  }
+  std::vector<double> per_pattern;
+  sum_over_observed_markers(pat, per_marker, width, per_pattern);
+  double trace_all = 0;
+  for (int i = 0; i < N; ++i)
+    for (int a = 0; a < q; ++a) trace_all += per_marker[static_cast<size_t>(i) * width + a * q + a];
+  const double ridge = 1e-12 * trace_all / q + 1e-300;
+
+  const int P = pat.count();
+  PatternSystems sys;
+  sys.q = q;
+  sys.inverse.assign(static_cast<size_t>(P) * q * q, 0.0);
+  sys.c.assign(static_cast<size_t>(P) * q, 0.0);
+  sys.e.assign(P, 0.0);
+  Eigen::MatrixXd G(q, q);
+  for (int p = 0; p < P; ++p) {
+    const double* src = per_pattern.data() + static_cast<size_t>(p) * width;
+    for (int a = 0; a < q; ++a) sys.c[static_cast<size_t>(p) * q + a] = src[q * q + a];
+    sys.e[p] = src[q * q + q];
+    if (p == pat.empty) continue;  // α = 0 for frames with nothing seen
+    for (int a = 0; a < q; ++a)
+      for (int b = 0; b < q; ++b) G(a, b) = src[a * q + b];
+    G.diagonal().array() += ridge;
+    const Eigen::MatrixXd inv = G.ldlt().solve(Eigen::MatrixXd::Identity(q, q));
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        sys.inverse.data() + static_cast<size_t>(p) * q * q, q, q) = 0.5 * (inv + inv.transpose());
+  }
+  return sys;
+}
+
+// One EM half-and-half pass: E-step with the current model U (α_t stored, J accumulated), and the data
+// side of the M-step (B = Σ_t y_t a_tᵀ with a_t = [α_t, 1]).
+struct EStepOutput {
+  std::vector<double> B;  // D × kp
+  double objective = 0;
+};
+
+EStepOutput e_step_pass(const RowMatrixXf& Y, const MaskPatterns& pat, const DataStatistics& stats,
+                        const std::vector<double>& U, int kp, int q, std::vector<double>& alpha, int threads) {
+  const PatternSystems sys = pattern_systems(pat, U, kp, q);
+  std::vector<double> objective(kChunks, 0.0);
+  EStepOutput out;
+  out.B = run_pass(Y, U, kp, threads, [&](int chunk) {
+    return [&, chunk](int t, const double* z, double* a) {
+      const int p = pat.of_frame[t];
+      double* al = alpha.data() + static_cast<size_t>(t) * q;
+      const double* inv = sys.inverse.data() + static_cast<size_t>(p) * q * q;
+      const double* c = sys.c.data() + static_cast<size_t>(p) * q;
+      double b[64];
+      double* bb = q <= 64 ? b : nullptr;
+      std::vector<double> big;
+      if (!bb) {
+        big.resize(q);
+        bb = big.data();
+      }
+      for (int k = 0; k < q; ++k) bb[k] = z[k] - c[k];
+      double fit = 0;
+      for (int k = 0; k < q; ++k) {
+        double s = 0;
+        for (int l = 0; l < q; ++l) s += inv[k * q + l] * bb[l];
+        al[k] = s;
+        a[k] = s;
+        fit += bb[k] * s;
+      }
+      a[q] = 1.0;
+      for (int k = q + 1; k < kp; ++k) a[k] = 0.0;
+      // ‖y_S − X̄_S − U_S α‖² = ‖y_S − X̄_S‖² − bᵀα at the least-squares α.
+      if (p != pat.empty) objective[chunk] += stats.frame_norm2[t] - 2.0 * z[q] + sys.e[p] - fit;
+    };
+  });
+  for (double j : objective) out.objective += j;
+  out.objective = std::max(out.objective, 0.0);
+  return out;
+}
+
+// M-step: per marker i, least squares over its observed frames for its mode entries and mean
+// (paper: "refine the u_k,i and X̄ by solving for each i the system X_i,t = X̄_i + Σ_k α_k,t u_k,i"),
+// through the normal equations A_i [u_i; X̄_i] = B_i, A_i = Σ_{t ∈ O_i} a_t a_tᵀ.
+void m_step(const MaskPatterns& pat, const RowMatrixXu8& observed, const DataStatistics& stats,
+            const std::vector<double>& alpha, const std::vector<double>& B, int kp, int q,
+            std::vector<double>& U) {
+  const int K = q + 1;
+  const int T = static_cast<int>(pat.of_frame.size());
+  const int N = pat.markers;
+  std::vector<double> s_pattern(static_cast<size_t>(pat.count()) * K * K, 0.0);
+  std::vector<double> a(K);
+  for (int t = 0; t < T; ++t) {
+    if (pat.of_frame[t] == pat.empty) continue;
+    const double* al = alpha.data() + static_cast<size_t>(t) * q;
+    for (int k = 0; k < q; ++k) a[k] = al[k];
+    a[q] = 1.0;
+    double* s = s_pattern.data() + static_cast<size_t>(pat.of_frame[t]) * K * K;
+    for (int r = 0; r < K; ++r)
+      for (int c = r; c < K; ++c) s[r * K + c] += a[r] * a[c];
+  }
+  std::vector<double> s_marker;
+  sum_over_observed_frames(pat, observed, stats.seen_frames, s_pattern, K * K, s_marker);
+  Eigen::MatrixXd A(K, K);
+  Eigen::MatrixXd rhs(K, 3);
+  for (int i = 0; i < N; ++i) {
+    const double* s = s_marker.data() + static_cast<size_t>(i) * K * K;
+    for (int r = 0; r < K; ++r)
+      for (int c = r; c < K; ++c) A(r, c) = A(c, r) = s[r * K + c];
+    double trace = 0;
+    for (int k = 0; k < q; ++k) trace += A(k, k);
+    // Tiny ridge on the mode entries: a marker seen in fewer than q + 1 frames gets the smallest entries
+    // that fit its observations instead of NaN.
+    const double ridge = (stats.seen_frames[i] > q ? 1e-12 : 1e-8) * trace / q + 1e-300;
+    for (int k = 0; k < q; ++k) A(k, k) += ridge;
+    for (int c = 0; c < 3; ++c)
+      for (int k = 0; k < K; ++k) rhs(k, c) = B[static_cast<size_t>(3 * i + c) * kp + k];
+    const Eigen::MatrixXd x = A.ldlt().solve(rhs);
+    for (int c = 0; c < 3; ++c) {
+      double* u = U.data() + static_cast<size_t>(3 * i + c) * kp;
+      for (int k = 0; k < K; ++k) u[k] = x(k, c);
+    }
+  }
+}
+
+std::string marker_name(const PcaMissingOptions& options, int i) {
+  if (i < static_cast<int>(options.labels.size())) return options.labels[i];
+  std::string name = "#";  // (not "#" + to_string: GCC 12 -Wrestrict false positive)
+  name += std::to_string(i);
+  return name;
+}
+
+}  // namespace
+
+PcaMissingResult pca_with_missing(const RowMatrixXf& Y, const RowMatrixXu8& observed,
+                                  const PcaMissingOptions& options) {
+  const auto start = Clock::now();
+  const int T = static_cast<int>(Y.rows());
+  const int D = static_cast<int>(Y.cols());
+  const int N = static_cast<int>(observed.cols());
+  if (observed.rows() != Y.rows() || D != 3 * N)
+    throw Error("PCA with missing data: positions are " + std::to_string(Y.rows()) + " × " +
+                std::to_string(D) + " but the observed mask is " + std::to_string(observed.rows()) + " × " +
+                std::to_string(N) + " (expected T × 3N and T × N)");
+  if (options.max_iterations < 1) throw Error("--max-iterations must be at least 1");
+  if (!(options.tolerance >= 0)) throw Error("--tolerance must be >= 0");
+  if (options.variance != 0 && !(options.variance > 0 && options.variance <= 1))
+    throw Error("--variance must be in (0, 1], got " + format("%g", options.variance));
+  const int threads = resolve_thread_count(options.threads);
+  auto say = [&](const std::string& line) {
+    if (options.progress) options.progress(line);
+  };
+
+  PcaMissingResult result;
+  const MaskPatterns pat = group_mask_patterns(observed);
+  result.patterns = pat.count() - (pat.empty >= 0 ? 1 : 0);
+  result.empty_frames = pat.empty >= 0 ? pat.frame_count[pat.empty] : 0;
+  const int used_frames = T - result.empty_frames;
+  if (result.empty_frames > 0)
+    result.warnings.push_back(std::to_string(result.empty_frames) +
+                              " frames have no marker observed; they are ignored");
+  const DataStatistics stats = data_statistics(Y, pat, threads);
+  for (int i = 0; i < N; ++i)
+    if (stats.seen_frames[i] == 0)
+      throw Error("marker " + marker_name(options, i) + " is never observed: it has no data for the PCA");
+  if (used_frames < 2)
+    throw Error("PCA with missing data needs at least 2 frames with observed markers, got " +
+                std::to_string(used_frames));
+  result.observation_rate.resize(N);
+  for (int i = 0; i < N; ++i) {
+    result.observation_rate(i) = static_cast<double>(stats.seen_frames[i]) / used_frames;
+    if (stats.seen_frames[i] == used_frames) result.always_observed.push_back(i);
+  }
+  result.timings.setup_s = seconds_since(start);
+  const int q_limit = std::min(used_frames - 1, D);
+  auto check_q = [&](int q) {
+    if (q < 1) throw Error("the number of modes must be at least 1, got " + std::to_string(q));
+    if (q > q_limit)
+      throw Error("cannot compute " + std::to_string(q) + " modes: " + std::to_string(used_frames) +
+                  " usable frames and " + std::to_string(N) + " markers allow at most " +
+                  std::to_string(q_limit));
+  };
+  if (options.variance == 0) check_q(options.modes);
+  say(std::to_string(used_frames) + " frames, " + std::to_string(N) + " markers, " +
+      std::to_string(result.patterns) + " distinct observation patterns; R = " +
+      std::to_string(result.always_observed.size()) + " markers seen in every frame");
+
+  // ---- Step 1: reduced PCA on R (or mean-imputed PCA when R cannot carry q components).
+  const auto init_start = Clock::now();
+  // Spectrum of `markers`, with enough vectors for q (or for the variance target), and the q chosen.
+  auto spectrum_for = [&](const std::vector<int>& markers, double total, int& q) {
+    const int rs = 3 * static_cast<int>(markers.size());
+    int wanted = options.variance > 0 ? 8 : q;
+    for (;;) {
+      const int K = std::min(rs, round_up4(std::min(wanted, rs) + 5));
+      Spectrum s = leading_eigenvectors(Y, observed, pat, stats, markers, K, std::min(wanted, K), used_frames,
+                                        threads);
+      result.timings.init_passes += s.passes;
+      if (options.variance == 0) return s;
+      // Smallest q whose leading eigenvalues reach the target share of the total variance.
+      double cumulative = 0;
+      const int reliable = K == rs ? K : K - 5;
+      for (int k = 0; k < reliable; ++k) {
+        cumulative += s.values(k);
+        if (cumulative >= options.variance * total * (1 - 1e-12)) {
+          q = k + 1;
+          return s;
+        }
+      }
+      if (K == rs) {
+        q = rs;
+        return s;
+      }
+      wanted = std::min(rs, 2 * wanted);
+    }
+  };
+  auto total_of = [&](const std::vector<int>& markers) {
+    double total = 0;
+    for (int i : markers)
+      for (int c = 0; c < 3; ++c) {
+        const int j = 3 * i + c;
+        total += (stats.sum_squares[j] - stats.sum[j] * stats.mean[j]) / used_frames;
+      }
+    return total;
+  };
+  int q = options.variance > 0 ? 0 : options.modes;
+  Spectrum spectrum;
+  std::string fallback;
+  const int r = 3 * static_cast<int>(result.always_observed.size());
+  if (options.variance == 0 && r < q) {
+    fallback = "only " + std::to_string(result.always_observed.size()) + " markers (" + std::to_string(r) +
+               " coordinates) are seen in every frame, fewer than the " + std::to_string(q) +
+               " modes need";
+  } else if (r == 0) {
+    fallback = "no marker is seen in every frame";
+  } else {
+    const double total = total_of(result.always_observed);
+    say("reduced PCA on the " + std::to_string(result.always_observed.size()) + " always-seen markers");
+    spectrum = spectrum_for(result.always_observed, total, q);
+    result.initial_total_variance = total;
+    if (options.variance > 0) check_q(q);
+    if (r < q || !(spectrum.values(q - 1) > 1e-10 * spectrum.values(0))) {
+      int rank = 0;
+      while (rank < spectrum.values.size() && spectrum.values(rank) > 1e-10 * spectrum.values(0)) ++rank;
+      fallback = "the " + std::to_string(result.always_observed.size()) +
+                 " markers seen in every frame vary in only " + std::to_string(rank) +
+                 " independent directions, fewer than the " + std::to_string(q) + " modes need";
+    }
+  }
+  std::vector<double> U;
+  int kp = 0;
+  if (fallback.empty()) {
+    result.initialisation = PcaInitialisation::ReducedPca;
+  } else {
+    result.initialisation = PcaInitialisation::MeanImputedPca;
+    result.initialisation_note = fallback + "; initialising from PCA of the mean-imputed data instead";
+    result.warnings.push_back(result.initialisation_note);
+    say(result.initialisation_note);
+    std::vector<int> all(N);
+    for (int i = 0; i < N; ++i) all[i] = i;
+    const double total = total_of(all);
+    if (options.variance > 0) q = 0;
+    spectrum = spectrum_for(all, total, q);
+    result.initial_total_variance = total;
+    check_q(q);
+    if (!(spectrum.values(q - 1) > 1e-12 * spectrum.values(0))) {
+      int rank = 0;
+      while (rank < spectrum.values.size() && spectrum.values(rank) > 1e-12 * spectrum.values(0)) ++rank;
+      throw Error("cannot compute " + std::to_string(q) + " modes: the data vary in only " +
+                  std::to_string(rank) + " independent directions; ask for at most " + std::to_string(rank));
+    }
+  }
+  if (!spectrum.converged)
+    result.warnings.push_back("the step-1 PCA did not fully converge in its pass limit (close eigenvalues)");
+  result.initial_spectrum = spectrum.values.head(std::min<Eigen::Index>(spectrum.values.size(), std::max(q, 1) + 5));
+  {
+    double cumulative = 0;
+    for (int k = 0; k < q; ++k) cumulative += spectrum.values(k);
+    say("step 1 (" + std::string(to_string(result.initialisation)) + "): q = " + std::to_string(q) +
+        format(", %.1f %% of its variance, %.0f passes", 100.0 * cumulative / std::max(result.initial_total_variance, 1e-300),
+               result.timings.init_passes));
+  }
+  for (int i = 0; i < N; ++i)
+    if (stats.seen_frames[i] <= q)
+      result.warnings.push_back("marker " + marker_name(options, i) + " is seen in only " +
+                                std::to_string(stats.seen_frames[i]) + " frames, not more than the " +
+                                std::to_string(q) + " modes: its mode entries are underdetermined");
+
+  // Model matrix [U | X̄]: step-1 vectors on their coordinates (0 elsewhere), mean on the same coordinates.
+  kp = round_up4(q + 1);
+  U.assign(static_cast<size_t>(D) * kp, 0.0);
+  for (int j = 0; j < D; ++j) {
+    bool selected = result.initialisation == PcaInitialisation::MeanImputedPca;
+    if (!selected) selected = stats.seen_frames[j / 3] == used_frames;
+    if (!selected) continue;
+    for (int k = 0; k < q; ++k) U[static_cast<size_t>(j) * kp + k] = spectrum.vectors(j, k);
+    U[static_cast<size_t>(j) * kp + q] = stats.mean[j];
+  }
+  std::vector<double> alpha(static_cast<size_t>(T) * q, 0.0);
+  // Steps 2-3: α by projection on the step-1 components (with U zero outside R, the E-step is exactly that
+  // projection: G_p = I for every pattern), then the stacked least squares for every marker.
+  {
+    const EStepOutput e = e_step_pass(Y, pat, stats, U, kp, q, alpha, threads);
+    m_step(pat, observed, stats, alpha, e.B, kp, q, U);
+  }
+  result.timings.init_s = seconds_since(init_start);
+
+  // ---- Step 4: EM.
+  const auto em_start = Clock::now();
+  double n_points = 0;
+  for (int i = 0; i < N; ++i) n_points += stats.seen_frames[i];
+  double norm_all = 0;
+  for (double v : stats.frame_norm2) norm_all += v;
+  double previous = 0;
+  for (int iteration = 1;; ++iteration) {
+    const EStepOutput e = e_step_pass(Y, pat, stats, U, kp, q, alpha, threads);
+    PcaIteration entry;
+    entry.iteration = iteration;
+    entry.objective = e.objective;
+    entry.rms_mm = std::sqrt(e.objective / n_points);
+    entry.relative_decrease = iteration > 1 ? (previous - e.objective) / previous : 0.0;
+    result.log.push_back(entry);
+    say(format("EM iteration %3.0f: observed-entry RMS %.6f mm", iteration, entry.rms_mm) +
+        (iteration > 1 ? format(", relative decrease %.3g", entry.relative_decrease) : ""));
+    result.iterations = iteration;
+    if (e.objective <= 1e-24 * norm_all) {
+      result.stop_reason = PcaStopReason::ZeroResidual;
+      result.stop_message = "the model fits the observations exactly (objective " +
+                            format("%.3g", e.objective) + format(") at iteration %.0f", iteration);
+      break;
+    }
+    if (iteration > 1 && entry.relative_decrease < options.tolerance) {
+      result.stop_reason = PcaStopReason::Tolerance;
+      result.stop_message = format("relative decrease %.3g < tolerance %.3g", entry.relative_decrease,
+                                   options.tolerance) +
+                            format(" at iteration %.0f", iteration);
+      break;
+    }
+    if (iteration >= options.max_iterations) {
+      result.stop_reason = PcaStopReason::MaxIterations;
+      result.stop_message = format("reached the iteration cap (%.0f) with relative decrease %.3g", iteration,
+                                   entry.relative_decrease) +
+                            format(" (tolerance %.3g)", options.tolerance);
+      break;
+    }
+    previous = e.objective;
+    m_step(pat, observed, stats, alpha, e.B, kp, q, U);
+  }
+  result.timings.em_s = seconds_since(em_start);
+  say("EM stopped: " + result.stop_message);
+
+  // ---- Step 5: canonical form. α and U are consistent here (the last E-step used this U).
+  const auto canonical_start = Clock::now();
+  Eigen::VectorXd mean(D);
+  Eigen::MatrixXd basis(D, q);
+  for (int j = 0; j < D; ++j) {
+    for (int k = 0; k < q; ++k) basis(j, k) = U[static_cast<size_t>(j) * kp + k];
+    mean(j) = U[static_cast<size_t>(j) * kp + q];
+  }
+  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> A(
+      alpha.data(), T, q);
+  Eigen::VectorXd alpha_mean = Eigen::VectorXd::Zero(q);
+  for (int t = 0; t < T; ++t)
+    if (pat.of_frame[t] != pat.empty) alpha_mean += A.row(t).transpose();
+  alpha_mean /= used_frames;
+  Eigen::MatrixXd alpha_cov = Eigen::MatrixXd::Zero(q, q);
+  for (int t = 0; t < T; ++t)
+    if (pat.of_frame[t] != pat.empty) {
+      const Eigen::VectorXd d = A.row(t).transpose() - alpha_mean;
+      alpha_cov.selfadjointView<Eigen::Lower>().rankUpdate(d);
+    }
+  alpha_cov = alpha_cov.selfadjointView<Eigen::Lower>();
+  alpha_cov /= used_frames;
+  const CanonicalModes canonical = canonicalize_modes(mean, basis, alpha_mean, alpha_cov);
+  result.mean = canonical.mean;
+  result.modes = canonical.modes;
+  result.sigma = canonical.sigma;
+  result.coefficients.resize(T, q);
+  for (int t = 0; t < T; ++t) {
+    if (pat.of_frame[t] == pat.empty)
+      result.coefficients.row(t).setZero();
+    else
+      result.coefficients.row(t) = (canonical.transform * (A.row(t).transpose() - canonical.offset)).transpose();
+  }
+  // Total variance of the data under the fitted model: the modes' variance plus the residual variance,
+  // the observed-entry residual per marker position extrapolated to all N markers. (The plain variance of
+  // the observed entries would undercount markers that vanish in the extreme poses, and Σ explained could
+  // exceed 1.) So Σ_k explained_k < 1, and 1 − Σ is the unexplained share.
+  const double residual_per_frame = result.log.back().objective / n_points * N;
+  result.total_variance = result.sigma.squaredNorm() + residual_per_frame;
+  result.explained_variance = result.sigma.array().square() / std::max(result.total_variance, 1e-300);
+  {
+    int rank = 0;
+    while (rank < q && result.sigma(rank) > 1e-6 * result.sigma(0)) ++rank;
+    if (rank < q)
+      throw Error("cannot compute " + std::to_string(q) + " modes: the data vary in only " + std::to_string(rank) +
+                  " independent directions (mode " + std::to_string(rank + 1) + " has σ = " +
+                  format("%.3g", result.sigma(rank)) + format(" mm against %.3g mm for mode 1)", result.sigma(0)) +
+                  "; ask for at most " + std::to_string(rank));
+  }
+  if (!result.mean.allFinite() || !result.modes.allFinite() || !result.sigma.allFinite())
+    throw Error("PCA with missing data produced non-finite values (degenerate data?)");
+  result.timings.canonical_s = seconds_since(canonical_start);
+  return result;
+}
+
+}  // namespace dh

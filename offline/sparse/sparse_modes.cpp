@@ -1,0 +1,159 @@
+// The sparse stage pipeline: see sparse_modes.h.
+#include "sparse/sparse_modes.h"
+
+#include <chrono>
+
+#include "common/error.h"
+
+namespace dh {
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+}  // namespace
+
+SparseModesResult compute_sparse_modes(const MarkerSequence& markers, const SparseModesOptions& options) {
+  const auto start = Clock::now();
+  auto say = [&](const std::string& line) {
+    if (options.progress) options.progress(line);
+  };
+  SparseModesResult out;
+  const int T = markers.frame_count();
+  const int N = markers.marker_count();
+  out.input_frames = T;
+  if (markers.positions.cols() != 3 * N || markers.observed.cols() != N || markers.observed.rows() != T)
+    throw Error("marker sequence has inconsistent sizes: " + std::to_string(N) + " labels, positions " +
+                std::to_string(markers.positions.rows()) + " × " + std::to_string(markers.positions.cols()) +
+                ", observed " + std::to_string(markers.observed.rows()) + " × " +
+                std::to_string(markers.observed.cols()));
+  if (T == 0) throw Error("the marker sequence has no frames");
+
+  // ---- Head motion.
+  const std::vector<int> rigid = match_rigid_markers(markers.labels, options.rigid_pattern);
+  if (rigid.size() < 3)
+    throw Error("--rigid-markers '" + options.rigid_pattern + "' matches " + std::to_string(rigid.size()) +
+                " of the " + std::to_string(N) +
+                " markers; at least 3 rigid (head) markers are needed to compensate head motion");
+  say(std::to_string(T) + " frames, " + std::to_string(N) + " markers; " + std::to_string(rigid.size()) +
+      " rigid markers match '" + options.rigid_pattern + "'");
+  HeadAlignmentOptions head_options = options.head;
+  head_options.threads = options.threads;
+  out.head = estimate_head_motion(markers, rigid, head_options);
+  for (const auto& w : out.head.warnings) out.warnings.push_back(w);
+  out.timings.head_s = seconds_since(start);
+
+  // ---- Frames to use: aligned and showing at least one face (non-rigid) marker.
+  const auto align_start = Clock::now();
+  std::vector<char> is_rigid(N, 0);
+  for (int m : rigid) is_rigid[m] = 1;
+  const bool has_face_markers = static_cast<int>(rigid.size()) < N;
+  HeadAlignmentResult used_head = out.head;  // the per-frame transforms of the frames actually used
+  if (has_face_markers) {
+    used_head.aligned_frames.clear();
+    used_head.rotation.clear();
+    used_head.translation.clear();
+    for (size_t k = 0; k < out.head.aligned_frames.size(); ++k) {
+      const int t = out.head.aligned_frames[k];
+      bool face = false;
+      for (int m = 0; m < N && !face; ++m) face = !is_rigid[m] && markers.is_observed(t, m);
+      if (face) {
+        used_head.aligned_frames.push_back(t);
+        used_head.rotation.push_back(out.head.rotation[k]);
+        used_head.translation.push_back(out.head.translation[k]);
+      } else {
+        ++out.frames_only_rigid;
+      }
+    }
+  }
+  out.frames_without_markers = out.head.frames_without_markers;
+  out.pca_frames = used_head.aligned_frames;
+  {
+    std::vector<char> used(T, 0);
+    for (int t : out.pca_frames) used[t] = 1;
+    for (int t = 0; t < T; ++t)
+      if (!used[t]) out.excluded_frames.push_back(t);
+  }
+  const int not_alignable = static_cast<int>(out.head.excluded_frames.size());
+  say(std::to_string(out.head.aligned_frames.size()) + " of " + std::to_string(T) +
+      " frames aligned; rigid-fit residual median " + std::to_string(out.head.residual_median_mm) +
+      " mm, max " + std::to_string(out.head.residual_max_mm) + " mm");
+  if (not_alignable > 0) {
+    std::string w = "excluded " + std::to_string(not_alignable) + " of " + std::to_string(T) +
+                    " frames with fewer than 3 of the " + std::to_string(out.head.rigid_markers.size()) +
+                    " rigid markers visible (they cannot be aligned)";
+    if (out.frames_without_markers > 0)
+      w += "; " + std::to_string(out.frames_without_markers) + " of them have no marker observed at all";
+    out.warnings.push_back(w);
+    say(w);
+  }
+  if (out.frames_only_rigid > 0) {
+    const std::string w = "excluded " + std::to_string(out.frames_only_rigid) +
+                          " frames in which only rigid markers are observed (no face marker)";
+    out.warnings.push_back(w);
+    say(w);
+  }
+  if (out.pca_frames.size() < 2)
+    throw Error("only " + std::to_string(out.pca_frames.size()) + " of " + std::to_string(T) +
+                " frames can be aligned and show face markers; at least 2 are needed");
+
+  // ---- Markers never observed in those frames: name them, drop them.
+  std::vector<int> seen(N, 0);
+  for (int t : out.pca_frames)
+    for (int m = 0; m < N; ++m) seen[m] += markers.is_observed(t, m) ? 1 : 0;
+  for (int m = 0; m < N; ++m) {
+    if (seen[m] > 0) {
+      out.kept_markers.push_back(m);
+    } else {
+      out.dropped_markers.push_back(markers.labels[m]);
+      const std::string w = "marker " + markers.labels[m] + " is never observed" +
+                            (out.excluded_frames.empty() ? "" : " in the usable frames") + "; dropped";
+      out.warnings.push_back(w);
+      say("warning: " + w);
+    }
+  }
+  const MarkerSequence aligned = apply_head_motion(markers, used_head, out.kept_markers, options.threads);
+  out.timings.align_s = seconds_since(align_start);
+
+  // ---- PCA with missing data.
+  const auto pca_start = Clock::now();
+  PcaMissingOptions pca_options;
+  pca_options.modes = options.modes;
+  pca_options.variance = options.variance;
+  pca_options.tolerance = options.tolerance;
+  pca_options.max_iterations = options.max_iterations;
+  pca_options.threads = options.threads;
+  pca_options.labels = aligned.labels;
+  pca_options.progress = options.progress;
+  out.pca = pca_with_missing(aligned.positions, aligned.observed, pca_options);
+  for (const auto& w : out.pca.warnings) out.warnings.push_back(w);
+  out.timings.pca_s = seconds_since(pca_start);
+
+  // ---- The model.
+  SparseModel& model = out.model;
+  model.labels = aligned.labels;
+  model.rate_hz = markers.rate_hz;
+  model.mean = out.pca.mean;
+  model.modes = out.pca.modes;
+  model.sigma = out.pca.sigma;
+  model.explained_variance = out.pca.explained_variance;
+  std::vector<int> new_index(N, -1);
+  for (size_t k = 0; k < out.kept_markers.size(); ++k) new_index[out.kept_markers[k]] = static_cast<int>(k);
+  model.rigid_markers.clear();
+  std::vector<int> reference_rows;
+  for (size_t k = 0; k < out.head.rigid_markers.size(); ++k) {
+    const int m = new_index[out.head.rigid_markers[k]];
+    if (m < 0) continue;  // seen only in frames that were excluded: dropped above
+    model.rigid_markers.push_back(m);
+    reference_rows.push_back(static_cast<int>(k));
+  }
+  model.rigid_reference.resize(static_cast<Eigen::Index>(reference_rows.size()), 3);
+  for (size_t k = 0; k < reference_rows.size(); ++k)
+    model.rigid_reference.row(static_cast<Eigen::Index>(k)) = out.head.reference.row(reference_rows[k]);
+  model.always_observed = out.pca.always_observed;
+  model.observation_rate = out.pca.observation_rate;
+  out.timings.total_s = seconds_since(start);
+  return out;
+}
+
+}  // namespace dh

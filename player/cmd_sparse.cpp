@@ -1,0 +1,115 @@
+// densehead sparse: the sparse speech modes of a marker capture (paper §3): head-motion compensation, PCA
+// with missing data, canonical modes; writes sparse.json (schema: offline/sparse/sparse_model_json.h).
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "command.h"
+#include "common/error.h"
+#include "formats/marker_io.h"
+#include "sparse/sparse_model_json.h"
+#include "sparse/sparse_modes.h"
+
+namespace {
+
+std::function<int()> setup(CLI::App& app) {
+  struct Args {
+    std::string markers, out, rigid = "^HEAD";
+    int modes = 7, max_iterations = 200, threads = 0;
+    double variance = 0, tolerance = 1e-6;
+    bool quiet = false;
+  };
+  auto args = std::make_shared<Args>();
+  app.description(
+      "Sparse speech modes of a marker capture (paper §3): every frame is aligned to a reference head pose\n"
+      "with its visible rigid markers (least-squares rigid fit), then PCA with missing data: classical PCA\n"
+      "on the markers seen in every frame, least squares for the others, EM refinement until the relative\n"
+      "decrease of the observed-entry error is below --tolerance (or --max-iterations), and a canonical\n"
+      "basis (orthonormal modes sorted by variance, fixed signs). Writes sparse.json.");
+  app.add_option("--markers", args->markers, "Marker sequence (.c3d, .trc or .csv)")->required();
+  app.add_option("--out", args->out, "Output sparse.json (written atomically)")->required();
+  auto* modes = app.add_option("--modes", args->modes, "Number of modes q")
+                    ->check(CLI::PositiveNumber)
+                    ->capture_default_str();
+  app.add_option("--variance", args->variance,
+                 "Instead of --modes: the smallest q whose modes explain this fraction of the variance")
+      ->check(CLI::Range(0.0, 1.0))
+      ->excludes(modes);
+  app.add_option("--rigid-markers", args->rigid, "Regular expression (ECMAScript) for the rigid head markers")
+      ->capture_default_str();
+  app.add_option("--tolerance", args->tolerance, "EM stops when the relative decrease is below this")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--max-iterations", args->max_iterations, "EM iteration cap")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--threads", args->threads, "Threads (0 = all cores; the result does not depend on it)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("-q,--quiet", args->quiet, "No progress on stderr");
+  return [args]() {
+    const auto start = std::chrono::steady_clock::now();
+    auto progress = [args](const std::string& line) {
+      if (!args->quiet) std::fprintf(stderr, "sparse: %s\n", line.c_str());
+    };
+    progress("reading " + args->markers);
+    const dh::MarkerSequence markers = dh::read_markers(args->markers);
+
+    dh::SparseModesOptions options;
+    options.rigid_pattern = args->rigid;
+    options.modes = args->modes;
+    options.variance = args->variance;
+    options.tolerance = args->tolerance;
+    options.max_iterations = args->max_iterations;
+    options.threads = args->threads;
+    options.progress = progress;
+    const dh::SparseModesResult result = dh::compute_sparse_modes(markers, options);
+    const dh::SparseModelFile file = dh::make_sparse_model_file(result, options);
+    dh::write_sparse_model_json(args->out, file);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+    const dh::SparseModel& model = result.model;
+    const dh::PcaMissingResult& pca = result.pca;
+    std::printf("wrote %s: %d markers, %d modes (%.2f s)\n", args->out.c_str(), model.marker_count(),
+                model.mode_count(), seconds);
+    std::printf("  frames: %d in, %zu aligned, %zu used, %zu excluded", result.input_frames,
+                result.head.aligned_frames.size(), result.pca_frames.size(), result.excluded_frames.size());
+    if (!result.excluded_frames.empty())
+      std::printf(" (%zu with fewer than 3 rigid markers visible, %d with nothing observed, %d with only rigid "
+                  "markers)",
+                  result.head.excluded_frames.size(), result.frames_without_markers, result.frames_only_rigid);
+    std::printf("\n  head: %zu rigid markers matching '%s'; rigid-fit residual median %.3f mm, max %.3f mm\n",
+                result.head.rigid_markers.size(), args->rigid.c_str(), result.head.residual_median_mm,
+                result.head.residual_max_mm);
+    if (!result.dropped_markers.empty()) {
+      std::printf("  dropped (never observed):");
+      for (const auto& label : result.dropped_markers) std::printf(" %s", label.c_str());
+      std::printf("\n");
+    }
+    std::printf("  R: %zu of %d markers seen in every used frame; %d observation patterns; initialisation %s\n",
+                pca.always_observed.size(), model.marker_count(), pca.patterns, dh::to_string(pca.initialisation));
+    if (!pca.initialisation_note.empty()) std::printf("    (%s)\n", pca.initialisation_note.c_str());
+    std::printf("  EM: %d iterations, stopped on %s: %s\n", pca.iterations, dh::to_string(pca.stop_reason),
+                pca.stop_message.c_str());
+    if (!pca.log.empty())
+      std::printf("      observed-entry RMS %.4f mm (first iteration %.4f mm)\n", pca.log.back().rms_mm,
+                  pca.log.front().rms_mm);
+    std::printf("  mode   sigma (mm)   explained   cumulative\n");
+    double cumulative = 0;
+    for (int k = 0; k < model.mode_count(); ++k) {
+      cumulative += model.explained_variance(k);
+      std::printf("  %4d   %10.3f   %8.2f %%   %8.2f %%\n", k + 1, model.sigma(k), 100 * model.explained_variance(k),
+                  100 * cumulative);
+    }
+    if (args->variance > 0 && cumulative < args->variance)
+      std::printf("  note: --variance %.3g was chosen on the step-1 PCA; the final modes explain %.2f %%\n",
+                  args->variance, 100 * cumulative);
+    for (const auto& w : result.warnings) std::fprintf(stderr, "sparse: warning: %s\n", w.c_str());
+    return 0;
+  };
+}
+
+const dh::CommandRegistration registration{
+    {"sparse", "Sparse speech modes: head alignment + PCA with missing data -> sparse.json", 20, setup}};
+
+}  // namespace

@@ -1,0 +1,181 @@
+// Synthetic marker captures with a known answer, for the sparse-stage tests and benchmark: a face of
+// N markers whose deformation lies exactly in a known rank-q subspace, seen through a known head motion,
+// with Gaussian noise and the paper's occlusion statistics (§3: 77 % of markers always seen, 17 % seen in
+// 70-95 % of frames, 6 % seen in under 50 %), the missing entries correlated with a latent mouth
+// coefficient (markers vanish when the "mouth" closes), not independent drops.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <Eigen/QR>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/marker_sequence.h"
+
+namespace dh::test {
+
+// Small deterministic generator (splitmix64), the same numbers on every platform.
+struct Rng {
+  std::uint64_t state;
+  explicit Rng(std::uint64_t seed) : state(seed * 0x9E3779B97F4A7C15ull + 0x632BE59BD9B4E019ull) {}
+  std::uint64_t next() {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return static_cast<double>(next() >> 11) / 9007199254740992.0; }  // [0, 1)
+  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  double normal() {
+    double u = uniform();
+    while (u <= 0) u = uniform();
+    return std::sqrt(-2.0 * std::log(u)) * std::cos(2.0 * M_PI * uniform());
+  }
+};
+
+struct SyntheticCaptureOptions {
+  int frames = 2000;
+  int markers = 209;  // total, rigid included
+  int rigid = 6;      // labelled HEAD1…; they do not deform
+  int modes = 7;
+  std::vector<double> sigma = {40, 30, 24, 18, 14, 10, 8};  // std of α_k (mm; unit-norm modes over 3N)
+  double noise_mm = 0.2;                                     // per coordinate
+  bool head_motion = true;
+  double rotation_deg = 12;     // amplitude of yaw / pitch / roll
+  double translation_mm = 25;   // amplitude per axis
+  bool paper_missing = true;    // the 77 / 17 / 6 % pattern
+  double flicker = 0.003;       // extra independent drops of the partly seen markers (more mask patterns)
+  std::uint64_t seed = 1;
+};
+
+struct SyntheticCapture {
+  MarkerSequence markers;        // capture coordinates: head motion + noise + missing (missing = 0)
+  RowMatrixXf truth;             // T × 3N noise-free positions in the head frame, every marker, every frame
+  Eigen::VectorXd mean;          // 3N, head frame
+  Eigen::MatrixXd basis;         // 3N × q, orthonormal, zero on rigid markers
+  Eigen::MatrixXd alpha;         // T × q, true coefficients (zero mean)
+  std::vector<Eigen::Matrix3d> rotation;     // per frame: capture = rotation · head + translation
+  std::vector<Eigen::Vector3d> translation;
+  std::vector<int> rigid;        // marker indices of HEAD*
+  std::vector<int> partly_seen;  // markers of the 17 % group
+  std::vector<int> rarely_seen;  // markers of the 6 % group
+};
+
+inline Eigen::Matrix3d euler_rotation(double yaw, double pitch, double roll) {
+  return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()) *
+          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()))
+      .toRotationMatrix();
+}
+
+// Smooth zero-mean unit-variance signal at 120 Hz: a few sinusoids of random frequency (0.1-3 Hz).
+inline Eigen::VectorXd smooth_signal(Rng& rng, int frames) {
+  Eigen::VectorXd s = Eigen::VectorXd::Zero(frames);
+  for (int c = 0; c < 6; ++c) {
+    const double f = rng.uniform(0.1, 3.0), phase = rng.uniform(0, 2 * M_PI), a = rng.uniform(0.3, 1.0);
+    for (int t = 0; t < frames; ++t) s(t) += a * std::sin(2 * M_PI * f * t / 120.0 + phase);
+  }
+  s.array() -= s.mean();
+  const double sd = std::sqrt(s.squaredNorm() / frames);
+  return sd > 0 ? Eigen::VectorXd(s / sd) : s;
+}
+
+inline SyntheticCapture make_synthetic_capture(const SyntheticCaptureOptions& o) {
+  Rng rng(o.seed);
+  const int T = o.frames, N = o.markers, q = o.modes, D = 3 * N;
+  SyntheticCapture s;
+  std::vector<std::string> labels(N);
+  const int face = N - o.rigid;
+  // (append, not "F" + to_string: GCC 12 -Wrestrict false positive)
+  for (int i = 0; i < face; ++i) labels[i] = std::string("F").append(std::to_string(i + 1));
+  for (int k = 0; k < o.rigid; ++k) {
+    labels[face + k] = std::string("HEAD").append(std::to_string(k + 1));
+    s.rigid.push_back(face + k);
+  }
+  // Face markers on a half-ellipsoid (x across, y up, z towards the camera), rigid markers on the skull.
+  s.mean.resize(D);
+  for (int i = 0; i < face; ++i) {
+    const double u = rng.uniform(-1.1, 1.1), v = rng.uniform(-1.2, 0.9);
+    s.mean.segment<3>(3 * i) << 70 * std::sin(u), 80 * v, 90 * std::cos(u) * std::cos(0.6 * v);
+  }
+  for (int k = 0; k < o.rigid; ++k) {
+    const double a = 2 * M_PI * k / std::max(o.rigid, 1) + rng.uniform(-0.2, 0.2);
+    s.mean.segment<3>(3 * (face + k)) << 75 * std::cos(a), 120 + rng.uniform(-15, 15), 60 * std::sin(a) - 20;
+  }
+  // Known subspace: random orthonormal modes on the face coordinates only.
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(D, q);
+  for (int j = 0; j < 3 * face; ++j)
+    for (int k = 0; k < q; ++k) g(j, k) = rng.normal();
+  s.basis = Eigen::HouseholderQR<Eigen::MatrixXd>(g).householderQ() * Eigen::MatrixXd::Identity(D, q);
+  s.alpha.resize(T, q);
+  for (int k = 0; k < q; ++k) {
+    const double sigma = k < static_cast<int>(o.sigma.size()) ? o.sigma[k] : o.sigma.back();
+    s.alpha.col(k) = sigma * smooth_signal(rng, T);
+  }
+  s.truth.resize(T, D);
+  for (int t = 0; t < T; ++t) s.truth.row(t) = (s.mean + s.basis * s.alpha.row(t).transpose()).cast<float>().transpose();
+
+  // Head motion.
+  const Eigen::VectorXd yaw = smooth_signal(rng, T), pitch = smooth_signal(rng, T), roll = smooth_signal(rng, T);
+  const Eigen::VectorXd tx = smooth_signal(rng, T), ty = smooth_signal(rng, T), tz = smooth_signal(rng, T);
+  const double deg = M_PI / 180.0;
+  for (int t = 0; t < T; ++t) {
+    if (o.head_motion) {
+      s.rotation.push_back(euler_rotation(o.rotation_deg * deg * yaw(t) / 2, o.rotation_deg * deg * pitch(t) / 2,
+                                          o.rotation_deg * deg * roll(t) / 2));
+      s.translation.push_back(o.translation_mm / 2 * Eigen::Vector3d(tx(t), ty(t), tz(t)));
+    } else {
+      s.rotation.push_back(Eigen::Matrix3d::Identity());
+      s.translation.push_back(Eigen::Vector3d::Zero());
+    }
+  }
+
+  // Occlusion: the paper's buckets, missing when the mouth latent (α_1, mixed a little with α_2 per marker)
+  // is below a per-marker quantile, plus rare independent flicker for the partly seen group.
+  s.markers = MarkerSequence::with_size(T, labels, 120.0);
+  s.markers.observed.setOnes();
+  if (o.paper_missing) {
+    const int partly = static_cast<int>(std::lround(0.17 * N)), rarely = static_cast<int>(std::lround(0.06 * N));
+    std::vector<int> order(face);
+    for (int i = 0; i < face; ++i) order[i] = i;
+    for (int i = face - 1; i > 0; --i) std::swap(order[i], order[rng.next() % (i + 1)]);
+    for (int k = 0; k < partly + rarely && k < face; ++k) (k < partly ? s.partly_seen : s.rarely_seen).push_back(order[k]);
+    auto occlude = [&](int i, double rate, double flicker) {
+      const double mix = rng.uniform(-0.4, 0.4);
+      Eigen::VectorXd latent = s.alpha.col(0) + mix * s.alpha.col(1) * (o.sigma[0] / o.sigma[1]);
+      std::vector<double> sorted(latent.data(), latent.data() + T);
+      std::sort(sorted.begin(), sorted.end());
+      const double threshold = sorted[std::min(T - 1, static_cast<int>((1.0 - rate) * T))];
+      for (int t = 0; t < T; ++t)
+        if (latent(t) < threshold || rng.uniform() < flicker) s.markers.observed(t, i) = 0;
+    };
+    for (int i : s.partly_seen) occlude(i, rng.uniform(0.72, 0.94), o.flicker);
+    for (int i : s.rarely_seen) occlude(i, rng.uniform(0.25, 0.48), 0.0);
+  }
+  for (int t = 0; t < T; ++t) {
+    for (int i = 0; i < N; ++i) {
+      if (!s.markers.observed(t, i)) continue;
+      const Eigen::Vector3d head = s.truth.block<1, 3>(t, 3 * i).transpose().cast<double>();
+      const Eigen::Vector3d noise(rng.normal(), rng.normal(), rng.normal());
+      const Eigen::Vector3d p = s.rotation[t] * head + s.translation[t] + o.noise_mm * noise;
+      s.markers.positions.block<1, 3>(t, 3 * i) = p.cast<float>().transpose();
+    }
+  }
+  return s;
+}
+
+// Largest principal angle (degrees) between the column spaces of A and B (same row count).
+inline double max_principal_angle_deg(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
+  const Eigen::MatrixXd qa = Eigen::HouseholderQR<Eigen::MatrixXd>(A).householderQ() *
+                             Eigen::MatrixXd::Identity(A.rows(), A.cols());
+  const Eigen::MatrixXd qb = Eigen::HouseholderQR<Eigen::MatrixXd>(B).householderQ() *
+                             Eigen::MatrixXd::Identity(B.rows(), B.cols());
+  const Eigen::VectorXd s = Eigen::JacobiSVD<Eigen::MatrixXd>(qa.transpose() * qb).singularValues();
+  return std::acos(std::clamp(s.minCoeff(), -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+}  // namespace dh::test

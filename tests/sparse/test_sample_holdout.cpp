@@ -1,0 +1,190 @@
+// The sparse stage on the sample dataset (offline/synth, `densehead synth`): hold out 5 % of the observed
+// face-marker entries, run the whole stage on the rest, and predict the held-out positions from each frame's
+// remaining observations. Three models, the same prediction: ours (head alignment + PCA with missing
+// data), an oracle (PCA with the same q on the complete noise-free truth), and mean-imputation PCA on the
+// same incomplete data. Errors are 3D distances to the noise-free truth (mm), in our head frame.
+#include <doctest/doctest.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+
+#include "sparse/sparse_modes.h"
+#include "sparse/synthetic_capture.h"
+#include "synth/face_basis.h"
+#include "synth/sample_dataset.h"
+
+using namespace dh;
+
+namespace {
+
+struct Model {
+  Eigen::VectorXd mean;   // 3N
+  Eigen::MatrixXd modes;  // 3N × q
+};
+
+// Classical PCA of a complete T × 3N matrix (double), q leading modes.
+Model classical_pca(const Eigen::MatrixXd& X, int q) {
+  Model m;
+  m.mean = X.colwise().mean().transpose();
+  const Eigen::MatrixXd centred = X.rowwise() - m.mean.transpose();
+  const Eigen::MatrixXd C = centred.transpose() * centred / static_cast<double>(X.rows());
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(C);
+  m.modes = eig.eigenvectors().rightCols(q).rowwise().reverse();
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("Sample dataset: held-out 5 % of observed entries, ours vs oracle vs mean imputation") {
+  SynthOptions so;
+  so.assets_dir = default_assets_dir(DENSEHEAD_SOURCE_DIR "/assets");
+  so.scans = false;
+  const SampleDataset ds = synthesize_sample(so);
+  const int T = ds.markers.frame_count(), N = ds.markers.marker_count(), q = 7;
+
+  // Hold out 5 % of the observed entries of the face (non-HEAD) markers.
+  MarkerSequence input = ds.markers;
+  std::vector<char> held(static_cast<size_t>(T) * N, 0);
+  dh::test::Rng rng(2024);
+  int held_count = 0;
+  for (int t = 0; t < T; ++t)
+    for (int i = 0; i < N; ++i) {
+      if (!input.is_observed(t, i) || input.labels[i].rfind("HEAD", 0) == 0) continue;
+      if (rng.uniform() < 0.05) {
+        held[static_cast<size_t>(t) * N + i] = 1;
+        input.observed(t, i) = 0;
+        input.positions.block<1, 3>(t, 3 * i).setZero();
+        ++held_count;
+      }
+    }
+
+  SparseModesOptions options;
+  options.modes = q;
+  if (const char* tol = std::getenv("DH_TOL")) options.tolerance = std::atof(tol);
+  if (const char* it = std::getenv("DH_IT")) options.max_iterations = std::atoi(it);
+  const SparseModesResult r = compute_sparse_modes(input, options);
+  REQUIRE(r.model.marker_count() == N);  // nothing dropped: indices are the input's
+  const HeadAlignmentResult& head = r.head;
+
+  // Truth head frame → our head frame, from the rigid markers' mean truth positions.
+  Eigen::Matrix<double, 3, Eigen::Dynamic> truth_rigid(3, head.rigid_markers.size()), ref(3, head.rigid_markers.size());
+  for (size_t k = 0; k < head.rigid_markers.size(); ++k) {
+    truth_rigid.col(k) = ds.markers_head.middleCols<3>(3 * head.rigid_markers[k]).cast<double>().colwise().mean().transpose();
+    ref.col(k) = head.reference.row(k).transpose();
+  }
+  const Eigen::Matrix4d G = Eigen::umeyama(truth_rigid, ref, false);
+  const Eigen::Matrix3d GR = G.topLeftCorner<3, 3>();
+  const Eigen::Vector3d Gt = G.topRightCorner<3, 1>();
+  auto truth_in_ours = [&](int t, int i) -> Eigen::Vector3d {
+    return GR * ds.markers_head.block<1, 3>(t, 3 * i).transpose().cast<double>() + Gt;
+  };
+  {
+    // Head-motion compensation on the sample's own motion (8 HEAD markers, 0.2 mm noise).
+    double sum2 = 0, worst = 0;
+    for (size_t k = 0; k < head.aligned_frames.size(); ++k) {
+      const double a = rotation_angle_deg(head.rotation[k] * ds.head.rotation[head.aligned_frames[k]] * GR.transpose());
+      sum2 += a * a;
+      worst = std::max(worst, a);
+    }
+    const double rms = std::sqrt(sum2 / head.aligned_frames.size());
+    std::printf("[sample] %d frames, %d markers; head rotation error RMS %.4f deg, max %.4f deg; rigid residual "
+                "median %.3f mm, max %.3f mm\n",
+                T, N, rms, worst, head.residual_median_mm, head.residual_max_mm);
+    CHECK(rms < 0.1);
+  }
+
+  // Our frames (used by the PCA) with the aligned observations.
+  std::vector<int> pose_of(T, -1);
+  for (size_t k = 0; k < head.aligned_frames.size(); ++k) pose_of[head.aligned_frames[k]] = static_cast<int>(k);
+  auto aligned = [&](int t, int i) -> Eigen::Vector3d {
+    const int k = pose_of[t];
+    return head.rotation[k] * input.position(t, i).cast<double>() + head.translation[k];
+  };
+
+  // Oracle: PCA with the same q on the complete noise-free truth, expressed in our frame.
+  Model oracle;
+  {
+    Eigen::MatrixXd X(T, 3 * N);
+    for (int t = 0; t < T; ++t)
+      for (int i = 0; i < N; ++i) X.block<1, 3>(t, 3 * i) = truth_in_ours(t, i).transpose();
+    oracle = classical_pca(X, q);
+  }
+  // Mean-imputation PCA on the same incomplete aligned data.
+  Model imputed;
+  {
+    Eigen::MatrixXd X = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(r.pca_frames.size()), 3 * N);
+    Eigen::VectorXd sum = Eigen::VectorXd::Zero(3 * N), count = Eigen::VectorXd::Zero(3 * N);
+    for (size_t f = 0; f < r.pca_frames.size(); ++f)
+      for (int i = 0; i < N; ++i)
+        if (input.is_observed(r.pca_frames[f], i)) {
+          const Eigen::Vector3d p = aligned(r.pca_frames[f], i);
+          X.block<1, 3>(static_cast<Eigen::Index>(f), 3 * i) = p.transpose();
+          sum.segment<3>(3 * i) += p;
+          count.segment<3>(3 * i).array() += 1;
+        }
+    const Eigen::VectorXd mean = sum.array() / count.array().max(1.0);
+    for (size_t f = 0; f < r.pca_frames.size(); ++f)
+      for (int i = 0; i < N; ++i)
+        if (!input.is_observed(r.pca_frames[f], i)) X.block<1, 3>(static_cast<Eigen::Index>(f), 3 * i) = mean.segment<3>(3 * i).transpose();
+    imputed = classical_pca(X, q);
+  }
+  Model ours{r.model.mean, r.model.modes};
+  if (std::getenv("DH_EXP")) {
+    // Experiment: the PCA on perfectly aligned data (true poses, mapped into our frame).
+    RowMatrixXf Y = RowMatrixXf::Zero(T, 3 * N);
+    for (int t = 0; t < T; ++t)
+      for (int i = 0; i < N; ++i)
+        if (input.is_observed(t, i)) {
+          const Eigen::Vector3d head_p = ds.head.rotation[t].transpose() * (input.position(t, i).cast<double>() - ds.head.translation[t]);
+          Y.block<1, 3>(t, 3 * i) = (GR * head_p + Gt).cast<float>().transpose();
+        }
+    PcaMissingOptions po;
+    po.modes = q;
+    const PcaMissingResult p = pca_with_missing(Y, input.observed, po);
+    std::printf("[exp] true-pose PCA: %d its, init %s; sigma ours:", p.iterations, to_string(p.initialisation));
+    for (int k = 0; k < q; ++k) std::printf(" %.2f", p.sigma(k));
+    std::printf("\n[exp] sigma of the aligned-data model:");
+    for (int k = 0; k < q; ++k) std::printf(" %.2f", r.model.sigma(k));
+    std::printf("\n");
+    if (std::getenv("DH_EXP_USE")) ours = Model{p.mean, p.modes};
+  }
+
+  // Same prediction for all: α from the frame's remaining observations (least squares), then the
+  // held-out markers' positions.
+  auto held_out_rms = [&](const Model& m) {
+    double sum2 = 0;
+    int n = 0;
+    for (int t : r.pca_frames) {
+      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(q, q);
+      Eigen::VectorXd b = Eigen::VectorXd::Zero(q);
+      bool any_held = false;
+      for (int i = 0; i < N; ++i) {
+        any_held |= held[static_cast<size_t>(t) * N + i] != 0;
+        if (!input.is_observed(t, i)) continue;
+        const Eigen::MatrixXd Ui = m.modes.middleRows(3 * i, 3);
+        A += Ui.transpose() * Ui;
+        b += Ui.transpose() * (aligned(t, i) - m.mean.segment<3>(3 * i));
+      }
+      if (!any_held) continue;
+      const Eigen::VectorXd alpha = A.ldlt().solve(b);
+      for (int i = 0; i < N; ++i) {
+        if (!held[static_cast<size_t>(t) * N + i]) continue;
+        const Eigen::Vector3d p = m.mean.segment<3>(3 * i) + m.modes.middleRows(3 * i, 3) * alpha;
+        sum2 += (p - truth_in_ours(t, i)).squaredNorm();
+        ++n;
+      }
+    }
+    return std::sqrt(sum2 / std::max(n, 1));
+  };
+  const double e_ours = held_out_rms(ours), e_oracle = held_out_rms(oracle), e_imputed = held_out_rms(imputed);
+  std::printf("[sample] held-out %d entries (5 %% of observed face entries), q = %d: RMS error ours %.4f mm, "
+              "oracle %.4f mm (ratio %.4f), mean-imputation PCA %.4f mm (ratio %.3f); EM %d iterations (%s), "
+              "R = %zu markers\n",
+              held_count, q, e_ours, e_oracle, e_ours / e_oracle, e_imputed, e_imputed / e_ours, r.pca.iterations,
+              to_string(r.pca.stop_reason), r.model.always_observed.size());
+  CHECK(e_ours <= 1.05 * e_oracle);
+  CHECK(e_imputed >= 1.2 * e_ours);
+}
