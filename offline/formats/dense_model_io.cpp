@@ -55,7 +55,9 @@ RowMatrixX3f vertex_normals(const RowMatrixX3f& positions, const RowMatrixX3i& t
   return out;
 }
 
-json to_json(const Eigen::VectorXd& v) { return json(std::vector<double>(v.data(), v.data() + v.size())); }
+json to_json(const Eigen::VectorXd& v) {
+  return json(std::vector<double>(v.data(), v.data() + v.size()));
+}
 
 template <typename Matrix>
 json matrix_json(const Matrix& m) {
@@ -89,7 +91,9 @@ struct AccessorBuilder {
   // A float VECn accessor of `rows` elements; POSITION ones carry min/max.
   int add_floats(const float* data, Eigen::Index rows, int components, bool min_max) {
     const int view = bin.add(data, std::size_t(rows) * components * sizeof(float), kArrayBuffer);
-    json a = {{"bufferView", view}, {"componentType", kFloat}, {"count", rows},
+    json a = {{"bufferView", view},
+              {"componentType", kFloat},
+              {"count", rows},
               {"type", components == 3 ? "VEC3" : "VEC2"}};
     if (min_max) {
       std::vector<double> lo(components, std::numeric_limits<double>::infinity());
@@ -116,21 +120,26 @@ void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& 
   const int V = mean.vertex_count();
   const int F = mean.triangle_count();
   const int q = model.mode_count();
-  const auto fail = [&](const std::string& message) { return Error(file + ": cannot write model: " + message); };
+  const auto fail = [&](const std::string& message) {
+    return Error(file + ": cannot write model: " + message);
+  };
   if (V == 0 || F == 0) throw fail("the mean mesh has no vertices or no triangles");
   if (q == 0) throw fail("the model has no dense modes (expected at least one morph target)");
   if (model.position_modes.rows() != 3 * V)
-    throw fail("position_modes has " + std::to_string(model.position_modes.rows()) + " rows, expected 3V = " +
-               std::to_string(3 * V));
-  if (model.normal_modes.cols() != 0 && (model.normal_modes.cols() != q || model.normal_modes.rows() != 3 * V))
+    throw fail("position_modes has " + std::to_string(model.position_modes.rows()) +
+               " rows, expected 3V = " + std::to_string(3 * V));
+  if (model.normal_modes.cols() != 0 &&
+      (model.normal_modes.cols() != q || model.normal_modes.rows() != 3 * V))
     throw fail("normal_modes is " + std::to_string(model.normal_modes.rows()) + " × " +
                std::to_string(model.normal_modes.cols()) + ", expected 3V × q or empty");
   if (model.sigma.size() != q || model.explained_variance.size() != q)
     throw fail("sigma and explained_variance need " + std::to_string(q) + " values each");
   if (!model.mode_names.empty() && static_cast<int>(model.mode_names.size()) != q)
     throw fail(std::to_string(model.mode_names.size()) + " mode names for " + std::to_string(q) + " modes");
-  if (mean.triangles.minCoeff() < 0 || mean.triangles.maxCoeff() >= V) throw fail("a triangle index is out of range");
-  if (mean.normals.rows() != 0 && mean.normals.rows() != V) throw fail("normals do not match the vertex count");
+  if (mean.triangles.minCoeff() < 0 || mean.triangles.maxCoeff() >= V)
+    throw fail("a triangle index is out of range");
+  if (mean.normals.rows() != 0 && mean.normals.rows() != V)
+    throw fail("normals do not match the vertex count");
   if (mean.uvs.rows() != 0 && mean.uvs.rows() != V) throw fail("UVs do not match the vertex count");
   if (!mean.texture.empty() && mean.uvs.rows() == 0) throw fail("the mean mesh has a texture but no UVs");
   require_finite(mean.positions.cast<double>(), file, "the mean mesh's positions");
@@ -139,12 +148,15 @@ void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& 
   require_finite(model.sigma, file, "sigma");
   require_finite(model.explained_variance, file, "explained_variance");
   for (const auto& [label, alpha] : model.visemes) {
-    if (alpha.size() != q) throw fail("viseme '" + label + "' has " + std::to_string(alpha.size()) + " coefficients, expected " + std::to_string(q));
+    if (alpha.size() != q)
+      throw fail("viseme '" + label + "' has " + std::to_string(alpha.size()) + " coefficients, expected " +
+                 std::to_string(q));
     require_finite(alpha, file, "a viseme's coefficients");
   }
 
   // NORMAL: the mesh's own when it has unit normals; a zero normal (unused vertex) would fail validation.
-  RowMatrixX3f normals = mean.normals.rows() == V ? mean.normals : vertex_normals(mean.positions, mean.triangles);
+  RowMatrixX3f normals =
+      mean.normals.rows() == V ? mean.normals : vertex_normals(mean.positions, mean.triangles);
   for (int v = 0; v < V; ++v)
     if (!(std::abs(normals.row(v).norm() - 1.0f) < 1e-3f)) normals.row(v) << 0, 0, 1;
   // NORMAL deltas by finite difference when the model has none: N(mean + Δ_k) − N(mean).
@@ -166,9 +178,10 @@ void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& 
                      {"NORMAL", acc.add_floats(normals.data(), V, 3, false)}};
   if (mean.uvs.rows() == V) attributes["TEXCOORD_0"] = acc.add_floats(mean.uvs.data(), V, 2, false);
   {
-    const int view = bin.add(mean.triangles.data(), std::size_t(F) * 3 * sizeof(std::int32_t), kElementArrayBuffer);
-    acc.accessors.push_back({{"bufferView", view}, {"componentType", kUnsignedInt}, {"count", 3 * F},
-                             {"type", "SCALAR"}});
+    const int view =
+        bin.add(mean.triangles.data(), std::size_t(F) * 3 * sizeof(std::int32_t), kElementArrayBuffer);
+    acc.accessors.push_back(
+        {{"bufferView", view}, {"componentType", kUnsignedInt}, {"count", 3 * F}, {"type", "SCALAR"}});
   }
   const int indices = static_cast<int>(acc.accessors.size()) - 1;
   json targets = json::array();
@@ -182,17 +195,20 @@ void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& 
   }
 
   json primitive = {{"attributes", attributes}, {"indices", indices}, {"mode", 4}, {"targets", targets}};
-  json doc = {{"asset", {{"version", "2.0"}, {"generator", "densehead"}}}, {"scene", 0},
+  json doc = {{"asset", {{"version", "2.0"}, {"generator", "densehead"}}},
+              {"scene", 0},
               {"scenes", json::array({{{"nodes", {0}}}})},
               {"nodes", json::array({{{"mesh", 0}, {"name", "head"}}})}};
-  json material = {{"name", "skin"}, {"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 0.6}}}};
+  json material = {{"name", "skin"},
+                   {"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 0.6}}}};
   if (!mean.texture.empty()) {
     const std::vector<std::uint8_t> png = encode_png(mean.texture);
     const int view = bin.add(png.data(), png.size(), 0);
     json image = {{"bufferView", view}, {"mimeType", "image/png"}};
     if (!mean.texture_name.empty()) image["name"] = mean.texture_name;
     doc["images"] = json::array({image});
-    doc["samplers"] = json::array({{{"magFilter", 9729}, {"minFilter", 9987}, {"wrapS", 33071}, {"wrapT", 33071}}});
+    doc["samplers"] =
+        json::array({{{"magFilter", 9729}, {"minFilter", 9987}, {"wrapS", 33071}, {"wrapT", 33071}}});
     doc["textures"] = json::array({{{"source", 0}, {"sampler", 0}}});
     material["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}};
   }
@@ -207,10 +223,13 @@ void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& 
   doc["bufferViews"] = std::move(bin.views);
   doc["buffers"] = json::array({{{"byteLength", bin.bytes.size()}}});
 
-  json extras = {{"densehead_model", 1}, {"units", model.units}, {"sigma", to_json(model.sigma)},
+  json extras = {{"densehead_model", 1},
+                 {"units", model.units},
+                 {"sigma", to_json(model.sigma)},
                  {"explained_variance", to_json(model.explained_variance)}};
   json visemes = json::array();
-  for (const auto& [label, alpha] : model.visemes) visemes.push_back({{"label", label}, {"alpha", to_json(alpha)}});
+  for (const auto& [label, alpha] : model.visemes)
+    visemes.push_back({{"label", label}, {"alpha", to_json(alpha)}});
   extras["visemes"] = std::move(visemes);
   if (model.sparse) {
     const SparseModel& s = *model.sparse;
@@ -305,8 +324,8 @@ struct JsonReader {
     const json& data = member(j, key, "data");
     if (rows < 0 || cols < 0 || rows != std::floor(rows) || cols != std::floor(cols) || !data.is_array() ||
         static_cast<double>(data.size()) != rows * cols)
-      fail(key, "rows × cols numbers in data (" + std::to_string(rows) + " × " + std::to_string(cols) + ", found " +
-                    std::to_string(data.size()) + ")");
+      fail(key, "rows × cols numbers in data (" + std::to_string(rows) + " × " + std::to_string(cols) +
+                    ", found " + std::to_string(data.size()) + ")");
     constexpr int fixed_cols = Matrix::ColsAtCompileTime;
     if (fixed_cols != Eigen::Dynamic && cols != static_cast<double>(fixed_cols))
       fail(key + ".cols", std::to_string(fixed_cols) + ", found " + std::to_string(cols));
@@ -336,7 +355,8 @@ DenseModel read_dense_model_glb(const std::filesystem::path& path) {
   try {
     doc = json::parse(chunks.json);
   } catch (const json::parse_error& e) {
-    throw file_error(file, "JSON chunk byte " + std::to_string(e.byte), "invalid JSON (" + std::string(e.what()) + ")");
+    throw file_error(file, "JSON chunk byte " + std::to_string(e.byte),
+                     "invalid JSON (" + std::string(e.what()) + ")");
   }
   const std::string base_dir = path.has_parent_path() ? path.parent_path().string() : ".";
   const tinygltf::Model model = gltf::load_model(bytes, true, base_dir, file);
@@ -362,14 +382,16 @@ DenseModel read_dense_model_glb(const std::filesystem::path& path) {
     if (it == target.end()) throw file_error(file, what, "no POSITION delta");
     const gltf::RowMatrixXf dp = gltf::read_floats(model, it->second, 3, file, what + " POSITION");
     if (dp.rows() != V)
-      throw file_error(file, what + " POSITION", std::to_string(dp.rows()) + " elements, expected " +
-                                                     std::to_string(V) + " (the POSITION count)");
+      throw file_error(
+          file, what + " POSITION",
+          std::to_string(dp.rows()) + " elements, expected " + std::to_string(V) + " (the POSITION count)");
     out.position_modes.col(k) = Eigen::Map<const Eigen::VectorXf>(dp.data(), 3 * V);
     if (all_normals) {
       const gltf::RowMatrixXf dn = gltf::read_floats(model, target.at("NORMAL"), 3, file, what + " NORMAL");
       if (dn.rows() != V)
-        throw file_error(file, what + " NORMAL", std::to_string(dn.rows()) + " elements, expected " +
-                                                     std::to_string(V) + " (the POSITION count)");
+        throw file_error(
+            file, what + " NORMAL",
+            std::to_string(dn.rows()) + " elements, expected " + std::to_string(V) + " (the POSITION count)");
       out.normal_modes.col(k) = Eigen::Map<const Eigen::VectorXf>(dn.data(), 3 * V);
     }
   }
@@ -387,20 +409,23 @@ DenseModel read_dense_model_glb(const std::filesystem::path& path) {
   if (mesh_json.contains("weights")) r.vector(mesh_json["weights"], "meshes[0].weights", q);
 
   if (!doc.contains("extras") || !doc["extras"].is_object() || !doc["extras"].contains("densehead_model"))
-    throw file_error(file, "extras", "no densehead model data (extras.densehead_model), expected a densehead model.glb");
+    throw file_error(file, "extras",
+                     "no densehead model data (extras.densehead_model), expected a densehead model.glb");
   const json& extras = doc["extras"];
   const json& units = r.member(extras, "extras", "units");
   if (!units.is_string()) r.fail("extras.units", "a string");
   out.units = units.get<std::string>();
   out.sigma = r.vector(r.member(extras, "extras", "sigma"), "extras.sigma", q);
-  out.explained_variance = r.vector(r.member(extras, "extras", "explained_variance"), "extras.explained_variance", q);
+  out.explained_variance =
+      r.vector(r.member(extras, "extras", "explained_variance"), "extras.explained_variance", q);
   const json& visemes = r.member(extras, "extras", "visemes");
   if (!visemes.is_array()) r.fail("extras.visemes", "an array of {label, alpha}");
   for (std::size_t i = 0; i < visemes.size(); ++i) {
     const std::string key = "extras.visemes[" + std::to_string(i) + "]";
     const json& label = r.member(visemes[i], key, "label");
     if (!label.is_string()) r.fail(key + ".label", "a string");
-    out.visemes.emplace_back(label.get<std::string>(), r.vector(r.member(visemes[i], key, "alpha"), key + ".alpha", q));
+    out.visemes.emplace_back(label.get<std::string>(),
+                             r.vector(r.member(visemes[i], key, "alpha"), key + ".alpha", q));
   }
   if (extras.contains("sparse")) {
     const json& s = extras["sparse"];
@@ -414,9 +439,11 @@ DenseModel read_dense_model_glb(const std::filesystem::path& path) {
     if (sparse.modes.rows() != 3 * N) r.fail(key + ".modes", std::to_string(3 * N) + " rows (3 per marker)");
     const Eigen::Index qs = sparse.modes.cols();
     sparse.sigma = r.vector(r.member(s, key, "sigma"), key + ".sigma", qs);
-    sparse.explained_variance = r.vector(r.member(s, key, "explained_variance"), key + ".explained_variance", qs);
+    sparse.explained_variance =
+        r.vector(r.member(s, key, "explained_variance"), key + ".explained_variance", qs);
     sparse.rigid_markers = r.ints(r.member(s, key, "rigid_markers"), key + ".rigid_markers");
-    sparse.rigid_reference = r.matrix<Eigen::MatrixX3d>(r.member(s, key, "rigid_reference"), key + ".rigid_reference");
+    sparse.rigid_reference =
+        r.matrix<Eigen::MatrixX3d>(r.member(s, key, "rigid_reference"), key + ".rigid_reference");
     if (sparse.rigid_reference.rows() != static_cast<Eigen::Index>(sparse.rigid_markers.size()))
       r.fail(key + ".rigid_reference", "one row per rigid marker");
     sparse.always_observed = r.ints(r.member(s, key, "always_observed"), key + ".always_observed");
@@ -425,7 +452,8 @@ DenseModel read_dense_model_glb(const std::filesystem::path& path) {
     sparse.triangles = r.matrix<Tri>(r.member(s, key, "triangles"), key + ".triangles");
     for (const std::vector<int>* list : {&sparse.rigid_markers, &sparse.always_observed})
       for (const int i : *list)
-        if (i < 0 || i >= N) r.fail(key, "marker indices in 0.." + std::to_string(N - 1) + ", found " + std::to_string(i));
+        if (i < 0 || i >= N)
+          r.fail(key, "marker indices in 0.." + std::to_string(N - 1) + ", found " + std::to_string(i));
     if (sparse.triangles.size() && (sparse.triangles.minCoeff() < 0 || sparse.triangles.maxCoeff() >= N))
       r.fail(key + ".triangles", "marker indices in 0.." + std::to_string(N - 1));
     out.sparse = std::move(sparse);

@@ -44,6 +44,7 @@ std::vector<std::int32_t> read_indices(const tinygltf::Model& model, int index, 
 
 // The mesh of one primitive (mode TRIANGLES): POSITION, NORMAL, TEXCOORD_0, indices (or none = 0,1,2…),
 // the base colour texture. Positions are whatever the file's units are.
-Mesh read_primitive(const tinygltf::Model& model, const tinygltf::Primitive& primitive, const std::string& file);
+Mesh read_primitive(const tinygltf::Model& model, const tinygltf::Primitive& primitive,
+                    const std::string& file);
 
 }  // namespace dh::gltf

@@ -44,12 +44,12 @@ Image decode_image(std::span<const std::uint8_t> bytes, const std::string& name)
   const int len = static_cast<int>(bytes.size());
   int w = 0, h = 0, c = 0;
   if (!stbi_info_from_memory(bytes.data(), len, &w, &h, &c))
-    throw file_error(name, "byte 0", std::string("not a readable PNG or JPEG image (") +
-                                         stbi_failure_reason() + ")");
+    throw file_error(name, "byte 0",
+                     std::string("not a readable PNG or JPEG image (") + stbi_failure_reason() + ")");
   if (w <= 0 || h <= 0 || c < 1 || c > 4 || std::size_t(w) * std::size_t(h) * std::size_t(c) > kMaxImageBytes)
-    throw file_error(name, "image header", "size " + std::to_string(w) + "x" + std::to_string(h) + "x" +
-                                               std::to_string(c) + " is out of range (at most " +
-                                               std::to_string(kMaxImageBytes) + " bytes decoded)");
+    throw file_error(name, "image header",
+                     "size " + std::to_string(w) + "x" + std::to_string(h) + "x" + std::to_string(c) +
+                         " is out of range (at most " + std::to_string(kMaxImageBytes) + " bytes decoded)");
   unsigned char* data = stbi_load_from_memory(bytes.data(), len, &w, &h, &c, 0);
   if (!data)
     throw file_error(name, "image data", std::string("cannot decode image (") + stbi_failure_reason() + ")");

@@ -23,7 +23,9 @@ struct ObjCounts {
   std::vector<long long> face_lines;  // 1-based line number of each `f` line, in file order
 };
 
-bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+bool is_space(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
+}
 
 std::string_view next_token(std::string_view& rest) {
   std::size_t i = 0;
@@ -135,8 +137,9 @@ Mesh read_obj(const std::filesystem::path& path) {
   if (!tinyobj::LoadObj(&attrib, &shapes, &materials, &warn, &err, file.c_str(), base_dir.c_str(), false))
     throw file_error(file, "", "cannot parse OBJ: " + err);
   if (static_cast<long long>(attrib.vertices.size()) != 3 * counts.v)
-    throw file_error(file, "", "tinyobjloader read " + std::to_string(attrib.vertices.size() / 3) +
-                                   " vertices, the file has " + std::to_string(counts.v) + " 'v' lines");
+    throw file_error(file, "",
+                     "tinyobjloader read " + std::to_string(attrib.vertices.size() / 3) +
+                         " vertices, the file has " + std::to_string(counts.v) + " 'v' lines");
 
   Mesh mesh;
   const int vertex_count = static_cast<int>(counts.v);
@@ -163,8 +166,8 @@ Mesh read_obj(const std::filesystem::path& path) {
           tri.push_back(idx.vertex_index);
           corner_normal.push_back(idx.normal_index);
           if (has_uv) {
-            const bool ok = idx.texcoord_index >= 0 &&
-                            2 * std::size_t(idx.texcoord_index) + 1 < attrib.texcoords.size();
+            const bool ok =
+                idx.texcoord_index >= 0 && 2 * std::size_t(idx.texcoord_index) + 1 < attrib.texcoords.size();
             corner_uv.push_back(ok ? attrib.texcoords[2 * idx.texcoord_index] : 0.0f);
             corner_uv.push_back(ok ? 1.0f - attrib.texcoords[2 * idx.texcoord_index + 1] : 0.0f);
           }
@@ -175,8 +178,9 @@ Mesh read_obj(const std::filesystem::path& path) {
     }
   }
   if (face_index != counts.face_lines.size())
-    throw file_error(file, "", "tinyobjloader read " + std::to_string(face_index) + " faces, the file has " +
-                                   std::to_string(counts.face_lines.size()) + " 'f' lines");
+    throw file_error(file, "",
+                     "tinyobjloader read " + std::to_string(face_index) + " faces, the file has " +
+                         std::to_string(counts.face_lines.size()) + " 'f' lines");
   const int triangle_count = static_cast<int>(tri.size() / 3);
   mesh.triangles = Eigen::Map<const RowMatrixX3i>(tri.data(), triangle_count, 3);
 

@@ -30,18 +30,24 @@ enum class PlyType { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kFloat32, 
 int type_size(PlyType t) {
   switch (t) {
     case PlyType::kInt8:
-    case PlyType::kUint8: return 1;
+    case PlyType::kUint8:
+      return 1;
     case PlyType::kInt16:
-    case PlyType::kUint16: return 2;
+    case PlyType::kUint16:
+      return 2;
     case PlyType::kInt32:
     case PlyType::kUint32:
-    case PlyType::kFloat32: return 4;
-    case PlyType::kFloat64: return 8;
+    case PlyType::kFloat32:
+      return 4;
+    case PlyType::kFloat64:
+      return 8;
   }
   return 0;
 }
 
-bool is_integer_type(PlyType t) { return t != PlyType::kFloat32 && t != PlyType::kFloat64; }
+bool is_integer_type(PlyType t) {
+  return t != PlyType::kFloat32 && t != PlyType::kFloat64;
+}
 
 std::optional<PlyType> parse_type(std::string_view s) {
   if (s == "char" || s == "int8") return PlyType::kInt8;
@@ -137,10 +143,14 @@ PlyHeader parse_header(std::string_view data, const std::string& file) {
     if (w[0] == "format") {
       if (w.size() != 3 || w[2] != "1.0")
         throw file_error(file, place, "expected 'format ascii|binary_little_endian|binary_big_endian 1.0'");
-      if (w[1] == "ascii") header.format = PlyFormat::kAscii;
-      else if (w[1] == "binary_little_endian") header.format = PlyFormat::kBinaryLittle;
-      else if (w[1] == "binary_big_endian") header.format = PlyFormat::kBinaryBig;
-      else throw file_error(file, place, "unknown format '" + std::string(w[1]) + "'");
+      if (w[1] == "ascii")
+        header.format = PlyFormat::kAscii;
+      else if (w[1] == "binary_little_endian")
+        header.format = PlyFormat::kBinaryLittle;
+      else if (w[1] == "binary_big_endian")
+        header.format = PlyFormat::kBinaryBig;
+      else
+        throw file_error(file, place, "unknown format '" + std::string(w[1]) + "'");
       have_format = true;
     } else if (w[0] == "element") {
       if (w.size() != 3) throw file_error(file, place, "expected 'element NAME COUNT'");
@@ -148,7 +158,8 @@ PlyHeader parse_header(std::string_view data, const std::string& file) {
       e.name = std::string(w[1]);
       const auto [end, ec] = std::from_chars(w[2].data(), w[2].data() + w[2].size(), e.count);
       if (ec != std::errc() || end != w[2].data() + w[2].size())
-        throw file_error(file, place, "element count '" + std::string(w[2]) + "' is not a non-negative integer");
+        throw file_error(file, place,
+                         "element count '" + std::string(w[2]) + "' is not a non-negative integer");
       header.elements.push_back(std::move(e));
     } else if (w[0] == "property") {
       if (header.elements.empty()) throw file_error(file, place, "property before any element");
@@ -168,7 +179,8 @@ PlyHeader parse_header(std::string_view data, const std::string& file) {
         p.type = *t;
         p.name = std::string(w[2]);
       } else {
-        throw file_error(file, place, "expected 'property TYPE NAME' or 'property list COUNT_TYPE TYPE NAME'");
+        throw file_error(file, place,
+                         "expected 'property TYPE NAME' or 'property list COUNT_TYPE TYPE NAME'");
       }
       header.elements.back().properties.push_back(std::move(p));
     } else {
@@ -185,7 +197,10 @@ PlyHeader parse_header(std::string_view data, const std::string& file) {
 class PlyReader {
  public:
   PlyReader(std::string_view data, const PlyHeader& header, std::string file)
-      : data_(data), pos_(header.data_offset), line_(header.data_line), format_(header.format),
+      : data_(data),
+        pos_(header.data_offset),
+        line_(header.data_line),
+        format_(header.format),
         file_(std::move(file)) {
     last_token_line_ = line_ - 1;
   }
@@ -222,14 +237,22 @@ class PlyReader {
 
   double read_binary(PlyType type, const char* what) {
     switch (type) {
-      case PlyType::kInt8: return load<std::int8_t>(what);
-      case PlyType::kUint8: return load<std::uint8_t>(what);
-      case PlyType::kInt16: return load<std::int16_t>(what);
-      case PlyType::kUint16: return load<std::uint16_t>(what);
-      case PlyType::kInt32: return load<std::int32_t>(what);
-      case PlyType::kUint32: return load<std::uint32_t>(what);
-      case PlyType::kFloat32: return load<float>(what);
-      case PlyType::kFloat64: return load<double>(what);
+      case PlyType::kInt8:
+        return load<std::int8_t>(what);
+      case PlyType::kUint8:
+        return load<std::uint8_t>(what);
+      case PlyType::kInt16:
+        return load<std::int16_t>(what);
+      case PlyType::kUint16:
+        return load<std::uint16_t>(what);
+      case PlyType::kInt32:
+        return load<std::int32_t>(what);
+      case PlyType::kUint32:
+        return load<std::uint32_t>(what);
+      case PlyType::kFloat32:
+        return load<float>(what);
+      case PlyType::kFloat64:
+        return load<double>(what);
     }
     return 0;
   }
@@ -237,8 +260,10 @@ class PlyReader {
   void skip_space() {
     while (pos_ < data_.size()) {
       const char c = data_[pos_];
-      if (c == '\n') ++line_;
-      else if (c != ' ' && c != '\t' && c != '\r') break;
+      if (c == '\n')
+        ++line_;
+      else if (c != ' ' && c != '\t' && c != '\r')
+        break;
       ++pos_;
     }
   }
@@ -316,8 +341,9 @@ Mesh read_ply(const std::filesystem::path& path) {
     throw file_error(file, "header", "element vertex has no x, y and z properties");
   for (const int slot : {vl.x, vl.y, vl.z, vl.nx, vl.ny, vl.nz, vl.u, vl.v})
     if (slot >= 0 && vertex_element->properties[slot].is_list)
-      throw file_error(file, "header", "vertex property '" + vertex_element->properties[slot].name +
-                                           "' is a list, expected a scalar");
+      throw file_error(
+          file, "header",
+          "vertex property '" + vertex_element->properties[slot].name + "' is a list, expected a scalar");
   const bool has_normals = vl.nx >= 0 && vl.ny >= 0 && vl.nz >= 0;
   const bool has_uv = vl.u >= 0;
   int index_slot = face_element->find("vertex_indices");
@@ -335,8 +361,9 @@ Mesh read_ply(const std::filesystem::path& path) {
       const std::uint64_t per = e.min_bytes(ascii);
       if (per > 0 && e.count > (available - std::min(needed, available)) / per)
         throw file_error(file, "header",
-                         "element '" + e.name + "' declares " + std::to_string(e.count) + " items of at least " +
-                             std::to_string(per) + " bytes each, but only " + std::to_string(available) +
+                         "element '" + e.name + "' declares " + std::to_string(e.count) +
+                             " items of at least " + std::to_string(per) + " bytes each, but only " +
+                             std::to_string(available) +
                              " bytes follow the header (truncated file or wrong count?)");
       needed += e.count * per;
     }
@@ -378,7 +405,8 @@ Mesh read_ply(const std::filesystem::path& path) {
         }
         const double n = reader.read(prop.count_type, "a list count");
         if (n < 0) reader.fail("negative list count " + std::to_string(n));
-        // Each list entry takes at least 1 byte (binary) or 2 (ascii "0 "): refuse a count the file can't hold.
+        // Each list entry takes at least 1 byte (binary) or 2 (ascii "0 "): refuse a count the file can't
+        // hold.
         const std::size_t per = ascii ? 2 : static_cast<std::size_t>(type_size(prop.type));
         if (n > double(reader.remaining() / per))
           reader.fail("list count " + std::to_string(static_cast<long long>(n)) +
@@ -397,28 +425,30 @@ Mesh read_ply(const std::filesystem::path& path) {
         const int v = static_cast<int>(i);
         for (const int slot : {vl.x, vl.y, vl.z, vl.nx, vl.ny, vl.nz, vl.u, vl.v})
           if (slot >= 0 && !std::isfinite(values[slot]))
-            throw file_error(file, item_place, "vertex " + std::to_string(v) + " has a non-finite '" +
-                                                   e.properties[slot].name + "', expected a finite number");
+            throw file_error(file, item_place,
+                             "vertex " + std::to_string(v) + " has a non-finite '" + e.properties[slot].name +
+                                 "', expected a finite number");
         mesh.positions.row(v) << float(values[vl.x]), float(values[vl.y]), float(values[vl.z]);
-        if (has_normals) mesh.normals.row(v) << float(values[vl.nx]), float(values[vl.ny]), float(values[vl.nz]);
+        if (has_normals)
+          mesh.normals.row(v) << float(values[vl.nx]), float(values[vl.ny]), float(values[vl.nz]);
         if (has_uv) mesh.uvs.row(v) << float(values[vl.u]), float(1.0 - values[vl.v]);
       } else if (is_face) {
         const std::size_t n = corner_values.size();
         if (n < 3)
-          throw file_error(file, item_place, "face " + std::to_string(i) + " has " + std::to_string(n) +
-                                                 " vertices, expected at least 3");
+          throw file_error(
+              file, item_place,
+              "face " + std::to_string(i) + " has " + std::to_string(n) + " vertices, expected at least 3");
         for (std::size_t k = 0; k < n; ++k)
           if (corner_values[k] < 0 || corner_values[k] >= vertex_count)
-            throw file_error(file, item_place, "face " + std::to_string(i) + " vertex index " +
-                                                   std::to_string(static_cast<long long>(corner_values[k])) +
-                                                   " is out of range, expected 0.." +
-                                                   std::to_string(vertex_count - 1));
+            throw file_error(file, item_place,
+                             "face " + std::to_string(i) + " vertex index " +
+                                 std::to_string(static_cast<long long>(corner_values[k])) +
+                                 " is out of range, expected 0.." + std::to_string(vertex_count - 1));
         if (texcoord_slot >= 0) {
           if (texcoord_values.size() != 2 * n)
-            throw file_error(file, item_place, "face " + std::to_string(i) + " has " +
-                                                   std::to_string(texcoord_values.size()) +
-                                                   " texcoord values, expected 2 per vertex = " +
-                                                   std::to_string(2 * n));
+            throw file_error(file, item_place,
+                             "face " + std::to_string(i) + " has " + std::to_string(texcoord_values.size()) +
+                                 " texcoord values, expected 2 per vertex = " + std::to_string(2 * n));
           for (const double t : texcoord_values)
             if (!std::isfinite(t))
               throw file_error(file, item_place, "face " + std::to_string(i) + " has a non-finite texcoord");
@@ -455,8 +485,9 @@ Mesh read_ply(const std::filesystem::path& path) {
         (path.has_parent_path() ? path.parent_path() : std::filesystem::path(".")) / header.texture_file;
     std::error_code ec;
     if (!std::filesystem::exists(texture_path, ec))
-      throw file_error(file, "header", "comment TextureFile names '" + header.texture_file +
-                                           "', which does not exist at " + texture_path.string());
+      throw file_error(file, "header",
+                       "comment TextureFile names '" + header.texture_file + "', which does not exist at " +
+                           texture_path.string());
     mesh.texture = read_image(texture_path);
     mesh.texture_name = header.texture_file;
   }
@@ -509,8 +540,8 @@ void write_ply(const std::filesystem::path& path, const Mesh& mesh, const PlyWri
 
   std::string texture_name;
   if (!mesh.texture.empty()) {
-    const std::filesystem::path stem = mesh.texture_name.empty() ? path.stem()
-                                                                 : std::filesystem::path(mesh.texture_name).stem();
+    const std::filesystem::path stem =
+        mesh.texture_name.empty() ? path.stem() : std::filesystem::path(mesh.texture_name).stem();
     texture_name = stem.string() + ".png";
     if (texture_name == path.filename().string()) texture_name = path.stem().string() + "_texture.png";
   }
@@ -547,15 +578,19 @@ void write_ply(const std::filesystem::path& path, const Mesh& mesh, const PlyWri
     if (!binary) out += '\n';
   }
   for (int f = 0; f < F; ++f) {
-    if (binary) out += char(3);
-    else out += '3';
+    if (binary)
+      out += char(3);
+    else
+      out += '3';
     for (int c = 0; c < 3; ++c) {
       if (!binary) out += sep;
       put_int(out, mesh.triangles(f, c), binary);
     }
     if (has_corner_uv) {
-      if (binary) out += char(6);
-      else out += " 6";
+      if (binary)
+        out += char(6);
+      else
+        out += " 6";
       for (int c = 0; c < 3; ++c) {
         field(mesh.corner_uvs(3 * f + c, 0), false);
         field(1.0f - mesh.corner_uvs(3 * f + c, 1), false);

@@ -3,8 +3,8 @@
 // Khronos glTF validator and three.js's GLTFLoader (node scripts in tests/node/).
 #include <doctest/doctest.h>
 
-#include <nlohmann/json.hpp>
 #include <sys/wait.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdlib>
@@ -59,7 +59,8 @@ dh::Image test_image(int w, int h, int channels, unsigned seed) {
 dh::SparseModel random_sparse(int N, int q, std::mt19937& rng) {
   std::normal_distribution<double> g(0.0, 10.0);
   dh::SparseModel s;
-  for (int i = 0; i < N; ++i) s.labels.push_back(std::string(i < 4 ? "HEAD" : "M") + std::to_string(i < 4 ? i + 1 : i));
+  for (int i = 0; i < N; ++i)
+    s.labels.push_back(std::string(i < 4 ? "HEAD" : "M") + std::to_string(i < 4 ? i + 1 : i));
   s.rate_hz = 120.0;
   s.mean = Eigen::VectorXd::NullaryExpr(3 * N, [&] { return g(rng); });
   s.modes = Eigen::MatrixXd::NullaryExpr(3 * N, q, [&] { return g(rng) / 3.0; });
@@ -90,7 +91,8 @@ dh::DenseModel random_model(unsigned seed, bool with_normal_modes = true) {
   m.mean.texture_name = "albedo.png";
   const int q = 3;
   m.position_modes = Eigen::MatrixXf::NullaryExpr(3 * V, q, [&] { return g(rng); });
-  if (with_normal_modes) m.normal_modes = Eigen::MatrixXf::NullaryExpr(3 * V, q, [&] { return 0.1f * g(rng); });
+  if (with_normal_modes)
+    m.normal_modes = Eigen::MatrixXf::NullaryExpr(3 * V, q, [&] { return 0.1f * g(rng); });
   m.mode_names = {"jaw", "lips", "smile"};
   m.sigma = Eigen::Vector3d(3.25, 1.0 / 3.0, 0.1);
   m.explained_variance = Eigen::Vector3d(0.61, 0.2, 1e-17);
@@ -179,7 +181,8 @@ TEST_CASE("model.glb: a random model with texture and sparse model round-trips e
     CHECK(doc["accessors"][a].contains("max"));
   }
   // min/max are the data's exact extremes.
-  CHECK(doc["accessors"][positions[0]]["max"][2].get<double>() == double(model.mean.positions.col(2).maxCoeff()));
+  CHECK(doc["accessors"][positions[0]]["max"][2].get<double>() ==
+        double(model.mean.positions.col(2).maxCoeff()));
   CHECK(doc["meshes"][0]["extras"]["targetNames"] == json({"jaw", "lips", "smile"}));
   CHECK(doc["meshes"][0]["weights"] == json({0.0, 0.0, 0.0}));
   CHECK(doc["images"][0]["mimeType"] == "image/png");
@@ -260,8 +263,12 @@ TEST_CASE("model.glb: damaged or foreign files are refused with what was expecte
   bad("weights.glb", edit([](json& d) { d["meshes"][0]["weights"].push_back(0.0); }),
       {"meshes[0].weights", "3 numbers, found 4"});
   bad("foreign.glb", edit([](json& d) { d.erase("extras"); }), {"foreign.glb", "densehead model"});
-  bad("sigma.glb", edit([](json& d) { d["extras"]["sigma"] = {1.0, 2.0}; }), {"extras.sigma", "3 numbers, found 2"});
-  bad("sigma_type.glb", edit([](json& d) { d["extras"]["sigma"][1] = "wide"; }), {"extras.sigma[1]", "a number"});
+  bad("sigma.glb", edit([](json& d) {
+        d["extras"]["sigma"] = {1.0, 2.0};
+      }),
+      {"extras.sigma", "3 numbers, found 2"});
+  bad("sigma_type.glb", edit([](json& d) { d["extras"]["sigma"][1] = "wide"; }),
+      {"extras.sigma[1]", "a number"});
   bad("viseme.glb", edit([](json& d) { d["extras"]["visemes"][1].erase("alpha"); }),
       {"extras.visemes[1].alpha", "missing"});
   bad("sparse_mean.glb", edit([](json& d) { d["extras"]["sparse"]["mean"].erase(0); }),
@@ -316,12 +323,14 @@ dh::DenseModel ict_model() {
   m.position_modes.resize(3 * V, static_cast<Eigen::Index>(shapes.size()));
   for (std::size_t k = 0; k < shapes.size(); ++k) {
     dh::RowMatrixX3f delta = dh::read_obj(ict / (shapes[k] + ".obj")).positions * 10.0f - m.mean.positions;
-    m.position_modes.col(static_cast<Eigen::Index>(k)) = Eigen::Map<const Eigen::VectorXf>(delta.data(), 3 * V);
+    m.position_modes.col(static_cast<Eigen::Index>(k)) =
+        Eigen::Map<const Eigen::VectorXf>(delta.data(), 3 * V);
     m.mode_names.push_back(shapes[k]);
   }
   m.sigma = Eigen::Vector3d(1.0, 0.5, 0.25);
   m.explained_variance = Eigen::Vector3d(0.5, 0.2, 0.1);
-  m.visemes = {{"a", Eigen::Vector3d(1, 0, 0)}, {"u", Eigen::Vector3d(0, 1, 0)}, {"i", Eigen::Vector3d(0, 0, 1)}};
+  m.visemes = {
+      {"a", Eigen::Vector3d(1, 0, 0)}, {"u", Eigen::Vector3d(0, 1, 0)}, {"i", Eigen::Vector3d(0, 0, 1)}};
   std::mt19937 rng(4);
   m.sparse = random_sparse(12, 3, rng);
   return m;
@@ -360,8 +369,8 @@ TEST_CASE("model.glb: the Khronos validator finds no errors and three.js loads o
   }
   // One validator run for all files (node start-up dominates the time).
   std::string output;
-  const int validator = run("node '" + (node_dir / "validate_glb.mjs").string() + "'" + files,
-                            dir / "validator.txt", output);
+  const int validator =
+      run("node '" + (node_dir / "validate_glb.mjs").string() + "'" + files, dir / "validator.txt", output);
   MESSAGE(output);
   CHECK(validator == 0);
   for (const Case& c : cases) {
@@ -372,8 +381,8 @@ TEST_CASE("model.glb: the Khronos validator finds no errors and three.js loads o
     CAPTURE(c.name);
     const std::filesystem::path glb = dir / c.name;
     const int q = c.model.mode_count();
-    const int three = run("node '" + (node_dir / "load_glb_three.mjs").string() + "' '" + glb.string() + "' " +
-                              std::to_string(q),
+    const int three = run("node '" + (node_dir / "load_glb_three.mjs").string() + "' '" + glb.string() +
+                              "' " + std::to_string(q),
                           dir / (c.name + ".three.txt"), output);
     MESSAGE(output);
     CHECK(three == 0);
@@ -388,12 +397,14 @@ TEST_CASE("model.glb: the Khronos validator finds no errors and three.js loads o
     const int a = doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"];
     doc["accessors"][a]["max"][0] = 1e6;
     write_bytes(dir / "wrong_max.glb", with_json(glb, doc));
-    CHECK(run("node '" + (node_dir / "validate_glb.mjs").string() + "' '" + (dir / "wrong_max.glb").string() + "'",
+    CHECK(run("node '" + (node_dir / "validate_glb.mjs").string() + "' '" + (dir / "wrong_max.glb").string() +
+                  "'",
               dir / "validator_wrong.txt", output) == 1);
     CHECK(output.find("ACCESSOR_MAX_MISMATCH") != std::string::npos);
   }
   // The count check itself can fail: a wrong expectation is refused.
-  CHECK(run("node '" + (node_dir / "load_glb_three.mjs").string() + "' '" + (dir / cases[0].name).string() + "' 4",
+  CHECK(run("node '" + (node_dir / "load_glb_three.mjs").string() + "' '" + (dir / cases[0].name).string() +
+                "' 4",
             dir / "three_wrong.txt", output) == 1);
   CHECK(output.find("expected 4") != std::string::npos);
 }

@@ -25,7 +25,8 @@ std::string make_glb(const json& doc, std::string bin) {
   while (bin.size() % 4) bin += '\0';
   std::string out = "glTF";
   put<std::uint32_t>(out, 2);
-  put<std::uint32_t>(out, static_cast<std::uint32_t>(12 + 8 + text.size() + (bin.empty() ? 0 : 8 + bin.size())));
+  put<std::uint32_t>(out,
+                     static_cast<std::uint32_t>(12 + 8 + text.size() + (bin.empty() ? 0 : 8 + bin.size())));
   put<std::uint32_t>(out, static_cast<std::uint32_t>(text.size()));
   out += "JSON";
   out += text;
@@ -135,7 +136,8 @@ TEST_CASE("glTF: interleaved floats, normalized integers, byte indices and an em
   static const char* b64 = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string encoded;
   for (std::size_t i = 0; i < g.bin.size(); i += 3) {
-    const std::uint32_t n = (std::uint8_t(g.bin[i]) << 16) | (i + 1 < g.bin.size() ? std::uint8_t(g.bin[i + 1]) << 8 : 0) |
+    const std::uint32_t n = (std::uint8_t(g.bin[i]) << 16) |
+                            (i + 1 < g.bin.size() ? std::uint8_t(g.bin[i + 1]) << 8 : 0) |
                             (i + 2 < g.bin.size() ? std::uint8_t(g.bin[i + 2]) : 0);
     encoded += b64[(n >> 18) & 63];
     encoded += b64[(n >> 12) & 63];
@@ -187,7 +189,8 @@ TEST_CASE("glTF: bad input is refused with the file, the place and what was expe
     write_bytes(dir / name, bytes);
     check_error([&] { dh::read_gltf_mesh(dir / name); }, parts);
   };
-  const auto bad_doc = [&](const std::string& name, const json& doc, std::initializer_list<std::string_view> parts) {
+  const auto bad_doc = [&](const std::string& name, const json& doc,
+                           std::initializer_list<std::string_view> parts) {
     bad(name, make_glb(doc, g.bin), parts);
   };
   bad("magic.glb", "gLTF" + good.substr(4), {"magic.glb", "byte 0", "magic"});

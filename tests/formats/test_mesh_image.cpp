@@ -36,7 +36,8 @@ TEST_CASE("Images: PNG round trip is exact for 1 to 4 channels") {
 }
 
 TEST_CASE("Images: the Lee Perry-Smith JPEG colour map reads") {
-  const std::filesystem::path path = std::filesystem::path(DENSEHEAD_SHARED_DATA_DIR) / "leeperrysmith/Map-COL.jpg";
+  const std::filesystem::path path =
+      std::filesystem::path(DENSEHEAD_SHARED_DATA_DIR) / "leeperrysmith/Map-COL.jpg";
   REQUIRE_MESSAGE(std::filesystem::exists(path), "shared data missing: " << path);
   const dh::Image image = dh::read_image(path);
   CHECK(image.width == 1024);
@@ -66,7 +67,8 @@ TEST_CASE("Images: bad files and bad images are refused") {
   const std::vector<std::uint8_t> png = dh::encode_png(image);
   const std::string good(png.begin(), png.end());
   write_bytes(dir / "text.png", "hello");
-  check_error([&] { dh::read_image(dir / "text.png"); }, {"text.png", "byte 0", "not a readable PNG or JPEG"});
+  check_error([&] { dh::read_image(dir / "text.png"); },
+              {"text.png", "byte 0", "not a readable PNG or JPEG"});
   write_bytes(dir / "truncated.png", good.substr(0, good.size() / 2));
   check_error([&] { dh::read_image(dir / "truncated.png"); }, {"truncated.png", "cannot decode"});
   // IHDR claiming 16000 × 16000 RGB pixels = 768 MB (stb does not check CRCs): refused before decoding.
@@ -78,7 +80,8 @@ TEST_CASE("Images: bad files and bad images are refused") {
     huge[at + 3] = char(0x80);
   }
   write_bytes(dir / "huge.png", huge);
-  check_error([&] { dh::read_image(dir / "huge.png"); }, {"huge.png", "image header", "16000x16000x3", "out of range"});
+  check_error([&] { dh::read_image(dir / "huge.png"); },
+              {"huge.png", "image header", "16000x16000x3", "out of range"});
   check_error([&] { dh::read_image(dir / "absent.png"); }, {"absent.png", "cannot open"});
   dh::Image inconsistent = image;
   inconsistent.pixels.pop_back();

@@ -44,14 +44,17 @@ int mutate_and_read(const std::filesystem::path& path, const std::string& good, 
     if (kind == 0) {  // truncate
       bytes.resize(rng() % bytes.size());
     } else if (kind == 1) {  // change a few bytes
-      for (int k = 0, n = 1 + static_cast<int>(rng() % 4); k < n; ++k) bytes[rng() % bytes.size()] = char(rng());
+      for (int k = 0, n = 1 + static_cast<int>(rng() % 4); k < n; ++k)
+        bytes[rng() % bytes.size()] = char(rng());
     } else if (kind == 2) {  // set a byte to a boundary value
       const char values[] = {'\0', '\xff', '\x7f', '\x80', '9', '-', '\n', ' '};
       bytes[rng() % bytes.size()] = values[rng() % sizeof values];
     } else {  // insert or delete a byte
       const std::size_t at = rng() % bytes.size();
-      if (rng() % 2) bytes.insert(bytes.begin() + static_cast<std::ptrdiff_t>(at), char(rng()));
-      else bytes.erase(at, 1);
+      if (rng() % 2)
+        bytes.insert(bytes.begin() + static_cast<std::ptrdiff_t>(at), char(rng()));
+      else
+        bytes.erase(at, 1);
     }
     write_bytes(path, bytes);
     try {

@@ -137,7 +137,8 @@ TEST_CASE("OBJ: bad input is refused with the file, the line and what was expect
   bad("no_faces.obj", three, {"no faces"});
   bad("binary.obj", std::string("glTF\x02\0\0\0\xff\xff", 10), {"binary.obj", "no vertices"});
   write_bytes(dir / "missing.mtl", "newmtl a\nmap_Kd nowhere.png\n");
-  bad("missing_texture.obj", "mtllib missing.mtl\nusemtl a\n" + three + "f 1 2 3\n", {"nowhere.png", "does not exist"});
+  bad("missing_texture.obj", "mtllib missing.mtl\nusemtl a\n" + three + "f 1 2 3\n",
+      {"nowhere.png", "does not exist"});
   check_error([&] { dh::read_obj(dir / "does_not_exist.obj"); }, {"does_not_exist.obj", "cannot open"});
   check_error([&] { dh::read_mesh(dir / "mesh.stl"); }, {"mesh.stl", "unknown mesh format"});
 }

@@ -203,7 +203,8 @@ TEST_CASE("PLY: bad input is refused with the file, the place and what was expec
   bad("empty.ply", "", {"byte 0"});
   bad("no_end_header.ply", good.substr(0, 40), {"end_header"});
   bad("format.ply", header("binary_middle_endian", xyz, list, 3, 1), {"line 2", "unknown format"});
-  bad("keyword.ply", "ply\nformat ascii 1.0\nelemnt vertex 3\nend_header\n", {"line 3", "unknown header keyword"});
+  bad("keyword.ply", "ply\nformat ascii 1.0\nelemnt vertex 3\nend_header\n",
+      {"line 3", "unknown header keyword"});
   bad("type.ply", header("ascii", "property float3 x\n", list), {"line 5", "unknown property type"});
   bad("count.ply", "ply\nformat ascii 1.0\nelement vertex -3\nend_header\n", {"line 3", "non-negative"});
   // Truncated binary: the face's last index is cut off.
@@ -243,23 +244,27 @@ TEST_CASE("PLY: bad input is refused with the file, the place and what was expec
   }
   const std::string ascii_header = header("ascii", xyz, list, 3, 1);  // data starts at line 11
   bad("ascii_nan.ply", ascii_header + "0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n", {"line 12", "vertex 1", "finite"});
-  bad("ascii_word.ply", ascii_header + "0 0 0\n1 one 0\n0 1 0\n3 0 1 2\n", {"line 12", "'one'", "not a number"});
+  bad("ascii_word.ply", ascii_header + "0 0 0\n1 one 0\n0 1 0\n3 0 1 2\n",
+      {"line 12", "'one'", "not a number"});
   bad("ascii_truncated.ply", ascii_header + "0 0 0\n1 0 0\n0 1 0\n3 0 1\n", {"line 14", "truncated"});
-  bad("ascii_float_index.ply", ascii_header + "0 0 0\n1 0 0\n0 1 0\n3 0 1.5 2\n", {"line 14", "not an integer"});
+  bad("ascii_float_index.ply", ascii_header + "0 0 0\n1 0 0\n0 1 0\n3 0 1.5 2\n",
+      {"line 14", "not an integer"});
   bad("ascii_two_corners.ply", ascii_header + "0 0 0\n1 0 0\n0 1 0\n2 0 1\n", {"line 14", "2 vertices"});
   bad("no_xyz.ply", header("ascii", "property float x\nproperty float y\n", list), {"no x, y and z"});
-  bad("no_faces.ply", "ply\nformat ascii 1.0\nelement vertex 1\n" + xyz + "end_header\n0 0 0\n", {"no 'element face'"});
+  bad("no_faces.ply", "ply\nformat ascii 1.0\nelement vertex 1\n" + xyz + "end_header\n0 0 0\n",
+      {"no 'element face'"});
   bad("no_indices.ply", header("ascii", xyz, "property list uchar int corners\n"), {"vertex_indices"});
   bad("texcoord_count.ply",
-      header("ascii", xyz, list + "property list uchar float texcoord\n", 3, 1) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2 4 0 0 1 0\n",
+      header("ascii", xyz, list + "property list uchar float texcoord\n", 3, 1) +
+          "0 0 0\n1 0 0\n0 1 0\n3 0 1 2 4 0 0 1 0\n",
       {"line 15", "4 texcoord values", "6"});
-  bad("missing_texture.ply", header("ascii", xyz, list, 3, 1, "comment TextureFile gone.png\n") +
-                                 "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+  bad("missing_texture.ply",
+      header("ascii", xyz, list, 3, 1, "comment TextureFile gone.png\n") + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
       {"gone.png", "does not exist"});
   // A texture that is not an image.
   write_bytes(dir / "junk.png", "not a png at all");
-  bad("junk_texture.ply", header("ascii", xyz, list, 3, 1, "comment TextureFile junk.png\n") +
-                              "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+  bad("junk_texture.ply",
+      header("ascii", xyz, list, 3, 1, "comment TextureFile junk.png\n") + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
       {"junk.png", "not a readable PNG or JPEG"});
 }
 
@@ -272,5 +277,6 @@ TEST_CASE("PLY write: inconsistent meshes are refused and leave no file") {
   mesh.normals.conservativeResize(9, 3);
   check_error([&] { dh::write_ply(dir / "x.ply", mesh); }, {"x.ply", "9 normals"});
   CHECK(std::filesystem::is_empty(dir));
-  check_error([&] { dh::write_ply(dir / "no_such_folder" / "x.ply", random_mesh(3, 1, 2)); }, {"does not exist"});
+  check_error([&] { dh::write_ply(dir / "no_such_folder" / "x.ply", random_mesh(3, 1, 2)); },
+              {"does not exist"});
 }
