@@ -188,7 +188,7 @@ ClosestPointHit TriangleBvh::closest(const Eigen::Vector3f& p, float max_distanc
   return best;
 }
 
-RowMatrixX3f vertex_normals(const RowMatrixX3f& positions, const RowMatrixX3i& triangles) {
+RowMatrixX3f mesh_vertex_normals(const RowMatrixX3f& positions, const RowMatrixX3i& triangles) {
   RowMatrixX3f n = RowMatrixX3f::Zero(positions.rows(), 3);
   for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
     const Eigen::Vector3f a = positions.row(triangles(f, 0)), b = positions.row(triangles(f, 1)),
@@ -213,7 +213,7 @@ MeshSurface::MeshSurface(const RowMatrixX3f& p, const RowMatrixX3i& t)
     const float len = nrm.norm();
     face_normals.row(i) = (len > 0 ? Eigen::Vector3f(nrm / len) : Eigen::Vector3f::Zero()).transpose();
   }
-  normals = vertex_normals(p, t);
+  normals = mesh_vertex_normals(p, t);
   // An undirected edge used by exactly one triangle is a boundary edge.
   std::vector<std::pair<std::uint64_t, int>> edges;
   edges.reserve(3 * f);
