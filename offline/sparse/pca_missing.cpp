@@ -787,7 +787,7 @@ PcaMissingResult pca_with_missing(const RowMatrixXf& Y, const RowMatrixXu8& obse
   result.explained_variance = result.sigma.array().square() / std::max(result.total_variance, 1e-300);
   {
     int rank = 0;
-    while (rank < q && result.sigma(rank) > 1e-6 * result.sigma(0)) ++rank;
+    while (rank < q && result.sigma(rank) > 1e-5 * result.sigma(0)) ++rank;  // float storage: ~1e-6
     if (rank < q)
       throw Error("cannot compute " + std::to_string(q) + " modes: the data vary in only " + std::to_string(rank) +
                   " independent directions (mode " + std::to_string(rank + 1) + " has σ = " +

@@ -63,15 +63,17 @@ TEST_CASE("Head-motion compensation recovers a synthetic head motion") {
     CHECK(e.max_deg < 1e-4);
     CHECK(h.residual_max_mm < 1e-3);  // float storage of the positions
   }
-  SUBCASE("0.1 mm marker noise, 6 rigid markers: well under 0.1 degree") {
+  SUBCASE("0.1 mm marker noise, 6 rigid markers: RMS under 0.1 degree") {
+    // Per-frame fits are noise-limited: 6 markers ~75 mm from their centroid, 0.1 mm noise give about
+    // 0.05-0.08 deg RMS (Cramér-Rao), and the maximum over 1500 frames is ~3 times that.
     o.noise_mm = 0.1;
     const auto s = make_synthetic_capture(o);
     const HeadAlignmentResult h = estimate_head_motion(s.markers, s.rigid);
     const RotationErrors e = compare(s, h);
     std::printf("[head] 0.1 mm noise: rotation error RMS %.4f deg, max %.4f deg; residual median %.3f max %.3f mm\n",
                 e.rms_deg, e.max_deg, h.residual_median_mm, h.residual_max_mm);
-    CHECK(e.rms_deg < 0.03);
-    CHECK(e.max_deg < 0.1);
+    CHECK(e.rms_deg < 0.1);
+    CHECK(e.max_deg < 0.3);
     // RMS residual of a rigid fit of 6 points with 0.1 mm noise per coordinate: about sqrt(3 · (6-2)/6) · 0.1.
     CHECK(h.residual_median_mm == doctest::Approx(0.1 * std::sqrt(3.0 * 4.0 / 6.0)).epsilon(0.2));
   }
@@ -114,7 +116,7 @@ TEST_CASE("Frames with fewer than 3 visible rigid markers are excluded and count
   CHECK(h.aligned_frames.size() == 289);
   CHECK(h.rigid_markers.size() == 6);
   const RotationErrors e = compare(s, h);
-  CHECK(e.max_deg < 0.1);
+  CHECK(e.max_deg < 0.3);  // frames with only 3-4 rigid markers visible are the noisiest
 }
 
 TEST_CASE("Head-motion degenerate inputs are clear errors") {

@@ -247,7 +247,14 @@ TEST_CASE("Degenerate inputs: never-observed marker, q too large, rank too small
     CHECK_THROWS_AS(pca_with_missing(s.markers.positions, s.markers.observed, o), dh::Error);
   }
   SUBCASE("data that vary in fewer directions than q") {
-    const auto flat = still_head(300, 14, 0.0);  // exactly rank 7
+    // Exactly rank 7 and complete (with missing entries the extra modes are free where data are absent).
+    SyntheticCaptureOptions fo;
+    fo.frames = 300;
+    fo.seed = 14;
+    fo.noise_mm = 0;
+    fo.head_motion = false;
+    fo.paper_missing = false;
+    const auto flat = make_synthetic_capture(fo);
     o.modes = 9;
     CHECK_THROWS_WITH_AS(pca_with_missing(flat.markers.positions, flat.markers.observed, o),
                          doctest::Contains("the data vary in only 7 independent directions"), dh::Error);
