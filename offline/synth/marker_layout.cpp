@@ -120,11 +120,11 @@ MarkerLayout make_marker_layout(const FaceBasis& face, const MarkerLayoutOptions
   const LipLandmarks& lips = ict_lip_landmarks();
   for (int v : lips.upper_outer)
     if (v >= V) throw Error("marker layout: the face basis is not the ICT face area (lip landmark out of range)");
-  const float left = left_side_sign(face);
   const Eigen::VectorXf motion = face.max_displacement();
   const auto incident = vertex_triangles(face.triangles, V);
 
   MarkerLayout layout;
+  layout.left_sign = left_side_sign(face);
   std::vector<SurfaceLocation> locations;
   auto add = [&](const std::string& label, MarkerRegion region, const SurfaceLocation& loc) {
     if (loc.triangle < 0) throw Error("marker layout: no surface location for " + label);
@@ -226,27 +226,43 @@ MarkerLayout make_marker_layout(const FaceBasis& face, const MarkerLayoutOptions
   inner(a_upper ? path_a : path_b, options.upper_inner, MarkerRegion::LipUpperInner, "LIP_UI", !a_upper);
   inner(a_upper ? path_b : path_a, options.lower_inner, MarkerRegion::LipLowerInner, "LIP_LI", a_upper);
 
-  // --- Rigid head markers: in each region the vertex that the mouth shapes move least.
-  struct Site {
-    const char* name;
-    double x, y;
-  };
-  const Site sites[] = {{"HEAD_FH_C", 0, 95},    {"HEAD_FH_L", -35, 80},  {"HEAD_FH_R", 35, 80},
-                        {"HEAD_FHU_L", -20, 112}, {"HEAD_FHU_R", 20, 112}, {"HEAD_TMP_L", -58, 55},
-                        {"HEAD_TMP_R", 58, 55},   {"HEAD_NB", 0, 40}};
-  for (const Site& site : sites) {
-    // "_L" sites go on ICT's left side.
-    const bool is_left = std::string(site.name).ends_with("_L"), is_right = std::string(site.name).ends_with("_R");
-    const double x = is_left ? left * std::abs(site.x) : is_right ? -left * std::abs(site.x) : site.x;
-    int best = -1;
+  // --- Rigid head markers: spread as widely as the face allows over the part no mouth shape moves
+  // (forehead, temples, nose bridge), by farthest-point sampling from the forehead centre. Eyes and brows
+  // are avoided: in real speech they move. Spread matters: with 0.2 mm noise the rotation of one frame is
+  // only as good as the markers are far apart.
+  {
+    static const int eye_landmarks[] = {1507, 1542, 1537, 1528, 1518, 1511, 3742, 3751, 3756, 3721, 3725, 3732};
+    std::vector<int> candidates;
     for (int v = 0; v < V; ++v) {
-      if (std::abs(face.neutral(v, 0) - x) > 10 || std::abs(face.neutral(v, 1) - site.y) > 10 ||
-          face.neutral(v, 2) < 30 || incident[v].empty())
-        continue;
-      if (best < 0 || motion[v] < motion[best]) best = v;
+      const Eigen::Vector3f p = face.neutral.row(v);
+      if (motion[v] > options.head_max_motion_mm || p.y() < 20 || p.z() < -10 || incident[v].empty()) continue;
+      bool near_feature = false;
+      for (int e : eye_landmarks) near_feature = near_feature || (face.neutral.row(e) - p.transpose()).norm() < 18;
+      for (int e : ict_brow_landmarks()) near_feature = near_feature || (face.neutral.row(e) - p.transpose()).norm() < 12;
+      if (!near_feature) candidates.push_back(v);
     }
-    if (best < 0) throw Error(std::string("marker layout: no face vertex near head site ") + site.name);
-    add(site.name, MarkerRegion::Head, vertex_location(best));
+    if (static_cast<int>(candidates.size()) < options.head) throw Error("marker layout: too few rigid face vertices");
+    std::vector<int> chosen{*std::min_element(candidates.begin(), candidates.end(), [&](int x, int y) {
+      auto score = [&](int v) { return std::abs(face.neutral(v, 0)) + std::abs(face.neutral(v, 1) - 90.0f) - face.neutral(v, 2); };
+      return score(x) < score(y);
+    })};
+    std::vector<float> dist(candidates.size(), std::numeric_limits<float>::infinity());
+    while (static_cast<int>(chosen.size()) < options.head) {
+      std::size_t best = 0;
+      for (std::size_t c = 0; c < candidates.size(); ++c) {
+        dist[c] = std::min(dist[c], (face.neutral.row(candidates[c]) - face.neutral.row(chosen.back())).norm());
+        if (dist[c] > dist[best]) best = c;
+      }
+      chosen.push_back(candidates[best]);
+    }
+    std::sort(chosen.begin(), chosen.end(), [&](int x, int y) {
+      const float rx = std::round(face.neutral(x, 1) / 10.0f), ry = std::round(face.neutral(y, 1) / 10.0f);
+      return rx != ry ? rx > ry : face.neutral(x, 0) < face.neutral(y, 0);
+    });
+    for (int k = 0; k < options.head; ++k) {
+      std::snprintf(label, sizeof label, "HEAD%02d", k + 1);
+      add(label, MarkerRegion::Head, vertex_location(chosen[k]));
+    }
   }
 
   // --- Face markers: weighted farthest-point sampling over the moving, front-facing face outside the lips.

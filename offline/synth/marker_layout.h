@@ -21,7 +21,9 @@ inline bool is_lip(MarkerRegion r) { return r != MarkerRegion::Head && r != Mark
 
 struct MarkerLayoutOptions {
   int upper_outer = 13, lower_outer = 12, upper_inner = 10, lower_inner = 10;  // 45 on the lips
-  int face = 156;                     // on the moving face (209 in all with 8 head markers)
+  int head = 12;                      // rigid HEAD01… markers
+  double head_max_motion_mm = 0.1;    // … where no mouth shape moves the face more than this (at weight 1)
+  int face = 152;                     // on the moving face (209 in all)
   int candidate_points = 20000;       // surface samples the face markers are chosen from
   double min_motion_mm = 0.3;         // the face markers cover the part that moves at least this much
   double density_exponent = 0.35;     // spacing ∝ (motion + 3 mm)^-exponent: denser where it moves
@@ -36,6 +38,7 @@ struct MarkerLayout {
   Eigen::VectorXf max_displacement;   // N: largest displacement over the shapes at weight 1 (mm)
   // Marker basis: position(w) = neutral + Σ_k w_k deltas[k], evaluated from the face at the markers.
   std::vector<RowMatrixX3f> deltas;   // S × (N × 3)
+  float left_sign = -1.0f;            // sign of x on ICT's "_L" side (where mouthSmile_L pulls)
 
   int marker_count() const { return static_cast<int>(labels.size()); }
   std::vector<int> head_markers() const;

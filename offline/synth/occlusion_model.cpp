@@ -152,11 +152,7 @@ OcclusionResult simulate_occlusion(const MarkerLayout& layout, const CaptureTrac
 
   // --- Scores and thresholds.
   const MouthChannels m = mouth_channels(track);
-  const float left = [&] {  // +1 when ICT's left is +x (HEAD_*_L markers tell)
-    for (int i = 0; i < N; ++i)
-      if (layout.labels[i] == "HEAD_FH_L") return layout.neutral(i, 0) > 0 ? 1.0f : -1.0f;
-    return -1.0f;
-  }();
+  const float left = layout.left_sign;
   for (int i = 0; i < N; ++i) {
     if (out.buckets[i] == VisibilityBucket::Always) continue;
     const MarkerRegion r = layout.regions[i];

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <exception>
 #include <mutex>
+#include <Eigen/LU>
 #include <sstream>
 #include <thread>
 
@@ -221,6 +222,20 @@ SampleStatistics measure_statistics(const SampleDataset& d) {
       s.head_marker_max_motion_mm =
           std::max<double>(s.head_marker_max_motion_mm,
                            (d.markers_head.block<1, 3>(t, 3 * i) - d.layout.neutral.row(i)).norm());
+  // What the marker noise alone costs a rigid fit to the HEAD markers, per frame: rotation covariance
+  // σ² J⁻¹ with J = Σ_i ([p_i]×)ᵀ [p_i]× over the centred markers (linearised Procrustes).
+  {
+    const auto head = d.layout.head_markers();
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int i : head) c += d.layout.neutral.row(i).cast<double>().transpose() / static_cast<double>(head.size());
+    Eigen::Matrix3d J = Eigen::Matrix3d::Zero();
+    for (int i : head) {
+      const Eigen::Vector3d p = d.layout.neutral.row(i).cast<double>().transpose() - c;
+      J += p.squaredNorm() * Eigen::Matrix3d::Identity() - p * p.transpose();
+    }
+    if (head.size() >= 3 && std::abs(J.determinant()) > 1e-9)
+      s.head_rotation_noise_deg = d.options.marker_noise_mm * std::sqrt(J.inverse().trace()) * 180.0 / 3.14159265358979323846;
+  }
   s.head_max_angle_deg = d.head.max_angle_deg;
   s.head_max_translation_mm = d.head.max_translation_mm;
   se = 0;
@@ -266,8 +281,8 @@ std::string sample_readme(const SampleDataset& d) {
     << d.options.marker_noise_mm
     << " mm per axis on every observed coordinate, and the\n"
        "              paper's occlusions. Labels: LIP_UO01-13 / LIP_LO01-12 (upper / lower outer lip\n"
-       "              contour, left to right), LIP_UI01-10 / LIP_LI01-10 (inner contours), FACE001-156,\n"
-       "              HEAD_* (rigid: forehead, temples, nose bridge; use them to undo head motion).\n";
+       "              contour, left to right), LIP_UI01-10 / LIP_LI01-10 (inner contours), FACE001-152,\n"
+       "              HEAD01-12 (rigid: forehead, temples, nose bridge; use them to undo head motion).\n";
   if (!d.scans.empty()) {
     o << "scans/<label>.ply + <label>.png\n"
          "              "
@@ -328,6 +343,8 @@ std::string sample_readme(const SampleDataset& d) {
   o << "head motion: " << (d.head.from_capture ? "from the capture" : "synthesized (capture head angles are 0)")
     << ", up to " << fmt("%.1f deg", s.head_max_angle_deg) << " and " << fmt("%.1f mm", s.head_max_translation_mm)
     << "; HEAD markers move at most " << fmt("%.3f mm", s.head_marker_max_motion_mm) << " in the head frame\n";
+  o << "rigid fit to the HEAD markers: the marker noise alone gives a per-frame rotation error of about "
+    << fmt("%.3f deg", s.head_rotation_noise_deg) << " RMS (less on averages over frames)\n";
   if (!d.scans.empty()) {
     int lo = *std::min_element(s.scan_vertex_counts.begin(), s.scan_vertex_counts.end());
     int hi = *std::max_element(s.scan_vertex_counts.begin(), s.scan_vertex_counts.end());

@@ -48,6 +48,7 @@ struct SampleStatistics {
   double mouth_correlation = 0;      // mean corr(missing, mouth state) over not-always-seen lip markers
   double marker_noise_rms_mm = 0;    // per axis, observed entries vs truth
   double head_marker_max_motion_mm = 0;  // largest non-rigid motion of a HEAD marker in the head frame
+  double head_rotation_noise_deg = 0;    // expected per-frame rotation error (RMS angle) of a HEAD-marker fit
   double head_max_angle_deg = 0, head_max_translation_mm = 0;
   std::vector<int> scan_vertex_counts;
   double scan_noise_rms_mm = 0;  // per axis, all scans, vs truth (after undoing the rigid transform)

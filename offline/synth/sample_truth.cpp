@@ -157,6 +157,7 @@ void write_sample_truth(const fs::path& dir, const SampleDataset& d) {
                      {"marker_noise_rms_mm", st.marker_noise_rms_mm},
                      {"scan_noise_rms_mm", st.scan_noise_rms_mm},
                      {"head_marker_max_motion_mm", st.head_marker_max_motion_mm},
+                     {"head_rotation_noise_deg", st.head_rotation_noise_deg},
                      {"scan_vertex_counts", st.scan_vertex_counts}};
   write_file_atomic(truth / "truth.json", j.dump(1) + "\n");
 }

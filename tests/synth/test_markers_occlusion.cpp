@@ -20,18 +20,23 @@ TEST_CASE("marker layout: 209 markers, 45 on the lip contours, rigid HEAD marker
   CHECK(layout.marker_count() == 209);
   CHECK(layout.lip_markers().size() == 45);
   const auto head = layout.head_markers();
-  CHECK(head.size() >= 4);
+  CHECK(head.size() == 12);
   std::set<std::string> unique(layout.labels.begin(), layout.labels.end());
   CHECK(unique.size() == layout.labels.size());
   for (int i : head) {
     CHECK(layout.labels[i].starts_with("HEAD"));
-    CHECK(layout.max_displacement[i] < 0.1f);  // rigid: no mouth shape moves it (mm at weight 1)
+    CHECK(layout.max_displacement[i] <= 0.1001f);  // rigid: no mouth shape moves it (mm at weight 1)
   }
   // Barycentrics valid, positions on the surface they name.
   for (int i = 0; i < layout.marker_count(); ++i) {
     CHECK(layout.barycentrics.row(i).minCoeff() >= 0.0f);
     CHECK(layout.barycentrics.row(i).sum() == doctest::Approx(1.0f).epsilon(1e-5));
   }
+  // Spread wide (forehead to temples), so a rigid fit is precise.
+  Eigen::Vector3f lo = layout.neutral.row(head[0]), hi = lo;
+  for (int i : head) lo = lo.cwiseMin(layout.neutral.row(i).transpose()), hi = hi.cwiseMax(layout.neutral.row(i).transpose());
+  CHECK(hi.x() - lo.x() > 120.0f);
+  CHECK(hi.y() - lo.y() > 60.0f);
   // Upper and lower lips: jawOpen drags the lower lip markers far more than the upper ones.
   const int jaw = face.shape_index("jawOpen");
   double upper = 0, lower = 0;
