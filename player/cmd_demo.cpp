@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -69,28 +70,39 @@ int run_demo(const DemoOptions& options) {
   std::vector<std::string> skipped;
   run_step({"synth", "--out", sample, "--seed", std::to_string(options.seed)});
   if (has_command("sparse")) {
-    std::vector<std::string> step = {"sparse", "--markers", markers, "--out", sparse};
-    run_step(step);
+    run_step({"sparse", "--markers", markers, "--out", sparse, "--coefficients", coefficients});
   } else {
     skipped.push_back("sparse");
   }
   if (has_command("build")) {
     run_step({"build", "--markers", markers, "--scans", sample + "/scans", "--out", model, "--report",
-              (out / "report.html").string()});
+              (out / "report.json").string(), "--report", (out / "report.html").string()});
   } else {
     skipped.push_back("build");
   }
   if (has_command("render") && fs::exists(model)) {
     run_step({"render", "--model", model, "--mode-sheet", (out / "modes.png").string()});
+    // A few seconds of the capture, replayed through the dense modes: EXR frames for evaluation, an MP4 to
+    // watch, and a contact sheet of it (ffmpeg's tile filter over every 15th frame).
+    const int frame_count = static_cast<int>(options.render_seconds * 30);
+    run_step({"render", "--model", model, "--track", coefficients, "--fps", "30", "--frames",
+              "0:" + std::to_string(frame_count), "--width", "640", "--height", "360", "--format", "exr",
+              "--out", (out / "frames").string(), "--video", (out / "demo.mp4").string()});
+    const std::string sheet = (out / "contact_sheet.png").string();
+    const std::string ffmpeg = "ffmpeg -loglevel error -y -i '" + (out / "demo.mp4").string() +
+                               "' -vf \"select=not(mod(n\\,15)),scale=320:-1,tile=3x2\" -frames:v 1 '" + sheet +
+                               ".tmp.png' && mv '" + sheet + ".tmp.png' '" + sheet + "'";
+    std::fprintf(stderr, "\n$ %s\n", ffmpeg.c_str());
+    if (std::system(ffmpeg.c_str()) != 0) throw Error("demo: contact sheet failed: " + ffmpeg);
   } else {
     skipped.push_back("render");
   }
 
   std::printf("\ndemo: done; everything is in %s\n", out.string().c_str());
   std::printf("  sample dataset  %s (see its README)\n", sample.c_str());
-  for (const char* name : {"sparse.json", "model.glb", "report.html", "modes.png"})
+  for (const char* name : {"sparse.json", "sparse_coefficients.csv", "model.glb", "report.json", "report.html", "modes.png",
+                           "frames", "demo.mp4", "contact_sheet.png"})
     if (fs::exists(out / name)) std::printf("  %-15s %s\n", name, (out / name).string().c_str());
-  (void)coefficients;
   for (const std::string& s : skipped) std::printf("  (step '%s' is not built into this version)\n", s.c_str());
   return 0;
 }
@@ -99,6 +111,9 @@ std::function<int()> setup_demo(CLI::App& app) {
   auto options = std::make_shared<DemoOptions>();
   app.add_option("--out", options->out, "Output folder")->capture_default_str();
   app.add_option("--seed", options->seed, "Seed of the synthetic sample dataset")->capture_default_str();
+  app.add_option("--seconds", options->render_seconds, "Seconds of the capture to render (30 frames/s)")
+      ->check(CLI::Range(0.1, 60.0))
+      ->capture_default_str();
   app.footer(
       "Runs the whole pipeline on the bundled sample: synth (sample dataset from the ICT face and a Live Link\n"
       "capture) -> sparse (speech modes) -> build (dense model.glb + report) -> render (EXR frames, mode sheet).");

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "command.h"
+#include "common/atomic_file.h"
 #include "common/error.h"
 #include "formats/marker_io.h"
 #include "sparse/sparse_model_json.h"
@@ -13,9 +14,28 @@
 
 namespace {
 
+// The per-frame canonical coefficients α_t as a track: time in seconds, then one column per mode.
+void write_coefficient_track(const std::string& path, const dh::SparseModesResult& result, double rate_hz) {
+  const Eigen::MatrixXd& alpha = result.pca.coefficients;  // used frames × q
+  std::string text = "time";
+  for (int k = 0; k < alpha.cols(); ++k) text += ",mode" + std::to_string(k + 1);
+  text += "\n";
+  char cell[64];
+  for (int row = 0; row < alpha.rows(); ++row) {
+    std::snprintf(cell, sizeof cell, "%.6f", result.pca_frames[row] / rate_hz);
+    text += cell;
+    for (int k = 0; k < alpha.cols(); ++k) {
+      std::snprintf(cell, sizeof cell, ",%.6g", alpha(row, k));
+      text += cell;
+    }
+    text += "\n";
+  }
+  dh::write_file_atomic(path, text);
+}
+
 std::function<int()> setup(CLI::App& app) {
   struct Args {
-    std::string markers, out, rigid = "^HEAD";
+    std::string markers, out, coefficients, rigid = "^HEAD";
     int modes = 7, max_iterations = 200, threads = 0;
     double variance = 0, tolerance = 1e-6;
     bool quiet = false;
@@ -29,6 +49,9 @@ std::function<int()> setup(CLI::App& app) {
       "basis (orthonormal modes sorted by variance, fixed signs). Writes sparse.json.");
   app.add_option("--markers", args->markers, "Marker sequence (.c3d, .trc or .csv)")->required();
   app.add_option("--out", args->out, "Output sparse.json (written atomically)")->required();
+  app.add_option("--coefficients", args->coefficients,
+                 "Also write the coefficient track: CSV `time,mode1,…,modeq`, one row per used frame "
+                 "(what `densehead render --track` plays)");
   auto* modes = app.add_option("--modes", args->modes, "Number of modes q")
                     ->check(CLI::PositiveNumber)
                     ->capture_default_str();
@@ -66,6 +89,7 @@ std::function<int()> setup(CLI::App& app) {
     const dh::SparseModesResult result = dh::compute_sparse_modes(markers, options);
     const dh::SparseModelFile file = dh::make_sparse_model_file(result, options);
     dh::write_sparse_model_json(args->out, file);
+    if (!args->coefficients.empty()) write_coefficient_track(args->coefficients, result, markers.rate_hz);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
     const dh::SparseModel& model = result.model;
