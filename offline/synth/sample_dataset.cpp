@@ -154,7 +154,10 @@ SampleDataset synthesize_sample(const SynthOptions& options) {
     });
     for (const VisemeSpec& v : visemes) d.scan_descriptions.push_back(v.description);
     std::string counts;
-    for (const auto& s : d.scans) counts += (counts.empty() ? "" : " ") + std::to_string(s.mesh.vertex_count());
+    for (const auto& s : d.scans) {
+      if (!counts.empty()) counts += ' ';
+      counts += std::to_string(s.mesh.vertex_count());
+    }
     say(options, std::to_string(d.scans.size()) + " scans, vertices: " + counts + " [" + elapsed() + "]");
   }
   d.stats = measure_statistics(d);

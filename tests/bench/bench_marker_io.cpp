@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
   const int frames = argc > 1 ? std::stoi(argv[1]) : 39000;
   const int markers = argc > 2 ? std::stoi(argv[2]) : 209;
   std::vector<std::string> labels;
-  for (int m = 0; m < markers; ++m) labels.push_back("M" + std::to_string(m));
+  for (int m = 0; m < markers; ++m) labels.push_back(std::string("M").append(std::to_string(m)));
   dh::MarkerSequence s = dh::MarkerSequence::with_size(frames, labels, 120.0);
   for (int t = 0; t < frames; ++t)
     for (int m = 0; m < markers; ++m) {
