@@ -2,6 +2,10 @@
 
 #include <vulkan/vk_enum_string_helper.h>
 
+#if defined(__SANITIZE_ADDRESS__)
+#include <dlfcn.h>
+#endif
+
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -164,7 +168,20 @@ VKAPI_ATTR VkBool32 VKAPI_CALL GpuContext::debug_callback(VkDebugUtilsMessageSev
   return VK_FALSE;
 }
 
+#if defined(__SANITIZE_ADDRESS__)
+// LeakSanitizer reports what the Vulkan driver and layer allocate and keep. The loader unloads them at
+// vkDestroyInstance, so by exit their stack frames have no module and tools/lsan.supp cannot match them;
+// pinning the modules (never unloaded) keeps those frames named. Sanitizer builds only.
+static void pin_vulkan_modules_for_leak_reports() {
+  for (const char* name : {"libvulkan_lvp.so", "libVkLayer_khronos_validation.so", "libvulkan.so.1"})
+    dlopen(name, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE);
+}
+#endif
+
 GpuContext::GpuContext(const GpuContextOptions& options) {
+#if defined(__SANITIZE_ADDRESS__)
+  pin_vulkan_modules_for_leak_reports();
+#endif
   auto log = options.log ? options.log : [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); };
 
   bool validation = validation_requested(options);
