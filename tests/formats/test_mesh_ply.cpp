@@ -84,7 +84,7 @@ TEST_CASE("PLY: binary and ascii round trips keep positions, normals, UVs, trian
     CHECK(entry.path().string().find(".tmp-") == std::string::npos);
 }
 
-TEST_CASE("PLY: per-corner texcoords round trip; a mesh without extras writes only positions") {
+TEST_CASE("PLY: per-corner texcoords round trip, and a mesh without extras writes only positions") {
   const auto dir = mesh_test_dir("ply_corner");
   dh::Mesh mesh = random_mesh(30, 40, 3);
   mesh.corner_uvs = dh::RowMatrixX2f::Random(3 * 40, 2).cwiseAbs();

@@ -158,7 +158,7 @@ TEST_CASE("sample files: bad truth is refused with a message naming the file") {
   CHECK_THROWS_AS(load_sample_truth(dir / "nothing"), Error);
 }
 
-TEST_CASE("densehead synth: same seed -> byte-identical files; another seed differs") {
+TEST_CASE("densehead synth: same seed -> byte-identical files, another seed differs") {
   const fs::path base = test::output_dir("determinism");
   const std::string common = " --frames 300 --texture-size 64 -q --assets \"" + test::assets_dir().string() + "\"";
   REQUIRE(run("synth --out \"" + (base / "a").string() + "\" --seed 5" + common, base / "a.log") == 0);
