@@ -1,5 +1,11 @@
 # One doctest executable per source area (tests/<area>/*.cpp), each registered with CTest test by test.
+# A file whose first line is `// ctest: one-process` is registered as ONE CTest test instead (all its cases in
+# one process), so that a static fixture its cases share (a synthesized sample, a model build) is computed once.
 include(doctest)
+
+# doctest_main.cpp defines DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN before including doctest: it must not see the
+# precompiled doctest header.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/doctest_main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
 function(dh_test_area area)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
@@ -7,10 +13,16 @@ function(dh_test_area area)
     return()
   endif()
   # doctest_discover_tests hands names to CTest as a list: a ';' in a name splits it into tests that run nothing.
+  set(one_process_files)
   foreach(source ${sources})
     file(STRINGS ${source} semicolon_names REGEX "TEST_CASE\\(\"[^\"]*;")
     if(semicolon_names)
       message(FATAL_ERROR "${source}: a TEST_CASE name contains ';' (CTest would split it and run nothing)")
+    endif()
+    file(STRINGS ${source} first_line LIMIT_COUNT 1)
+    if(first_line STREQUAL "// ctest: one-process")
+      get_filename_component(file_name ${source} NAME)
+      list(APPEND one_process_files ${file_name})
     endif()
   endforeach()
   add_executable(test_${area} ${CMAKE_CURRENT_SOURCE_DIR}/doctest_main.cpp ${sources})
@@ -23,8 +35,24 @@ function(dh_test_area area)
     DENSEHEAD_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/output")
   add_dependencies(test_${area} densehead)
   dh_warnings(test_${area})
+  dh_precompiled_headers(test_${area} test)
+  # The discovery script turns TEST_SPEC into `--test-case=<first> <rest...>`: the rest is free for doctest's
+  # source-file filter, which keeps the one-process files' cases out of the per-case tests.
+  set(spec)
+  if(one_process_files)
+    list(TRANSFORM one_process_files PREPEND "*" OUTPUT_VARIABLE patterns)
+    list(JOIN patterns "," patterns)
+    set(spec "*" "--source-file-exclude=${patterns}")
+  endif()
   doctest_discover_tests(test_${area} TEST_PREFIX "${area}: " WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                         TEST_SPEC ${spec}
                          PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}")
+  foreach(file_name ${one_process_files})
+    add_test(NAME "${area}: ${file_name} (all cases, one process)"
+             COMMAND test_${area} "--source-file=*${file_name}" WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties("${area}: ${file_name} (all cases, one process)"
+                         PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}")
+  endforeach()
 endfunction()
 
 dh_test_area(common offline_common)

@@ -21,6 +21,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/mesh_normals.h"
 #include "formats/gltf_access.h"
 #include "formats/mesh_io.h"
 
@@ -35,24 +36,12 @@ constexpr int kUnsignedInt = 5125;
 constexpr int kArrayBuffer = 34962;
 constexpr int kElementArrayBuffer = 34963;
 
-// Area-weighted vertex normals (V × 3): Σ over incident triangles of the (unnormalised) face normal, whose
-// length is twice the area, then normalised. A vertex no triangle uses gets (0, 0, 1).
-RowMatrixX3f vertex_normals(const RowMatrixX3f& positions, const RowMatrixX3i& triangles) {
-  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> sum =
-      Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>::Zero(positions.rows(), 3);
-  for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
-    const Eigen::Vector3d a = positions.row(triangles(f, 0)).cast<double>().transpose();
-    const Eigen::Vector3d b = positions.row(triangles(f, 1)).cast<double>().transpose();
-    const Eigen::Vector3d c = positions.row(triangles(f, 2)).cast<double>().transpose();
-    const Eigen::RowVector3d n = (b - a).cross(c - a).transpose();
-    for (int k = 0; k < 3; ++k) sum.row(triangles(f, k)) += n;
-  }
-  RowMatrixX3f out(positions.rows(), 3);
-  for (Eigen::Index v = 0; v < positions.rows(); ++v) {
-    const double length = sum.row(v).norm();
-    out.row(v) = length > 0 ? (sum.row(v) / length).cast<float>() : Eigen::RowVector3f(0, 0, 1);
-  }
-  return out;
+// glTF wants a unit normal on every vertex: one no triangle uses gets +z.
+RowMatrixX3f unit_vertex_normals(const RowMatrixX3f& positions, const RowMatrixX3i& triangles) {
+  RowMatrixX3f normals = vertex_normals(positions, triangles);
+  for (Eigen::Index v = 0; v < normals.rows(); ++v)
+    if (normals.row(v).squaredNorm() == 0) normals.row(v) = Eigen::RowVector3f(0, 0, 1);
+  return normals;
 }
 
 json to_json(const Eigen::VectorXd& v) {
@@ -156,18 +145,18 @@ void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& 
 
   // NORMAL: the mesh's own when it has unit normals; a zero normal (unused vertex) would fail validation.
   RowMatrixX3f normals =
-      mean.normals.rows() == V ? mean.normals : vertex_normals(mean.positions, mean.triangles);
+      mean.normals.rows() == V ? mean.normals : unit_vertex_normals(mean.positions, mean.triangles);
   for (int v = 0; v < V; ++v)
     if (!(std::abs(normals.row(v).norm() - 1.0f) < 1e-3f)) normals.row(v) << 0, 0, 1;
   // NORMAL deltas by finite difference when the model has none: N(mean + Δ_k) − N(mean).
   Eigen::MatrixXf normal_modes = model.normal_modes;
   if (normal_modes.cols() == 0) {
     normal_modes.resize(3 * V, q);
-    const RowMatrixX3f base = vertex_normals(mean.positions, mean.triangles);
+    const RowMatrixX3f base = unit_vertex_normals(mean.positions, mean.triangles);
     for (int k = 0; k < q; ++k) {
       const RowMatrixX3f moved =
           mean.positions + Eigen::Map<const RowMatrixX3f>(model.position_modes.col(k).data(), V, 3);
-      const RowMatrixX3f delta = vertex_normals(moved, mean.triangles) - base;
+      const RowMatrixX3f delta = unit_vertex_normals(moved, mean.triangles) - base;
       normal_modes.col(k) = Eigen::Map<const Eigen::VectorXf>(delta.data(), 3 * V);
     }
   }

@@ -8,33 +8,6 @@
 
 namespace dh::synth {
 
-RowMatrixX3f triangle_normals(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles) {
-  RowMatrixX3f n(triangles.rows(), 3);
-  for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
-    const Eigen::Vector3f a = vertices.row(triangles(f, 0)), b = vertices.row(triangles(f, 1)),
-                          c = vertices.row(triangles(f, 2));
-    const Eigen::Vector3f x = (b - a).cross(c - a);
-    const float len = x.norm();
-    n.row(f) = len > 0 ? Eigen::RowVector3f(x.transpose() / len) : Eigen::RowVector3f::Zero();
-  }
-  return n;
-}
-
-RowMatrixX3f vertex_normals(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles) {
-  RowMatrixX3f n = RowMatrixX3f::Zero(vertices.rows(), 3);
-  for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
-    const Eigen::Vector3f a = vertices.row(triangles(f, 0)), b = vertices.row(triangles(f, 1)),
-                          c = vertices.row(triangles(f, 2));
-    const Eigen::RowVector3f x = (b - a).cross(c - a).transpose();  // length = 2 × area: area weighting
-    for (int j = 0; j < 3; ++j) n.row(triangles(f, j)) += x;
-  }
-  for (Eigen::Index v = 0; v < n.rows(); ++v) {
-    const float len = n.row(v).norm();
-    if (len > 0) n.row(v) /= len;
-  }
-  return n;
-}
-
 Eigen::VectorXd triangle_areas(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles) {
   Eigen::VectorXd area(triangles.rows());
   for (Eigen::Index f = 0; f < triangles.rows(); ++f) {

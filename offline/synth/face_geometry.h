@@ -1,5 +1,5 @@
 // Small geometry helpers over the face's triangle mesh, shared by the marker layout, the scan synthesis
-// and the texture: normals, closest points, boundary loops, one-rings. In dh::synth, so they never clash with
+// and the texture: areas, closest points, boundary loops, one-rings. In dh::synth, so they never clash with
 // the dense stage's helpers of the same names.
 #pragma once
 
@@ -7,13 +7,10 @@
 #include <vector>
 
 #include "common/mesh.h"
+#include "common/mesh_normals.h"  // triangle_normals, vertex_normals
 
 namespace dh::synth {
 
-// F × 3 unit normals (counter-clockwise front); degenerate triangles get 0.
-RowMatrixX3f triangle_normals(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles);
-// V × 3 area-weighted unit vertex normals.
-RowMatrixX3f vertex_normals(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles);
 Eigen::VectorXd triangle_areas(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles);  // F, mm²
 
 // Closest point on triangle (a, b, c) to p (Ericson, Real-Time Collision Detection §5.1.5); returns the

@@ -1,3 +1,4 @@
+// ctest: one-process
 // The marker layout and the paper's occlusion pattern (§3: 77 % always seen, 17 % in 70–95 % of the
 // frames, 6 % in under 50 %, mostly lips, missing when the lips are closed, pressed or rounded).
 #include <doctest/doctest.h>

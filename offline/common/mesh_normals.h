@@ -1,0 +1,18 @@
+// Normals of a triangle mesh, the one implementation shared by the synthetic scans, the scan fit, the dense
+// model and its glTF export (the GPU recomputes the same area-weighted normals in shaders/vertex_normals.comp).
+#pragma once
+
+#include "common/mesh.h"
+
+namespace dh {
+
+// F × 3 unit face normals (counter-clockwise = front); a degenerate triangle gets a zero row.
+RowMatrixX3f triangle_normals(const RowMatrixX3f& positions, const RowMatrixX3i& triangles);
+
+// V × 3 area-weighted unit vertex normals: the sum over incident triangles of the unnormalised face normal
+// (whose length is twice the area), normalised. Accumulated in double so that large meshes with many
+// incident triangles per vertex round the same way on every platform. A vertex no triangle uses gets a zero
+// row: callers that need a unit vector everywhere (glTF) choose their own fallback.
+RowMatrixX3f vertex_normals(const RowMatrixX3f& positions, const RowMatrixX3i& triangles);
+
+}  // namespace dh
