@@ -29,7 +29,8 @@ RowMatrixX3f vertex_normals(const RowMatrixX3f& positions, const RowMatrixX3i& t
   RowMatrixX3f normals(positions.rows(), 3);
   for (Eigen::Index v = 0; v < positions.rows(); ++v) {
     const double length = sum.row(v).norm();
-    normals.row(v) = length > 0 ? (sum.row(v) / length).cast<float>() : Eigen::RowVector3f::Zero();
+    normals.row(v) = length > 0 ? Eigen::RowVector3f((sum.row(v) / length).cast<float>())
+                                : Eigen::RowVector3f::Zero();
   }
   return normals;
 }
