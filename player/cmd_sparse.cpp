@@ -1,8 +1,10 @@
 // densehead sparse: the sparse speech modes of a marker capture (paper §3): head-motion compensation, PCA
 // with missing data, canonical modes; writes sparse.json (schema: offline/sparse/sparse_model_json.h).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "command.h"
@@ -35,7 +37,7 @@ void write_coefficient_track(const std::string& path, const dh::SparseModesResul
 
 std::function<int()> setup(CLI::App& app) {
   struct Args {
-    std::string markers, out, coefficients, rigid = "^HEAD";
+    std::string markers, out, coefficients, rigid = "^HEAD", pose_smoothing = "auto";
     int modes = 7, max_iterations = 200, threads = 0;
     double variance = 0, tolerance = 1e-6;
     bool quiet = false;
@@ -60,6 +62,12 @@ std::function<int()> setup(CLI::App& app) {
       ->check(CLI::Range(0.0, 1.0))
       ->excludes(modes);
   app.add_option("--rigid-markers", args->rigid, "Regular expression (ECMAScript) for the rigid head markers")
+      ->capture_default_str();
+  app.add_option("--pose-smoothing", args->pose_smoothing,
+                 "Temporal smoothing of the head poses: FRAMES = local quartic fit over ±FRAMES frames, 0 = off\n"
+                 "(per-frame rigid fits as they are), auto = the window (4-64 frames) with the smallest\n"
+                 "leave-one-out error of the rotation fit. Per-frame fits of a few noisy head markers jitter;\n"
+                 "unsmoothed, the jitter is learned as extra modes")
       ->capture_default_str();
   app.add_option("--tolerance", args->tolerance, "EM stops when the relative decrease is below this")
       ->check(CLI::NonNegativeNumber)
@@ -86,6 +94,22 @@ std::function<int()> setup(CLI::App& app) {
     options.max_iterations = args->max_iterations;
     options.threads = args->threads;
     options.progress = progress;
+    if (args->pose_smoothing == "auto") {
+      options.head.pose_smoothing = -1;
+    } else {
+      size_t used = 0;
+      int frames = -1;
+      try {
+        frames = std::stoi(args->pose_smoothing, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != args->pose_smoothing.size() || frames < 0 || frames > 100000)
+        throw dh::Error("--pose-smoothing: expected 'auto' or a number of frames >= 0, got '" + args->pose_smoothing +
+                        "'");
+      options.head.pose_smoothing = frames;
+      options.head.pose_smoothing_max = std::max(frames, 1);
+    }
     const dh::SparseModesResult result = dh::compute_sparse_modes(markers, options);
     const dh::SparseModelFile file = dh::make_sparse_model_file(result, options);
     dh::write_sparse_model_json(args->out, file);
@@ -105,6 +129,12 @@ std::function<int()> setup(CLI::App& app) {
     std::printf("\n  head: %zu rigid markers matching '%s'; rigid-fit residual median %.3f mm, max %.3f mm\n",
                 result.head.rigid_markers.size(), args->rigid.c_str(), result.head.residual_median_mm,
                 result.head.residual_max_mm);
+    if (result.head.pose_smoothing > 0)
+      std::printf("        poses smoothed over ±%d frames%s: rotation changed by median %.4f deg, max %.4f deg\n",
+                  result.head.pose_smoothing, args->pose_smoothing == "auto" ? " (auto)" : "",
+                  result.head.smoothing_change_median_deg, result.head.smoothing_change_max_deg);
+    else
+      std::printf("        poses not smoothed (--pose-smoothing 0)\n");
     if (!result.dropped_markers.empty()) {
       std::printf("  dropped (never observed):");
       for (const auto& label : result.dropped_markers) std::printf(" %s", label.c_str());

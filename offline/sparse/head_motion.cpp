@@ -10,7 +10,9 @@
 #include <regex>
 
 #include "common/error.h"
+#include "sparse/huge_pages.h"
 #include "sparse/parallel_chunks.h"
+#include "sparse/pose_smoothing.h"
 
 namespace dh {
 namespace {
@@ -220,17 +222,35 @@ HeadAlignmentResult estimate_head_motion(const MarkerSequence& markers, const st
       ok[t] = 1;
     }
   });
+  std::vector<double> weight;
   for (int t = 0; t < frames; ++t) {
     if (ok[t]) {
       result.aligned_frames.push_back(t);
       result.rotation.push_back(pose[t].rotation);
       result.translation.push_back(pose[t].translation);
+      weight.push_back(visible_count[t]);  // a fit of k markers has noise variance ~ 1/k
     } else {
       result.excluded_frames.push_back(t);
       bool any = false;
       for (int m = 0; m < markers.marker_count() && !any; ++m) any = markers.is_observed(t, m);
       if (!any) ++result.frames_without_markers;
     }
+  }
+  if (options.pose_smoothing != 0) {
+    PoseSmoothingOptions smoothing;
+    smoothing.half_window = options.pose_smoothing;
+    smoothing.degree = options.pose_smoothing_degree;
+    smoothing.max_half_window = options.pose_smoothing_max;
+    const Eigen::Vector3d centre = reference.rowwise().mean();
+    PoseSmoothingResult smoothed = smooth_rigid_poses(result.aligned_frames, result.rotation, result.translation,
+                                                      weight, centre, smoothing, options.threads);
+    result.rotation = std::move(smoothed.rotation);
+    result.translation = std::move(smoothed.translation);
+    result.pose_smoothing = smoothed.half_window;
+    result.smoothing_change_median_deg = smoothed.change_median_deg;
+    result.smoothing_change_max_deg = smoothed.change_max_deg;
+    result.smoothing_change_median_mm = smoothed.change_median_mm;
+    result.smoothing_change_max_mm = smoothed.change_max_mm;
   }
   result.residual_rms.resize(static_cast<Eigen::Index>(result.aligned_frames.size()));
   for (size_t k = 0; k < result.aligned_frames.size(); ++k)
@@ -259,6 +279,8 @@ MarkerSequence apply_head_motion(const MarkerSequence& markers, const HeadAlignm
   out.rate_hz = markers.rate_hz;
   out.positions.resize(frames, 3 * n);  // every entry written below (no separate zero fill)
   out.observed.resize(frames, n);
+  advise_huge_pages(out.positions.data(), sizeof(float) * static_cast<std::size_t>(out.positions.size()));
+  advise_huge_pages(out.observed.data(), static_cast<std::size_t>(out.observed.size()));
   constexpr int kChunks = 16;
   for_each_chunk(kChunks, resolve_thread_count(threads), [&](int chunk) {
     const auto [begin, end] = chunk_range(frames, kChunks, chunk);

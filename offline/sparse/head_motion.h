@@ -6,6 +6,10 @@
 // The reference is built by generalised Procrustes analysis over a sample of frames: start from the frame
 // that shows the most rigid markers, align, average, repeat. The head frame is anchored to that first
 // frame's pose, so an aligned face sits where it sat in the capture at that frame (mm, capture axes).
+//
+// The per-frame fits are then smoothed over time (pose_smoothing.h): the head moves smoothly, the fit noise
+// does not, and unsmoothed jitter (~0.1 deg per frame for 12 markers at 0.2 mm noise) would otherwise be
+// learned by the PCA as extra modes.
 #pragma once
 
 #include <Eigen/Core>
@@ -20,6 +24,13 @@ struct HeadAlignmentOptions {
   int reference_frames = 2000;   // frames sampled (evenly) to build the reference
   int reference_iterations = 3;  // generalised-Procrustes rounds
   int threads = 0;               // 0 = std::thread::hardware_concurrency()
+  // Temporal smoothing of the poses (pose_smoothing.h): local polynomial fit over ± this many frames;
+  // 0 = off (per-frame fits as they are); < 0 = automatic, the window (4 … pose_smoothing_max frames) that
+  // minimises the leave-one-out error of the rotation fit. A quartic over ±45 frames at 120 Hz passes head
+  // motion at 1 Hz to 99.5 % and cuts per-frame rotation noise 5x.
+  int pose_smoothing = -1;
+  int pose_smoothing_degree = 4;
+  int pose_smoothing_max = 64;
 };
 
 struct HeadAlignmentResult {
@@ -31,9 +42,16 @@ struct HeadAlignmentResult {
   // Per aligned frame (same order as aligned_frames): head-frame position = rotation · capture + translation.
   std::vector<Eigen::Matrix3d> rotation;
   std::vector<Eigen::Vector3d> translation;
-  Eigen::VectorXd residual_rms;       // per aligned frame: RMS distance of its rigid markers to the reference
+  // Per aligned frame: RMS distance of its rigid markers to the reference under its own least-squares rigid
+  // fit (before smoothing): marker noise plus any non-rigid motion of the "rigid" markers.
+  Eigen::VectorXd residual_rms;
   double residual_median_mm = 0;
   double residual_max_mm = 0;
+  // What the smoothing changed (0 when off): angle between per-frame fit and smoothed rotation, and the shift
+  // of the rigid markers' centroid.
+  int pose_smoothing = 0;  // half window used (frames), 0 = not smoothed
+  double smoothing_change_median_deg = 0, smoothing_change_max_deg = 0;
+  double smoothing_change_median_mm = 0, smoothing_change_max_mm = 0;
   std::vector<std::string> warnings;  // rigid markers that could not be used, and why
 };
 

@@ -659,9 +659,9 @@ PcaMissingResult pca_with_missing(const RowMatrixXf& Y, const RowMatrixXu8& obse
     spectrum = spectrum_for(all, total, q);
     result.initial_total_variance = total;
     check_q(q);
-    if (!(spectrum.values(q - 1) > 1e-12 * spectrum.values(0))) {
+    if (!(spectrum.values(q - 1) > 1e-10 * spectrum.values(0))) {
       int rank = 0;
-      while (rank < spectrum.values.size() && spectrum.values(rank) > 1e-12 * spectrum.values(0)) ++rank;
+      while (rank < spectrum.values.size() && spectrum.values(rank) > 1e-10 * spectrum.values(0)) ++rank;
       throw Error("cannot compute " + std::to_string(q) + " modes: the data vary in only " +
                   std::to_string(rank) + " independent directions; ask for at most " + std::to_string(rank));
     }
@@ -692,6 +692,7 @@ PcaMissingResult pca_with_missing(const RowMatrixXf& Y, const RowMatrixXu8& obse
     for (int k = 0; k < q; ++k) U[static_cast<size_t>(j) * kp + k] = spectrum.vectors(j, k);
     U[static_cast<size_t>(j) * kp + q] = stats.mean[j];
   }
+  result.timings.reduced_pca_s = seconds_since(init_start);
   std::vector<double> alpha(static_cast<size_t>(T) * q, 0.0);
   // Steps 2-3: α by projection on the step-1 components (with U zero outside R, the E-step is exactly that
   // projection: G_p = I for every pattern), then the stacked least squares for every marker.

@@ -59,6 +59,7 @@ struct PcaIteration {
 struct PcaMissingTimings {
   double setup_s = 0;       // mask patterns, data statistics
   double init_s = 0;        // step 1-3 (reduced PCA, projection, least squares)
+  double reduced_pca_s = 0; // of which step 1 (the reduced, or mean-imputed, PCA)
   double em_s = 0;          // step 4
   double canonical_s = 0;   // step 5
   int init_passes = 0;      // passes over the data in the subspace iteration of step 1

@@ -104,6 +104,9 @@ SparseModelFile make_sparse_model_file(const SparseModesResult& result, const Sp
   f.frames_only_rigid = result.frames_only_rigid;
   f.residual_median_mm = result.head.residual_median_mm;
   f.residual_max_mm = result.head.residual_max_mm;
+  f.pose_smoothing_frames = result.head.pose_smoothing;
+  f.smoothing_change_median_deg = result.head.smoothing_change_median_deg;
+  f.smoothing_change_max_deg = result.head.smoothing_change_max_deg;
   f.dropped_markers = result.dropped_markers;
   f.variance_target = options.variance;
   f.initialisation = to_string(result.pca.initialisation);
@@ -166,7 +169,10 @@ std::string sparse_model_json_text(const SparseModelFile& f) {
                       {"frames_without_markers", f.frames_without_markers},
                       {"frames_only_rigid", f.frames_only_rigid},
                       {"residual_median_mm", f.residual_median_mm},
-                      {"residual_max_mm", f.residual_max_mm}};
+                      {"residual_max_mm", f.residual_max_mm},
+                      {"pose_smoothing_frames", f.pose_smoothing_frames},
+                      {"smoothing_change_median_deg", f.smoothing_change_median_deg},
+                      {"smoothing_change_max_deg", f.smoothing_change_max_deg}};
   j["dropped_markers"] = f.dropped_markers;
   json log = json::array();
   for (const PcaIteration& it : f.log)
@@ -264,6 +270,14 @@ SparseModelFile read_sparse_model_json(const std::filesystem::path& path) {
     f.residual_median_mm =
         in.number(in.member(h, "/head_motion", "residual_median_mm"), "/head_motion/residual_median_mm");
     f.residual_max_mm = in.number(in.member(h, "/head_motion", "residual_max_mm"), "/head_motion/residual_max_mm");
+    if (h.contains("pose_smoothing_frames")) {  // optional: files written before pose smoothing lack them
+      f.pose_smoothing_frames =
+          in.integer(h["pose_smoothing_frames"], "/head_motion/pose_smoothing_frames", 0, big);
+      f.smoothing_change_median_deg = in.number(in.member(h, "/head_motion", "smoothing_change_median_deg"),
+                                                "/head_motion/smoothing_change_median_deg");
+      f.smoothing_change_max_deg = in.number(in.member(h, "/head_motion", "smoothing_change_max_deg"),
+                                             "/head_motion/smoothing_change_max_deg");
+    }
   }
   f.dropped_markers = in.strings(in.member(j, "", "dropped_markers"), "/dropped_markers");
   {

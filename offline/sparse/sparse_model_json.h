@@ -22,8 +22,11 @@
 //     "input_frames": T, "aligned_frames": count, "used_frames": count,
 //     "excluded_frames": [input frame indices not used],
 //     "frames_without_markers": count, "frames_only_rigid": count,
-//     "residual_median_mm": number, "residual_max_mm": number   (per-frame RMS rigid-fit residual)
-//   },
+//     "residual_median_mm": number, "residual_max_mm": number,  (per-frame RMS rigid-fit residual)
+//     "pose_smoothing_frames": W,                (half window of the pose smoothing, 0 = off)
+//     "smoothing_change_median_deg": number, "smoothing_change_max_deg": number
+//                                                (angle between per-frame fit and smoothed rotation)
+//   },                                           (the last three are optional when reading)
 //   "dropped_markers": [labels],                 never observed: not in the model
 //   "pca": {
 //     "modes": q, "variance_target": v or null, "initialisation": "reduced-pca" | "mean-imputed-pca",
@@ -60,6 +63,8 @@ struct SparseModelFile {
   std::vector<int> excluded_frames;
   int frames_without_markers = 0, frames_only_rigid = 0;
   double residual_median_mm = 0, residual_max_mm = 0;
+  int pose_smoothing_frames = 0;
+  double smoothing_change_median_deg = 0, smoothing_change_max_deg = 0;
   std::vector<std::string> dropped_markers;
   // pca
   double variance_target = 0;  // 0 = q was given

@@ -78,6 +78,11 @@ SparseModesResult compute_sparse_modes(const MarkerSequence& markers, const Spar
   say(std::to_string(out.head.aligned_frames.size()) + " of " + std::to_string(T) +
       " frames aligned; rigid-fit residual median " + std::to_string(out.head.residual_median_mm) +
       " mm, max " + std::to_string(out.head.residual_max_mm) + " mm");
+  if (out.head.pose_smoothing > 0)
+    say("pose smoothing over ±" + std::to_string(out.head.pose_smoothing) + " frames" +
+        (options.head.pose_smoothing < 0 ? " (chosen by cross-validation)" : "") +
+        ": rotations moved by median " + std::to_string(out.head.smoothing_change_median_deg) + " deg, max " +
+        std::to_string(out.head.smoothing_change_max_deg) + " deg");
   if (not_alignable > 0) {
     std::string w = "excluded " + std::to_string(not_alignable) + " of " + std::to_string(T) +
                     " frames with fewer than 3 of the " + std::to_string(out.head.rigid_markers.size()) +

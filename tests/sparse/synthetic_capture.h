@@ -48,6 +48,7 @@ struct SyntheticCaptureOptions {
   bool head_motion = true;
   double rotation_deg = 12;     // amplitude of yaw / pitch / roll
   double translation_mm = 25;   // amplitude per axis
+  double head_max_hz = 3.0;     // head motion: sinusoids of 0.1 Hz to this
   bool paper_missing = true;    // the 77 / 17 / 6 % pattern
   double flicker = 0.003;       // extra independent drops of the partly seen markers (more mask patterns)
   std::uint64_t seed = 1;
@@ -72,11 +73,11 @@ inline Eigen::Matrix3d euler_rotation(double yaw, double pitch, double roll) {
       .toRotationMatrix();
 }
 
-// Smooth zero-mean unit-variance signal at 120 Hz: a few sinusoids of random frequency (0.1-3 Hz).
-inline Eigen::VectorXd smooth_signal(Rng& rng, int frames) {
+// Smooth zero-mean unit-variance signal at 120 Hz: a few sinusoids of random frequency (0.1 Hz - max_hz).
+inline Eigen::VectorXd smooth_signal(Rng& rng, int frames, double max_hz = 3.0) {
   Eigen::VectorXd s = Eigen::VectorXd::Zero(frames);
   for (int c = 0; c < 6; ++c) {
-    const double f = rng.uniform(0.1, 3.0), phase = rng.uniform(0, 2 * M_PI), a = rng.uniform(0.3, 1.0);
+    const double f = rng.uniform(0.1, max_hz), phase = rng.uniform(0, 2 * M_PI), a = rng.uniform(0.3, 1.0);
     for (int t = 0; t < frames; ++t) s(t) += a * std::sin(2 * M_PI * f * t / 120.0 + phase);
   }
   s.array() -= s.mean();
@@ -120,8 +121,9 @@ inline SyntheticCapture make_synthetic_capture(const SyntheticCaptureOptions& o)
   for (int t = 0; t < T; ++t) s.truth.row(t) = (s.mean + s.basis * s.alpha.row(t).transpose()).cast<float>().transpose();
 
   // Head motion.
-  const Eigen::VectorXd yaw = smooth_signal(rng, T), pitch = smooth_signal(rng, T), roll = smooth_signal(rng, T);
-  const Eigen::VectorXd tx = smooth_signal(rng, T), ty = smooth_signal(rng, T), tz = smooth_signal(rng, T);
+  const double hz = o.head_max_hz;
+  const Eigen::VectorXd yaw = smooth_signal(rng, T, hz), pitch = smooth_signal(rng, T, hz), roll = smooth_signal(rng, T, hz);
+  const Eigen::VectorXd tx = smooth_signal(rng, T, hz), ty = smooth_signal(rng, T, hz), tz = smooth_signal(rng, T, hz);
   const double deg = M_PI / 180.0;
   for (int t = 0; t < T; ++t) {
     if (o.head_motion) {

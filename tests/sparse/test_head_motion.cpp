@@ -51,11 +51,13 @@ TEST_CASE("Head-motion compensation recovers a synthetic head motion") {
   o.frames = 1500;
   o.rotation_deg = 15;
   o.translation_mm = 30;
+  HeadAlignmentOptions per_frame;  // these cases check the per-frame fits themselves
+  per_frame.pose_smoothing = 0;
 
   SUBCASE("noise-free: exact up to rounding") {
     o.noise_mm = 0;
     const auto s = make_synthetic_capture(o);
-    const HeadAlignmentResult h = estimate_head_motion(s.markers, s.rigid);
+    const HeadAlignmentResult h = estimate_head_motion(s.markers, s.rigid, per_frame);
     CHECK(h.aligned_frames.size() == 1500);
     const RotationErrors e = compare(s, h);
     std::printf("[head] noise-free: rotation error RMS %.2e deg, max %.2e deg; residual max %.2e mm\n", e.rms_deg,
@@ -68,7 +70,7 @@ TEST_CASE("Head-motion compensation recovers a synthetic head motion") {
     // 0.05-0.08 deg RMS (Cramér-Rao), and the maximum over 1500 frames is ~3 times that.
     o.noise_mm = 0.1;
     const auto s = make_synthetic_capture(o);
-    const HeadAlignmentResult h = estimate_head_motion(s.markers, s.rigid);
+    const HeadAlignmentResult h = estimate_head_motion(s.markers, s.rigid, per_frame);
     const RotationErrors e = compare(s, h);
     std::printf("[head] 0.1 mm noise: rotation error RMS %.4f deg, max %.4f deg; residual median %.3f max %.3f mm\n",
                 e.rms_deg, e.max_deg, h.residual_median_mm, h.residual_max_mm);
@@ -80,7 +82,7 @@ TEST_CASE("Head-motion compensation recovers a synthetic head motion") {
   SUBCASE("aligned positions are the head-frame truth seen from the reference") {
     o.noise_mm = 0;
     const auto s = make_synthetic_capture(o);
-    const HeadAlignmentResult h = estimate_head_motion(s.markers, s.rigid);
+    const HeadAlignmentResult h = estimate_head_motion(s.markers, s.rigid, per_frame);
     std::vector<int> all(s.markers.marker_count());
     for (int i = 0; i < s.markers.marker_count(); ++i) all[i] = i;
     const MarkerSequence a = apply_head_motion(s.markers, h, all);
@@ -91,6 +93,71 @@ TEST_CASE("Head-motion compensation recovers a synthetic head motion") {
         worst = std::max(worst, (a.position(t, h.rigid_markers[k]).cast<double>() - h.reference.row(k).transpose()).norm());
     CHECK(worst < 1e-3);
     CHECK(a.observed == s.markers.observed);
+  }
+}
+
+// Speech-like head motion (sinusoids of 0.1-1 Hz, ±7.5 deg, ±15 mm) seen by 6 rigid markers with 0.2 mm
+// noise: per-frame fits jitter by ~0.15 deg RMS; the smoothed poses must be several times closer to the
+// truth. And a fast-shaking head (up to 3 Hz): the automatic window must follow it, not smooth it away.
+TEST_CASE("Pose smoothing removes the per-frame jitter and follows the motion") {
+  SyntheticCaptureOptions o;
+  o.frames = 3000;
+  o.noise_mm = 0.2;
+  o.rotation_deg = 15;
+  o.translation_mm = 30;
+  o.head_max_hz = 1.0;
+  const auto s = make_synthetic_capture(o);
+  HeadAlignmentOptions off;
+  off.pose_smoothing = 0;
+  const RotationErrors raw = compare(s, estimate_head_motion(s.markers, s.rigid, off));
+  const HeadAlignmentResult h = estimate_head_motion(s.markers, s.rigid);  // default: automatic window
+  const RotationErrors smooth = compare(s, h);
+  std::printf("[head] 0.2 mm noise, motion <= 1 Hz: per-frame RMS %.4f deg (max %.4f); smoothed (auto, ±%d frames) "
+              "RMS %.4f deg (max %.4f); smoothing moved rotations by median %.4f deg\n",
+              raw.rms_deg, raw.max_deg, h.pose_smoothing, smooth.rms_deg, smooth.max_deg,
+              h.smoothing_change_median_deg);
+  CHECK(h.pose_smoothing >= 16);
+  CHECK(smooth.rms_deg < 0.3 * raw.rms_deg);
+  CHECK(smooth.rms_deg < 0.04);
+  CHECK(smooth.max_deg < 0.15);
+  // The same residual statistics as without smoothing (they describe the per-frame rigid fits).
+  CHECK(h.residual_median_mm > 0);
+
+  SUBCASE("a head shaking at up to 3 Hz: the window adapts") {
+    SyntheticCaptureOptions fast = o;
+    fast.head_max_hz = 3.0;
+    const auto f = make_synthetic_capture(fast);
+    const RotationErrors fast_raw = compare(f, estimate_head_motion(f.markers, f.rigid, off));
+    const HeadAlignmentResult fh = estimate_head_motion(f.markers, f.rigid);
+    const RotationErrors fast_smooth = compare(f, fh);
+    HeadAlignmentOptions wide;
+    wide.pose_smoothing = 45;
+    const RotationErrors fast_wide = compare(f, estimate_head_motion(f.markers, f.rigid, wide));
+    std::printf("[head] motion <= 3 Hz: per-frame RMS %.4f deg; auto (±%d frames) %.4f deg; fixed ±45 frames %.4f deg\n",
+                fast_raw.rms_deg, fh.pose_smoothing, fast_smooth.rms_deg, fast_wide.rms_deg);
+    CHECK(fh.pose_smoothing < h.pose_smoothing);
+    CHECK(fast_smooth.rms_deg < 0.6 * fast_raw.rms_deg);
+    CHECK(fast_smooth.rms_deg < fast_wide.rms_deg);
+  }
+  SUBCASE("noise-free: smoothing adds no visible bias") {
+    SyntheticCaptureOptions clean = o;
+    clean.noise_mm = 0;
+    const auto c = make_synthetic_capture(clean);
+    const HeadAlignmentResult ch = estimate_head_motion(c.markers, c.rigid);
+    const RotationErrors e = compare(c, ch);
+    std::printf("[head] noise-free, smoothed (auto, ±%d frames): rotation error max %.2e deg\n", ch.pose_smoothing,
+                e.max_deg);
+    CHECK(e.max_deg < 1e-3);
+  }
+  SUBCASE("frames that cannot be aligned are skipped by the smoothing, not bridged wrongly") {
+    auto g = s;
+    for (int t = 1000; t < 1030; ++t)
+      for (size_t k = 2; k < g.rigid.size(); ++k) g.markers.observed(t, g.rigid[k]) = 0;
+    const HeadAlignmentResult gh = estimate_head_motion(g.markers, g.rigid);
+    CHECK(gh.excluded_frames.size() == 30);
+    const RotationErrors e = compare(g, gh);
+    CHECK(e.rms_deg < 0.3 * raw.rms_deg);
+    CHECK(e.max_deg < 0.2);
   }
 }
 

@@ -38,10 +38,13 @@ Model classical_pca(const Eigen::MatrixXd& X, int q) {
 
 }  // namespace
 
-// KNOWN SHORTFALL against issue 3's target (ours within 1.05x of the oracle): per-frame head alignment with
-// 0.2 mm noise leaves ~0.1 deg rotation jitter, which the PCA learns as modes 5-7 (σ ≈ 2 mm instead of
-// ≈ 1 mm); with the true poses the same PCA is within ~1 % of the oracle (DH_EXP=1 DH_EXP_USE=1 shows it).
-// Fix planned: temporal smoothing of the head pose. Until then the test guards the bound reached (1.70x).
+// Fairness: the three models are scored identically — the same frames, the same remaining (noisy, aligned
+// with our estimated poses) observations to find α by least squares, the same held-out targets (noise-free
+// truth mapped once into our head frame). The oracle's modes are the best rank-q description of the truth,
+// so its error is what the observation noise and our pose errors alone cost.
+// Before pose smoothing (session 1) ours was 1.70x the oracle: per-frame head-pose jitter (~0.11 deg) was
+// learned as modes 5-7. With the default automatic smoothing it is within 3 % (DH_SMOOTH=0 shows the old
+// figure; DH_EXP=1 DH_EXP_USE=1 runs the PCA on the true poses).
 TEST_CASE("Sample dataset: held-out 5 % of observed entries, ours vs oracle vs mean imputation") {
   SynthOptions so;
   so.assets_dir = default_assets_dir(DENSEHEAD_SOURCE_DIR "/assets");
@@ -69,6 +72,8 @@ TEST_CASE("Sample dataset: held-out 5 % of observed entries, ours vs oracle vs m
   options.modes = q;
   if (const char* tol = std::getenv("DH_TOL")) options.tolerance = std::atof(tol);
   if (const char* it = std::getenv("DH_IT")) options.max_iterations = std::atoi(it);
+  if (const char* w = std::getenv("DH_SMOOTH")) options.head.pose_smoothing = std::atoi(w);
+  if (const char* d = std::getenv("DH_DEG")) options.head.pose_smoothing_degree = std::atoi(d);
   const SparseModesResult r = compute_sparse_modes(input, options);
   REQUIRE(r.model.marker_count() == N);  // nothing dropped: indices are the input's
   const HeadAlignmentResult& head = r.head;
@@ -97,9 +102,13 @@ TEST_CASE("Sample dataset: held-out 5 % of observed entries, ours vs oracle vs m
     std::printf("[sample] %d frames, %d markers; head rotation error RMS %.4f deg, max %.4f deg; rigid residual "
                 "median %.3f mm, max %.3f mm\n",
                 T, N, rms, worst, head.residual_median_mm, head.residual_max_mm);
-    // Issue 3 asks for well under 0.1 deg; a per-frame fit of 12 HEAD markers at 0.2 mm noise reaches 0.11 deg
-    // RMS (noise-limited, see the synth README), so this guards the bound reached until poses are smoothed.
-    CHECK(rms < 0.13);
+    // Issue 3 asks for well under 0.1 deg. A per-frame fit of 12 HEAD markers at 0.2 mm noise reaches only
+    // 0.11 deg RMS (noise-limited, see the synth README); the smoothed poses reach 0.022 deg.
+    std::printf("[sample] pose smoothing ±%d frames (automatic); it moved rotations by median %.4f deg\n",
+                head.pose_smoothing, head.smoothing_change_median_deg);
+    CHECK(head.pose_smoothing > 0);
+    CHECK(rms < 0.03);
+    CHECK(worst < 0.12);
   }
 
   // Our frames (used by the PCA) with the aligned observations.
@@ -191,6 +200,6 @@ TEST_CASE("Sample dataset: held-out 5 % of observed entries, ours vs oracle vs m
               "R = %zu markers\n",
               held_count, q, e_ours, e_oracle, e_ours / e_oracle, e_imputed, e_imputed / e_ours, r.pca.iterations,
               to_string(r.pca.stop_reason), r.model.always_observed.size());
-  CHECK(e_ours <= 1.8 * e_oracle);  // issue target 1.05x, not reached yet (see above)
-  CHECK(e_imputed >= 1.2 * e_ours);
+  CHECK(e_ours <= 1.05 * e_oracle);  // issue 3: within 5 % of the oracle (reached: 1.027x)
+  CHECK(e_imputed >= 4.0 * e_ours);  // clearly better than mean imputation (reached: 8.8x)
 }

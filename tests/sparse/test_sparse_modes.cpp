@@ -73,9 +73,11 @@ TEST_CASE("Sparse stage: head motion + missing data, recovered subspace in the h
   std::printf("[sparse] with head motion: subspace angle %.3f deg, max mean-shape error %.3f mm, "
               "rigid residual median %.3f mm, %d EM iterations\n",
               angle, mean_error, r.head.residual_median_mm, r.pca.iterations);
-  // Alignment jitter (0.2 mm noise on 6 rigid markers, ~0.1 deg per frame) adds rigid-motion variance that
-  // tilts the weakest modes: ~3.6 deg here against ~1 deg without head motion (test_pca_missing).
-  CHECK(angle < 5.0);
+  // Alignment jitter (0.2 mm noise on 6 rigid markers, ~0.15 deg per frame before smoothing) adds rigid-motion
+  // variance that tilts the weakest modes: 3.6 deg with per-frame poses, 2.65 deg with the (automatic) pose
+  // smoothing — this head moves at up to 3 Hz, so the window stays short — against ~1 deg without head motion
+  // (test_pca_missing).
+  CHECK(angle < 3.2);
   CHECK(mean_error < 0.5);
 }
 
