@@ -285,6 +285,11 @@ struct Spectrum {
   Eigen::MatrixXd vectors;  // D × K, zero outside the selected coordinates
   int passes = 0;
   bool converged = false;
+  // The last pass, kept so steps 2-3 need no pass of their own: w_t = U_sᵀ (y_t − m) for the basis U_s of
+  // that pass (T × K), B = Σ_t y_t w_tᵀ (D × kp_pass), and the Ritz rotation V (K × K; vectors = U_s V).
+  std::vector<double> w, B;
+  int kp_pass = 0;
+  Eigen::MatrixXd V;
 };
 
 Spectrum leading_eigenvectors(const RowMatrixXf& Y, const RowMatrixXu8& observed, const MaskPatterns& pat,
@@ -369,6 +374,10 @@ Spectrum leading_eigenvectors(const RowMatrixXf& Y, const RowMatrixXu8& observed
       const Eigen::MatrixXd ritz = Us * V;
       out.vectors = Eigen::MatrixXd::Zero(D, K);
       for (int r = 0; r < rs; ++r) out.vectors.row(rows[r]) = ritz.row(r);
+      out.w = std::move(w_frames);
+      out.B = B;
+      out.kp_pass = kp;
+      out.V = V;
       break;
     }
     Us = Eigen::HouseholderQR<Eigen::MatrixXd>(X * V).householderQ() * Eigen::MatrixXd::Identity(rs, K);
@@ -696,7 +705,28 @@ PcaMissingResult pca_with_missing(const RowMatrixXf& Y, const RowMatrixXu8& obse
   std::vector<double> alpha(static_cast<size_t>(T) * q, 0.0);
   // Steps 2-3: α by projection on the step-1 components (with U zero outside R, the E-step is exactly that
   // projection: G_p = I for every pattern), then the stacked least squares for every marker.
-  {
+  if (result.initialisation == PcaInitialisation::ReducedPca && !spectrum.w.empty()) {
+    // That projection is already in step 1's last pass: α_t = V_qᵀ w_t and Σ_t y_t [α_t, 1]ᵀ =
+    // [B_pass V_q, Σ_t y_t] (one pass over the data saved).
+    const int K = static_cast<int>(spectrum.V.rows());
+    const int skp = spectrum.kp_pass;
+    for (int t = 0; t < T; ++t)
+      for (int k = 0; k < q; ++k) {
+        double a = 0;
+        for (int l = 0; l < K; ++l) a += spectrum.V(l, k) * spectrum.w[static_cast<size_t>(t) * K + l];
+        alpha[static_cast<size_t>(t) * q + k] = a;
+      }
+    std::vector<double> B(static_cast<size_t>(D) * kp, 0.0);
+    for (int j = 0; j < D; ++j) {
+      for (int k = 0; k < q; ++k) {
+        double b = 0;
+        for (int l = 0; l < K; ++l) b += spectrum.B[static_cast<size_t>(j) * skp + l] * spectrum.V(l, k);
+        B[static_cast<size_t>(j) * kp + k] = b;
+      }
+      B[static_cast<size_t>(j) * kp + q] = stats.sum[j];
+    }
+    m_step(pat, observed, stats, alpha, B, kp, q, U);
+  } else {
     const EStepOutput e = e_step_pass(Y, pat, stats, U, kp, q, alpha, threads);
     m_step(pat, observed, stats, alpha, e.B, kp, q, U);
   }

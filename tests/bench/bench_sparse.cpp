@@ -5,7 +5,8 @@
 // (ru_maxrss) relative to the marker data, and — measured in the same runs, interleaved — two baselines
 // that say how loaded the machine is: one plain read of the marker data and one copy of it into a fresh
 // buffer (what any stage that aligns the data must do at least once). On a machine shared with compilers,
-// compare the ratio to the baseline rather than the seconds alone.
+// compare the ratio to the baseline rather than the seconds alone; the CPU time (user + system, both
+// threads) is what the stage costs whatever the load: on two idle cores the wall time is about half of it.
 //   build-sparse/tests/bench/bench_sparse [runs=5] [T ...]
 #include <sys/resource.h>
 
@@ -27,6 +28,11 @@ double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
+double cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 long max_rss_kb() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
@@ -46,7 +52,7 @@ int main(int argc, char** argv) {
     o.seed = 7;
     const dh::test::SyntheticCapture s = dh::test::make_synthetic_capture(o);
     const double data_mb = (s.markers.positions.size() * 4.0 + s.markers.observed.size()) / 1e6;
-    std::vector<double> total, head, align, setup, rpca, ls_init, em, canonical, read_base, copy_base;
+    std::vector<double> total, cpu, head, align, setup, rpca, ls_init, em, canonical, read_base, copy_base;
     long rss_before = max_rss_kb(), rss_after = 0;
     int iterations = 0, patterns = 0, passes = 0, window = 0;
     volatile double sink = 0;
@@ -72,9 +78,11 @@ int main(int argc, char** argv) {
         copy_base.push_back(seconds_since(start));
       }
       dh::SparseModesOptions options;
+      const double cpu_start = cpu_seconds();
       const auto start = Clock::now();
       const dh::SparseModesResult r = dh::compute_sparse_modes(s.markers, options);
       total.push_back(seconds_since(start));
+      cpu.push_back(cpu_seconds() - cpu_start);
       head.push_back(r.timings.head_s);
       align.push_back(r.timings.align_s);
       setup.push_back(r.pca.timings.setup_s);
@@ -89,11 +97,11 @@ int main(int argc, char** argv) {
       rss_after = max_rss_kb();
     }
     const double peak_mb = (rss_after - rss_before) * 1024.0 / 1e6;
-    std::printf("T = %6d: total %.3f s (%.2f us/frame; %.1fx one data read, %.1fx one fresh copy) | "
+    std::printf("T = %6d: total %.3f s wall, %.3f s CPU (%.2f us/frame; %.1fx one data read, %.1fx one fresh copy) | "
                 "alignment %.3f (head fit + smoothing ±%d), aligned copy %.3f, pca setup %.3f, R-PCA %.3f (%d passes), "
                 "LS init %.3f, EM %.3f (%d it), canonical %.4f | %d patterns | baselines: read %.4f s, copy %.4f s | "
                 "data %.0f MB, peak RSS increase %.0f MB (%.2fx data)\n",
-                frames, median(total), 1e6 * median(total) / frames, median(total) / median(read_base),
+                frames, median(total), median(cpu), 1e6 * median(total) / frames, median(total) / median(read_base),
                 median(total) / median(copy_base), median(head), window, median(align), median(setup), median(rpca),
                 passes, median(ls_init), median(em), iterations, median(canonical), patterns, median(read_base),
                 median(copy_base), data_mb, peak_mb, peak_mb / data_mb);
