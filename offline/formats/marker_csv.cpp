@@ -12,49 +12,26 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "formats/marker_io.h"
+#include "formats/text_fields.h"
 
 namespace dh {
 
 namespace {
 
+using text::iends_with;
+using text::iequals;
+using text::parse_number;
+
 std::string at(std::size_t line, std::size_t column) {
   return "line " + std::to_string(line) + ", column " + std::to_string(column);
 }
 
-bool iends_with(std::string_view s, std::string_view suffix) {
-  if (s.size() < suffix.size()) return false;
-  for (std::size_t i = 0; i < suffix.size(); ++i)
-    if (std::tolower(static_cast<unsigned char>(s[s.size() - suffix.size() + i])) != suffix[i]) return false;
-  return true;
-}
-
-bool iequals(std::string_view a, std::string_view b) {
-  return a.size() == b.size() && iends_with(a, b);
-}
-
 // Blanks and one pair of surrounding double quotes removed.
 std::string_view clean(std::string_view s) {
-  auto strip = [](std::string_view v) {
-    while (!v.empty() && (v.front() == ' ' || v.front() == '\t' || v.front() == '\r')) v.remove_prefix(1);
-    while (!v.empty() && (v.back() == ' ' || v.back() == '\t' || v.back() == '\r')) v.remove_suffix(1);
-    return v;
-  };
-  s = strip(s);
-  if (s.size() >= 2 && s.front() == '"' && s.back() == '"') s = strip(s.substr(1, s.size() - 2));
+  s = text::trim(s);
+  if (s.size() >= 2 && s.front() == '"' && s.back() == '"') s = text::trim(s.substr(1, s.size() - 2));
   return s;
 }
-
-template <class T>
-bool parse(std::string_view s, T& value) {
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
-  return !s.empty() && ec == std::errc() && end == s.data() + s.size();
-}
-
-struct Line {
-  std::string_view text;
-  std::size_t number;
-};
 
 }  // namespace
 
@@ -63,26 +40,13 @@ MarkerSequence read_marker_csv(const std::filesystem::path& path) {
   const std::string data = read_file_bytes(path);
 
   // Lines, blank ones dropped.
-  std::vector<Line> lines;
-  for (std::size_t start = 0, number = 1; start < data.size(); ++number) {
-    const void* found = std::memchr(data.data() + start, '\n', data.size() - start);
-    const std::size_t end =
-        found ? static_cast<std::size_t>(static_cast<const char*>(found) - data.data()) : data.size();
-    const std::string_view text(data.data() + start, end - start);
-    if (!clean(text).empty()) lines.push_back({text, number});
-    start = end + 1;
-  }
+  std::vector<text::Line> lines = text::split_lines(data);
+  std::erase_if(lines, [](const text::Line& line) { return clean(line.text).empty(); });
   if (lines.empty()) throw file_error(file, "line 1", "empty file, expected a header \"frame,time,<label>_x,…\"");
 
   // Header.
-  std::vector<std::string_view> header;
-  for (std::size_t start = 0;;) {
-    const std::string_view text = lines[0].text;
-    const std::size_t comma = text.find(',', start);
-    header.push_back(clean(text.substr(start, comma == std::string_view::npos ? comma : comma - start)));
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
+  std::vector<std::string_view> header = text::split_fields(lines[0].text, ',');
+  for (std::string_view& name : header) name = clean(name);
   const std::size_t header_line = lines[0].number;
   if (header.size() < 2 || !iequals(header[0], "frame") || !iequals(header[1], "time"))
     throw file_error(file, at(header_line, 1), "expected the header to start with \"frame,time\"");
@@ -121,27 +85,20 @@ MarkerSequence read_marker_csv(const std::filesystem::path& path) {
   std::vector<double> times(frames);
 
   for (std::size_t t = 0; t < frames; ++t) {
-    const Line& line = lines[t + 1];
-    std::string_view rest = line.text;
-    std::size_t column = 0;
-    auto next_field = [&]() {
-      const std::size_t comma = rest.find(',');
-      const std::string_view field = rest.substr(0, comma);
-      rest = comma == std::string_view::npos ? std::string_view() : rest.substr(comma + 1);
-      ++column;
-      return clean(field);
-    };
+    const text::Line& line = lines[t + 1];
+    text::FieldCursor cursor(line.text, ',');
+    auto next_field = [&cursor] { return clean(cursor.next()); };
     double frame_number;
     const std::string_view frame_field = next_field();
-    if (!parse(frame_field, frame_number) || !std::isfinite(frame_number))
-      throw file_error(file, at(line.number, column),
+    if (!parse_number(frame_field, frame_number) || !std::isfinite(frame_number))
+      throw file_error(file, at(line.number, cursor.column()),
                        "frame is \"" + std::string(frame_field) + "\", expected a number");
     const std::string_view time_field = next_field();
-    if (!parse(time_field, times[t]) || !std::isfinite(times[t]))
-      throw file_error(file, at(line.number, column),
+    if (!parse_number(time_field, times[t]) || !std::isfinite(times[t]))
+      throw file_error(file, at(line.number, cursor.column()),
                        "time is \"" + std::string(time_field) + "\", expected a number (seconds)");
     if (t > 0 && !(times[t] > times[t - 1]))
-      throw file_error(file, at(line.number, column),
+      throw file_error(file, at(line.number, cursor.column()),
                        "time " + std::string(time_field) + " does not increase (previous row: " +
                            std::to_string(times[t - 1]) + ")");
     float* row = out.positions.row(static_cast<Eigen::Index>(t)).data();
@@ -154,13 +111,13 @@ MarkerSequence read_marker_csv(const std::filesystem::path& path) {
           missing = true;
           continue;
         }
-        if (!parse(field, xyz[c]))
-          throw file_error(file, at(line.number, column),
+        if (!parse_number(field, xyz[c]))
+          throw file_error(file, at(line.number, cursor.column()),
                            "\"" + std::string(field) + "\" (" + out.labels[m] + "_" + "xyz"[c] +
                                ") is not a number, expected a coordinate in mm, empty or NaN");
         if (std::isnan(xyz[c])) missing = true;
         else if (std::isinf(xyz[c]))
-          throw file_error(file, at(line.number, column),
+          throw file_error(file, at(line.number, cursor.column()),
                            std::string(field) + " (" + out.labels[m] + "_" + "xyz"[c] +
                                ") is infinite, expected a coordinate in mm, empty or NaN");
       }

@@ -13,59 +13,18 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "formats/marker_io.h"
+#include "formats/text_fields.h"
 
 namespace dh {
 
 namespace {
 
+using text::iequals;
+using text::Line;
+using text::split_lines;
+using text::trim;
+
 std::string at_line(std::size_t line) { return "line " + std::to_string(line); }
-
-bool iequals(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i])))
-      return false;
-  return true;
-}
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\r' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\r' || s.back() == '\t')) s.remove_suffix(1);
-  return s;
-}
-
-struct Line {
-  std::string_view text;  // without the line break (and without a trailing '\r')
-  std::size_t number;     // 1-based
-};
-
-std::vector<Line> split_lines(std::string_view data) {
-  std::vector<Line> lines;
-  std::size_t start = 0;
-  std::size_t number = 1;
-  while (start < data.size()) {
-    const void* found = std::memchr(data.data() + start, '\n', data.size() - start);
-    const std::size_t end = found ? static_cast<std::size_t>(static_cast<const char*>(found) - data.data())
-                                  : data.size();
-    std::string_view text = data.substr(start, end - start);
-    if (!text.empty() && text.back() == '\r') text.remove_suffix(1);
-    lines.push_back({text, number++});
-    start = end + 1;
-  }
-  return lines;
-}
-
-std::vector<std::string_view> split(std::string_view s, char separator) {
-  std::vector<std::string_view> fields;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t end = s.find(separator, start);
-    fields.push_back(s.substr(start, end == std::string_view::npos ? std::string_view::npos : end - start));
-    if (end == std::string_view::npos) break;
-    start = end + 1;
-  }
-  return fields;
-}
 
 enum class Field { Number, Missing, Infinite, Bad };
 
@@ -73,20 +32,14 @@ enum class Field { Number, Missing, Infinite, Bad };
 Field parse_field(std::string_view s, float& value) {
   s = trim(s);
   if (s.empty()) return Field::Missing;
-  if (s.front() == '+') s.remove_prefix(1);
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
-  if (ec != std::errc() || end != s.data() + s.size()) return Field::Bad;
+  if (!text::parse_number(s, value)) return Field::Bad;
   if (std::isnan(value)) return Field::Missing;
   if (std::isinf(value)) return Field::Infinite;
   return Field::Number;
 }
 
-bool parse_number(std::string_view s, double& value) {
-  s = trim(s);
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
-  return ec == std::errc() && end == s.data() + s.size() && !s.empty();
-}
+// A number field of the header or of the Frame#/Time columns, blanks around it allowed.
+bool parse_number(std::string_view s, double& value) { return text::parse_number(trim(s), value); }
 
 void append_float(std::string& out, float v) {
   char buffer[32];
@@ -114,8 +67,8 @@ MarkerSequence read_trc(const std::filesystem::path& path) {
     throw file_error(file, at_line(1), "expected a TRC header starting with \"PathFileType\"");
 
   // Lines 2 and 3: names and values.
-  const std::vector<std::string_view> keys = split(lines[1].text, '\t');
-  const std::vector<std::string_view> values = split(lines[2].text, '\t');
+  const std::vector<std::string_view> keys = text::split_fields(lines[1].text, '\t');
+  const std::vector<std::string_view> values = text::split_fields(lines[2].text, '\t');
   auto value_of = [&](std::string_view key) -> std::string_view {
     for (std::size_t i = 0; i < keys.size(); ++i)
       if (iequals(trim(keys[i]), key)) {
@@ -147,7 +100,7 @@ MarkerSequence read_trc(const std::filesystem::path& path) {
   // Line 4: Frame#, Time, then each label followed by two empty fields.
   std::vector<std::string> labels;
   {
-    const std::vector<std::string_view> names = split(lines[3].text, '\t');
+    const std::vector<std::string_view> names = text::split_fields(lines[3].text, '\t');
     if (names.size() < 2 || !iequals(trim(names[0]), "Frame#") || !iequals(trim(names[1]), "Time"))
       throw file_error(file, at_line(4), "expected \"Frame#<tab>Time<tab><marker names>…\"");
     for (std::size_t i = 2; i < names.size(); ++i) {
@@ -186,18 +139,10 @@ MarkerSequence read_trc(const std::filesystem::path& path) {
   MarkerSequence out = MarkerSequence::with_size(static_cast<int>(rows.size()), std::move(labels), rate);
   for (std::size_t t = 0; t < rows.size(); ++t) {
     const Line& line = *rows[t];
-    std::string_view rest = line.text;
-    std::size_t field_index = 0;
-    auto next_field = [&]() {
-      const std::size_t tab = rest.find('\t');
-      const std::string_view field = rest.substr(0, tab);
-      rest = tab == std::string_view::npos ? std::string_view() : rest.substr(tab + 1);
-      ++field_index;
-      return field;
-    };
+    text::FieldCursor cursor(line.text, '\t');
     for (const char* what : {"Frame#", "Time"}) {
       double v;
-      const std::string_view field = next_field();
+      const std::string_view field = cursor.next();
       if (!parse_number(field, v) || !std::isfinite(v))
         throw file_error(file, at_line(line.number),
                          std::string(what) + " field is \"" + std::string(field) + "\", expected a number");
@@ -207,17 +152,17 @@ MarkerSequence read_trc(const std::filesystem::path& path) {
       float xyz[3];
       bool missing = false;
       for (int c = 0; c < 3; ++c) {
-        const std::string_view field = next_field();
+        const std::string_view field = cursor.next();
         switch (parse_field(field, xyz[c])) {
           case Field::Number: break;
           case Field::Missing: missing = true; break;
           case Field::Infinite:
             throw file_error(file, at_line(line.number),
-                             "field " + std::to_string(field_index) + " (" + out.labels[m] + " " + "XYZ"[c] +
+                             "field " + std::to_string(cursor.column()) + " (" + out.labels[m] + " " + "XYZ"[c] +
                                  ") is infinite, expected a number, empty or nan");
           case Field::Bad:
             throw file_error(file, at_line(line.number),
-                             "field " + std::to_string(field_index) + " (" + out.labels[m] + " " + "XYZ"[c] +
+                             "field " + std::to_string(cursor.column()) + " (" + out.labels[m] + " " + "XYZ"[c] +
                                  ") is \"" + std::string(field) + "\", expected a number, empty or nan");
         }
       }
@@ -226,11 +171,11 @@ MarkerSequence read_trc(const std::filesystem::path& path) {
       out.observed(static_cast<Eigen::Index>(t), static_cast<Eigen::Index>(m)) = 1;
     }
     // Whatever follows must be empty (trailing tabs).
-    while (!rest.empty()) {
-      const std::string_view field = next_field();
+    while (!cursor.done()) {
+      const std::string_view field = cursor.next();
       if (!trim(field).empty())
         throw file_error(file, at_line(line.number),
-                         "field " + std::to_string(field_index) + " is \"" + std::string(field) + "\", expected " +
+                         "field " + std::to_string(cursor.column()) + " is \"" + std::string(field) + "\", expected " +
                              std::to_string(fields_expected) + " fields per row");
     }
   }
