@@ -22,26 +22,6 @@ function(dh_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wshadow)
 endfunction()
 
-# Precompiled headers: every translation unit parses Eigen, the standard library and nlohmann::json (and
-# the tests doctest) before its own code; on 2 cores that parsing was a third of the build. Two precompiled
-# headers are built once per build directory and reused by every target (REUSE_FROM): `lib` for libraries and
-# programs, `test` for the test executables. The compile flags that matter to GCC (-O, -g, sanitizers) are the
-# same for all targets of a build directory, so the reuse is valid (-Winvalid-pch would say otherwise).
-set(DENSEHEAD_PCH_LIB_HEADERS
-    <algorithm> <array> <chrono> <cmath> <cstdint> <cstdio> <cstring> <filesystem> <fstream> <functional>
-    <limits> <map> <memory> <optional> <random> <span> <sstream> <string> <string_view> <vector>
-    <Eigen/Core> <Eigen/Geometry> <Eigen/Eigenvalues> <Eigen/SVD> <Eigen/Cholesky> <Eigen/LU>
-    <nlohmann/json.hpp>)
-
-option(DENSEHEAD_PCH "Precompile the common headers" OFF)
-
-# Targets call this to reuse the precompiled header of their kind (`lib` or `test`).
-function(dh_precompiled_headers target kind)
-  if(DENSEHEAD_PCH)
-    target_precompile_headers(${target} REUSE_FROM dh_pch_${kind})
-  endif()
-endfunction()
-
 find_package(Eigen3 3.4 REQUIRED CONFIG)
 find_package(CLI11 REQUIRED CONFIG)
 find_package(doctest REQUIRED CONFIG)
@@ -58,18 +38,6 @@ find_package(Threads REQUIRED)
 pkg_check_modules(stb REQUIRED IMPORTED_TARGET stb)
 
 enable_testing()
-
-file(WRITE ${CMAKE_BINARY_DIR}/pch_anchor.cpp "// translation unit that builds the precompiled headers\n")
-add_library(dh_pch_lib STATIC ${CMAKE_BINARY_DIR}/pch_anchor.cpp)
-target_link_libraries(dh_pch_lib PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
-if(DENSEHEAD_PCH)
-  target_precompile_headers(dh_pch_lib PRIVATE ${DENSEHEAD_PCH_LIB_HEADERS})
-endif()
-add_library(dh_pch_test STATIC ${CMAKE_BINARY_DIR}/pch_anchor.cpp)
-target_link_libraries(dh_pch_test PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json doctest::doctest)
-if(DENSEHEAD_PCH)
-  target_precompile_headers(dh_pch_test PRIVATE ${DENSEHEAD_PCH_LIB_HEADERS} <doctest/doctest.h>)
-endif()
 
 add_subdirectory(offline)
 add_subdirectory(shaders)

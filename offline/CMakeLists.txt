@@ -12,7 +12,6 @@ function(dh_offline_component name)
   target_include_directories(offline_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(offline_${name} PUBLIC Eigen3::Eigen ${ARGN})
   dh_warnings(offline_${name})
-  dh_precompiled_headers(offline_${name} lib)
 endfunction()
 
 dh_offline_component(common)

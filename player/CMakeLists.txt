@@ -6,7 +6,3 @@ target_link_libraries(densehead PRIVATE offline engine CLI11::CLI11)
 target_compile_definitions(densehead PRIVATE DENSEHEAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              DENSEHEAD_VERSION="${PROJECT_VERSION}")
 dh_warnings(densehead)
-# Every subcommand parses CLI11 (header-only, large): the program precompiles it with the common headers.
-if(DENSEHEAD_PCH)
-  target_precompile_headers(densehead PRIVATE ${DENSEHEAD_PCH_LIB_HEADERS} <CLI/CLI.hpp>)
-endif()

@@ -3,10 +3,6 @@
 # one process), so that a static fixture its cases share (a synthesized sample, a model build) is computed once.
 include(doctest)
 
-# doctest_main.cpp defines DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN before including doctest: it must not see the
-# precompiled doctest header.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/doctest_main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
-
 function(dh_test_area area)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
   if(NOT sources)
@@ -35,7 +31,6 @@ function(dh_test_area area)
     DENSEHEAD_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/output")
   add_dependencies(test_${area} densehead)
   dh_warnings(test_${area})
-  dh_precompiled_headers(test_${area} test)
   # The discovery script turns TEST_SPEC into `--test-case=<first> <rest...>`: the rest is free for doctest's
   # source-file filter, which keeps the one-process files' cases out of the per-case tests.
   set(spec)
