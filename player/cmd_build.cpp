@@ -55,10 +55,19 @@ std::function<int()> setup(CLI::App& app) {
     auto progress = [args](const std::string& line) {
       if (!args->quiet) std::fprintf(stderr, "build: %s\n", line.c_str());
     };
+    // Refuse what would fail at the end before doing the work: report names, output folders.
+    std::vector<std::string> outputs{args->out};
     for (const auto& r : args->reports) {
       const std::string ext = std::filesystem::path(r).extension().string();
       if (ext != ".json" && ext != ".html")
         throw dh::Error("--report " + r + ": expected a .json or .html file name");
+      outputs.push_back(r);
+    }
+    for (const auto& o : outputs) {
+      const std::filesystem::path parent = std::filesystem::absolute(o).parent_path();
+      std::error_code ec;
+      if (!std::filesystem::is_directory(parent, ec))
+        throw dh::file_error(o, "", "cannot be written: the folder " + parent.string() + " does not exist");
     }
     progress("reading " + args->markers);
     auto t0 = std::chrono::steady_clock::now();
@@ -86,17 +95,24 @@ std::function<int()> setup(CLI::App& app) {
     dh::BuildResult result = dh::build_dense_model(markers, scans, options);
     result.timings.insert(result.timings.begin(), {"read inputs", read_s});
 
+    // Every output goes to a temporary beside its final name and is renamed only once all are complete,
+    // so a failure anywhere (the build, the model, a report) leaves none of them behind.
+    std::vector<std::unique_ptr<dh::AtomicFile>> files;
     t0 = std::chrono::steady_clock::now();
-    dh::write_dense_model_glb(args->out, result.model);
+    files.push_back(std::make_unique<dh::AtomicFile>(args->out));
+    dh::write_dense_model_glb(files.back()->temp_path(), result.model);
     const double write_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     result.timings.push_back({"write model", write_s});
     result.timings.push_back({"end to end", elapsed()});
     for (const auto& r : args->reports) {
+      files.push_back(std::make_unique<dh::AtomicFile>(r));
       if (std::filesystem::path(r).extension() == ".json")
-        dh::write_file_atomic(r, dh::build_report_json(result).dump(1) + "\n");
+        dh::write_file_atomic(files.back()->temp_path(), dh::build_report_json(result).dump(1) + "\n");
       else
-        dh::write_file_atomic(r, dh::build_report_html(result));
+        dh::write_file_atomic(files.back()->temp_path(), dh::build_report_html(result));
     }
+    for (auto& f : files) f->commit();
+    progress("wrote " + args->out + (args->reports.empty() ? "" : " and the report(s)"));
     std::printf("wrote %s: %d vertices, %d triangles, %d morph targets (%.2f s)\n", args->out.c_str(),
                 result.model.vertex_count(), result.model.mean.triangle_count(), result.model.mode_count(), elapsed());
     std::fputs(dh::build_summary(result).c_str(), stdout);

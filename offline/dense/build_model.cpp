@@ -221,26 +221,65 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   for (int i = 0; i < d; ++i) alpha.row(i) = r.visemes[i].fit.alpha.transpose();
   const RowMatrixX3i& ref_tris = scans[r.reference].mesh.triangles;
   r.reference_head = registered[r.reference];
-  r.dense = densify(r.matched, alpha, r.reference_head, ref_tris, opt.densify);
-  say("densify: " + std::to_string(r.dense.solved_count) + " vertices solved" + stage_done("densify", t0));
+  DensifyOptions dopt = opt.densify;
+  if (opt.weight_visemes_by_fit && dopt.viseme_weights.empty()) {
+    // A viseme's registered points are as good as its fit: weight (median RMS / RMS_i)², at most 1.
+    std::vector<double> rms;
+    for (const auto& v : r.visemes) rms.push_back(v.fit.rms);
+    const double typical = percentile(rms, 0.5);
+    for (const auto& v : r.visemes)
+      dopt.viseme_weights.push_back(std::min(1.0, std::pow(typical / std::max(v.fit.rms, 1e-6), 2)));
+  }
+  if (dopt.prior_modes.size() == 0) {
+    // Prior of the dense modes (densify.h): the sparse modes at the vertex's facet coordinates.
+    dopt.prior_modes = Eigen::MatrixXd::Zero(3 * r.reference_head.rows(), q);
+    for (size_t v = 0; v < r.matched.coordinates.size(); ++v) {
+      const FacetCoordinates& c = r.matched.coordinates[v];
+      if (c.facet < 0) continue;
+      const double w[3] = {c.alpha, c.beta, 1 - c.alpha - c.beta};
+      for (int j = 0; j < 3; ++j)
+        dopt.prior_modes.middleRows(3 * v, 3) += w[j] * model.modes.middleRows(3 * model.triangles(c.facet, j), 3);
+    }
+  }
+  r.dense = densify(r.matched, alpha, r.reference_head, ref_tris, dopt);
+  {
+    long a = 0, b = 0;
+    for (int c : r.dense.rejected_neighbour) a += c;
+    for (int c : r.dense.rejected_residual) b += c;
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "densify: %d vertices solved, %ld + %ld transferred points rejected as outliers (neighbourhood > "
+                  "%.2f mm, deleted residual > %.2f mm), fit residual %.3f mm, %d vertices ill-determined by the "
+                  "visemes alone (prior)",
+                  r.dense.solved_count, a, b, r.dense.neighbour_threshold_mm, r.dense.residual_threshold_mm,
+                  r.dense.residual_history.back(), r.dense.ill_conditioned);
+    say(buf + stage_done("densify", t0));
+  }
 
   // 6. Leave-one-viseme-out: the held-out viseme from its own sparse fit through modes built without it.
   if (opt.leave_one_out) {
     t0 = std::chrono::steady_clock::now();
-    DensifyOptions lo = opt.densify;
+    DensifyOptions lo = dopt;
     lo.falloff_width = 0;  // the solved vertices are what is measured
     lo.smoothing_iterations = 0;
+    // The outliers were found with every viseme; the held-out models reuse that cleaned presence (a
+    // held-out viseme is not scored against entries the full build already discarded as mis-transfers).
+    lo.reject_outliers = false;
     parallel_for(d, opt.threads, [&](int i) {
       MatchedVisemes m;
       Eigen::MatrixXd a(d - 1, q);
+      DensifyOptions held_opt = lo;
+      held_opt.viseme_weights.clear();
+      for (int j = 0; j < d; ++j)
+        if (j != i && !lo.viseme_weights.empty()) held_opt.viseme_weights.push_back(lo.viseme_weights[j]);
       for (int j = 0, k = 0; j < d; ++j) {
         if (j == i) continue;
         m.positions.push_back(r.matched.positions[j]);
-        m.present.push_back(r.matched.present[j]);
+        m.present.push_back(r.dense.present[j]);
         a.row(k++) = alpha.row(j);
       }
       if (d - 1 < q + 1) return;
-      const DensifyResult held = densify(m, a, r.reference_head, ref_tris, lo);
+      const DensifyResult held = densify(m, a, r.reference_head, ref_tris, held_opt);
       const Eigen::MatrixX3d pred = dense_shape(held, alpha.row(i).transpose());
       Eigen::MatrixX3d pts(held.solved_count, 3);
       for (Eigen::Index v = 0, k = 0; v < pred.rows(); ++v)

@@ -43,6 +43,7 @@ struct BuildOptions {
   ScanFitOptions fit;                        // estimate_scale = --scale
   NormalTransferOptions transfer;
   DensifyOptions densify;
+  bool weight_visemes_by_fit = true;         // densify weights (median ICP RMS / RMS_i)², capped at 1
   bool leave_one_out = true;                 // leave-one-viseme-out errors (report)
   int threads = 2;                           // per-scan work in parallel; results do not depend on it
   std::function<void(const std::string&)> progress;  // one line per stage (optional)

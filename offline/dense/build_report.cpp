@@ -204,6 +204,17 @@ json build_report_json(const BuildResult& r) {
   for (int c : r.dense.viseme_count) ++hist[std::min<size_t>(static_cast<size_t>(c), hist.size() - 1)];
   dn["viseme_count_histogram"] = hist;
   dn["viseme_count"] = r.dense.viseme_count;
+  // Entries (viseme, vertex) the outlier tests dropped before the final solve (densify.h), per viseme.
+  json rej = json::object();
+  for (size_t i = 0; i < r.visemes.size(); ++i) {
+    const int a = i < r.dense.rejected_neighbour.size() ? r.dense.rejected_neighbour[i] : 0;
+    const int b = i < r.dense.rejected_residual.size() ? r.dense.rejected_residual[i] : 0;
+    rej[r.visemes[i].label] = {{"neighbour", a}, {"residual", b}};
+  }
+  dn["rejected"] = rej;
+  dn["neighbour_threshold_mm"] = r.dense.neighbour_threshold_mm;
+  dn["residual_threshold_mm"] = r.dense.residual_threshold_mm;
+  dn["mode_roughness_mm"] = r.dense.mode_roughness_mm;
   j["dense"] = dn;
   j["warnings"] = r.warnings;
   return j;
@@ -226,7 +237,22 @@ std::string build_summary(const BuildResult& r) {
     s << buf;
   }
   s << "dense: " << r.model.vertex_count() << " vertices, " << r.matched.covered << " inside the sparse coverage, "
-    << r.dense.solved_count << " solved\n";
+    << r.dense.solved_count << " solved";
+  long rejected = 0;
+  for (int c : r.dense.rejected_neighbour) rejected += c;
+  for (int c : r.dense.rejected_residual) rejected += c;
+  s << ", " << rejected << " transferred points rejected as outliers\n";
+  {
+    std::vector<double> med, p95;
+    for (const auto& v : r.visemes)
+      if (v.loo_median >= 0) med.push_back(v.loo_median), p95.push_back(v.loo_p95);
+    if (!med.empty()) {
+      std::sort(med.begin(), med.end());
+      std::sort(p95.begin(), p95.end());
+      s << fmt("leave-one-viseme-out: median of medians %.3f mm", med[med.size() / 2])
+        << fmt(", median p95 %.3f mm", p95[p95.size() / 2]) << fmt(", worst p95 %.3f mm\n", p95.back());
+    }
+  }
   s << "time:";
   for (const auto& t : r.timings) s << fmt(" %.3f s", t.seconds).insert(0, " " + t.stage);
   s << "\n";
@@ -258,6 +284,13 @@ std::string build_report_html(const BuildResult& r) {
   h << chart("ICP residual per viseme", rms, labels, true, "RMS (mm)");
   h << chart("Leave-one-viseme-out error (median)", loo, labels, true, "mm");
   h << chart("Transfer hit rate per viseme", hit, labels, true, "%");
+  {
+    std::vector<double> hist(r.visemes.size() + 1, 0.0);
+    std::vector<std::string> counts;
+    for (int c : r.dense.viseme_count) hist[std::min<size_t>(static_cast<size_t>(c), hist.size() - 1)] += 1;
+    for (size_t c = 0; c < hist.size(); ++c) counts.push_back(std::to_string(c));
+    h << chart("Dense vertices by number of visemes used", hist, counts, true, "vertices");
+  }
   h << "<h2>Visemes</h2><table><tr><th>label</th><th>vertices</th><th>ICP RMS (mm)</th><th>inliers</th>"
        "<th>iterations</th><th>hit rate</th><th>LOO median (mm)</th><th>LOO p95 (mm)</th></tr>";
   for (const auto& v : r.visemes)

@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -13,41 +14,106 @@
 namespace dh {
 namespace {
 
-// Per-vertex least squares for mean + modes given β; fills result.mean/modes for solved vertices.
-// Returns the RMS residual over present entries.
-double solve_vertices(const MatchedVisemes& m, const Eigen::MatrixXd& beta, const std::vector<std::uint8_t>& solved,
-                      double ridge, Eigen::MatrixX3d* mean, Eigen::MatrixXd* modes) {
+using Presence = std::vector<std::vector<std::uint8_t>>;  // d × V
+
+std::uint64_t mask_of(const Presence& present, Eigen::Index v) {
+  std::uint64_t mask = 0;
+  for (size_t i = 0; i < present.size(); ++i)
+    if (present[i][v]) mask |= std::uint64_t{1} << i;
+  return mask;
+}
+
+// The (q+1) × (q+1) normal matrix of the design G = [1 β] restricted to one presence pattern, factored
+// once per pattern (most vertices share a few patterns), and its inverse for the leverages h_ii.
+struct PatternSystem {
+  Eigen::LDLT<Eigen::MatrixXd> ldlt;
+  Eigen::MatrixXd inverse;
+  double rcond = 0;  // smallest / largest eigenvalue of the normal matrix in β units of one std per mode
+};
+
+class PatternSolver {
+ public:
+  // weights: d per-viseme weights (empty = 1).
+  PatternSolver(const Eigen::MatrixXd& beta, const std::vector<double>& weights, double ridge,
+                const Eigen::MatrixXd* prior = nullptr, double prior_weight = 0)
+      : ridge_(ridge), prior_(prior && prior->size() ? prior : nullptr), prior_weight_(prior_weight) {
+    const int d = static_cast<int>(beta.rows()), q = static_cast<int>(beta.cols());
+    G_.resize(d, q + 1);
+    G_.col(0).setOnes();
+    G_.rightCols(q) = beta;
+    w_ = weights.empty() ? std::vector<double>(d, 1.0) : weights;
+    scale_ = Eigen::VectorXd::Ones(q + 1);
+    for (int k = 0; k < q; ++k) {
+      const Eigen::VectorXd b = beta.col(k);
+      const double sd = std::sqrt((b.array() - b.mean()).square().sum() / std::max(1, d - 1));
+      scale_[k + 1] = sd > 0 ? sd : 1.0;
+    }
+  }
+  const Eigen::MatrixXd& design() const { return G_; }
+  double weight(int i) const { return w_[i]; }
+  const PatternSystem& system(std::uint64_t mask) {
+    auto it = cache_.find(mask);
+    if (it != cache_.end()) return it->second;
+    const Eigen::Index p = G_.cols();
+    Eigen::MatrixXd N = Eigen::MatrixXd::Zero(p, p);
+    for (Eigen::Index i = 0; i < G_.rows(); ++i)
+      if (mask >> i & 1) N += w_[i] * G_.row(i).transpose() * G_.row(i);
+    PatternSystem sys;
+    {
+      const Eigen::MatrixXd Ns = scale_.asDiagonal() * N * scale_.asDiagonal();
+      const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(Ns, Eigen::EigenvaluesOnly).eigenvalues();
+      sys.rcond = ev[ev.size() - 1] > 0 ? std::max(0.0, ev[0]) / ev[ev.size() - 1] : 0.0;
+    }
+    const double tr = N.trace() / static_cast<double>(p);
+    for (Eigen::Index k = 1; k < p; ++k) N(k, k) += ridge_ * tr;
+    if (prior_)
+      for (Eigen::Index k = 1; k < p; ++k) N(k, k) += prior_weight_ * scale_[k] * scale_[k];
+    sys.ldlt.compute(N);
+    sys.inverse = sys.ldlt.solve(Eigen::MatrixXd::Identity(p, p));
+    return cache_.emplace(mask, std::move(sys)).first->second;
+  }
+  // θ ((q+1) × 3) of vertex v over the visemes in `mask`.
+  Eigen::MatrixXd solve(const MatchedVisemes& m, Eigen::Index v, std::uint64_t mask) {
+    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(G_.cols(), 3);
+    for (Eigen::Index i = 0; i < G_.rows(); ++i)
+      if (mask >> i & 1) rhs += w_[i] * G_.row(i).transpose() * m.positions[i].row(v);
+    if (prior_)
+      for (Eigen::Index k = 1; k < G_.cols(); ++k)
+        rhs.row(k) += prior_weight_ * scale_[k] * scale_[k] * prior_->block<3, 1>(3 * v, k - 1).transpose();
+    return system(mask).ldlt.solve(rhs);
+  }
+  // Deleted residual of entry i (mm): ‖x_i − g_i θ‖ / (1 − h_ii), the error of the fit without entry i.
+  double deleted_residual(const MatchedVisemes& m, Eigen::Index v, std::uint64_t mask, const Eigen::MatrixXd& theta,
+                          int i) {
+    const double h = w_[i] * G_.row(i) * system(mask).inverse * G_.row(i).transpose();
+    const double r = (m.positions[i].row(v) - G_.row(i) * theta).norm();
+    return r / std::max(1e-2, 1.0 - h);
+  }
+
+ private:
+  Eigen::MatrixXd G_;
+  std::vector<double> w_;
+  Eigen::VectorXd scale_;
+  double ridge_;
+  const Eigen::MatrixXd* prior_;
+  double prior_weight_;
+  std::map<std::uint64_t, PatternSystem> cache_;
+};
+
+// Per-vertex least squares for mean + modes given β over the entries in `present`; fills mean/modes for
+// solved vertices. Returns the RMS residual over present entries.
+double solve_vertices(const MatchedVisemes& m, const Presence& present, const Eigen::MatrixXd& beta,
+                      const DensifyOptions& opt, const std::vector<std::uint8_t>& solved, Eigen::MatrixX3d* mean,
+                      Eigen::MatrixXd* modes) {
   const int d = static_cast<int>(beta.rows()), q = static_cast<int>(beta.cols());
-  const Eigen::Index V = static_cast<Eigen::Index>(solved.size());
-  Eigen::MatrixXd G(d, q + 1);
-  G.col(0).setOnes();
-  G.rightCols(q) = beta;
-  // Most vertices are present in the same visemes: factor each distinct pattern once.
-  std::map<std::uint64_t, Eigen::LDLT<Eigen::MatrixXd>> cache;
+  PatternSolver solver(beta, opt.viseme_weights, opt.ridge, &opt.prior_modes, opt.prior_weight);
+  const Eigen::MatrixXd& G = solver.design();
   double sum = 0;
   long count = 0;
-  for (Eigen::Index v = 0; v < V; ++v) {
+  for (Eigen::Index v = 0; v < static_cast<Eigen::Index>(solved.size()); ++v) {
     if (!solved[v]) continue;
-    std::uint64_t mask = 0;
-    for (int i = 0; i < d; ++i)
-      if (m.present[i][v]) mask |= std::uint64_t{1} << i;
-    auto it = cache.find(mask);
-    if (it == cache.end()) {
-      Eigen::MatrixXd Gp(0, q + 1);
-      std::vector<int> rows;
-      for (int i = 0; i < d; ++i)
-        if (mask >> i & 1) rows.push_back(i);
-      Gp.resize(static_cast<Eigen::Index>(rows.size()), q + 1);
-      for (size_t r = 0; r < rows.size(); ++r) Gp.row(r) = G.row(rows[r]);
-      Eigen::MatrixXd N = Gp.transpose() * Gp;
-      const double tr = N.trace() / (q + 1);
-      for (int k = 1; k <= q; ++k) N(k, k) += ridge * tr;
-      it = cache.emplace(mask, Eigen::LDLT<Eigen::MatrixXd>(N)).first;
-    }
-    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(q + 1, 3);
-    for (int i = 0; i < d; ++i)
-      if (mask >> i & 1) rhs += G.row(i).transpose() * m.positions[i].row(v);
-    const Eigen::MatrixXd theta = it->second.solve(rhs);  // (q+1) × 3
+    const std::uint64_t mask = mask_of(present, v);
+    const Eigen::MatrixXd theta = solver.solve(m, v, mask);  // (q+1) × 3
     mean->row(v) = theta.row(0);
     for (int k = 0; k < q; ++k) modes->block<3, 1>(3 * v, k) = theta.row(1 + k).transpose();
     for (int i = 0; i < d; ++i)
@@ -59,15 +125,107 @@ double solve_vertices(const MatchedVisemes& m, const Eigen::MatrixXd& beta, cons
   return count ? std::sqrt(sum / static_cast<double>(count)) : 0.0;
 }
 
+double median_of(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const size_t k = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+// Test 1 (densify.h): drops entries whose displacement from the reference is far from the median
+// displacement of their present mesh neighbours in the same viseme. Needs >= 3 such neighbours.
+void reject_by_neighbours(const MatchedVisemes& m, const RowMatrixX3f& reference,
+                          const std::vector<std::vector<int>>& neighbours, const DensifyOptions& opt,
+                          int min_visemes, Presence* present, std::vector<int>* count, DensifyResult* r) {
+  const int d = static_cast<int>(present->size());
+  const Eigen::Index V = reference.rows();
+  std::vector<std::vector<float>> deviation(d, std::vector<float>(V, -1.f));
+  std::vector<double> all;
+  for (int i = 0; i < d; ++i)
+    for (Eigen::Index v = 0; v < V; ++v) {
+      if (!(*present)[i][v]) continue;
+      double xs[3][64];
+      int n = 0;
+      for (int u : neighbours[v]) {
+        if (!(*present)[i][u] || n == 64) continue;
+        const Eigen::RowVector3d du = m.positions[i].row(u) - reference.row(u).cast<double>();
+        for (int c = 0; c < 3; ++c) xs[c][n] = du[c];
+        ++n;
+      }
+      if (n < 3) continue;
+      Eigen::RowVector3d med;
+      for (int c = 0; c < 3; ++c) {
+        std::nth_element(xs[c], xs[c] + n / 2, xs[c] + n);
+        med[c] = xs[c][n / 2];
+      }
+      const Eigen::RowVector3d dv = m.positions[i].row(v) - reference.row(v).cast<double>();
+      deviation[i][v] = static_cast<float>((dv - med).norm());
+      all.push_back(deviation[i][v]);
+    }
+  r->neighbour_threshold_mm = std::max(opt.neighbour_floor_mm, opt.neighbour_factor * median_of(all));
+  r->rejected_neighbour.assign(d, 0);
+  // Decide on the deviations computed before any removal (a bad entry must not protect or condemn its
+  // neighbours by the order of the loop); the worst entries of a vertex go first while it keeps enough.
+  for (Eigen::Index v = 0; v < V; ++v) {
+    std::vector<std::pair<float, int>> bad;
+    for (int i = 0; i < d; ++i)
+      if (deviation[i][v] > r->neighbour_threshold_mm) bad.emplace_back(deviation[i][v], i);
+    std::sort(bad.rbegin(), bad.rend());
+    for (const auto& [dev, i] : bad) {
+      if ((*count)[v] <= min_visemes) break;
+      (*present)[i][v] = 0;
+      --(*count)[v];
+      ++r->rejected_neighbour[i];
+    }
+  }
+}
+
+// Test 2 (densify.h): per vertex, the entry with the largest deleted residual goes while it exceeds the
+// threshold and the vertex keeps more than min_visemes entries; refit after each removal.
+void reject_by_residual(const MatchedVisemes& m, const Eigen::MatrixXd& beta, const DensifyOptions& opt,
+                        int min_visemes, Presence* present, std::vector<int>* count, DensifyResult* r) {
+  const int d = static_cast<int>(beta.rows());
+  const Eigen::Index V = static_cast<Eigen::Index>(count->size());
+  PatternSolver solver(beta, opt.viseme_weights, opt.ridge, &opt.prior_modes, opt.prior_weight);
+  std::vector<double> all;
+  for (Eigen::Index v = 0; v < V; ++v) {
+    if ((*count)[v] < min_visemes) continue;
+    const std::uint64_t mask = mask_of(*present, v);
+    const Eigen::MatrixXd theta = solver.solve(m, v, mask);
+    for (int i = 0; i < d; ++i)
+      if (mask >> i & 1) all.push_back(solver.deleted_residual(m, v, mask, theta, i));
+  }
+  r->residual_threshold_mm = std::max(opt.residual_floor_mm, opt.residual_factor * median_of(all));
+  r->rejected_residual.assign(d, 0);
+  for (Eigen::Index v = 0; v < V; ++v) {
+    while ((*count)[v] > min_visemes) {
+      const std::uint64_t mask = mask_of(*present, v);
+      const Eigen::MatrixXd theta = solver.solve(m, v, mask);
+      int worst = -1;
+      double worst_e = r->residual_threshold_mm;
+      for (int i = 0; i < d; ++i)
+        if (mask >> i & 1) {
+          const double e = solver.deleted_residual(m, v, mask, theta, i);
+          if (e > worst_e) worst_e = e, worst = i;
+        }
+      if (worst < 0) break;
+      (*present)[worst][v] = 0;
+      --(*count)[v];
+      ++r->rejected_residual[worst];
+    }
+  }
+}
+
 // β_i from the current dense model: min Σ_v present ‖x_i(v) − mean(v) − U_v β‖² (q × q).
-void refine_beta(const MatchedVisemes& m, const std::vector<std::uint8_t>& solved, const Eigen::MatrixX3d& mean,
+void refine_beta(const MatchedVisemes& m, const Presence& present, const std::vector<std::uint8_t>& solved,
+                 const Eigen::MatrixX3d& mean,
                  const Eigen::MatrixXd& modes, Eigen::MatrixXd* beta) {
   const int d = static_cast<int>(beta->rows()), q = static_cast<int>(beta->cols());
   for (int i = 0; i < d; ++i) {
     Eigen::MatrixXd A = Eigen::MatrixXd::Zero(q, q);
     Eigen::VectorXd b = Eigen::VectorXd::Zero(q);
     for (Eigen::Index v = 0; v < mean.rows(); ++v) {
-      if (!solved[v] || !m.present[i][v]) continue;
+      if (!solved[v] || !present[i][v]) continue;
       const Eigen::MatrixXd U = modes.middleRows(3 * v, 3);
       A += U.transpose() * U;
       b += U.transpose() * (m.positions[i].row(v) - mean.row(v)).transpose();
@@ -90,26 +248,8 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
                 " modes (need at least " + std::to_string(q + 1) + ")");
   const int min_visemes = opt.min_visemes > 0 ? opt.min_visemes : std::min(d, q + 2);
   DensifyResult r;
-  r.viseme_count.assign(V, 0);
-  r.solved.assign(V, 0);
-  for (Eigen::Index v = 0; v < V; ++v) {
-    for (int i = 0; i < d; ++i) r.viseme_count[v] += m.present[i][v];
-    r.solved[v] = r.viseme_count[v] >= min_visemes;
-    r.solved_count += r.solved[v];
-  }
-  r.mean = reference.cast<double>();
-  r.modes = Eigen::MatrixXd::Zero(3 * V, q);
-  r.beta = alpha;
-  r.residual_history.push_back(solve_vertices(m, r.beta, r.solved, opt.ridge, &r.mean, &r.modes));
-  if (opt.refinement_iterations > 0) {
-    for (int it = 0; it < opt.refinement_iterations; ++it) {
-      refine_beta(m, r.solved, r.mean, r.modes, &r.beta);
-      r.residual_history.push_back(solve_vertices(m, r.beta, r.solved, opt.ridge, &r.mean, &r.modes));
-    }
-  }
-
-  // Fall-off outside the solved region: surface distance (Dijkstra along edges) to the nearest solved
-  // vertex, its displacement copied and smoothed over the band, scaled by a smoothstep of the distance.
+  // Mesh adjacency of the reference (edge lengths for the fall-off's surface distance; neighbour lists,
+  // without repeats, for test 1 and the roughness measure).
   std::vector<std::vector<std::pair<int, double>>> adj(V);
   for (Eigen::Index f = 0; f < triangles.rows(); ++f)
     for (int e = 0; e < 3; ++e) {
@@ -118,6 +258,67 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
       adj[a].emplace_back(b, len);
       adj[b].emplace_back(a, len);
     }
+  std::vector<std::vector<int>> neighbours(V);
+  for (Eigen::Index v = 0; v < V; ++v) {
+    for (const auto& nb : adj[v]) neighbours[v].push_back(nb.first);
+    std::sort(neighbours[v].begin(), neighbours[v].end());
+    neighbours[v].erase(std::unique(neighbours[v].begin(), neighbours[v].end()), neighbours[v].end());
+  }
+
+  Presence present = m.present;
+  std::vector<int> count(V, 0);
+  for (Eigen::Index v = 0; v < V; ++v)
+    for (int i = 0; i < d; ++i) count[v] += present[i][v];
+  r.rejected_neighbour.assign(d, 0);
+  r.rejected_residual.assign(d, 0);
+  if (opt.reject_outliers) {
+    reject_by_neighbours(m, reference, neighbours, opt, min_visemes, &present, &count, &r);
+    reject_by_residual(m, alpha, opt, min_visemes, &present, &count, &r);
+  }
+  r.viseme_count = count;
+  r.present = present;
+  r.solved.assign(V, 0);
+  {
+    PatternSolver conditioning(alpha, opt.viseme_weights, opt.ridge);
+    for (Eigen::Index v = 0; v < V; ++v) {
+      r.solved[v] = count[v] >= min_visemes;
+      if (r.solved[v]) {
+        const double rc = conditioning.system(mask_of(present, v)).rcond;
+        if (opt.min_rcond > 0 && rc < opt.min_rcond) r.solved[v] = 0;
+        else if (rc < 1e-3) ++r.ill_conditioned;
+      }
+      r.solved_count += r.solved[v];
+    }
+  }
+  r.mean = reference.cast<double>();
+  r.modes = Eigen::MatrixXd::Zero(3 * V, q);
+  r.beta = alpha;
+  r.residual_history.push_back(solve_vertices(m, present, r.beta, opt, r.solved, &r.mean, &r.modes));
+  for (int it = 0; it < opt.refinement_iterations; ++it) {
+    refine_beta(m, present, r.solved, r.mean, r.modes, &r.beta);
+    r.residual_history.push_back(solve_vertices(m, present, r.beta, opt, r.solved, &r.mean, &r.modes));
+  }
+
+  // Spike measure per mode (before the fall-off): at one standard deviation of β_k over the visemes.
+  r.mode_roughness_mm.assign(q, 0);
+  for (int k = 0; k < q; ++k) {
+    const Eigen::VectorXd b = r.beta.col(k);
+    const double sd = std::sqrt((b.array() - b.mean()).square().sum() / std::max(1, d - 1));
+    double worst = 0;
+    for (Eigen::Index v = 0; v < V; ++v) {
+      if (!r.solved[v]) continue;
+      Eigen::Vector3d acc = Eigen::Vector3d::Zero();
+      int n = 0;
+      for (int u : neighbours[v])
+        if (r.solved[u]) acc += r.modes.block<3, 1>(3 * u, k), ++n;
+      if (n < 3) continue;
+      worst = std::max(worst, sd * (r.modes.block<3, 1>(3 * v, k) - acc / n).norm());
+    }
+    r.mode_roughness_mm[k] = worst;
+  }
+
+  // Fall-off outside the solved region: surface distance (Dijkstra along edges) to the nearest solved
+  // vertex, its displacement copied and smoothed over the band, scaled by a smoothstep of the distance.
   std::vector<double> dist(V, std::numeric_limits<double>::infinity());
   std::vector<int> source(V, -1);
   using Item = std::pair<double, int>;

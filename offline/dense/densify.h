@@ -8,6 +8,16 @@
 // fewer than `min_visemes` visemes, or outside the sparse coverage, is not solved: it keeps the reference
 // position with zero modes, and the solved displacement (mean − reference, modes) fades to zero across
 // the border over `falloff_width` mm of surface distance, so a deformed face has no seam or tear.
+//
+// Robustness: a transfer that hits the wrong sheet of skin (a lip across the mouth opening, the other
+// side of a fold) gives one viseme a point far from where the vertex really went; least squares then
+// bends that vertex's modes towards it (a spike in a mode). Two tests drop such entries before the final
+// solve, each keeping at least `min_visemes` per vertex:
+//   1. neighbourhood: the entry's displacement from the reference, x_i(v) − ref(v), against the median
+//      displacement of the vertex's mesh neighbours in the same viseme (motion is smooth over the skin);
+//   2. model: the entry's deleted residual (the prediction error of the vertex's fit without that entry,
+//      ‖r_i‖ / (1 − h_ii)) against the same threshold form; the worst entry goes first, then a refit.
+// Thresholds: max(floor, factor × median of that quantity over all entries), mm.
 #pragma once
 
 #include <Eigen/Core>
@@ -26,6 +36,25 @@ struct DensifyOptions {
   int smoothing_iterations = 10;   // smoothing of the extended displacement across the border band
   int refinement_iterations = 0;   // alternate β (per viseme) and dense modes this many times (0 = β = α)
   double ridge = 1e-8;             // relative Tikhonov term on the modes (keeps a rank-poor vertex finite)
+  bool reject_outliers = true;     // the two tests above
+  // Per-viseme weights in the least squares (empty = 1): build_model gives (median ICP RMS / RMS_i)²,
+  // capped at 1, so a viseme whose scan fit is poor (its registered points are off) counts less.
+  std::vector<double> viseme_weights;
+  // A vertex whose present visemes leave the (q+1)-parameter fit ill-determined (reciprocal condition
+  // number of its normal matrix, β in units of one std per mode, below this) is not solved: its modes
+  // would be noise amplified (spikes); it joins the fall-off band instead.
+  double min_rcond = 0;
+  // Prior on the dense modes: with d visemes whose α are correlated, the (q+1)-parameter fit of a vertex is
+  // ill-determined in some directions of β (rcond ~1e-4 on the sample), and least squares alone fills them
+  // with amplified noise (the spikes of the mode sheet). The prior pulls each vertex's mode vectors towards
+  // `prior_modes` (3V × q: build_model gives the sparse modes interpolated at the vertex's facet
+  // coordinates, i.e. "the skin moves like the markers around it") with the weight of `prior_weight`
+  // visemes, measured in β units of one standard deviation per mode. The data decide every direction they
+  // determine; the prior only the rest. Empty = no prior (ridge only).
+  Eigen::MatrixXd prior_modes;
+  double prior_weight = 5.0;
+  double neighbour_factor = 5.0, neighbour_floor_mm = 1.5;  // test 1 threshold
+  double residual_factor = 5.0, residual_floor_mm = 2.0;    // test 2 threshold
 };
 
 struct DensifyResult {
@@ -37,6 +66,14 @@ struct DensifyResult {
   Eigen::MatrixXd beta;                  // d × q: coefficients used (α, or refined)
   std::vector<double> residual_history;  // RMS fit residual over present entries (mm), per pass
   int solved_count = 0;
+  int ill_conditioned = 0;               // solved vertices whose data alone have rcond < 1e-3 (prior needed)
+  std::vector<std::vector<std::uint8_t>> present;  // d × V: the entries used (the transfer's, less rejections)
+  std::vector<int> rejected_neighbour;   // d: entries dropped by test 1, per viseme
+  std::vector<int> rejected_residual;    // d: entries dropped by test 2, per viseme
+  double neighbour_threshold_mm = 0, residual_threshold_mm = 0;
+  // Per mode, the largest deviation of a solved vertex's mode vector from its neighbours' mean, at one
+  // standard deviation of β_k over the visemes (mm): a spike measure (smooth modes give ~noise level).
+  std::vector<double> mode_roughness_mm;
 };
 
 // matched: the transfer's output (d visemes over the reference's V vertices); alpha: d × q fitted sparse
