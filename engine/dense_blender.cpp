@@ -1,6 +1,7 @@
 #include "dense_blender.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -49,22 +50,40 @@ DenseBlender::DenseBlender(const GpuContext& ctx, const BlendGeometry& g)
   for (std::int32_t v : g.triangles)
     if (v < 0 || v >= vertex_count_) throw Error("engine: triangle index " + std::to_string(v) + " out of range");
 
+  if (mode_count_ > DH_MAX_MODES)
+    throw Error("engine: the model has " + std::to_string(mode_count_) + " modes, the blend shader takes at most " +
+                std::to_string(DH_MAX_MODES));
+  const size_t tiles = gpu::blend_tile_count(vertex_count_);
+  const size_t texels = tiles * DH_BLEND_TILE_FLOATS / 4 * std::max(mode_count_, 1);
+  if (texels > ctx.properties().limits.maxTexelBufferElements)
+    throw Error("engine: " + std::to_string(vertex_count_) + " vertices x " + std::to_string(mode_count_) +
+                " modes need " + std::to_string(texels) + " texels, the device allows " +
+                std::to_string(ctx.properties().limits.maxTexelBufferElements));
+
   try {
-    mean_ = upload_buffer(ctx, g.mean, kStorage);
-    const VkDeviceSize mode_bytes = std::max<VkDeviceSize>(4, n3 * mode_count_ * sizeof(float));
+    // Mean, zero padded to whole vec4s.
+    const size_t n4 = vec4_count();
+    std::vector<float> mean(4 * n4, 0.0f);
+    std::copy(g.mean.begin(), g.mean.end(), mean.begin());
+    mean_ = upload_buffer(ctx, std::span<const float>(mean), kStorage);
+    // Modes, tiled (shared_layout.h): ((t·q + k)·T + e] = Δ_k[t·T + e].
+    const VkBufferUsageFlags mode_usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT;
     if (!g.modes.empty()) {
-      modes_ = upload_buffer(ctx, g.modes, kStorage);
-    } else {
-      modes_ = GpuBuffer(ctx, mode_bytes, kStorage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
+      std::vector<float> tiled(texels * 4, 0.0f);
+      for (int k = 0; k < mode_count_; ++k)
+        for (size_t i = 0; i < n3; ++i) tiled[gpu::blend_tiled_index(i, k, mode_count_)] = g.modes[k * n3 + i];
+      modes_ = upload_buffer(ctx, std::span<const float>(tiled), mode_usage);
+    } else {  // benchmarks: a constant (any layout)
+      modes_ = GpuBuffer(ctx, texels * 16, mode_usage | VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false);
       uint32_t bits;
       std::memcpy(&bits, &g.synthetic_mode_value, 4);
       ctx.submit_and_wait([&](VkCommandBuffer cmd) { vkCmdFillBuffer(cmd, modes_.buffer(), 0, VK_WHOLE_SIZE, bits); });
     }
-    coeffs_ = GpuBuffer(ctx, std::max<VkDeviceSize>(4, mode_count_ * sizeof(float)),
-                        kStorage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
+    coeffs_ = GpuBuffer(ctx, DH_MAX_MODES * sizeof(float),
+                        VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
     const VkBufferUsageFlags vertex_out = kStorage | VK_BUFFER_USAGE_VERTEX_BUFFER_BIT |
                                           VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
-    positions_ = GpuBuffer(ctx, n3 * sizeof(float), vertex_out, false);
+    positions_ = GpuBuffer(ctx, n4 * 4 * sizeof(float), vertex_out, false);  // the blend writes whole vec4s
     normals_ = GpuBuffer(ctx, n3 * sizeof(float), vertex_out, false);
     triangles_ = upload_buffer(ctx, g.triangles, kStorage | VK_BUFFER_USAGE_INDEX_BUFFER_BIT);
     face_normals_ = GpuBuffer(ctx, std::max<VkDeviceSize>(4, g.triangles.size() * sizeof(float)), kStorage, false);
@@ -73,25 +92,39 @@ DenseBlender::DenseBlender(const GpuContext& ctx, const BlendGeometry& g)
     adj_faces_ = upload_buffer(ctx, std::span<const uint32_t>(adj.faces), kStorage);
 
     const VkDevice dev = ctx.device();
+    auto view_info = vk_info<VkBufferViewCreateInfo>(VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO);
+    view_info.buffer = modes_.buffer();
+    view_info.format = VK_FORMAT_R32G32B32A32_SFLOAT;  // uniform texel buffer support is mandatory for it
+    view_info.offset = 0;
+    view_info.range = VK_WHOLE_SIZE;
+    VK_CHECK(vkCreateBufferView(dev, &view_info, nullptr, &modes_view_));
+
     const uint32_t bindings[] = {DH_BIND_MEAN,         DH_BIND_MODES,       DH_BIND_COEFFS,
                                  DH_BIND_POSITIONS,    DH_BIND_TRIANGLES,   DH_BIND_FACE_NORMALS,
                                  DH_BIND_ADJ_OFFSETS,  DH_BIND_ADJ_FACES,   DH_BIND_NORMALS};
     const GpuBuffer* buffers[] = {&mean_,         &modes_,        &coeffs_,      &positions_, &triangles_,
                                   &face_normals_, &adj_offsets_, &adj_faces_,   &normals_};
+    auto type_of = [](uint32_t binding) {
+      return binding == DH_BIND_MODES    ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER
+             : binding == DH_BIND_COEFFS ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER
+                                         : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    };
     constexpr int kBindings = 9;
     VkDescriptorSetLayoutBinding layout_bindings[kBindings];
     for (int i = 0; i < kBindings; ++i)
-      layout_bindings[i] = {bindings[i], VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+      layout_bindings[i] = {bindings[i], type_of(bindings[i]), 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     auto set_info = vk_info<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
     set_info.bindingCount = kBindings;
     set_info.pBindings = layout_bindings;
     VK_CHECK(vkCreateDescriptorSetLayout(dev, &set_info, nullptr, &set_layout_));
 
-    VkDescriptorPoolSize pool_size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBindings};
+    const VkDescriptorPoolSize pool_sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBindings - 2},
+                                               {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1},
+                                               {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1}};
     auto pool_info = vk_info<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
     pool_info.maxSets = 1;
-    pool_info.poolSizeCount = 1;
-    pool_info.pPoolSizes = &pool_size;
+    pool_info.poolSizeCount = 3;
+    pool_info.pPoolSizes = pool_sizes;
     VK_CHECK(vkCreateDescriptorPool(dev, &pool_info, nullptr, &pool_));
     auto alloc = vk_info<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
     alloc.descriptorPool = pool_;
@@ -106,8 +139,11 @@ DenseBlender::DenseBlender(const GpuContext& ctx, const BlendGeometry& g)
       writes[i].dstSet = set_;
       writes[i].dstBinding = bindings[i];
       writes[i].descriptorCount = 1;
-      writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-      writes[i].pBufferInfo = &infos[i];
+      writes[i].descriptorType = type_of(bindings[i]);
+      if (bindings[i] == DH_BIND_MODES)
+        writes[i].pTexelBufferView = &modes_view_;
+      else
+        writes[i].pBufferInfo = &infos[i];
     }
     vkUpdateDescriptorSets(dev, kBindings, writes, 0, nullptr);
 
@@ -153,6 +189,8 @@ void DenseBlender::destroy() {
   if (layout_) vkDestroyPipelineLayout(dev, layout_, nullptr);
   if (pool_) vkDestroyDescriptorPool(dev, pool_, nullptr);  // frees set_
   if (set_layout_) vkDestroyDescriptorSetLayout(dev, set_layout_, nullptr);
+  if (modes_view_) vkDestroyBufferView(dev, modes_view_, nullptr);
+  modes_view_ = VK_NULL_HANDLE;
   vertex_normals_ = face_normals_pipeline_ = blend_ = VK_NULL_HANDLE;
   layout_ = VK_NULL_HANDLE;
   pool_ = VK_NULL_HANDLE;
@@ -171,13 +209,15 @@ void DenseBlender::record_blend(VkCommandBuffer cmd, std::span<const float> alph
   if (mode_count_ > 0) {
     vkCmdUpdateBuffer(cmd, coeffs_.buffer(), 0, alpha.size_bytes(), alpha.data());
     memory_barrier(cmd, VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                   VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+                   VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_UNIFORM_READ_BIT);
   }
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, blend_);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0, nullptr);
-  const gpu::BlendPush push{static_cast<uint32_t>(vertex_count_), static_cast<uint32_t>(mode_count_), 0, 0};
+  const gpu::BlendPush push{static_cast<uint32_t>(vertex_count_), static_cast<uint32_t>(mode_count_),
+                            static_cast<uint32_t>(vec4_count()), 0};
   vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(push), &push);
-  vkCmdDispatch(cmd, groups(vertex_count_, DH_BLEND_WORKGROUP_SIZE), 1, 1);
+  const int invocations = static_cast<int>(gpu::blend_tile_count(vertex_count_)) * DH_BLEND_INVOCATIONS_PER_TILE;
+  vkCmdDispatch(cmd, groups(invocations, DH_BLEND_WORKGROUP_SIZE), 1, 1);
   memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
                  VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT |
                      VK_PIPELINE_STAGE_2_TRANSFER_BIT,
@@ -210,7 +250,7 @@ void DenseBlender::record(VkCommandBuffer cmd, std::span<const float> alpha) con
 }
 
 namespace {
-std::vector<float> read_back(const GpuContext& ctx, const GpuBuffer& buffer) {
+std::vector<float> read_back(const GpuContext& ctx, const GpuBuffer& buffer, size_t floats) {
   GpuBuffer host(ctx, buffer.size(), VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
   ctx.submit_and_wait([&](VkCommandBuffer cmd) {
     VkBufferCopy region{0, 0, buffer.size()};
@@ -218,14 +258,14 @@ std::vector<float> read_back(const GpuContext& ctx, const GpuBuffer& buffer) {
     memory_barrier(cmd, VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
                    VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_HOST_READ_BIT);
   });
-  std::vector<float> out(buffer.size() / sizeof(float));
+  std::vector<float> out(floats);
   std::memcpy(out.data(), host.mapped(), out.size() * sizeof(float));
   return out;
 }
 }  // namespace
 
-std::vector<float> DenseBlender::read_positions() const { return read_back(ctx_, positions_); }
-std::vector<float> DenseBlender::read_normals() const { return read_back(ctx_, normals_); }
+std::vector<float> DenseBlender::read_positions() const { return read_back(ctx_, positions_, 3 * size_t(vertex_count_)); }
+std::vector<float> DenseBlender::read_normals() const { return read_back(ctx_, normals_, 3 * size_t(vertex_count_)); }
 
 std::vector<float> blend_positions_cpu(const BlendGeometry& g, std::span<const float> alpha) {
   const size_t n3 = 3 * static_cast<size_t>(g.vertex_count);

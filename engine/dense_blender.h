@@ -1,5 +1,6 @@
 // DenseBlender: positions = mean + Σ_k α_k Δ_k (paper eq. 3) and area-weighted vertex normals, both on the
-// GPU every frame (shaders/blend.comp.glsl, face_normals.comp.glsl, vertex_normals.comp.glsl). The model
+// GPU every frame. The modes are uploaded tiled and read as a uniform texel buffer, α is a uniform block
+// (layout and why: shaders/shared_layout.h) (shaders/blend.comp.glsl, face_normals.comp.glsl, vertex_normals.comp.glsl). The model
 // (mean, modes, triangles, vertex->face CSR) is uploaded once; per frame only the q coefficients travel,
 // inside the command buffer (vkCmdUpdateBuffer), so no host buffer is shared between frames in flight.
 // The output buffers are also the vertex buffers of the face pass.
@@ -23,7 +24,7 @@ struct BlendGeometry {
   int vertex_count = 0;
   int mode_count = 0;
   std::span<const float> mean;              // 3V, mm
-  std::span<const float> modes;             // 3V·q, mode-major (column-major 3V × q); empty: see below
+  std::span<const float> modes;             // 3V·q, mode-major (column-major 3V × q; tiled on upload); empty: see below
   std::span<const std::int32_t> triangles;  // 3F
   // Benchmarks: when `modes` is empty, the modes buffer is filled on the GPU with this value instead of
   // uploading 3V·q floats from the host.
@@ -57,7 +58,8 @@ class DenseBlender {
   int triangle_count() const { return triangle_count_; }
   const GpuBuffer& positions() const { return positions_; }  // float 3V, storage + vertex buffer
   const GpuBuffer& normals() const { return normals_; }      // float 3V, storage + vertex buffer
-  const GpuBuffer& modes() const { return modes_; }
+  const GpuBuffer& modes() const { return modes_; }  // tiled RGBA32F texels (shared_layout.h), zero padded
+  size_t vec4_count() const { return (3 * size_t(vertex_count_) + 3) / 4; }
   const GpuBuffer& triangles() const { return triangles_; }  // uint 3F, storage + index buffer
 
   // Test/diagnostic readbacks (wait for the queue).
@@ -68,6 +70,7 @@ class DenseBlender {
   const GpuContext& ctx_;
   int vertex_count_ = 0, mode_count_ = 0, triangle_count_ = 0;
   GpuBuffer mean_, modes_, coeffs_, positions_, triangles_, face_normals_, adj_offsets_, adj_faces_, normals_;
+  VkBufferView modes_view_ = VK_NULL_HANDLE;
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
   VkDescriptorPool pool_ = VK_NULL_HANDLE;
   VkDescriptorSet set_ = VK_NULL_HANDLE;

@@ -43,7 +43,9 @@ Image rgba_texture(const Mesh& mesh) {
 
 }  // namespace
 
-FaceRenderer::FaceRenderer(const GpuContext& ctx, const RenderTarget& target, const Mesh& mesh) : ctx_(ctx) {
+FaceRenderer::FaceRenderer(const GpuContext& ctx, const RenderTarget& target, const Mesh& mesh,
+                           const FaceRendererOptions& options)
+    : ctx_(ctx) {
   const VkDevice dev = ctx.device();
   try {
     // UVs: per vertex, or zeros (the 1×1 texture then gives a flat skin tone).
@@ -136,7 +138,10 @@ FaceRenderer::FaceRenderer(const GpuContext& ctx, const RenderTarget& target, co
       VkShaderModule vert = create_shader_module(dev, kind == Kind::marker ? shaders::marker_vert() : shaders::face_vert());
       VkShaderModule frag = VK_NULL_HANDLE;
       try {
-        frag = create_shader_module(dev, kind == Kind::face     ? shaders::face_frag()
+        const bool data = formats[DH_OUT_NORMAL] != VK_FORMAT_UNDEFINED;
+        frag = create_shader_module(dev, kind == Kind::face && !options.flat_fragment && data ? shaders::face_frag()
+                                         : kind == Kind::face && !options.flat_fragment ? shaders::face_color_frag()
+                                         : kind == Kind::face ? shaders::overlay_frag()
                                          : kind == Kind::wire ? shaders::overlay_frag()
                                                               : shaders::marker_frag());
       } catch (...) {
@@ -187,7 +192,8 @@ FaceRenderer::FaceRenderer(const GpuContext& ctx, const RenderTarget& target, co
       depth.depthCompareOp = kind == Kind::face ? VK_COMPARE_OP_LESS : VK_COMPARE_OP_LESS_OR_EQUAL;
       VkPipelineColorBlendAttachmentState blend[3] = {};
       for (int i = 0; i < 3; ++i)
-        blend[i].colorWriteMask = (kind == Kind::face || i == DH_OUT_COLOR)
+        blend[i].colorWriteMask = formats[i] != VK_FORMAT_UNDEFINED &&
+                                          ((kind == Kind::face && !options.flat_fragment) || i == DH_OUT_COLOR)
                                       ? VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT |
                                             VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT
                                       : 0;  // overlays change the picture, not the data channels

@@ -33,12 +33,19 @@ struct Overlays {
   float marker_size_px = 6.0f;
 };
 
+struct FaceRendererOptions {
+  // Benchmarks only: shade the face with a flat colour (overlay.frag) to measure what rasterisation,
+  // depth test, MSAA and resolve cost without the skin shading.
+  bool flat_fragment = false;
+};
+
 class FaceRenderer {
  public:
   static constexpr int kMaxMarkers = 4096;  // vkCmdUpdateBuffer carries ≤ 64 KiB
 
   // `mesh` provides UVs and the texture (positions and normals come from the blender every frame).
-  FaceRenderer(const GpuContext& ctx, const RenderTarget& target, const Mesh& mesh);
+  FaceRenderer(const GpuContext& ctx, const RenderTarget& target, const Mesh& mesh,
+               const FaceRendererOptions& options = {});
   ~FaceRenderer();
   FaceRenderer(const FaceRenderer&) = delete;
   FaceRenderer& operator=(const FaceRenderer&) = delete;

@@ -25,7 +25,11 @@ struct FrameImages {
 
 class OffscreenTarget final : public RenderTarget {
  public:
-  OffscreenTarget(const GpuContext& ctx, uint32_t width, uint32_t height, VkSampleCountFlagBits samples);
+  // data_channels: also the normal and distance attachments (EXR); false: colour only (PNG, preview,
+  // benchmarks), which drops two of the three multisampled attachments and their resolves.
+  // readback_slots: independent host copies, one per frame in flight (see HeadlessRenderer).
+  OffscreenTarget(const GpuContext& ctx, uint32_t width, uint32_t height, VkSampleCountFlagBits samples,
+                  bool data_channels = true, int readback_slots = 1);
 
   VkExtent2D extent() const override { return {width_, height_}; }
   VkSampleCountFlagBits samples() const override { return samples_; }
@@ -36,17 +40,23 @@ class OffscreenTarget final : public RenderTarget {
 
   // false: end_frame leaves the images on the GPU (benchmarks of the render alone).
   void set_readback(bool readback) { readback_ = readback; }
-  // The last frame; valid after the command buffer that recorded end_frame (with readback) completed.
-  FrameImages read() const;
+  // Host copy that the next end_frame writes (0 .. readback_slots - 1).
+  void set_readback_slot(int slot) { slot_ = slot; }
+  bool data_channels() const { return data_channels_; }
+  // The frame copied into `slot`; valid after the command buffer that recorded its end_frame completed.
+  // Without data channels, `normal` and `distance` stay empty.
+  FrameImages read(int slot = 0) const;
 
  private:
   uint32_t width_, height_;
   VkSampleCountFlagBits samples_;
+  bool data_channels_ = true;
   bool readback_ = true;
-  std::array<GpuImage, 3> msaa_;      // empty when samples_ == 1
-  std::array<GpuImage, 3> resolved_;  // single-sampled outputs
+  int slot_ = 0;
+  std::array<GpuImage, 3> msaa_;      // empty when samples_ == 1 (or the output is not kept)
+  std::array<GpuImage, 3> resolved_;  // single-sampled outputs; empty when not kept
   GpuImage depth_;
-  std::array<GpuBuffer, 3> host_;     // readback buffers, tightly packed rows
+  std::vector<std::array<GpuBuffer, 3>> host_;  // per slot: readback buffers, tightly packed rows
 };
 
 }  // namespace dh

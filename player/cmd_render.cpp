@@ -193,6 +193,7 @@ void check_validation(const dh::HeadlessRenderer& /*renderer*/) {
 void write_mode_sheet(const dh::DenseModel& model, const fs::path& out, dh::HeadlessOptions options, int cell,
                       bool quiet) {
   options.width = options.height = cell;
+  options.data_channels = false;  // PNG: colour only
   dh::HeadlessRenderer renderer(model, options);
   const int q = model.mode_count(), gap = 4;
   dh::Image sheet;
@@ -309,11 +310,17 @@ std::function<int()> setup(CLI::App& app) {
       }
     } cleanup{video_frames};
 
+    // Normal and distance are only written to EXR; PNG frames and the video need the colour alone.
+    options.data_channels = !args->out.empty() && args->format == "exr";
     dh::HeadlessRenderer renderer(model, options);
     const auto start = std::chrono::steady_clock::now();
+    // Two frames in flight: frame i + 1 renders while frame i is converted and written.
+    int slot = frames.empty() ? -1 : renderer.submit(frames[0].alpha, true);
     for (size_t i = 0; i < frames.size(); ++i) {
       const Frame& f = frames[i];
-      dh::FrameImages images = renderer.render(f.alpha);
+      const int next = i + 1 < frames.size() ? renderer.submit(frames[i + 1].alpha, true) : -1;
+      dh::FrameImages images = renderer.collect(slot);
+      slot = next;
       char name[32];
       if (!args->out.empty()) {
         if (args->format == "png") {

@@ -4,6 +4,7 @@
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
 file(GLOB shader_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.glsl)
+file(GLOB shader_headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.h)  # included by the shaders
 set(spv_dir ${CMAKE_CURRENT_BINARY_DIR}/spv)
 set(spv_files)
 foreach(src IN LISTS shader_sources)
@@ -16,7 +17,7 @@ foreach(src IN LISTS shader_sources)
     COMMAND ${CMAKE_COMMAND} -E make_directory ${spv_dir}
     COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -S ${stage} -I${CMAKE_CURRENT_SOURCE_DIR}
             ${src} -o ${spv}
-    DEPENDS ${src} ${CMAKE_CURRENT_SOURCE_DIR}/shared_layout.h
+    DEPENDS ${src} ${shader_headers}
     COMMENT "glslangValidator ${file_name}"
     VERBATIM)
   list(APPEND spv_files ${spv})

@@ -1,27 +1,38 @@
 #version 450
-// Dense blend (paper eq. 3): x_v = mean_v + Σ_k α_k Δ_k,v, one invocation per vertex.
+// Dense blend (paper eq. 3): x = mean + Σ_k α_k Δ_k over the 3V position components, 4 at a time; each
+// invocation sums DH_BLEND_VEC4_PER_INVOCATION vec4s of one tile (layout: shared_layout.h). Two
+// independent accumulators per invocation keep two loads in flight on a CPU device.
 #extension GL_GOOGLE_include_directive : require
 #include "shared_layout.h"
 
 layout(local_size_x = DH_BLEND_WORKGROUP_SIZE) in;
 
-layout(std430, set = 0, binding = DH_BIND_MEAN) readonly buffer Mean { float mean_xyz[]; };
-layout(std430, set = 0, binding = DH_BIND_MODES) readonly buffer Modes { float modes[]; };
-layout(std430, set = 0, binding = DH_BIND_COEFFS) readonly buffer Coeffs { float alpha[]; };
-layout(std430, set = 0, binding = DH_BIND_POSITIONS) writeonly buffer Positions { float positions[]; };
+layout(std430, set = 0, binding = DH_BIND_MEAN) readonly buffer Mean { vec4 mean[]; };
+layout(set = 0, binding = DH_BIND_MODES) uniform samplerBuffer modes;  // RGBA32F texels, tiled
+layout(std140, set = 0, binding = DH_BIND_COEFFS) uniform BlendCoefficients { vec4 alpha4[DH_MAX_MODES / 4]; };
+layout(std430, set = 0, binding = DH_BIND_POSITIONS) writeonly buffer Positions { vec4 positions[]; };
 layout(push_constant) uniform Push { BlendPush pc; };
 
+const uint kTileVec4 = DH_BLEND_TILE_FLOATS / 4;
+const uint kHalf = DH_BLEND_INVOCATIONS_PER_TILE;  // second vec4 of an invocation: kHalf after the first
+
 void main() {
-  uint v = gl_GlobalInvocationID.x;
-  if (v >= pc.vertex_count) return;
-  uint base = 3u * v;
-  uint stride = 3u * pc.vertex_count;  // floats per mode (mode-major layout)
-  vec3 x = vec3(mean_xyz[base], mean_xyz[base + 1u], mean_xyz[base + 2u]);
+  uint g = gl_GlobalInvocationID.x;
+  uint tile = g / DH_BLEND_INVOCATIONS_PER_TILE;
+  uint e = g % DH_BLEND_INVOCATIONS_PER_TILE;
+  uint j0 = tile * kTileVec4 + e;  // vec4 index into mean / positions
+  if (j0 >= pc.vec4_count) return;
+  uint j1 = j0 + kHalf;
+  bool second = j1 < pc.vec4_count;
+  int texel = int(tile * pc.mode_count * kTileVec4 + e);  // mode 0's slice of this tile
+  vec4 x0 = mean[j0];
+  vec4 x1 = second ? mean[j1] : vec4(0.0);
   for (uint k = 0u; k < pc.mode_count; ++k) {
-    uint o = k * stride + base;
-    x += alpha[k] * vec3(modes[o], modes[o + 1u], modes[o + 2u]);
+    float a = alpha4[k >> 2u][k & 3u];
+    x0 += a * texelFetch(modes, texel);
+    x1 += a * texelFetch(modes, texel + int(kHalf));  // inside the (zero padded) tile even when !second
+    texel += int(kTileVec4);
   }
-  positions[base] = x.x;
-  positions[base + 1u] = x.y;
-  positions[base + 2u] = x.z;
+  positions[j0] = x0;
+  if (second) positions[j1] = x1;
 }

@@ -1,42 +1,6 @@
 #version 450
-// Skin-like shading in camera space: wrapped diffuse (light bleeding past the terminator, warmer there, a
-// cheap stand-in for subsurface scattering) plus a soft, low Blinn-Phong specular, from a key and a fill
-// light. Writes linear radiance, the camera-space normal and the camera distance.
+// Face pass, all outputs (colour, camera-space normal, camera distance): see face_shading.h.
 #extension GL_GOOGLE_include_directive : require
 #include "shared_layout.h"
-
-layout(location = 0) in vec3 v_camera_position;
-layout(location = 1) in vec3 v_camera_normal;
-layout(location = 2) in vec2 v_uv;
-
-layout(std140, set = 0, binding = DH_BIND_FRAME) uniform Frame { FrameUniforms frame; };
-layout(set = 0, binding = DH_BIND_TEXTURE) uniform sampler2D albedo_map;
-
-layout(location = DH_OUT_COLOR) out vec4 out_color;
-layout(location = DH_OUT_NORMAL) out vec4 out_normal;
-layout(location = DH_OUT_DISTANCE) out float out_distance;
-
-vec3 light(vec3 n, vec3 view, vec4 l, vec3 albedo) {
-  vec3 dir = normalize(l.xyz);
-  float ndl = dot(n, dir);
-  float wrap = frame.shading.w;
-  float wrapped = max((ndl + wrap) / (1.0 + wrap), 0.0);
-  float direct = max(ndl, 0.0);
-  // The part of the wrapped term beyond the plain Lambert one is tinted red (light scattered in skin).
-  vec3 diffuse = albedo * (direct + (wrapped - direct) * vec3(1.0, 0.45, 0.3));
-  vec3 h = normalize(dir + view);
-  float spec = frame.shading.y * pow(max(dot(n, h), 0.0), frame.shading.z) * step(0.0, ndl);
-  return l.w * (diffuse + vec3(spec));
-}
-
-void main() {
-  vec3 n = normalize(v_camera_normal);
-  if (!gl_FrontFacing) n = -n;  // open mesh: the inside of the lips / mouth is seen from the back
-  vec3 view = normalize(-v_camera_position);
-  vec3 albedo = texture(albedo_map, v_uv).rgb;
-  vec3 radiance = albedo * frame.shading.x + light(n, view, frame.key_light, albedo) +
-                  light(n, view, frame.fill_light, albedo);
-  out_color = vec4(radiance, 1.0);
-  out_normal = vec4(n, 1.0);
-  out_distance = length(v_camera_position);
-}
+#define DH_FACE_DATA_CHANNELS 1
+#include "face_shading.h"

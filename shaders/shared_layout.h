@@ -3,13 +3,23 @@
 // GL_GOOGLE_include_directive), so a layout change is made once and both sides see it.
 //
 // Buffers of positions/normals are plain `float` arrays (x0 y0 z0 x1 …), never vec3, so std430 adds no
-// padding and the C++ side can upload Eigen storage as is. Modes are mode-major: mode k occupies floats
-// [k·3V, (k+1)·3V), which is exactly the column-major storage of DenseModel::position_modes (3V × q) and
-// lets neighbouring invocations (vertices) read neighbouring addresses.
+// padding and the C++ side can upload Eigen storage as is.
+//
+// Blend layout (the blend is a pure bandwidth problem: 3V·q floats read once per frame). The blend works
+// on the flat array of 3V position components, 4 at a time (a vec4 is 4 consecutive components, not a
+// vertex). Those are cut into tiles of DH_BLEND_TILE_FLOATS; the modes buffer stores, tile after tile, the
+// q modes' slices of that tile one after the other:
+//   modes[((t·q + k)·T + e]  = Δ_k[t·T + e],  T = DH_BLEND_TILE_FLOATS, 0 ≤ e < T   (zero past 3V)
+// so one workgroup streams one contiguous q·T·4-byte block (on a CPU device: a few prefetch streams, not q
+// streams 12 MB apart), and within a mode the consecutive invocations read consecutive vec4s (coalesced
+// on a GPU). The modes are read through a uniform texel buffer (RGBA32F) because lavapipe turns texel
+// fetches into vector gathers but SSBO loads into a per-lane scalar loop (~8x slower; measured by
+// bench_render). Mean and positions are padded to whole vec4s (4·ceil(3V/4) floats).
 #ifndef DH_SHARED_LAYOUT_H
 #define DH_SHARED_LAYOUT_H
 
 #ifdef __cplusplus
+#include <cstddef>
 #include <cstdint>
 #include <glm/glm.hpp>
 namespace dh::gpu {
@@ -20,13 +30,17 @@ using mat4 = glm::mat4;
 
 // Workgroup sizes (local_size_x) of the compute shaders.
 #define DH_BLEND_WORKGROUP_SIZE 256
+#define DH_BLEND_TILE_FLOATS 1024          // position components per tile (see above)
+#define DH_BLEND_VEC4_PER_INVOCATION 2     // each blend invocation sums 2 vec4s of one tile (e, e + T/8)
+#define DH_BLEND_INVOCATIONS_PER_TILE (DH_BLEND_TILE_FLOATS / (4 * DH_BLEND_VEC4_PER_INVOCATION))
+#define DH_MAX_MODES 1024                  // coefficients uniform block: vec4[DH_MAX_MODES / 4] (16 KiB)
 #define DH_NORMALS_WORKGROUP_SIZE 256
 
 // Compute bindings (set 0 of the blend / normal pipelines).
-#define DH_BIND_MEAN 0          // float[3V]   mean positions, mm
-#define DH_BIND_MODES 1         // float[3V·q] Δ_k, mode-major
-#define DH_BIND_COEFFS 2        // float[q]    α for this frame (vkCmdUpdateBuffer'd per frame)
-#define DH_BIND_POSITIONS 3     // float[3V]   blended positions (also the vertex buffer)
+#define DH_BIND_MEAN 0          // vec4[ceil(3V/4)] mean positions, mm (zero padded)
+#define DH_BIND_MODES 1         // uniform texel buffer RGBA32F, Δ_k tiled (see above)
+#define DH_BIND_COEFFS 2        // uniform block BlendCoefficients: α for this frame (vkCmdUpdateBuffer'd)
+#define DH_BIND_POSITIONS 3     // float[3V]   blended positions (also the vertex buffer; padded to vec4s)
 #define DH_BIND_TRIANGLES 4     // uint[3F]
 #define DH_BIND_FACE_NORMALS 5  // float[3F]   area-weighted face normals (|n| = 2·area)
 #define DH_BIND_ADJ_OFFSETS 6   // uint[V+1]   CSR offsets into DH_BIND_ADJ_FACES
@@ -50,9 +64,19 @@ using mat4 = glm::mat4;
 struct BlendPush {
   uint vertex_count;
   uint mode_count;
-  uint pad0;
+  uint vec4_count;  // ceil(3V / 4)
   uint pad1;
 };
+
+#ifdef __cplusplus
+// Number of floats of the tiled modes buffer and the texel index of (mode k, position component i).
+inline std::size_t blend_tile_count(std::size_t vertex_count) {
+  return (3 * vertex_count + DH_BLEND_TILE_FLOATS - 1) / DH_BLEND_TILE_FLOATS;
+}
+inline std::size_t blend_tiled_index(std::size_t i, std::size_t k, std::size_t mode_count) {
+  return ((i / DH_BLEND_TILE_FLOATS) * mode_count + k) * DH_BLEND_TILE_FLOATS + i % DH_BLEND_TILE_FLOATS;
+}
+#endif
 
 struct NormalsPush {
   uint vertex_count;

@@ -1,11 +1,14 @@
 // bench_render: speed of the Vulkan engine (lavapipe here; any GPU the device picks elsewhere).
 //   1. sample-like model (textured Lee Perry-Smith scan, 9.3k vertices, 7 random smooth modes) at 1280×720:
-//      blend + normals + render per frame without readback (target ≥ 120 frames/s on lavapipe), and with
-//      readback + EXR writing.
-//   2. synthetic 1 M vertices × 64 modes: blend time per frame (GPU timestamps) and achieved bandwidth,
-//      next to vkCmdCopyBuffer of the same bytes in the same run (target ≥ 50 % of the copy).
-// Medians over the repetitions. Usage:
-//   bench_render [--frames N] [--reps R] [--vertices V] [--modes Q] [--no-big] [--png OUT.png]
+//      blend + normals + render per frame without readback (target ≥ 120 frames/s on lavapipe), with
+//      readback, and with readback + EXR writing, frames in flight (the host writes frame i while the
+//      device renders frame i + 1); configurations that bound the cost (colour only, no MSAA, a flat
+//      fragment shader) and a per-phase breakdown from timestamps.
+//   2. synthetic 1 M vertices × 64 modes (a grid mesh): blend time per frame (GPU timestamps) and achieved
+//      bandwidth, next to vkCmdCopyBuffer of the same bytes in the same run (target ≥ 50 % of the copy);
+//      the normals (face normals + gather) timed separately.
+// Medians over the frames / repetitions (frame rates: median interval between consecutive frames).
+// Usage: bench_render [--frames N] [--reps R] [--vertices V] [--modes Q] [--no-big] [--no-sample] [--png OUT]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -13,6 +16,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <memory>
+#include <stdexcept>
 #include <random>
 #include <string>
 #include <vector>
@@ -73,6 +78,60 @@ std::vector<float> alpha_at(int frame, int q) {
   return a;
 }
 
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// Frames in flight: submit frame f + 1 before collecting frame f, so the host-side work on frame f
+// (`consume`: conversion, EXR writing) overlaps the device's work on frame f + 1. Returns the median
+// interval between consecutive collected frames (ms).
+template <class Consume>
+double pipelined_ms(HeadlessRenderer& r, int frames, int q, bool readback, Consume&& consume) {
+  std::vector<double> intervals;
+  int slot = r.submit(alpha_at(0, q), readback);
+  auto last = Clock::now();
+  for (int f = 0; f < frames; ++f) {
+    const int next = f + 1 < frames ? r.submit(alpha_at(f + 1, q), readback) : -1;
+    FrameImages img = r.collect(slot);
+    consume(f, std::move(img));
+    const auto now = Clock::now();
+    if (f > 0) intervals.push_back(std::chrono::duration<double, std::milli>(now - last).count());
+    last = now;
+    slot = next;
+  }
+  r.wait_idle();
+  return median(intervals);
+}
+
+ExrFrame exr_frame(FrameImages&& img, int f, int q) {
+  ExrFrame e;
+  e.width = img.width;
+  e.height = img.height;
+  e.rgba = std::move(img.rgba);
+  e.depth = std::move(img.distance);
+  e.normal = std::move(img.normal);
+  e.frame_index = f;
+  e.coefficients = alpha_at(f, q);
+  return e;
+}
+
+// A grid of nx × ny vertices (mm) and its 2(nx-1)(ny-1) triangles: the big model's topology (normals).
+void grid(int nx, int ny, std::vector<float>& positions, std::vector<std::int32_t>& triangles) {
+  positions.resize(3 * size_t(nx) * ny);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      float* p = &positions[3 * (size_t(j) * nx + i)];
+      p[0] = 0.2f * i, p[1] = 0.2f * j, p[2] = 5.0f * std::sin(0.01f * i) * std::cos(0.013f * j);
+    }
+  triangles.clear();
+  triangles.reserve(6 * size_t(nx - 1) * (ny - 1));
+  for (int j = 0; j + 1 < ny; ++j)
+    for (int i = 0; i + 1 < nx; ++i) {
+      const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
+      triangles.insert(triangles.end(), {a, b, d, a, d, c});
+    }
+}
+
 struct Timestamps {
   const GpuContext& ctx;
   VkQueryPool pool = VK_NULL_HANDLE;
@@ -105,14 +164,14 @@ struct Timestamps {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int frames = 240, reps = 15, big_vertices = 1000000, big_modes = 64;
+  int frames = 40, reps = 7, big_vertices = 1000000, big_modes = 64;
   bool big = true, sample = true;
   std::string png;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() { return i + 1 < argc ? std::string(argv[++i]) : std::string(); };
-    if (a == "--frames") frames = std::atoi(next().c_str());
-    else if (a == "--reps") reps = std::atoi(next().c_str());
+    if (a == "--frames") frames = std::max(3, std::atoi(next().c_str()));
+    else if (a == "--reps") reps = std::max(1, std::atoi(next().c_str()));
     else if (a == "--vertices") big_vertices = std::atoi(next().c_str());
     else if (a == "--modes") big_modes = std::atoi(next().c_str());
     else if (a == "--no-big") big = false;
@@ -124,54 +183,104 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    std::printf("bench_render: medians; GPU times from timestamps where the device has them\n\n");
+    std::printf("bench_render: medians; GPU times from timestamps where the device has them\n");
     // ---- 1. sample-like model at 1280×720 ------------------------------------------------------------
     if (sample) {
-    const DenseModel model = sample_like_model(7);
-    HeadlessOptions options;
-    options.width = 1280;
-    options.height = 720;
-    HeadlessRenderer renderer(model, options);
-    std::printf("device: %s, %dx MSAA\n", renderer.context().device_description().c_str(), int(renderer.samples()));
-    for (int f = 0; f < 5; ++f) renderer.render_without_readback(alpha_at(f, 7));  // warm-up
-    std::vector<double> no_readback;
-    for (int f = 0; f < frames; ++f) {
-      const auto t0 = Clock::now();
-      renderer.render_without_readback(alpha_at(f, 7));
-      no_readback.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-    }
-    const fs::path exr_dir = fs::temp_directory_path() / ("bench_render_" + std::to_string(::getpid()));
-    fs::create_directories(exr_dir);
-    std::vector<double> with_exr, readback_only;
-    const int exr_frames = std::max(10, frames / 8);
-    for (int f = 0; f < exr_frames; ++f) {
-      const auto t0 = Clock::now();
-      FrameImages img = renderer.render(alpha_at(f, 7));
-      const auto t1 = Clock::now();
-      ExrFrame e;
-      e.width = img.width;
-      e.height = img.height;
-      e.rgba = std::move(img.rgba);
-      e.depth = std::move(img.distance);
-      e.normal = std::move(img.normal);
-      e.frame_index = f;
-      e.coefficients = alpha_at(f, 7);
-      char name[32];
-      std::snprintf(name, sizeof name, "frame_%05d.exr", f);
-      write_exr(exr_dir / name, e);
-      readback_only.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-      with_exr.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-    }
-    if (!png.empty()) write_png(png, srgb8_image(renderer.render(std::vector<float>(7, 0.0f)), false, 0.02f));
-    fs::remove_all(exr_dir);
-    std::printf("\n| sample-like model (%d vertices, %d triangles, 7 modes), 1280x720 | ms/frame | frames/s |\n",
-                model.vertex_count(), model.mean.triangle_count());
-    std::printf("|---|---:|---:|\n");
-    std::printf("| blend + normals + render, no readback (%d frames) | %.2f | %.1f |\n", frames, median(no_readback),
-                1000.0 / median(no_readback));
-    std::printf("| ... + readback (%d frames) | %.2f | %.1f |\n", exr_frames, median(readback_only),
-                1000.0 / median(readback_only));
-    std::printf("| ... + readback + EXR write (ZIP) | %.2f | %.1f |\n", median(with_exr), 1000.0 / median(with_exr));
+      constexpr int q = 7;
+      const DenseModel model = sample_like_model(q);
+      auto make = [&](int msaa, bool data, bool flat, bool profile) {
+        HeadlessOptions options;
+        options.width = 1280;
+        options.height = 720;
+        options.msaa = msaa;
+        options.data_channels = data;
+        options.face.flat_fragment = flat;
+        options.profile = profile;
+        options.gpu.log = [](const std::string&) {};
+        auto r = std::make_unique<HeadlessRenderer>(model, options);
+        for (int f = 0; f < 3; ++f) r->render_without_readback(alpha_at(f, q));  // warm-up
+        return r;
+      };
+      auto no_readback = [&](HeadlessRenderer& r) {
+        return pipelined_ms(r, frames, q, false, [](int, FrameImages&&) {});
+      };
+      std::printf("\n| sample-like model (%d vertices, %d triangles, %d modes), 1280x720, %d frames | ms/frame | frames/s |\n",
+                  model.vertex_count(), model.mean.triangle_count(), q, frames);
+      std::printf("|---|---:|---:|\n");
+      auto row = [](const char* what, double ms) { std::printf("| %s | %.2f | %.1f |\n", what, ms, 1000.0 / ms); };
+      {
+        auto r = make(4, true, false, false);
+        std::printf("device: %s, %dx MSAA\n", r->context().device_description().c_str(), int(r->samples()));
+        std::vector<double> sequential, record;
+        for (int f = 0; f < frames; ++f) {
+          const auto t0 = Clock::now();
+          r->render_without_readback(alpha_at(f, q));
+          sequential.push_back(ms_since(t0));
+          record.push_back(r->last_record_ms());
+        }
+        row("EXR config (4x MSAA, colour + normal + distance): blend + normals + render, no readback, one frame at a time", median(sequential));
+        row("... same, 2 frames in flight", no_readback(*r));
+        std::printf("| (host time recording + submitting one frame: %.3f ms) | | |\n", median(record));
+        const int exr_frames = std::max(6, frames / 3);
+        row("... + readback, 2 frames in flight", pipelined_ms(*r, exr_frames, q, true, [](int, FrameImages&&) {}));
+        const fs::path exr_dir = fs::temp_directory_path() / ("bench_render_" + std::to_string(::getpid()));
+        fs::create_directories(exr_dir);
+        auto write = [&](int f, FrameImages&& img) {
+          char name[32];
+          std::snprintf(name, sizeof name, "frame_%05d.exr", f);
+          write_exr(exr_dir / name, exr_frame(std::move(img), f, q));
+        };
+        std::vector<double> exr_sequential, exr_only;
+        for (int f = 0; f < exr_frames; ++f) {
+          const auto t0 = Clock::now();
+          FrameImages img = r->render(alpha_at(f, q));
+          const auto t1 = Clock::now();
+          write(f, std::move(img));
+          exr_only.push_back(ms_since(t1));
+          exr_sequential.push_back(ms_since(t0));
+        }
+        row("... + readback + EXR write (ZIP), one frame at a time", median(exr_sequential));
+        std::printf("| (of which EXR conversion + ZIP + write: %.2f ms) | | |\n", median(exr_only));
+        row("... + readback + EXR write, EXR of frame i written while frame i+1 renders", pipelined_ms(*r, exr_frames, q, true, write));
+        fs::remove_all(exr_dir);
+      }
+      {
+        auto r = make(4, false, false, false);
+        row("colour only (PNG / preview config), 4x MSAA, no readback, 2 in flight", no_readback(*r));
+      }
+      {
+        auto r = make(1, false, false, false);
+        row("colour only, no MSAA, no readback, 2 in flight", no_readback(*r));
+      }
+      {
+        auto r = make(1, false, true, false);
+        row("colour only, no MSAA, flat fragment shader (raster + depth bound), 2 in flight", no_readback(*r));
+      }
+      {
+        auto r = make(4, true, true, false);
+        row("EXR config with a flat fragment shader (clears + raster + 3 MSAA resolves bound), 2 in flight", no_readback(*r));
+      }
+      // Per phase, from timestamps (lavapipe flushes at each timestamp: frames do not overlap here).
+      for (const bool data : {true, false}) {
+        auto r = make(4, data, false, true);
+        std::vector<double> blend, normals, render, render_rb;
+        for (int f = 0; f < frames; ++f) {
+          for (const bool rb : {false, true}) {
+            const int slot = r->submit(alpha_at(f, q), rb);
+            r->collect(slot);
+            const FrameProfile p = r->profile(slot);
+            if (!rb) blend.push_back(p.blend_ms), normals.push_back(p.normals_ms), render.push_back(p.render_ms);
+            else render_rb.push_back(p.render_ms);
+          }
+        }
+        std::printf("| phases, %s, 4x MSAA: blend %.2f ms, normals %.2f ms, face pass + resolve %.2f ms, readback copies %.2f ms | | |\n",
+                    data ? "EXR config" : "colour only", median(blend), median(normals), median(render),
+                    median(render_rb) - median(render));
+      }
+      if (!png.empty()) {
+        auto r = make(4, false, false, false);
+        write_png(png, srgb8_image(r->render(std::vector<float>(q, 0.0f)), false, 0.02f));
+      }
     }
 
     // ---- 2. synthetic 1 M × 64 blend vs a plain copy -------------------------------------------------
@@ -179,38 +288,50 @@ int main(int argc, char** argv) {
       GpuContextOptions gpu;
       gpu.log = [](const std::string&) {};
       GpuContext ctx(gpu);
-      std::vector<float> mean(3 * size_t(big_vertices));
-      for (size_t i = 0; i < mean.size(); ++i) mean[i] = float(i % 997);
+      const int nx = std::max(2, int(std::lround(std::sqrt(double(big_vertices)))));
+      const int ny = std::max(2, big_vertices / nx);
+      std::vector<float> mean;
+      std::vector<std::int32_t> triangles;
+      grid(nx, ny, mean, triangles);
       BlendGeometry g;
-      g.vertex_count = big_vertices;
+      g.vertex_count = nx * ny;
       g.mode_count = big_modes;
       g.mean = mean;  // modes: filled on the GPU (no 768 MB host upload)
+      g.triangles = triangles;
       DenseBlender blender(ctx, g);
       const VkDeviceSize mode_bytes = blender.modes().size();
       GpuBuffer copy_dst(ctx, mode_bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
       Timestamps ts(ctx);
       std::vector<float> alpha(big_modes, 0.5f);
-      std::vector<double> blend_ms, copy_ms;
-      for (int r = 0; r < reps + 2; ++r) {
+      std::vector<double> blend_ms, copy_ms, normals_ms;
+      for (int r = 0; r < reps + 1; ++r) {
         const double b = ts.measure([&](VkCommandBuffer cmd) { blender.record_blend(cmd, alpha); });
         const double c = ts.measure([&](VkCommandBuffer cmd) {
           VkBufferCopy region{0, 0, mode_bytes};
           vkCmdCopyBuffer(cmd, blender.modes().buffer(), copy_dst.buffer(), 1, &region);
         });
-        if (r >= 2) blend_ms.push_back(b), copy_ms.push_back(c);  // first two: warm-up
+        const double n = ts.measure([&](VkCommandBuffer cmd) { blender.record_normals(cmd); });
+        if (r >= 1) blend_ms.push_back(b), copy_ms.push_back(c), normals_ms.push_back(n);  // first: warm-up
       }
+      // Check the blend did its job (modes are the constant synthetic_mode_value).
+      const std::vector<float> x = blender.read_positions();
+      const float expect = mean[3] + 0.5f * big_modes * g.synthetic_mode_value;
+      if (std::abs(x[3] - expect) > 1e-3f * (1 + std::abs(expect)))
+        throw std::runtime_error("blend result wrong: " + std::to_string(x[3]) + " != " + std::to_string(expect));
       // Bytes that must move: blend reads the modes and the mean and writes the positions; the copy reads
       // and writes the modes' bytes.
-      const double blend_bytes = double(mode_bytes) + 2.0 * 12.0 * big_vertices;
+      const double blend_bytes = double(mode_bytes) + 2.0 * 16.0 * double(blender.vec4_count());
       const double copy_bytes = 2.0 * double(mode_bytes);
       const double blend_gbs = blend_bytes / (median(blend_ms) * 1e-3) / 1e9;
       const double copy_gbs = copy_bytes / (median(copy_ms) * 1e-3) / 1e9;
-      std::printf("\n| synthetic %d vertices x %d modes (%.0f MB of modes) | ms | GB/s |\n", big_vertices, big_modes,
-                  double(mode_bytes) / 1e6);
+      std::printf("\n| synthetic %d vertices x %d modes (%.0f MB of modes), %d reps | ms | GB/s |\n", g.vertex_count,
+                  big_modes, double(mode_bytes) / 1e6, reps);
       std::printf("|---|---:|---:|\n");
       std::printf("| blend (compute, per frame) | %.2f | %.2f |\n", median(blend_ms), blend_gbs);
-      std::printf("| vkCmdCopyBuffer of the modes' bytes | %.2f | %.2f |\n", median(copy_ms), copy_gbs);
+      std::printf("| vkCmdCopyBuffer of the modes' bytes (read + write counted) | %.2f | %.2f |\n", median(copy_ms), copy_gbs);
       std::printf("| blend bandwidth / copy bandwidth | | %.0f %% |\n", 100.0 * blend_gbs / copy_gbs);
+      std::printf("| normals (%zu triangles: face normals + gather), not in the blend time | %.2f | |\n",
+                  triangles.size() / 3, median(normals_ms));
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_render: %s\n", e.what());

@@ -1,14 +1,12 @@
 // `densehead render` as a user meets it (through DENSEHEAD_BINARY, validation on): frames, formats,
 // ranges, mode sheet, video, and bad input (no morph targets, wrong track width, unwritable folder).
 #include <doctest/doctest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
 #include "common/error.h"
+#include "common/run_command.h"
 #include "engine_test_support.h"
 #include "formats/dense_model_io.h"
 #include "formats/exr_io.h"
@@ -19,20 +17,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-  int exit_code;
-  std::string output;
-};
+using Run = dh::test::CommandResult;
 
 Run densehead(const std::string& arguments) {
-  const std::string command = std::string(DENSEHEAD_BINARY) + " " + arguments + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  std::string output;
-  std::array<char, 4096> buffer{};
-  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+  return dh::test::run_command(std::string(DENSEHEAD_BINARY) + " " + arguments);
 }
 
 fs::path fresh_dir(const std::string& name) {

@@ -1,6 +1,7 @@
 // The face pass: golden image, locality of a mode's effect, attachments, overlays, validation and leaks.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -135,6 +136,51 @@ TEST_CASE("attachments: coverage and camera distance and camera-space normals") 
     const glm::vec2 side = project(renderer, {55.0f, 0.0f, 40.0f}, w, h);
     const size_t s = size_t(side.y) * w + size_t(side.x);
     CHECK(f.normal[3 * s] > 0.3f);
+  }
+  guard.check();
+}
+
+TEST_CASE("frames in flight and the colour-only target give the pictures of one frame at a time") {
+  const DenseModel model = test::make_test_face();
+  const std::vector<std::vector<float>> alphas = {{0, 0, 0}, {1.5f, 0, 0}, {0, 1.0f, 0.8f}, {-0.7f, 0.4f, 0}};
+  test::ValidationGuard guard;
+  {
+    HeadlessRenderer full(model, test::test_render_options(96, 96));
+    std::vector<FrameImages> sequential;
+    for (const auto& a : alphas) sequential.push_back(full.render(a));
+    // Pipelined: frame i + 1 is submitted before frame i is collected (two command buffers, two host copies).
+    std::vector<FrameImages> pipelined(alphas.size());
+    int slot = full.submit(alphas[0], true);
+    for (size_t i = 0; i < alphas.size(); ++i) {
+      const int next = i + 1 < alphas.size() ? full.submit(alphas[i + 1], true) : -1;
+      pipelined[i] = full.collect(slot);
+      slot = next;
+    }
+    // A colour-only target (PNG path): same colour, no data channels.
+    HeadlessOptions color_options = test::test_render_options(96, 96);
+    color_options.data_channels = false;
+    HeadlessRenderer color(model, color_options);
+    for (size_t i = 0; i < alphas.size(); ++i) {
+      CAPTURE(i);
+      REQUIRE(pipelined[i].rgba.size() == sequential[i].rgba.size());
+      CHECK(pipelined[i].rgba == sequential[i].rgba);
+      CHECK(pipelined[i].normal == sequential[i].normal);
+      CHECK(pipelined[i].distance == sequential[i].distance);
+      const FrameImages c = color.render(alphas[i]);
+      CHECK(c.normal.empty());
+      CHECK(c.distance.empty());
+      REQUIRE(c.rgba.size() == sequential[i].rgba.size());
+      float max_diff = 0;
+      for (size_t k = 0; k < c.rgba.size(); ++k) max_diff = std::max(max_diff, std::abs(c.rgba[k] - sequential[i].rgba[k]));
+      CHECK(max_diff < 1e-3f);  // same shading code (face_shading.h), half-float outputs
+    }
+    // The frames differ (the comparison above is not trivially true).
+    CHECK(sequential[0].rgba != sequential[1].rgba);
+    // A readback slot must be collected before it is reused.
+    const int s0 = full.submit(alphas[0], true);
+    full.submit(alphas[1], true);
+    CHECK_THROWS_AS(full.submit(alphas[2], true), dh::Error);
+    full.collect(s0);
   }
   guard.check();
 }
