@@ -265,6 +265,7 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
     // The outliers were found with every viseme; the held-out models reuse that cleaned presence (a
     // held-out viseme is not scored against entries the full build already discarded as mis-transfers).
     lo.reject_outliers = false;
+    lo.diagnostics = false;
     parallel_for(d, opt.threads, [&](int i) {
       MatchedVisemes m;
       Eigen::MatrixXd a(d - 1, q);

@@ -250,16 +250,18 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
   DensifyResult r;
   // Mesh adjacency of the reference (edge lengths for the fall-off's surface distance; neighbour lists,
   // without repeats, for test 1 and the roughness measure).
-  std::vector<std::vector<std::pair<int, double>>> adj(V);
-  for (Eigen::Index f = 0; f < triangles.rows(); ++f)
+  // (Not needed by a plain solve: the leave-one-out models skip it.)
+  const bool need_mesh = opt.reject_outliers || opt.diagnostics || opt.falloff_width > 0;
+  std::vector<std::vector<std::pair<int, double>>> adj(need_mesh ? V : 0);
+  for (Eigen::Index f = 0; need_mesh && f < triangles.rows(); ++f)
     for (int e = 0; e < 3; ++e) {
       const int a = triangles(f, e), b = triangles(f, (e + 1) % 3);
       const double len = (reference.row(a) - reference.row(b)).cast<double>().norm();
       adj[a].emplace_back(b, len);
       adj[b].emplace_back(a, len);
     }
-  std::vector<std::vector<int>> neighbours(V);
-  for (Eigen::Index v = 0; v < V; ++v) {
+  std::vector<std::vector<int>> neighbours(need_mesh ? V : 0);
+  for (Eigen::Index v = 0; need_mesh && v < V; ++v) {
     for (const auto& nb : adj[v]) neighbours[v].push_back(nb.first);
     std::sort(neighbours[v].begin(), neighbours[v].end());
     neighbours[v].erase(std::unique(neighbours[v].begin(), neighbours[v].end()), neighbours[v].end());
@@ -271,7 +273,9 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
     for (int i = 0; i < d; ++i) count[v] += present[i][v];
   r.rejected_neighbour.assign(d, 0);
   r.rejected_residual.assign(d, 0);
-  if (opt.reject_outliers) {
+  // Without a prior, dropping entries can leave a vertex's fit ill-determined (worse than the outlier it
+  // removes: the synthetic test's inner-lip RMS doubles), so the tests run only with a prior.
+  if (opt.reject_outliers && opt.prior_modes.size() > 0) {
     reject_by_neighbours(m, reference, neighbours, opt, min_visemes, &present, &count, &r);
     reject_by_residual(m, alpha, opt, min_visemes, &present, &count, &r);
   }
@@ -280,9 +284,10 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
   r.solved.assign(V, 0);
   {
     PatternSolver conditioning(alpha, opt.viseme_weights, opt.ridge);
+    const bool check = opt.min_rcond > 0 || opt.diagnostics;
     for (Eigen::Index v = 0; v < V; ++v) {
       r.solved[v] = count[v] >= min_visemes;
-      if (r.solved[v]) {
+      if (r.solved[v] && check) {
         const double rc = conditioning.system(mask_of(present, v)).rcond;
         if (opt.min_rcond > 0 && rc < opt.min_rcond) r.solved[v] = 0;
         else if (rc < 1e-3) ++r.ill_conditioned;
@@ -301,7 +306,7 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
 
   // Spike measure per mode (before the fall-off): at one standard deviation of β_k over the visemes.
   r.mode_roughness_mm.assign(q, 0);
-  for (int k = 0; k < q; ++k) {
+  for (int k = 0; opt.diagnostics && k < q; ++k) {
     const Eigen::VectorXd b = r.beta.col(k);
     const double sd = std::sqrt((b.array() - b.mean()).square().sum() / std::max(1, d - 1));
     double worst = 0;
@@ -317,6 +322,11 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
     r.mode_roughness_mm[k] = worst;
   }
 
+  if (opt.falloff_width <= 0) {  // no band: unsolved vertices keep the reference and zero modes
+    r.weight = Eigen::VectorXd::Zero(V);
+    for (Eigen::Index v = 0; v < V; ++v) r.weight[v] = r.solved[v] ? 1.0 : 0.0;
+    return r;
+  }
   // Fall-off outside the solved region: surface distance (Dijkstra along edges) to the nearest solved
   // vertex, its displacement copied and smoothed over the band, scaled by a smoothstep of the distance.
   std::vector<double> dist(V, std::numeric_limits<double>::infinity());

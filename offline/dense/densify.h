@@ -33,10 +33,11 @@ namespace dh {
 struct DensifyOptions {
   int min_visemes = 0;             // 0 = q + 2 (one more than the unknowns, so a residual exists)
   double falloff_width = 10.0;     // mm of surface distance from the solved region to zero displacement
-  int smoothing_iterations = 10;   // smoothing of the extended displacement across the border band
+  int smoothing_iterations = 100;  // smoothing of the extended displacement across the border band (the
+                                   // sample's largest jaw-mode gradient there: 18.8 mm/mm at 10, 8.8 at 100)
   int refinement_iterations = 0;   // alternate β (per viseme) and dense modes this many times (0 = β = α)
   double ridge = 1e-8;             // relative Tikhonov term on the modes (keeps a rank-poor vertex finite)
-  bool reject_outliers = true;     // the two tests above
+  bool reject_outliers = true;     // the two tests above (only with prior_modes, see below)
   // Per-viseme weights in the least squares (empty = 1): build_model gives (median ICP RMS / RMS_i)²,
   // capped at 1, so a viseme whose scan fit is poor (its registered points are off) counts less.
   std::vector<double> viseme_weights;
@@ -53,6 +54,7 @@ struct DensifyOptions {
   // determine; the prior only the rest. Empty = no prior (ridge only).
   Eigen::MatrixXd prior_modes;
   double prior_weight = 5.0;
+  bool diagnostics = true;  // mode_roughness_mm and ill_conditioned (the leave-one-out models skip them)
   double neighbour_factor = 5.0, neighbour_floor_mm = 1.5;  // test 1 threshold
   double residual_factor = 5.0, residual_floor_mm = 2.0;    // test 2 threshold
 };

@@ -13,3 +13,11 @@ add_executable(bench_sparse bench_sparse.cpp)
 target_link_libraries(bench_sparse PRIVATE offline_sparse)
 target_include_directories(bench_sparse PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 dh_warnings(bench_sparse)
+
+add_executable(bench_build bench_build.cpp)
+target_link_libraries(bench_build PRIVATE offline_synth offline_formats)
+target_include_directories(bench_build PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_compile_definitions(bench_build PRIVATE DENSEHEAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                               DENSEHEAD_BINARY="$<TARGET_FILE:densehead>")
+add_dependencies(bench_build densehead)
+dh_warnings(bench_build)
