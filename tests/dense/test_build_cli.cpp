@@ -121,7 +121,8 @@ TEST_CASE("build: an unreadable scan names the file") {
 
 TEST_CASE("build: a scan that does not overlap the face names the scan") {
   const fs::path dir = scan_folder("nooverlap", {"a", "i", "u"});
-  // A 300 × 300 mm wavy sheet: a surface, but not this face.
+  // A 300 × 300 mm wavy sheet: a surface, but not this face. Named to sort first: the build reports the
+  // first scan (in label order) whose fit fails, and the real scans' fits must not decide this test.
   Mesh sheet;
   const int n = 60;
   sheet.positions.resize(n * n, 3);
@@ -135,9 +136,9 @@ TEST_CASE("build: a scan that does not overlap the face names the scan") {
       sheet.triangles.row(f++) << v, v + 1, v + n + 1;
       sheet.triangles.row(f++) << v, v + n + 1, v + n;
     }
-  write_ply(dir / "z.ply", sheet);
+  write_ply(dir / "0sheet.ply", sheet);
   const Outcome o = build("nooverlap", dir, "--modes 2");
   INFO(o.run.output);
-  CHECK(contains(o.run.output, (dir / "z.ply").string()));
+  CHECK(contains(o.run.output, (dir / "0sheet.ply").string()));
   CHECK(contains(o.run.output, "does not fit"));
 }
