@@ -71,6 +71,19 @@ class Fitter {
       markers_ = opt.markers;
     }
     q_ = model.mode_count();
+    // Rigidity ρ_i = 1 / (1 + (m_i/τ)²), m_i = sqrt(Σ_k σ_k² |u_k,i|²) the RMS motion of marker i in the
+    // capture (mm): HEAD markers ≈ 1, lips ≈ 0.
+    std::vector<double> motion;
+    for (int i : markers_) {
+      double m2 = 0;
+      for (int k = 0; k < q_; ++k) m2 += model.sigma[k] * model.sigma[k] * model.modes.middleRows<3>(3 * i).col(k).squaredNorm();
+      motion.push_back(std::sqrt(m2));
+    }
+    const double tau = opt.rigid_motion_mm;
+    // Without rigid markers the model has no anchor for its head frame: every marker pulls on the pose
+    // and pose and α are fitted jointly.
+    anchored_ = !model.rigid_markers.empty();
+    for (double m : motion) rigidity_.push_back(anchored_ && tau > 0 ? 1.0 / (1.0 + (m / tau) * (m / tau)) : 1.0);
   }
 
   Eigen::Vector3d marker(int i, const Eigen::VectorXd& alpha) const {
@@ -102,82 +115,91 @@ class Fitter {
     return m;
   }
 
-  // One Gauss–Newton step over the markers with weight 1; returns the step sizes.
+  // Which unknowns a Gauss–Newton step moves.
+  static constexpr int kPose = 1, kAlpha = 2, kScale = 4;
   struct Step {
     double rotation = 0, translation_mm = 0, alpha = 0;
   };
-  Step step(State& st, const Correspondences& m, const std::vector<std::uint8_t>& w, bool with_alpha,
-            bool with_scale = false) const {
-    const int nq = with_alpha ? q_ : 0;
-    const int dim = 6 + nq + (with_scale ? 1 : 0);
+  // One Gauss–Newton step over the markers with weights w (0 = not taking part); `blocks` says which
+  // unknowns move, the others stay fixed. Returns the step sizes.
+  Step step(State& st, const Correspondences& m, const std::vector<double>& w, int blocks) const {
+    const bool with_pose = blocks & kPose, with_alpha = (blocks & kAlpha) && q_ > 0, with_scale = blocks & kScale;
+    const int np = with_pose ? 6 : 0, nq = with_alpha ? q_ : 0;
+    const int dim = np + nq + (with_scale ? 1 : 0);
+    if (dim == 0) return {};
     Eigen::MatrixXd A = Eigen::MatrixXd::Zero(dim, dim);
     Eigen::VectorXd b = Eigen::VectorXd::Zero(dim);
     Eigen::Vector3d ybar = Eigen::Vector3d::Zero();
+    double wsum = 0;
     int count = 0;
     for (size_t k = 0; k < w.size(); ++k)
-      if (w[k]) ybar += m.y[k], ++count;
-    if (count < 6) return {};
-    ybar /= count;
+      if (w[k] > 0) ybar += w[k] * m.y[k], wsum += w[k], ++count;
+    if (count < (with_pose ? 6 : 1) || !(wsum > 0)) return {};
+    ybar /= wsum;
     // Jp: d(y − c)/d(ω, δt, δα, δlog s) in fit units (3 × dim); the point-to-plane row is nᵀ·Jp, the
     // point-to-point rows √η·Jp. Point-to-plane alone leaves sliding along a flat patch — and a scale
     // about it — nearly free; the small point-to-point share pins those.
     const double eta = with_scale ? std::max(opt_.point_to_point_weight, 0.3) : opt_.point_to_point_weight;
     Eigen::MatrixXd Jp(3, dim);
     for (size_t k = 0; k < w.size(); ++k) {
-      if (!w[k]) continue;
+      if (!(w[k] > 0)) continue;
       const Eigen::Vector3d& nn = m.n[k];
       const Eigen::Vector3d e = (m.y[k] - m.c[k]) / unit_;
-      const Eigen::Vector3d qv = (m.y[k] - ybar) / unit_;
-      Jp.block<3, 3>(0, 0) << 0, qv.z(), -qv.y(), -qv.z(), 0, qv.x(), qv.y(), -qv.x(), 0;  // −[q]×
-      Jp.block<3, 3>(0, 3) = Eigen::Matrix3d::Identity() / unit_;
-      if (nq > 0) Jp.block(0, 6, 3, nq) = (st.s / unit_) * st.R * model_.modes.middleRows<3>(3 * markers_[k]);
-      if (with_scale) Jp.col(6 + nq) = (st.s / unit_) * st.R * marker(markers_[k], st.alpha);
+      if (with_pose) {
+        const Eigen::Vector3d qv = (m.y[k] - ybar) / unit_;
+        Jp.block<3, 3>(0, 0) << 0, qv.z(), -qv.y(), -qv.z(), 0, qv.x(), qv.y(), -qv.x(), 0;  // −[q]×
+        Jp.block<3, 3>(0, 3) = Eigen::Matrix3d::Identity() / unit_;
+      }
+      if (nq > 0) Jp.block(0, np, 3, nq) = (st.s / unit_) * st.R * model_.modes.middleRows<3>(3 * markers_[k]);
+      if (with_scale) Jp.col(np + nq) = (m.y[k] - st.t) / unit_;
       const Eigen::VectorXd J = Jp.transpose() * nn;
-      A.selfadjointView<Eigen::Lower>().rankUpdate(J);
-      b -= J * nn.dot(e);
+      A.selfadjointView<Eigen::Lower>().rankUpdate(J, w[k]);
+      b -= w[k] * J * nn.dot(e);
       if (eta > 0) {
-        A.selfadjointView<Eigen::Lower>().rankUpdate(Jp.transpose(), eta);
-        b -= eta * Jp.transpose() * e;
+        A.selfadjointView<Eigen::Lower>().rankUpdate(Jp.transpose(), eta * w[k]);
+        b -= eta * w[k] * Jp.transpose() * e;
       }
     }
     A = A.selfadjointView<Eigen::Lower>();
     for (int k = 0; k < nq; ++k) {  // prior λ Σ (α_k/σ_k)²
       const double inv_var = opt_.prior_weight / std::max(1e-12, model_.sigma[k] * model_.sigma[k]);
-      A(6 + k, 6 + k) += inv_var;
-      b[6 + k] -= inv_var * st.alpha[k];
+      A(np + k, np + k) += inv_var;
+      b[np + k] -= inv_var * st.alpha[k];
     }
     // Damping of the scale step (a trust region, no pull toward any value): trimming must not buy a
     // collapse of the face by a run of small shrinking steps.
-    if (with_scale) A(6 + nq, 6 + nq) += opt_.scale_damping;
+    if (with_scale) A(np + nq, np + nq) += opt_.scale_damping;
     // A whisker of damping keeps a step defined when a direction is unobserved (e.g. a flat patch).
     A.diagonal().array() += 1e-9 * (A.diagonal().array().abs().maxCoeff() + 1);
     const Eigen::VectorXd x = A.ldlt().solve(b);
     if (!x.allFinite()) return {};
-    const Eigen::Matrix3d dR = exp_so3(x.segment<3>(0));
-    st.t = dR * (st.t - ybar) + ybar + x.segment<3>(3);
-    st.R = dR * st.R;
-    // Re-orthonormalise against drift.
-    Eigen::JacobiSVD<Eigen::Matrix3d> svd(st.R, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    st.R = svd.matrixU() * svd.matrixV().transpose();
     Step out;
-    out.rotation = x.segment<3>(0).norm();
-    out.translation_mm = x.segment<3>(3).norm() / unit_;
+    if (with_pose) {
+      const Eigen::Matrix3d dR = exp_so3(x.segment<3>(0));
+      st.t = dR * (st.t - ybar) + ybar + x.segment<3>(3);
+      st.R = dR * st.R;
+      // Re-orthonormalise against drift.
+      Eigen::JacobiSVD<Eigen::Matrix3d> svd(st.R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      st.R = svd.matrixU() * svd.matrixV().transpose();
+      out.rotation = x.segment<3>(0).norm();
+      out.translation_mm = x.segment<3>(3).norm() / unit_;
+    }
     if (nq > 0) {
-      st.alpha += x.segment(6, nq);
-      out.alpha = (x.segment(6, nq).array() / model_.sigma.head(nq).array().max(1e-12)).matrix().norm();
+      st.alpha += x.segment(np, nq);
+      out.alpha = (x.segment(np, nq).array() / model_.sigma.head(nq).array().max(1e-12)).matrix().norm();
     }
     if (with_scale) {
       // Scale about the marker centroid so the step does not drag the face sideways.
-      const double ds = std::exp(std::clamp(x[6 + nq], -0.5, 0.5));
+      const double ds = std::exp(std::clamp(x[np + nq], -0.5, 0.5));
       st.t = ybar + ds * (st.t - ybar);
       st.s *= ds;
-      out.translation_mm = std::max(out.translation_mm, std::abs(x[6 + nq]) * 100);
+      out.translation_mm = std::max(out.translation_mm, std::abs(x[np + nq]) * 100);
     }
     return out;
   }
 
   // Trimmed RMS over the nearest `keep` fraction of markers with valid matches (mm).
-  double trimmed_score(const Correspondences& m, double keep, std::vector<std::uint8_t>* w) const {
+  double trimmed_score(const Correspondences& m, double keep, std::vector<double>* w) const {
     std::vector<double> d;
     for (size_t k = 0; k < m.valid.size(); ++k)
       if (m.valid[k]) d.push_back(m.dist_mm[k]);
@@ -204,7 +226,7 @@ class Fitter {
   // The objective the starts are compared by: truncated quadratic over all markers (an off-surface or
   // boundary match costs the cap) plus the α prior, mm².
   double energy(const Correspondences& m, const State& st) const {
-    const double cap = opt_.max_inlier_distance * opt_.max_inlier_distance;
+    const double cap = opt_.energy_cap_mm * opt_.energy_cap_mm;
     double e = 0;
     for (size_t k = 0; k < m.valid.size(); ++k)
       e += m.valid[k] ? std::min(cap, m.dist_mm[k] * m.dist_mm[k]) : cap;
@@ -212,15 +234,17 @@ class Fitter {
     return e;
   }
 
-  std::vector<std::uint8_t> robust_weights(const Correspondences& m) const {
+  // Trimmed weights (1 = inlier, 0 = not pulling): valid matches within τ = trim_factor × median distance,
+  // clamped to [min_inlier_distance, max_inlier_distance].
+  std::vector<double> robust_weights(const Correspondences& m) const {
     std::vector<double> d;
     for (size_t k = 0; k < m.valid.size(); ++k)
       if (m.valid[k]) d.push_back(m.dist_mm[k]);
-    std::vector<std::uint8_t> w(m.valid.size(), 0);
+    std::vector<double> w(m.valid.size(), 0.0);
     if (d.empty()) return w;
     std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
     const double tau = std::clamp(opt_.trim_factor * d[d.size() / 2], opt_.min_inlier_distance, opt_.max_inlier_distance);
-    for (size_t k = 0; k < w.size(); ++k) w[k] = m.valid[k] && m.dist_mm[k] <= tau;
+    for (size_t k = 0; k < w.size(); ++k) w[k] = m.valid[k] && m.dist_mm[k] <= tau ? 1.0 : 0.0;
     return w;
   }
 
@@ -254,11 +278,14 @@ class Fitter {
     // Coarse search on a subsample of the markers (every k-th, ~64), a few rigid steps per candidate;
     // the best few candidates are then refined on all markers.
     const std::vector<int> all_markers = markers_;
+    const std::vector<double> all_rigidity = rigidity_;
     {
       std::vector<int> sub;
+      std::vector<double> sub_rigidity;
       const size_t stride = std::max<size_t>(1, all_markers.size() / 64);
-      for (size_t k = 0; k < all_markers.size(); k += stride) sub.push_back(all_markers[k]);
+      for (size_t k = 0; k < all_markers.size(); k += stride) sub.push_back(all_markers[k]), sub_rigidity.push_back(all_rigidity[k]);
       markers_ = sub;
+      rigidity_ = sub_rigidity;
     }
     struct Candidate {
       double score;
@@ -274,27 +301,28 @@ class Fitter {
         st.s = s0;
         st.t = fs.centroid - s0 * st.R * fm.centroid;
         st.alpha = res.alpha;
-        std::vector<std::uint8_t> w;
+        std::vector<double> w;
         hints_.clear();
         for (int it = 0; it < opt_.coarse_iterations; ++it) {
           const Correspondences m = match(st);
           trimmed_score(m, opt_.coarse_keep_fraction, &w);
-          step(st, m, w, false);
+          step(st, m, w, kPose);
         }
         cands.push_back({trimmed_score(match(st), opt_.coarse_keep_fraction, &w), cand, st});
       }
     std::stable_sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
     markers_ = all_markers;
+    rigidity_ = all_rigidity;
     double best = std::numeric_limits<double>::infinity();
     State best_state;
     for (size_t c = 0; c < std::min<size_t>(3, cands.size()); ++c) {
       State st = cands[c].st;
-      std::vector<std::uint8_t> w;
+      std::vector<double> w;
       hints_.assign(markers_.size(), -1);
       for (int it = 0; it < opt_.coarse_iterations; ++it) {
         const Correspondences m = match(st);
         trimmed_score(m, opt_.coarse_keep_fraction, &w);
-        step(st, m, w, false);
+        step(st, m, w, kPose);
       }
       const double score = trimmed_score(match(st), opt_.coarse_keep_fraction, &w);
       if (score < best) {
@@ -304,16 +332,37 @@ class Fitter {
       }
     }
     res.coarse_score = best;
-    // Full fit from several starts of α (the point-to-surface distance leaves markers free to slide along
-    // the skin, so a large mouth opening seen from α = 0 can settle in a wrong but locally flat minimum):
-    // α = 0 and ±1.5σ_k along the first modes, unless given. Each start gets a few iterations; the one
-    // with the lowest energy then runs to convergence.
+    const int pose_blocks = kPose | (opt_.estimate_scale ? kScale : 0);
+
+    // Stage 1, the pose from the markers speech moves least (rigidity weights ρ_i): with α = 0 the moving
+    // markers — the lips of a rounded vowel sit 10 mm and more off the mean — would drag the pose along.
+    {
+      State& st = best_state;
+      hints_.assign(markers_.size(), -1);
+      for (int it = 0; it < opt_.pose_iterations; ++it) {
+        const Correspondences m = match(st);
+        std::vector<double> w = robust_weights(m);
+        for (size_t k = 0; k < w.size(); ++k) w[k] *= rigidity_[k];
+        const Step s = step(st, m, w, pose_blocks);
+        ++res.pose_iterations;
+        if (s.rotation < opt_.step_tolerance && s.translation_mm < opt_.step_tolerance * 10) break;
+      }
+    }
+
+
+    // Stage 2, shape and pose by alternation: each iteration matches once, moves the pose (ρ-weighted,
+    // α fixed), then α (all inliers, pose fixed) against the same tangent planes. The pose stays
+    // anchored on the rigid part of the face, α explains the rest. Several starts of α (the
+    // point-to-surface distance leaves markers free to slide along the skin, so a large mouth opening
+    // seen from α = 0 can settle in a wrong but locally flat minimum): α = 0 and ±1.5σ_k along the first
+    // modes, unless given. Each start gets a few iterations; the one with the lowest energy then runs to
+    // convergence.
     std::vector<Eigen::VectorXd> starts = opt_.alpha_starts;
     if (starts.empty()) {
       starts.push_back(Eigen::VectorXd::Zero(q_));
       if (opt_.multi_start)
         for (int k = 0; k < std::min(q_, opt_.start_modes); ++k)
-          for (double sgn : {-1.5, 1.5}) {
+          for (double sgn : {-opt_.start_sigmas, opt_.start_sigmas}) {
             Eigen::VectorXd a = Eigen::VectorXd::Zero(q_);
             a[k] = sgn * model_.sigma[k];
             starts.push_back(a);
@@ -323,21 +372,31 @@ class Fitter {
       int iterations = 0;
       *reason = "iteration cap";
       for (int it = 0; it < max_iterations; ++it) {
-        const Correspondences m = match(cur);
+        Correspondences m = match(cur);
         const auto w = robust_weights(m);
         double sum = 0;
         int cnt = 0;
         for (size_t k = 0; k < w.size(); ++k)
-          if (w[k]) sum += m.dist_mm[k] * m.dist_mm[k], ++cnt;
+          if (w[k] > 0) sum += m.dist_mm[k] * m.dist_mm[k], ++cnt;
         history->push_back(cnt ? std::sqrt(sum / cnt) : std::numeric_limits<double>::infinity());
-        const Step s = step(cur, m, w, true, opt_.estimate_scale);
         iterations = it + 1;
         if (cnt < 6) {
           *reason = "too few inliers to continue";
           break;
         }
-        if (s.rotation < opt_.step_tolerance && s.translation_mm < opt_.step_tolerance * 10 &&
-            s.alpha < opt_.step_tolerance * 10) {
+        Step sp, sa;
+        if (!anchored_) {
+          sp = step(cur, m, w, pose_blocks | kAlpha);
+          sa.alpha = sp.alpha;
+        } else if (opt_.refine_pose) {
+          std::vector<double> wp = w;
+          for (size_t k = 0; k < wp.size(); ++k) wp[k] *= rigidity_[k];
+          sp = step(cur, m, wp, pose_blocks);
+          for (size_t k = 0; k < m.y.size(); ++k) m.y[k] = cur.s * cur.R * marker(markers_[k], cur.alpha) + cur.t;
+        }
+        if (anchored_) sa = step(cur, m, w, kAlpha);
+        if (sp.rotation < opt_.step_tolerance && sp.translation_mm < opt_.step_tolerance * 10 &&
+            sa.alpha < opt_.step_tolerance * 10) {
           *reason = "converged (step below tolerance)";
           break;
         }
@@ -372,7 +431,8 @@ class Fitter {
     double sum = 0;
     int cnt = 0;
     for (size_t k = 0; k < w.size(); ++k)
-      if (w[k]) sum += m.dist_mm[k] * m.dist_mm[k], ++cnt;
+      if (w[k] > 0) sum += m.dist_mm[k] * m.dist_mm[k], ++cnt;
+    res.energy = energy(m, st);
     res.rotation = st.R;
     res.translation = st.t;
     res.scale = st.s;
@@ -381,7 +441,7 @@ class Fitter {
     res.rms = cnt ? std::sqrt(sum / cnt) * unit_ / st.s : std::numeric_limits<double>::infinity();
     res.inlier_fraction = markers_.empty() ? 0 : static_cast<double>(cnt) / static_cast<double>(markers_.size());
     res.inlier.assign(model_.marker_count(), 0);
-    for (size_t k = 0; k < w.size(); ++k) res.inlier[markers_[k]] = w[k];
+    for (size_t k = 0; k < w.size(); ++k) res.inlier[markers_[k]] = w[k] > 0;
     res.ok = res.rms <= opt_.max_rms && res.inlier_fraction >= opt_.min_inlier_fraction;
     return res;
   }
@@ -395,6 +455,8 @@ class Fitter {
   mutable double unit_ = 1.0;
   mutable std::vector<int> hints_;  // per marker, last closest triangle (empty = no hints)
   mutable std::vector<int> markers_;
+  bool anchored_ = true;  // the model has rigid markers: the pose comes from the rigid part
+  mutable std::vector<double> rigidity_;  // per entry of markers_, ρ_i (pose steps)
   int q_ = 0;
 };
 

@@ -3,9 +3,9 @@
 // against the ground truth: ICP poses, transfer hit rate and accuracy, leave-one-viseme-out errors, a
 // whole sequence synthesized from the other capture (`facial`) against an oracle dense PCA, and the
 // fall-off across the coverage border. All cases share one synthesized sample and one build (one process).
-// KNOWN GAPS against issue 4's targets: the rounded visemes (o u y 2) fit with a 3-7 deg pose error, which
-// spoils their transfer; the whole-sequence RMS is far from 2x the (noise-free) oracle. The cases assert
-// the bounds reached today, so a regression fails them.
+// KNOWN GAPS against issue 4's targets: every scan's pose is within 0.5 deg / 1 mm, but the transfer of the
+// rounded visemes (u y 2) stays below 98 % hits / above 1 mm median; the whole-sequence RMS is far from 2x
+// the (noise-free) oracle. The cases assert the bounds reached today, so a regression fails them.
 #include <doctest/doctest.h>
 
 #include <Eigen/Eigenvalues>
@@ -88,8 +88,7 @@ Eigen::Vector3d location(const FaceBasis& face, const RowMatrixX3f& x, int tri, 
 
 TEST_CASE("sample dataset: ICP recovers every scan's rigid transform") {
   const Sample& s = sample();
-  double worst_r = 0, worst_t = 0;
-  int within_target = 0;  // rotation < 0.5 deg and translation < 1 mm (issue 4's target for every scan)
+  double worst_r = 0, worst_t = 0, worst_rms = 0;
   for (size_t i = 0; i < s.data.scans.size(); ++i) {
     const auto& truth = s.data.scans[i];
     const ScanFitResult& f = s.build.visemes[i].fit;
@@ -97,16 +96,18 @@ TEST_CASE("sample dataset: ICP recovers every scan's rigid transform") {
     const Eigen::Matrix3d R = truth.rotation * s.G_R.transpose();
     const Eigen::Vector3d t = truth.translation - R * s.G_t;
     const double rot = test::rotation_error_degrees(f.rotation, R), tr = (f.translation - t).norm();
-    std::printf("  scan %-7s rotation error %.3f deg, translation error %.3f mm, ICP rms %.3f mm\n",
-                truth.label.c_str(), rot, tr, f.rms);
-    worst_r = std::max(worst_r, rot), worst_t = std::max(worst_t, tr);
-    within_target += rot < 0.5 && tr < 1.0;
-    CHECK(rot < 8.0);
-    CHECK(tr < 10.0);
+    std::printf("  scan %-7s rotation error %.3f deg, translation error %.3f mm, ICP rms %.3f mm, inliers %.0f %%\n",
+                truth.label.c_str(), rot, tr, f.rms, 100 * f.inlier_fraction);
+    worst_r = std::max(worst_r, rot), worst_t = std::max(worst_t, tr), worst_rms = std::max(worst_rms, f.rms);
+    // Issue 4's target for every scan, from its arbitrary starting pose.
+    CHECK_MESSAGE(rot < 0.5, "scan " << truth.label);
+    CHECK_MESSAGE(tr < 1.0, "scan " << truth.label);
+    CHECK(f.ok);
   }
-  std::printf("ICP (sample): %d of %zu scans within 0.5 deg / 1 mm\n", within_target, s.data.scans.size());
-  CHECK(within_target >= 11);
-  std::printf("ICP (sample): worst rotation error %.3f deg, worst translation error %.3f mm\n", worst_r, worst_t);
+  std::printf("ICP (sample): worst rotation error %.3f deg, worst translation error %.3f mm, worst rms %.3f mm\n",
+              worst_r, worst_t, worst_rms);
+  // Scan noise is 0.3 mm per axis; a fit above the failure threshold (1 mm) would be an error.
+  CHECK(worst_rms < 0.6);
 }
 
 TEST_CASE("sample dataset: transfer hit rate and matched points on the true surface location") {
@@ -114,7 +115,7 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
   const auto& m = s.build.matched;
   const int ref = s.build.reference;
   const auto& rscan = s.data.scans[ref];
-  int good = 0;  // hit rate >= 97 % and median <= 1.5 mm (issue target: 98 % and 1 mm for every viseme)
+  int good = 0;  // issue target for every viseme: hit rate >= 98 % and median <= 1 mm
   for (size_t j = 0; j < s.data.scans.size(); ++j) {
     if (static_cast<int>(j) == ref) continue;
     const RowMatrixX3f X = s.data.face.deformed(s.data.scans[j].weights);
@@ -128,12 +129,16 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
     }
     std::printf("  viseme %-7s hit rate %.2f %%, matched-point error median %.3f mm, p95 %.3f mm\n",
                 s.data.scans[j].label.c_str(), 100 * m.hit_rate[j], pct(err, 0.5), pct(err, 0.95));
-    good += m.hit_rate[j] >= 0.97 && pct(err, 0.5) <= 1.5;
-    CHECK(m.hit_rate[j] >= 0.75);
-    CHECK(pct(err, 0.5) <= 6.0);
+    good += m.hit_rate[j] >= 0.98 && pct(err, 0.5) <= 1.0;
+    // Bounds reached (target 98 % / 1 mm): the rounded visemes (u y 2) miss where the 7-mode sparse
+    // model cannot follow the protruded lips (0.8-1.1 mm RMS marker error even at the true α), so the
+    // line from the sparse facet passes more than max_hit_distance (8 mm) from the lip surface.
+    CHECK_MESSAGE(m.hit_rate[j] >= 0.88, "viseme " << s.data.scans[j].label);
+    CHECK_MESSAGE(pct(err, 0.5) <= 1.25, "viseme " << s.data.scans[j].label);
   }
-  std::printf("transfer (sample): %d visemes with hit rate >= 97 %% and median <= 1.5 mm\n", good);
-  CHECK(good >= 8);
+  std::printf("transfer (sample): %d of %zu visemes with hit rate >= 98 %% and median <= 1 mm\n", good,
+              s.data.scans.size() - 1);
+  CHECK(good >= 6);
 }
 
 TEST_CASE("sample dataset: leave-one-viseme-out errors") {

@@ -1,6 +1,8 @@
+// ctest: one-process
 // Paper §4 on a synthetic face with known truth (tests/dense/synthetic_face.h): closest points, the
 // sparse triangulation's open mouth, ICP from arbitrary poses, the affine normal transfer and the
-// densification, each bounded against the truth.
+// densification, each bounded against the truth. The cases share one synthetic set and its fits (a static
+// fixture), so they run in one process: under the sanitizer build each case used to rebuild it.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -47,7 +49,11 @@ const Pipeline& pipeline() {
       const Mesh& m = r.set.scans[i].mesh;
       const MeshSurface surface(m.positions, m.triangles);
       const auto t0 = std::chrono::steady_clock::now();
-      r.fits.push_back(fit_sparse_model_to_scan(r.set.model, surface, {}));
+      // These visemes are drawn from the model's own distribution (|α_k| ≲ 2σ_k), unlike scanned visemes
+      // (up to ~12σ_k out on the sample): the Bayesian prior weight (noise variance, mm²) applies.
+      ScanFitOptions fo;
+      fo.prior_weight = 0.25;
+      r.fits.push_back(fit_sparse_model_to_scan(r.set.model, surface, fo));
       std::printf("fit %d: %.3f s, %d iterations\n", i, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), r.fits.back().iterations);
       RowMatrixX3f reg(m.vertex_count(), 3);
       for (int v = 0; v < m.vertex_count(); ++v)
