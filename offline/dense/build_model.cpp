@@ -306,7 +306,7 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   dm.mean.corner_uvs = ref.corner_uvs;
   dm.mean.texture = ref.texture;
   dm.mean.texture_name = ref.texture_name;
-  dm.mean.normals = mesh_vertex_normals(dm.mean.positions, dm.mean.triangles);
+  dm.mean.normals = vertex_normals(dm.mean.positions, dm.mean.triangles);
   dm.position_modes = r.dense.modes.cast<float>();
   dm.normal_modes.resize(dm.position_modes.rows(), q);
   parallel_for(q, opt.threads, [&](int k) {
@@ -319,7 +319,7 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
       plus.row(v) += delta;
       minus.row(v) -= delta;
     }
-    const RowMatrixX3f np = mesh_vertex_normals(plus, dm.mean.triangles), nm = mesh_vertex_normals(minus, dm.mean.triangles);
+    const RowMatrixX3f np = vertex_normals(plus, dm.mean.triangles), nm = vertex_normals(minus, dm.mean.triangles);
     for (Eigen::Index v = 0; v < plus.rows(); ++v)
       dm.normal_modes.block<3, 1>(3 * v, k) = ((np.row(v) - nm.row(v)) / static_cast<float>(2 * s)).transpose();
   });

@@ -188,32 +188,11 @@ ClosestPointHit TriangleBvh::closest(const Eigen::Vector3f& p, float max_distanc
   return best;
 }
 
-RowMatrixX3f mesh_vertex_normals(const RowMatrixX3f& positions, const RowMatrixX3i& triangles) {
-  RowMatrixX3f n = RowMatrixX3f::Zero(positions.rows(), 3);
-  for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
-    const Eigen::Vector3f a = positions.row(triangles(f, 0)), b = positions.row(triangles(f, 1)),
-                          c = positions.row(triangles(f, 2));
-    const Eigen::Vector3f area_normal = (b - a).cross(c - a);  // length = 2 × area: area weighting
-    for (int k = 0; k < 3; ++k) n.row(triangles(f, k)) += area_normal.transpose();
-  }
-  for (Eigen::Index v = 0; v < n.rows(); ++v) {
-    const float len = n.row(v).norm();
-    if (len > 0) n.row(v) /= len;
-  }
-  return n;
-}
-
 MeshSurface::MeshSurface(const RowMatrixX3f& p, const RowMatrixX3i& t)
     : positions(p), triangles(t), bvh(p, t) {
   const Eigen::Index f = t.rows();
-  face_normals.resize(f, 3);
-  for (Eigen::Index i = 0; i < f; ++i) {
-    const Eigen::Vector3f a = p.row(t(i, 0)), b = p.row(t(i, 1)), c = p.row(t(i, 2));
-    Eigen::Vector3f nrm = (b - a).cross(c - a);
-    const float len = nrm.norm();
-    face_normals.row(i) = (len > 0 ? Eigen::Vector3f(nrm / len) : Eigen::Vector3f::Zero()).transpose();
-  }
-  normals = mesh_vertex_normals(p, t);
+  face_normals = triangle_normals(p, t);
+  normals = vertex_normals(p, t);
   // An undirected edge used by exactly one triangle is a boundary edge.
   std::vector<std::pair<std::uint64_t, int>> edges;
   edges.reserve(3 * f);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "common/mesh.h"
+#include "common/mesh_normals.h"
 
 namespace dh {
 
@@ -58,8 +59,6 @@ class TriangleBvh {
   std::vector<Node> nodes_;
 };
 
-// Area-weighted per-vertex normals (V × 3, unit; zero rows for isolated vertices). Triangles F × 3.
-RowMatrixX3f mesh_vertex_normals(const RowMatrixX3f& positions, const RowMatrixX3i& triangles);
 
 // A mesh ready for closest-point queries: BVH, face normals, and which triangle edges lie on the mesh
 // boundary (an edge used by one triangle), so ICP can reject closest points that land on the rim of a
