@@ -1,26 +1,15 @@
 // The densehead program as a user meets it: --help, unknown commands, exit codes.
 #include <doctest/doctest.h>
 
-#include <array>
-#include <cstdio>
 #include <string>
-#include <sys/wait.h>
+
+#include "common/run_command.h"
 
 namespace {
-struct Run {
-  int exit_code;
-  std::string output;  // stdout + stderr
-};
+using Run = dh::test::CommandResult;
 
 Run run_densehead(const std::string& arguments) {
-  const std::string command = std::string(DENSEHEAD_BINARY) + " " + arguments + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  std::string output;
-  std::array<char, 4096> buffer{};
-  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+  return dh::test::run_command(std::string(DENSEHEAD_BINARY) + " " + arguments);
 }
 }  // namespace
 
