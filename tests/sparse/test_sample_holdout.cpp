@@ -70,10 +70,6 @@ TEST_CASE("Sample dataset: held-out 5 % of observed entries, ours vs oracle vs m
 
   SparseModesOptions options;
   options.modes = q;
-  if (const char* tol = std::getenv("DH_TOL")) options.tolerance = std::atof(tol);
-  if (const char* it = std::getenv("DH_IT")) options.max_iterations = std::atoi(it);
-  if (const char* w = std::getenv("DH_SMOOTH")) options.head.pose_smoothing = std::atoi(w);
-  if (const char* d = std::getenv("DH_DEG")) options.head.pose_smoothing_degree = std::atoi(d);
   const SparseModesResult r = compute_sparse_modes(input, options);
   REQUIRE(r.model.marker_count() == N);  // nothing dropped: indices are the input's
   const HeadAlignmentResult& head = r.head;
@@ -146,26 +142,7 @@ TEST_CASE("Sample dataset: held-out 5 % of observed entries, ours vs oracle vs m
         if (!input.is_observed(r.pca_frames[f], i)) X.block<1, 3>(static_cast<Eigen::Index>(f), 3 * i) = mean.segment<3>(3 * i).transpose();
     imputed = classical_pca(X, q);
   }
-  Model ours{r.model.mean, r.model.modes};
-  if (std::getenv("DH_EXP")) {
-    // Experiment: the PCA on perfectly aligned data (true poses, mapped into our frame).
-    RowMatrixXf Y = RowMatrixXf::Zero(T, 3 * N);
-    for (int t = 0; t < T; ++t)
-      for (int i = 0; i < N; ++i)
-        if (input.is_observed(t, i)) {
-          const Eigen::Vector3d head_p = ds.head.rotation[t].transpose() * (input.position(t, i).cast<double>() - ds.head.translation[t]);
-          Y.block<1, 3>(t, 3 * i) = (GR * head_p + Gt).cast<float>().transpose();
-        }
-    PcaMissingOptions po;
-    po.modes = q;
-    const PcaMissingResult p = pca_with_missing(Y, input.observed, po);
-    std::printf("[exp] true-pose PCA: %d its, init %s; sigma ours:", p.iterations, to_string(p.initialisation));
-    for (int k = 0; k < q; ++k) std::printf(" %.2f", p.sigma(k));
-    std::printf("\n[exp] sigma of the aligned-data model:");
-    for (int k = 0; k < q; ++k) std::printf(" %.2f", r.model.sigma(k));
-    std::printf("\n");
-    if (std::getenv("DH_EXP_USE")) ours = Model{p.mean, p.modes};
-  }
+  const Model ours{r.model.mean, r.model.modes};
 
   // Same prediction for all: α from the frame's remaining observations (least squares), then the
   // held-out markers' positions.
