@@ -1,7 +1,12 @@
 # One doctest executable per source area (tests/<area>/*.cpp), each registered with CTest test by test.
 # A file whose first line is `// ctest: one-process` is registered as ONE CTest test instead (all its cases in
-# one process), so that a static fixture its cases share (a synthesized sample, a model build) is computed once.
+# one process), so that a static fixture its cases share (a synthesized sample, a model build) is computed once;
+# the long single-case tests carry the same mark so that they are scheduled first (COST below).
 include(doctest)
+
+# doctest's runner (main and the framework itself) compiled once and shared by every test executable.
+add_library(doctest_main STATIC doctest_main.cpp)
+target_link_libraries(doctest_main PUBLIC doctest::doctest)
 
 function(dh_test_area area)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
@@ -21,8 +26,8 @@ function(dh_test_area area)
       list(APPEND one_process_files ${file_name})
     endif()
   endforeach()
-  add_executable(test_${area} ${CMAKE_CURRENT_SOURCE_DIR}/doctest_main.cpp ${sources})
-  target_link_libraries(test_${area} PRIVATE doctest::doctest ${ARGN})
+  add_executable(test_${area} ${sources})
+  target_link_libraries(test_${area} PRIVATE doctest_main ${ARGN})
   target_include_directories(test_${area} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(test_${area} PRIVATE
     DENSEHEAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -45,8 +50,11 @@ function(dh_test_area area)
   foreach(file_name ${one_process_files})
     add_test(NAME "${area}: ${file_name} (all cases, one process)"
              COMMAND test_${area} "--source-file=*${file_name}" WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    # These are the long tests (a shared sample or model build): a high COST makes `ctest -j` start them
+    # first, so that they do not run alone at the end while the other cores idle (a fresh clone has no
+    # timing history for CTest to order by).
     set_tests_properties("${area}: ${file_name} (all cases, one process)"
-                         PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}")
+                         PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}" COST 1000)
   endforeach()
 endfunction()
 
