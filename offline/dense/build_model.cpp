@@ -242,6 +242,7 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
     }
   }
   r.dense = densify(r.matched, alpha, r.reference_head, ref_tris, dopt);
+  r.densify_options = dopt;
   {
     long a = 0, b = 0;
     for (int c : r.dense.rejected_neighbour) a += c;

@@ -71,6 +71,7 @@ struct BuildResult {
   RowMatrixX3f reference_head;               // reference scan in the head frame
   MatchedVisemes matched;
   DensifyResult dense;
+  DensifyOptions densify_options;  // as used: the options' with the viseme weights and the mode prior filled in
   DenseModel model;
   std::vector<StageTime> timings;
   std::vector<std::string> warnings;

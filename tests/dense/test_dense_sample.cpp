@@ -5,18 +5,21 @@
 // fall-off across the coverage border. All cases share one synthesized sample and one build (one process).
 // KNOWN GAPS against issue 4's targets: every scan's pose is within 0.5 deg / 1 mm, but the transfer of the
 // rounded visemes (u y 2) stays below 98 % hits / above 1 mm median; the whole-sequence RMS is far from 2x
-// the (noise-free) oracle. The cases assert the bounds reached today, so a regression fails them.
+// the (noise-free) oracle (its case prints a ladder of better-informed models that shows where the gap
+// comes from). The cases assert the bounds reached today, so a regression fails them.
 #include <doctest/doctest.h>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <span>
 
 #include "dense/build_model.h"
+#include "dense/densify.h"
 #include "dense/synthetic_face.h"
 #include "synth/sample_dataset.h"
 
@@ -216,6 +219,43 @@ double pca_residual_rms(const Eigen::MatrixXd& D, int q) {
   return std::sqrt(std::max(0.0, residual) / (static_cast<double>(F) * (D.cols() / 3)));
 }
 
+// True dense frames (F × 3n, model frame) of `data` at the given frames: covered model vertex v is the
+// reference scan vertex's true surface location (ICT triangle + barycentrics) on the frame's deformed face.
+Eigen::MatrixXd true_dense_frames(const Sample& s, const SampleDataset& data, const std::vector<int>& frames,
+                                  const std::vector<int>& covered) {
+  const auto& rscan = s.data.scans[s.build.reference];
+  Eigen::MatrixXd D(frames.size(), 3 * covered.size());
+  for (size_t f = 0; f < frames.size(); ++f) {
+    const auto w = data.track.weights.row(frames[f]);
+    const RowMatrixX3f X = data.face.deformed(std::span<const float>(w.data(), w.size()));
+    for (size_t k = 0; k < covered.size(); ++k) {
+      const int v = covered[k];
+      D.block<1, 3>(f, 3 * k) =
+          (s.G_R * location(data.face, X, rscan.location_triangles[v], rscan.location_barycentrics.row(v).transpose()) +
+           s.G_t)
+              .transpose();
+    }
+  }
+  return D;
+}
+
+// RMS (mm, per vertex) of the rows of E (F × 3n).
+double rms_per_vertex(const Eigen::MatrixXd& E) {
+  return std::sqrt(E.squaredNorm() / (static_cast<double>(E.rows()) * (E.cols() / 3)));
+}
+
+// RMS error of a dense model on the frames: prediction mean + modes·α_f at the covered vertices vs truth.
+double dense_model_rms(const DensifyResult& model, const std::vector<Eigen::VectorXd>& alpha,
+                       const std::vector<int>& covered, const Eigen::MatrixXd& truth) {
+  double sum = 0;
+  for (size_t f = 0; f < alpha.size(); ++f) {
+    const Eigen::MatrixX3d full = dense_shape(model, alpha[f]);
+    for (size_t k = 0; k < covered.size(); ++k)
+      sum += (full.row(covered[k]) - truth.block<1, 3>(f, 3 * k)).squaredNorm();
+  }
+  return std::sqrt(sum / (static_cast<double>(alpha.size()) * covered.size()));
+}
+
 }  // namespace
 
 // The held-out sequence: the other bundled capture (`facial`), its own head motion, noise and occlusion,
@@ -256,20 +296,11 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   const int F = static_cast<int>(fc.frames.size()), n = static_cast<int>(covered.size());
   REQUIRE(F > 50);
   REQUIRE(n > 1000);
-  Eigen::MatrixXd truth(F, 3 * n), pred(F, 3 * n);
+  const Eigen::MatrixXd truth = true_dense_frames(s, test, fc.frames, covered);
+  Eigen::MatrixXd pred(F, 3 * n);
   for (int f = 0; f < F; ++f) {
-    const int t = fc.frames[f];
-    const RowMatrixX3f X =
-        test.face.deformed(std::span<const float>(test.track.weights.row(t).data(), test.track.weights.cols()));
     const Eigen::MatrixX3d full = dense_shape(dense, fc.alpha[f]);
-    for (int k = 0; k < n; ++k) {
-      const int v = covered[k];
-      truth.block<1, 3>(f, 3 * k) =
-          (s.G_R * location(test.face, X, rscan.location_triangles[v], rscan.location_barycentrics.row(v).transpose()) +
-           s.G_t)
-              .transpose();
-      pred.block<1, 3>(f, 3 * k) = full.row(v);
-    }
+    for (int k = 0; k < n; ++k) pred.block<1, 3>(f, 3 * k) = full.row(covered[k]);
   }
   double sum = 0, lip_max_sum = 0;
   std::vector<double> vertex_rms(n, 0.0);
@@ -304,13 +335,87 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
               motion, mean_only, pct(vertex_rms, 0.5), pct(vertex_rms, 0.99), pct(vertex_rms, 1.0));
   std::printf("  lip vertices (%zu: true location within 6 mm of an ICT lip landmark 48-67): mean per-frame max error "
               "%.3f mm\n", lip_index.size(), lip_max_sum / F);
-  // Bounds reached today (RMS 1.16 mm, ratio 126, lip error 4.7 mm with the committed ICP of 1432a12; RMS
-  // 1.44 mm, ratio 151, lip 7.3 mm with the scan-fit and pose-smoothing work in progress beside it), so a
-  // regression fails. The issue's
-  // target (within 1.5x, at worst 2x, of the oracle) is NOT met: the oracle is the in-sample residual of a
-  // rank-q fit to noise-free truth (the 20-shape ICT face driven by this capture is nearly rank q: 0.009 mm
-  // against 0.64 mm of motion), while the model is built from 15 scans with 0.3 mm noise, four of them
-  // registered 3-7 deg off by their ICP fits, and driven by α from 0.2 mm-noise markers.
+
+  // Where the gap to the oracle comes from: a ladder of better-informed models, each removing one source
+  // of error, all evaluated on the same frames with the same q.
+  //  a. training oracle: a dense PCA fitted to the true dense frames of the TRAINING capture (apfel),
+  //     each test frame projected onto it (optimal coefficients, no markers): the best any q-mode model
+  //     learnt from that speech can do on the held-out sequence.
+  //  b. perfect-data densification: eq. 3 solved with the training capture's true dense frames instead of
+  //     15 scans (dense mean and modes by least squares on the sparse stage's own α of those frames),
+  //     driven by the test frames' α from their markers: the floor of any dense model driven by these α.
+  //  c. perfect transfer: our densification with every matched point replaced by its true location (α as
+  //     fitted), and (d) also with each viseme's α replaced by its truth's coefficients in (b).
+  std::vector<int> training_frames;
+  std::vector<Eigen::VectorXd> training_alpha;
+  for (size_t r = 0; r < s.build.sparse.pca_frames.size(); r += 8) {
+    training_frames.push_back(s.build.sparse.pca_frames[r]);
+    training_alpha.push_back(s.build.sparse.pca.coefficients.row(r).transpose());
+  }
+  const Eigen::MatrixXd training_truth = true_dense_frames(s, s.data, training_frames, covered);
+  double training_oracle = 0;
+  {
+    const Eigen::RowVectorXd mu = training_truth.colwise().mean();
+    const Eigen::MatrixXd C = training_truth.rowwise() - mu;
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(C * C.transpose());  // ascending
+    Eigen::MatrixXd V = C.transpose() * eig.eigenvectors().rightCols(q);      // 3n × q principal directions
+    for (int c = 0; c < q; ++c) V.col(c).normalize();
+    const Eigen::MatrixXd E = truth.rowwise() - mu;
+    training_oracle = rms_per_vertex(E - E * V * V.transpose());
+  }
+  const int T = static_cast<int>(training_frames.size());
+  Eigen::MatrixXd design(T, q + 1), test_design(F, q + 1);
+  for (int f = 0; f < T; ++f) design.row(f) << 1, training_alpha[f].transpose();
+  for (int f = 0; f < F; ++f) test_design.row(f) << 1, fc.alpha[f].transpose();
+  const Eigen::MatrixXd perfect = design.colPivHouseholderQr().solve(training_truth);  // (q+1) × 3n: mean; modes
+  const double perfect_data = rms_per_vertex(truth - test_design * perfect);
+  MatchedVisemes true_matches = s.build.matched;
+  for (size_t j = 0; j < true_matches.positions.size(); ++j) {
+    const RowMatrixX3f X = s.data.face.deformed(s.data.scans[j].weights);
+    for (size_t v = 0; v < true_matches.coordinates.size(); ++v) {
+      if (true_matches.coordinates[v].facet < 0) continue;
+      true_matches.present[j][v] = 1;
+      true_matches.positions[j].row(v) =
+          (s.G_R * location(s.data.face, X, rscan.location_triangles[v], rscan.location_barycentrics.row(v).transpose()) +
+           s.G_t)
+              .transpose();
+    }
+  }
+  const RowMatrixX3i& reference_triangles = s.build.model.mean.triangles;
+  const DensifyResult with_true_matches = densify(true_matches, dense.beta, s.build.reference_head,
+                                                  reference_triangles, s.build.densify_options);
+  const double perfect_transfer = dense_model_rms(with_true_matches, fc.alpha, covered, truth);
+  Eigen::MatrixXd true_viseme_alpha(dense.beta.rows(), q);
+  {
+    const Eigen::MatrixXd modes = perfect.bottomRows(q).transpose();  // 3n × q
+    const auto solver = modes.colPivHouseholderQr();
+    for (Eigen::Index j = 0; j < true_viseme_alpha.rows(); ++j) {
+      Eigen::VectorXd y(3 * n);
+      for (int k = 0; k < n; ++k) y.segment<3>(3 * k) = true_matches.positions[j].row(covered[k]).transpose();
+      true_viseme_alpha.row(j) = solver.solve(y - perfect.row(0).transpose()).transpose();
+    }
+  }
+  const double perfect_transfer_and_alpha =
+      dense_model_rms(densify(true_matches, true_viseme_alpha, s.build.reference_head, reference_triangles,
+                              s.build.densify_options),
+                      fc.alpha, covered, truth);
+  std::printf("  error ladder (RMS, mm): ours %.3f | with true matched points %.3f | and true viseme alpha %.3f | "
+              "perfect-data densification (training truth frames) %.3f | training oracle %.4f | oracle %.4f\n",
+              rms, perfect_transfer, perfect_transfer_and_alpha, perfect_data, training_oracle, oracle);
+  // The ladder must be a ladder (each model better informed than the one before), and (b) is the floor
+  // that the issue's 2x of the in-sample oracle cannot reach with 0.2 mm marker noise.
+  CHECK(perfect_transfer < rms);
+  CHECK(perfect_transfer_and_alpha < perfect_transfer);
+  CHECK(perfect_data < perfect_transfer_and_alpha);
+  CHECK(training_oracle < perfect_data);
+  CHECK(oracle <= training_oracle);
+  CHECK(perfect_data > 2 * oracle);
+  // Bounds reached today (RMS 1.15 mm, ratio 121, lip error 5.6 mm), so a regression fails. The issue's
+  // target (within 1.5x, at worst 2x, of the oracle) is NOT met, and the ladder shows why: the in-sample
+  // oracle (0.010 mm) is a rank-q fit to noise-free truth, while even perfect dense data driven by the α of
+  // 0.2 mm-noise markers stay near 0.18 mm (19x); the 15 sustained visemes (5-20 σ from the speech mean)
+  // with their true matched points and true α give 0.46 mm; the transfer's matched-point errors (median
+  // 0.6-1.0 mm, mostly along the skin, from the 7-mode sparse fit of each scan) take it to 1.15 mm.
   CHECK(rms < 1.6);
   CHECK(ratio < 170);
   CHECK(lip_max_sum / F < 8.0);
