@@ -12,7 +12,6 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/LU>
-#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -367,7 +366,9 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   Eigen::MatrixXd design(T, q + 1), test_design(F, q + 1);
   for (int f = 0; f < T; ++f) design.row(f) << 1, training_alpha[f].transpose();
   for (int f = 0; f < F; ++f) test_design.row(f) << 1, fc.alpha[f].transpose();
-  const Eigen::MatrixXd perfect = design.colPivHouseholderQr().solve(training_truth);  // (q+1) × 3n: mean; modes
+  // Normal equations of a (q+1)-column design (well conditioned; LDLT is already instantiated here).
+  const Eigen::MatrixXd perfect = (design.transpose() * design).ldlt().solve(design.transpose() * training_truth);
+  // perfect: (q+1) × 3n, row 0 the dense mean, rows 1..q the dense modes
   const double perfect_data = rms_per_vertex(truth - test_design * perfect);
   MatchedVisemes true_matches = s.build.matched;
   for (size_t j = 0; j < true_matches.positions.size(); ++j) {
@@ -388,11 +389,11 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   Eigen::MatrixXd true_viseme_alpha(dense.beta.rows(), q);
   {
     const Eigen::MatrixXd modes = perfect.bottomRows(q).transpose();  // 3n × q
-    const auto solver = modes.colPivHouseholderQr();
+    const auto solver = (modes.transpose() * modes).ldlt();
     for (Eigen::Index j = 0; j < true_viseme_alpha.rows(); ++j) {
       Eigen::VectorXd y(3 * n);
       for (int k = 0; k < n; ++k) y.segment<3>(3 * k) = true_matches.positions[j].row(covered[k]).transpose();
-      true_viseme_alpha.row(j) = solver.solve(y - perfect.row(0).transpose()).transpose();
+      true_viseme_alpha.row(j) = solver.solve(modes.transpose() * (y - perfect.row(0).transpose())).transpose();
     }
   }
   const double perfect_transfer_and_alpha =

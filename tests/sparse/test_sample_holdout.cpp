@@ -44,8 +44,8 @@ Model classical_pca(const Eigen::MatrixXd& X, int q) {
 // truth mapped once into our head frame). The oracle's modes are the best rank-q description of the truth,
 // so its error is what the observation noise and our pose errors alone cost.
 // Before pose smoothing (session 1) ours was 1.70x the oracle: per-frame head-pose jitter (~0.11 deg) was
-// learned as modes 5-7. With the default automatic smoothing it is within 3 % (DH_SMOOTH=0 shows the old
-// figure; DH_EXP=1 DH_EXP_USE=1 runs the PCA on the true poses).
+// learned as modes 5-7. With the default automatic smoothing it is within 3 % (`densehead sparse
+// --pose-smoothing 0` on the sample shows the old behaviour).
 TEST_CASE("Sample dataset: held-out 5 % of observed entries, ours vs oracle vs mean imputation") {
   SynthOptions so;
   so.assets_dir = default_assets_dir(DENSEHEAD_SOURCE_DIR "/assets");
