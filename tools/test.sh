@@ -23,7 +23,7 @@ if [ -n "$npm_pid" ]; then wait "$npm_pid" || { echo "npm ci failed (tests/node)
 ctest --test-dir build/release --output-on-failure -j "$jobs"
 
 echo "== AddressSanitizer + UndefinedBehaviorSanitizer build and tests"
-# -Og: a third less compile time than -O1 for ~40 s more test time (measured on a fresh clone, 2 cores).
+# -Og rather than -O1: on a fresh clone (2 cores) the build takes ~100 s less and the tests ~60 s more.
 cmake -S . -B build/sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-Og -g1" -DDENSEHEAD_SANITIZE=ON \
   -DDENSEHEAD_BENCHMARKS=OFF >/dev/null
 cmake --build build/sanitize -j "$jobs"
