@@ -86,6 +86,13 @@ Eigen::Vector3d location(const FaceBasis& face, const RowMatrixX3f& x, int tri, 
   return face.surface_point(x, tri, b).cast<double>();
 }
 
+// True location of model vertex v (a reference scan vertex) on the deformed face x, in the model frame.
+Eigen::Vector3d model_frame_location(const Sample& s, const FaceBasis& face, const RowMatrixX3f& x, int v) {
+  const auto& rscan = s.data.scans[s.build.reference];
+  return s.G_R * location(face, x, rscan.location_triangles[v], rscan.location_barycentrics.row(v).transpose()) +
+         s.G_t;
+}
+
 }  // namespace
 
 TEST_CASE("sample dataset: ICP recovers every scan's rigid transform") {
@@ -116,7 +123,6 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
   const Sample& s = sample();
   const auto& m = s.build.matched;
   const int ref = s.build.reference;
-  const auto& rscan = s.data.scans[ref];
   int good = 0;  // issue target for every viseme: hit rate >= 98 % and median <= 1 mm
   for (size_t j = 0; j < s.data.scans.size(); ++j) {
     if (static_cast<int>(j) == ref) continue;
@@ -124,9 +130,7 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
     std::vector<double> err;
     for (size_t v = 0; v < m.coordinates.size(); ++v) {
       if (!m.present[j][v]) continue;
-      const Eigen::Vector3d truth =
-          s.G_R * location(s.data.face, X, rscan.location_triangles[v], rscan.location_barycentrics.row(v).transpose()) +
-          s.G_t;
+      const Eigen::Vector3d truth = model_frame_location(s, s.data.face, X, static_cast<int>(v));
       err.push_back((m.positions[j].row(v).transpose() - truth).norm());
     }
     std::printf("  viseme %-7s hit rate %.2f %%, matched-point error median %.3f mm, p95 %.3f mm\n",
@@ -222,18 +226,12 @@ double pca_residual_rms(const Eigen::MatrixXd& D, int q) {
 // reference scan vertex's true surface location (ICT triangle + barycentrics) on the frame's deformed face.
 Eigen::MatrixXd true_dense_frames(const Sample& s, const SampleDataset& data, const std::vector<int>& frames,
                                   const std::vector<int>& covered) {
-  const auto& rscan = s.data.scans[s.build.reference];
   Eigen::MatrixXd D(frames.size(), 3 * covered.size());
   for (size_t f = 0; f < frames.size(); ++f) {
     const auto w = data.track.weights.row(frames[f]);
     const RowMatrixX3f X = data.face.deformed(std::span<const float>(w.data(), w.size()));
-    for (size_t k = 0; k < covered.size(); ++k) {
-      const int v = covered[k];
-      D.block<1, 3>(f, 3 * k) =
-          (s.G_R * location(data.face, X, rscan.location_triangles[v], rscan.location_barycentrics.row(v).transpose()) +
-           s.G_t)
-              .transpose();
-    }
+    for (size_t k = 0; k < covered.size(); ++k)
+      D.block<1, 3>(f, 3 * k) = model_frame_location(s, data.face, X, covered[k]).transpose();
   }
   return D;
 }
@@ -376,10 +374,7 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
     for (size_t v = 0; v < true_matches.coordinates.size(); ++v) {
       if (true_matches.coordinates[v].facet < 0) continue;
       true_matches.present[j][v] = 1;
-      true_matches.positions[j].row(v) =
-          (s.G_R * location(s.data.face, X, rscan.location_triangles[v], rscan.location_barycentrics.row(v).transpose()) +
-           s.G_t)
-              .transpose();
+      true_matches.positions[j].row(v) = model_frame_location(s, s.data.face, X, static_cast<int>(v)).transpose();
     }
   }
   const RowMatrixX3i& reference_triangles = s.build.model.mean.triangles;
@@ -415,8 +410,10 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   // target (within 1.5x, at worst 2x, of the oracle) is NOT met, and the ladder shows why: the in-sample
   // oracle (0.010 mm) is a rank-q fit to noise-free truth, while even perfect dense data driven by the α of
   // 0.2 mm-noise markers stay near 0.18 mm (19x); the 15 sustained visemes (5-20 σ from the speech mean)
-  // with their true matched points and true α give 0.46 mm; the transfer's matched-point errors (median
-  // 0.6-1.0 mm, mostly along the skin, from the 7-mode sparse fit of each scan) take it to 1.15 mm.
+  // with their true matched points and true α give 0.46 mm; fitted α 0.72 mm; the transfer's matched-point
+  // errors (median 0.6-1.0 mm) take it to 1.15 mm. Random scan noise explains about a quarter of that last
+  // step (0.3 mm added to the true points gives 0.84 mm); the rest is systematic, and transferring from the
+  // visemes' true marker positions does not remove it (tried: 1.04-1.28 mm).
   CHECK(rms < 1.6);
   CHECK(ratio < 170);
   CHECK(lip_max_sum / F < 8.0);
