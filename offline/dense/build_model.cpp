@@ -221,7 +221,8 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   for (int i = 0; i < d; ++i) alpha.row(i) = r.visemes[i].fit.alpha.transpose();
   const RowMatrixX3i& ref_tris = scans[r.reference].mesh.triangles;
   r.reference_head = registered[r.reference];
-  DensifyOptions dopt = opt.densify;
+  DensifyOptions& dopt = r.densify_options;  // kept in the result as used
+  dopt = opt.densify;
   if (opt.weight_visemes_by_fit && dopt.viseme_weights.empty()) {
     // A viseme's registered points are as good as its fit: weight (median RMS / RMS_i)², at most 1.
     std::vector<double> rms;
@@ -242,7 +243,6 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
     }
   }
   r.dense = densify(r.matched, alpha, r.reference_head, ref_tris, dopt);
-  r.densify_options = dopt;
   {
     long a = 0, b = 0;
     for (int c : r.dense.rejected_neighbour) a += c;
