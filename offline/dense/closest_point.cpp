@@ -7,64 +7,87 @@
 
 namespace dh {
 
+namespace {
+
+// The closest-point kernels on plain float triples: they run millions of times per scan fit, and written
+// over Eigen's fixed-size expressions they cost ~3x more in the unoptimised sanitizer build (same code
+// at -O3).
+struct Vec3 {
+  float x, y, z;
+};
+inline Vec3 load(const float* v) { return {v[0], v[1], v[2]}; }
+inline Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+inline float dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline Vec3 lerp(Vec3 a, Vec3 b, float t) { return {a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.z + t * (b.z - a.z)}; }
+
+struct TriangleClosest {
+  Vec3 point;
+  float bary[3];  // weights of the corners a, b, c
+};
+
 // Ericson, Real-Time Collision Detection, §5.1.5 "Closest point on triangle to point": Voronoi regions
 // of the vertices, then of the edges, else the face.
-Eigen::Vector3f closest_point_on_triangle(const Eigen::Vector3f& p, const Eigen::Vector3f& a,
-                                          const Eigen::Vector3f& b, const Eigen::Vector3f& c,
-                                          Eigen::Vector3f* bary) {
-  const Eigen::Vector3f ab = b - a, ac = c - a, ap = p - a;
-  const float d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) {
-    *bary = {1, 0, 0};
-    return a;
-  }
-  const Eigen::Vector3f bp = p - b;
-  const float d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) {
-    *bary = {0, 1, 0};
-    return b;
-  }
+TriangleClosest closest_on_triangle(Vec3 p, Vec3 a, Vec3 b, Vec3 c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const float d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return {a, {1, 0, 0}};
+  const Vec3 bp = p - b;
+  const float d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return {b, {0, 1, 0}};
   const float vc = d1 * d4 - d3 * d2;
   if (vc <= 0 && d1 >= 0 && d3 <= 0) {
     const float v = d1 / (d1 - d3);
-    *bary = {1 - v, v, 0};
-    return a + v * ab;
+    return {lerp(a, b, v), {1 - v, v, 0}};
   }
-  const Eigen::Vector3f cp = p - c;
-  const float d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) {
-    *bary = {0, 0, 1};
-    return c;
-  }
+  const Vec3 cp = p - c;
+  const float d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return {c, {0, 0, 1}};
   const float vb = d5 * d2 - d1 * d6;
   if (vb <= 0 && d2 >= 0 && d6 <= 0) {
     const float w = d2 / (d2 - d6);
-    *bary = {1 - w, 0, w};
-    return a + w * ac;
+    return {lerp(a, c, w), {1 - w, 0, w}};
   }
   const float va = d3 * d6 - d5 * d4;
   if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
     const float w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    *bary = {0, 1 - w, w};
-    return b + w * (c - b);
+    return {lerp(b, c, w), {0, 1 - w, w}};
   }
   const float denom = va + vb + vc;
   if (!(denom > 0)) {  // degenerate triangle: fall back to its vertex nearest p
-    const float da = (p - a).squaredNorm(), db = (p - b).squaredNorm(), dc = (p - c).squaredNorm();
-    if (da <= db && da <= dc) {
-      *bary = {1, 0, 0};
-      return a;
-    }
-    if (db <= dc) {
-      *bary = {0, 1, 0};
-      return b;
-    }
-    *bary = {0, 0, 1};
-    return c;
+    const Vec3 pa = p - a, pb = p - b, pc = p - c;
+    const float da = dot(pa, pa), db = dot(pb, pb), dc = dot(pc, pc);
+    if (da <= db && da <= dc) return {a, {1, 0, 0}};
+    if (db <= dc) return {b, {0, 1, 0}};
+    return {c, {0, 0, 1}};
   }
   const float v = vb / denom, w = vc / denom;
-  *bary = {1 - v - w, v, w};
-  return a + ab * v + ac * w;
+  return {{a.x + ab.x * v + ac.x * w, a.y + ab.y * v + ac.y * w, a.z + ab.z * v + ac.z * w}, {1 - v - w, v, w}};
+}
+
+float distance_squared(Vec3 a, Vec3 b) {
+  const Vec3 d = a - b;
+  return dot(d, d);
+}
+
+// Squared distance from p to the box [lo, hi] (0 inside).
+float box_distance_squared(Vec3 p, const float* lo, const float* hi) {
+  float d2 = 0;
+  const float q[3] = {p.x, p.y, p.z};
+  for (int k = 0; k < 3; ++k) {
+    const float d = q[k] < lo[k] ? lo[k] - q[k] : (q[k] > hi[k] ? q[k] - hi[k] : 0.0f);
+    d2 += d * d;
+  }
+  return d2;
+}
+
+}  // namespace
+
+Eigen::Vector3f closest_point_on_triangle(const Eigen::Vector3f& p, const Eigen::Vector3f& a,
+                                          const Eigen::Vector3f& b, const Eigen::Vector3f& c,
+                                          Eigen::Vector3f* bary) {
+  const TriangleClosest r = closest_on_triangle(load(p.data()), load(a.data()), load(b.data()), load(c.data()));
+  *bary = {r.bary[0], r.bary[1], r.bary[2]};
+  return {r.point.x, r.point.y, r.point.z};
 }
 
 TriangleBvh::TriangleBvh(const RowMatrixX3f& positions, const RowMatrixX3i& triangles) {
@@ -117,20 +140,13 @@ int TriangleBvh::build(int first, int count, std::vector<Eigen::Vector3f>& centr
   return id;
 }
 
-namespace {
-float box_distance_squared(const Eigen::Vector3f& p, const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
-  const Eigen::Vector3f d = (lo - p).cwiseMax(p - hi).cwiseMax(0.0f);
-  return d.squaredNorm();
-}
-}  // namespace
-
 ClosestPointHit TriangleBvh::closest_with_hint(const Eigen::Vector3f& p, int hint) const {
   if (hint < 0 || hint >= triangle_count()) return closest(p);
-  Eigen::Vector3f bary;
-  const Eigen::Vector3f q = closest_point_on_triangle(p, tri_[hint].col(0), tri_[hint].col(1), tri_[hint].col(2), &bary);
+  const float* t = tri_[hint].data();  // column-major: corners at t, t + 3, t + 6
+  const Vec3 q = load(p.data());
   // A bound a hair above the hint's distance, so the hint itself (or an equal one) is found again by the
   // search and the result does not depend on the hint.
-  const float d = (q - p).squaredNorm();
+  const float d = distance_squared(closest_on_triangle(q, load(t), load(t + 3), load(t + 6)).point, q);
   return closest(p, d * (1 + 1e-5f) + 1e-12f);
 }
 
@@ -142,26 +158,29 @@ ClosestPointHit TriangleBvh::closest(const Eigen::Vector3f& p, float max_distanc
   int stack[128];
   int top = 0;
   stack[top++] = 0;
+  const Vec3 q = load(p.data());
+  TriangleClosest found{};
   while (top > 0) {
     const Node& n = nodes_[stack[--top]];
-    if (box_distance_squared(p, n.lo, n.hi) >= best.distance_squared) continue;
+    if (box_distance_squared(q, n.lo.data(), n.hi.data()) >= best.distance_squared) continue;
     if (n.count > 0) {
       for (int i = n.first; i < n.first + n.count; ++i) {
         const int t = tri_order_[i];
-        Eigen::Vector3f bary;
-        const Eigen::Vector3f q = closest_point_on_triangle(p, tri_[t].col(0), tri_[t].col(1), tri_[t].col(2), &bary);
-        const float d = (q - p).squaredNorm();
+        const float* corners = tri_[t].data();  // column-major: corners at +0, +3, +6
+        const TriangleClosest c = closest_on_triangle(q, load(corners), load(corners + 3), load(corners + 6));
+        const float d = distance_squared(c.point, q);
         if (d < best.distance_squared || (d == best.distance_squared && best.triangle >= 0 && t < best.triangle)) {
           best.distance_squared = d;
           best.triangle = t;
-          best.point = q;
-          best.barycentric = bary;
+          found = c;
         }
       }
       continue;
     }
-    const float dl = box_distance_squared(p, nodes_[n.left].lo, nodes_[n.left].hi);
-    const float dr = box_distance_squared(p, nodes_[n.right].lo, nodes_[n.right].hi);
+    const Node& l = nodes_[n.left];
+    const Node& r = nodes_[n.right];
+    const float dl = box_distance_squared(q, l.lo.data(), l.hi.data());
+    const float dr = box_distance_squared(q, r.lo.data(), r.hi.data());
     if (dl < dr) {
       stack[top++] = n.right;
       stack[top++] = n.left;
@@ -171,6 +190,8 @@ ClosestPointHit TriangleBvh::closest(const Eigen::Vector3f& p, float max_distanc
     }
   }
   if (best.triangle >= 0) {
+    best.point = {found.point.x, found.point.y, found.point.z};
+    best.barycentric = {found.bary[0], found.bary[1], found.bary[2]};
     const Eigen::Vector3f& b = best.barycentric;
     const int zeros = (b[0] == 0) + (b[1] == 0) + (b[2] == 0);
     if (zeros >= 2) {

@@ -3,12 +3,12 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <queue>
 
+#include "common/dense_decompositions.h"
 #include "common/error.h"
 
 namespace dh {
@@ -61,7 +61,7 @@ class PatternSolver {
     PatternSystem sys;
     {
       const Eigen::MatrixXd Ns = scale_.asDiagonal() * N * scale_.asDiagonal();
-      const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(Ns, Eigen::EigenvaluesOnly).eigenvalues();
+      const Eigen::VectorXd ev = symmetric_eigen(Ns, /*with_vectors=*/false).values;
       sys.rcond = ev[ev.size() - 1] > 0 ? std::max(0.0, ev[0]) / ev[ev.size() - 1] : 0.0;
     }
     const double tr = N.trace() / static_cast<double>(p);

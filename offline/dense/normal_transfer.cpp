@@ -2,8 +2,8 @@
 #include "dense/normal_transfer.h"
 
 #include <Eigen/Geometry>
-#include <Eigen/LU>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <memory>
 #include <nanoflann.hpp>
@@ -25,57 +25,77 @@ struct PointCloud {
 };
 using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, PointCloud>, PointCloud, 3>;
 
-Eigen::Vector3d residual(const Eigen::Vector3d& M, const Eigen::Matrix3d& P, const Eigen::Matrix3d& N,
-                         const Eigen::Vector3d& x) {
-  const Eigen::Vector3d w(x[0], x[1], 1 - x[0] - x[1]);
-  return P * w + x[2] * (N * w) - M;
+// The system of Fig. 3 on one facet, affine in (α, β): with γ = 1 − α − β,
+//   H(α, β) = C + α e1 + β e2,  N(α, β) = N_C + α n1 + β n2,  F(α, β, t) = H + t N − M,
+// e1 = A − C, e2 = B − C, n1 = N_A − N_C, n2 = N_B − N_C. On plain doubles: it is solved ~10⁶ times per
+// build, and over Eigen's fixed-size expressions it costs several times more in the sanitizer build.
+struct Vec3d {
+  double x, y, z;
+};
+Vec3d operator+(Vec3d a, Vec3d b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+Vec3d operator-(Vec3d a, Vec3d b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+Vec3d operator*(double s, Vec3d a) { return {s * a.x, s * a.y, s * a.z}; }
+double dot(Vec3d a, Vec3d b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+Vec3d cross(Vec3d a, Vec3d b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+double norm(Vec3d a) { return std::sqrt(dot(a, a)); }
+Vec3d col(const Eigen::Matrix3d& m, int c) { return {m(0, c), m(1, c), m(2, c)}; }
+bool finite(Vec3d a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
+
+// Solves [c0 c1 c2] x = b by Cramer's rule: non-finite when the matrix is singular.
+Vec3d solve3(Vec3d c0, Vec3d c1, Vec3d c2, Vec3d b) {
+  const Vec3d c12 = cross(c1, c2);
+  const double det = dot(c0, c12);
+  return (1.0 / det) * Vec3d{dot(b, c12), dot(c0, cross(b, c2)), dot(c0, cross(c1, b))};
 }
+
+struct FacetSystem {
+  Vec3d c, e1, e2, nc, n1, n2, m;
+  Vec3d normal(double a, double b) const { return nc + a * n1 + b * n2; }
+  Vec3d residual(Vec3d x) const { return c + x.x * e1 + x.y * e2 + x.z * normal(x.x, x.y) - m; }
+};
 
 }  // namespace
 
 bool solve_facet_coordinates(const Eigen::Vector3d& M, const Eigen::Matrix3d& P, const Eigen::Matrix3d& N,
                              int iterations, double* alpha, double* beta, double* t) {
-  const Eigen::Vector3d e1 = P.col(0) - P.col(2), e2 = P.col(1) - P.col(2);
-  const Eigen::Vector3d n1 = N.col(0) - N.col(2), n2 = N.col(1) - N.col(2);
-  const double scale = std::max({e1.norm(), e2.norm(), 1e-9});
-  const double tol = 1e-9 * scale + 1e-12 * M.norm();
+  FacetSystem sys;
+  sys.c = col(P, 2);
+  sys.e1 = col(P, 0) - sys.c;
+  sys.e2 = col(P, 1) - sys.c;
+  sys.nc = col(N, 2);
+  sys.n1 = col(N, 0) - sys.nc;
+  sys.n2 = col(N, 1) - sys.nc;
+  sys.m = {M[0], M[1], M[2]};
+  const double scale = std::max({norm(sys.e1), norm(sys.e2), 1e-9});
+  const double tol = 1e-9 * scale + 1e-12 * norm(sys.m);
   // Starts: the orthogonal projection of M on the facet plane (exact when the normals are all equal),
   // the centroid, and points near each corner.
-  std::vector<Eigen::Vector3d> starts;
+  std::array<Vec3d, 5> starts = {Vec3d{0, 0, 0}, Vec3d{1.0 / 3, 1.0 / 3, 0}, Vec3d{0.8, 0.1, 0}, Vec3d{0.1, 0.8, 0},
+                                 Vec3d{0.1, 0.1, 0}};
+  size_t first_start = 1;
   {
-    const Eigen::Vector3d fn = e1.cross(e2);
-    Eigen::Matrix3d A;
-    A << e1, e2, fn;
-    const Eigen::Vector3d x = A.partialPivLu().solve(M - P.col(2));
-    Eigen::Vector3d blended = N * Eigen::Vector3d(x[0], x[1], 1 - x[0] - x[1]);
-    const double denom = blended.dot(fn.normalized());
-    const double t0 = std::abs(denom) > 1e-9 ? x[2] * fn.norm() / denom : 0.0;
-    if (x.allFinite()) starts.emplace_back(x[0], x[1], t0);
+    const Vec3d fn = cross(sys.e1, sys.e2);
+    const Vec3d x = solve3(sys.e1, sys.e2, fn, sys.m - sys.c);
+    const double denom = dot(sys.normal(x.x, x.y), (1.0 / norm(fn)) * fn);
+    const double t0 = std::abs(denom) > 1e-9 ? x.z * norm(fn) / denom : 0.0;
+    if (finite(x)) starts[0] = {x.x, x.y, t0}, first_start = 0;
   }
-  starts.emplace_back(1.0 / 3, 1.0 / 3, 0.0);
-  starts.emplace_back(0.8, 0.1, 0.0);
-  starts.emplace_back(0.1, 0.8, 0.0);
-  starts.emplace_back(0.1, 0.1, 0.0);
-  for (const Eigen::Vector3d& x0 : starts) {
-    Eigen::Vector3d x = x0;
-    Eigen::Vector3d F = residual(M, P, N, x);
-    double f = F.squaredNorm();
+  for (size_t s = first_start; s < starts.size(); ++s) {
+    Vec3d x = starts[s];
+    Vec3d F = sys.residual(x);
+    double f = dot(F, F);
     for (int it = 0; it < iterations && std::sqrt(f) > tol; ++it) {
-      const Eigen::Vector3d w(x[0], x[1], 1 - x[0] - x[1]);
-      Eigen::Matrix3d J;
-      J.col(0) = e1 + x[2] * n1;
-      J.col(1) = e2 + x[2] * n2;
-      J.col(2) = N * w;
-      const Eigen::Vector3d dx = J.partialPivLu().solve(-F);
-      if (!dx.allFinite()) break;
+      // Jacobian columns ∂F/∂α, ∂F/∂β, ∂F/∂t.
+      const Vec3d dx = solve3(sys.e1 + x.z * sys.n1, sys.e2 + x.z * sys.n2, sys.normal(x.x, x.y), -1.0 * F);
+      if (!finite(dx)) break;
       // Backtracking: halve the step until ‖F‖² decreases.
       double step = 1;
       bool improved = false;
       for (int ls = 0; ls < 30; ++ls, step *= 0.5) {
-        const Eigen::Vector3d xn = x + step * dx;
-        const Eigen::Vector3d Fn = residual(M, P, N, xn);
-        if (Fn.squaredNorm() < f) {
-          x = xn, F = Fn, f = Fn.squaredNorm();
+        const Vec3d xn = x + step * dx;
+        const Vec3d Fn = sys.residual(xn);
+        if (dot(Fn, Fn) < f) {
+          x = xn, F = Fn, f = dot(Fn, Fn);
           improved = true;
           break;
         }
@@ -83,7 +103,7 @@ bool solve_facet_coordinates(const Eigen::Vector3d& M, const Eigen::Matrix3d& P,
       if (!improved) break;
     }
     if (std::sqrt(f) <= tol * 10 + 1e-7) {
-      *alpha = x[0], *beta = x[1], *t = x[2];
+      *alpha = x.x, *beta = x.y, *t = x.z;
       return true;
     }
   }

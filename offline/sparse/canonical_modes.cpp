@@ -1,8 +1,7 @@
 // Canonical modes: see canonical_modes.h.
 #include "sparse/canonical_modes.h"
+#include "common/dense_decompositions.h"
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/QR>
 #include <cmath>
 
 namespace dh {
@@ -15,16 +14,16 @@ CanonicalModes canonicalize_modes(const Eigen::VectorXd& mean, const Eigen::Matr
   out.offset = alpha_mean;
   out.mean = mean + basis * alpha_mean;
 
-  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(basis);
-  const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(d, q);
-  const Eigen::MatrixXd R = qr.matrixQR().topRows(q).triangularView<Eigen::Upper>();
+  const ThinQr qr = thin_qr(basis);
+  const Eigen::MatrixXd& Q = qr.q;
+  const Eigen::MatrixXd& R = qr.r;
 
   Eigen::MatrixXd cov = R * alpha_covariance * R.transpose();
   cov = 0.5 * (cov + cov.transpose());
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
-  // Eigen sorts ascending; the model wants the largest variance first.
-  Eigen::MatrixXd V = eig.eigenvectors().rowwise().reverse();
-  Eigen::VectorXd lambda = eig.eigenvalues().reverse();
+  const SymmetricEigen eig = symmetric_eigen(cov);
+  // Ascending; the model wants the largest variance first.
+  Eigen::MatrixXd V = eig.vectors.rowwise().reverse();
+  Eigen::VectorXd lambda = eig.values.reverse();
 
   out.modes = Q * V;
   out.transform = V.transpose() * R;

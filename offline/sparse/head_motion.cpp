@@ -9,6 +9,7 @@
 #include <cmath>
 #include <regex>
 
+#include "common/dense_decompositions.h"
 #include "common/error.h"
 #include "sparse/huge_pages.h"
 #include "sparse/parallel_chunks.h"
@@ -24,9 +25,9 @@ struct Pose {
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();
 };
 
-// Least-squares rigid transform taking src onto dst (3 × k, k >= 3), Eigen::umeyama without scale.
+// Least-squares rigid transform taking src onto dst (3 × k, k >= 3).
 Pose fit_rigid(const Points& src, const Points& dst) {
-  const Eigen::Matrix4d m = Eigen::umeyama(src, dst, /*with_scaling=*/false);
+  const Eigen::Matrix4d m = rigid_procrustes(src, dst);
   Pose pose;
   pose.rotation = m.topLeftCorner<3, 3>();
   pose.translation = m.topRightCorner<3, 1>();

@@ -9,8 +9,6 @@
 #include "sparse/pca_missing.h"
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
-#include <Eigen/QR>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -18,6 +16,7 @@
 #include <cstring>
 #include <unordered_map>
 
+#include "common/dense_decompositions.h"
 #include "common/error.h"
 #include "sparse/canonical_modes.h"
 #include "sparse/data_pass.h"
@@ -314,7 +313,7 @@ Spectrum leading_eigenvectors(const RowMatrixXf& Y, const RowMatrixXu8& observed
       state ^= state << 17;
       Us(r, k) = static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
     }
-  Us = Eigen::HouseholderQR<Eigen::MatrixXd>(Us).householderQ() * Eigen::MatrixXd::Identity(rs, K);
+  Us = thin_qr(Us).q;
 
   Spectrum out;
   Eigen::VectorXd previous;
@@ -356,9 +355,9 @@ Spectrum leading_eigenvectors(const RowMatrixXf& Y, const RowMatrixXu8& observed
     }
     Eigen::MatrixXd H = Us.transpose() * X;
     H = 0.5 * (H + H.transpose());
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H);
-    const Eigen::VectorXd lambda = eig.eigenvalues().reverse();
-    const Eigen::MatrixXd V = eig.eigenvectors().rowwise().reverse();
+    const SymmetricEigen eig = symmetric_eigen(H);
+    const Eigen::VectorXd lambda = eig.values.reverse();
+    const Eigen::MatrixXd V = eig.vectors.rowwise().reverse();
     bool converged = false;
     if (previous.size() == K) {
       double change = 0;
@@ -380,7 +379,7 @@ Spectrum leading_eigenvectors(const RowMatrixXf& Y, const RowMatrixXu8& observed
       out.V = V;
       break;
     }
-    Us = Eigen::HouseholderQR<Eigen::MatrixXd>(X * V).householderQ() * Eigen::MatrixXd::Identity(rs, K);
+    Us = thin_qr(X * V).q;
   }
   return out;
 }

@@ -9,9 +9,8 @@ add_executable(bench_marker_io bench_marker_io.cpp)
 target_link_libraries(bench_marker_io PRIVATE offline_formats)
 dh_warnings(bench_marker_io)
 
-add_executable(bench_sparse bench_sparse.cpp ../sparse/synthetic_capture.cpp)
-target_link_libraries(bench_sparse PRIVATE offline_sparse)
-target_include_directories(bench_sparse PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+add_executable(bench_sparse bench_sparse.cpp)
+target_link_libraries(bench_sparse PRIVATE offline_sparse test_synthetic_capture)
 dh_warnings(bench_sparse)
 
 add_executable(bench_build bench_build.cpp)

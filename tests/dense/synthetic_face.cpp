@@ -1,7 +1,6 @@
 // Synthetic face fixture for the dense tests (see synthetic_face.h).
 #include "dense/synthetic_face.h"
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -11,6 +10,8 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
+
+#include "common/dense_decompositions.h"
 
 namespace dh::test {
 namespace {
@@ -157,17 +158,17 @@ SyntheticSet make_synthetic_set(const SyntheticOptions& opt) {
   m.mean = X.colwise().mean().transpose();
   const Eigen::MatrixXd Xc = X.rowwise() - m.mean.transpose();
   // PCA through the T × T Gram matrix (T < 3N): eigenvectors u, modes = Xcᵀu / ‖Xcᵀu‖.
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Xc * Xc.transpose());
+  const SymmetricEigen eig = symmetric_eigen(Xc * Xc.transpose());
   m.modes.resize(3 * N, opt.q);
   m.sigma.resize(opt.q);
   m.explained_variance.resize(opt.q);
-  const double total = eig.eigenvalues().sum();
+  const double total = eig.values.sum();
   for (int k = 0; k < opt.q; ++k) {
     const int c = T - 1 - k;
-    const Eigen::VectorXd mode = Xc.transpose() * eig.eigenvectors().col(c);
+    const Eigen::VectorXd mode = Xc.transpose() * eig.vectors.col(c);
     m.modes.col(k) = mode.normalized();
-    m.sigma[k] = std::sqrt(std::max(0.0, eig.eigenvalues()[c]) / (T - 1.0));
-    m.explained_variance[k] = eig.eigenvalues()[c] / total;
+    m.sigma[k] = std::sqrt(std::max(0.0, eig.values[c]) / (T - 1.0));
+    m.explained_variance[k] = eig.values[c] / total;
   }
   m.observation_rate = Eigen::VectorXd::Ones(N);
 

@@ -9,14 +9,13 @@
 // comes from). The cases assert the bounds reached today, so a regression fails them.
 #include <doctest/doctest.h>
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
-#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <span>
 
+#include "common/dense_decompositions.h"
 #include "dense/build_model.h"
 #include "dense/densify.h"
 #include "dense/synthetic_face.h"
@@ -74,7 +73,7 @@ const Sample& sample() {
       src.col(k) = r.data.markers_head.block<1, 3>(0, 3 * in).cast<double>().transpose();
       dst.col(k) = m.rigid_reference.row(k).transpose();
     }
-    const Eigen::Matrix4d G = Eigen::umeyama(src, dst, false);
+    const Eigen::Matrix4d G = rigid_procrustes(src, dst);
     r.G_R = G.topLeftCorner<3, 3>();
     r.G_t = G.topRightCorner<3, 1>();
     return r;
@@ -192,7 +191,7 @@ FrameCoefficients project_sequence(const SparseModel& m, const MarkerSequence& s
       src.col(a) = seq.position(t, vis[a].second).cast<double>();
       dst.col(a) = m.rigid_reference.row(vis[a].first).transpose();
     }
-    const Eigen::Matrix4d A = Eigen::umeyama(src, dst, false);
+    const Eigen::Matrix4d A = rigid_procrustes(src, dst);
     Eigen::MatrixXd N = Eigen::MatrixXd::Zero(q, q);
     Eigen::VectorXd b = Eigen::VectorXd::Zero(q);
     int coordinates = 0;
@@ -214,12 +213,21 @@ FrameCoefficients project_sequence(const SparseModel& m, const MarkerSequence& s
 }
 
 // RMS (mm, per vertex) of the best rank-q affine fit of the rows of D (F × 3n): the oracle dense PCA.
+// Gram matrix C Cᵀ (rows × rows), lower triangle only: what symmetric_eigen reads, at half the cost.
+Eigen::MatrixXd gram_lower(const Eigen::MatrixXd& C) {
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(C.rows(), C.rows());
+  G.selfadjointView<Eigen::Lower>().rankUpdate(C);
+  return G;
+}
+
 double pca_residual_rms(const Eigen::MatrixXd& D, int q) {
-  Eigen::MatrixXd C = D.rowwise() - D.colwise().mean();
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(C * C.transpose());  // F × F, ascending
+  const Eigen::MatrixXd C = D.rowwise() - D.colwise().mean();
   const Eigen::Index F = D.rows();
-  const double residual = eig.eigenvalues().head(std::max<Eigen::Index>(0, F - q)).sum();
-  return std::sqrt(std::max(0.0, residual) / (static_cast<double>(F) * (D.cols() / 3)));
+  const double per_vertex = static_cast<double>(F) * static_cast<double>(D.cols() / 3);
+  if (q == 0) return std::sqrt(C.squaredNorm() / per_vertex);
+  const Eigen::VectorXd eigenvalues = symmetric_eigen(gram_lower(C), false).values;  // F, ascending
+  const double residual = eigenvalues.head(std::max<Eigen::Index>(0, F - q)).sum();
+  return std::sqrt(std::max(0.0, residual) / per_vertex);
 }
 
 // True dense frames (F × 3n, model frame) of `data` at the given frames: covered model vertex v is the
@@ -354,8 +362,8 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   {
     const Eigen::RowVectorXd mu = training_truth.colwise().mean();
     const Eigen::MatrixXd C = training_truth.rowwise() - mu;
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(C * C.transpose());  // ascending
-    Eigen::MatrixXd V = C.transpose() * eig.eigenvectors().rightCols(q);      // 3n × q principal directions
+    const SymmetricEigen eig = symmetric_eigen(gram_lower(C));  // ascending
+    Eigen::MatrixXd V = C.transpose() * eig.vectors.rightCols(q);      // 3n × q principal directions
     for (int c = 0; c < q; ++c) V.col(c).normalize();
     const Eigen::MatrixXd E = truth.rowwise() - mu;
     training_oracle = rms_per_vertex(E - E * V * V.transpose());

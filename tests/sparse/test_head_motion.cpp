@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "common/dense_decompositions.h"
 #include "common/error.h"
 #include "sparse/head_motion.h"
 #include "sparse/synthetic_capture.h"
@@ -28,7 +29,7 @@ RotationErrors compare(const dh::test::SyntheticCapture& s, const HeadAlignmentR
     truth.col(k) = s.mean.segment<3>(3 * h.rigid_markers[k]);
     ref.col(k) = h.reference.row(k).transpose();
   }
-  const Eigen::Matrix4d G = Eigen::umeyama(truth, ref, false);
+  const Eigen::Matrix4d G = rigid_procrustes(truth, ref);
   const Eigen::Matrix3d GR = G.topLeftCorner<3, 3>();
   const Eigen::Vector3d Gt = G.topRightCorner<3, 1>();
   RotationErrors e;

@@ -2,9 +2,9 @@
 // noise and the paper's occlusion pattern; the EM's guarantees; the canonical form; degenerate inputs.
 #include <doctest/doctest.h>
 
-#include <Eigen/Eigenvalues>
 #include <cstdio>
 
+#include "common/dense_decompositions.h"
 #include "common/error.h"
 #include "sparse/pca_missing.h"
 #include "sparse/synthetic_capture.h"
@@ -32,8 +32,7 @@ Eigen::MatrixXd mean_imputed_pca(const RowMatrixXf& Y, const RowMatrixXu8& obser
   for (int t = 0; t < T; ++t)
     for (int j = 0; j < D; ++j) X(t, j) = observed(t, j / 3) ? Y(t, j) - mean(j) : 0.0;
   const Eigen::MatrixXd C = X.transpose() * X / T;
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(C);
-  return eig.eigenvectors().rightCols(q).rowwise().reverse();
+  return symmetric_eigen(C).vectors.rightCols(q).rowwise().reverse();
 }
 
 // Data in the head frame (no head motion): the PCA sees exactly the synthetic model + noise.
@@ -92,7 +91,7 @@ TEST_CASE("PCA with missing data recovers a known subspace under the paper's occ
   Eigen::MatrixXd centred = s.alpha.rowwise() - s.alpha.colwise().mean();
   const Eigen::MatrixXd cov = centred.transpose() * centred / s.alpha.rows();
   const Eigen::VectorXd truth_sigma =
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(cov).eigenvalues().reverse().cwiseSqrt();
+      symmetric_eigen(cov, false).values.reverse().cwiseSqrt();
   for (int k = 0; k < 7; ++k) CHECK(r.sigma(k) == doctest::Approx(truth_sigma(k)).epsilon(0.03));
   // The observed-entry RMS ends at the noise level: sqrt(3) · 0.2 mm per 3D position.
   CHECK(r.log.back().rms_mm == doctest::Approx(std::sqrt(3.0) * 0.2).epsilon(0.05));

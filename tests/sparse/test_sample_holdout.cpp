@@ -6,12 +6,11 @@
 // same incomplete data. Errors are 3D distances to the noise-free truth (mm), in our head frame.
 #include <doctest/doctest.h>
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/Geometry>
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 
+#include "common/dense_decompositions.h"
 #include "sparse/sparse_modes.h"
 #include "sparse/synthetic_capture.h"
 #include "synth/face_basis.h"
@@ -31,9 +30,10 @@ Model classical_pca(const Eigen::MatrixXd& X, int q) {
   Model m;
   m.mean = X.colwise().mean().transpose();
   const Eigen::MatrixXd centred = X.rowwise() - m.mean.transpose();
-  const Eigen::MatrixXd C = centred.transpose() * centred / static_cast<double>(X.rows());
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(C);
-  m.modes = eig.eigenvectors().rightCols(q).rowwise().reverse();
+  // Covariance, lower triangle only (what the solver reads): half the products of centredᵀ·centred.
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(X.cols(), X.cols());
+  C.selfadjointView<Eigen::Lower>().rankUpdate(centred.transpose(), 1.0 / static_cast<double>(X.rows()));
+  m.modes = symmetric_eigen(C).vectors.rightCols(q).rowwise().reverse();
   return m;
 }
 
@@ -51,7 +51,8 @@ TEST_CASE("Sample dataset: held-out 5 % of observed entries, ours vs oracle vs m
   so.assets_dir = default_assets_dir(DENSEHEAD_SOURCE_DIR "/assets");
   so.scans = false;
   const SampleDataset ds = synthesize_sample(so);
-  const int T = ds.markers.frame_count(), N = ds.markers.marker_count(), q = 7;
+  const int T = ds.markers.frame_count(), N = ds.markers.marker_count();
+  constexpr int q = 7;
 
   // Hold out 5 % of the observed entries of the face (non-HEAD) markers.
   MarkerSequence input = ds.markers;
@@ -81,7 +82,7 @@ TEST_CASE("Sample dataset: held-out 5 % of observed entries, ours vs oracle vs m
     truth_rigid.col(k) = ds.markers_head.middleCols<3>(3 * head.rigid_markers[k]).cast<double>().colwise().mean().transpose();
     ref.col(k) = head.reference.row(k).transpose();
   }
-  const Eigen::Matrix4d G = Eigen::umeyama(truth_rigid, ref, false);
+  const Eigen::Matrix4d G = rigid_procrustes(truth_rigid, ref);
   const Eigen::Matrix3d GR = G.topLeftCorner<3, 3>();
   const Eigen::Vector3d Gt = G.topRightCorner<3, 1>();
   auto truth_in_ours = [&](int t, int i) -> Eigen::Vector3d {
@@ -147,25 +148,34 @@ TEST_CASE("Sample dataset: held-out 5 % of observed entries, ours vs oracle vs m
 
   // Same prediction for all: α from the frame's remaining observations (least squares), then the
   // held-out markers' positions.
+  // Fixed-size blocks (q is a constant): the sum runs over ~1.5 M (frame, marker) pairs per model.
+  using ModeRows = Eigen::Matrix<double, 3, q>;
+  using Normal = Eigen::Matrix<double, q, q>;
+  using Coefficients = Eigen::Matrix<double, q, 1>;
   auto held_out_rms = [&](const Model& m) {
+    std::vector<ModeRows> U(N);
+    std::vector<Normal> UtU(N);
+    for (int i = 0; i < N; ++i) {
+      U[i] = m.modes.middleRows(3 * i, 3);
+      UtU[i] = U[i].transpose() * U[i];
+    }
     double sum2 = 0;
     int n = 0;
     for (int t : r.pca_frames) {
-      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(q, q);
-      Eigen::VectorXd b = Eigen::VectorXd::Zero(q);
+      Normal A = Normal::Zero();
+      Coefficients b = Coefficients::Zero();
       bool any_held = false;
       for (int i = 0; i < N; ++i) {
         any_held |= held[static_cast<size_t>(t) * N + i] != 0;
         if (!input.is_observed(t, i)) continue;
-        const Eigen::MatrixXd Ui = m.modes.middleRows(3 * i, 3);
-        A += Ui.transpose() * Ui;
-        b += Ui.transpose() * (aligned(t, i) - m.mean.segment<3>(3 * i));
+        A += UtU[i];
+        b += U[i].transpose() * (aligned(t, i) - m.mean.segment<3>(3 * i));
       }
       if (!any_held) continue;
-      const Eigen::VectorXd alpha = A.ldlt().solve(b);
+      const Coefficients alpha = A.ldlt().solve(b);
       for (int i = 0; i < N; ++i) {
         if (!held[static_cast<size_t>(t) * N + i]) continue;
-        const Eigen::Vector3d p = m.mean.segment<3>(3 * i) + m.modes.middleRows(3 * i, 3) * alpha;
+        const Eigen::Vector3d p = m.mean.segment<3>(3 * i) + U[i] * alpha;
         sum2 += (p - truth_in_ours(t, i)).squaredNorm();
         ++n;
       }

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "common/atomic_file.h"
+#include "common/dense_decompositions.h"
 #include "common/error.h"
 #include <nlohmann/json.hpp>
 #include "sparse/sparse_model_json.h"
@@ -27,7 +28,7 @@ Eigen::Matrix4d head_frame_map(const dh::test::SyntheticCapture& s, const Sparse
     truth.col(k) = s.mean.segment<3>(3 * kept[m.rigid_markers[k]]);
     ref.col(k) = m.rigid_reference.row(k).transpose();
   }
-  return Eigen::umeyama(truth, ref, false);
+  return rigid_procrustes(truth, ref);
 }
 
 void hide(dh::test::SyntheticCapture& s, int t, int i) {
