@@ -14,6 +14,7 @@
 
 #include "common/dense_model.h"
 #include "gpu_resources.h"
+#include "screen_bounds.h"
 
 namespace dh {
 
@@ -53,6 +54,9 @@ class DenseBlender {
   void record_blend(VkCommandBuffer cmd, std::span<const float> alpha) const;  // positions only
   void record_normals(VkCommandBuffer cmd) const;  // from the current positions
 
+  // A box holding mean + Σ_k α_k Δ_k (model coordinates, mm): the face pass's render area comes from it.
+  Box3 bounds(std::span<const float> alpha) const { return reach_.box(alpha); }
+
   int vertex_count() const { return vertex_count_; }
   int mode_count() const { return mode_count_; }
   int triangle_count() const { return triangle_count_; }
@@ -69,6 +73,7 @@ class DenseBlender {
  private:
   const GpuContext& ctx_;
   int vertex_count_ = 0, mode_count_ = 0, triangle_count_ = 0;
+  BlendReach reach_;
   GpuBuffer mean_, modes_, coeffs_, positions_, triangles_, face_normals_, adj_offsets_, adj_faces_, normals_;
   VkBufferView modes_view_ = VK_NULL_HANDLE;
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;

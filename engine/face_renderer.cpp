@@ -45,7 +45,7 @@ Image rgba_texture(const Mesh& mesh) {
 
 FaceRenderer::FaceRenderer(const GpuContext& ctx, const RenderTarget& target, const Mesh& mesh,
                            const FaceRendererOptions& options)
-    : ctx_(ctx) {
+    : ctx_(ctx), clip_to_bounds_(options.clip_to_bounds) {
   const VkDevice dev = ctx.device();
   try {
     // UVs: per vertex, or zeros (the 1×1 texture then gives a flat skin tone).
@@ -256,9 +256,25 @@ void FaceRenderer::destroy() {
   sampler_ = VK_NULL_HANDLE;
 }
 
+VkRect2D FaceRenderer::render_area(const RenderTarget& target, const Box3& shape_bounds, const glm::mat4& view,
+                                   const glm::mat4& proj, const Overlays& overlays) const {
+  const VkExtent2D extent = target.extent();
+  if (!clip_to_bounds_) return {{0, 0}, extent};
+  Box3 box = shape_bounds;
+  const size_t markers = std::min<size_t>(overlays.markers.size() / 3, kMaxMarkers);
+  for (size_t i = 0; i < markers; ++i)
+    box.include({overlays.markers[3 * i], overlays.markers[3 * i + 1], overlays.markers[3 * i + 2]});
+  // Pixels a primitive inside the box can touch beyond its projection: the MSAA footprint and line width
+  // (1 px each side), and the marker dots' radius.
+  const float pad = 2.0f + (markers > 0 ? 0.5f * overlays.marker_size_px : 0.0f);
+  VkRect2D area = screen_rect(box, view, proj, extent, pad);
+  if (area.extent.width == 0 || area.extent.height == 0) area = {{0, 0}, {1, 1}};  // nothing on screen
+  return area;
+}
+
 void FaceRenderer::record(VkCommandBuffer cmd, RenderTarget& target, const DenseBlender& blender,
-                          const glm::mat4& view, const glm::mat4& proj, const Lighting& lighting,
-                          const Overlays& overlays) const {
+                          const Box3& shape_bounds, const glm::mat4& view, const glm::mat4& proj,
+                          const Lighting& lighting, const Overlays& overlays) const {
   gpu::FrameUniforms frame{};
   frame.view = view;
   frame.proj = proj;
@@ -279,12 +295,11 @@ void FaceRenderer::record(VkCommandBuffer cmd, RenderTarget& target, const Dense
                      VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT,
                  VK_ACCESS_2_UNIFORM_READ_BIT | VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT);
 
-  const FrameAttachments att = target.begin_frame(cmd);
+  const VkRect2D area = render_area(target, shape_bounds, view, proj, overlays);
+  const FrameAttachments att = target.begin_frame(cmd, area);
   const VkExtent2D extent = target.extent();
   const bool resolve = target.samples() > VK_SAMPLE_COUNT_1_BIT;
   VkRenderingAttachmentInfo color[3];
-  const float inf = std::numeric_limits<float>::infinity();
-  const VkClearColorValue clears[3] = {{{0.0f, 0.0f, 0.0f, 0.0f}}, {{0.0f, 0.0f, 0.0f, 0.0f}}, {{inf, 0.0f, 0.0f, 0.0f}}};
   for (int i = 0; i < 3; ++i) {
     color[i] = vk_info<VkRenderingAttachmentInfo>(VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO);
     color[i].imageView = att.color[i].view;
@@ -296,7 +311,7 @@ void FaceRenderer::record(VkCommandBuffer cmd, RenderTarget& target, const Dense
     }
     color[i].loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
     color[i].storeOp = resolve ? VK_ATTACHMENT_STORE_OP_DONT_CARE : VK_ATTACHMENT_STORE_OP_STORE;
-    color[i].clearValue.color = clears[i];
+    color[i].clearValue.color = face_pass_clear_value(i);
   }
   auto depth = vk_info<VkRenderingAttachmentInfo>(VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO);
   depth.imageView = att.depth;
@@ -305,7 +320,7 @@ void FaceRenderer::record(VkCommandBuffer cmd, RenderTarget& target, const Dense
   depth.storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
   depth.clearValue.depthStencil = {1.0f, 0};
   auto rendering = vk_info<VkRenderingInfo>(VK_STRUCTURE_TYPE_RENDERING_INFO);
-  rendering.renderArea = {{0, 0}, extent};
+  rendering.renderArea = area;
   rendering.layerCount = 1;
   rendering.colorAttachmentCount = 3;
   rendering.pColorAttachments = color;
@@ -313,9 +328,8 @@ void FaceRenderer::record(VkCommandBuffer cmd, RenderTarget& target, const Dense
   vkCmdBeginRendering(cmd, &rendering);
 
   const VkViewport viewport{0.0f, 0.0f, float(extent.width), float(extent.height), 0.0f, 1.0f};
-  const VkRect2D scissor{{0, 0}, extent};
   vkCmdSetViewport(cmd, 0, 1, &viewport);
-  vkCmdSetScissor(cmd, 0, 1, &scissor);
+  vkCmdSetScissor(cmd, 0, 1, &area);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set_, 0, nullptr);
   const VkBuffer vertex_buffers[] = {blender.positions().buffer(), blender.normals().buffer(), uvs_.buffer()};
   const VkDeviceSize offsets[] = {0, 0, 0};

@@ -10,6 +10,7 @@
 #include "common/mesh.h"
 #include "gpu_resources.h"
 #include "render_target.h"
+#include "screen_bounds.h"
 #include "shared_layout.h"
 
 namespace dh {
@@ -37,6 +38,9 @@ struct FaceRendererOptions {
   // Benchmarks only: shade the face with a flat colour (overlay.frag) to measure what rasterisation,
   // depth test, MSAA and resolve cost without the skin shading.
   bool flat_fragment = false;
+  // Render area = the screen rectangle of the shape's bounds (screen_bounds.h) instead of the whole target:
+  // the same image, at a fraction of the per-pixel cost on a CPU device. Benchmarks compare with false.
+  bool clip_to_bounds = true;
 };
 
 class FaceRenderer {
@@ -50,14 +54,21 @@ class FaceRenderer {
   FaceRenderer(const FaceRenderer&) = delete;
   FaceRenderer& operator=(const FaceRenderer&) = delete;
 
-  void record(VkCommandBuffer cmd, RenderTarget& target, const DenseBlender& blender, const glm::mat4& view,
-              const glm::mat4& proj, const Lighting& lighting = {}, const Overlays& overlays = {}) const;
+  // shape_bounds: a box (model coordinates) holding the blended shape of this frame (DenseBlender::bounds);
+  // the overlays' markers are added to it here.
+  void record(VkCommandBuffer cmd, RenderTarget& target, const DenseBlender& blender, const Box3& shape_bounds,
+              const glm::mat4& view, const glm::mat4& proj, const Lighting& lighting = {},
+              const Overlays& overlays = {}) const;
+  // The render area record() uses for these bounds and overlays on `target`.
+  VkRect2D render_area(const RenderTarget& target, const Box3& shape_bounds, const glm::mat4& view,
+                       const glm::mat4& proj, const Overlays& overlays = {}) const;
 
   bool has_wireframe() const { return wire_pipeline_ != VK_NULL_HANDLE; }
 
  private:
   void destroy();
   const GpuContext& ctx_;
+  bool clip_to_bounds_ = true;
   GpuBuffer uvs_, frame_ubo_, markers_;
   GpuImage texture_;
   VkSampler sampler_ = VK_NULL_HANDLE;

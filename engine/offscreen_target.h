@@ -35,7 +35,7 @@ class OffscreenTarget final : public RenderTarget {
   VkSampleCountFlagBits samples() const override { return samples_; }
   std::array<VkFormat, 3> color_formats() const override;
   VkFormat depth_format() const override;
-  FrameAttachments begin_frame(VkCommandBuffer cmd) override;
+  FrameAttachments begin_frame(VkCommandBuffer cmd, const VkRect2D& drawn) override;
   void end_frame(VkCommandBuffer cmd) override;
 
   // false: end_frame leaves the images on the GPU (benchmarks of the render alone).

@@ -6,6 +6,7 @@
 #include <vulkan/vulkan.h>
 
 #include <array>
+#include <limits>
 
 #include "shared_layout.h"
 
@@ -22,6 +23,19 @@ struct FrameAttachments {
   VkImageView depth = VK_NULL_HANDLE;
 };
 
+// What the face pass writes where nothing is drawn: transparent black, a zero normal, and an infinite
+// camera distance (no surface).
+inline VkClearColorValue face_pass_clear_value(int output) {
+  VkClearColorValue v{};
+  if (output == DH_OUT_DISTANCE) v.float32[0] = std::numeric_limits<float>::infinity();
+  return v;
+}
+
+inline bool covers_extent(const VkRect2D& area, VkExtent2D extent) {
+  return area.offset.x <= 0 && area.offset.y <= 0 && int64_t(area.offset.x) + area.extent.width >= extent.width &&
+         int64_t(area.offset.y) + area.extent.height >= extent.height;
+}
+
 class RenderTarget {
  public:
   virtual ~RenderTarget() = default;
@@ -31,8 +45,10 @@ class RenderTarget {
   // keeps only DH_OUT_COLOR). Pipelines are built for exactly these formats.
   virtual std::array<VkFormat, 3> color_formats() const = 0;
   virtual VkFormat depth_format() const = 0;
-  // Records the layout transitions into attachment layouts; returns the views for this frame.
-  virtual FrameAttachments begin_frame(VkCommandBuffer cmd) = 0;
+  // Records the layout transitions into attachment layouts; returns the views for this frame. The face pass
+  // will draw only inside `drawn` (its render area): the target gives every pixel outside it the clear
+  // value (face_pass_clear_value) by then.
+  virtual FrameAttachments begin_frame(VkCommandBuffer cmd, const VkRect2D& drawn) = 0;
   // Records what follows the pass: copies to host buffers here, a transition to PRESENT for a swapchain.
   virtual void end_frame(VkCommandBuffer cmd) = 0;
 };

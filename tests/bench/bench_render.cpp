@@ -188,13 +188,14 @@ int main(int argc, char** argv) {
     if (sample) {
       constexpr int q = 7;
       const DenseModel model = sample_like_model(q);
-      auto make = [&](int msaa, bool data, bool flat, bool profile) {
+      auto make = [&](int msaa, bool data, bool flat, bool profile, bool clip = true) {
         HeadlessOptions options;
         options.width = 1280;
         options.height = 720;
         options.msaa = msaa;
         options.data_channels = data;
         options.face.flat_fragment = flat;
+        options.face.clip_to_bounds = clip;
         options.profile = profile;
         options.gpu.log = [](const std::string&) {};
         auto r = std::make_unique<HeadlessRenderer>(model, options);
@@ -248,6 +249,14 @@ int main(int argc, char** argv) {
         auto r = make(4, false, false, false);
         row("colour only (PNG / preview config), 4x MSAA, no readback, 2 in flight", no_readback(*r));
       }
+      // The render area: the face's screen rectangle (default) against the whole target, same run.
+      for (const bool data : {false, true}) {
+        auto clipped = make(4, data, false, false, true);
+        auto whole = make(4, data, false, false, false);
+        const double c = no_readback(*clipped), w = no_readback(*whole);
+        std::printf("| %s, 4x MSAA: render area = whole target %.2f ms, = the face's screen rectangle %.2f ms (%.2fx) | %.2f | %.1f |\n",
+                    data ? "EXR config" : "colour only", w, c, w / c, c, 1000.0 / c);
+      }
       {
         auto r = make(1, false, false, false);
         row("colour only, no MSAA, no readback, 2 in flight", no_readback(*r));
@@ -255,6 +264,10 @@ int main(int argc, char** argv) {
       {
         auto r = make(1, false, true, false);
         row("colour only, no MSAA, flat fragment shader (raster + depth bound), 2 in flight", no_readback(*r));
+      }
+      {
+        auto r = make(4, false, true, false);
+        row("colour only, 4x MSAA, flat fragment shader (raster + per-sample depth/colour + resolve), 2 in flight", no_readback(*r));
       }
       {
         auto r = make(4, true, true, false);

@@ -6,10 +6,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include "common/error.h"
 #include "engine_test_support.h"
 #include "formats/mesh_io.h"
+#include "screen_bounds.h"
 #include "srgb_image.h"
 #include "vk_check.h"
 
@@ -212,6 +214,81 @@ TEST_CASE("camera views and overlays render without validation messages") {
     CHECK_THROWS_WITH_AS(parse_camera_view("top"), doctest::Contains("front, three-quarter or profile"), dh::Error);
   }
   guard.check();
+}
+
+TEST_CASE("the render area clipped to the shape's screen bounds changes no pixel") {
+  test::ValidationGuard guard;
+  {
+    DenseModel model = test::make_test_face(20, 24);
+    SparseModel sparse;  // two marker dots, one off the face (their bounds join the shape's)
+    sparse.labels = {"A", "B"};
+    sparse.mean = Eigen::VectorXd::Zero(6);
+    sparse.mean << 0, -45, 60, 95, 20, 40;
+    sparse.modes = Eigen::MatrixXd::Zero(6, 3);
+    sparse.modes(1, 0) = -14;
+    sparse.sigma = Eigen::VectorXd::Ones(3);
+    model.sparse = sparse;
+    const std::vector<float> alpha = {3.0f, -3.0f, 3.0f};  // far out: the bounds must still hold
+    const BlendReach reach = blend_reach({model.mean.positions.data(), size_t(model.mean.positions.size())},
+                                         {model.position_modes.data(), size_t(model.position_modes.size())}, 3);
+    for (const char* view : {"front", "three-quarter", "profile"})
+      for (const int msaa : {1, 4}) {
+        CAPTURE(view);
+        CAPTURE(msaa);
+        HeadlessOptions options = test::test_render_options(160, 90);
+        options.camera.view = parse_camera_view(view);
+        options.msaa = msaa;
+        options.markers = true;
+        options.wireframe = true;
+        HeadlessRenderer clipped(model, options);
+        options.face.clip_to_bounds = false;
+        HeadlessRenderer whole(model, options);
+        const FrameImages a = clipped.render(alpha), b = whole.render(alpha);
+        CHECK(a.rgba == b.rgba);
+        CHECK(a.normal == b.normal);
+        CHECK(a.distance == b.distance);
+        // Not trivially equal: the rectangle is a part of the frame, and every drawn pixel lies inside it.
+        const VkRect2D r = screen_rect(reach.box(alpha), clipped.camera().view, clipped.camera().proj, {160, 90}, 0);
+        CHECK(double(r.extent.width) * r.extent.height < 0.8 * 160 * 90);
+        int outside = 0, drawn = 0;
+        for (int y = 0; y < 90; ++y)
+          for (int x = 0; x < 160; ++x) {
+            if (b.rgba[4 * (y * 160 + x) + 3] == 0) continue;
+            ++drawn;
+            // 2 px of slack: the wireframe's lines are 1 px wide
+            outside += x < r.offset.x - 2 || y < r.offset.y - 2 || x >= r.offset.x + int(r.extent.width) + 2 ||
+                       y >= r.offset.y + int(r.extent.height) + 2;
+          }
+        CHECK(drawn > 500);
+        CHECK(outside <= 60);  // only the off-face marker dot (6 px) lies outside the shape's rectangle
+      }
+  }
+  guard.check();
+}
+
+TEST_CASE("screen rectangle of a box: inside the target, whole target behind the camera, empty off screen") {
+  const glm::mat4 view = glm::lookAt(glm::vec3(0, 0, 500), glm::vec3(0), glm::vec3(0, 1, 0));
+  const glm::mat4 proj = glm::perspective(glm::radians(30.0f), 2.0f, 10.0f, 2000.0f);
+  const VkExtent2D extent{200, 100};
+  const VkRect2D centre = screen_rect({glm::vec3(-20), glm::vec3(20)}, view, proj, extent, 1);
+  CHECK(centre.offset.x > 50);
+  CHECK(centre.offset.x + int(centre.extent.width) < 150);
+  CHECK(centre.offset.y > 0);
+  CHECK(centre.offset.y + int(centre.extent.height) < 100);
+  // Symmetric box on the optical axis: a centred rectangle.
+  CHECK(std::abs(centre.offset.x + int(centre.extent.width) / 2 - 100) <= 1);
+  const VkRect2D behind = screen_rect({glm::vec3(-20, -20, 450), glm::vec3(20, 20, 600)}, view, proj, extent, 1);
+  CHECK(behind.extent.width == 200);
+  CHECK(behind.extent.height == 100);
+  const VkRect2D away = screen_rect({glm::vec3(900, -20, -20), glm::vec3(940, 20, 20)}, view, proj, extent, 1);
+  CHECK(away.extent.width * away.extent.height == 0);
+  // NaN coefficients: an unbounded box, so the whole target.
+  BlendReach reach;
+  reach.mean = {glm::vec3(-1), glm::vec3(1)};
+  reach.modes = {{glm::vec3(-1), glm::vec3(1)}};
+  const std::vector<float> nan_alpha = {std::nanf("")};
+  const VkRect2D all = screen_rect(reach.box(nan_alpha), view, proj, extent, 1);
+  CHECK(all.extent.width == 200);
 }
 
 TEST_CASE("validation catches a leaked Vulkan object so the zero-message checks can fail") {
