@@ -42,6 +42,19 @@ double window_change(const Image& a, const Image& b, glm::vec2 centre, int half)
   return count ? sum / count : 0.0;
 }
 
+// A sparse model of two markers (mean positions a and b, mm) on the test face's 3 modes: the jaw mode
+// (0) moves marker A down by 14 mm.
+SparseModel two_markers(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  SparseModel sparse;
+  sparse.labels = {"A", "B"};
+  sparse.mean.resize(6);
+  sparse.mean << a, b;
+  sparse.modes = Eigen::MatrixXd::Zero(6, 3);
+  sparse.modes(1, 0) = -14;
+  sparse.sigma = Eigen::VectorXd::Ones(3);
+  return sparse;
+}
+
 fs::path output_dir() {
   const fs::path dir = fs::path(DENSEHEAD_TEST_OUTPUT_DIR) / "engine";
   fs::create_directories(dir);
@@ -191,14 +204,7 @@ TEST_CASE("camera views and overlays render without validation messages") {
   test::ValidationGuard guard;
   {
     DenseModel model = test::make_test_face(20, 24);
-    SparseModel sparse;
-    sparse.labels = {"A", "B"};
-    sparse.mean = Eigen::VectorXd::Zero(6);
-    sparse.mean << 0, -45, 60, 20, 0, 70;
-    sparse.modes = Eigen::MatrixXd::Zero(6, 3);
-    sparse.modes(1, 0) = -14;
-    sparse.sigma = Eigen::VectorXd::Ones(3);
-    model.sparse = sparse;
+    model.sparse = two_markers({0, -45, 60}, {20, 0, 70});
     for (const char* view : {"front", "three-quarter", "profile"}) {
       HeadlessOptions options = test::test_render_options(64, 64);
       options.camera.view = parse_camera_view(view);
@@ -220,14 +226,7 @@ TEST_CASE("the render area clipped to the shape's screen bounds changes no pixel
   test::ValidationGuard guard;
   {
     DenseModel model = test::make_test_face(20, 24);
-    SparseModel sparse;  // two marker dots, one off the face (their bounds join the shape's)
-    sparse.labels = {"A", "B"};
-    sparse.mean = Eigen::VectorXd::Zero(6);
-    sparse.mean << 0, -45, 60, 95, 20, 40;
-    sparse.modes = Eigen::MatrixXd::Zero(6, 3);
-    sparse.modes(1, 0) = -14;
-    sparse.sigma = Eigen::VectorXd::Ones(3);
-    model.sparse = sparse;
+    model.sparse = two_markers({0, -45, 60}, {95, 20, 40});  // B off the face: its dot joins the shape's bounds
     const std::vector<float> alpha = {3.0f, -3.0f, 3.0f};  // far out: the bounds must still hold
     const BlendReach reach = blend_reach({model.mean.positions.data(), size_t(model.mean.positions.size())},
                                          {model.position_modes.data(), size_t(model.position_modes.size())}, 3);
