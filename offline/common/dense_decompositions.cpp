@@ -4,6 +4,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/QR>
+#include <Eigen/SVD>
 
 namespace dh {
 
@@ -23,6 +24,8 @@ ThinQr thin_qr(const Eigen::MatrixXd& a) {
   out.r = qr.matrixQR().topRows(a.cols()).triangularView<Eigen::Upper>();
   return out;
 }
+
+Eigen::VectorXd singular_values(const Eigen::MatrixXd& a) { return Eigen::JacobiSVD<Eigen::MatrixXd>(a).singularValues(); }
 
 Eigen::Matrix4d rigid_procrustes(const Eigen::Matrix3Xd& src, const Eigen::Matrix3Xd& dst) {
   return Eigen::umeyama(src, dst, /*with_scaling=*/false);

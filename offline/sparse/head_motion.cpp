@@ -4,7 +4,6 @@
 #include "sparse/head_motion.h"
 
 #include <Eigen/Geometry>
-#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <regex>
@@ -173,7 +172,7 @@ HeadAlignmentResult estimate_head_motion(const MarkerSequence& markers, const st
   {
     // Nearly collinear markers leave the rotation about their line undetermined.
     const Points centred = reference.colwise() - reference.rowwise().mean();
-    const Eigen::Vector3d s = Eigen::JacobiSVD<Eigen::MatrixXd>(centred).singularValues();
+    const Eigen::VectorXd s = singular_values(centred);
     if (!(s(1) > 1e-3 * s(0)))
       throw Error("the rigid markers (" + label_list(markers.labels, rigid) +
                   ") are collinear: they cannot fix the head's rotation");

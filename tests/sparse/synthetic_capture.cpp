@@ -1,11 +1,11 @@
-// The synthetic captures of synthetic_capture.h, compiled once for every sparse test and the benchmark
-// (the decompositions below are costly to instantiate in each translation unit).
+// The synthetic captures of synthetic_capture.h, compiled once (a library) for every sparse test and the
+// benchmark.
 #include "sparse/synthetic_capture.h"
 
 #include <Eigen/Geometry>
-#include <Eigen/QR>
-#include <Eigen/SVD>
 #include <algorithm>
+
+#include "common/dense_decompositions.h"
 
 namespace dh::test {
 
@@ -52,7 +52,7 @@ SyntheticCapture make_synthetic_capture(const SyntheticCaptureOptions& o) {
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(D, q);
   for (int j = 0; j < 3 * face; ++j)
     for (int k = 0; k < q; ++k) g(j, k) = rng.normal();
-  s.basis = Eigen::HouseholderQR<Eigen::MatrixXd>(g).householderQ() * Eigen::MatrixXd::Identity(D, q);
+  s.basis = thin_qr(g).q;
   s.alpha.resize(T, q);
   for (int k = 0; k < q; ++k) {
     const double sigma = k < static_cast<int>(o.sigma.size()) ? o.sigma[k] : o.sigma.back();
@@ -112,11 +112,7 @@ SyntheticCapture make_synthetic_capture(const SyntheticCaptureOptions& o) {
 }
 
 double max_principal_angle_deg(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
-  const Eigen::MatrixXd qa = Eigen::HouseholderQR<Eigen::MatrixXd>(A).householderQ() *
-                             Eigen::MatrixXd::Identity(A.rows(), A.cols());
-  const Eigen::MatrixXd qb = Eigen::HouseholderQR<Eigen::MatrixXd>(B).householderQ() *
-                             Eigen::MatrixXd::Identity(B.rows(), B.cols());
-  const Eigen::VectorXd s = Eigen::JacobiSVD<Eigen::MatrixXd>(qa.transpose() * qb).singularValues();
+  const Eigen::VectorXd s = singular_values(thin_qr(A).q.transpose() * thin_qr(B).q);
   return std::acos(std::clamp(s.minCoeff(), -1.0, 1.0)) * 180.0 / M_PI;
 }
 
