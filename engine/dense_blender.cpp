@@ -63,7 +63,8 @@ DenseBlender::DenseBlender(const GpuContext& ctx, const BlendGeometry& g)
   try {
     reach_ = blend_reach(g.mean, g.modes, mode_count_);
     if (g.modes.empty())  // benchmarks: every component of every mode is synthetic_mode_value
-      reach_.modes.assign(mode_count_, {glm::vec3(g.synthetic_mode_value), glm::vec3(g.synthetic_mode_value)});
+      reach_.modes.assign(mode_count_,
+                          {glm::vec3(g.synthetic_mode_value), glm::vec3(g.synthetic_mode_value)});
     // Mean, zero padded to whole vec4s.
     const size_t n4 = vec4_count();
     std::vector<float> mean(4 * n4, 0.0f);

@@ -256,8 +256,9 @@ void FaceRenderer::destroy() {
   sampler_ = VK_NULL_HANDLE;
 }
 
-VkRect2D FaceRenderer::render_area(const RenderTarget& target, const Box3& shape_bounds, const glm::mat4& view,
-                                   const glm::mat4& proj, const Overlays& overlays) const {
+VkRect2D FaceRenderer::render_area(const RenderTarget& target, const Box3& shape_bounds,
+                                   const glm::mat4& view, const glm::mat4& proj,
+                                   const Overlays& overlays) const {
   const VkExtent2D extent = target.extent();
   if (!clip_to_bounds_) return {{0, 0}, extent};
   Box3 box = shape_bounds;

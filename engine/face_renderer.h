@@ -56,9 +56,9 @@ class FaceRenderer {
 
   // shape_bounds: a box (model coordinates) holding the blended shape of this frame (DenseBlender::bounds);
   // the overlays' markers are added to it here.
-  void record(VkCommandBuffer cmd, RenderTarget& target, const DenseBlender& blender, const Box3& shape_bounds,
-              const glm::mat4& view, const glm::mat4& proj, const Lighting& lighting = {},
-              const Overlays& overlays = {}) const;
+  void record(VkCommandBuffer cmd, RenderTarget& target, const DenseBlender& blender,
+              const Box3& shape_bounds, const glm::mat4& view, const glm::mat4& proj,
+              const Lighting& lighting = {}, const Overlays& overlays = {}) const;
   // The render area record() uses for these bounds and overlays on `target`.
   VkRect2D render_area(const RenderTarget& target, const Box3& shape_bounds, const glm::mat4& view,
                        const glm::mat4& proj, const Overlays& overlays = {}) const;

@@ -83,8 +83,8 @@ void HeadlessRenderer::record(VkCommandBuffer cmd, std::span<const float> alpha,
     overlays.markers = marker_positions_;  // copied into the command buffer by vkCmdUpdateBuffer
   }
   target_->set_readback_slot(slot);
-  renderer_->record(cmd, *target_, *blender_, blender_->bounds(alpha), camera_.view, camera_.proj, options_.lighting,
-                    overlays);
+  renderer_->record(cmd, *target_, *blender_, blender_->bounds(alpha), camera_.view, camera_.proj,
+                    options_.lighting, overlays);
   if (queries_) vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, queries_, q0 + 3);
 }
 

@@ -32,7 +32,8 @@ inline VkClearColorValue face_pass_clear_value(int output) {
 }
 
 inline bool covers_extent(const VkRect2D& area, VkExtent2D extent) {
-  return area.offset.x <= 0 && area.offset.y <= 0 && int64_t(area.offset.x) + area.extent.width >= extent.width &&
+  return area.offset.x <= 0 && area.offset.y <= 0 &&
+         int64_t(area.offset.x) + area.extent.width >= extent.width &&
          int64_t(area.offset.y) + area.extent.height >= extent.height;
 }
 

@@ -32,7 +32,8 @@ BlendReach blend_reach(std::span<const float> mean, std::span<const float> modes
   return r;
 }
 
-VkRect2D screen_rect(const Box3& box, const glm::mat4& view, const glm::mat4& proj, VkExtent2D extent, float pad_px) {
+VkRect2D screen_rect(const Box3& box, const glm::mat4& view, const glm::mat4& proj, VkExtent2D extent,
+                     float pad_px) {
   const VkRect2D full{{0, 0}, extent};
   if (!(box.lo.x <= box.hi.x && box.lo.y <= box.hi.y && box.lo.z <= box.hi.z)) return {{0, 0}, {0, 0}};
   const glm::mat4 clip_from_model = proj * view;
@@ -49,8 +50,10 @@ VkRect2D screen_rect(const Box3& box, const glm::mat4& view, const glm::mat4& pr
     x0 = std::min(x0, px), x1 = std::max(x1, px), y0 = std::min(y0, py), y1 = std::max(y1, py);
   }
   auto clamp = [](float v, uint32_t hi) { return std::clamp(v, 0.0f, float(hi)); };
-  const float left = clamp(std::floor(x0 - pad_px), extent.width), right = clamp(std::ceil(x1 + pad_px), extent.width);
-  const float top = clamp(std::floor(y0 - pad_px), extent.height), bottom = clamp(std::ceil(y1 + pad_px), extent.height);
+  const float left = clamp(std::floor(x0 - pad_px), extent.width),
+              right = clamp(std::ceil(x1 + pad_px), extent.width);
+  const float top = clamp(std::floor(y0 - pad_px), extent.height),
+              bottom = clamp(std::ceil(y1 + pad_px), extent.height);
   if (!(right > left && bottom > top)) return {{0, 0}, {0, 0}};  // entirely off screen
   return {{int32_t(left), int32_t(top)}, {uint32_t(right - left), uint32_t(bottom - top)}};
 }

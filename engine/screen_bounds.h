@@ -37,6 +37,7 @@ BlendReach blend_reach(std::span<const float> mean, std::span<const float> modes
 // clip = proj · view, grown by pad_px on every side (antialiased edges, marker dots) and clipped to the
 // target; the whole target when part of the box lies behind the camera plane. An empty box gives an
 // empty rectangle.
-VkRect2D screen_rect(const Box3& box, const glm::mat4& view, const glm::mat4& proj, VkExtent2D extent, float pad_px);
+VkRect2D screen_rect(const Box3& box, const glm::mat4& view, const glm::mat4& proj, VkExtent2D extent,
+                     float pad_px);
 
 }  // namespace dh

@@ -9,8 +9,8 @@
 namespace dh {
 
 SymmetricEigen symmetric_eigen(const Eigen::MatrixXd& a, bool with_vectors) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(a, with_vectors ? Eigen::ComputeEigenvectors
-                                                                           : Eigen::EigenvaluesOnly);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(
+      a, with_vectors ? Eigen::ComputeEigenvectors : Eigen::EigenvaluesOnly);
   SymmetricEigen out;
   out.values = eig.eigenvalues();
   if (with_vectors) out.vectors = eig.eigenvectors();
@@ -25,7 +25,9 @@ ThinQr thin_qr(const Eigen::MatrixXd& a) {
   return out;
 }
 
-Eigen::VectorXd singular_values(const Eigen::MatrixXd& a) { return Eigen::JacobiSVD<Eigen::MatrixXd>(a).singularValues(); }
+Eigen::VectorXd singular_values(const Eigen::MatrixXd& a) {
+  return Eigen::JacobiSVD<Eigen::MatrixXd>(a).singularValues();
+}
 
 Eigen::Matrix4d rigid_procrustes(const Eigen::Matrix3Xd& src, const Eigen::Matrix3Xd& dst) {
   return Eigen::umeyama(src, dst, /*with_scaling=*/false);

@@ -1,8 +1,8 @@
 // Dense decompositions shared by the offline stage and its tests: a symmetric eigendecomposition, a thin
-// QR, singular values, and the rigid Procrustes fit. Thin wrappers over Eigen, compiled once here on purpose: each Eigen
-// instantiation of them costs 3–15 s of compile time in every translation unit that spells it out (measured
-// on the 2-core CI machine: SelfAdjointEigenSolver<MatrixXd> 6.5 s at -O3 and 15 s in the sanitizer build,
-// umeyama 2.8 / 7.5 s), and seven files needed the first.
+// QR, singular values, and the rigid Procrustes fit. Thin wrappers over Eigen, compiled once here on purpose:
+// each Eigen instantiation of them costs 3–15 s of compile time in every translation unit that spells it out
+// (measured on the 2-core CI machine: SelfAdjointEigenSolver<MatrixXd> 6.5 s at -O3 and 15 s in the sanitizer
+// build, umeyama 2.8 / 7.5 s), and seven files needed the first.
 #pragma once
 
 #include <Eigen/Core>

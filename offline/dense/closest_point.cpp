@@ -15,10 +15,18 @@ namespace {
 struct Vec3 {
   float x, y, z;
 };
-inline Vec3 load(const float* v) { return {v[0], v[1], v[2]}; }
-inline Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-inline float dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-inline Vec3 lerp(Vec3 a, Vec3 b, float t) { return {a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.z + t * (b.z - a.z)}; }
+inline Vec3 load(const float* v) {
+  return {v[0], v[1], v[2]};
+}
+inline Vec3 operator-(Vec3 a, Vec3 b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+inline float dot(Vec3 a, Vec3 b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+inline Vec3 lerp(Vec3 a, Vec3 b, float t) {
+  return {a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.z + t * (b.z - a.z)};
+}
 
 struct TriangleClosest {
   Vec3 point;
@@ -61,7 +69,8 @@ TriangleClosest closest_on_triangle(Vec3 p, Vec3 a, Vec3 b, Vec3 c) {
     return {c, {0, 0, 1}};
   }
   const float v = vb / denom, w = vc / denom;
-  return {{a.x + ab.x * v + ac.x * w, a.y + ab.y * v + ac.y * w, a.z + ab.z * v + ac.z * w}, {1 - v - w, v, w}};
+  return {{a.x + ab.x * v + ac.x * w, a.y + ab.y * v + ac.y * w, a.z + ab.z * v + ac.z * w},
+          {1 - v - w, v, w}};
 }
 
 float distance_squared(Vec3 a, Vec3 b) {
@@ -85,7 +94,8 @@ float box_distance_squared(Vec3 p, const float* lo, const float* hi) {
 Eigen::Vector3f closest_point_on_triangle(const Eigen::Vector3f& p, const Eigen::Vector3f& a,
                                           const Eigen::Vector3f& b, const Eigen::Vector3f& c,
                                           Eigen::Vector3f* bary) {
-  const TriangleClosest r = closest_on_triangle(load(p.data()), load(a.data()), load(b.data()), load(c.data()));
+  const TriangleClosest r =
+      closest_on_triangle(load(p.data()), load(a.data()), load(b.data()), load(c.data()));
   *bary = {r.bary[0], r.bary[1], r.bary[2]};
   return {r.point.x, r.point.y, r.point.z};
 }

@@ -1,8 +1,8 @@
 // Densification, paper §4.1 eq. 3 (see densify.h).
 #include "dense/densify.h"
 
-#include <Eigen/Geometry>
 #include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <map>

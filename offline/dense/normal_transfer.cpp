@@ -32,14 +32,30 @@ using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<
 struct Vec3d {
   double x, y, z;
 };
-Vec3d operator+(Vec3d a, Vec3d b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-Vec3d operator-(Vec3d a, Vec3d b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-Vec3d operator*(double s, Vec3d a) { return {s * a.x, s * a.y, s * a.z}; }
-double dot(Vec3d a, Vec3d b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-Vec3d cross(Vec3d a, Vec3d b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
-double norm(Vec3d a) { return std::sqrt(dot(a, a)); }
-Vec3d col(const Eigen::Matrix3d& m, int c) { return {m(0, c), m(1, c), m(2, c)}; }
-bool finite(Vec3d a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
+Vec3d operator+(Vec3d a, Vec3d b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+Vec3d operator-(Vec3d a, Vec3d b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+Vec3d operator*(double s, Vec3d a) {
+  return {s * a.x, s * a.y, s * a.z};
+}
+double dot(Vec3d a, Vec3d b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+Vec3d cross(Vec3d a, Vec3d b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+double norm(Vec3d a) {
+  return std::sqrt(dot(a, a));
+}
+Vec3d col(const Eigen::Matrix3d& m, int c) {
+  return {m(0, c), m(1, c), m(2, c)};
+}
+bool finite(Vec3d a) {
+  return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z);
+}
 
 // Solves [c0 c1 c2] x = b by Cramer's rule: non-finite when the matrix is singular.
 Vec3d solve3(Vec3d c0, Vec3d c1, Vec3d c2, Vec3d b) {
@@ -70,8 +86,8 @@ bool solve_facet_coordinates(const Eigen::Vector3d& M, const Eigen::Matrix3d& P,
   const double tol = 1e-9 * scale + 1e-12 * norm(sys.m);
   // Starts: the orthogonal projection of M on the facet plane (exact when the normals are all equal),
   // the centroid, and points near each corner.
-  std::array<Vec3d, 5> starts = {Vec3d{0, 0, 0}, Vec3d{1.0 / 3, 1.0 / 3, 0}, Vec3d{0.8, 0.1, 0}, Vec3d{0.1, 0.8, 0},
-                                 Vec3d{0.1, 0.1, 0}};
+  std::array<Vec3d, 5> starts = {Vec3d{0, 0, 0}, Vec3d{1.0 / 3, 1.0 / 3, 0}, Vec3d{0.8, 0.1, 0},
+                                 Vec3d{0.1, 0.8, 0}, Vec3d{0.1, 0.1, 0}};
   size_t first_start = 1;
   {
     const Vec3d fn = cross(sys.e1, sys.e2);

@@ -254,8 +254,10 @@ int main(int argc, char** argv) {
         auto clipped = make(4, data, false, false, true);
         auto whole = make(4, data, false, false, false);
         const double c = no_readback(*clipped), w = no_readback(*whole);
-        std::printf("| %s, 4x MSAA: render area = whole target %.2f ms, = the face's screen rectangle %.2f ms (%.2fx) | %.2f | %.1f |\n",
-                    data ? "EXR config" : "colour only", w, c, w / c, c, 1000.0 / c);
+        std::printf(
+            "| %s, 4x MSAA: render area = whole target %.2f ms, = the face's screen rectangle %.2f ms "
+            "(%.2fx) | %.2f | %.1f |\n",
+            data ? "EXR config" : "colour only", w, c, w / c, c, 1000.0 / c);
       }
       {
         auto r = make(1, false, false, false);
@@ -267,7 +269,9 @@ int main(int argc, char** argv) {
       }
       {
         auto r = make(4, false, true, false);
-        row("colour only, 4x MSAA, flat fragment shader (raster + per-sample depth/colour + resolve), 2 in flight", no_readback(*r));
+        row("colour only, 4x MSAA, flat fragment shader (raster + per-sample depth/colour + resolve), 2 in "
+            "flight",
+            no_readback(*r));
       }
       {
         auto r = make(4, true, true, false);

@@ -4,9 +4,10 @@
 // whole sequence synthesized from the other capture (`facial`) against an oracle dense PCA, and the
 // fall-off across the coverage border. All cases share one synthesized sample and one build (one process).
 // KNOWN GAPS against issue 4's targets: every scan's pose is within 0.5 deg / 1 mm, but the transfer of the
-// rounded visemes (u y 2) stays below 98 % hits / above 1 mm median; the whole-sequence RMS is far from 2x
-// the (noise-free) oracle (its case prints a ladder of better-informed models that shows where the gap
-// comes from). The cases assert the bounds reached today, so a regression fails them.
+// rounded visemes (u y 2) stays below 98 % hits (misses at the mouth opening, see that case); the
+// whole-sequence RMS is far from 2x the (noise-free) oracle (its case prints a ladder of better-informed
+// models that shows where the gap comes from). The cases assert the bounds reached today, so a regression
+// fails them.
 #include <doctest/doctest.h>
 
 #include <Eigen/Geometry>
@@ -17,6 +18,7 @@
 
 #include "common/dense_decompositions.h"
 #include "dense/build_model.h"
+#include "dense/closest_point.h"
 #include "dense/densify.h"
 #include "dense/synthetic_face.h"
 #include "synth/sample_dataset.h"
@@ -122,28 +124,64 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
   const Sample& s = sample();
   const auto& m = s.build.matched;
   const int ref = s.build.reference;
+  const auto& rscan = s.data.scans[ref];
+  const std::vector<int> lips = s.data.layout.lip_markers();
+  // Distance (mm) from each reference vertex's true location on the neutral face to the nearest lip marker.
+  std::vector<double> to_lips(m.coordinates.size(), 1e9);
+  for (size_t v = 0; v < m.coordinates.size(); ++v) {
+    const Eigen::Vector3d p = location(s.data.face, s.data.face.neutral, rscan.location_triangles[v],
+                                       rscan.location_barycentrics.row(v).transpose());
+    for (int l : lips)
+      to_lips[v] = std::min(
+          to_lips[v], (s.data.markers_head.block<1, 3>(0, 3 * l).cast<double>().transpose() - p).norm());
+  }
   int good = 0;  // issue target for every viseme: hit rate >= 98 % and median <= 1 mm
+  int misses = 0, misses_at_lips = 0, misses_off_scan = 0;
   for (size_t j = 0; j < s.data.scans.size(); ++j) {
     if (static_cast<int>(j) == ref) continue;
-    const RowMatrixX3f X = s.data.face.deformed(s.data.scans[j].weights);
+    const auto& scan = s.data.scans[j];
+    const RowMatrixX3f X = s.data.face.deformed(scan.weights);
+    const MeshSurface surface(scan.mesh.positions, scan.mesh.triangles);  // scanner coordinates
     std::vector<double> err;
+    int miss = 0, at_lips = 0, off_scan = 0;
     for (size_t v = 0; v < m.coordinates.size(); ++v) {
-      if (!m.present[j][v]) continue;
-      const Eigen::Vector3d truth = model_frame_location(s, s.data.face, X, static_cast<int>(v));
-      err.push_back((m.positions[j].row(v).transpose() - truth).norm());
+      if (m.coordinates[v].facet < 0) continue;
+      if (m.present[j][v]) {
+        const Eigen::Vector3d truth = model_frame_location(s, s.data.face, X, static_cast<int>(v));
+        err.push_back((m.positions[j].row(v).transpose() - truth).norm());
+        continue;
+      }
+      // A miss: is the point there to be found (not in a hole or past the scanned area), and where is it?
+      const Eigen::Vector3d p = location(s.data.face, X, rscan.location_triangles[v],
+                                         rscan.location_barycentrics.row(v).transpose());
+      const ClosestPointHit hit = surface.bvh.closest((scan.rotation * p + scan.translation).cast<float>());
+      ++miss;
+      off_scan += std::sqrt(hit.distance_squared) > 1.0f || surface.on_boundary(hit);
+      at_lips += to_lips[v] < 10.0;
     }
-    std::printf("  viseme %-7s hit rate %.2f %%, matched-point error median %.3f mm, p95 %.3f mm\n",
-                s.data.scans[j].label.c_str(), 100 * m.hit_rate[j], pct(err, 0.5), pct(err, 0.95));
+    std::printf(
+        "  viseme %-7s hit rate %.2f %%, matched-point error median %.3f mm, p95 %.3f mm; %d misses: %d "
+        "within 10 mm of a lip marker, %d whose true point is not on the scan\n",
+        scan.label.c_str(), 100 * m.hit_rate[j], pct(err, 0.5), pct(err, 0.95), miss, at_lips, off_scan);
     good += m.hit_rate[j] >= 0.98 && pct(err, 0.5) <= 1.0;
-    // Bounds reached (target 98 % / 1 mm): the rounded visemes (u y 2) miss where the 7-mode sparse
-    // model cannot follow the protruded lips (0.8-1.1 mm RMS marker error even at the true α), so the
-    // line from the sparse facet passes more than max_hit_distance (8 mm) from the lip surface.
-    CHECK_MESSAGE(m.hit_rate[j] >= 0.88, "viseme " << s.data.scans[j].label);
-    CHECK_MESSAGE(pct(err, 0.5) <= 1.25, "viseme " << s.data.scans[j].label);
+    misses += miss, misses_at_lips += at_lips, misses_off_scan += off_scan;
+    // Bounds reached (target 98 % / 1 mm): the rounded visemes (u y 2) miss around the mouth. Measured
+    // (session 4): at most misses the ray origin's nearest scan point is on the rim of the mouth opening and
+    // the interpolated sparse normal N' is 50-90 deg from the skin's normal there: on lips rolled and pushed
+    // forward the line runs along the skin and past the rim. Longer searches (12 / 16 mm instead of 8), the
+    // scan's normals at the markers instead of the sparse mesh's, or the fitted markers snapped onto the scan
+    // did not lift the rounded visemes to 98 % (u: 92.6 / 95.8, 91.1, 88.7-91.1 %) and cost accuracy.
+    CHECK_MESSAGE(m.hit_rate[j] >= 0.88, "viseme " << scan.label);
+    CHECK_MESSAGE(pct(err, 0.5) <= 1.25, "viseme " << scan.label);
   }
-  std::printf("transfer (sample): %d of %zu visemes with hit rate >= 98 %% and median <= 1 mm\n", good,
-              s.data.scans.size() - 1);
+  std::printf(
+      "transfer (sample): %d of %zu visemes with hit rate >= 98 %% and median <= 1 mm; of %d misses %d "
+      "within 10 mm of a lip marker, %d with the true point not on the scan (holes, scan border)\n",
+      good, s.data.scans.size() - 1, misses, misses_at_lips, misses_off_scan);
   CHECK(good >= 6);
+  // The diagnosis above holds: most misses are at the lips, few because the scan lacks the point.
+  CHECK(misses_at_lips > misses / 2);
+  CHECK(misses_off_scan < misses / 5);
 }
 
 TEST_CASE("sample dataset: leave-one-viseme-out errors") {
@@ -362,8 +400,8 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   {
     const Eigen::RowVectorXd mu = training_truth.colwise().mean();
     const Eigen::MatrixXd C = training_truth.rowwise() - mu;
-    const SymmetricEigen eig = symmetric_eigen(gram_lower(C));  // ascending
-    Eigen::MatrixXd V = C.transpose() * eig.vectors.rightCols(q);      // 3n × q principal directions
+    const SymmetricEigen eig = symmetric_eigen(gram_lower(C));     // ascending
+    Eigen::MatrixXd V = C.transpose() * eig.vectors.rightCols(q);  // 3n × q principal directions
     for (int c = 0; c < q; ++c) V.col(c).normalize();
     const Eigen::MatrixXd E = truth.rowwise() - mu;
     training_oracle = rms_per_vertex(E - E * V * V.transpose());

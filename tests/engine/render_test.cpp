@@ -226,10 +226,12 @@ TEST_CASE("the render area clipped to the shape's screen bounds changes no pixel
   test::ValidationGuard guard;
   {
     DenseModel model = test::make_test_face(20, 24);
-    model.sparse = two_markers({0, -45, 60}, {95, 20, 40});  // B off the face: its dot joins the shape's bounds
+    model.sparse =
+        two_markers({0, -45, 60}, {95, 20, 40});           // B off the face: its dot joins the shape's bounds
     const std::vector<float> alpha = {3.0f, -3.0f, 3.0f};  // far out: the bounds must still hold
-    const BlendReach reach = blend_reach({model.mean.positions.data(), size_t(model.mean.positions.size())},
-                                         {model.position_modes.data(), size_t(model.position_modes.size())}, 3);
+    const BlendReach reach =
+        blend_reach({model.mean.positions.data(), size_t(model.mean.positions.size())},
+                    {model.position_modes.data(), size_t(model.position_modes.size())}, 3);
     for (const char* view : {"front", "three-quarter", "profile"})
       for (const int msaa : {1, 4}) {
         CAPTURE(view);
@@ -247,7 +249,8 @@ TEST_CASE("the render area clipped to the shape's screen bounds changes no pixel
         CHECK(a.normal == b.normal);
         CHECK(a.distance == b.distance);
         // Not trivially equal: the rectangle is a part of the frame, and every drawn pixel lies inside it.
-        const VkRect2D r = screen_rect(reach.box(alpha), clipped.camera().view, clipped.camera().proj, {160, 90}, 0);
+        const VkRect2D r =
+            screen_rect(reach.box(alpha), clipped.camera().view, clipped.camera().proj, {160, 90}, 0);
         CHECK(double(r.extent.width) * r.extent.height < 0.8 * 160 * 90);
         int outside = 0, drawn = 0;
         for (int y = 0; y < 90; ++y)
@@ -255,7 +258,8 @@ TEST_CASE("the render area clipped to the shape's screen bounds changes no pixel
             if (b.rgba[4 * (y * 160 + x) + 3] == 0) continue;
             ++drawn;
             // 2 px of slack: the wireframe's lines are 1 px wide
-            outside += x < r.offset.x - 2 || y < r.offset.y - 2 || x >= r.offset.x + int(r.extent.width) + 2 ||
+            outside += x < r.offset.x - 2 || y < r.offset.y - 2 ||
+                       x >= r.offset.x + int(r.extent.width) + 2 ||
                        y >= r.offset.y + int(r.extent.height) + 2;
           }
         CHECK(drawn > 500);
@@ -276,10 +280,12 @@ TEST_CASE("screen rectangle of a box: inside the target, whole target behind the
   CHECK(centre.offset.y + int(centre.extent.height) < 100);
   // Symmetric box on the optical axis: a centred rectangle.
   CHECK(std::abs(centre.offset.x + int(centre.extent.width) / 2 - 100) <= 1);
-  const VkRect2D behind = screen_rect({glm::vec3(-20, -20, 450), glm::vec3(20, 20, 600)}, view, proj, extent, 1);
+  const VkRect2D behind =
+      screen_rect({glm::vec3(-20, -20, 450), glm::vec3(20, 20, 600)}, view, proj, extent, 1);
   CHECK(behind.extent.width == 200);
   CHECK(behind.extent.height == 100);
-  const VkRect2D away = screen_rect({glm::vec3(900, -20, -20), glm::vec3(940, 20, 20)}, view, proj, extent, 1);
+  const VkRect2D away =
+      screen_rect({glm::vec3(900, -20, -20), glm::vec3(940, 20, 20)}, view, proj, extent, 1);
   CHECK(away.extent.width * away.extent.height == 0);
   // NaN coefficients: an unbounded box, so the whole target.
   BlendReach reach;

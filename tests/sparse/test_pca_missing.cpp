@@ -90,8 +90,7 @@ TEST_CASE("PCA with missing data recovers a known subspace under the paper's occ
   // σ_k: the true coefficient spread (canonical σ of the noise-free truth) within a few percent.
   Eigen::MatrixXd centred = s.alpha.rowwise() - s.alpha.colwise().mean();
   const Eigen::MatrixXd cov = centred.transpose() * centred / s.alpha.rows();
-  const Eigen::VectorXd truth_sigma =
-      symmetric_eigen(cov, false).values.reverse().cwiseSqrt();
+  const Eigen::VectorXd truth_sigma = symmetric_eigen(cov, false).values.reverse().cwiseSqrt();
   for (int k = 0; k < 7; ++k) CHECK(r.sigma(k) == doctest::Approx(truth_sigma(k)).epsilon(0.03));
   // The observed-entry RMS ends at the noise level: sqrt(3) · 0.2 mm per 3D position.
   CHECK(r.log.back().rms_mm == doctest::Approx(std::sqrt(3.0) * 0.2).epsilon(0.05));

@@ -5,10 +5,10 @@
 #include <cstdio>
 #include <filesystem>
 
+#include <nlohmann/json.hpp>
 #include "common/atomic_file.h"
 #include "common/dense_decompositions.h"
 #include "common/error.h"
-#include <nlohmann/json.hpp>
 #include "sparse/sparse_model_json.h"
 #include "sparse/sparse_modes.h"
 #include "sparse/synthetic_capture.h"
