@@ -1,8 +1,9 @@
 // Canonical modes: see canonical_modes.h.
 #include "sparse/canonical_modes.h"
-#include "common/dense_decompositions.h"
 
 #include <cmath>
+
+#include "common/dense_decompositions.h"
 
 namespace dh {
 

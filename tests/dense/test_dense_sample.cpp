@@ -126,7 +126,8 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
   const int ref = s.build.reference;
   const auto& rscan = s.data.scans[ref];
   const std::vector<int> lips = s.data.layout.lip_markers();
-  // Distance (mm) from each reference vertex's true location on the neutral face to the nearest lip marker.
+  // Distance (mm) from each reference vertex's true location on the neutral face to the nearest lip marker
+  // (as placed in the capture's first frame: a few mm from neutral, enough for a 10 mm radius).
   std::vector<double> to_lips(m.coordinates.size(), 1e9);
   for (size_t v = 0; v < m.coordinates.size(); ++v) {
     const Eigen::Vector3d p = location(s.data.face, s.data.face.neutral, rscan.location_triangles[v],
