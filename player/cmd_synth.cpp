@@ -15,6 +15,9 @@ std::function<int()> setup(CLI::App& app) {
     std::uint64_t seed = 1;
     int repeat = 1, frames = 0, texture = 1024;
     bool no_scans = false, quiet = false;
+    std::string lip_markers = "contour", head_placement = "spread";
+    int head_markers = 12;
+    double weld_lips = 0;
   };
   auto args = std::make_shared<Args>();
   app.description(
@@ -37,6 +40,23 @@ std::function<int()> setup(CLI::App& app) {
       ->check(CLI::Range(16, 8192))
       ->capture_default_str();
   app.add_flag("--no-scans", args->no_scans, "Markers and truth only");
+  app.add_option("--lip-markers", args->lip_markers,
+                 "Lip markers: contour (along the outer and inner lip contours, as the paper painted them) or\n"
+                 "spread (as many, spread over the most moving lip skin inside triangles, none on a contour)")
+      ->check(CLI::IsMember({"contour", "spread"}))
+      ->capture_default_str();
+  app.add_option("--head-markers", args->head_markers, "Number of rigid HEAD* markers")
+      ->check(CLI::Range(3, 40))
+      ->capture_default_str();
+  app.add_option("--head-placement", args->head_placement,
+                 "Rigid markers: spread (forehead, temples, nose bridge) or forehead (forehead only)")
+      ->check(CLI::IsMember({"spread", "forehead"}))
+      ->capture_default_str();
+  app.add_option("--weld-lips", args->weld_lips,
+                 "Scans: weld touching lips into one surface where the mouth opening's edges are within MM (0 = "
+                 "never)")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
   app.add_option("--assets", args->assets, "Assets folder (default: $DENSEHEAD_ASSETS or the source tree's assets/)");
   app.add_flag("-q,--quiet", args->quiet, "No progress on stderr");
   return [args]() {
@@ -49,6 +69,11 @@ std::function<int()> setup(CLI::App& app) {
     options.frames = args->frames;
     options.texture_size = args->texture;
     options.scans = !args->no_scans;
+    options.layout.lip_placement = args->lip_markers == "spread" ? dh::LipPlacement::Spread : dh::LipPlacement::Contour;
+    options.layout.head = args->head_markers;
+    options.layout.head_placement =
+        args->head_placement == "forehead" ? dh::HeadPlacement::Forehead : dh::HeadPlacement::Spread;
+    options.weld_lips_mm = args->weld_lips;
     if (!args->quiet) options.progress = [](std::string_view line) {
       std::fprintf(stderr, "synth: %.*s\n", static_cast<int>(line.size()), line.data());
     };

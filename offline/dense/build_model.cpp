@@ -50,6 +50,26 @@ double percentile(std::vector<double> v, double q) {
   return v[k];
 }
 
+// The model seen from the front: along the sparse mesh's frontal axis, up towards the rigid (head) markers
+// from the mean of the others (the face below them), or the head frame's y when there are none.
+FrontViewFrame front_view_frame(const BuildResult& r) {
+  FrontViewFrame frame;
+  frame.axis = r.triangulation.frontal_axis;
+  const SparseModel& m = r.sparse.model;
+  const Eigen::MatrixX3d mean = m.shape(Eigen::VectorXd::Zero(m.mode_count()));
+  if (!m.rigid_markers.empty() && static_cast<Eigen::Index>(m.rigid_markers.size()) < mean.rows()) {
+    Eigen::Vector3d rigid = Eigen::Vector3d::Zero();
+    for (int i : m.rigid_markers) rigid += mean.row(i).transpose();
+    rigid /= static_cast<double>(m.rigid_markers.size());
+    const Eigen::Vector3d all = mean.colwise().mean().transpose();
+    const Eigen::Vector3d rest = (all * static_cast<double>(mean.rows()) - rigid * static_cast<double>(m.rigid_markers.size())) /
+                                 static_cast<double>(mean.rows() - static_cast<Eigen::Index>(m.rigid_markers.size()));
+    const Eigen::Vector3d up = rigid - rest;
+    if ((up - up.dot(frame.axis) * frame.axis).norm() > 1e-6 * up.norm()) frame.up = up;
+  }
+  return frame;
+}
+
 }  // namespace
 
 std::vector<LabelledScan> read_scan_folder(const std::filesystem::path& dir) {
@@ -210,8 +230,11 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
     for (int i = 0; i < d; ++i)
       if (i != r.reference) worst = std::min(worst, r.matched.hit_rate[i]);
     char buf[128];
-    std::snprintf(buf, sizeof buf, "transfer: %d of %d reference vertices covered, lowest hit rate %.1f %%",
-                  r.matched.covered, static_cast<int>(registered[r.reference].rows()), 100 * worst);
+    std::snprintf(buf, sizeof buf,
+                  "transfer: %d of %d reference vertices covered (%d on the mouth rim by an extrapolated facet), "
+                  "lowest hit rate %.1f %%",
+                  r.matched.covered, static_cast<int>(registered[r.reference].rows()), r.matched.extrapolated,
+                  100 * worst);
     say(buf + stage_done("transfer", t0));
   }
 
@@ -333,6 +356,27 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   dm.units = "mm";
   say("model: " + std::to_string(dm.vertex_count()) + " vertices, " + std::to_string(dm.mean.triangle_count()) +
       " triangles, " + std::to_string(q) + " morph targets" + stage_done("model", t0));
+  // 8. Does the model close the lips where the scans do? Each viseme rebuilt and its scan, from the front.
+  if (opt.mouth_openings) {
+    t0 = std::chrono::steady_clock::now();
+    std::vector<OpeningViseme> views(d);
+    for (int i = 0; i < d; ++i) {
+      views[i].label = r.visemes[i].label;
+      views[i].model_shape = dense_shape(r.dense, alpha.row(i).transpose());
+      views[i].scan_positions = &registered[i];
+      views[i].scan_triangles = &scans[i].mesh.triangles;
+    }
+    const Eigen::Vector3d mouth = most_moving_centroid(r.dense.mean, r.dense.modes, model.sigma);
+    r.openings = measure_mouth_openings(views, r.reference, ref_tris, front_view_frame(r), mouth);
+    std::string line = "mouth openings (fraction of /" + opt.reference + "/'s, model vs scan):";
+    for (const auto& v : r.openings.visemes) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, " %s %.0f/%.0f %%", v.label.c_str(), 100 * v.model_open, 100 * v.scan_open);
+      line += buf;
+    }
+    if (r.openings.reference_area_mm2 == 0) line += " (the reference shows no mouth opening)";
+    say(line + stage_done("mouth openings", t0));
+  }
   r.timings.push_back({"total", seconds_since(t_start)});
   return r;
 }

@@ -3,7 +3,8 @@
 //   markers ─ compute_sparse_modes (sparse/) ─▶ SparseModel ─ triangulate (or a file) ─▶ sparse mesh
 //   scans ─ fit_sparse_model_to_scan (per scan, in parallel) ─▶ T, α per viseme ─ register (T⁻¹) ─▶
 //   transfer_visemes (reference = --reference) ─▶ matched visemes ─ densify (β = α) ─▶ dense mean + modes
-//   ─▶ DenseModel (reference topology, UVs, texture; normal deltas per mode) + leave-one-viseme-out errors.
+//   ─▶ DenseModel (reference topology, UVs, texture; normal deltas per mode) + leave-one-viseme-out errors
+//   + the mouth opening of every viseme rebuilt through the model beside its scan's (mouth_opening.h).
 //
 // Nothing is written here: `densehead build` (player/cmd_build.cpp) reads the files, calls this, and
 // writes model.glb and the reports atomically, so a failure leaves no partial output.
@@ -18,6 +19,7 @@
 #include "common/marker_sequence.h"
 #include "common/mesh.h"
 #include "dense/densify.h"
+#include "dense/mouth_opening.h"
 #include "dense/normal_transfer.h"
 #include "dense/sparse_scan_fit.h"
 #include "dense/sparse_triangulation.h"
@@ -45,6 +47,7 @@ struct BuildOptions {
   DensifyOptions densify;
   bool weight_visemes_by_fit = true;         // densify weights (median ICP RMS / RMS_i)², capped at 1
   bool leave_one_out = true;                 // leave-one-viseme-out errors (report)
+  bool mouth_openings = true;                // front views of every viseme rebuilt and its scan (report)
   int threads = 2;                           // per-scan work in parallel; results do not depend on it
   std::function<void(const std::string&)> progress;  // one line per stage (optional)
 };
@@ -73,6 +76,7 @@ struct BuildResult {
   DensifyResult dense;
   DensifyOptions densify_options;  // as used: the options' with the viseme weights and the mode prior filled in
   DenseModel model;
+  MouthOpeningResult openings;  // every viseme rebuilt through the model vs its scan, seen from the front
   std::vector<StageTime> timings;
   std::vector<std::string> warnings;
 };

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include "formats/mesh_io.h"
+
 namespace dh {
 namespace {
 
@@ -131,6 +133,43 @@ std::string marker_view(const BuildResult& r) {
 
 }  // namespace
 
+std::string base64(const std::vector<std::uint8_t>& bytes) {
+  static const char* digits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    const std::uint32_t n = (std::uint32_t{bytes[i]} << 16) | (i + 1 < bytes.size() ? bytes[i + 1] << 8 : 0) |
+                            (i + 2 < bytes.size() ? bytes[i + 2] : 0);
+    out += digits[n >> 18 & 63];
+    out += digits[n >> 12 & 63];
+    out += i + 1 < bytes.size() ? digits[n >> 6 & 63] : '=';
+    out += i + 2 < bytes.size() ? digits[n & 63] : '=';
+  }
+  return out;
+}
+
+std::string inline_png(const Image& image, const std::string& alt) {
+  if (image.empty()) return "";
+  return "<img alt='" + escape(alt) + "' src='data:image/png;base64," + base64(encode_png(image)) + "'>";
+}
+
+// Every viseme rebuilt through the model beside its scan, from the front, with the share of the reference's
+// mouth opening left in each: lips that do not close show at a glance.
+std::string mouth_openings_section(const BuildResult& r) {
+  if (r.openings.visemes.empty()) return "";
+  std::ostringstream h;
+  h << "<h2>Visemes rebuilt through the model (left) beside their scans (right)</h2><p>Front views (CPU, "
+       "orthographic). The figure under each pair is the share of the reference viseme's mouth opening that is "
+       "still open, model / scan: a closed-lip viseme (/m/) should read 0 % / 0 %.</p><div style='display:flex;"
+       "flex-wrap:wrap'>";
+  for (const auto& v : r.openings.visemes)
+    h << "<figure style='margin:6px'>" << inline_png(v.model_view, v.label + " model")
+      << inline_png(v.scan_view, v.label + " scan") << "<figcaption>" << escape(v.label) << ": "
+      << fmt("%.0f %%", 100 * v.model_open) << " / " << fmt("%.0f %%", 100 * v.scan_open) << "</figcaption></figure>";
+  h << "</div>";
+  return h.str();
+}
+
 json build_report_json(const BuildResult& r) {
   const SparseModel& m = r.sparse.model;
   json j;
@@ -216,6 +255,19 @@ json build_report_json(const BuildResult& r) {
   dn["residual_threshold_mm"] = r.dense.residual_threshold_mm;
   dn["mode_roughness_mm"] = r.dense.mode_roughness_mm;
   j["dense"] = dn;
+  if (!r.openings.visemes.empty()) {
+    // Mouth opening of each viseme rebuilt through the model and of its scan, as a fraction of the
+    // reference's opening (mouth_opening.h): 0 = lips closed.
+    json op;
+    op["reference_area_mm2"] = r.openings.reference_area_mm2;
+    op["reference_scan_area_mm2"] = r.openings.reference_scan_area_mm2;
+    const ViewBox& b = r.openings.opening_box;
+    op["opening_box_mm"] = {b.x_min, b.x_max, b.y_min, b.y_max};
+    json per = json::object();
+    for (const auto& v : r.openings.visemes) per[v.label] = {{"model", v.model_open}, {"scan", v.scan_open}};
+    op["visemes"] = per;
+    j["mouth_openings"] = op;
+  }
   j["warnings"] = r.warnings;
   return j;
 }
@@ -291,6 +343,7 @@ std::string build_report_html(const BuildResult& r) {
     for (size_t c = 0; c < hist.size(); ++c) counts.push_back(std::to_string(c));
     h << chart("Dense vertices by number of visemes used", hist, counts, true, "vertices");
   }
+  h << mouth_openings_section(r);
   h << "<h2>Visemes</h2><table><tr><th>label</th><th>vertices</th><th>ICP RMS (mm)</th><th>inliers</th>"
        "<th>iterations</th><th>hit rate</th><th>LOO median (mm)</th><th>LOO p95 (mm)</th></tr>";
   for (const auto& v : r.visemes)

@@ -9,6 +9,8 @@
 #include <nanoflann.hpp>
 #include <thread>
 
+#include "common/mesh_boundary.h"
+#include "dense/closest_point.h"
 #include "dense/ray_caster.h"
 
 namespace dh {
@@ -128,7 +130,8 @@ bool solve_facet_coordinates(const Eigen::Vector3d& M, const Eigen::Matrix3d& P,
 
 std::vector<FacetCoordinates> attach_to_sparse_mesh(const RowMatrixX3f& vertices, const Eigen::MatrixX3d& sparse,
                                                     const Eigen::MatrixX3d& sparse_normals,
-                                                    const SparseTriangles& tris, const NormalTransferOptions& opt) {
+                                                    const SparseTriangles& tris, const NormalTransferOptions& opt,
+                                                    const std::vector<std::uint8_t>* extrapolate) {
   const int nf = static_cast<int>(tris.rows());
   PointCloud cloud;
   for (int f = 0; f < nf; ++f)
@@ -144,8 +147,12 @@ std::vector<FacetCoordinates> attach_to_sparse_mesh(const RowMatrixX3f& vertices
     for (Eigen::Index v = begin; v < end; ++v) {
       const Eigen::Vector3d M = vertices.row(v).cast<double>().transpose();
       const size_t found = tree.knnSearch(M.data(), k, idx.data(), d2.data());
-      FacetCoordinates best;
-      best.distance = std::numeric_limits<double>::infinity();
+      const bool may_extrapolate = extrapolate && (*extrapolate)[v];
+      // Best facet inside (smallest |HM|); for a vertex that may extrapolate, also the facet whose plane point
+      // H is nearest to it (used when no facet contains the vertex).
+      FacetCoordinates inside, outside;
+      inside.distance = std::numeric_limits<double>::infinity();
+      double outside_gap = std::numeric_limits<double>::infinity();
       for (size_t c = 0; c < found; ++c) {
         const int f = static_cast<int>(idx[c]);
         Eigen::Matrix3d P, N;
@@ -156,12 +163,23 @@ std::vector<FacetCoordinates> attach_to_sparse_mesh(const RowMatrixX3f& vertices
         double a, b, t;
         if (!solve_facet_coordinates(M, P, N, opt.newton_iterations, &a, &b, &t)) continue;
         const double g = 1 - a - b;
-        if (a < -opt.inside_tolerance || b < -opt.inside_tolerance || g < -opt.inside_tolerance) continue;
         const Eigen::Vector3d H = P * Eigen::Vector3d(a, b, g);
         const double dist = (M - H).norm();
-        if (dist < best.distance || (dist == best.distance && f < best.facet)) best = {f, a, b, t, dist};
+        if (a >= -opt.inside_tolerance && b >= -opt.inside_tolerance && g >= -opt.inside_tolerance) {
+          if (dist < inside.distance || (dist == inside.distance && f < inside.facet)) inside = {f, a, b, t, dist, false};
+        } else if (may_extrapolate) {
+          const Eigen::Vector3f Hf = H.cast<float>();
+          Eigen::Vector3f unused;
+          const double gap = (closest_point_on_triangle(Hf, P.col(0).cast<float>(), P.col(1).cast<float>(),
+                                                        P.col(2).cast<float>(), &unused) - Hf).norm();
+          if (gap < outside_gap || (gap == outside_gap && f < outside.facet))
+            outside_gap = gap, outside = {f, a, b, t, dist, true};
+        }
       }
-      if (best.facet >= 0 && best.distance <= opt.max_attach_distance) out[v] = best;
+      if (inside.facet >= 0 && inside.distance <= opt.max_attach_distance)
+        out[v] = inside;
+      else if (outside.facet >= 0 && outside_gap <= opt.max_extrapolation_mm && outside.distance <= opt.max_attach_distance)
+        out[v] = outside;
     }
   };
   // Two halves in parallel: each vertex is independent, so the result does not depend on the split.
@@ -172,6 +190,74 @@ std::vector<FacetCoordinates> attach_to_sparse_mesh(const RowMatrixX3f& vertices
   return out;
 }
 
+namespace {
+
+// Closest points of segments p0 + s(p1 − p0) and q0 + u(q1 − q0), s, u ∈ [0, 1] (Ericson, Real-Time
+// Collision Detection §5.1.9). Returns the point on the second segment and sets the squared distance.
+Eigen::Vector3d closest_on_second_segment(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
+                                          const Eigen::Vector3d& q0, const Eigen::Vector3d& q1, double* d2) {
+  const Eigen::Vector3d d1 = p1 - p0, dq = q1 - q0, r = p0 - q0;
+  const double a = d1.squaredNorm(), e = dq.squaredNorm(), f = dq.dot(r);
+  double sp = 0, u = 0;
+  if (a <= 1e-18 && e <= 1e-18) {
+    sp = u = 0;
+  } else if (a <= 1e-18) {
+    u = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= 1e-18) {
+      sp = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1.dot(dq), denom = a * e - b * b;
+      sp = denom > 1e-18 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+      u = (b * sp + f) / e;
+      if (u < 0) u = 0, sp = std::clamp(-c / a, 0.0, 1.0);
+      else if (u > 1) u = 1, sp = std::clamp((b - c) / a, 0.0, 1.0);
+    }
+  }
+  const Eigen::Vector3d cq = q0 + u * dq;
+  *d2 = (p0 + sp * d1 - cq).squaredNorm();
+  return cq;
+}
+
+// The reference's mouth rim (NormalTransferOptions::follow_rim): vertices of its boundary loops other than
+// the border (the loop with the largest extent), at least `min_opening_mm` across, more than half covered.
+std::vector<std::uint8_t> mouth_rim(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles,
+                                    const std::vector<FacetCoordinates>& coordinates, double min_opening_mm) {
+  const std::vector<BoundaryLoop> loops = boundary_loops(triangles, static_cast<int>(vertices.rows()));
+  std::vector<double> extent(loops.size(), 0.0);
+  for (size_t l = 0; l < loops.size(); ++l) {
+    Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity()), hi = -lo;
+    for (int v : loops[l].vertices) lo = lo.cwiseMin(vertices.row(v).transpose()), hi = hi.cwiseMax(vertices.row(v).transpose());
+    extent[l] = (hi - lo).norm();
+  }
+  const size_t border = std::max_element(extent.begin(), extent.end()) - extent.begin();
+  std::vector<std::uint8_t> rim(vertices.rows(), 0);
+  for (size_t l = 0; l < loops.size(); ++l) {
+    if (l == border || extent[l] < min_opening_mm) continue;
+    size_t covered = 0;
+    for (int v : loops[l].vertices) covered += coordinates[v].facet >= 0;
+    if (2 * covered <= loops[l].vertices.size()) continue;
+    for (int v : loops[l].vertices) rim[v] = 1;
+  }
+  return rim;
+}
+
+// A viseme scan's boundary edges (both ends), head frame.
+std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boundary_segments(const RowMatrixX3f& positions,
+                                                                         const RowMatrixX3i& triangles) {
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> out;
+  for (const BoundaryLoop& loop : boundary_loops(triangles, static_cast<int>(positions.rows()))) {
+    const size_t n = loop.vertices.size();
+    for (size_t i = 0; i < n; ++i)
+      out.emplace_back(positions.row(loop.vertices[i]).cast<double>().transpose(),
+                       positions.row(loop.vertices[(i + 1) % n]).cast<double>().transpose());
+  }
+  return out;
+}
+
+}  // namespace
+
 MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int reference,
                                 const SparseTriangles& tris, const NormalTransferOptions& opt, int threads) {
   MatchedVisemes out;
@@ -179,8 +265,25 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
   const TransferViseme& ref = visemes[reference];
   const RowMatrixX3f& refv = *ref.positions;
   const Eigen::Index V = refv.rows();
-  out.coordinates = attach_to_sparse_mesh(refv, ref.sparse, sparse_vertex_normals(ref.sparse, tris), tris, opt);
-  for (const auto& c : out.coordinates) out.covered += c.facet >= 0;
+  const Eigen::MatrixX3d ref_normals = sparse_vertex_normals(ref.sparse, tris);
+  out.coordinates = attach_to_sparse_mesh(refv, ref.sparse, ref_normals, tris, opt);
+  out.on_rim = opt.follow_rim ? mouth_rim(refv, *ref.triangles, out.coordinates, opt.min_opening_mm)
+                              : std::vector<std::uint8_t>(V, 0);
+  if (opt.follow_rim) {
+    // Rim vertices beyond the innermost markers: again, allowed to extrapolate (only they, so the whole
+    // mesh is not attached twice: a row subset).
+    std::vector<int> uncovered;
+    for (Eigen::Index v = 0; v < V; ++v)
+      if (out.on_rim[v] && out.coordinates[v].facet < 0) uncovered.push_back(static_cast<int>(v));
+    RowMatrixX3f subset(static_cast<Eigen::Index>(uncovered.size()), 3);
+    for (size_t i = 0; i < uncovered.size(); ++i) subset.row(static_cast<Eigen::Index>(i)) = refv.row(uncovered[i]);
+    const std::vector<std::uint8_t> all(uncovered.size(), 1);
+    const auto extra = attach_to_sparse_mesh(subset, ref.sparse, ref_normals, tris, opt, &all);
+    for (size_t i = 0; i < uncovered.size(); ++i) out.coordinates[uncovered[i]] = extra[i];
+  }
+  for (const auto& c : out.coordinates) out.covered += c.facet >= 0, out.extrapolated += c.extrapolated;
+  out.rim_snapped.assign(d, 0);
+  out.rim_hidden.assign(d, 0);
   out.positions.resize(d);
   out.present.resize(d);
   out.hit_rate.assign(d, 0.0);
@@ -202,6 +305,8 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
       const Eigen::MatrixX3d normals = sparse_vertex_normals(vis.sparse, tris);
       const RayCaster caster(*vis.positions, *vis.triangles);
       const float max_t = static_cast<float>(opt.max_hit_distance);
+      const auto rim_segments = opt.follow_rim ? boundary_segments(*vis.positions, *vis.triangles)
+                                               : std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>{};
       for (Eigen::Index v = 0; v < V; ++v) {
         const FacetCoordinates& c = out.coordinates[v];
         if (c.facet < 0) continue;
@@ -217,6 +322,27 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
         // crossing to H′ can be another sheet of skin; the one nearest to P′ is the same sheet.
         const Eigen::Vector3d P = H + (opt.search_from_prediction ? c.offset : 0.0) * N;
         N.normalize();
+        if (out.on_rim[v]) {
+          // The rim follows the viseme's boundary; none near means closed lips (see the options).
+          const Eigen::Vector3d a0 = P - opt.max_hit_distance * N, a1 = P + opt.max_hit_distance * N;
+          double best = opt.rim_snap_mm * opt.rim_snap_mm;
+          bool found = false;
+          Eigen::Vector3d at = P;
+          for (const auto& [q0, q1] : rim_segments) {
+            double d2 = 0;
+            const Eigen::Vector3d cq = closest_on_second_segment(a0, a1, q0, q1, &d2);
+            if (d2 <= best) best = d2, at = cq, found = true;
+          }
+          if (!found) {
+            ++out.rim_hidden[j];
+            continue;
+          }
+          pos.row(v) = at.transpose();
+          present[v] = 1;
+          ++hits;
+          ++out.rim_snapped[j];
+          continue;
+        }
         const Eigen::Vector3f o = P.cast<float>(), dir = N.cast<float>();
         const float tp = caster.intersect(o, dir, max_t);
         const float tn = caster.intersect(o, -dir, max_t);

@@ -29,6 +29,7 @@ struct FacetCoordinates {
   double alpha = 0, beta = 0;
   double offset = 0;    // t in M = H + t·N(α,β), N the blended (unnormalised) normal
   double distance = 0;  // |HM| (mm)
+  bool extrapolated = false;  // (α, β) outside the facet (a rim vertex beyond the innermost markers)
 };
 
 struct NormalTransferOptions {
@@ -40,6 +41,23 @@ struct NormalTransferOptions {
   // Search along the line from P′ = H′ + t·N′ (t the reference offset) rather than from H′: the same line,
   // but the nearest crossing is then the sheet of skin the reference point lay on.
   bool search_from_prediction = true;
+  // A vertex outside every facet may follow the nearest one extrapolated (α, β outside it), when its
+  // point H is at most this far from the facet in its plane; only the mouth rim does (below).
+  double max_extrapolation_mm = 6.0;
+  // The mouth rim: a reference vertex on an opening of its surface inside the sparse coverage (a boundary
+  // loop other than the border, at least `min_opening_mm` across, mostly covered: the mouth) is where skin
+  // ends, and in every other viseme it is where that viseme's skin ends too. The affine transfer is wrong
+  // there (measured on the sample: rays from the rim hit the viseme's skin 1.5-7 mm from the true point,
+  // most on rounded lips, the funnel rolls the rim outward). A rim vertex beyond the innermost markers
+  // follows the nearest facet extrapolated (above), and in each viseme it takes the point of the
+  // viseme's boundary nearest to its line H′ + s·N′ (|s| ≤ max_hit_distance) when one lies within
+  // `rim_snap_mm` of it. None there: the lips are closed at that point (touching, or welded into one surface
+  // by the scanner) and the rim is hidden between them, where no ray can see it; the ray's hit would be the
+  // visible skin in front, so the entry is left missing and the densification fills it from the visemes
+  // that see it (issue 17).
+  bool follow_rim = true;
+  double min_opening_mm = 15.0;
+  double rim_snap_mm = 3.0;
 };
 
 // Solves M = H(α,β) + t·N(α,β) for one facet. Returns false when no start converges.
@@ -48,11 +66,13 @@ bool solve_facet_coordinates(const Eigen::Vector3d& M, const Eigen::Matrix3d& co
                              double* alpha, double* beta, double* t);
 
 // Facet and coordinates of every vertex of `vertices` (V × 3) on the sparse mesh `sparse` (N × 3) with
-// per-vertex `sparse_normals` (N × 3).
+// per-vertex `sparse_normals` (N × 3). A vertex inside no facet stays uncovered, unless `extrapolate` (V,
+// optional) marks it: then it takes the nearest facet within options.max_extrapolation_mm, extrapolated.
 std::vector<FacetCoordinates> attach_to_sparse_mesh(const RowMatrixX3f& vertices, const Eigen::MatrixX3d& sparse,
                                                     const Eigen::MatrixX3d& sparse_normals,
                                                     const SparseTriangles& triangles,
-                                                    const NormalTransferOptions& options = {});
+                                                    const NormalTransferOptions& options = {},
+                                                    const std::vector<std::uint8_t>* extrapolate = nullptr);
 
 // One viseme as seen by the transfer: its fitted sparse shape and its scan, both in the head frame.
 struct TransferViseme {
@@ -67,6 +87,10 @@ struct MatchedVisemes {
   std::vector<std::vector<std::uint8_t>> present;       // d × V
   std::vector<double> hit_rate;                         // d: hits / covered reference vertices
   int covered = 0;                                      // reference vertices with a facet
+  int extrapolated = 0;                                 // of them, rim vertices following a facet extrapolated
+  std::vector<std::uint8_t> on_rim;                     // V: reference vertex on the mouth rim (follow_rim)
+  std::vector<int> rim_snapped, rim_hidden;             // d: rim entries taken from the viseme's boundary,
+                                                        //    and left missing (no boundary near: closed)
 };
 
 // reference: index into visemes; reference_vertices: its scan vertices (head frame). Visemes are processed

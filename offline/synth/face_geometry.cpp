@@ -71,38 +71,55 @@ SurfaceLocation closest_location(const RowMatrixX3f& vertices, const RowMatrixX3
   return best;
 }
 
-std::vector<BoundaryLoop> boundary_loops(const RowMatrixX3i& triangles, int vertex_count) {
-  std::map<std::pair<int, int>, int> edges;  // directed edge -> triangle
-  for (Eigen::Index f = 0; f < triangles.rows(); ++f)
-    for (int j = 0; j < 3; ++j) edges[{triangles(f, j), triangles(f, (j + 1) % 3)}] = static_cast<int>(f);
-  std::unordered_map<int, std::pair<int, int>> next;  // a -> (b, triangle) along boundary edges
-  for (const auto& [e, f] : edges)
-    if (!edges.count({e.second, e.first})) next[e.first] = {e.second, f};
-  std::vector<BoundaryLoop> loops;
-  std::vector<char> used(vertex_count, 0);
-  std::vector<int> starts;
-  for (const auto& [a, bf] : next) starts.push_back(a);
-  std::sort(starts.begin(), starts.end());  // deterministic loop order
-  for (int start : starts) {
-    if (used[start]) continue;
-    BoundaryLoop loop;
-    int v = start;
-    while (!used[v] && next.count(v)) {
-      used[v] = 1;
-      loop.vertices.push_back(v);
-      loop.edge_triangles.push_back(next[v].second);
-      v = next[v].first;
-    }
-    if (v == start) loops.push_back(std::move(loop));  // closed cycles only
-  }
-  return loops;
-}
-
 std::vector<std::vector<int>> vertex_triangles(const RowMatrixX3i& triangles, int vertex_count) {
   std::vector<std::vector<int>> vt(vertex_count);
   for (Eigen::Index f = 0; f < triangles.rows(); ++f)
     for (int j = 0; j < 3; ++j) vt[triangles(f, j)].push_back(static_cast<int>(f));
   return vt;
+}
+
+MouthOpening find_mouth_opening(const RowMatrixX3f& vertices, const std::vector<BoundaryLoop>& loops,
+                                const Eigen::Vector3f& left_corner, const Eigen::Vector3f& right_corner) {
+  auto nearest_on = [&](const BoundaryLoop& loop, const Eigen::Vector3f& p, double* distance) {
+    int best = 0;
+    double best_d = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < static_cast<int>(loop.vertices.size()); ++i) {
+      const double d = (vertices.row(loop.vertices[i]) - p.transpose()).norm();
+      if (d < best_d) best_d = d, best = i;
+    }
+    if (distance) *distance = best_d;
+    return best;
+  };
+  MouthOpening mouth;
+  double mouth_distance = std::numeric_limits<double>::infinity();
+  for (const auto& loop : loops) {
+    double d = 0;
+    nearest_on(loop, left_corner, &d);
+    if (d < mouth_distance) mouth_distance = d, mouth.loop = &loop;
+  }
+  if (!mouth.loop || mouth_distance > 5.0) return {};
+  const BoundaryLoop& loop = *mouth.loop;
+  const int n = static_cast<int>(loop.vertices.size());
+  const int left = nearest_on(loop, left_corner, nullptr), right = nearest_on(loop, right_corner, nullptr);
+  if (left == right) return {};
+  auto path = [&](int from, int to) {
+    std::vector<int> p;
+    for (int i = from;; i = (i + 1) % n) {
+      p.push_back(i);
+      if (i == to) break;
+    }
+    return p;
+  };
+  std::vector<int> from_left = path(left, right), from_right = path(right, left);
+  auto mean_y = [&](const std::vector<int>& p) {
+    double y = 0;
+    for (int i : p) y += vertices(loop.vertices[i], 1);
+    return y / static_cast<double>(p.size());
+  };
+  mouth.upper_runs_left_to_right = mean_y(from_left) > mean_y(from_right);
+  mouth.upper = mouth.upper_runs_left_to_right ? from_left : from_right;
+  mouth.lower = mouth.upper_runs_left_to_right ? from_right : from_left;
+  return mouth;
 }
 
 }  // namespace dh::synth

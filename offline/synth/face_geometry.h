@@ -7,7 +7,8 @@
 #include <vector>
 
 #include "common/mesh.h"
-#include "common/mesh_normals.h"  // triangle_normals, vertex_normals
+#include "common/mesh_boundary.h"  // boundary_loops
+#include "common/mesh_normals.h"   // triangle_normals, vertex_normals
 
 namespace dh::synth {
 
@@ -26,13 +27,17 @@ struct SurfaceLocation {
 SurfaceLocation closest_location(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles,
                                  const Eigen::Vector3d& p, const std::vector<int>& candidates = {});
 
-// Boundary loops as vertex cycles, each in the order its boundary edges run (a -> b of a triangle whose
-// twin edge b -> a is missing). For each boundary edge also the triangle it belongs to.
-struct BoundaryLoop {
-  std::vector<int> vertices;
-  std::vector<int> edge_triangles;  // triangle of edge vertices[i] -> vertices[i + 1 mod n]
+// The mouth opening: of `loops`, the one passing nearest to the inner lip corner `left_corner` (within 5 mm;
+// else `loop` is null), split at the loop vertices nearest to the two corners into its upper and lower paths
+// (the upper one has the larger mean y). Each path lists indices into loop->vertices from corner to corner in
+// the loop's edge order (edge p[i] -> p[i]+1 joins consecutive entries); both end on the corners.
+struct MouthOpening {
+  const BoundaryLoop* loop = nullptr;
+  std::vector<int> upper, lower;
+  bool upper_runs_left_to_right = true;  // the upper path starts at the left corner
 };
-std::vector<BoundaryLoop> boundary_loops(const RowMatrixX3i& triangles, int vertex_count);
+MouthOpening find_mouth_opening(const RowMatrixX3f& vertices, const std::vector<BoundaryLoop>& loops,
+                                const Eigen::Vector3f& left_corner, const Eigen::Vector3f& right_corner);
 
 // vertex -> incident triangles.
 std::vector<std::vector<int>> vertex_triangles(const RowMatrixX3i& triangles, int vertex_count);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <numeric>
 
 #include "common/error.h"
 #include "synth/face_geometry.h"
@@ -115,242 +116,320 @@ RowMatrixXf MarkerLayout::positions(const RowMatrixXf& weights) const {
   return p;
 }
 
-MarkerLayout make_marker_layout(const FaceBasis& face, const MarkerLayoutOptions& options) {
-  const int V = face.vertex_count();
-  const LipLandmarks& lips = ict_lip_landmarks();
-  for (int v : lips.upper_outer)
-    if (v >= V) throw Error("marker layout: the face basis is not the ICT face area (lip landmark out of range)");
-  const Eigen::VectorXf motion = face.max_displacement();
-  const auto incident = vertex_triangles(face.triangles, V);
+namespace {
 
+// The layout under construction: the face, what every placement step needs of it, and the markers so far.
+struct LayoutBuilder {
+  const FaceBasis& face;
+  const MarkerLayoutOptions& options;
+  Eigen::VectorXf motion;                      // V: largest displacement over the shapes (mm)
+  std::vector<std::vector<int>> incident;      // vertex -> triangles
   MarkerLayout layout;
-  layout.left_sign = left_side_sign(face);
-  std::vector<SurfaceLocation> locations;
-  auto add = [&](const std::string& label, MarkerRegion region, const SurfaceLocation& loc) {
+  std::vector<SurfaceLocation> locations;      // one per marker so far
+
+  LayoutBuilder(const FaceBasis& f, const MarkerLayoutOptions& o)
+      : face(f), options(o), motion(f.max_displacement()), incident(vertex_triangles(f.triangles, f.vertex_count())) {}
+
+  void add(const std::string& label, MarkerRegion region, const SurfaceLocation& loc) {
     if (loc.triangle < 0) throw Error("marker layout: no surface location for " + label);
     layout.labels.push_back(label);
     layout.regions.push_back(region);
     locations.push_back(loc);
-  };
-  auto vertex_location = [&](int v) {
+  }
+  SurfaceLocation vertex_location(int v) const {
     SurfaceLocation loc;
     loc.triangle = incident[v].front();
     for (int j = 0; j < 3; ++j) loc.bary[j] = face.triangles(loc.triangle, j) == v ? 1.0f : 0.0f;
     return loc;
-  };
-  char label[32];
+  }
+  Eigen::Vector3d position_of(const SurfaceLocation& loc) const {
+    return face.surface_point(face.neutral, loc.triangle, loc.bary).cast<double>();
+  }
+};
 
-  // --- Outer lip contours: the vermilion border through the landmarks, projected on the surface.
+std::string numbered(const char* prefix, int i, int digits = 2) {
+  char label[32];
+  std::snprintf(label, sizeof label, "%s%0*d", prefix, digits, i);
+  return label;
+}
+
+// Outer lip contours: the vermilion border through the landmarks, projected on the surface.
+void place_outer_contour_markers(LayoutBuilder& b) {
+  const LipLandmarks& lips = ict_lip_landmarks();
   auto outer = [&](const std::vector<int>& landmarks, int count, bool corners, MarkerRegion region,
                    const char* prefix) {
     std::vector<Eigen::Vector3d> pts;
-    for (int v : landmarks) pts.push_back(face.neutral.row(v).cast<double>().transpose());
+    for (int v : landmarks) pts.push_back(b.face.neutral.row(v).cast<double>().transpose());
     const Polyline line(pts);
     for (int i = 0; i < count; ++i) {
       const double s = corners ? static_cast<double>(i) / (count - 1) : (i + 1.0) / (count + 1);
-      std::snprintf(label, sizeof label, "%s%02d", prefix, i + 1);
-      add(label, region, closest_location(face.neutral, face.triangles, line.point(s)));
+      b.add(numbered(prefix, i + 1), region, closest_location(b.face.neutral, b.face.triangles, line.point(s)));
     }
   };
-  outer(lips.upper_outer, options.upper_outer, true, MarkerRegion::LipUpperOuter, "LIP_UO");
-  outer(lips.lower_outer, options.lower_outer, false, MarkerRegion::LipLowerOuter, "LIP_LO");
+  outer(lips.upper_outer, b.options.upper_outer, true, MarkerRegion::LipUpperOuter, "LIP_UO");
+  outer(lips.lower_outer, b.options.lower_outer, false, MarkerRegion::LipLowerOuter, "LIP_LO");
+}
 
-  // --- Inner lip contours: just inside the edge of the mouth opening (the face's boundary loop through the
-  // inner lip landmarks), on the boundary triangles, so each sits on its own lip.
-  const auto loops = boundary_loops(face.triangles, V);
-  // The mouth opening: the boundary loop passing nearest to the inner lip corners (landmarks 60, 64).
-  const BoundaryLoop* mouth = nullptr;
-  auto nearest_on = [&](const BoundaryLoop& loop, int landmark, double* distance) {
-    int best = 0;
-    double best_d = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < static_cast<int>(loop.vertices.size()); ++i) {
-      const double dd = (face.neutral.row(loop.vertices[i]) - face.neutral.row(landmark)).norm();
-      if (dd < best_d) best_d = dd, best = i;
-    }
-    if (distance) *distance = best_d;
-    return best;
-  };
-  double mouth_distance = std::numeric_limits<double>::infinity();
-  for (const auto& loop : loops) {
-    double dd = 0;
-    nearest_on(loop, lips.inner_corner_left, &dd);
-    if (dd < mouth_distance) mouth_distance = dd, mouth = &loop;
-  }
-  if (!mouth || mouth_distance > 5.0)
-    throw Error("marker layout: the ICT face has no mouth-opening boundary near the inner lip corners");
-  const int n = static_cast<int>(mouth->vertices.size());
-  const int left_corner = nearest_on(*mouth, lips.inner_corner_left, nullptr);
-  const int right_corner = nearest_on(*mouth, lips.inner_corner_right, nullptr);
-  if (left_corner == right_corner) throw Error("marker layout: the inner lip corners coincide on the mouth boundary");
-  // The two boundary paths from corner to corner; the upper one has the larger mean y.
-  auto path = [&](int from, int to) {
-    std::vector<int> p;  // indices into the loop, following edge direction
-    for (int i = from;; i = (i + 1) % n) {
-      p.push_back(i);
-      if (i == to) break;
-    }
-    return p;
-  };
-  std::vector<int> path_a = path(left_corner, right_corner), path_b = path(right_corner, left_corner);
-  auto mean_y = [&](const std::vector<int>& p) {
-    double y = 0;
-    for (int i : p) y += face.neutral(mouth->vertices[i], 1);
-    return y / p.size();
-  };
-  const bool a_upper = mean_y(path_a) > mean_y(path_b);
-  auto inner = [&](const std::vector<int>& p, int count, MarkerRegion region, const char* prefix, bool reverse) {
+// Inner lip contours: just inside the edge of the mouth opening, on the boundary triangles, so each sits on
+// its own lip. Labelled left (x < 0) to right like the outer ones.
+void place_inner_contour_markers(LayoutBuilder& b, const MouthOpening& mouth) {
+  const BoundaryLoop& loop = *mouth.loop;
+  const int n = static_cast<int>(loop.vertices.size());
+  auto inner = [&](const std::vector<int>& along, bool left_to_right, int count, MarkerRegion region,
+                   const char* prefix) {
     std::vector<Eigen::Vector3d> pts;
-    for (int i : p) pts.push_back(face.neutral.row(mouth->vertices[i]).cast<double>().transpose());
+    for (int i : along) pts.push_back(b.face.neutral.row(loop.vertices[i]).cast<double>().transpose());
     const Polyline line(pts);
     std::vector<SurfaceLocation> found;
     for (int i = 0; i < count; ++i) {
       const auto [seg, u] = line.at((i + 1.0) / (count + 1));
-      const int a = mouth->vertices[p[seg]];
-      const int f = mouth->edge_triangles[p[seg]];  // edge p[seg] -> p[seg]+1 in loop order
+      const int a = loop.vertices[along[seg]];
+      const int f = loop.edge_triangles[along[seg]];  // edge along[seg] -> along[seg]+1 in loop order
       SurfaceLocation loc;
       loc.triangle = f;
       constexpr float kInward = 0.35f;  // fraction of the way towards the triangle's third corner
       for (int j = 0; j < 3; ++j) {
-        const int v = face.triangles(f, j);
-        loc.bary[j] = v == a ? (1 - kInward) * (1 - u) : (v == mouth->vertices[(p[seg] + 1) % n] ? (1 - kInward) * u : kInward);
+        const int v = b.face.triangles(f, j);
+        loc.bary[j] = v == a ? (1 - kInward) * (1 - u) : (v == loop.vertices[(along[seg] + 1) % n] ? (1 - kInward) * u : kInward);
       }
       found.push_back(loc);
     }
-    if (reverse) std::reverse(found.begin(), found.end());  // label left to right like the outer ones
-    for (int i = 0; i < count; ++i) {
-      std::snprintf(label, sizeof label, "%s%02d", prefix, i + 1);
-      add(label, region, found[i]);
-    }
+    if (!left_to_right) std::reverse(found.begin(), found.end());
+    for (int i = 0; i < count; ++i) b.add(numbered(prefix, i + 1), region, found[i]);
   };
-  // Label order left (x < 0) to right: a path that starts at the left corner already runs that way.
-  inner(a_upper ? path_a : path_b, options.upper_inner, MarkerRegion::LipUpperInner, "LIP_UI", !a_upper);
-  inner(a_upper ? path_b : path_a, options.lower_inner, MarkerRegion::LipLowerInner, "LIP_LI", a_upper);
+  inner(mouth.upper, mouth.upper_runs_left_to_right, b.options.upper_inner, MarkerRegion::LipUpperInner, "LIP_UI");
+  inner(mouth.lower, !mouth.upper_runs_left_to_right, b.options.lower_inner, MarkerRegion::LipLowerInner, "LIP_LI");
+}
 
-  // --- Rigid head markers: spread as widely as the face allows over the part no mouth shape moves
-  // (forehead, temples, nose bridge), by farthest-point sampling from the forehead centre. Eyes and brows
-  // are avoided: in real speech they move. Spread matters: with 0.2 mm noise the rotation of one frame is
-  // only as good as the markers are far apart.
-  {
-    static const int eye_landmarks[] = {1507, 1542, 1537, 1528, 1518, 1511, 3742, 3751, 3756, 3721, 3725, 3732};
-    std::vector<int> candidates;
-    for (int v = 0; v < V; ++v) {
-      const Eigen::Vector3f p = face.neutral.row(v);
-      if (motion[v] > options.head_max_motion_mm || p.y() < 20 || p.z() < -10 || incident[v].empty()) continue;
-      bool near_feature = false;
-      for (int e : eye_landmarks) near_feature = near_feature || (face.neutral.row(e) - p.transpose()).norm() < 18;
-      for (int e : ict_brow_landmarks()) near_feature = near_feature || (face.neutral.row(e) - p.transpose()).norm() < 12;
-      if (!near_feature) candidates.push_back(v);
-    }
-    if (static_cast<int>(candidates.size()) < options.head) throw Error("marker layout: too few rigid face vertices");
-    std::vector<int> chosen{*std::min_element(candidates.begin(), candidates.end(), [&](int x, int y) {
-      auto score = [&](int v) { return std::abs(face.neutral(v, 0)) + std::abs(face.neutral(v, 1) - 90.0f) - face.neutral(v, 2); };
-      return score(x) < score(y);
-    })};
-    std::vector<float> dist(candidates.size(), std::numeric_limits<float>::infinity());
-    while (static_cast<int>(chosen.size()) < options.head) {
-      std::size_t best = 0;
-      for (std::size_t c = 0; c < candidates.size(); ++c) {
-        dist[c] = std::min(dist[c], (face.neutral.row(candidates[c]) - face.neutral.row(chosen.back())).norm());
-        if (dist[c] > dist[best]) best = c;
-      }
-      chosen.push_back(candidates[best]);
-    }
-    std::sort(chosen.begin(), chosen.end(), [&](int x, int y) {
-      const float rx = std::round(face.neutral(x, 1) / 10.0f), ry = std::round(face.neutral(y, 1) / 10.0f);
-      return rx != ry ? rx > ry : face.neutral(x, 0) < face.neutral(y, 0);
-    });
-    for (int k = 0; k < options.head; ++k) {
-      std::snprintf(label, sizeof label, "HEAD%02d", k + 1);
-      add(label, MarkerRegion::Head, vertex_location(chosen[k]));
-    }
+// Rigid head markers, by farthest-point sampling from the forehead centre over the part no mouth shape moves.
+// Eyes and brows are avoided: in real speech they move. Spread matters: with 0.2 mm noise the rotation of one
+// frame is only as good as the markers are far apart. `HeadPlacement::Forehead` keeps to the forehead above
+// the brows (what many capture set-ups have: a few markers on a headband or the forehead only).
+void place_head_markers(LayoutBuilder& b) {
+  static const int eye_landmarks[] = {1507, 1542, 1537, 1528, 1518, 1511, 3742, 3751, 3756, 3721, 3725, 3732};
+  const FaceBasis& face = b.face;
+  float brow_top = -std::numeric_limits<float>::infinity();
+  for (int e : ict_brow_landmarks()) brow_top = std::max(brow_top, face.neutral(e, 1));
+  const bool forehead_only = b.options.head_placement == HeadPlacement::Forehead;
+  std::vector<int> candidates;
+  for (int v = 0; v < face.vertex_count(); ++v) {
+    const Eigen::Vector3f p = face.neutral.row(v);
+    if (b.motion[v] > b.options.head_max_motion_mm || p.y() < 20 || p.z() < -10 || b.incident[v].empty()) continue;
+    if (forehead_only && (p.y() < brow_top + 10 || std::abs(p.x()) > 35)) continue;
+    bool near_feature = false;
+    for (int e : eye_landmarks) near_feature = near_feature || (face.neutral.row(e) - p.transpose()).norm() < 18;
+    for (int e : ict_brow_landmarks()) near_feature = near_feature || (face.neutral.row(e) - p.transpose()).norm() < 12;
+    if (!near_feature) candidates.push_back(v);
   }
+  if (static_cast<int>(candidates.size()) < b.options.head) throw Error("marker layout: too few rigid face vertices");
+  std::vector<int> chosen{*std::min_element(candidates.begin(), candidates.end(), [&](int x, int y) {
+    auto score = [&](int v) { return std::abs(face.neutral(v, 0)) + std::abs(face.neutral(v, 1) - 90.0f) - face.neutral(v, 2); };
+    return score(x) < score(y);
+  })};
+  std::vector<float> dist(candidates.size(), std::numeric_limits<float>::infinity());
+  while (static_cast<int>(chosen.size()) < b.options.head) {
+    std::size_t best = 0;
+    for (std::size_t c = 0; c < candidates.size(); ++c) {
+      dist[c] = std::min(dist[c], (face.neutral.row(candidates[c]) - face.neutral.row(chosen.back())).norm());
+      if (dist[c] > dist[best]) best = c;
+    }
+    chosen.push_back(candidates[best]);
+  }
+  std::sort(chosen.begin(), chosen.end(), [&](int x, int y) {
+    const float rx = std::round(face.neutral(x, 1) / 10.0f), ry = std::round(face.neutral(y, 1) / 10.0f);
+    return rx != ry ? rx > ry : face.neutral(x, 0) < face.neutral(y, 0);
+  });
+  for (int k = 0; k < b.options.head; ++k) b.add(numbered("HEAD", k + 1), MarkerRegion::Head, b.vertex_location(chosen[k]));
+}
 
-  // --- Face markers: weighted farthest-point sampling over the moving, front-facing face outside the lips.
-  std::vector<Eigen::Vector2d> lip_polygon;
-  for (int v : lips.upper_outer) lip_polygon.emplace_back(face.neutral(v, 0), face.neutral(v, 1));
-  for (auto it = lips.lower_outer.rbegin() + 1; it + 1 != lips.lower_outer.rend(); ++it)
-    lip_polygon.emplace_back(face.neutral(*it, 0), face.neutral(*it, 1));
-  const RowMatrixX3f normals = triangle_normals(face.neutral, face.triangles);
+// Weighted farthest-point sampling of `count` surface points over the triangles `region` (uniform by area):
+// each step takes the candidate with the largest (distance to every marker so far) × weight, so markers are
+// denser where the weight is high. `weight_of` maps a candidate's interpolated motion (mm) to its weight.
+template <class Weight>
+std::vector<SurfaceLocation> farthest_surface_points(const LayoutBuilder& b, const std::vector<int>& region,
+                                                     int count, Rng& rng, Weight&& weight_of) {
+  const FaceBasis& face = b.face;
   const Eigen::VectorXd areas = triangle_areas(face.neutral, face.triangles);
-  std::vector<int> region;
   std::vector<double> cumulative;
   double total = 0;
-  for (int f = 0; f < face.triangle_count(); ++f) {
-    bool moving = true;
-    Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    for (int j = 0; j < 3; ++j) {
-      moving = moving && motion[face.triangles(f, j)] >= options.min_motion_mm;
-      c += face.neutral.row(face.triangles(f, j)).cast<double>().transpose() / 3.0;
-    }
-    if (!moving || normals(f, 2) < 0.3f) continue;
-    if (signed_polygon_distance(lip_polygon, c.head<2>()) < 4.0) continue;  // the lips have their own markers
-    if (c.y() > 20.0) continue;  // below the eyes: what speech moves
-    region.push_back(f);
-    total += areas[f];
-    cumulative.push_back(total);
-  }
-  if (region.empty()) throw Error("marker layout: no moving face area found");
-  Rng rng(0x5EED, "marker layout");  // fixed: the layout is the talker's paint, not the seed's
-  std::vector<SurfaceLocation> candidates(options.candidate_points);
-  std::vector<Eigen::Vector3d> cand_pos(options.candidate_points);
-  std::vector<double> weight(options.candidate_points), dmin(options.candidate_points);
-  auto position_of = [&](const SurfaceLocation& loc) -> Eigen::Vector3d {
-    return face.surface_point(face.neutral, loc.triangle, loc.bary).cast<double>();
-  };
-  for (int i = 0; i < options.candidate_points; ++i) {
+  for (int f : region) cumulative.push_back(total += areas[f]);
+  const int n = b.options.candidate_points;
+  std::vector<SurfaceLocation> candidates(n);
+  std::vector<Eigen::Vector3d> cand_pos(n);
+  std::vector<double> weight(n), dmin(n, std::numeric_limits<double>::infinity());
+  for (int i = 0; i < n; ++i) {
     const double r = rng.uniform() * total;
     const int f = region[std::lower_bound(cumulative.begin(), cumulative.end(), r) - cumulative.begin()];
     double u = rng.uniform(), v = rng.uniform();
     if (u + v > 1) u = 1 - u, v = 1 - v;
     candidates[i] = {f, Eigen::Vector3f(static_cast<float>(1 - u - v), static_cast<float>(u), static_cast<float>(v))};
-    cand_pos[i] = position_of(candidates[i]);
+    cand_pos[i] = b.position_of(candidates[i]);
     float m = 0;
-    for (int j = 0; j < 3; ++j) m += candidates[i].bary[j] * motion[face.triangles(f, j)];
-    weight[i] = std::pow(m + 3.0, options.density_exponent);
-    dmin[i] = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < 3; ++j) m += candidates[i].bary[j] * b.motion[face.triangles(f, j)];
+    weight[i] = weight_of(m);
   }
   auto update = [&](const Eigen::Vector3d& p) {
-    for (int i = 0; i < options.candidate_points; ++i) dmin[i] = std::min(dmin[i], (cand_pos[i] - p).norm());
+    for (int i = 0; i < n; ++i) dmin[i] = std::min(dmin[i], (cand_pos[i] - p).norm());
   };
-  for (const auto& loc : locations) update(position_of(loc));
+  for (const auto& loc : b.locations) update(b.position_of(loc));
   std::vector<SurfaceLocation> chosen;
-  for (int k = 0; k < options.face; ++k) {
+  for (int k = 0; k < count; ++k) {
     int best = 0;
-    for (int i = 1; i < options.candidate_points; ++i)
+    for (int i = 1; i < n; ++i)
       if (dmin[i] * weight[i] > dmin[best] * weight[best]) best = i;
     chosen.push_back(candidates[best]);
     update(cand_pos[best]);
   }
-  // Label top to bottom, then left to right, so neighbouring numbers are neighbours on the face.
-  std::sort(chosen.begin(), chosen.end(), [&](const SurfaceLocation& a, const SurfaceLocation& b) {
-    const Eigen::Vector3d pa = position_of(a), pb = position_of(b);
-    const double ra = std::round(pa.y() / 8.0), rb = std::round(pb.y() / 8.0);
-    return ra != rb ? ra > rb : pa.x() < pb.x();
-  });
-  for (int k = 0; k < options.face; ++k) {
-    std::snprintf(label, sizeof label, "FACE%03d", k + 1);
-    add(label, MarkerRegion::Face, chosen[k]);
-  }
+  return chosen;
+}
 
-  // --- Per-marker basis.
-  const int N = layout.marker_count(), S = face.shape_count();
+// The lips' area in the frontal projection: the polygon through the outer lip landmarks.
+std::vector<Eigen::Vector2d> lip_polygon(const FaceBasis& face) {
+  const LipLandmarks& lips = ict_lip_landmarks();
+  std::vector<Eigen::Vector2d> polygon;
+  for (int v : lips.upper_outer) polygon.emplace_back(face.neutral(v, 0), face.neutral(v, 1));
+  for (auto it = lips.lower_outer.rbegin() + 1; it + 1 != lips.lower_outer.rend(); ++it)
+    polygon.emplace_back(face.neutral(*it, 0), face.neutral(*it, 1));
+  return polygon;
+}
+
+// Lip markers spread over the lips' most moving skin, at random points inside triangles, none placed on
+// purpose along a contour (`LipPlacement::Spread`): the front-facing lip triangles within 4 mm of the lip
+// polygon and at least `lip_rim_clearance_mm` from the mouth opening (paint stays on the dry lip), weighted
+// farthest-point sampling with the weight growing with the motion. Upper or lower by the nearer lip landmark;
+// "inner" (the occlusion model hides those most) within 2 mm of that clearance.
+void place_spread_lip_markers(LayoutBuilder& b, const MouthOpening& mouth) {
+  const FaceBasis& face = b.face;
+  const std::vector<Eigen::Vector2d> polygon = lip_polygon(face);
+  const RowMatrixX3f normals = triangle_normals(face.neutral, face.triangles);
+  std::vector<int> upper_rim, lower_rim;
+  for (int i : mouth.upper) upper_rim.push_back(mouth.loop->vertices[i]);
+  for (int i : mouth.lower) lower_rim.push_back(mouth.loop->vertices[i]);
+  auto rim_distance = [&](const Eigen::Vector3d& p) {
+    double d = std::numeric_limits<double>::infinity();
+    for (const auto* rim : {&upper_rim, &lower_rim})
+      for (int v : *rim) d = std::min(d, (face.neutral.row(v).cast<double>().transpose() - p).norm());
+    return d;
+  };
+  std::vector<int> region;
+  for (int f = 0; f < face.triangle_count(); ++f) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int j = 0; j < 3; ++j) c += face.neutral.row(face.triangles(f, j)).cast<double>().transpose() / 3.0;
+    if (normals(f, 2) >= 0.3f && signed_polygon_distance(polygon, c.head<2>()) < 4.0 &&
+        rim_distance(c) >= b.options.lip_rim_clearance_mm)
+      region.push_back(f);
+  }
+  if (region.empty()) throw Error("marker layout: no lip area found");
+  const MarkerLayoutOptions& o = b.options;
+  const int count = o.upper_outer + o.lower_outer + o.upper_inner + o.lower_inner;
+  Rng rng(0x5EED, "lip markers");  // fixed, like the face markers
+  const std::vector<SurfaceLocation> chosen =
+      farthest_surface_points(b, region, count, rng, [&](float m) { return std::pow(m + 3.0, o.density_exponent); });
+  const LipLandmarks& lips = ict_lip_landmarks();
+  auto nearest = [&](const Eigen::Vector3d& p, std::initializer_list<const std::vector<int>*> sets) {
+    double d = std::numeric_limits<double>::infinity();
+    for (const auto* set : sets)
+      for (int v : *set) d = std::min(d, (face.neutral.row(v).cast<double>().transpose() - p).norm());
+    return d;
+  };
+  std::vector<std::pair<Eigen::Vector3d, MarkerRegion>> placed;
+  for (const auto& loc : chosen) {
+    const Eigen::Vector3d p = b.position_of(loc);
+    const bool upper = nearest(p, {&lips.upper_outer, &upper_rim}) < nearest(p, {&lips.lower_outer, &lower_rim});
+    const bool inner = rim_distance(p) < b.options.lip_rim_clearance_mm + 2.0;
+    placed.emplace_back(p, upper ? (inner ? MarkerRegion::LipUpperInner : MarkerRegion::LipUpperOuter)
+                                 : (inner ? MarkerRegion::LipLowerInner : MarkerRegion::LipLowerOuter));
+  }
+  std::vector<int> order(chosen.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int x, int y) {  // upper lip first, then left to right
+    const bool ux = placed[x].second == MarkerRegion::LipUpperOuter || placed[x].second == MarkerRegion::LipUpperInner;
+    const bool uy = placed[y].second == MarkerRegion::LipUpperOuter || placed[y].second == MarkerRegion::LipUpperInner;
+    return ux != uy ? ux : placed[x].first.x() < placed[y].first.x();
+  });
+  for (int k = 0; k < count; ++k) b.add(numbered("LIP", k + 1), placed[order[k]].second, chosen[order[k]]);
+}
+
+// Face markers: weighted farthest-point sampling over the moving, front-facing face outside the lips.
+void place_face_markers(LayoutBuilder& b) {
+  const FaceBasis& face = b.face;
+  const std::vector<Eigen::Vector2d> polygon = lip_polygon(face);
+  const RowMatrixX3f normals = triangle_normals(face.neutral, face.triangles);
+  std::vector<int> region;
+  for (int f = 0; f < face.triangle_count(); ++f) {
+    bool moving = true;
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int j = 0; j < 3; ++j) {
+      moving = moving && b.motion[face.triangles(f, j)] >= b.options.min_motion_mm;
+      c += face.neutral.row(face.triangles(f, j)).cast<double>().transpose() / 3.0;
+    }
+    if (!moving || normals(f, 2) < 0.3f) continue;
+    if (signed_polygon_distance(polygon, c.head<2>()) < 4.0) continue;  // the lips have their own markers
+    if (c.y() > 20.0) continue;  // below the eyes: what speech moves
+    region.push_back(f);
+  }
+  if (region.empty()) throw Error("marker layout: no moving face area found");
+  Rng rng(0x5EED, "marker layout");  // fixed: the layout is the talker's paint, not the seed's
+  std::vector<SurfaceLocation> chosen = farthest_surface_points(
+      b, region, b.options.face, rng, [&](float m) { return std::pow(m + 3.0, b.options.density_exponent); });
+  // Label top to bottom, then left to right, so neighbouring numbers are neighbours on the face.
+  std::sort(chosen.begin(), chosen.end(), [&](const SurfaceLocation& x, const SurfaceLocation& y) {
+    const Eigen::Vector3d px = b.position_of(x), py = b.position_of(y);
+    const double rx = std::round(px.y() / 8.0), ry = std::round(py.y() / 8.0);
+    return rx != ry ? rx > ry : px.x() < py.x();
+  });
+  for (int k = 0; k < b.options.face; ++k) b.add(numbered("FACE", k + 1, 3), MarkerRegion::Face, chosen[k]);
+}
+
+// Per-marker basis: each marker's neutral position and shape deltas, evaluated at its surface location.
+void evaluate_marker_basis(LayoutBuilder& b) {
+  MarkerLayout& layout = b.layout;
+  const int N = layout.marker_count(), S = b.face.shape_count();
   layout.triangles.resize(N);
   layout.barycentrics.resize(N, 3);
   layout.neutral.resize(N, 3);
   layout.max_displacement.resize(N);
   layout.deltas.assign(S, RowMatrixX3f(N, 3));
   for (int i = 0; i < N; ++i) {
-    layout.triangles[i] = locations[i].triangle;
-    layout.barycentrics.row(i) = locations[i].bary.transpose();
-    layout.neutral.row(i) = face.surface_point(face.neutral, locations[i].triangle, locations[i].bary).transpose();
+    const SurfaceLocation& loc = b.locations[i];
+    layout.triangles[i] = loc.triangle;
+    layout.barycentrics.row(i) = loc.bary.transpose();
+    layout.neutral.row(i) = b.face.surface_point(b.face.neutral, loc.triangle, loc.bary).transpose();
     float m = 0;
     for (int k = 0; k < S; ++k) {
-      layout.deltas[k].row(i) = face.surface_point(face.deltas[k], locations[i].triangle, locations[i].bary).transpose();
+      layout.deltas[k].row(i) = b.face.surface_point(b.face.deltas[k], loc.triangle, loc.bary).transpose();
       m = std::max(m, layout.deltas[k].row(i).norm());
     }
     layout.max_displacement[i] = m;
   }
-  return layout;
+}
+
+}  // namespace
+
+MarkerLayout make_marker_layout(const FaceBasis& face, const MarkerLayoutOptions& options) {
+  for (int v : ict_lip_landmarks().upper_outer)
+    if (v >= face.vertex_count())
+      throw Error("marker layout: the face basis is not the ICT face area (lip landmark out of range)");
+  LayoutBuilder b(face, options);
+  b.layout.left_sign = left_side_sign(face);
+  const auto loops = boundary_loops(face.triangles, face.vertex_count());
+  const LipLandmarks& lips = ict_lip_landmarks();
+  const MouthOpening mouth = find_mouth_opening(face.neutral, loops, face.neutral.row(lips.inner_corner_left).transpose(),
+                                                face.neutral.row(lips.inner_corner_right).transpose());
+  if (!mouth.loop) throw Error("marker layout: the ICT face has no mouth-opening boundary near the inner lip corners");
+  if (options.lip_placement == LipPlacement::Contour) {
+    place_outer_contour_markers(b);
+    place_inner_contour_markers(b, mouth);
+    place_head_markers(b);
+  } else {
+    // Head markers first: the lips' farthest-point sampling then keeps its distance from them too (none
+    // are near), exactly as the face markers do from every marker placed before them.
+    place_head_markers(b);
+    place_spread_lip_markers(b, mouth);
+  }
+  place_face_markers(b);
+  evaluate_marker_basis(b);
+  return std::move(b.layout);
 }
 
 }  // namespace dh

@@ -19,11 +19,22 @@ enum class MarkerRegion : int { Head, Face, LipUpperOuter, LipLowerOuter, LipUpp
 const char* region_name(MarkerRegion region);  // "head", "face", "lip_upper_outer", …
 inline bool is_lip(MarkerRegion r) { return r != MarkerRegion::Head && r != MarkerRegion::Face; }
 
+// Where the lip markers go. Contour: along the outer (vermilion) and inner (mouth opening) lip contours, as
+// the paper's talker was painted. Spread: the same number spread over the lips' most moving skin at points
+// inside triangles, none on a contour on purpose (how a marker set placed without the paper's care looks).
+enum class LipPlacement { Contour, Spread };
+// Where the rigid markers go. Spread: forehead, temples and nose bridge, as far apart as the rigid part of
+// the face allows. Forehead: on the forehead only (a headband set-up).
+enum class HeadPlacement { Spread, Forehead };
+
 struct MarkerLayoutOptions {
+  LipPlacement lip_placement = LipPlacement::Contour;
+  HeadPlacement head_placement = HeadPlacement::Spread;
   int upper_outer = 13, lower_outer = 12, upper_inner = 10, lower_inner = 10;  // 45 on the lips
   int head = 12;                      // rigid HEAD01… markers
   double head_max_motion_mm = 0.1;    // … where no mouth shape moves the face more than this (at weight 1)
   int face = 152;                     // on the moving face (209 in all)
+  double lip_rim_clearance_mm = 3.0;  // Spread: no lip marker closer than this to the mouth opening
   int candidate_points = 20000;       // surface samples the face markers are chosen from
   double min_motion_mm = 0.3;         // the face markers cover the part that moves at least this much
   double density_exponent = 0.35;     // spacing ∝ (motion + 3 mm)^-exponent: denser where it moves

@@ -92,7 +92,7 @@ SampleDataset synthesize_sample(const SynthOptions& options) {
   };
 
   d.face = load_face_basis(options.assets_dir / "ict-face" / "ict_face_basis.bin");
-  d.layout = make_marker_layout(d.face);
+  d.layout = make_marker_layout(d.face, options.layout);
   say(options, "face: " + std::to_string(d.face.vertex_count()) + " vertices, " +
                    std::to_string(d.face.shape_count()) + " shapes; " + std::to_string(d.layout.marker_count()) +
                    " markers (" + std::to_string(d.layout.lip_markers().size()) + " on the lips, " +
@@ -147,6 +147,7 @@ SampleDataset synthesize_sample(const SynthOptions& options) {
     ScanOptions scan_options;
     scan_options.seed = options.seed;
     scan_options.noise_mm = options.scan_noise_mm;
+    scan_options.weld_lips_mm = options.weld_lips_mm;
     const auto& visemes = sample_visemes();
     d.scans.resize(visemes.size());
     parallel_for(static_cast<int>(visemes.size()), options.threads, [&](int i) {
@@ -256,6 +257,24 @@ SampleStatistics measure_statistics(const SampleDataset& d) {
   return s;
 }
 
+// What the marker labels mean, for the README (the layout options decide which set there is).
+std::string marker_label_description(const MarkerLayoutOptions& o) {
+  char lips[320], rest[160];
+  if (o.lip_placement == LipPlacement::Contour)
+    std::snprintf(lips, sizeof lips,
+                  "LIP_UO01-%02d / LIP_LO01-%02d (upper / lower outer lip\n"
+                  "              contour, left to right), LIP_UI01-%02d / LIP_LI01-%02d (inner contours), ",
+                  o.upper_outer, o.lower_outer, o.upper_inner, o.lower_inner);
+  else
+    std::snprintf(lips, sizeof lips,
+                  "LIP01-%02d (spread over the lips' most moving skin at points\n"
+                  "              inside triangles, upper lip first, left to right; none on a contour), ",
+                  o.upper_outer + o.lower_outer + o.upper_inner + o.lower_inner);
+  std::snprintf(rest, sizeof rest, "FACE001-%03d,\n              HEAD01-%02d (rigid: %s; use them to undo head motion).",
+                o.face, o.head, o.head_placement == HeadPlacement::Spread ? "forehead, temples, nose bridge" : "forehead only");
+  return std::string(lips) + rest;
+}
+
 std::string sample_readme(const SampleDataset& d) {
   const SampleStatistics& s = d.stats;
   const int T = s.frames, N = s.markers, S = d.face.shape_count();
@@ -283,9 +302,8 @@ std::string sample_readme(const SampleDataset& d) {
        "              applied), Gaussian noise sigma = "
     << d.options.marker_noise_mm
     << " mm per axis on every observed coordinate, and the\n"
-       "              paper's occlusions. Labels: LIP_UO01-13 / LIP_LO01-12 (upper / lower outer lip\n"
-       "              contour, left to right), LIP_UI01-10 / LIP_LI01-10 (inner contours), FACE001-152,\n"
-       "              HEAD01-12 (rigid: forehead, temples, nose bridge; use them to undo head motion).\n";
+       "              paper's occlusions. Labels: "
+    << marker_label_description(d.options.layout) << "\n";
   if (!d.scans.empty()) {
     o << "scans/<label>.ply + <label>.png\n"
          "              "
@@ -298,10 +316,14 @@ std::string sample_readme(const SampleDataset& d) {
       << " mm per axis and a few small\n"
          "              holes away from the lips. Texture: procedural skin, redder lips, darker brows,\n"
          "              painted white markers.\n";
+    if (d.options.weld_lips_mm > 0)
+      o << "              Touching lips are welded into one surface (where the mouth opening's edges come\n"
+           "              within " << d.options.weld_lips_mm << " mm of each other), as a scanner sees closed lips.\n";
     for (std::size_t i = 0; i < d.scans.size(); ++i)
       o << "                " << d.scans[i].label << std::string(8 - std::min<std::size_t>(7, d.scans[i].label.size()), ' ')
         << d.scans[i].mesh.vertex_count() << " vertices, " << d.scans[i].mesh.triangle_count() << " triangles, "
-        << d.scans[i].holes << " holes: " << d.scan_descriptions[i] << "\n";
+        << d.scans[i].holes << " holes" << (d.scans[i].welded ? ", lips welded" : "") << ": " << d.scan_descriptions[i]
+        << "\n";
   }
   o << "truth/        the ground truth (format below).\n"
        "README        this file.\n\n"

@@ -36,6 +36,8 @@ struct SynthOptions {
   int texture_size = 1024;
   int threads = 0;     // worker threads for scans and file writing; 0 = hardware threads (at most 4)
   bool scans = true;  // false: markers and truth only (faster, for tests that need no scans)
+  MarkerLayoutOptions layout;     // where the markers are painted (lip and rigid-marker placement, counts)
+  double weld_lips_mm = 0.0;      // scans: touching lips welded into one surface (ScanOptions::weld_lips_mm)
   std::function<void(std::string_view)> progress;  // called with a line per step, when set
 };
 

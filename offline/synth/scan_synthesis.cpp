@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 
@@ -83,6 +84,38 @@ Eigen::Matrix3d random_rotation(Rng& rng) {
   Eigen::Quaterniond q(rng.normal(), rng.normal(), rng.normal(), rng.normal());
   q.normalize();
   return q.toRotationMatrix();
+}
+
+// Closes the mouth opening where the lips touch: a zipper of triangles between the opening's upper and lower
+// paths (both from one inner corner to the other), each triangle added only where its two edges across the
+// gap are at most `gap_mm` long on the deformed face `positions`. Oriented like the mesh: a new triangle
+// holds each boundary edge it closes in the opposite direction. Returns the triangles (vertex triples).
+std::vector<std::array<int, 3>> weld_touching_lips(const RowMatrixX3f& positions, const RowMatrixX3i& triangles,
+                                                   const Eigen::Vector3f& left_corner,
+                                                   const Eigen::Vector3f& right_corner, double gap_mm) {
+  const auto loops = boundary_loops(triangles, static_cast<int>(positions.rows()));
+  const MouthOpening mouth = find_mouth_opening(positions, loops, left_corner, right_corner);
+  std::vector<std::array<int, 3>> added;
+  if (!mouth.loop) return added;
+  // a: the upper path in loop order (edges a_i -> a_i+1); c: the lower path reversed, so it starts at a's
+  // first corner too (edges c_j+1 -> c_j).
+  std::vector<int> a, c;
+  for (int i : mouth.upper) a.push_back(mouth.loop->vertices[i]);
+  for (int i : mouth.lower) c.push_back(mouth.loop->vertices[i]);
+  std::reverse(c.begin(), c.end());
+  auto dist = [&](int u, int v) { return (positions.row(u) - positions.row(v)).norm(); };
+  size_t i = 0, j = 0;
+  while (i + 1 < a.size() || j + 1 < c.size()) {
+    const bool advance_a = j + 1 >= c.size() || (i + 1 < a.size() && dist(a[i + 1], c[j]) <= dist(a[i], c[j + 1]));
+    const std::array<int, 3> t = advance_a ? std::array<int, 3>{a[i + 1], a[i], c[j]}
+                                           : std::array<int, 3>{c[j], c[j + 1], a[i]};
+    const int across = advance_a ? c[j] : a[i];  // the corner on the other lip
+    const int u = advance_a ? a[i] : c[j], w = advance_a ? a[i + 1] : c[j + 1];
+    const bool degenerate = t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
+    if (!degenerate && dist(u, across) <= gap_mm && dist(w, across) <= gap_mm) added.push_back(t);
+    advance_a ? ++i : ++j;
+  }
+  return added;
 }
 
 }  // namespace
@@ -234,10 +267,29 @@ SynthScan synthesize_scan(const FaceBasis& face, const MarkerLayout& layout, con
     ++h;
   }
 
+  // (3b) Touching lips welded into one surface (the bridging triangles have no ICT parent).
+  const RowMatrixX3f deformed = face.deformed(scan.weights);
+  if (options.weld_lips_mm > 0) {
+    RowMatrixX3f work_deformed(V, 3);
+    for (int v = 0; v < V; ++v) work_deformed.row(v) = face.surface_point(deformed, new_tri[v], new_bary[v]).transpose();
+    RowMatrixX3i kept(F, 3);
+    Eigen::Index k = 0;
+    for (int f = 0; f < F; ++f)
+      if (!removed[f]) kept.row(k++) << tris[f].v[0], tris[f].v[1], tris[f].v[2];
+    kept.conservativeResize(k, 3);
+    const LipLandmarks& landmarks = ict_lip_landmarks();
+    for (const auto& t : weld_touching_lips(work_deformed, kept, deformed.row(landmarks.inner_corner_left).transpose(),
+                                            deformed.row(landmarks.inner_corner_right).transpose(), options.weld_lips_mm)) {
+      tris.push_back({{t[0], t[1], t[2]}, -1, Eigen::Matrix3f::Zero()});
+      removed.push_back(0);
+      ++scan.welded;
+    }
+  }
+
   // (4) Compact and shuffle the vertex and triangle orders.
   std::vector<int> kept_tris;
   std::vector<char> used(V, 0);
-  for (int f = 0; f < F; ++f)
+  for (int f = 0; f < static_cast<int>(tris.size()); ++f)
     if (!removed[f]) {
       kept_tris.push_back(f);
       for (int k = 0; k < 3; ++k) used[tris[f].v[k]] = 1;
@@ -252,7 +304,6 @@ SynthScan synthesize_scan(const FaceBasis& face, const MarkerLayout& layout, con
   for (int i = 0; i < n; ++i) new_index[kept_vertices[i]] = i;
 
   // (5) Positions on the deformed face, noise, scanner transform; normals and UVs.
-  const RowMatrixX3f deformed = face.deformed(scan.weights);
   scan.rotation = random_rotation(rng);
   Eigen::Vector3d t;
   do {

@@ -9,7 +9,8 @@
 // triangle are shortened. Every scan vertex thus has an exact surface location (ICT triangle +
 // barycentrics), and its position is that location evaluated on the deformed ICT face (head frame),
 // plus Gaussian noise, then mapped by the scan's rigid transform:  scan = R · head + t.
-// Holes: triangles within a few small disks (not on the lips) are removed. Vertex order is shuffled.
+// Holes: triangles within a few small disks (not on the lips) are removed. Optionally the lips are welded
+// where they touch (weld_lips_mm). Vertex order is shuffled.
 #pragma once
 
 #include <Eigen/Core>
@@ -41,6 +42,12 @@ struct ScanOptions {
   double hole_lip_clearance_mm = 12.0;  // no hole closer than this to a lip marker
   double noise_mm = 0.3;                // Gaussian, σ per axis
   double max_translation_mm = 500.0;    // scanner origin anywhere within this radius
+  // Touching lips welded into one surface: where the upper and the lower edge of the mouth opening come
+  // within this distance of each other (mm, on the deformed face), the gap is closed by a strip of
+  // triangles. 0 = never (the lips stay two sheets, as in the ICT mesh). On the ICT face the opening's edge
+  // lies behind the lips' contact (8-9 mm apart at /m/ and at rest, measured), so what this welds is where
+  // the edges do meet: the corners, and at 1.5 mm a little of /m/.
+  double weld_lips_mm = 0.0;
 };
 
 struct SynthScan {
@@ -53,6 +60,7 @@ struct SynthScan {
   RowMatrixX3f location_barycentrics;   // V × 3
   RowMatrixX3f true_positions;          // V × 3, noise-free, head frame (= location on the deformed face)
   int splits = 0, holes = 0;
+  int welded = 0;  // triangles closing the mouth opening where the lips touch (weld_lips_mm)
   int folded = 0;  // triangles still folded after relocation (reported; expected 0)
 };
 

@@ -14,16 +14,20 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <span>
 
 #include "common/dense_decompositions.h"
 #include "dense/build_model.h"
 #include "dense/closest_point.h"
 #include "dense/densify.h"
+#include "dense/built_sample.h"
+#include "dense/lip_closure_measures.h"
 #include "dense/synthetic_face.h"
 #include "synth/sample_dataset.h"
 
 using namespace dh;
+using namespace dh::test;
 
 namespace {
 
@@ -34,64 +38,18 @@ double pct(std::vector<double> v, double q) {
 }
 
 SynthOptions synth_options(const std::string& capture, bool scans, int frames) {
-  SynthOptions o;
-  o.assets_dir = default_assets_dir(std::filesystem::path(DENSEHEAD_SOURCE_DIR) / "assets");
-  o.capture = capture;
-  o.frames = frames;
-  o.scans = scans;
-  o.texture_size = 64;
-  o.threads = 2;
-  return o;
+  return sample_synth_options(capture, scans, frames);
 }
 
-struct Sample {
-  SampleDataset data;
-  BuildResult build;
-  // Head frame of the truth (ICT × 10) → model frame: x_model = G_R x_head + G_t.
-  Eigen::Matrix3d G_R;
-  Eigen::Vector3d G_t;
-};
+using Sample = BuiltSample;
 
 const Sample& sample() {
-  static const Sample s = [] {
-    Sample r;
-    try {
-      r.data = synthesize_sample(synth_options("apfel", true, 2400));
-    } catch (const std::exception& e) {
-      std::printf("synthesize_sample failed: %s\n", e.what());
-      throw;
-    }
-    std::vector<LabelledScan> scans;
-    for (const auto& sc : r.data.scans) scans.push_back({sc.label, sc.label + ".ply", sc.mesh});
-    BuildOptions o;
-    r.build = build_dense_model(r.data.markers, scans, o);
-    // The model's head frame is the rigid reference (Procrustes of the rigid markers); find it in the
-    // truth's head frame from the rigid markers' true positions (fixed in the head frame).
-    const SparseModel& m = r.build.sparse.model;
-    Eigen::Matrix3Xd src(3, m.rigid_markers.size()), dst(3, m.rigid_markers.size());
-    for (size_t k = 0; k < m.rigid_markers.size(); ++k) {
-      const int marker = m.rigid_markers[k];
-      const int in = r.build.sparse.kept_markers[marker];
-      src.col(k) = r.data.markers_head.block<1, 3>(0, 3 * in).cast<double>().transpose();
-      dst.col(k) = m.rigid_reference.row(k).transpose();
-    }
-    const Eigen::Matrix4d G = rigid_procrustes(src, dst);
-    r.G_R = G.topLeftCorner<3, 3>();
-    r.G_t = G.topRightCorner<3, 1>();
-    return r;
-  }();
+  static const Sample s = build_sample(synth_options("apfel", true, 2400));
   return s;
 }
 
 Eigen::Vector3d location(const FaceBasis& face, const RowMatrixX3f& x, int tri, const Eigen::Vector3f& b) {
-  return face.surface_point(x, tri, b).cast<double>();
-}
-
-// True location of model vertex v (a reference scan vertex) on the deformed face x, in the model frame.
-Eigen::Vector3d model_frame_location(const Sample& s, const FaceBasis& face, const RowMatrixX3f& x, int v) {
-  const auto& rscan = s.data.scans[s.build.reference];
-  return s.G_R * location(face, x, rscan.location_triangles[v], rscan.location_barycentrics.row(v).transpose()) +
-         s.G_t;
+  return surface_location(face, x, tri, b);
 }
 
 }  // namespace
@@ -144,9 +102,12 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
     const RowMatrixX3f X = s.data.face.deformed(scan.weights);
     const MeshSurface surface(scan.mesh.positions, scan.mesh.triangles);  // scanner coordinates
     std::vector<double> err;
-    int miss = 0, at_lips = 0, off_scan = 0;
+    int miss = 0, at_lips = 0, off_scan = 0, covered = 0;
     for (size_t v = 0; v < m.coordinates.size(); ++v) {
-      if (m.coordinates[v].facet < 0) continue;
+      // The mouth rim follows the scans' boundary, or is left missing where the lips close (issue 17, its own
+      // case below): this case measures the ray transfer.
+      if (m.coordinates[v].facet < 0 || m.on_rim[v]) continue;
+      ++covered;
       if (m.present[j][v]) {
         const Eigen::Vector3d truth = model_frame_location(s, s.data.face, X, static_cast<int>(v));
         err.push_back((m.positions[j].row(v).transpose() - truth).norm());
@@ -160,11 +121,12 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
       off_scan += std::sqrt(hit.distance_squared) > 1.0f || surface.on_boundary(hit);
       at_lips += to_lips[v] < 10.0;
     }
+    const double hit_rate = 1.0 - static_cast<double>(miss) / std::max(1, covered);
     std::printf(
         "  viseme %-7s hit rate %.2f %%, matched-point error median %.3f mm, p95 %.3f mm; %d misses: %d "
         "within 10 mm of a lip marker, %d whose true point is not on the scan\n",
-        scan.label.c_str(), 100 * m.hit_rate[j], pct(err, 0.5), pct(err, 0.95), miss, at_lips, off_scan);
-    good += m.hit_rate[j] >= 0.98 && pct(err, 0.5) <= 1.0;
+        scan.label.c_str(), 100 * hit_rate, pct(err, 0.5), pct(err, 0.95), miss, at_lips, off_scan);
+    good += hit_rate >= 0.98 && pct(err, 0.5) <= 1.0;
     misses += miss, misses_at_lips += at_lips, misses_off_scan += off_scan;
     // Bounds reached (target 98 % / 1 mm): the rounded visemes (u y 2) miss around the mouth. Measured
     // (session 4): at most misses the ray origin's nearest scan point is on the rim of the mouth opening and
@@ -172,7 +134,7 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
     // forward the line runs along the skin and past the rim. Longer searches (12 / 16 mm instead of 8), the
     // scan's normals at the markers instead of the sparse mesh's, or the fitted markers snapped onto the scan
     // did not lift the rounded visemes to 98 % (u: 92.6 / 95.8, 91.1, 88.7-91.1 %) and cost accuracy.
-    CHECK_MESSAGE(m.hit_rate[j] >= 0.88, "viseme " << scan.label);
+    CHECK_MESSAGE(hit_rate >= 0.88, "viseme " << scan.label);
     CHECK_MESSAGE(pct(err, 0.5) <= 1.25, "viseme " << scan.label);
   }
   std::printf(
@@ -183,6 +145,25 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
   // The diagnosis above holds: most misses are at the lips, few because the scan lacks the point.
   CHECK(misses_at_lips > misses / 2);
   CHECK(misses_off_scan < misses / 5);
+}
+
+TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its true place (issue 17)") {
+  const Sample& s = sample();
+  const auto truth = true_viseme_locations(s);
+  const std::vector<int> rim = mouth_rim_vertices(s);
+  const int a = s.build.reference, m = viseme_index(s, "m");
+  REQUIRE(m >= 0);
+  const LipClosureReport r = report_lip_closure(s, truth, rim, a, m, "sample");
+  // The front view of the model rebuilt at /m/ shows none of the /a/ opening; the rim is where it should be.
+  CHECK(r.m_open <= 0.01);
+  CHECK(r.rim.within_2mm >= 0.85);
+  // Target 2x the floor; reached on the unseen-lips variant (test_lip_closure.cpp), not on this sample, whose
+  // floor is lower (0.37 mm: its β are better): measured 1.23 mm, 3.3x (before the rim followed the scans'
+  // boundary: 2.84 mm on the 74 rim vertices of the ICT opening). What is left is the outlier rejection and
+  // the mode prior at the rim (prior weight 1 instead of 5 gives 0.90 mm there, but it is the whole model's).
+  CHECK(r.rim.error_rms_mm <= 4.0 * r.rim.floor_rms_mm);
+  // The open visemes keep openings close to their scans'.
+  CHECK(r.worst_open_difference <= 0.12);
 }
 
 TEST_CASE("sample dataset: leave-one-viseme-out errors") {

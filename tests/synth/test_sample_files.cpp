@@ -195,3 +195,26 @@ TEST_CASE("densehead synth: bad options fail with a clear message and write noth
   CHECK(run("synth --help", base / "4.log") == 0);
   CHECK(read_file_bytes(base / "4.log").find("--capture") != std::string::npos);
 }
+
+TEST_CASE("densehead synth: the unseen-lips set-up through the command line (issue 17)") {
+  const fs::path base = test::output_dir("unseen_lips");
+  const std::string out = (base / "s").string();
+  REQUIRE(run("synth --out \"" + out + "\" --frames 120 --no-scans -q --lip-markers spread --head-markers 5 "
+              "--head-placement forehead --weld-lips 1.5 --assets \"" + test::assets_dir().string() + "\"",
+              base / "1.log") == 0);
+  const MarkerSequence seq = read_markers(base / "s" / "markers.c3d");
+  int head = 0, lips = 0, contour = 0;
+  for (const auto& label : seq.labels) {
+    head += label.rfind("HEAD", 0) == 0;
+    lips += label.rfind("LIP", 0) == 0;
+    contour += label.rfind("LIP_", 0) == 0;  // the contour layout's LIP_UO / LIP_LO / LIP_UI / LIP_LI
+  }
+  CHECK(head == 5);
+  CHECK(lips == 45);
+  CHECK(contour == 0);
+  CHECK(read_file_bytes(base / "s" / "README").find("forehead only") != std::string::npos);
+  // A value outside the choices is refused before anything is written.
+  CHECK(run("synth --out \"" + (base / "x").string() + "\" --lip-markers everywhere -q", base / "2.log") != 0);
+  CHECK(read_file_bytes(base / "2.log").find("--lip-markers") != std::string::npos);
+  CHECK_FALSE(fs::exists(base / "x"));
+}

@@ -1,0 +1,167 @@
+// CPU front view of a mesh (see front_view.h).
+#include "common/front_view.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "common/error.h"
+
+namespace dh {
+namespace {
+
+constexpr float kBackground = -std::numeric_limits<float>::infinity();
+
+struct Basis {
+  Eigen::Vector3d right, up, axis;
+};
+
+Basis basis_of(const FrontViewFrame& f) {
+  Basis b;
+  b.axis = f.axis.normalized();
+  b.up = (f.up - f.up.dot(b.axis) * b.axis).normalized();
+  b.right = b.up.cross(b.axis);
+  return b;
+}
+
+}  // namespace
+
+Eigen::Vector2d FrontViewFrame::project(const Eigen::Vector3d& p) const {
+  const Basis b = basis_of(*this);
+  return {p.dot(b.right), p.dot(b.up)};
+}
+
+ViewBox view_bounds(const Eigen::MatrixX3d& positions, const FrontViewFrame& frame, double margin_mm) {
+  const Basis b = basis_of(frame);
+  ViewBox box{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+              std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  for (Eigen::Index v = 0; v < positions.rows(); ++v) {
+    const Eigen::Vector3d p = positions.row(v).transpose();
+    box.x_min = std::min(box.x_min, p.dot(b.right)), box.x_max = std::max(box.x_max, p.dot(b.right));
+    box.y_min = std::min(box.y_min, p.dot(b.up)), box.y_max = std::max(box.y_max, p.dot(b.up));
+  }
+  box.x_min -= margin_mm, box.x_max += margin_mm, box.y_min -= margin_mm, box.y_max += margin_mm;
+  return box;
+}
+
+// Rasterises each triangle over its pixel bounds with edge functions (pixel centres), keeping the nearest
+// surface; the shade is the triangle's |cos| to the axis (two-sided: scans need not be consistently wound).
+FrontView render_front_view(const Eigen::MatrixX3d& positions, const RowMatrixX3i& triangles,
+                            const FrontViewFrame& frame, const ViewBox& box, double pixel_mm) {
+  if (box.empty() || !(pixel_mm > 0)) throw Error("front view: empty window or pixel size");
+  FrontView view;
+  view.frame = frame;
+  view.box = box;
+  view.pixel_mm = pixel_mm;
+  view.width = std::max(1, static_cast<int>(std::ceil((box.x_max - box.x_min) / pixel_mm)));
+  view.height = std::max(1, static_cast<int>(std::ceil((box.y_max - box.y_min) / pixel_mm)));
+  if (static_cast<double>(view.width) * view.height > 64e6) throw Error("front view: window too large");
+  view.depth.assign(static_cast<size_t>(view.width) * view.height, kBackground);
+  view.shade.assign(view.depth.size(), 0.0f);
+  const Basis b = basis_of(frame);
+  // Pixel coordinates: column = (x − x_min) / pixel, row = (y_max − y) / pixel; centres at +0.5.
+  std::vector<Eigen::Vector3d> projected(positions.rows());
+  for (Eigen::Index v = 0; v < positions.rows(); ++v) {
+    const Eigen::Vector3d p = positions.row(v).transpose();
+    projected[v] = {(p.dot(b.right) - box.x_min) / pixel_mm, (box.y_max - p.dot(b.up)) / pixel_mm, p.dot(b.axis)};
+  }
+  for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
+    const Eigen::Vector3d &p0 = projected[triangles(f, 0)], &p1 = projected[triangles(f, 1)],
+                          &p2 = projected[triangles(f, 2)];
+    const double area = (p1.x() - p0.x()) * (p2.y() - p0.y()) - (p1.y() - p0.y()) * (p2.x() - p0.x());
+    if (std::abs(area) < 1e-12) continue;  // seen edge-on
+    const Eigen::Vector3d n = (positions.row(triangles(f, 1)) - positions.row(triangles(f, 0)))
+                                  .cross(positions.row(triangles(f, 2)) - positions.row(triangles(f, 0)))
+                                  .transpose();
+    const float shade = static_cast<float>(std::abs(n.normalized().dot(b.axis)));
+    const int x0 = std::max(0, static_cast<int>(std::floor(std::min({p0.x(), p1.x(), p2.x()}))));
+    const int x1 = std::min(view.width - 1, static_cast<int>(std::ceil(std::max({p0.x(), p1.x(), p2.x()}))));
+    const int y0 = std::max(0, static_cast<int>(std::floor(std::min({p0.y(), p1.y(), p2.y()}))));
+    const int y1 = std::min(view.height - 1, static_cast<int>(std::ceil(std::max({p0.y(), p1.y(), p2.y()}))));
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        const double px = x + 0.5, py = y + 0.5;
+        const double w0 = ((p1.x() - px) * (p2.y() - py) - (p1.y() - py) * (p2.x() - px)) / area;
+        const double w1 = ((p2.x() - px) * (p0.y() - py) - (p2.y() - py) * (p0.x() - px)) / area;
+        const double w2 = 1 - w0 - w1;
+        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+        const float z = static_cast<float>(w0 * p0.z() + w1 * p1.z() + w2 * p2.z());
+        const size_t i = static_cast<size_t>(y) * view.width + x;
+        if (z > view.depth[i]) view.depth[i] = z, view.shade[i] = shade;
+      }
+  }
+  return view;
+}
+
+Image FrontView::to_image() const {
+  Image image;
+  image.width = width, image.height = height, image.channels = 1;
+  image.pixels.resize(shade.size());
+  for (size_t i = 0; i < shade.size(); ++i)
+    image.pixels[i] = static_cast<std::uint8_t>(std::lround(depth[i] > kBackground ? 40 + 215 * shade[i] : 0));
+  return image;
+}
+
+// Flood fill of the background from the window's border (4-connected); what background is left is enclosed
+// by the face. Of its 4-connected components, the one with a pixel nearest to `near` wins.
+ViewBox enclosed_background_box(const FrontView& view, const Eigen::Vector2d& near) {
+  const int W = view.width, H = view.height;
+  std::vector<int> label(static_cast<size_t>(W) * H, -1);  // -1 unvisited background or face, 0 outside, k ≥ 1
+  auto fill = [&](int sx, int sy, int id, ViewBox* bounds) {
+    std::vector<std::pair<int, int>> stack{{sx, sy}};
+    label[static_cast<size_t>(sy) * W + sx] = id;
+    while (!stack.empty()) {
+      const auto [x, y] = stack.back();
+      stack.pop_back();
+      if (bounds) {
+        const double vx = view.box.x_min + (x + 0.5) * view.pixel_mm, vy = view.box.y_max - (y + 0.5) * view.pixel_mm;
+        bounds->x_min = std::min(bounds->x_min, vx - 0.5 * view.pixel_mm);
+        bounds->x_max = std::max(bounds->x_max, vx + 0.5 * view.pixel_mm);
+        bounds->y_min = std::min(bounds->y_min, vy - 0.5 * view.pixel_mm);
+        bounds->y_max = std::max(bounds->y_max, vy + 0.5 * view.pixel_mm);
+      }
+      const int nx[4] = {x + 1, x - 1, x, x}, ny[4] = {y, y, y + 1, y - 1};
+      for (int k = 0; k < 4; ++k) {
+        if (nx[k] < 0 || ny[k] < 0 || nx[k] >= W || ny[k] >= H) continue;
+        const size_t i = static_cast<size_t>(ny[k]) * W + nx[k];
+        if (label[i] == -1 && !view.covered(nx[k], ny[k])) label[i] = id, stack.emplace_back(nx[k], ny[k]);
+      }
+    }
+  };
+  for (int x = 0; x < W; ++x)
+    for (int y : {0, H - 1})
+      if (label[static_cast<size_t>(y) * W + x] == -1 && !view.covered(x, y)) fill(x, y, 0, nullptr);
+  for (int y = 0; y < H; ++y)
+    for (int x : {0, W - 1})
+      if (label[static_cast<size_t>(y) * W + x] == -1 && !view.covered(x, y)) fill(x, y, 0, nullptr);
+  ViewBox best;
+  double best_distance = std::numeric_limits<double>::infinity();
+  int next = 1;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      if (label[static_cast<size_t>(y) * W + x] != -1 || view.covered(x, y)) continue;
+      ViewBox bounds{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+                     std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+      fill(x, y, next++, &bounds);
+      // Distance from `near` to the component's box (0 inside): a cheap stand-in for its nearest pixel.
+      const double dx = std::max({bounds.x_min - near.x(), 0.0, near.x() - bounds.x_max});
+      const double dy = std::max({bounds.y_min - near.y(), 0.0, near.y() - bounds.y_max});
+      const double d = std::hypot(dx, dy);
+      if (d < best_distance) best_distance = d, best = bounds;
+    }
+  return best;
+}
+
+double background_area(const FrontView& view, const ViewBox& box) {
+  long count = 0;
+  for (int y = 0; y < view.height; ++y)
+    for (int x = 0; x < view.width; ++x) {
+      const double vx = view.box.x_min + (x + 0.5) * view.pixel_mm, vy = view.box.y_max - (y + 0.5) * view.pixel_mm;
+      if (vx < box.x_min || vx > box.x_max || vy < box.y_min || vy > box.y_max) continue;
+      count += !view.covered(x, y);
+    }
+  return static_cast<double>(count) * view.pixel_mm * view.pixel_mm;
+}
+
+}  // namespace dh

@@ -1,0 +1,122 @@
+// ctest: one-process
+// Issue 17: the lips close on a set-up unlike the bundled sample's. The "unseen lips" variant (densehead
+// synth --lip-markers spread --head-markers 5 --head-placement forehead --weld-lips 1.5): 45 lip markers
+// spread over the most moving lip skin at points inside triangles (none on a contour), 5 rigid markers on
+// the forehead only, and scans whose touching lips are welded into one surface. Built twice: as `densehead
+// build` does it, and with the triangles across the lip gap kept (the issue's build log said "0 lip-gap
+// edges left open"), where the rim's affine transfer is worst. Then: does /m/ close (front view of the model
+// rebuilt), do the rim vertices reach their true place, against the floor (eq. 3 from perfectly matched
+// points, same β), and a ladder that says where what is left comes from.
+#include <doctest/doctest.h>
+
+#include <cstdio>
+#include <limits>
+
+#include "dense/lip_closure_measures.h"
+
+using namespace dh;
+using namespace dh::test;
+
+namespace {
+
+SynthOptions unseen_lips_options() {
+  SynthOptions o = sample_synth_options("apfel", true, 2400);
+  o.layout.lip_placement = LipPlacement::Spread;
+  o.layout.head = 5;
+  o.layout.head_placement = HeadPlacement::Forehead;
+  o.weld_lips_mm = 1.5;
+  return o;
+}
+
+const BuiltSample& variant() {
+  static const BuiltSample s = build_sample(unseen_lips_options());
+  return s;
+}
+
+const BuiltSample& variant_with_lip_spanning_triangles() {
+  static const BuiltSample s = [] {
+    BuildOptions o;
+    o.triangulation.mouth_strain_threshold = std::numeric_limits<double>::infinity();
+    return build_sample(unseen_lips_options(), o);
+  }();
+  return s;
+}
+
+// Rim error at the closed viseme when the densification is handed better data: where the remaining error
+// comes from (printed; the first row is the model as built).
+void print_rim_ladder(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth, const std::vector<int>& rim,
+                      int closed) {
+  const int d = static_cast<int>(truth.size());
+  const int q = static_cast<int>(s.build.visemes[0].fit.alpha.size());
+  Eigen::MatrixXd alpha(d, q);
+  for (int i = 0; i < d; ++i) alpha.row(i) = s.build.visemes[i].fit.alpha.transpose();
+  auto rung = [&](bool true_points, bool all_present, bool prior) {
+    MatchedVisemes mv = s.build.matched;
+    for (int i = 0; i < d; ++i) {
+      if (true_points) mv.positions[i] = truth[i];
+      if (all_present) mv.present[i].assign(mv.present[i].size(), 1);
+    }
+    DensifyOptions o = s.build.densify_options;
+    if (!prior) o.prior_modes.resize(0, 0);
+    const DensifyResult r = densify(mv, alpha, s.build.reference_head, s.build.model.mean.triangles, o);
+    return rms_over(dense_shape(r, alpha.row(closed).transpose()), truth[closed], rim);
+  };
+  std::printf("  rim ladder (RMS at /%s/, mm): ours %.2f | true points at the transferred entries %.2f | every entry "
+              "present %.2f | and no mode prior (the floor) %.2f\n",
+              s.build.visemes[closed].label.c_str(), rung(false, false, true), rung(true, false, true),
+              rung(true, true, true), rung(true, true, false));
+}
+
+void check_lips_close(const BuiltSample& s, const char* name) {
+  const auto truth = true_viseme_locations(s);
+  const std::vector<int> rim = mouth_rim_vertices(s);
+  const int a = s.build.reference, m = viseme_index(s, "m");
+  REQUIRE(m >= 0);
+  REQUIRE(rim.size() > 20);
+  const LipClosureReport r = report_lip_closure(s, truth, rim, a, m, name);
+  print_rim_ladder(s, truth, rim, m);
+  int snapped = 0, hidden = 0;
+  for (size_t i = 0; i < s.build.matched.rim_snapped.size(); ++i)
+    snapped += s.build.matched.rim_snapped[i], hidden += s.build.matched.rim_hidden[i];
+  std::printf("  rim transfer: %d entries from the visemes' boundaries, %d left missing (lips closed there)\n", snapped,
+              hidden);
+  // Before the fix (the rim following the affine facet like any vertex), measured on this variant: rim error
+  // at /m/ 4.73 mm RMS (5.2x the floor), 30 % within 2 mm; with the lip-spanning triangles kept 6.28 mm,
+  // 14 %, and /m/ 5 % open, neutral 11 %.
+  CHECK(r.m_open <= 0.05);
+  CHECK(r.rim.error_rms_mm <= 2.0 * r.rim.floor_rms_mm);
+  CHECK(r.rim.within_2mm >= 0.9);
+  CHECK(r.worst_open_difference <= 0.12);
+}
+
+}  // namespace
+
+TEST_CASE("unseen-lips variant: the set-up is what it says") {
+  const BuiltSample& s = variant();
+  const MarkerLayout& layout = s.data.layout;
+  CHECK(layout.head_markers().size() == 5);
+  CHECK(layout.lip_markers().size() == 45);
+  for (int i : layout.lip_markers()) {
+    // Inside a triangle: on no vertex and no edge.
+    CHECK(layout.barycentrics.row(i).minCoeff() > 0.0f);
+  }
+  for (int i : layout.head_markers()) CHECK(layout.neutral(i, 1) > 40.0f);  // forehead (ICT: eyes at y ~ 30 mm)
+  int welded = 0;
+  for (const auto& scan : s.data.scans) {
+    if (scan.label == "a") CHECK(scan.welded == 0);  // the open mouth stays open
+    welded += scan.welded;
+  }
+  CHECK(welded > 0);
+  std::printf("unseen-lips variant: %d markers, %d triangles welding the lips over %zu scans\n", layout.marker_count(),
+              welded, s.data.scans.size());
+}
+
+TEST_CASE("unseen-lips variant: /m/ closes and the mouth rim reaches its true place") {
+  check_lips_close(variant(), "unseen-lips variant");
+}
+
+TEST_CASE("unseen-lips variant with the lip-spanning triangles kept: /m/ closes and the rim reaches its place") {
+  const BuiltSample& s = variant_with_lip_spanning_triangles();
+  REQUIRE(s.build.triangulation.mouth_edges.empty());
+  check_lips_close(s, "unseen-lips variant, lip-spanning triangles kept");
+}
