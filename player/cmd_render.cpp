@@ -4,9 +4,9 @@
 //   densehead render --model model.glb --track TRACK.csv --out DIR [--format exr|png] [--fps F] ...
 //   densehead render --model model.glb --mode-sheet modes.png
 //
-// Track (until the tracks issue lands): CSV with header `time,<one column per mode>[,phoneme]`, time in
-// seconds, increasing. Without --fps one frame per row; with --fps the coefficients are linearly
-// interpolated at t0 + i/F (the phoneme is the one of the row at or before t).
+// Track: CSV `time,<one column per mode>[,phoneme]` (track/track_csv.h). Without --fps one frame per row;
+// with --fps the coefficients are linearly interpolated at t0 + i/F (the phoneme is the one of the row at or
+// before t).
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -15,8 +15,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -28,75 +26,11 @@
 #include "formats/mesh_io.h"
 #include "headless_renderer.h"
 #include "srgb_image.h"
+#include "track/track_csv.h"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Track {
-  std::vector<double> times;                // T, s
-  std::vector<std::vector<float>> alphas;   // T × q
-  std::vector<std::string> phonemes;        // T, or empty
-};
-
-std::vector<std::string> split_csv(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, ',')) {
-    const auto b = cell.find_first_not_of(" \t\r"), e = cell.find_last_not_of(" \t\r");
-    out.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
-  }
-  if (!line.empty() && line.back() == ',') out.push_back("");
-  return out;
-}
-
-Track read_track_csv(const fs::path& path, int mode_count) {
-  std::ifstream in(path);
-  if (!in) throw dh::file_error(path.string(), "", "cannot open for reading");
-  std::string line;
-  if (!std::getline(in, line)) throw dh::file_error(path.string(), "line 1", "empty file; expected a header `time,<modes>`");
-  std::vector<std::string> header = split_csv(line);
-  if (header.empty() || header[0] != "time")
-    throw dh::file_error(path.string(), "line 1", "expected the first column to be `time`, got '" +
-                                                      (header.empty() ? "" : header[0]) + "'");
-  const bool has_phoneme = header.back() == "phoneme";
-  const int columns = static_cast<int>(header.size()) - 1 - (has_phoneme ? 1 : 0);
-  if (columns != mode_count)
-    throw dh::file_error(path.string(), "line 1",
-                         "the track has " + std::to_string(columns) + " coefficient column(s) but the model has " +
-                             std::to_string(mode_count) + " mode(s); expected `time` + one column per mode" +
-                             " [+ `phoneme`]");
-  Track track;
-  for (int row = 2; std::getline(in, line); ++row) {
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const std::vector<std::string> cells = split_csv(line);
-    const std::string place = "line " + std::to_string(row);
-    if (cells.size() != header.size())
-      throw dh::file_error(path.string(), place,
-                           "expected " + std::to_string(header.size()) + " values, got " + std::to_string(cells.size()));
-    auto number = [&](const std::string& s, const std::string& column) {
-      try {
-        size_t used = 0;
-        const double v = std::stod(s, &used);
-        if (used != s.size() || !std::isfinite(v)) throw std::invalid_argument(s);
-        return v;
-      } catch (const std::exception&) {
-        throw dh::file_error(path.string(), place + ", column " + column, "expected a number, got '" + s + "'");
-      }
-    };
-    const double t = number(cells[0], "time");
-    if (!track.times.empty() && t <= track.times.back())
-      throw dh::file_error(path.string(), place, "times must increase");
-    track.times.push_back(t);
-    std::vector<float> alpha(mode_count);
-    for (int k = 0; k < mode_count; ++k) alpha[k] = static_cast<float>(number(cells[1 + k], header[1 + k]));
-    track.alphas.push_back(std::move(alpha));
-    if (has_phoneme) track.phonemes.push_back(cells.back());
-  }
-  if (track.times.empty()) throw dh::file_error(path.string(), "", "no frames after the header");
-  return track;
-}
 
 // Frame i of the output: time, coefficients, phoneme.
 struct Frame {
@@ -106,26 +40,14 @@ struct Frame {
   std::string phoneme;
 };
 
-std::vector<Frame> frames_of(const Track& track, double fps) {
+// Without --fps one frame per row; with it the track resampled (track/track.h: linear interpolation).
+std::vector<Frame> frames_of(const dh::Track& track, double fps) {
+  const dh::Track played = fps > 0 ? dh::resample_track(track, fps) : track;
   std::vector<Frame> frames;
-  if (fps <= 0) {
-    for (size_t i = 0; i < track.times.size(); ++i)
-      frames.push_back({int(i), track.times[i], track.alphas[i], track.phonemes.empty() ? "" : track.phonemes[i]});
-    return frames;
-  }
-  const double t0 = track.times.front(), t1 = track.times.back();
-  const int count = static_cast<int>(std::floor((t1 - t0) * fps + 1e-9)) + 1;
-  size_t j = 0;
-  for (int i = 0; i < count; ++i) {
-    const double t = t0 + i / fps;
-    while (j + 1 < track.times.size() && track.times[j + 1] <= t) ++j;
-    Frame f{i, t, track.alphas[j], track.phonemes.empty() ? "" : track.phonemes[j]};
-    if (j + 1 < track.times.size()) {  // linear interpolation between rows j and j+1
-      const double w = (t - track.times[j]) / (track.times[j + 1] - track.times[j]);
-      for (size_t k = 0; k < f.alpha.size(); ++k)
-        f.alpha[k] = static_cast<float>((1 - w) * track.alphas[j][k] + w * track.alphas[j + 1][k]);
-    }
-    frames.push_back(std::move(f));
+  for (int i = 0; i < played.frame_count(); ++i) {
+    const auto row = played.coefficients.row(i);
+    frames.push_back({i, played.times[i], std::vector<float>(row.data(), row.data() + row.size()),
+                      played.has_phonemes() ? played.phonemes[size_t(i)] : ""});
   }
   return frames;
 }
@@ -281,15 +203,20 @@ std::function<int()> setup(CLI::App& app) {
       return 0;
     }
 
-    const Track track = read_track_csv(args->track, model.mode_count());
+    const dh::Track track = dh::read_track_csv(args->track);
+    if (track.mode_count() != model.mode_count())
+      throw dh::file_error(args->track, "line 1",
+                           "the track has " + std::to_string(track.mode_count()) +
+                               " coefficient column(s) but the model has " + std::to_string(model.mode_count()) +
+                               " mode(s); expected `time` + one column per mode [+ `phoneme`]");
     std::vector<Frame> frames = frames_of(track, args->fps);
     if (!args->frames.empty()) {
       const auto [a, b] = parse_range(args->frames, int(frames.size()));
       frames = std::vector<Frame>(frames.begin() + a, frames.begin() + b);
     }
     double fps = args->fps;
-    if (fps <= 0 && track.times.size() > 1)  // the track's own rate
-      fps = double(track.times.size() - 1) / (track.times.back() - track.times.front());
+    if (fps <= 0 && track.frame_count() > 1)  // the track's own rate
+      fps = double(track.frame_count() - 1) / (track.times[track.frame_count() - 1] - track.times[0]);
     if (!args->video.empty() && run_ffmpeg("ffmpeg -version > /dev/null 2>&1") != 0)
       throw dh::Error("--video: ffmpeg not found (Debian: apt-get install ffmpeg)");
 

@@ -8,31 +8,24 @@
 #include <string>
 
 #include "command.h"
-#include "common/atomic_file.h"
 #include "common/error.h"
 #include "formats/marker_io.h"
 #include "sparse/sparse_model_json.h"
 #include "sparse/sparse_modes.h"
+#include "track/track_csv.h"
 
 namespace {
 
-// The per-frame canonical coefficients α_t as a track: time in seconds, then one column per mode.
+// The per-frame canonical coefficients α_t as a track: one row per used frame, time in seconds.
 void write_coefficient_track(const std::string& path, const dh::SparseModesResult& result, double rate_hz) {
   const Eigen::MatrixXd& alpha = result.pca.coefficients;  // used frames × q
-  std::string text = "time";
-  for (int k = 0; k < alpha.cols(); ++k) text += ",mode" + std::to_string(k + 1);
-  text += "\n";
-  char cell[64];
-  for (int row = 0; row < alpha.rows(); ++row) {
-    std::snprintf(cell, sizeof cell, "%.6f", result.pca_frames[row] / rate_hz);
-    text += cell;
-    for (int k = 0; k < alpha.cols(); ++k) {
-      std::snprintf(cell, sizeof cell, ",%.6g", alpha(row, k));
-      text += cell;
-    }
-    text += "\n";
-  }
-  dh::write_file_atomic(path, text);
+  dh::Track track;
+  track.mode_names = dh::default_mode_names(static_cast<int>(alpha.cols()));
+  track.coefficients = alpha.cast<float>();
+  track.times.resize(alpha.rows());
+  for (Eigen::Index row = 0; row < alpha.rows(); ++row) track.times[row] = result.pca_frames[size_t(row)] / rate_hz;
+  track.rate_hz = dh::uniform_rate(track.times);
+  dh::write_track_csv(path, track);
 }
 
 std::function<int()> setup(CLI::App& app) {
