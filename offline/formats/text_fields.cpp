@@ -41,6 +41,18 @@ bool iends_with(std::string_view s, std::string_view suffix) {
 
 bool iequals(std::string_view a, std::string_view b) { return a.size() == b.size() && iends_with(a, b); }
 
+std::vector<std::string_view> split_words(std::string_view s) {
+  std::vector<std::string_view> out;
+  std::size_t i = 0;
+  while (i < s.size()) {
+    while (i < s.size() && (s[i] == ' ' || s[i] == '\t')) ++i;
+    const std::size_t start = i;
+    while (i < s.size() && s[i] != ' ' && s[i] != '\t') ++i;
+    if (i > start) out.push_back(s.substr(start, i - start));
+  }
+  return out;
+}
+
 std::vector<std::string_view> split_fields(std::string_view s, char separator) {
   std::vector<std::string_view> fields;
   FieldCursor cursor(s, separator);

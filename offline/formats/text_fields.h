@@ -25,6 +25,9 @@ std::string_view trim(std::string_view s);
 bool iequals(std::string_view a, std::string_view b);
 bool iends_with(std::string_view s, std::string_view suffix);
 
+// The blank-separated words of `s` (runs of spaces and tabs separate; no empty words).
+std::vector<std::string_view> split_words(std::string_view s);
+
 // All fields of `s` split at `separator` (n separators give n + 1 fields).
 std::vector<std::string_view> split_fields(std::string_view s, char separator);
 
