@@ -21,6 +21,7 @@
 #include "track/coarticulation.h"
 #include "track/marker_track.h"
 #include "track/track_csv.h"
+#include "track/track_gltf.h"
 #include "track/viseme_table.h"
 
 namespace {
@@ -37,10 +38,19 @@ fs::path viseme_table_path(const std::string& name) {
 }
 
 struct Args {
-  std::string model, phonemes, markers, out, report, tier = "phones", visemes = "fr";
+  std::string model, phonemes, markers, out, report, embed, tier = "phones", visemes = "fr";
   double rate = 120, noise = 0.2;
   bool quiet = false;
 };
+
+// The track CSV, and with --embed the model with the track as its animation.
+void write_outputs(const Args& args, const dh::DenseModel& model, const dh::Track& track) {
+  dh::write_track_csv(args.out, track);
+  if (!args.embed.empty()) {
+    dh::write_model_with_track(args.embed, model, track, fs::path(args.out).stem().string());
+    if (!args.quiet) std::printf("wrote %s: the model with the track as glTF animation 0 (weights, LINEAR)\n", args.embed.c_str());
+  }
+}
 
 int track_from_phonemes(const Args& args, const dh::DenseModel& model) {
   const fs::path table_path = viseme_table_path(args.visemes);
@@ -54,7 +64,7 @@ int track_from_phonemes(const Args& args, const dh::DenseModel& model) {
     std::fprintf(stderr, "densehead: warning: %s: phoneme '%s' (%d time%s) is not in the viseme table %s; given the "
                  "silence shape\n", args.phonemes.c_str(), symbol.c_str(), count, count == 1 ? "" : "s",
                  table_path.c_str());
-  dh::write_track_csv(args.out, result.track);
+  write_outputs(args, model, result.track);
   const dh::Track& t = result.track;
   if (!args.quiet)
     std::printf("wrote %s: %d frames at %g frames/s (%.3f s), %zu phonemes%s%s, viseme table %s\n", args.out.c_str(),
@@ -86,7 +96,7 @@ int track_from_marker_file(const Args& args, const dh::DenseModel& model) {
                                    {"frames", frames}};
     dh::write_file_atomic(args.report, report.dump(1) + "\n");
   }
-  dh::write_track_csv(args.out, r.track);
+  write_outputs(args, model, r.track);
   if (!args.quiet) {
     const double median = r.residual_rms.size() ? [&] {
       std::vector<double> v(r.residual_rms.data(), r.residual_rms.data() + r.residual_rms.size());
@@ -114,6 +124,7 @@ std::function<int()> setup(CLI::App& app) {
   auto* phonemes = app.add_option("--phonemes", args->phonemes, "Phoneme timeline (.TextGrid, .lab, .pho, .csv)");
   app.add_option("--markers", args->markers, "Instead: a marker capture of the model's speaker (.c3d, .trc, .csv)")
       ->excludes(phonemes);
+  app.add_option("--embed", args->embed, "Also write the model with the track as a glTF animation (OUT.glb)");
   app.add_option("--report", args->report, "With --markers: per-frame residual and missing count (JSON)");
   app.add_option("--noise", args->noise, "With --markers: marker noise (mm) weighing the sigma prior; 0 = none")
       ->check(CLI::NonNegativeNumber)->capture_default_str();

@@ -101,9 +101,42 @@ struct AccessorBuilder {
   }
 };
 
+// The animation block (see dense_model_io.h); its data appended to `bin`, its accessors to `accessors`.
+json weight_animation(const WeightAnimation& animation, int q, BinBuilder& bin, json& accessors,
+                      const std::string& file) {
+  const std::size_t K = animation.times.size();
+  if (K == 0 || animation.weights.size() != K * std::size_t(q))
+    throw Error(file + ": the animation needs at least one key and " + std::to_string(q) + " weights per key (" +
+                std::to_string(K) + " keys, " + std::to_string(animation.weights.size()) + " weights)");
+  for (std::size_t k = 0; k < K; ++k)
+    if (!std::isfinite(animation.times[k]) || (k > 0 && !(animation.times[k] > animation.times[k - 1])))
+      throw Error(file + ": animation key " + std::to_string(k) + ": times must be finite and increasing (as floats)");
+  for (float w : animation.weights)
+    if (!std::isfinite(w)) throw Error(file + ": the animation has a weight that is not finite");
+  const int input = static_cast<int>(accessors.size());
+  accessors.push_back({{"bufferView", bin.add(animation.times.data(), K * sizeof(float), 0)},
+                       {"componentType", kFloat}, {"count", K}, {"type", "SCALAR"},
+                       {"min", {animation.times.front()}}, {"max", {animation.times.back()}}});
+  accessors.push_back({{"bufferView", bin.add(animation.weights.data(), animation.weights.size() * sizeof(float), 0)},
+                       {"componentType", kFloat}, {"count", animation.weights.size()}, {"type", "SCALAR"}});
+  return {{"name", animation.name},
+          {"samplers", json::array({{{"input", input}, {"output", input + 1}, {"interpolation", "LINEAR"}}})},
+          {"channels", json::array({{{"sampler", 0}, {"target", {{"node", 0}, {"path", "weights"}}}}})}};
+}
+
+void write_glb(const std::filesystem::path& path, const DenseModel& model, const WeightAnimation* animation);
+
 }  // namespace
 
-void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& model) {
+void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& model) { write_glb(path, model, nullptr); }
+
+void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& model, const WeightAnimation& animation) {
+  write_glb(path, model, &animation);
+}
+
+namespace {
+
+void write_glb(const std::filesystem::path& path, const DenseModel& model, const WeightAnimation* animation) {
   const std::string file = path.string();
   const Mesh& mean = model.mean;
   const int V = mean.vertex_count();
@@ -207,6 +240,7 @@ void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& 
                                 {"primitives", json::array({primitive})},
                                 {"weights", std::vector<double>(q, 0.0)},
                                 {"extras", {{"targetNames", names}}}}});
+  if (animation) doc["animations"] = json::array({weight_animation(*animation, q, bin, acc.accessors, file)});
   doc["accessors"] = std::move(acc.accessors);
   while (bin.bytes.size() % 4) bin.bytes += '\0';
   doc["bufferViews"] = std::move(bin.views);
@@ -261,6 +295,8 @@ void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& 
   out += bin.bytes;
   write_file_atomic(path, out);
 }
+
+}  // namespace
 
 namespace {
 

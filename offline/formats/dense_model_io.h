@@ -5,6 +5,8 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "common/dense_model.h"
 
@@ -28,6 +30,17 @@ namespace dh {
 // Throws dh::Error naming the file when the model is inconsistent (sizes, NaN/Inf, no modes); nothing is
 // left at `path` then.
 void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& model);  // atomic
+
+// A coefficient track as a glTF animation of the morph weights: `animations[0]` (named `name`), one channel
+// targeting node 0's "weights", sampler LINEAR, input = key times in seconds (float SCALAR accessor with
+// min/max), output = K × q weights, key-major (float SCALAR accessor of K·q). Bufferviews without target.
+struct WeightAnimation {
+  std::string name = "track";
+  std::vector<float> times;    // K ≥ 1, seconds, strictly increasing (as floats)
+  std::vector<float> weights;  // K × q, key-major: weights[k·q + j] = α_j at times[k]
+};
+// The model with the animation (same checks as above; also times increasing and K·q finite weights).
+void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& model, const WeightAnimation& animation);
 // Throws dh::Error naming the file and the place (byte offset, accessor, JSON key) for a file that is not
 // glTF 2.0 binary, has no morph targets, accessor counts that disagree, or missing/mistyped extras.
 DenseModel read_dense_model_glb(const std::filesystem::path& path);

@@ -1,8 +1,10 @@
 // Loads a .glb with three.js's GLTFLoader under node (no browser) and checks its morph targets.
-// Usage: node load_glb_three.mjs FILE.glb EXPECTED_MORPH_TARGET_COUNT
+// Usage: node load_glb_three.mjs FILE.glb EXPECTED_MORPH_TARGET_COUNT [T1,T2,…]
 // Prints the mesh's vertex count, morph target count and names (mesh.extras.targetNames ->
 // morphTargetDictionary) and the base colour texture's size; exits 1 when loading fails or the count
-// differs from the expected one, 2 on bad usage.
+// differs from the expected one, 2 on bad usage. With times: plays animations[0] with an AnimationMixer and
+// prints `load_glb_three: weights at T: w1 w2 …` (morphTargetInfluences) for each time (exit 1 when the file
+// has no animation).
 //
 // Shims, because node has no DOM: `self` (GLTFLoader reads self.URL), and ImageLoader.load, which in a
 // browser makes an <img>. Ours reads the blob URL that GLTFLoader creates for the embedded image, checks
@@ -28,7 +30,7 @@ THREE.ImageLoader.prototype.load = function (url, onLoad, onProgress, onError) {
   return {};
 };
 
-const [file, expectedText] = process.argv.slice(2);
+const [file, expectedText, timesText] = process.argv.slice(2);
 const expected = Number(expectedText);
 if (!file || !Number.isInteger(expected)) {
   console.error('usage: node load_glb_three.mjs FILE.glb EXPECTED_MORPH_TARGET_COUNT');
@@ -70,3 +72,17 @@ if (!ok) {
   process.exit(1);
 }
 console.log(`load_glb_three: OK, ${expected} morph targets`);
+if (timesText) {
+  if (gltf.animations.length === 0) {
+    console.error(`load_glb_three: ${file}: no animation to play`);
+    process.exit(1);
+  }
+  const clip = gltf.animations[0];
+  console.log(`load_glb_three: animation "${clip.name}", ${clip.duration} s, ${clip.tracks.length} track(s)`);
+  const mixer = new THREE.AnimationMixer(gltf.scene);
+  mixer.clipAction(clip).play();
+  for (const t of timesText.split(',').map(Number)) {
+    mixer.setTime(t);
+    console.log(`load_glb_three: weights at ${t}: ${mesh.morphTargetInfluences.map((w) => w.toPrecision(9)).join(' ')}`);
+  }
+}

@@ -12,12 +12,15 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <string>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/run_command.h"
 #include "dense/build_model.h"
 #include "formats/dense_model_io.h"
+#include "formats/marker_io.h"
 #include "formats/phoneme_io.h"
 #include "synth/marker_layout.h"
 #include "synth/sample_dataset.h"
@@ -340,6 +343,77 @@ TEST_CASE("track from markers (sample model): the unseen capture replayed, robus
               e_fewer_plain, ours.residual_rms.mean(), ours.missing.cast<double>().mean());
   CHECK(e_ours < 0.5);
   CHECK(e_fewer < 2 * e_ours);
+
+  // The same through `densehead track --markers` (a TRC file), with its report.
+  const fs::path dir = root() / "markers";
+  fs::create_directories(dir);
+  write_trc(dir / "facial.trc", data.markers);
+  const test::CommandResult run = densehead("track --model " + f.model_file.string() + " --markers " +
+                                            (dir / "facial.trc").string() + " --out " + (dir / "t.csv").string() +
+                                            " --report " + (dir / "r.json").string());
+  INFO(run.output);
+  REQUIRE(run.exit_code == 0);
+  const Track cli = read_track_csv(dir / "t.csv");
+  REQUIRE(cli.frame_count() == ours.track.frame_count());
+  CHECK((cli.coefficients - ours.track.coefficients).cwiseAbs().maxCoeff() < 1e-3f);
+  CHECK(cli.mode_names == f.model.mode_names);
+  const std::string report = read_file_bytes(dir / "r.json");
+  CHECK(report.find("\"residual_rms_mm\"") != std::string::npos);
+  CHECK(report.find("\"missing\"") != std::string::npos);
+  // A capture without the model's rigid markers cannot be aligned: exit 1, nothing written.
+  MarkerSequence renamed = data.markers;
+  for (auto& label : renamed.labels) label = "X" + label;
+  write_trc(dir / "renamed.trc", renamed);
+  fs::remove(dir / "t.csv");
+  const test::CommandResult bad = densehead("track --model " + f.model_file.string() + " --markers " +
+                                            (dir / "renamed.trc").string() + " --out " + (dir / "t.csv").string());
+  CHECK(bad.exit_code == 1);
+  CHECK(bad.output.find("renamed.trc: the capture has 0 of the model's") != std::string::npos);
+  CHECK(!fs::exists(dir / "t.csv"));
   CHECK(ours.excluded_frames.size() < 10);
   CHECK(ours.residual_rms.maxCoeff() < 3.0);
+}
+
+TEST_CASE("densehead track --embed: the Khronos validator finds no errors and three.js plays the track") {
+  const Fixture& f = fixture();
+  const fs::path node_dir = fs::path(DENSEHEAD_SOURCE_DIR) / "tests/node";
+  if (std::system("command -v node > /dev/null 2>&1") != 0 || !fs::exists(node_dir / "node_modules/gltf-validator") ||
+      !fs::exists(node_dir / "node_modules/three")) {
+    MESSAGE("SKIPPED: node or tests/node/node_modules (gltf-validator, three) missing; tools/test.sh runs `npm ci`");
+    return;
+  }
+  const fs::path dir = root() / "embed";
+  fs::create_directories(dir);
+  const test::CommandResult run = densehead("track -q --model " + f.model_file.string() + " --visemes en --phonemes " +
+                                            DENSEHEAD_SOURCE_DIR "/tests/data/mfa-english/mfa_michael.TextGrid --out " +
+                                            (dir / "t.csv").string() + " --embed " + (dir / "animated.glb").string());
+  INFO(run.output);
+  REQUIRE(run.exit_code == 0);
+  const test::CommandResult valid =
+      test::run_command("node '" + (node_dir / "validate_glb.mjs").string() + "' '" + (dir / "animated.glb").string() + "'");
+  INFO(valid.output);
+  CHECK(valid.exit_code == 0);
+  CHECK(valid.output.find(": 0 errors, 0 warnings,") != std::string::npos);
+  const std::vector<double> times = {0.05, 0.4123, 0.9, 1.3};
+  std::string list;
+  for (double t : times) list += (list.empty() ? "" : ",") + std::to_string(t);
+  const test::CommandResult three = test::run_command("node '" + (node_dir / "load_glb_three.mjs").string() + "' '" +
+                                                      (dir / "animated.glb").string() + "' " +
+                                                      std::to_string(f.model.mode_count()) + " " + list);
+  INFO(three.output);
+  REQUIRE(three.exit_code == 0);
+  // The weights three.js plays at each time equal the track's (linear interpolation between its rows).
+  const Track track = read_track_csv(dir / "t.csv");
+  for (double t : times) {
+    const std::string key = "weights at " + std::to_string(t).substr(0, std::to_string(t).find_last_not_of('0') + 1) + ": ";
+    const auto at = three.output.find(key);
+    REQUIRE_MESSAGE(at != std::string::npos, key);
+    std::istringstream in(three.output.substr(at + key.size()));
+    const Eigen::VectorXf expected = sample_track(track, t);
+    for (int k = 0; k < f.model.mode_count(); ++k) {
+      double w = 0;
+      in >> w;
+      CHECK(w == doctest::Approx(expected[k]).epsilon(1e-4).scale(std::max(1.0, double(expected.cwiseAbs().maxCoeff()))));
+    }
+  }
 }
