@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cstddef>
+#include <string>
 #include <string_view>
 #include <system_error>
 #include <vector>
@@ -17,6 +18,10 @@ struct Line {
 
 // Every line of `data`, blank ones included (a final line break does not start another line).
 std::vector<Line> split_lines(std::string_view data);
+
+// The bytes of a text file as UTF-8: a UTF-8 BOM dropped, UTF-16 LE or BE with BOM converted, anything else
+// as it is. Throws dh::Error naming `file` and the byte offset for broken UTF-16.
+std::string to_utf8(const std::string& bytes, const std::string& file);
 
 // `s` without leading and trailing spaces, tabs and carriage returns.
 std::string_view trim(std::string_view s);

@@ -19,47 +19,6 @@ namespace dh {
 
 namespace {
 
-void append_utf8(std::string& out, char32_t c) {
-  if (c < 0x80) {
-    out += static_cast<char>(c);
-  } else if (c < 0x800) {
-    out += static_cast<char>(0xC0 | (c >> 6));
-    out += static_cast<char>(0x80 | (c & 0x3F));
-  } else if (c < 0x10000) {
-    out += static_cast<char>(0xE0 | (c >> 12));
-    out += static_cast<char>(0x80 | ((c >> 6) & 0x3F));
-    out += static_cast<char>(0x80 | (c & 0x3F));
-  } else {
-    out += static_cast<char>(0xF0 | (c >> 18));
-    out += static_cast<char>(0x80 | ((c >> 12) & 0x3F));
-    out += static_cast<char>(0x80 | ((c >> 6) & 0x3F));
-    out += static_cast<char>(0x80 | (c & 0x3F));
-  }
-}
-
-// The file as UTF-8: a UTF-8 BOM dropped, UTF-16 (LE or BE, with BOM) converted.
-std::string as_utf8(const std::string& bytes, const std::string& file) {
-  const auto b = [&](std::size_t i) { return static_cast<unsigned char>(bytes[i]); };
-  if (bytes.size() >= 3 && b(0) == 0xEF && b(1) == 0xBB && b(2) == 0xBF) return bytes.substr(3);
-  const bool le = bytes.size() >= 2 && b(0) == 0xFF && b(1) == 0xFE, be = bytes.size() >= 2 && b(0) == 0xFE && b(1) == 0xFF;
-  if (!le && !be) return bytes;
-  if (bytes.size() % 2 != 0) throw file_error(file, "end of file", "odd number of bytes in a UTF-16 file");
-  std::string out;
-  out.reserve(bytes.size() / 2);
-  auto unit = [&](std::size_t i) -> char32_t { return le ? b(i) | (b(i + 1) << 8) : (b(i) << 8) | b(i + 1); };
-  for (std::size_t i = 2; i < bytes.size(); i += 2) {
-    char32_t c = unit(i);
-    if (c >= 0xD800 && c < 0xDC00) {  // surrogate pair
-      if (i + 3 >= bytes.size() || unit(i + 2) < 0xDC00 || unit(i + 2) >= 0xE000)
-        throw file_error(file, "byte " + std::to_string(i), "broken UTF-16 surrogate pair");
-      c = 0x10000 + ((c - 0xD800) << 10) + (unit(i + 2) - 0xDC00);
-      i += 2;
-    }
-    append_utf8(out, c);
-  }
-  return out;
-}
-
 struct Token {
   enum Kind { Number, Text, Flag } kind;
   std::string value;
@@ -163,7 +122,7 @@ bool tier_matches(const std::string& name, const std::string& wanted) {
 
 PhonemeTimeline read_textgrid(const std::filesystem::path& path, const std::string& tier) {
   const std::string file = path.string();
-  const std::string data = as_utf8(read_file_bytes(path), file);
+  const std::string data = text::to_utf8(read_file_bytes(path), file);
   const std::vector<Token> tokens = tokenize(data);
   Reader in{tokens, file};
   if (tokens.empty()) throw file_error(file, "line 1", "empty file; expected a Praat TextGrid (File type = \"ooTextFile\")");

@@ -20,3 +20,8 @@ target_compile_definitions(bench_build PRIVATE DENSEHEAD_SOURCE_DIR="${PROJECT_S
                                                DENSEHEAD_BINARY="$<TARGET_FILE:densehead>")
 add_dependencies(bench_build densehead)
 dh_warnings(bench_build)
+
+add_executable(bench_track bench_track.cpp)
+target_link_libraries(bench_track PRIVATE offline_track test_synthetic_capture)
+target_compile_definitions(bench_track PRIVATE DENSEHEAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+dh_warnings(bench_track)
