@@ -36,6 +36,7 @@ find_package(glfw3 REQUIRED CONFIG)
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
 pkg_check_modules(stb REQUIRED IMPORTED_TARGET stb)
+pkg_check_modules(espeak REQUIRED IMPORTED_TARGET espeak-ng)  # libespeak-ng-dev: `densehead say`
 
 enable_testing()
 

@@ -21,7 +21,8 @@ dh_offline_component(sparse offline_common nlohmann_json::nlohmann_json)
 dh_offline_component(synth offline_formats)
 dh_offline_component(dense offline_sparse offline_formats nanoflann::nanoflann embree)
 dh_offline_component(track offline_formats offline_sparse)
+dh_offline_component(speech offline_formats PkgConfig::espeak)
 
 add_library(offline INTERFACE)
 target_link_libraries(offline INTERFACE offline_common offline_formats offline_sparse offline_synth
-                      offline_dense offline_track)
+                      offline_dense offline_track offline_speech)

@@ -17,25 +17,14 @@
 #include "formats/dense_model_io.h"
 #include "formats/marker_io.h"
 #include "formats/phoneme_io.h"
-#include "synth/face_basis.h"
 #include "track/coarticulation.h"
 #include "track/marker_track.h"
-#include "track/track_csv.h"
-#include "track/track_gltf.h"
+#include "track_helpers.h"
 #include "track/viseme_table.h"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-// --visemes: a file, else a bundled table's name (assets/visemes/NAME.visemes).
-fs::path viseme_table_path(const std::string& name) {
-  if (fs::is_regular_file(name)) return name;
-  const fs::path bundled = dh::default_assets_dir(DENSEHEAD_SOURCE_DIR "/assets") / "visemes" / (name + ".visemes");
-  if (fs::is_regular_file(bundled)) return bundled;
-  throw dh::Error("--visemes: '" + name + "' is neither a file nor a bundled table (fr, en in " +
-                  bundled.parent_path().string() + ")");
-}
 
 struct Args {
   std::string model, phonemes, markers, out, report, embed, tier = "phones", visemes = "fr";
@@ -43,28 +32,16 @@ struct Args {
   bool quiet = false;
 };
 
-// The track CSV, and with --embed the model with the track as its animation.
-void write_outputs(const Args& args, const dh::DenseModel& model, const dh::Track& track) {
-  dh::write_track_csv(args.out, track);
-  if (!args.embed.empty()) {
-    dh::write_model_with_track(args.embed, model, track, fs::path(args.out).stem().string());
-    if (!args.quiet) std::printf("wrote %s: the model with the track as glTF animation 0 (weights, LINEAR)\n", args.embed.c_str());
-  }
-}
-
 int track_from_phonemes(const Args& args, const dh::DenseModel& model) {
-  const fs::path table_path = viseme_table_path(args.visemes);
+  const fs::path table_path = dh::viseme_table_path(args.visemes);
   const dh::VisemeTable table = dh::read_viseme_table(table_path);
   const std::vector<Eigen::VectorXd> targets = dh::class_targets(table, model.visemes, args.model);
   const dh::PhonemeTimeline timeline = dh::read_phoneme_timeline(args.phonemes, args.tier);
   dh::CoarticulationOptions options;
   options.rate_hz = args.rate;
   const dh::CoarticulationResult result = dh::coarticulate(timeline, table, targets, model.mode_names, options);
-  for (const auto& [symbol, count] : result.unknown)
-    std::fprintf(stderr, "densehead: warning: %s: phoneme '%s' (%d time%s) is not in the viseme table %s; given the "
-                 "silence shape\n", args.phonemes.c_str(), symbol.c_str(), count, count == 1 ? "" : "s",
-                 table_path.c_str());
-  write_outputs(args, model, result.track);
+  dh::warn_unknown_phonemes(result, args.phonemes, table_path);
+  dh::write_track_outputs(args.out, args.embed, model, result.track, args.quiet);
   const dh::Track& t = result.track;
   if (!args.quiet)
     std::printf("wrote %s: %d frames at %g frames/s (%.3f s), %zu phonemes%s%s, viseme table %s\n", args.out.c_str(),
@@ -96,7 +73,7 @@ int track_from_marker_file(const Args& args, const dh::DenseModel& model) {
                                    {"frames", frames}};
     dh::write_file_atomic(args.report, report.dump(1) + "\n");
   }
-  write_outputs(args, model, r.track);
+  dh::write_track_outputs(args.out, args.embed, model, r.track, args.quiet);
   if (!args.quiet) {
     const double median = r.residual_rms.size() ? [&] {
       std::vector<double> v(r.residual_rms.data(), r.residual_rms.data() + r.residual_rms.size());

@@ -22,7 +22,7 @@ struct Segment {
 
 // The timeline as contiguous segments from `begin`: gaps filled with silence, long silences cut in pieces.
 std::vector<Segment> segments_of(const PhonemeTimeline& timeline, const VisemeTable& table, double begin,
-                                 double piece, std::map<std::string, int>& unknown) {
+                                 double end, double piece, std::map<std::string, int>& unknown) {
   std::vector<Segment> out;
   auto silence = [&](double a, double b) {
     const int n = std::max(1, static_cast<int>(std::round((b - a) / piece)));
@@ -37,6 +37,7 @@ std::vector<Segment> segments_of(const PhonemeTimeline& timeline, const VisemeTa
     else out.push_back({iv.start, iv.end, cls, iv.label});
     t = iv.end;
   }
+  if (end > t + 1e-9) silence(t, end);
   for (Segment& s : out) {
     const VisemeClass& c = table.classes[size_t(s.cls)];
     const double hold = c.hold * 0.5 * (s.end - s.start), centre = 0.5 * (s.start + s.end);
@@ -80,9 +81,10 @@ std::vector<Eigen::VectorXd> class_targets(const VisemeTable& table,
 CoarticulationResult coarticulate(const PhonemeTimeline& timeline, const VisemeTable& table,
                                   const std::vector<Eigen::VectorXd>& targets,
                                   const std::vector<std::string>& mode_names, const CoarticulationOptions& options) {
-  const double begin = std::min(0.0, timeline.intervals.front().start), end = timeline.intervals.back().end;
+  const double begin = std::min(0.0, timeline.intervals.front().start);
+  const double end = std::max(timeline.intervals.back().end, options.end_time);
   std::map<std::string, int> unknown;
-  const std::vector<Segment> segments = segments_of(timeline, table, begin, options.silence_piece, unknown);
+  const std::vector<Segment> segments = segments_of(timeline, table, begin, end, options.silence_piece, unknown);
   const int q = static_cast<int>(mode_names.size());
   const int frames = static_cast<int>(std::floor((end - begin) * options.rate_hz + 1e-9)) + 1;
 

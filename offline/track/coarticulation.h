@@ -28,10 +28,11 @@ namespace dh {
 struct CoarticulationOptions {
   double rate_hz = 120;        // frames per second of the track
   double silence_piece = 0.25;  // s
+  double end_time = 0;         // s: the track runs to max(this, the last interval's end), silence after it
 };
 
 struct CoarticulationResult {
-  Track track;  // frames t_0 + i/rate from min(0, first start) to the last end; phoneme per frame ("" = silence)
+  Track track;  // frames t_0 + i/rate from min(0, first start) to the end; phoneme per frame ("" = silence)
   std::vector<std::pair<std::string, int>> unknown;  // symbols not in the table (given silence), with counts
 };
 

@@ -22,6 +22,6 @@ add_dependencies(bench_build densehead)
 dh_warnings(bench_build)
 
 add_executable(bench_track bench_track.cpp)
-target_link_libraries(bench_track PRIVATE offline_track test_synthetic_capture)
+target_link_libraries(bench_track PRIVATE offline_track offline_speech test_synthetic_capture)
 target_compile_definitions(bench_track PRIVATE DENSEHEAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 dh_warnings(bench_track)

@@ -1,8 +1,9 @@
 // Track speed for one hour of speech at 120 Hz (432 000 frames): from a phoneme timeline (random French
 // phonemes of 50-150 ms with pauses, the bundled fr.visemes table, q = 7) and from markers (a synthetic
 // capture of 209 markers, 6 rigid, head motion, the paper's missing pattern; the model = its true mean and
-// modes). Best of 3 for the timeline, one run for the markers (the capture alone is 1 GB). Prints wall time
-// and time per minute of speech.
+// modes), and `say`'s work for about a minute of French text (espeak-ng synthesis + the track). Best of 3 for
+// the timeline, one run for the markers (the capture alone is 1 GB) and the speech. Prints wall time and time
+// per minute of speech.
 //
 //   bench_track [SECONDS=3600]
 #include <chrono>
@@ -10,6 +11,7 @@
 #include <random>
 #include <string>
 
+#include "speech/espeak_speech.h"
 #include "sparse/synthetic_capture.h"
 #include "track/coarticulation.h"
 #include "track/marker_track.h"
@@ -77,5 +79,20 @@ int main(int argc, char** argv) {
   std::printf("track from markers: %d frames x %d markers: %.3f s wall (head motion + per-frame solve), %.2f ms per "
               "minute of speech; residual %.3f mm RMS on average\n", r.track.frame_count(), o.markers, wall,
               1e3 * wall / (seconds / 60), r.residual_rms.mean());
+
+  std::string text;
+  for (int k = 0; k < 12; ++k)
+    text += "Bonjour, je suis une tête parlante. Je lis ce texte pour mesurer le temps que prend la synthèse de la "
+            "parole et du mouvement des lèvres. ";
+  start = std::chrono::steady_clock::now();
+  const dh::Speech speech = dh::synthesize_speech(text);
+  const double synthesis = seconds_since(start);
+  dh::CoarticulationOptions options;
+  options.end_time = speech.duration();
+  const dh::CoarticulationResult said = dh::coarticulate(speech.timeline, table, targets, dh::default_mode_names(7), options);
+  const double total = seconds_since(start);
+  std::printf("say: %.1f s of French speech (%zu phonemes): espeak-ng %.3f s, + track %.3f s wall; %.0f ms per minute of "
+              "speech (%d frames)\n", speech.duration(), speech.timeline.intervals.size(), synthesis, total - synthesis,
+              1e3 * total / (speech.duration() / 60), said.track.frame_count());
   return 0;
 }

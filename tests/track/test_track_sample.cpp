@@ -8,6 +8,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -416,4 +417,60 @@ TEST_CASE("densehead track --embed: the Khronos validator finds no errors and th
       CHECK(w == doctest::Approx(expected[k]).epsilon(1e-4).scale(std::max(1.0, double(expected.cwiseAbs().maxCoeff()))));
     }
   }
+}
+
+TEST_CASE("densehead say: French and English through espeak-ng, the track as long as the audio") {
+  const Fixture& f = fixture();
+  const fs::path dir = root() / "say";
+  fs::create_directories(dir);
+  struct Case {
+    const char* lang;
+    const char* text;
+  };
+  for (const Case& c : {Case{"fr", "Bonjour, je suis une tête parlante."},
+                        Case{"en", "Hello, I am a talking head. Thank you for listening."}}) {
+    CAPTURE(c.lang);
+    const fs::path out = dir / c.lang;
+    for (const char* ext : {".wav", ".TextGrid", ".csv"}) fs::remove(out.string() + ext);
+    const test::CommandResult run = densehead("say --model " + f.model_file.string() + " --lang " + c.lang +
+                                              " --text \"" + c.text + "\" --out " + out.string());
+    INFO(run.output);
+    REQUIRE(run.exit_code == 0);
+    CHECK(run.output.find("warning") == std::string::npos);  // every phoneme espeak-ng says is in the table
+    const std::string wav = read_file_bytes(out.string() + ".wav");
+    REQUIRE(wav.size() > 44);
+    CHECK(wav.substr(0, 4) == "RIFF");
+    CHECK(wav.substr(8, 8) == "WAVEfmt ");
+    std::uint32_t rate = 0, data = 0;
+    std::memcpy(&rate, wav.data() + 24, 4);
+    std::memcpy(&data, wav.data() + 40, 4);
+    CHECK(rate == 22050);
+    CHECK(data == wav.size() - 44);
+    const double seconds = data / 2.0 / rate;
+    CHECK(seconds > 1.0);
+    const Track track = read_track_csv(out.string() + ".csv");
+    CHECK(std::abs(track.times[track.frame_count() - 1] - seconds) <= 1.0 / 120);
+    const PhonemeTimeline grid = read_textgrid(out.string() + ".TextGrid");
+    CHECK(grid.intervals.size() > 15);
+    CHECK(grid.intervals.back().end <= seconds + 1e-9);
+    // The bilabials espeak-ng places close the lips here too.
+    for (int i = 0; i < track.frame_count(); ++i) {
+      const std::string& p = track.phonemes[size_t(i)];
+      if (p == "b" || p == "p" || p == "m") CHECK(lip_distance(f, track.coefficients.row(i).transpose()) < 1.0);
+    }
+    if (std::system("command -v praat_nogui > /dev/null 2>&1") == 0) {  // it opens in Praat
+      const fs::path script = fs::path(DENSEHEAD_SOURCE_DIR) / "tests/formats/praat/intervals.praat";
+      const std::string listing = out.string() + ".praat.txt";
+      CHECK(std::system(("praat_nogui --run '" + script.string() + "' '" + fs::absolute(out).string() +
+                         ".TextGrid' phones '" + fs::absolute(listing).string() + "' '" + fs::absolute(out).string() +
+                         ".long.TextGrid' '" + fs::absolute(out).string() + ".short.TextGrid'").c_str()) == 0);
+      CHECK(read_textgrid(out.string() + ".short.TextGrid").intervals.size() == grid.intervals.size());
+    }
+  }
+  const test::CommandResult bad = densehead("say --model " + f.model_file.string() + " --lang en --voice no-such-voice"
+                                            " --text hello --out " + (dir / "bad").string());
+  CHECK(bad.exit_code == 1);
+  CHECK(bad.output.find("no voice 'no-such-voice'") != std::string::npos);
+  CHECK(!fs::exists(dir / "bad.wav"));
+  CHECK(!fs::exists(dir / "bad.csv"));
 }

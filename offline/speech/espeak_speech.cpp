@@ -1,0 +1,84 @@
+#include "speech/espeak_speech.h"
+
+#include <espeak-ng/speak_lib.h>
+
+#include <cstring>
+#include <string>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "formats/phoneme_io.h"
+
+namespace dh {
+
+namespace {
+
+struct Collected {
+  std::vector<std::int16_t> samples;
+  std::vector<std::pair<int, std::string>> phonemes;  // audio position (ms), IPA name
+};
+
+// espeak-ng's state is global, so is the synthesis being collected (a block of audio may come without any
+// event, hence without the user data pointer).
+Collected* current = nullptr;
+
+int collect(short* wav, int count, espeak_EVENT* events) {
+  for (espeak_EVENT* e = events; e && e->type != espeakEVENT_LIST_TERMINATED; ++e)
+    if (e->type == espeakEVENT_PHONEME)
+      current->phonemes.emplace_back(e->audio_position, std::string(e->id.string, strnlen(e->id.string, 8)));
+  if (wav && count > 0) current->samples.insert(current->samples.end(), wav, wav + count);
+  return 0;  // continue
+}
+
+}  // namespace
+
+Speech synthesize_speech(const std::string& text, const SpeechOptions& options) {
+  const int rate = espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 0, nullptr,
+                                     espeakINITIALIZE_PHONEME_EVENTS | espeakINITIALIZE_PHONEME_IPA);
+  if (rate <= 0) throw Error("espeak-ng could not start (is espeak-ng-data installed?)");
+  struct Terminate {
+    ~Terminate() { espeak_Terminate(); }
+  } terminate;
+  if (espeak_SetVoiceByName(options.voice.c_str()) != EE_OK)
+    throw Error("espeak-ng has no voice '" + options.voice + "' (try fr, en, en-us, de, es)");
+  if (options.words_per_minute > 0) espeak_SetParameter(espeakRATE, options.words_per_minute, 0);
+  espeak_SetSynthCallback(collect);
+  Collected collected;
+  current = &collected;
+  const bool ok = espeak_Synth(text.c_str(), text.size() + 1, 0, POS_CHARACTER, 0, espeakCHARS_UTF8, nullptr,
+                               nullptr) == EE_OK && espeak_Synchronize() == EE_OK;
+  current = nullptr;
+  if (!ok) throw Error("espeak-ng failed to synthesize the text");
+  Speech speech;
+  speech.sample_rate = rate;
+  speech.samples = std::move(collected.samples);
+  speech.timeline.source = "espeak-ng";
+  const auto& p = collected.phonemes;
+  for (size_t k = 0; k < p.size(); ++k) {
+    const double start = p[k].first * 1e-3;
+    const double end = k + 1 < p.size() ? p[k + 1].first * 1e-3 : speech.duration();
+    const std::string label = normalise_silence(p[k].second);
+    if (label.empty() || label.front() == '(' || !(end > start)) continue;
+    if (!speech.timeline.intervals.empty() && start < speech.timeline.intervals.back().end) continue;
+    speech.timeline.intervals.push_back({start, end, label, 0});
+  }
+  if (speech.samples.empty() || speech.timeline.intervals.empty()) throw Error("espeak-ng produced no speech for the text");
+  return speech;
+}
+
+void write_wav(const std::filesystem::path& path, const std::vector<std::int16_t>& samples, int sample_rate) {
+  std::string out;
+  auto u32 = [&](std::uint32_t v) { for (int i = 0; i < 4; ++i) out += static_cast<char>((v >> (8 * i)) & 0xFF); };
+  auto u16 = [&](std::uint16_t v) { out += static_cast<char>(v & 0xFF), out += static_cast<char>(v >> 8); };
+  const std::uint32_t bytes = static_cast<std::uint32_t>(samples.size() * 2);
+  out += "RIFF";
+  u32(36 + bytes);
+  out += "WAVEfmt ";
+  u32(16), u16(1), u16(1), u32(std::uint32_t(sample_rate)), u32(std::uint32_t(sample_rate) * 2), u16(2), u16(16);
+  out += "data";
+  u32(bytes);
+  for (std::int16_t s : samples) u16(static_cast<std::uint16_t>(s));
+  write_file_atomic(path, out);
+}
+
+}  // namespace dh

@@ -1,0 +1,25 @@
+// What `densehead track` and `densehead say` share: finding a viseme table, reporting unknown symbols,
+// writing the track (CSV, and with --embed the model with the track as its glTF animation).
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "common/dense_model.h"
+#include "track/coarticulation.h"
+#include "track/track.h"
+
+namespace dh {
+
+// A file, else a bundled table's name (assets/visemes/NAME.visemes). Throws dh::Error naming --visemes.
+std::filesystem::path viseme_table_path(const std::string& name);
+
+// One warning line per unknown symbol, naming the timeline's source and the table.
+void warn_unknown_phonemes(const CoarticulationResult& result, const std::string& source,
+                           const std::filesystem::path& table);
+
+// The track CSV, and when `embed` is not empty the model with the track as glTF animation 0.
+void write_track_outputs(const std::string& csv, const std::string& embed, const DenseModel& model,
+                         const Track& track, bool quiet);
+
+}  // namespace dh
