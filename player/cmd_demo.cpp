@@ -58,6 +58,15 @@ void run_step(const std::vector<std::string>& arguments) {
   std::fprintf(stderr, "  (%.1f s)\n", seconds);
 }
 
+// One French sentence spoken (espeak-ng) and played by the model: say.wav, say.TextGrid, say.csv, and the
+// video with its audio, say.mp4.
+void speak_sentence(const fs::path& out, const std::string& model) {
+  const std::string say = (out / "say").string();
+  run_step({"say", "--model", model, "--lang", "fr", "--text", "Bonjour, je suis une tête parlante.", "--out", say});
+  run_step({"render", "--model", model, "--track", say + ".csv", "--fps", "30", "--width", "640", "--height", "360",
+            "--video", say + ".mp4", "--audio", say + ".wav"});
+}
+
 int run_demo(const DemoOptions& options) {
   const fs::path out = options.out;
   fs::create_directories(out);
@@ -97,11 +106,12 @@ int run_demo(const DemoOptions& options) {
   } else {
     skipped.push_back("render");
   }
+  if (has_command("say") && has_command("render") && fs::exists(model)) speak_sentence(out, model);
 
   std::printf("\ndemo: done; everything is in %s\n", out.string().c_str());
   std::printf("  sample dataset  %s (see its README)\n", sample.c_str());
   for (const char* name : {"sparse.json", "sparse_coefficients.csv", "model.glb", "report.json", "report.html", "modes.png",
-                           "frames", "demo.mp4", "contact_sheet.png"})
+                           "frames", "demo.mp4", "contact_sheet.png", "say.wav", "say.TextGrid", "say.csv", "say.mp4"})
     if (fs::exists(out / name)) std::printf("  %-15s %s\n", name, (out / name).string().c_str());
   for (const std::string& s : skipped) std::printf("  (step '%s' is not built into this version)\n", s.c_str());
   return 0;
@@ -116,7 +126,8 @@ std::function<int()> setup_demo(CLI::App& app) {
       ->capture_default_str();
   app.footer(
       "Runs the whole pipeline on the bundled sample: synth (sample dataset from the ICT face and a Live Link\n"
-      "capture) -> sparse (speech modes) -> build (dense model.glb + report) -> render (EXR frames, mode sheet).");
+      "capture) -> sparse (speech modes) -> build (dense model.glb + report) -> render (EXR frames, mode sheet)\n"
+      "-> say (one French sentence: WAV, TextGrid, track) -> render (say.mp4 with its audio).");
   return [options] { return run_demo(*options); };
 }
 

@@ -31,20 +31,26 @@ Eigen::Matrix4d capture_to_model(const HeadAlignmentResult& head, const SparseMo
   return G;
 }
 
+// For each model marker, its index in the capture (by label), or -1; the labels not found go to `absent`.
+std::vector<int> match_labels(const MarkerSequence& markers, const SparseModel& model, std::vector<std::string>& absent) {
+  std::map<std::string, int> index;
+  for (int m = 0; m < markers.marker_count(); ++m) index[markers.labels[size_t(m)]] = m;
+  std::vector<int> capture_of_model(size_t(model.marker_count()), -1);
+  for (int i = 0; i < model.marker_count(); ++i) {
+    const auto it = index.find(model.labels[size_t(i)]);
+    if (it != index.end()) capture_of_model[size_t(i)] = it->second;
+    else absent.push_back(model.labels[size_t(i)]);
+  }
+  return capture_of_model;
+}
+
 }  // namespace
 
 MarkerTrackResult track_from_markers(const MarkerSequence& markers, const SparseModel& model,
                                      const MarkerTrackOptions& options) {
   const int N = model.marker_count(), q = model.mode_count();
-  std::map<std::string, int> index;
-  for (int m = 0; m < markers.marker_count(); ++m) index[markers.labels[size_t(m)]] = m;
   MarkerTrackResult r;
-  std::vector<int> capture_of_model(size_t(N), -1);
-  for (int i = 0; i < N; ++i) {
-    const auto it = index.find(model.labels[size_t(i)]);
-    if (it != index.end()) capture_of_model[size_t(i)] = it->second;
-    else r.absent_labels.push_back(model.labels[size_t(i)]);
-  }
+  const std::vector<int> capture_of_model = match_labels(markers, model, r.absent_labels);
   std::vector<int> rigid;
   std::vector<char> is_rigid(size_t(N), 0);
   for (int i : model.rigid_markers) {
