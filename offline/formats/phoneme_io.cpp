@@ -1,5 +1,6 @@
 // Phoneme timelines: HTK .lab, MBROLA .pho and CSV readers, the dispatch by extension, silence labels and
 // the checks every reader shares. The TextGrid reader is in textgrid.cpp.
+#include <charconv>
 #include <cmath>
 #include <string>
 #include <string_view>
@@ -130,6 +131,40 @@ PhonemeTimeline read_phoneme_csv(const std::filesystem::path& path) {
     out.intervals.push_back({start, end, label, line.number});
   }
   return finish(std::move(out), file);
+}
+
+namespace {
+
+std::string shortest(double v) {
+  char buffer[32];
+  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, v);
+  return std::string(buffer, end);
+}
+
+}  // namespace
+
+void write_phoneme_timeline(const std::filesystem::path& path, const PhonemeTimeline& timeline) {
+  const std::string name = path.filename().string();
+  if (text::iends_with(name, ".TextGrid")) return write_textgrid(path, timeline, "phones");
+  check_timeline(timeline);
+  std::string out;
+  if (text::iends_with(name, ".lab")) {
+    for (const auto& iv : timeline.intervals)
+      out += std::to_string(std::llround(iv.start * 1e7)) + " " + std::to_string(std::llround(iv.end * 1e7)) + " " + iv.label + "\n";
+  } else if (text::iends_with(name, ".pho")) {
+    double t = 0;
+    for (const auto& iv : timeline.intervals) {
+      if (iv.start > t + 1e-9) out += "_ " + shortest((iv.start - t) * 1e3) + "\n";
+      out += iv.label + " " + shortest((iv.end - iv.start) * 1e3) + "\n";
+      t = iv.end;
+    }
+  } else if (text::iends_with(name, ".csv")) {
+    out = "start,end,phoneme\n";
+    for (const auto& iv : timeline.intervals) out += shortest(iv.start) + "," + shortest(iv.end) + "," + iv.label + "\n";
+  } else {
+    throw Error(path.string() + ": unknown phoneme timeline format; expected .TextGrid, .lab (HTK), .pho (MBROLA) or .csv");
+  }
+  write_file_atomic(path, out);
 }
 
 PhonemeTimeline read_phoneme_timeline(const std::filesystem::path& path, const std::string& tier) {

@@ -36,6 +36,11 @@ std::string normalise_silence(const std::string& label);
 // intervals (tolerance 1 µs), or non-finite times.
 void check_timeline(const PhonemeTimeline& timeline);
 
+// Writes the timeline in the format its extension names (as read_phoneme_timeline): TextGrid (tier
+// "phones"), HTK .lab (times rounded to 100 ns), MBROLA .pho (durations in ms, gaps as `_` pauses, from
+// t = 0), CSV `start,end,phoneme` (shortest exact numbers). Silence is not written (gaps). Atomic.
+void write_phoneme_timeline(const std::filesystem::path& path, const PhonemeTimeline& timeline);
+
 // Writes a TextGrid (long text form, UTF-8) with one interval tier `tier`; gaps become empty intervals.
 // Atomic. xmax = the last interval's end unless `xmax` is larger.
 void write_textgrid(const std::filesystem::path& path, const PhonemeTimeline& timeline, const std::string& tier,

@@ -4,6 +4,7 @@
 // the file, the line and what was expected.
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
@@ -133,6 +134,24 @@ TEST_CASE("TextGrid: write then read gives the same intervals (gaps become silen
     CHECK(back.intervals[i].label == t.intervals[i].label);
     CHECK(back.intervals[i].start == t.intervals[i].start);
     CHECK(back.intervals[i].end == t.intervals[i].end);
+  }
+}
+
+TEST_CASE("phoneme timelines: every format written then read gives the same intervals") {
+  PhonemeTimeline t;
+  t.source = "memory";
+  t.intervals = {{0.05, 0.1234567, "p", 0}, {0.1234567, 0.2, "ɑ̃", 0}, {0.31, 0.4, "AH0", 0}, {0.4, 0.52, "ʁ", 0}};
+  for (const char* ext : {".TextGrid", ".lab", ".pho", ".csv"}) {
+    CAPTURE(ext);
+    const fs::path path = save("", std::string("round_trip") + ext);
+    dh::write_phoneme_timeline(path, t);
+    const PhonemeTimeline back = dh::read_phoneme_timeline(path);
+    REQUIRE(back.intervals.size() == t.intervals.size());
+    for (size_t i = 0; i < t.intervals.size(); ++i) {
+      CHECK(back.intervals[i].label == t.intervals[i].label);
+      CHECK(std::abs(back.intervals[i].start - t.intervals[i].start) < 1e-9);  // .lab: 100 ns units, exact here
+      CHECK(std::abs(back.intervals[i].end - t.intervals[i].end) < 1e-9);
+    }
   }
 }
 
