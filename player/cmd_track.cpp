@@ -91,12 +91,13 @@ int track_from_marker_file(const Args& args, const dh::DenseModel& model) {
 std::function<int()> setup(CLI::App& app) {
   auto args = std::make_shared<Args>();
   app.description(
-      "Coefficient track for a dense model from a phoneme timeline (or, with --markers, a new capture of\n"
-      "the speaker: least squares on the observed markers, the model's sigma as prior). Each phoneme's viseme (viseme table:\n"
+      "Coefficient track for a dense model from a phoneme timeline: each phoneme's viseme (viseme table:\n"
       "assets/visemes/fr.visemes by default, en.visemes for ARPAbet and MFA English) gives a target, the\n"
       "model's alpha for that viseme; targets are blended over time by Cohen-Massaro dominance functions\n"
       "(coarticulation). Timelines: Praat TextGrid (interval tier --tier, or '<speaker> - TIER'), HTK .lab,\n"
-      "MBROLA .pho, CSV start,end,phoneme. Writes CSV `time,<modes>,phoneme` (what render --track plays).");
+      "MBROLA .pho, CSV start,end,phoneme. Or, with --markers, a new capture of the model's speaker: per frame\n"
+      "least squares on the observed markers, the model's sigma as prior. Writes CSV `time,<modes>[,phoneme]`\n"
+      "(what render --track plays); --embed also writes the model with the track as its glTF animation.");
   app.add_option("--model", args->model, "Dense model (model.glb from `densehead build`)")->required();
   auto* phonemes = app.add_option("--phonemes", args->phonemes, "Phoneme timeline (.TextGrid, .lab, .pho, .csv)");
   app.add_option("--markers", args->markers, "Instead: a marker capture of the model's speaker (.c3d, .trc, .csv)")
