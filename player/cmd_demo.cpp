@@ -62,9 +62,10 @@ void run_step(const std::vector<std::string>& arguments) {
 // video with its audio, say.mp4.
 void speak_sentence(const fs::path& out, const std::string& model) {
   const std::string say = (out / "say").string();
-  run_step({"say", "--model", model, "--lang", "fr", "--text", "Bonjour, je suis une tête parlante.", "--out", say});
-  run_step({"render", "--model", model, "--track", say + ".csv", "--fps", "30", "--width", "640", "--height", "360",
-            "--video", say + ".mp4", "--audio", say + ".wav"});
+  run_step({"say", "--model", model, "--lang", "fr", "--text", "Bonjour, je suis une tête parlante.", "--out",
+            say});
+  run_step({"render", "--model", model, "--track", say + ".csv", "--fps", "30", "--width", "640", "--height",
+            "360", "--video", say + ".mp4", "--audio", say + ".wav"});
 }
 
 int run_demo(const DemoOptions& options) {
@@ -110,8 +111,9 @@ int run_demo(const DemoOptions& options) {
 
   std::printf("\ndemo: done; everything is in %s\n", out.string().c_str());
   std::printf("  sample dataset  %s (see its README)\n", sample.c_str());
-  for (const char* name : {"sparse.json", "sparse_coefficients.csv", "model.glb", "report.json", "report.html", "modes.png",
-                           "frames", "demo.mp4", "contact_sheet.png", "say.wav", "say.TextGrid", "say.csv", "say.mp4"})
+  for (const char* name :
+       {"sparse.json", "sparse_coefficients.csv", "model.glb", "report.json", "report.html", "modes.png",
+        "frames", "demo.mp4", "contact_sheet.png", "say.wav", "say.TextGrid", "say.csv", "say.mp4"})
     if (fs::exists(out / name)) std::printf("  %-15s %s\n", name, (out / name).string().c_str());
   for (const std::string& s : skipped) std::printf("  (step '%s' is not built into this version)\n", s.c_str());
   return 0;
@@ -125,8 +127,10 @@ std::function<int()> setup_demo(CLI::App& app) {
       ->check(CLI::Range(0.1, 60.0))
       ->capture_default_str();
   app.footer(
-      "Runs the whole pipeline on the bundled sample: synth (sample dataset from the ICT face and a Live Link\n"
-      "capture) -> sparse (speech modes) -> build (dense model.glb + report) -> render (EXR frames, mode sheet)\n"
+      "Runs the whole pipeline on the bundled sample: synth (sample dataset from the ICT face and a Live "
+      "Link\n"
+      "capture) -> sparse (speech modes) -> build (dense model.glb + report) -> render (EXR frames, mode "
+      "sheet)\n"
       "-> say (one French sentence: WAV, TextGrid, track) -> render (say.mp4 with its audio).");
   return [options] { return run_demo(*options); };
 }

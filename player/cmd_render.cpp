@@ -207,7 +207,8 @@ std::function<int()> setup(CLI::App& app) {
     if (track.mode_count() != model.mode_count())
       throw dh::file_error(args->track, "line 1",
                            "the track has " + std::to_string(track.mode_count()) +
-                               " coefficient column(s) but the model has " + std::to_string(model.mode_count()) +
+                               " coefficient column(s) but the model has " +
+                               std::to_string(model.mode_count()) +
                                " mode(s); expected `time` + one column per mode [+ `phoneme`]");
     std::vector<Frame> frames = frames_of(track, args->fps);
     if (!args->frames.empty()) {

@@ -2,7 +2,8 @@
 // phoneme timeline espeak-ng reports, tier "phones") and UTT.csv (the track, through the viseme table of the
 // language and dominance blending, as `densehead track` makes it), optionally --embed OUT.glb.
 //
-//   densehead say --model model.glb --text "Bonjour, je suis une tête parlante." --lang fr --out UTT [--voice NAME] [--rate WPM]
+//   densehead say --model model.glb --text "Bonjour, je suis une tête parlante." --lang fr --out UTT [--voice
+//   NAME] [--rate WPM]
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -30,23 +31,30 @@ std::function<int()> setup(CLI::App& app) {
   };
   auto args = std::make_shared<Args>();
   app.description(
-      "Text to speech with libespeak-ng and the model's track for it: writes OUT.wav (16-bit mono), OUT.TextGrid\n"
-      "(espeak-ng's phonemes, IPA, tier phones; opens in Praat) and OUT.csv (the track: viseme table of --lang,\n"
+      "Text to speech with libespeak-ng and the model's track for it: writes OUT.wav (16-bit mono), "
+      "OUT.TextGrid\n"
+      "(espeak-ng's phonemes, IPA, tier phones; opens in Praat) and OUT.csv (the track: viseme table of "
+      "--lang,\n"
       "Cohen-Massaro blending, as `densehead track`), running to the end of the audio.");
   app.add_option("--model", args->model, "Dense model (model.glb from `densehead build`)")->required();
   app.add_option("--text", args->text, "What to say (UTF-8)")->required();
   app.add_option("--lang", args->lang, "Language: fr or en (selects the voice and the viseme table)")
-      ->check(CLI::IsMember({"fr", "en"}))->capture_default_str();
+      ->check(CLI::IsMember({"fr", "en"}))
+      ->capture_default_str();
   app.add_option("--out", args->out, "Output prefix: OUT.wav, OUT.TextGrid, OUT.csv")->required();
   app.add_option("--voice", args->voice, "espeak-ng voice (default: the language, e.g. fr, en-us)");
-  app.add_option("--rate", args->rate, "Speaking rate, words per minute (80-450; default the voice's)")->check(CLI::Range(80, 450));
-  app.add_option("--fps", args->fps, "Track frames per second")->check(CLI::Range(1.0, 10000.0))->capture_default_str();
+  app.add_option("--rate", args->rate, "Speaking rate, words per minute (80-450; default the voice's)")
+      ->check(CLI::Range(80, 450));
+  app.add_option("--fps", args->fps, "Track frames per second")
+      ->check(CLI::Range(1.0, 10000.0))
+      ->capture_default_str();
   app.add_option("--visemes", args->visemes, "Viseme table (default: the language's bundled one)");
   app.add_option("--embed", args->embed, "Also write the model with the track as a glTF animation (OUT.glb)");
   app.add_flag("-q,--quiet", args->quiet, "No summary on stdout");
   return [args]() {
     const fs::path folder = fs::absolute(args->out).parent_path();
-    if (!fs::is_directory(folder)) throw dh::Error("--out " + args->out + ": folder '" + folder.string() + "' does not exist");
+    if (!fs::is_directory(folder))
+      throw dh::Error("--out " + args->out + ": folder '" + folder.string() + "' does not exist");
     const fs::path table_path = dh::viseme_table_path(args->visemes.empty() ? args->lang : args->visemes);
     const dh::VisemeTable table = dh::read_viseme_table(table_path);
     const dh::DenseModel model = dh::read_dense_model_glb(args->model);
@@ -60,7 +68,8 @@ std::function<int()> setup(CLI::App& app) {
     dh::CoarticulationOptions options;
     options.rate_hz = args->fps;
     options.end_time = speech.duration();
-    dh::CoarticulationResult result = dh::coarticulate(speech.timeline, table, targets, model.mode_names, options);
+    dh::CoarticulationResult result =
+        dh::coarticulate(speech.timeline, table, targets, model.mode_names, options);
     result.track.audio = args->out + ".wav";
     dh::warn_unknown_phonemes(result, "espeak-ng voice " + speech_options.voice, table_path);
 
@@ -68,9 +77,10 @@ std::function<int()> setup(CLI::App& app) {
     dh::write_textgrid(args->out + ".TextGrid", speech.timeline, "phones", speech.duration());
     dh::write_track_outputs(args->out + ".csv", args->embed, model, result.track, args->quiet);
     if (!args->quiet)
-      std::printf("wrote %s.wav (%.3f s at %d Hz), %s.TextGrid (%zu phonemes), %s.csv (%d frames at %g frames/s)\n",
-                  args->out.c_str(), speech.duration(), speech.sample_rate, args->out.c_str(),
-                  speech.timeline.intervals.size(), args->out.c_str(), result.track.frame_count(), args->fps);
+      std::printf(
+          "wrote %s.wav (%.3f s at %d Hz), %s.TextGrid (%zu phonemes), %s.csv (%d frames at %g frames/s)\n",
+          args->out.c_str(), speech.duration(), speech.sample_rate, args->out.c_str(),
+          speech.timeline.intervals.size(), args->out.c_str(), result.track.frame_count(), args->fps);
     return 0;
   };
 }

@@ -23,7 +23,8 @@ void write_coefficient_track(const std::string& path, const dh::SparseModesResul
   track.mode_names = dh::default_mode_names(static_cast<int>(alpha.cols()));
   track.coefficients = alpha.cast<float>();
   track.times.resize(alpha.rows());
-  for (Eigen::Index row = 0; row < alpha.rows(); ++row) track.times[row] = result.pca_frames[size_t(row)] / rate_hz;
+  for (Eigen::Index row = 0; row < alpha.rows(); ++row)
+    track.times[row] = result.pca_frames[size_t(row)] / rate_hz;
   track.rate_hz = dh::uniform_rate(track.times);
   dh::write_track_csv(path, track);
 }

@@ -13,16 +13,20 @@ namespace fs = std::filesystem;
 
 fs::path viseme_table_path(const std::string& name) {
   if (fs::is_regular_file(name)) return name;
-  const fs::path bundled = default_assets_dir(DENSEHEAD_SOURCE_DIR "/assets") / "visemes" / (name + ".visemes");
+  const fs::path bundled =
+      default_assets_dir(DENSEHEAD_SOURCE_DIR "/assets") / "visemes" / (name + ".visemes");
   if (fs::is_regular_file(bundled)) return bundled;
   throw Error("--visemes: '" + name + "' is neither a file nor a bundled table (fr, en in " +
               bundled.parent_path().string() + ")");
 }
 
-void warn_unknown_phonemes(const CoarticulationResult& result, const std::string& source, const fs::path& table) {
+void warn_unknown_phonemes(const CoarticulationResult& result, const std::string& source,
+                           const fs::path& table) {
   for (const auto& [symbol, count] : result.unknown)
-    std::fprintf(stderr, "densehead: warning: %s: phoneme '%s' (%d time%s) is not in the viseme table %s; given the "
-                 "silence shape\n", source.c_str(), symbol.c_str(), count, count == 1 ? "" : "s", table.c_str());
+    std::fprintf(stderr,
+                 "densehead: warning: %s: phoneme '%s' (%d time%s) is not in the viseme table %s; given the "
+                 "silence shape\n",
+                 source.c_str(), symbol.c_str(), count, count == 1 ? "" : "s", table.c_str());
 }
 
 void write_track_outputs(const std::string& csv, const std::string& embed, const DenseModel& model,
@@ -30,7 +34,8 @@ void write_track_outputs(const std::string& csv, const std::string& embed, const
   write_track_csv(csv, track);
   if (embed.empty()) return;
   write_model_with_track(embed, model, track, fs::path(csv).stem().string());
-  if (!quiet) std::printf("wrote %s: the model with the track as glTF animation 0 (weights, LINEAR)\n", embed.c_str());
+  if (!quiet)
+    std::printf("wrote %s: the model with the track as glTF animation 0 (weights, LINEAR)\n", embed.c_str());
 }
 
 }  // namespace dh

@@ -106,19 +106,27 @@ json weight_animation(const WeightAnimation& animation, int q, BinBuilder& bin, 
                       const std::string& file) {
   const std::size_t K = animation.times.size();
   if (K == 0 || animation.weights.size() != K * std::size_t(q))
-    throw Error(file + ": the animation needs at least one key and " + std::to_string(q) + " weights per key (" +
-                std::to_string(K) + " keys, " + std::to_string(animation.weights.size()) + " weights)");
+    throw Error(file + ": the animation needs at least one key and " + std::to_string(q) +
+                " weights per key (" + std::to_string(K) + " keys, " +
+                std::to_string(animation.weights.size()) + " weights)");
   for (std::size_t k = 0; k < K; ++k)
     if (!std::isfinite(animation.times[k]) || (k > 0 && !(animation.times[k] > animation.times[k - 1])))
-      throw Error(file + ": animation key " + std::to_string(k) + ": times must be finite and increasing (as floats)");
+      throw Error(file + ": animation key " + std::to_string(k) +
+                  ": times must be finite and increasing (as floats)");
   for (float w : animation.weights)
     if (!std::isfinite(w)) throw Error(file + ": the animation has a weight that is not finite");
   const int input = static_cast<int>(accessors.size());
   accessors.push_back({{"bufferView", bin.add(animation.times.data(), K * sizeof(float), 0)},
-                       {"componentType", kFloat}, {"count", K}, {"type", "SCALAR"},
-                       {"min", {animation.times.front()}}, {"max", {animation.times.back()}}});
-  accessors.push_back({{"bufferView", bin.add(animation.weights.data(), animation.weights.size() * sizeof(float), 0)},
-                       {"componentType", kFloat}, {"count", animation.weights.size()}, {"type", "SCALAR"}});
+                       {"componentType", kFloat},
+                       {"count", K},
+                       {"type", "SCALAR"},
+                       {"min", {animation.times.front()}},
+                       {"max", {animation.times.back()}}});
+  accessors.push_back(
+      {{"bufferView", bin.add(animation.weights.data(), animation.weights.size() * sizeof(float), 0)},
+       {"componentType", kFloat},
+       {"count", animation.weights.size()},
+       {"type", "SCALAR"}});
   return {{"name", animation.name},
           {"samplers", json::array({{{"input", input}, {"output", input + 1}, {"interpolation", "LINEAR"}}})},
           {"channels", json::array({{{"sampler", 0}, {"target", {{"node", 0}, {"path", "weights"}}}}})}};
@@ -128,9 +136,12 @@ void write_glb(const std::filesystem::path& path, const DenseModel& model, const
 
 }  // namespace
 
-void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& model) { write_glb(path, model, nullptr); }
+void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& model) {
+  write_glb(path, model, nullptr);
+}
 
-void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& model, const WeightAnimation& animation) {
+void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& model,
+                           const WeightAnimation& animation) {
   write_glb(path, model, &animation);
 }
 

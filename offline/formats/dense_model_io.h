@@ -40,7 +40,8 @@ struct WeightAnimation {
   std::vector<float> weights;  // K × q, key-major: weights[k·q + j] = α_j at times[k]
 };
 // The model with the animation (same checks as above; also times increasing and K·q finite weights).
-void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& model, const WeightAnimation& animation);
+void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& model,
+                           const WeightAnimation& animation);
 // Throws dh::Error naming the file and the place (byte offset, accessor, JSON key) for a file that is not
 // glTF 2.0 binary, has no morph targets, accessor counts that disagree, or missing/mistyped extras.
 DenseModel read_dense_model_glb(const std::filesystem::path& path);

@@ -15,12 +15,15 @@ namespace dh {
 
 namespace {
 
-std::string line_place(std::size_t line) { return "line " + std::to_string(line); }
+std::string line_place(std::size_t line) {
+  return "line " + std::to_string(line);
+}
 
 double field_number(std::string_view field, const std::string& file, std::size_t line, const char* what) {
   double v = 0;
   if (!text::parse_number(field, v) || !std::isfinite(v))
-    throw file_error(file, line_place(line), std::string("expected ") + what + ", got '" + std::string(field) + "'");
+    throw file_error(file, line_place(line),
+                     std::string("expected ") + what + ", got '" + std::string(field) + "'");
   return v;
 }
 
@@ -34,7 +37,8 @@ PhonemeTimeline finish(PhonemeTimeline out, const std::string& file) {
 
 std::string normalise_silence(const std::string& label) {
   const std::string t(text::trim(label));
-  if (t.empty() || t == "sil" || t == "sp" || t == "spn" || t == "_" || t == "#" || t == "SIL" || t == "<sil>")
+  if (t.empty() || t == "sil" || t == "sp" || t == "spn" || t == "_" || t == "#" || t == "SIL" ||
+      t == "<sil>")
     return "";
   return t;
 }
@@ -48,14 +52,15 @@ void check_timeline(const PhonemeTimeline& timeline) {
     if (!std::isfinite(iv.start) || !std::isfinite(iv.end))
       throw file_error(file, place, "expected finite times");
     if (!(iv.end > iv.start))
-      throw file_error(file, place, "interval '" + iv.label + "' ends (" + std::to_string(iv.end) +
-                                        " s) before it starts (" + std::to_string(iv.start) +
-                                        " s); expected start < end");
+      throw file_error(file, place,
+                       "interval '" + iv.label + "' ends (" + std::to_string(iv.end) +
+                           " s) before it starts (" + std::to_string(iv.start) + " s); expected start < end");
     if (i > 0 && iv.start < timeline.intervals[i - 1].end - 1e-6) {
       const PhonemeInterval& prev = timeline.intervals[i - 1];
       throw file_error(file, place,
-                       "interval '" + iv.label + "' starts at " + std::to_string(iv.start) + " s, before the previous one ('" +
-                           prev.label + "', " + std::to_string(prev.start) + "-" + std::to_string(prev.end) +
+                       "interval '" + iv.label + "' starts at " + std::to_string(iv.start) +
+                           " s, before the previous one ('" + prev.label + "', " +
+                           std::to_string(prev.start) + "-" + std::to_string(prev.end) +
                            " s) ends; expected sorted, non-overlapping intervals");
     }
   }
@@ -71,7 +76,8 @@ PhonemeTimeline read_htk_lab(const std::filesystem::path& path) {
     if (f.empty()) continue;
     if (f.size() < 3)
       throw file_error(file, line_place(line.number),
-                       "expected `start end label` (times in 100 ns units), got '" + std::string(text::trim(line.text)) + "'");
+                       "expected `start end label` (times in 100 ns units), got '" +
+                           std::string(text::trim(line.text)) + "'");
     const double start = field_number(f[0], file, line.number, "a start time in 100 ns units");
     const double end = field_number(f[1], file, line.number, "an end time in 100 ns units");
     const std::string label = normalise_silence(std::string(f[2]));
@@ -92,12 +98,16 @@ PhonemeTimeline read_mbrola_pho(const std::filesystem::path& path) {
     const std::vector<std::string_view> f = text::split_words(s);
     if (f.empty()) continue;
     if (f.size() < 2)
-      throw file_error(file, line_place(line.number),
-                       "expected `phoneme duration_ms [position% F0]…`, got '" + std::string(text::trim(s)) + "'");
+      throw file_error(
+          file, line_place(line.number),
+          "expected `phoneme duration_ms [position% F0]…`, got '" + std::string(text::trim(s)) + "'");
     const double ms = field_number(f[1], file, line.number, "a duration in ms");
-    if (!(ms > 0)) throw file_error(file, line_place(line.number), "expected a positive duration in ms, got " + std::string(f[1]));
+    if (!(ms > 0))
+      throw file_error(file, line_place(line.number),
+                       "expected a positive duration in ms, got " + std::string(f[1]));
     if (f.size() % 2 != 0)
-      throw file_error(file, line_place(line.number), "expected pitch targets in pairs (position% F0) after the duration");
+      throw file_error(file, line_place(line.number),
+                       "expected pitch targets in pairs (position% F0) after the duration");
     for (std::size_t k = 2; k < f.size(); ++k) field_number(f[k], file, line.number, "a pitch target number");
     const std::string label = normalise_silence(std::string(f[0]));
     if (!label.empty()) out.intervals.push_back({t, t + ms * 1e-3, label, line.number});
@@ -150,7 +160,8 @@ void write_phoneme_timeline(const std::filesystem::path& path, const PhonemeTime
   std::string out;
   if (text::iends_with(name, ".lab")) {
     for (const auto& iv : timeline.intervals)
-      out += std::to_string(std::llround(iv.start * 1e7)) + " " + std::to_string(std::llround(iv.end * 1e7)) + " " + iv.label + "\n";
+      out += std::to_string(std::llround(iv.start * 1e7)) + " " + std::to_string(std::llround(iv.end * 1e7)) +
+             " " + iv.label + "\n";
   } else if (text::iends_with(name, ".pho")) {
     double t = 0;
     for (const auto& iv : timeline.intervals) {
@@ -160,9 +171,11 @@ void write_phoneme_timeline(const std::filesystem::path& path, const PhonemeTime
     }
   } else if (text::iends_with(name, ".csv")) {
     out = "start,end,phoneme\n";
-    for (const auto& iv : timeline.intervals) out += shortest(iv.start) + "," + shortest(iv.end) + "," + iv.label + "\n";
+    for (const auto& iv : timeline.intervals)
+      out += shortest(iv.start) + "," + shortest(iv.end) + "," + iv.label + "\n";
   } else {
-    throw Error(path.string() + ": unknown phoneme timeline format; expected .TextGrid, .lab (HTK), .pho (MBROLA) or .csv");
+    throw Error(path.string() +
+                ": unknown phoneme timeline format; expected .TextGrid, .lab (HTK), .pho (MBROLA) or .csv");
   }
   write_file_atomic(path, out);
 }
@@ -173,7 +186,8 @@ PhonemeTimeline read_phoneme_timeline(const std::filesystem::path& path, const s
   if (text::iends_with(name, ".lab")) return read_htk_lab(path);
   if (text::iends_with(name, ".pho")) return read_mbrola_pho(path);
   if (text::iends_with(name, ".csv")) return read_phoneme_csv(path);
-  throw Error(path.string() + ": unknown phoneme timeline format; expected .TextGrid, .lab (HTK), .pho (MBROLA) or .csv");
+  throw Error(path.string() +
+              ": unknown phoneme timeline format; expected .TextGrid, .lab (HTK), .pho (MBROLA) or .csv");
 }
 
 }  // namespace dh

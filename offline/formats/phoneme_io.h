@@ -1,6 +1,7 @@
 // Phoneme timeline readers (common/phoneme_timeline.h), chosen by extension by read_phoneme_timeline:
 //
-// - Praat TextGrid (.TextGrid): long and short text forms (any mix: only the numbers, "texts" and <flags> count;
+// - Praat TextGrid (.TextGrid): long and short text forms (any mix: only the numbers, "texts" and <flags>
+// count;
 //   `!` comments and `[n]` are skipped, as Praat does), UTF-8 (BOM optional) or UTF-16 LE/BE with BOM, `""`
 //   inside a text is one quote. The interval tier is chosen by name: `tier` exactly, or `<speaker> - tier`
 //   (Montreal Forced Aligner's multi-speaker tiers); default "phones". A point tier (TextTier) is refused.
@@ -43,7 +44,7 @@ void write_phoneme_timeline(const std::filesystem::path& path, const PhonemeTime
 
 // Writes a TextGrid (long text form, UTF-8) with one interval tier `tier`; gaps become empty intervals.
 // Atomic. xmax = the last interval's end unless `xmax` is larger.
-void write_textgrid(const std::filesystem::path& path, const PhonemeTimeline& timeline, const std::string& tier,
-                    double xmax = 0);
+void write_textgrid(const std::filesystem::path& path, const PhonemeTimeline& timeline,
+                    const std::string& tier, double xmax = 0);
 
 }  // namespace dh

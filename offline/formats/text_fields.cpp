@@ -34,7 +34,8 @@ void append_utf8(std::string& out, char32_t c) {
 std::string to_utf8(const std::string& bytes, const std::string& file) {
   const auto b = [&](std::size_t i) { return static_cast<unsigned char>(bytes[i]); };
   if (bytes.size() >= 3 && b(0) == 0xEF && b(1) == 0xBB && b(2) == 0xBF) return bytes.substr(3);
-  const bool le = bytes.size() >= 2 && b(0) == 0xFF && b(1) == 0xFE, be = bytes.size() >= 2 && b(0) == 0xFE && b(1) == 0xFF;
+  const bool le = bytes.size() >= 2 && b(0) == 0xFF && b(1) == 0xFE,
+             be = bytes.size() >= 2 && b(0) == 0xFE && b(1) == 0xFF;
   if (!le && !be) return bytes;
   if (bytes.size() % 2 != 0) throw file_error(file, "end of file", "odd number of bytes in a UTF-16 file");
   std::string out;

@@ -65,7 +65,8 @@ std::vector<Token> tokenize(std::string_view s) {
       i = end == std::string_view::npos || s[end] == '\n' ? i + 1 : end + 1;
     } else if (is_digit(c) || ((c == '-' || c == '+' || c == '.') && i + 1 < s.size() &&
                                (is_digit(s[i + 1]) || s[i + 1] == '.'))) {
-      const bool after_word = i > 0 && (std::isalpha(static_cast<unsigned char>(s[i - 1])) || s[i - 1] == '_');
+      const bool after_word =
+          i > 0 && (std::isalpha(static_cast<unsigned char>(s[i - 1])) || s[i - 1] == '_');
       std::size_t j = i + 1;
       while (j < s.size() && (is_digit(s[j]) || s[j] == '.' || s[j] == 'e' || s[j] == 'E' ||
                               ((s[j] == '-' || s[j] == '+') && (s[j - 1] == 'e' || s[j - 1] == 'E'))))
@@ -92,7 +93,8 @@ struct Reader {
       throw file_error(file, "line " + std::to_string(t.line), "a text (\"…\") is not closed");
     if (t.kind != kind)
       throw file_error(file, "line " + std::to_string(t.line),
-                       std::string("expected ") + what + ", got " + (t.kind == Token::Text ? "\"" + t.value + "\"" : t.value));
+                       std::string("expected ") + what + ", got " +
+                           (t.kind == Token::Text ? "\"" + t.value + "\"" : t.value));
     ++next;
     return t;
   }
@@ -100,14 +102,16 @@ struct Reader {
     const Token& t = take(Token::Number, what);
     double v = 0;
     if (!text::parse_number(std::string_view(t.value), v) || !std::isfinite(v))
-      throw file_error(file, "line " + std::to_string(t.line), std::string("expected ") + what + ", got " + t.value);
+      throw file_error(file, "line " + std::to_string(t.line),
+                       std::string("expected ") + what + ", got " + t.value);
     return v;
   }
   long count(const char* what) {
     const std::size_t line = next < tokens.size() ? tokens[next].line : 0;
     const double v = number(what);
     if (v < 0 || v != std::floor(v) || v > 1e9)
-      throw file_error(file, "line " + std::to_string(line), std::string("expected ") + what + " (a whole number >= 0)");
+      throw file_error(file, "line " + std::to_string(line),
+                       std::string("expected ") + what + " (a whole number >= 0)");
     return static_cast<long>(v);
   }
 };
@@ -125,13 +129,16 @@ PhonemeTimeline read_textgrid(const std::filesystem::path& path, const std::stri
   const std::string data = text::to_utf8(read_file_bytes(path), file);
   const std::vector<Token> tokens = tokenize(data);
   Reader in{tokens, file};
-  if (tokens.empty()) throw file_error(file, "line 1", "empty file; expected a Praat TextGrid (File type = \"ooTextFile\")");
+  if (tokens.empty())
+    throw file_error(file, "line 1", "empty file; expected a Praat TextGrid (File type = \"ooTextFile\")");
   const Token& type = in.take(Token::Text, "File type = \"ooTextFile\"");
   if (type.value.rfind("ooTextFile", 0) != 0)
-    throw file_error(file, "line " + std::to_string(type.line), "expected File type = \"ooTextFile\", got \"" + type.value + "\"");
+    throw file_error(file, "line " + std::to_string(type.line),
+                     "expected File type = \"ooTextFile\", got \"" + type.value + "\"");
   const Token& object = in.take(Token::Text, "Object class = \"TextGrid\"");
   if (object.value.rfind("TextGrid", 0) != 0)
-    throw file_error(file, "line " + std::to_string(object.line), "expected Object class = \"TextGrid\", got \"" + object.value + "\"");
+    throw file_error(file, "line " + std::to_string(object.line),
+                     "expected Object class = \"TextGrid\", got \"" + object.value + "\"");
   in.number("the TextGrid's xmin");
   in.number("the TextGrid's xmax");
   const Token& exists = in.take(Token::Flag, "<exists> (tiers)");
@@ -148,7 +155,8 @@ PhonemeTimeline read_textgrid(const std::filesystem::path& path, const std::stri
     const long size = in.count("the number of intervals or points");
     const bool intervals = kind.value == "IntervalTier";
     if (!intervals && kind.value != "TextTier")
-      throw file_error(file, "line " + std::to_string(kind.line), "expected \"IntervalTier\" or \"TextTier\", got \"" + kind.value + "\"");
+      throw file_error(file, "line " + std::to_string(kind.line),
+                       "expected \"IntervalTier\" or \"TextTier\", got \"" + kind.value + "\"");
     const bool chosen = !found && tier_matches(name, tier);
     if (chosen && !intervals)
       throw file_error(file, "line " + std::to_string(kind.line),
@@ -160,7 +168,8 @@ PhonemeTimeline read_textgrid(const std::filesystem::path& path, const std::stri
       iv.line = line;
       iv.start = in.number(intervals ? "an interval's xmin" : "a point's time");
       if (intervals) iv.end = in.number("an interval's xmax");
-      iv.label = normalise_silence(in.take(Token::Text, intervals ? "an interval's text" : "a point's mark").value);
+      iv.label =
+          normalise_silence(in.take(Token::Text, intervals ? "an interval's text" : "a point's mark").value);
       if (chosen) out.intervals.push_back(std::move(iv));
     }
     if (chosen) found = true, out.tier = name;
@@ -168,8 +177,9 @@ PhonemeTimeline read_textgrid(const std::filesystem::path& path, const std::stri
   if (!found) {
     std::string list;
     for (const auto& n : names) list += (list.empty() ? "\"" : ", \"") + n + "\"";
-    throw file_error(file, "", "no interval tier named \"" + tier + "\" or \"<speaker> - " + tier + "\" (tiers: " +
-                                   (list.empty() ? "none" : list) + ")");
+    throw file_error(file, "",
+                     "no interval tier named \"" + tier + "\" or \"<speaker> - " + tier +
+                         "\" (tiers: " + (list.empty() ? "none" : list) + ")");
   }
   // Praat writes silence as empty intervals; drop them (a gap is silence too).
   std::erase_if(out.intervals, [](const PhonemeInterval& iv) { return iv.label.empty(); });
@@ -194,8 +204,8 @@ std::string seconds(double t) {
 
 }  // namespace
 
-void write_textgrid(const std::filesystem::path& path, const PhonemeTimeline& timeline, const std::string& tier,
-                    double xmax) {
+void write_textgrid(const std::filesystem::path& path, const PhonemeTimeline& timeline,
+                    const std::string& tier, double xmax) {
   check_timeline(timeline);
   std::vector<PhonemeInterval> all;  // gaps filled with silence, from min(0, first start)
   const double begin = std::min(0.0, timeline.intervals.front().start);
@@ -210,12 +220,14 @@ void write_textgrid(const std::filesystem::path& path, const PhonemeTimeline& ti
   std::string s = "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\nxmin = " + seconds(begin) +
                   "\nxmax = " + seconds(end) +
                   "\ntiers? <exists>\nsize = 1\nitem []:\n    item [1]:\n        class = \"IntervalTier\"\n"
-                  "        name = " + praat_text(tier) + "\n        xmin = " + seconds(begin) +
+                  "        name = " +
+                  praat_text(tier) + "\n        xmin = " + seconds(begin) +
                   "\n        xmax = " + seconds(end) +
                   "\n        intervals: size = " + std::to_string(all.size()) + "\n";
   for (std::size_t i = 0; i < all.size(); ++i)
     s += "        intervals [" + std::to_string(i + 1) + "]:\n            xmin = " + seconds(all[i].start) +
-         "\n            xmax = " + seconds(all[i].end) + "\n            text = " + praat_text(all[i].label) + "\n";
+         "\n            xmax = " + seconds(all[i].end) + "\n            text = " + praat_text(all[i].label) +
+         "\n";
   write_file_atomic(path, s);
 }
 

@@ -46,7 +46,8 @@ Speech synthesize_speech(const std::string& text, const SpeechOptions& options) 
   Collected collected;
   current = &collected;
   const bool ok = espeak_Synth(text.c_str(), text.size() + 1, 0, POS_CHARACTER, 0, espeakCHARS_UTF8, nullptr,
-                               nullptr) == EE_OK && espeak_Synchronize() == EE_OK;
+                               nullptr) == EE_OK &&
+                  espeak_Synchronize() == EE_OK;
   current = nullptr;
   if (!ok) throw Error("espeak-ng failed to synthesize the text");
   Speech speech;
@@ -62,19 +63,23 @@ Speech synthesize_speech(const std::string& text, const SpeechOptions& options) 
     if (!speech.timeline.intervals.empty() && start < speech.timeline.intervals.back().end) continue;
     speech.timeline.intervals.push_back({start, end, label, 0});
   }
-  if (speech.samples.empty() || speech.timeline.intervals.empty()) throw Error("espeak-ng produced no speech for the text");
+  if (speech.samples.empty() || speech.timeline.intervals.empty())
+    throw Error("espeak-ng produced no speech for the text");
   return speech;
 }
 
 void write_wav(const std::filesystem::path& path, const std::vector<std::int16_t>& samples, int sample_rate) {
   std::string out;
-  auto u32 = [&](std::uint32_t v) { for (int i = 0; i < 4; ++i) out += static_cast<char>((v >> (8 * i)) & 0xFF); };
+  auto u32 = [&](std::uint32_t v) {
+    for (int i = 0; i < 4; ++i) out += static_cast<char>((v >> (8 * i)) & 0xFF);
+  };
   auto u16 = [&](std::uint16_t v) { out += static_cast<char>(v & 0xFF), out += static_cast<char>(v >> 8); };
   const std::uint32_t bytes = static_cast<std::uint32_t>(samples.size() * 2);
   out += "RIFF";
   u32(36 + bytes);
   out += "WAVEfmt ";
-  u32(16), u16(1), u16(1), u32(std::uint32_t(sample_rate)), u32(std::uint32_t(sample_rate) * 2), u16(2), u16(16);
+  u32(16), u16(1), u16(1), u32(std::uint32_t(sample_rate)), u32(std::uint32_t(sample_rate) * 2), u16(2),
+      u16(16);
   out += "data";
   u32(bytes);
   for (std::int16_t s : samples) u16(static_cast<std::uint16_t>(s));

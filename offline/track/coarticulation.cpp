@@ -15,8 +15,8 @@ namespace {
 
 struct Segment {
   double start, end;
-  int cls;            // index into the table's classes
-  std::string label;  // as in the timeline ("" = silence)
+  int cls;                     // index into the table's classes
+  std::string label;           // as in the timeline ("" = silence)
   double left = 0, right = 0;  // support: where D ≥ 1e-9 α
 };
 
@@ -26,15 +26,18 @@ std::vector<Segment> segments_of(const PhonemeTimeline& timeline, const VisemeTa
   std::vector<Segment> out;
   auto silence = [&](double a, double b) {
     const int n = std::max(1, static_cast<int>(std::round((b - a) / piece)));
-    for (int k = 0; k < n; ++k) out.push_back({a + (b - a) * k / n, a + (b - a) * (k + 1) / n, table.silence, ""});
+    for (int k = 0; k < n; ++k)
+      out.push_back({a + (b - a) * k / n, a + (b - a) * (k + 1) / n, table.silence, ""});
   };
   double t = begin;
   for (const PhonemeInterval& iv : timeline.intervals) {
     if (iv.start > t + 1e-9) silence(t, iv.start);
     int cls = table.class_of(iv.label);
     if (cls < 0) ++unknown[iv.label], cls = table.silence;
-    if (cls == table.silence) silence(iv.start, iv.end);
-    else out.push_back({iv.start, iv.end, cls, iv.label});
+    if (cls == table.silence)
+      silence(iv.start, iv.end);
+    else
+      out.push_back({iv.start, iv.end, cls, iv.label});
     t = iv.end;
   }
   if (end > t + 1e-9) silence(t, end);
@@ -43,7 +46,8 @@ std::vector<Segment> segments_of(const PhonemeTimeline& timeline, const VisemeTa
     const double hold = c.hold * 0.5 * (s.end - s.start), centre = 0.5 * (s.start + s.end);
     const double log_range = std::log(1e9);  // D/α = 1e-9 at a^c·θ = ln 1e9
     auto radius = [&](double theta) {
-      return theta > 0 ? std::pow(log_range / theta, 1.0 / c.exponent) : std::numeric_limits<double>::infinity();
+      return theta > 0 ? std::pow(log_range / theta, 1.0 / c.exponent)
+                       : std::numeric_limits<double>::infinity();
     };
     s.left = centre - hold - radius(c.theta_before);
     s.right = centre + hold + radius(c.theta_after);
@@ -60,12 +64,13 @@ double log_dominance(const Segment& s, const VisemeClass& c, double t) {
 
 }  // namespace
 
-std::vector<Eigen::VectorXd> class_targets(const VisemeTable& table,
-                                           const std::vector<std::pair<std::string, Eigen::VectorXd>>& visemes,
-                                           const std::string& model_name) {
+std::vector<Eigen::VectorXd> class_targets(
+    const VisemeTable& table, const std::vector<std::pair<std::string, Eigen::VectorXd>>& visemes,
+    const std::string& model_name) {
   std::vector<Eigen::VectorXd> targets;
   for (const VisemeClass& c : table.classes) {
-    const auto it = std::find_if(visemes.begin(), visemes.end(), [&](const auto& v) { return v.first == c.viseme; });
+    const auto it =
+        std::find_if(visemes.begin(), visemes.end(), [&](const auto& v) { return v.first == c.viseme; });
     if (it == visemes.end()) {
       std::string have;
       for (const auto& v : visemes) have += (have.empty() ? "" : " ") + v.first;
@@ -80,11 +85,13 @@ std::vector<Eigen::VectorXd> class_targets(const VisemeTable& table,
 
 CoarticulationResult coarticulate(const PhonemeTimeline& timeline, const VisemeTable& table,
                                   const std::vector<Eigen::VectorXd>& targets,
-                                  const std::vector<std::string>& mode_names, const CoarticulationOptions& options) {
+                                  const std::vector<std::string>& mode_names,
+                                  const CoarticulationOptions& options) {
   const double begin = std::min(0.0, timeline.intervals.front().start);
   const double end = std::max(timeline.intervals.back().end, options.end_time);
   std::map<std::string, int> unknown;
-  const std::vector<Segment> segments = segments_of(timeline, table, begin, end, options.silence_piece, unknown);
+  const std::vector<Segment> segments =
+      segments_of(timeline, table, begin, end, options.silence_piece, unknown);
   const int q = static_cast<int>(mode_names.size());
   const int frames = static_cast<int>(std::floor((end - begin) * options.rate_hz + 1e-9)) + 1;
 
@@ -99,7 +106,8 @@ CoarticulationResult coarticulate(const PhonemeTimeline& timeline, const VisemeT
   // Segments enter the active set in the order of their support's left end and leave past its right end.
   std::vector<int> by_left(segments.size());
   for (size_t i = 0; i < segments.size(); ++i) by_left[i] = int(i);
-  std::sort(by_left.begin(), by_left.end(), [&](int a, int b) { return segments[size_t(a)].left < segments[size_t(b)].left; });
+  std::sort(by_left.begin(), by_left.end(),
+            [&](int a, int b) { return segments[size_t(a)].left < segments[size_t(b)].left; });
   std::vector<int> active;
   std::vector<char> is_active(segments.size(), 0);
   std::vector<double> logs;

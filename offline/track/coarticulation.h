@@ -26,9 +26,9 @@
 namespace dh {
 
 struct CoarticulationOptions {
-  double rate_hz = 120;        // frames per second of the track
+  double rate_hz = 120;         // frames per second of the track
   double silence_piece = 0.25;  // s
-  double end_time = 0;         // s: the track runs to max(this, the last interval's end), silence after it
+  double end_time = 0;          // s: the track runs to max(this, the last interval's end), silence after it
 };
 
 struct CoarticulationResult {
@@ -38,13 +38,14 @@ struct CoarticulationResult {
 
 // The target α (q) of each class of `table`, from the model's viseme table (label -> α). Throws dh::Error
 // naming `model_name` and the table line when a class names a viseme the model does not have.
-std::vector<Eigen::VectorXd> class_targets(const VisemeTable& table,
-                                           const std::vector<std::pair<std::string, Eigen::VectorXd>>& visemes,
-                                           const std::string& model_name);
+std::vector<Eigen::VectorXd> class_targets(
+    const VisemeTable& table, const std::vector<std::pair<std::string, Eigen::VectorXd>>& visemes,
+    const std::string& model_name);
 
 // targets: one α (q) per class of `table` (class_targets); mode_names: q. rate_hz > 0.
 CoarticulationResult coarticulate(const PhonemeTimeline& timeline, const VisemeTable& table,
                                   const std::vector<Eigen::VectorXd>& targets,
-                                  const std::vector<std::string>& mode_names, const CoarticulationOptions& options = {});
+                                  const std::vector<std::string>& mode_names,
+                                  const CoarticulationOptions& options = {});
 
 }  // namespace dh

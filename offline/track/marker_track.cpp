@@ -27,19 +27,25 @@ Eigen::Matrix4d capture_to_model(const HeadAlignmentResult& head, const SparseMo
     dst.col(Eigen::Index(k)) = model.rigid_reference.row(model_row.at(head.rigid_markers[k])).transpose();
   }
   const Eigen::Matrix4d G = rigid_procrustes(src, dst);
-  rms = std::sqrt(((G.topLeftCorner<3, 3>() * src).colwise() + G.topRightCorner<3, 1>() - dst).colwise().squaredNorm().mean());
+  rms = std::sqrt(((G.topLeftCorner<3, 3>() * src).colwise() + G.topRightCorner<3, 1>() - dst)
+                      .colwise()
+                      .squaredNorm()
+                      .mean());
   return G;
 }
 
 // For each model marker, its index in the capture (by label), or -1; the labels not found go to `absent`.
-std::vector<int> match_labels(const MarkerSequence& markers, const SparseModel& model, std::vector<std::string>& absent) {
+std::vector<int> match_labels(const MarkerSequence& markers, const SparseModel& model,
+                              std::vector<std::string>& absent) {
   std::map<std::string, int> index;
   for (int m = 0; m < markers.marker_count(); ++m) index[markers.labels[size_t(m)]] = m;
   std::vector<int> capture_of_model(size_t(model.marker_count()), -1);
   for (int i = 0; i < model.marker_count(); ++i) {
     const auto it = index.find(model.labels[size_t(i)]);
-    if (it != index.end()) capture_of_model[size_t(i)] = it->second;
-    else absent.push_back(model.labels[size_t(i)]);
+    if (it != index.end())
+      capture_of_model[size_t(i)] = it->second;
+    else
+      absent.push_back(model.labels[size_t(i)]);
   }
   return capture_of_model;
 }
@@ -59,7 +65,8 @@ MarkerTrackResult track_from_markers(const MarkerSequence& markers, const Sparse
   }
   if (rigid.size() < 3)
     throw Error("the capture has " + std::to_string(rigid.size()) + " of the model's " +
-                std::to_string(model.rigid_markers.size()) + " rigid markers; expected at least 3 (matched by label)");
+                std::to_string(model.rigid_markers.size()) +
+                " rigid markers; expected at least 3 (matched by label)");
   r.head = estimate_head_motion(markers, rigid, options.head);
   r.excluded_frames = r.head.excluded_frames;
   if (r.head.aligned_frames.empty()) throw Error("no frame shows 3 rigid markers; nothing to track");
@@ -74,7 +81,8 @@ MarkerTrackResult track_from_markers(const MarkerSequence& markers, const Sparse
     all += gram[size_t(i)];
   }
   Eigen::VectorXd prior = Eigen::VectorXd::Zero(q);
-  for (int k = 0; k < q; ++k) prior[k] = options.noise_mm > 0 ? std::pow(options.noise_mm / model.sigma[k], 2) : 0.0;
+  for (int k = 0; k < q; ++k)
+    prior[k] = options.noise_mm > 0 ? std::pow(options.noise_mm / model.sigma[k], 2) : 0.0;
 
   const int T = int(r.head.aligned_frames.size());
   Track& track = r.track;
@@ -91,7 +99,8 @@ MarkerTrackResult track_from_markers(const MarkerSequence& markers, const Sparse
   for (int row = 0; row < T; ++row) {
     const int t = r.head.aligned_frames[size_t(row)];
     const Eigen::Matrix3d R = G.topLeftCorner<3, 3>() * r.head.rotation[size_t(row)];
-    const Eigen::Vector3d c = G.topLeftCorner<3, 3>() * r.head.translation[size_t(row)] + G.topRightCorner<3, 1>();
+    const Eigen::Vector3d c =
+        G.topLeftCorner<3, 3>() * r.head.translation[size_t(row)] + G.topRightCorner<3, 1>();
     normal = all;
     normal.diagonal() += prior;
     rhs.setZero();
@@ -112,7 +121,8 @@ MarkerTrackResult track_from_markers(const MarkerSequence& markers, const Sparse
     const Eigen::VectorXd fitted = model.mean + model.modes * alpha;
     double sum = 0;
     for (int i = 0; i < N; ++i)
-      if (!is_rigid[size_t(i)] && seen[size_t(i)]) sum += (fitted.segment<3>(3 * i) - y[size_t(i)]).squaredNorm();
+      if (!is_rigid[size_t(i)] && seen[size_t(i)])
+        sum += (fitted.segment<3>(3 * i) - y[size_t(i)]).squaredNorm();
     r.residual_rms[row] = observed ? std::sqrt(sum / observed) : 0.0;
     r.missing[row] = missing;
     track.times[row] = t / markers.rate_hz;

@@ -2,7 +2,8 @@
 // head frame (head-motion compensation onto the model's rigid reference), then its coefficients α by least
 // squares on the markers observed in that frame, with the model's σ as a Gaussian prior:
 //
-//   α_t = argmin_α Σ_{i observed at t} |x̄_i + M_i α − x_ti|² + ν² Σ_k α_k² / σ_k²          (ν: marker noise, mm)
+//   α_t = argmin_α Σ_{i observed at t} |x̄_i + M_i α − x_ti|² + ν² Σ_k α_k² / σ_k²          (ν: marker noise,
+//   mm)
 //       = (Σ_i M_iᵀM_i + ν² diag(σ⁻²))⁻¹ Σ_i M_iᵀ (x_ti − x̄_i)
 //
 // (x̄_i, M_i: rows 3i…3i+2 of the sparse model's mean and modes, sparse_model.h). The prior is the MAP
@@ -28,13 +29,13 @@ struct MarkerTrackOptions {
 };
 
 struct MarkerTrackResult {
-  Track track;                      // one row per aligned frame, time = frame / rate
-  std::vector<int> frames;          // input frame index of each row
-  std::vector<int> excluded_frames; // fewer than 3 rigid markers visible
-  Eigen::VectorXd residual_rms;     // per row: RMS (mm) of the observed markers about the fitted shape
-  Eigen::VectorXi missing;          // per row: model markers not observed (rigid ones excluded)
+  Track track;                             // one row per aligned frame, time = frame / rate
+  std::vector<int> frames;                 // input frame index of each row
+  std::vector<int> excluded_frames;        // fewer than 3 rigid markers visible
+  Eigen::VectorXd residual_rms;            // per row: RMS (mm) of the observed markers about the fitted shape
+  Eigen::VectorXi missing;                 // per row: model markers not observed (rigid ones excluded)
   std::vector<std::string> absent_labels;  // model markers the capture does not have at all
-  double rigid_fit_rms_mm = 0;      // the capture's rigid reference against the model's (Procrustes RMS)
+  double rigid_fit_rms_mm = 0;  // the capture's rigid reference against the model's (Procrustes RMS)
   HeadAlignmentResult head;
 };
 

@@ -10,7 +10,8 @@ namespace dh {
 namespace {
 
 void erase_all(std::string& s, std::string_view what) {
-  for (std::size_t at = s.find(what); at != std::string::npos; at = s.find(what, at)) s.erase(at, what.size());
+  for (std::size_t at = s.find(what); at != std::string::npos; at = s.find(what, at))
+    s.erase(at, what.size());
 }
 
 void replace_all(std::string& s, std::string_view what, std::string_view with) {
@@ -32,7 +33,8 @@ std::string normalise_phoneme(const std::string& symbol) {
   // ARPAbet: uppercase letters + one stress digit.
   if (s.size() >= 2 && std::isdigit(static_cast<unsigned char>(s.back()))) {
     bool upper = true;
-    for (std::size_t i = 0; i + 1 < s.size(); ++i) upper = upper && std::isupper(static_cast<unsigned char>(s[i]));
+    for (std::size_t i = 0; i + 1 < s.size(); ++i)
+      upper = upper && std::isupper(static_cast<unsigned char>(s[i]));
     if (upper) s.pop_back();
   }
   return s;
@@ -40,7 +42,8 @@ std::string normalise_phoneme(const std::string& symbol) {
 
 std::string strip_secondary(const std::string& key) {
   std::string s = key;
-  for (std::string_view mark : {"\u02B2", "\u02B7", "\u02E0", "\u02E4", "\u02B0", "\u0329"}) erase_all(s, mark);
+  for (std::string_view mark : {"\u02B2", "\u02B7", "\u02E0", "\u02E4", "\u02B0", "\u0329"})
+    erase_all(s, mark);
   return s;
 }
 

@@ -34,7 +34,8 @@ Eigen::VectorXf sample_track(const Track& track, double t) {
   const int j = frame_at_or_before(track, t);
   if (j + 1 >= track.frame_count() || t <= track.times[j]) return track.coefficients.row(j).transpose();
   const double w = (t - track.times[j]) / (track.times[j + 1] - track.times[j]);
-  return ((1 - w) * track.coefficients.row(j).cast<double>() + w * track.coefficients.row(j + 1).cast<double>())
+  return ((1 - w) * track.coefficients.row(j).cast<double>() +
+          w * track.coefficients.row(j + 1).cast<double>())
       .cast<float>()
       .transpose();
 }
@@ -53,7 +54,9 @@ Track resample_track(const Track& track, double rate_hz) {
     const double t = t0 + i / rate_hz;
     out.times[i] = t;
     out.coefficients.row(i) = sample_track(track, t).transpose();
-    if (track.has_phonemes()) out.phonemes[static_cast<size_t>(i)] = track.phonemes[static_cast<size_t>(frame_at_or_before(track, t))];
+    if (track.has_phonemes())
+      out.phonemes[static_cast<size_t>(i)] =
+          track.phonemes[static_cast<size_t>(frame_at_or_before(track, t))];
   }
   return out;
 }

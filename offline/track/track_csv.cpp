@@ -21,7 +21,8 @@ double number(std::string_view field, const std::string& file, std::size_t line,
               const std::string& what) {
   double v = 0;
   if (!text::parse_number(field, v) || !std::isfinite(v))
-    throw file_error(file, at(line, column), what + " is '" + std::string(field) + "', expected a finite number");
+    throw file_error(file, at(line, column),
+                     what + " is '" + std::string(field) + "', expected a finite number");
   return v;
 }
 
@@ -32,7 +33,8 @@ Track read_track_csv(const std::filesystem::path& path) {
   const std::string data = read_file_bytes(path);
   std::vector<text::Line> lines = text::split_lines(data);
   std::erase_if(lines, [](const text::Line& l) { return text::trim(l.text).empty(); });
-  if (lines.empty()) throw file_error(file, "line 1", "empty file; expected a header `time,<modes>[,phoneme]`");
+  if (lines.empty())
+    throw file_error(file, "line 1", "empty file; expected a header `time,<modes>[,phoneme]`");
 
   std::vector<std::string_view> header = text::split_fields(lines[0].text, ',');
   for (auto& h : header) h = text::trim(h);
@@ -62,11 +64,11 @@ Track read_track_csv(const std::filesystem::path& path) {
     const auto row = static_cast<Eigen::Index>(t);
     track.times[row] = number(text::trim(cells[0]), file, line.number, 1, "time");
     if (t > 0 && !(track.times[row] > track.times[row - 1]))
-      throw file_error(file, at(line.number, 1), "times must increase (previous row: " +
-                                                     std::to_string(track.times[row - 1]) + " s)");
+      throw file_error(file, at(line.number, 1),
+                       "times must increase (previous row: " + std::to_string(track.times[row - 1]) + " s)");
     for (std::size_t k = 0; k < q; ++k)
-      track.coefficients(row, static_cast<Eigen::Index>(k)) = static_cast<float>(
-          number(text::trim(cells[1 + k]), file, line.number, 2 + k, track.mode_names[k]));
+      track.coefficients(row, static_cast<Eigen::Index>(k)) =
+          static_cast<float>(number(text::trim(cells[1 + k]), file, line.number, 2 + k, track.mode_names[k]));
     if (has_phoneme) track.phonemes[t] = std::string(text::trim(cells.back()));
   }
   track.rate_hz = uniform_rate(track.times);

@@ -17,7 +17,8 @@ VisemeClass parse_class(const std::vector<std::string>& f, const std::string& fi
   if (f.size() != 8)
     throw file_error(file, place,
                      "expected `class <name> <viseme> <dominance> <theta_anticipation> <theta_carryover> "
-                     "<exponent> <hold>` (8 fields), got " + std::to_string(f.size()));
+                     "<exponent> <hold>` (8 fields), got " +
+                         std::to_string(f.size()));
   double v[5];
   const char* names[5] = {"dominance", "theta_anticipation", "theta_carryover", "exponent", "hold"};
   for (int k = 0; k < 5; ++k)
@@ -54,8 +55,9 @@ VisemeTable read_viseme_table(const std::filesystem::path& path) {
     if (f[0] == "class") {
       VisemeClass c = parse_class(f, file, line.number);
       if (by_name.count(c.name))
-        throw file_error(file, place, "class '" + c.name + "' is defined twice (first at line " +
-                                          std::to_string(table.classes[size_t(by_name[c.name])].line) + ")");
+        throw file_error(file, place,
+                         "class '" + c.name + "' is defined twice (first at line " +
+                             std::to_string(table.classes[size_t(by_name[c.name])].line) + ")");
       by_name[c.name] = static_cast<int>(table.classes.size());
       if (c.name == "silence") table.silence = static_cast<int>(table.classes.size());
       table.classes.push_back(std::move(c));
@@ -67,9 +69,10 @@ VisemeTable read_viseme_table(const std::filesystem::path& path) {
       for (std::size_t k = 2; k < f.size(); ++k) {
         const std::string key = normalise_phoneme(f[k]);
         if (auto s = table.symbols.find(key); s != table.symbols.end() && s->second != it->second)
-          throw file_error(file, place, "symbol '" + f[k] + "' is already in class '" +
-                                            table.classes[size_t(s->second)].name + "' (line " +
-                                            std::to_string(symbol_line[key]) + ")");
+          throw file_error(file, place,
+                           "symbol '" + f[k] + "' is already in class '" +
+                               table.classes[size_t(s->second)].name + "' (line " +
+                               std::to_string(symbol_line[key]) + ")");
         table.symbols[key] = it->second;
         symbol_line.emplace(key, line.number);
       }
@@ -77,7 +80,8 @@ VisemeTable read_viseme_table(const std::filesystem::path& path) {
       throw file_error(file, place, "unknown keyword '" + f[0] + "'; expected `class` or `phonemes`");
     }
   }
-  if (table.silence < 0) throw file_error(file, "", "no `class silence …` line; expected one for pauses and unknown symbols");
+  if (table.silence < 0)
+    throw file_error(file, "", "no `class silence …` line; expected one for pauses and unknown symbols");
   return table;
 }
 

@@ -22,13 +22,13 @@ namespace dh {
 
 struct VisemeClass {
   std::string name;
-  std::string viseme;           // a label of the model's viseme table (DenseModel::visemes)
-  double dominance = 1;         // α_s: magnitude of the dominance function
-  double theta_before = 10;     // θ←, 1/s: how far ahead the class is anticipated (small = far)
-  double theta_after = 10;      // θ→, 1/s: how long it carries over after the segment
-  double exponent = 1;          // c
-  double hold = 0;              // fraction of the segment's half-duration at full dominance (0 = the plain
-                                // Cohen–Massaro peak at the centre, 1 = flat over the whole segment)
+  std::string viseme;        // a label of the model's viseme table (DenseModel::visemes)
+  double dominance = 1;      // α_s: magnitude of the dominance function
+  double theta_before = 10;  // θ←, 1/s: how far ahead the class is anticipated (small = far)
+  double theta_after = 10;   // θ→, 1/s: how long it carries over after the segment
+  double exponent = 1;       // c
+  double hold = 0;           // fraction of the segment's half-duration at full dominance (0 = the plain
+                             // Cohen–Massaro peak at the centre, 1 = flat over the whole segment)
   std::size_t line = 0;
 };
 

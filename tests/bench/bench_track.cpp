@@ -11,8 +11,8 @@
 #include <random>
 #include <string>
 
-#include "speech/espeak_speech.h"
 #include "sparse/synthetic_capture.h"
+#include "speech/espeak_speech.h"
 #include "track/coarticulation.h"
 #include "track/marker_track.h"
 #include "track/viseme_table.h"
@@ -24,8 +24,9 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 }
 
 dh::PhonemeTimeline random_timeline(double seconds, std::mt19937& rng) {
-  const char* phones[] = {"a", "e", "ɛ", "i", "o", "ɔ", "u", "y", "ø", "œ", "ə", "ɑ̃", "ɛ̃", "ɔ̃", "p", "b", "t", "d",
-                          "k", "g", "f", "v", "s", "z", "ʃ", "ʒ", "m", "n", "ɲ", "l", "ʁ", "j", "w", "ɥ"};
+  const char* phones[] = {"a", "e", "ɛ", "i", "o", "ɔ", "u", "y", "ø", "œ", "ə", "ɑ̃",
+                          "ɛ̃", "ɔ̃", "p", "b", "t", "d", "k", "g", "f", "v", "s", "z",
+                          "ʃ", "ʒ", "m", "n", "ɲ", "l", "ʁ", "j", "w", "ɥ"};
   std::uniform_int_distribution<int> pick(0, int(std::size(phones)) - 1);
   std::uniform_real_distribution<double> duration(0.05, 0.15), u(0, 1);
   dh::PhonemeTimeline t;
@@ -56,14 +57,17 @@ int main(int argc, char** argv) {
     best = std::min(best, seconds_since(start));
     frames = r.track.frame_count();
   }
-  std::printf("track from a timeline: %.0f s of speech, %zu phonemes, %d frames at 120 Hz: %.3f s wall (best of 3), "
-              "%.2f ms per minute of speech\n", seconds, timeline.intervals.size(), frames, best, 1e3 * best / (seconds / 60));
+  std::printf(
+      "track from a timeline: %.0f s of speech, %zu phonemes, %d frames at 120 Hz: %.3f s wall (best of 3), "
+      "%.2f ms per minute of speech\n",
+      seconds, timeline.intervals.size(), frames, best, 1e3 * best / (seconds / 60));
 
   dh::test::SyntheticCaptureOptions o;
   o.frames = static_cast<int>(seconds * 120);
   auto start = std::chrono::steady_clock::now();
   const dh::test::SyntheticCapture capture = dh::test::make_synthetic_capture(o);
-  std::printf("  (synthetic capture of %d frames x %d markers made in %.1f s)\n", o.frames, o.markers, seconds_since(start));
+  std::printf("  (synthetic capture of %d frames x %d markers made in %.1f s)\n", o.frames, o.markers,
+              seconds_since(start));
   dh::SparseModel model;
   model.labels = capture.markers.labels;
   model.mean = capture.mean;
@@ -76,23 +80,30 @@ int main(int argc, char** argv) {
   start = std::chrono::steady_clock::now();
   const dh::MarkerTrackResult r = dh::track_from_markers(capture.markers, model);
   const double wall = seconds_since(start);
-  std::printf("track from markers: %d frames x %d markers: %.3f s wall (head motion + per-frame solve), %.2f ms per "
-              "minute of speech; residual %.3f mm RMS on average\n", r.track.frame_count(), o.markers, wall,
-              1e3 * wall / (seconds / 60), r.residual_rms.mean());
+  std::printf(
+      "track from markers: %d frames x %d markers: %.3f s wall (head motion + per-frame solve), %.2f ms per "
+      "minute of speech; residual %.3f mm RMS on average\n",
+      r.track.frame_count(), o.markers, wall, 1e3 * wall / (seconds / 60), r.residual_rms.mean());
 
   std::string text;
   for (int k = 0; k < 12; ++k)
-    text += "Bonjour, je suis une tête parlante. Je lis ce texte pour mesurer le temps que prend la synthèse de la "
-            "parole et du mouvement des lèvres. ";
+    text +=
+        "Bonjour, je suis une tête parlante. Je lis ce texte pour mesurer le temps que prend la synthèse de "
+        "la "
+        "parole et du mouvement des lèvres. ";
   start = std::chrono::steady_clock::now();
   const dh::Speech speech = dh::synthesize_speech(text);
   const double synthesis = seconds_since(start);
   dh::CoarticulationOptions options;
   options.end_time = speech.duration();
-  const dh::CoarticulationResult said = dh::coarticulate(speech.timeline, table, targets, dh::default_mode_names(7), options);
+  const dh::CoarticulationResult said =
+      dh::coarticulate(speech.timeline, table, targets, dh::default_mode_names(7), options);
   const double total = seconds_since(start);
-  std::printf("say: %.1f s of French speech (%zu phonemes): espeak-ng %.3f s, + track %.3f s wall; %.0f ms per minute of "
-              "speech (%d frames)\n", speech.duration(), speech.timeline.intervals.size(), synthesis, total - synthesis,
-              1e3 * total / (speech.duration() / 60), said.track.frame_count());
+  std::printf(
+      "say: %.1f s of French speech (%zu phonemes): espeak-ng %.3f s, + track %.3f s wall; %.0f ms per "
+      "minute of "
+      "speech (%d frames)\n",
+      speech.duration(), speech.timeline.intervals.size(), synthesis, total - synthesis,
+      1e3 * total / (speech.duration() / 60), said.track.frame_count());
   return 0;
 }

@@ -18,7 +18,9 @@ using dh::PhonemeTimeline;
 
 namespace {
 
-fs::path data_dir() { return fs::path(DENSEHEAD_SOURCE_DIR) / "tests/data/mfa-english"; }
+fs::path data_dir() {
+  return fs::path(DENSEHEAD_SOURCE_DIR) / "tests/data/mfa-english";
+}
 
 fs::path save(const std::string& bytes, const std::string& name) {
   const fs::path dir = fs::path(DENSEHEAD_TEST_OUTPUT_DIR) / "phoneme_io";
@@ -28,8 +30,8 @@ fs::path save(const std::string& bytes, const std::string& name) {
   return path;
 }
 
-void check_error(const std::string& text, const std::string& name, std::initializer_list<std::string> fragments,
-                 const std::string& tier = "phones") {
+void check_error(const std::string& text, const std::string& name,
+                 std::initializer_list<std::string> fragments, const std::string& tier = "phones") {
   const fs::path path = save(text, name);
   try {
     dh::read_phoneme_timeline(path, tier);
@@ -107,9 +109,10 @@ TEST_CASE("TextGrid: speaker tiers, \"\" escapes, silence labels, point tiers sk
   CHECK(t.intervals[0].start == 0.25);
   CHECK(t.intervals[1].label == "say \"u\"");
   CHECK(t.intervals[1].line == 26);
-  check_error(kShort, "point.TextGrid", {"line 8", "\"bell\" is a point tier", "expected an interval tier"}, "bell");
-  check_error(kShort, "missing_tier.TextGrid", {"no interval tier named \"words\"", "\"bell\", \"spk1 - phones\""},
-              "words");
+  check_error(kShort, "point.TextGrid", {"line 8", "\"bell\" is a point tier", "expected an interval tier"},
+              "bell");
+  check_error(kShort, "missing_tier.TextGrid",
+              {"no interval tier named \"words\"", "\"bell\", \"spk1 - phones\""}, "words");
 }
 
 TEST_CASE("TextGrid: UTF-16 LE and BE with BOM and UTF-8 with BOM give the same intervals") {
@@ -140,7 +143,8 @@ TEST_CASE("TextGrid: write then read gives the same intervals (gaps become silen
 TEST_CASE("phoneme timelines: every format written then read gives the same intervals") {
   PhonemeTimeline t;
   t.source = "memory";
-  t.intervals = {{0.05, 0.1234567, "p", 0}, {0.1234567, 0.2, "ɑ̃", 0}, {0.31, 0.4, "AH0", 0}, {0.4, 0.52, "ʁ", 0}};
+  t.intervals = {
+      {0.05, 0.1234567, "p", 0}, {0.1234567, 0.2, "ɑ̃", 0}, {0.31, 0.4, "AH0", 0}, {0.4, 0.52, "ʁ", 0}};
   for (const char* ext : {".TextGrid", ".lab", ".pho", ".csv"}) {
     CAPTURE(ext);
     const fs::path path = save("", std::string("round_trip") + ext);
@@ -149,28 +153,32 @@ TEST_CASE("phoneme timelines: every format written then read gives the same inte
     REQUIRE(back.intervals.size() == t.intervals.size());
     for (size_t i = 0; i < t.intervals.size(); ++i) {
       CHECK(back.intervals[i].label == t.intervals[i].label);
-      CHECK(std::abs(back.intervals[i].start - t.intervals[i].start) < 1e-9);  // .lab: 100 ns units, exact here
+      CHECK(std::abs(back.intervals[i].start - t.intervals[i].start) <
+            1e-9);  // .lab: 100 ns units, exact here
       CHECK(std::abs(back.intervals[i].end - t.intervals[i].end) < 1e-9);
     }
   }
 }
 
 TEST_CASE("HTK .lab, MBROLA .pho and CSV: known intervals") {
-  const PhonemeTimeline lab = dh::read_phoneme_timeline(save("0 1000000 sil\n1000000 2500000 p\n2500000 4000000 a -12.5\n", "t.lab"));
+  const PhonemeTimeline lab =
+      dh::read_phoneme_timeline(save("0 1000000 sil\n1000000 2500000 p\n2500000 4000000 a -12.5\n", "t.lab"));
   REQUIRE(lab.intervals.size() == 2);
   CHECK(lab.intervals[0].label == "p");
   CHECK(lab.intervals[0].start == doctest::Approx(0.1));
   CHECK(lab.intervals[1].end == doctest::Approx(0.4));
   CHECK(lab.intervals[1].line == 3);
 
-  const PhonemeTimeline pho = dh::read_phoneme_timeline(save("; bonjour\n_ 100\nb 60 50 120\nO~ 140 0 110 100 100\n_ 50\n", "t.pho"));
+  const PhonemeTimeline pho =
+      dh::read_phoneme_timeline(save("; bonjour\n_ 100\nb 60 50 120\nO~ 140 0 110 100 100\n_ 50\n", "t.pho"));
   REQUIRE(pho.intervals.size() == 2);
   CHECK(pho.intervals[0].label == "b");
   CHECK(pho.intervals[0].start == doctest::Approx(0.1));
   CHECK(pho.intervals[1].label == "O~");
   CHECK(pho.intervals[1].end == doctest::Approx(0.3));
 
-  const PhonemeTimeline csv = dh::read_phoneme_timeline(save("start,end,phoneme\n0.0,0.1,\n0.1,0.2,m\n0.2,0.4,u\n", "t.csv"));
+  const PhonemeTimeline csv =
+      dh::read_phoneme_timeline(save("start,end,phoneme\n0.0,0.1,\n0.1,0.2,m\n0.2,0.4,u\n", "t.csv"));
   REQUIRE(csv.intervals.size() == 2);
   CHECK(csv.intervals[0].label == "m");
   CHECK(csv.intervals[1].start == doctest::Approx(0.2));
@@ -186,12 +194,20 @@ TEST_CASE("phoneme timelines: bad input names the file, the line and what was ex
   check_error("0 100\n", "short.lab", {"line 1", "expected `start end label`"});
   check_error("a -40\n", "neg.pho", {"line 1", "positive duration"});
   check_error("a 40 50\n", "pitch.pho", {"line 1", "pairs"});
-  check_error("File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n0\n1\n<exists>\n1\n\"IntervalTier\"\n\"phones\"\n0\n1\n2\n0\n0.5\n\"a\"\n0.5\n",
-              "truncated.TextGrid", {"end of file", "expected an interval's xmax"});
-  check_error("File type = \"ooTextFile\"\nObject class = \"Pitch 1\"\n", "pitch.TextGrid", {"line 2", "TextGrid"});
-  check_error("File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n0\n1\n<exists>\n1\n\"IntervalTier\"\n\"phones\"\n0\n1\n2\n0\n0.6\n\"a\"\n0.5\n1\n\"b\"\n",
-              "overlap.TextGrid", {"line 15", "non-overlapping"});
-  check_error("File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n0\n1\n<exists>\n1\n\"IntervalTier\"\n\"phones\"\n0\n1\n1\n0\n1\n\"a\n",
-              "unclosed.TextGrid", {"line 14", "not closed"});
+  check_error(
+      "File type = \"ooTextFile\"\nObject class = "
+      "\"TextGrid\"\n0\n1\n<exists>\n1\n\"IntervalTier\"\n\"phones\"\n0\n1\n2\n0\n0.5\n\"a\"\n0.5\n",
+      "truncated.TextGrid", {"end of file", "expected an interval's xmax"});
+  check_error("File type = \"ooTextFile\"\nObject class = \"Pitch 1\"\n", "pitch.TextGrid",
+              {"line 2", "TextGrid"});
+  check_error(
+      "File type = \"ooTextFile\"\nObject class = "
+      "\"TextGrid\"\n0\n1\n<exists>\n1\n\"IntervalTier\"\n\"phones\"\n0\n1\n2\n0\n0.6\n\"a\"\n0."
+      "5\n1\n\"b\"\n",
+      "overlap.TextGrid", {"line 15", "non-overlapping"});
+  check_error(
+      "File type = \"ooTextFile\"\nObject class = "
+      "\"TextGrid\"\n0\n1\n<exists>\n1\n\"IntervalTier\"\n\"phones\"\n0\n1\n1\n0\n1\n\"a\n",
+      "unclosed.TextGrid", {"line 14", "not closed"});
   check_error("x", "timeline.txt", {"unknown phoneme timeline format"});
 }

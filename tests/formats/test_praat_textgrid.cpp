@@ -47,7 +47,9 @@ void check_same(const std::vector<dh::PhonemeInterval>& ours, const std::vector<
 
 TEST_CASE("TextGrid: our reader gives Praat's intervals for the MFA files and for what Praat writes") {
   if (std::system("command -v praat_nogui > /dev/null 2>&1") != 0) {
-    MESSAGE("SKIPPED: praat_nogui is not installed (Debian package praat; tools/install-deps.sh test installs it)");
+    MESSAGE(
+        "SKIPPED: praat_nogui is not installed (Debian package praat; tools/install-deps.sh test installs "
+        "it)");
     return;
   }
   const fs::path dir = fs::absolute(fs::path(DENSEHEAD_TEST_OUTPUT_DIR) / "praat");
@@ -55,12 +57,15 @@ TEST_CASE("TextGrid: our reader gives Praat's intervals for the MFA files and fo
   const fs::path script = fs::path(DENSEHEAD_SOURCE_DIR) / "tests/formats/praat/intervals.praat";
   for (const char* name : {"mfa_michael", "acoustic_corpus"}) {
     CAPTURE(name);
-    const fs::path input = fs::path(DENSEHEAD_SOURCE_DIR) / "tests/data/mfa-english" / (std::string(name) + ".TextGrid");
-    const fs::path listing = dir / (std::string(name) + ".txt"), long_form = dir / (std::string(name) + ".long.TextGrid"),
+    const fs::path input =
+        fs::path(DENSEHEAD_SOURCE_DIR) / "tests/data/mfa-english" / (std::string(name) + ".TextGrid");
+    const fs::path listing = dir / (std::string(name) + ".txt"),
+                   long_form = dir / (std::string(name) + ".long.TextGrid"),
                    short_form = dir / (std::string(name) + ".short.TextGrid");
     for (const fs::path& p : {listing, long_form, short_form}) fs::remove(p);
-    const std::string command = "praat_nogui --run '" + script.string() + "' '" + input.string() + "' phones '" +
-                                listing.string() + "' '" + long_form.string() + "' '" + short_form.string() + "'";
+    const std::string command = "praat_nogui --run '" + script.string() + "' '" + input.string() +
+                                "' phones '" + listing.string() + "' '" + long_form.string() + "' '" +
+                                short_form.string() + "'";
     REQUIRE(std::system(command.c_str()) == 0);
     const std::vector<dh::PhonemeInterval> praat = praat_intervals(listing);
     CHECK(praat.size() > 15);

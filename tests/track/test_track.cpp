@@ -41,7 +41,8 @@ Track known_track() {
   return t;
 }
 
-void check_error(const std::string& text, const std::string& name, std::initializer_list<std::string> fragments) {
+void check_error(const std::string& text, const std::string& name,
+                 std::initializer_list<std::string> fragments) {
   const fs::path path = save(text, name);
   try {
     dh::read_track_csv(path);
@@ -122,7 +123,8 @@ TEST_CASE("track CSV: the writer refuses what the reader could not read back, an
   CHECK(!fs::exists(path));
 }
 
-TEST_CASE("densehead sparse --coefficients writes a track the library reads: one row per frame, canonical order") {
+TEST_CASE(
+    "densehead sparse --coefficients writes a track the library reads: one row per frame, canonical order") {
   dh::test::SyntheticCaptureOptions o;
   o.frames = 300;
   o.markers = 60;
@@ -131,9 +133,9 @@ TEST_CASE("densehead sparse --coefficients writes a track the library reads: one
   fs::create_directories(dir);
   dh::write_trc(dir / "capture.trc", capture.markers);
   fs::remove(dir / "t.csv");
-  const dh::test::CommandResult run =
-      dh::test::run_command(std::string(DENSEHEAD_BINARY) + " sparse -q --markers " + (dir / "capture.trc").string() +
-                            " --out " + (dir / "sparse.json").string() + " --coefficients " + (dir / "t.csv").string());
+  const dh::test::CommandResult run = dh::test::run_command(
+      std::string(DENSEHEAD_BINARY) + " sparse -q --markers " + (dir / "capture.trc").string() + " --out " +
+      (dir / "sparse.json").string() + " --coefficients " + (dir / "t.csv").string());
   INFO(run.output);
   REQUIRE(run.exit_code == 0);
   const Track t = dh::read_track_csv(dir / "t.csv");
@@ -142,6 +144,7 @@ TEST_CASE("densehead sparse --coefficients writes a track the library reads: one
   CHECK(t.rate_hz == capture.markers.rate_hz);
   CHECK(t.times[1] == doctest::Approx(1.0 / capture.markers.rate_hz));
   // Canonical modes: the coefficients' spread decreases with the mode index.
-  const Eigen::ArrayXf spread = (t.coefficients.rowwise() - t.coefficients.colwise().mean()).colwise().norm().array();
+  const Eigen::ArrayXf spread =
+      (t.coefficients.rowwise() - t.coefficients.colwise().mean()).colwise().norm().array();
   for (int k = 1; k < 7; ++k) CHECK(spread[k] < spread[k - 1]);
 }

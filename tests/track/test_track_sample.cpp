@@ -8,8 +8,8 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -35,14 +35,18 @@ using namespace dh;
 
 namespace {
 
-fs::path root() { return fs::path(DENSEHEAD_TEST_OUTPUT_DIR) / "track_sample"; }
-fs::path assets() { return fs::path(DENSEHEAD_SOURCE_DIR) / "assets"; }
+fs::path root() {
+  return fs::path(DENSEHEAD_TEST_OUTPUT_DIR) / "track_sample";
+}
+fs::path assets() {
+  return fs::path(DENSEHEAD_SOURCE_DIR) / "assets";
+}
 
 struct Fixture {
   DenseModel model;
   fs::path model_file;
-  int upper = -1, lower = -1;         // inner-lip midpoints (model vertices)
-  int corner_l = -1, corner_r = -1;   // inner mouth corners
+  int upper = -1, lower = -1;        // inner-lip midpoints (model vertices)
+  int corner_l = -1, corner_r = -1;  // inner mouth corners
 };
 
 int nearest_vertex(const SynthScan& reference, const FaceBasis& face, int ict_vertex) {
@@ -51,10 +55,13 @@ int nearest_vertex(const SynthScan& reference, const FaceBasis& face, int ict_ve
   float best_d = 1e30f;
   for (int v = 0; v < static_cast<int>(reference.location_triangles.size()); ++v) {
     const float d = (face.surface_point(face.neutral, reference.location_triangles[size_t(v)],
-                                        reference.location_barycentrics.row(v).transpose()) - target).norm();
+                                        reference.location_barycentrics.row(v).transpose()) -
+                     target)
+                        .norm();
     if (d < best_d) best_d = d, best = v;
   }
-  std::printf("  model vertex %d: true neutral location %.2f mm from ICT vertex %d\n", best, best_d, ict_vertex);
+  std::printf("  model vertex %d: true neutral location %.2f mm from ICT vertex %d\n", best, best_d,
+              ict_vertex);
   return best;
 }
 
@@ -112,7 +119,8 @@ PhonemeTimeline timeline(const std::vector<std::pair<std::string, double>>& phon
 
 CoarticulationResult blend(const PhonemeTimeline& t, const std::string& table_name = "fr") {
   const VisemeTable table = read_viseme_table(assets() / "visemes" / (table_name + ".visemes"));
-  return coarticulate(t, table, class_targets(table, fixture().model.visemes, "model"), fixture().model.mode_names);
+  return coarticulate(t, table, class_targets(table, fixture().model.visemes, "model"),
+                      fixture().model.mode_names);
 }
 
 Eigen::VectorXf viseme(const std::string& label) {
@@ -139,16 +147,32 @@ test::CommandResult densehead(const std::string& arguments) {
 
 TEST_CASE("track (sample model): bilabials close the lips, vowels open them") {
   const Fixture& f = fixture();
-  std::printf("lip pair: model vertices %d (upper) and %d (lower); viseme m %.2f mm, a %.2f mm, neutral %.2f mm\n",
-              f.upper, f.lower, lip_distance(f, viseme("m")), lip_distance(f, viseme("a")),
-              lip_distance(f, viseme("neutral")));
+  std::printf(
+      "lip pair: model vertices %d (upper) and %d (lower); viseme m %.2f mm, a %.2f mm, neutral %.2f mm\n",
+      f.upper, f.lower, lip_distance(f, viseme("m")), lip_distance(f, viseme("a")),
+      lip_distance(f, viseme("neutral")));
   // "mama, papa, ba!" at a brisk rate, and the same bilabials between rounded and spread vowels.
-  const PhonemeTimeline t = timeline({{"m", 0.07}, {"a", 0.12}, {"m", 0.06}, {"a", 0.14}, {"", 0.1}, {"p", 0.05},
-                                      {"a", 0.11}, {"p", 0.06}, {"a", 0.15}, {"b", 0.05}, {"a", 0.2}, {"", 0.1},
-                                      {"u", 0.12}, {"m", 0.07}, {"i", 0.12}, {"b", 0.04}, {"y", 0.12}});
+  const PhonemeTimeline t = timeline({{"m", 0.07},
+                                      {"a", 0.12},
+                                      {"m", 0.06},
+                                      {"a", 0.14},
+                                      {"", 0.1},
+                                      {"p", 0.05},
+                                      {"a", 0.11},
+                                      {"p", 0.06},
+                                      {"a", 0.15},
+                                      {"b", 0.05},
+                                      {"a", 0.2},
+                                      {"", 0.1},
+                                      {"u", 0.12},
+                                      {"m", 0.07},
+                                      {"i", 0.12},
+                                      {"b", 0.04},
+                                      {"y", 0.12}});
   const Track track = blend(t).track;
   double worst = 0, open = 0;
-  const double short_a = lip_distance(f, track.coefficients.row(frame_at_or_before(track, 0.3 + 0.07 + 0.06)).transpose());
+  const double short_a =
+      lip_distance(f, track.coefficients.row(frame_at_or_before(track, 0.3 + 0.07 + 0.06)).transpose());
   std::printf("the first /a/ (120 ms between two /m/) opens the lips to %.2f mm at its centre\n", short_a);
   for (int i = 0; i < track.frame_count(); ++i) {
     const std::string& p = track.phonemes[size_t(i)];
@@ -167,8 +191,8 @@ TEST_CASE("track (sample model): rounding is anticipated (/s/ before /u/ is roun
   const Track su = blend(timeline({{"a", 0.15}, {"s", 0.1}, {"u", 0.2}})).track;
   const Track si = blend(timeline({{"a", 0.15}, {"s", 0.1}, {"i", 0.2}})).track;
   const double w_su = mouth_width(f, mean_over(su, s0, s1)), w_si = mouth_width(f, mean_over(si, s0, s1));
-  std::printf("anticipation: mouth width in /s/ before /u/ %.2f mm, before /i/ %.2f mm (u %.2f, i %.2f)\n", w_su,
-              w_si, mouth_width(f, viseme("u")), mouth_width(f, viseme("i")));
+  std::printf("anticipation: mouth width in /s/ before /u/ %.2f mm, before /i/ %.2f mm (u %.2f, i %.2f)\n",
+              w_su, w_si, mouth_width(f, viseme("u")), mouth_width(f, viseme("i")));
   REQUIRE(mouth_width(f, viseme("u")) < mouth_width(f, viseme("i")) - 2.0);  // the visemes differ in rounding
   CHECK(w_su < w_si - 1.0);
 }
@@ -177,8 +201,10 @@ TEST_CASE("track (sample model): continuous, and an isolated long vowel reaches 
   const Fixture& f = fixture();
   const VisemeTable table = read_viseme_table(assets() / "visemes/en.visemes");
   const std::vector<Eigen::VectorXd> targets = class_targets(table, f.model.visemes, "model");
-  const Track t = blend(read_textgrid(fs::path(DENSEHEAD_SOURCE_DIR) / "tests/data/mfa-english/mfa_michael.TextGrid"),
-                        "en").track;
+  const Track t =
+      blend(read_textgrid(fs::path(DENSEHEAD_SOURCE_DIR) / "tests/data/mfa-english/mfa_michael.TextGrid"),
+            "en")
+          .track;
   // Largest frame-to-frame motion of any vertex (mm), blended and with each frame at its phoneme's target
   // (no coarticulation: a jump at every boundary). Threshold: a quarter of the largest such jump, i.e. no
   // gesture faster than 4 frames (33 ms at 120 Hz, about the quickest lip closure or release in speech).
@@ -192,16 +218,19 @@ TEST_CASE("track (sample model): continuous, and an isolated long vowel reaches 
     return step;
   };
   int at = 0, jump_at = 0;
-  const double step = largest_step([&](int i) -> Eigen::VectorXf { return t.coefficients.row(i).transpose(); }, at);
+  const double step =
+      largest_step([&](int i) -> Eigen::VectorXf { return t.coefficients.row(i).transpose(); }, at);
   const double jump = largest_step(
       [&](int i) -> Eigen::VectorXf {
         const int c = table.class_of(t.phonemes[size_t(i)]);
         return targets[size_t(c < 0 ? table.silence : c)].cast<float>();
       },
       jump_at);
-  std::printf("continuity: largest vertex step between frames %.3f mm at %.3f s (/%s/ -> /%s/); without blending "
-              "%.3f mm at %.3f s; %d frames\n", step, t.times[at], t.phonemes[size_t(at - 1)].c_str(),
-              t.phonemes[size_t(at)].c_str(), jump, t.times[jump_at], t.frame_count());
+  std::printf(
+      "continuity: largest vertex step between frames %.3f mm at %.3f s (/%s/ -> /%s/); without blending "
+      "%.3f mm at %.3f s; %d frames\n",
+      step, t.times[at], t.phonemes[size_t(at - 1)].c_str(), t.phonemes[size_t(at)].c_str(), jump,
+      t.times[jump_at], t.frame_count());
   CHECK(step < 0.25 * jump);
 
   const Track v = blend(timeline({{"", 0.5}, {"a", 0.4}, {"", 0.5}}, 0.0)).track;
@@ -209,12 +238,14 @@ TEST_CASE("track (sample model): continuous, and an isolated long vowel reaches 
   const Eigen::VectorXf target = viseme("a"), rest = viseme("neutral");
   const double miss = (f.model.position_modes * (at_centre - target)).norm(),
                span = (f.model.position_modes * (target - rest)).norm();
-  std::printf("long vowel: distance to the /a/ target at the centre %.2f %% of /a/ - neutral\n", 100 * miss / span);
+  std::printf("long vowel: distance to the /a/ target at the centre %.2f %% of /a/ - neutral\n",
+              100 * miss / span);
   CHECK(miss < 0.05 * span);
 }
 
 TEST_CASE("track (sample model): unknown symbols are counted and given the silence shape") {
-  const CoarticulationResult r = blend(timeline({{"a", 0.1}, {"QQ", 0.1}, {"a", 0.1}, {"QQ", 0.1}, {"XY", 0.1}}));
+  const CoarticulationResult r =
+      blend(timeline({{"a", 0.1}, {"QQ", 0.1}, {"a", 0.1}, {"QQ", 0.1}, {"XY", 0.1}}));
   REQUIRE(r.unknown.size() == 2);
   CHECK(r.unknown[0] == std::pair<std::string, int>{"QQ", 2});
   CHECK(r.unknown[1] == std::pair<std::string, int>{"XY", 1});
@@ -252,7 +283,8 @@ TEST_CASE("densehead track: a real MFA TextGrid to a track render can play, bad 
   fails("negative.pho", "a 100\nm -20\n", "", {"line 2", "positive duration"});
   fails("empty.csv", "", "", {"no phonemes"});
   fails("points.TextGrid",
-        "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n0\n1\n<exists>\n1\n\"TextTier\"\n\"phones\"\n0\n1\n0\n",
+        "File type = \"ooTextFile\"\nObject class = "
+        "\"TextGrid\"\n0\n1\n<exists>\n1\n\"TextTier\"\n\"phones\"\n0\n1\n0\n",
         "", {"line 7", "point tier"});
   const fs::path table = dir / "bad.visemes";
   std::ofstream(table) << "class silence neutral 1 30 30 1 0.5\nclass round W 1 1 1 1 0\n";
@@ -264,10 +296,12 @@ TEST_CASE("densehead track: a real MFA TextGrid to a track render can play, bad 
   CHECK(bad_table.output.find("bad.visemes: at line 2") != std::string::npos);
   CHECK(bad_table.output.find("viseme 'W'") != std::string::npos);
   CHECK(!fs::exists(dir / "t.csv"));
-  const test::CommandResult unknown = densehead(common + " --phonemes " + (dir / "unknown.csv").string() + " --visemes en");
+  const test::CommandResult unknown =
+      densehead(common + " --phonemes " + (dir / "unknown.csv").string() + " --visemes en");
   INFO(unknown.output);
   CHECK(unknown.exit_code == 0);
-  CHECK(unknown.output.find("warning: " + (dir / "unknown.csv").string() + ": phoneme 'QQ' (1 time)") != std::string::npos);
+  CHECK(unknown.output.find("warning: " + (dir / "unknown.csv").string() + ": phoneme 'QQ' (1 time)") !=
+        std::string::npos);
   CHECK(unknown.output.find("phoneme 'a'") == std::string::npos);  // `a` is in the English table
 }
 
@@ -286,7 +320,9 @@ double dense_error(const DenseModel& m, const Track& a, const Track& b) {
 
 }  // namespace
 
-TEST_CASE("track from markers (sample model): the unseen capture replayed, robust to 30 % more missing lip markers") {
+TEST_CASE(
+    "track from markers (sample model): the unseen capture replayed, robust to 30 % more missing lip "
+    "markers") {
   const Fixture& f = fixture();
   REQUIRE(f.model.sparse);
   SynthOptions o;
@@ -332,16 +368,19 @@ TEST_CASE("track from markers (sample model): the unseen capture replayed, robus
     t.times.resize(Eigen::Index(rows.size()));
     t.coefficients.resize(Eigen::Index(rows.size()), r.track.mode_count());
     for (size_t k = 0; k < rows.size(); ++k)
-      t.times[Eigen::Index(k)] = r.track.times[rows[k]], t.coefficients.row(Eigen::Index(k)) = r.track.coefficients.row(rows[k]);
+      t.times[Eigen::Index(k)] = r.track.times[rows[k]],
+      t.coefficients.row(Eigen::Index(k)) = r.track.coefficients.row(rows[k]);
     return t;
   };
   const double e_ours = dense_error(f.model, common(ours), common(truth));
   const double e_fewer = dense_error(f.model, common(sparse), common(truth));
   const double e_fewer_plain = dense_error(f.model, common(sparse_no_prior), common(truth));
-  std::printf("markers (facial, %d frames): dense error against the true projection %.3f mm; with %d more lip "
-              "markers removed (30 %%) %.3f mm (%.2fx), without the sigma prior %.3f mm; residual mean %.3f mm, "
-              "missing %.1f per frame\n", clean.frame_count(), e_ours, removed, e_fewer, e_fewer / e_ours,
-              e_fewer_plain, ours.residual_rms.mean(), ours.missing.cast<double>().mean());
+  std::printf(
+      "markers (facial, %d frames): dense error against the true projection %.3f mm; with %d more lip "
+      "markers removed (30 %%) %.3f mm (%.2fx), without the sigma prior %.3f mm; residual mean %.3f mm, "
+      "missing %.1f per frame\n",
+      clean.frame_count(), e_ours, removed, e_fewer, e_fewer / e_ours, e_fewer_plain,
+      ours.residual_rms.mean(), ours.missing.cast<double>().mean());
   CHECK(e_ours < 0.5);
   CHECK(e_fewer < 2 * e_ours);
 
@@ -349,9 +388,9 @@ TEST_CASE("track from markers (sample model): the unseen capture replayed, robus
   const fs::path dir = root() / "markers";
   fs::create_directories(dir);
   write_trc(dir / "facial.trc", data.markers);
-  const test::CommandResult run = densehead("track --model " + f.model_file.string() + " --markers " +
-                                            (dir / "facial.trc").string() + " --out " + (dir / "t.csv").string() +
-                                            " --report " + (dir / "r.json").string());
+  const test::CommandResult run =
+      densehead("track --model " + f.model_file.string() + " --markers " + (dir / "facial.trc").string() +
+                " --out " + (dir / "t.csv").string() + " --report " + (dir / "r.json").string());
   INFO(run.output);
   REQUIRE(run.exit_code == 0);
   const Track cli = read_track_csv(dir / "t.csv");
@@ -366,8 +405,9 @@ TEST_CASE("track from markers (sample model): the unseen capture replayed, robus
   for (auto& label : renamed.labels) label = "X" + label;
   write_trc(dir / "renamed.trc", renamed);
   fs::remove(dir / "t.csv");
-  const test::CommandResult bad = densehead("track --model " + f.model_file.string() + " --markers " +
-                                            (dir / "renamed.trc").string() + " --out " + (dir / "t.csv").string());
+  const test::CommandResult bad =
+      densehead("track --model " + f.model_file.string() + " --markers " + (dir / "renamed.trc").string() +
+                " --out " + (dir / "t.csv").string());
   CHECK(bad.exit_code == 1);
   CHECK(bad.output.find("renamed.trc: the capture has 0 of the model's") != std::string::npos);
   CHECK(!fs::exists(dir / "t.csv"));
@@ -378,35 +418,39 @@ TEST_CASE("track from markers (sample model): the unseen capture replayed, robus
 TEST_CASE("densehead track --embed: the Khronos validator finds no errors and three.js plays the track") {
   const Fixture& f = fixture();
   const fs::path node_dir = fs::path(DENSEHEAD_SOURCE_DIR) / "tests/node";
-  if (std::system("command -v node > /dev/null 2>&1") != 0 || !fs::exists(node_dir / "node_modules/gltf-validator") ||
-      !fs::exists(node_dir / "node_modules/three")) {
-    MESSAGE("SKIPPED: node or tests/node/node_modules (gltf-validator, three) missing; tools/test.sh runs `npm ci`");
+  if (std::system("command -v node > /dev/null 2>&1") != 0 ||
+      !fs::exists(node_dir / "node_modules/gltf-validator") || !fs::exists(node_dir / "node_modules/three")) {
+    MESSAGE(
+        "SKIPPED: node or tests/node/node_modules (gltf-validator, three) missing; tools/test.sh runs `npm "
+        "ci`");
     return;
   }
   const fs::path dir = root() / "embed";
   fs::create_directories(dir);
-  const test::CommandResult run = densehead("track -q --model " + f.model_file.string() + " --visemes en --phonemes " +
-                                            DENSEHEAD_SOURCE_DIR "/tests/data/mfa-english/mfa_michael.TextGrid --out " +
-                                            (dir / "t.csv").string() + " --embed " + (dir / "animated.glb").string());
+  const test::CommandResult run =
+      densehead("track -q --model " + f.model_file.string() + " --visemes en --phonemes " +
+                DENSEHEAD_SOURCE_DIR "/tests/data/mfa-english/mfa_michael.TextGrid --out " +
+                (dir / "t.csv").string() + " --embed " + (dir / "animated.glb").string());
   INFO(run.output);
   REQUIRE(run.exit_code == 0);
-  const test::CommandResult valid =
-      test::run_command("node '" + (node_dir / "validate_glb.mjs").string() + "' '" + (dir / "animated.glb").string() + "'");
+  const test::CommandResult valid = test::run_command("node '" + (node_dir / "validate_glb.mjs").string() +
+                                                      "' '" + (dir / "animated.glb").string() + "'");
   INFO(valid.output);
   CHECK(valid.exit_code == 0);
   CHECK(valid.output.find(": 0 errors, 0 warnings,") != std::string::npos);
   const std::vector<double> times = {0.05, 0.4123, 0.9, 1.3};
   std::string list;
   for (double t : times) list += (list.empty() ? "" : ",") + std::to_string(t);
-  const test::CommandResult three = test::run_command("node '" + (node_dir / "load_glb_three.mjs").string() + "' '" +
-                                                      (dir / "animated.glb").string() + "' " +
+  const test::CommandResult three = test::run_command("node '" + (node_dir / "load_glb_three.mjs").string() +
+                                                      "' '" + (dir / "animated.glb").string() + "' " +
                                                       std::to_string(f.model.mode_count()) + " " + list);
   INFO(three.output);
   REQUIRE(three.exit_code == 0);
   // The weights three.js plays at each time equal the track's (linear interpolation between its rows).
   const Track track = read_track_csv(dir / "t.csv");
   for (double t : times) {
-    const std::string key = "weights at " + std::to_string(t).substr(0, std::to_string(t).find_last_not_of('0') + 1) + ": ";
+    const std::string key =
+        "weights at " + std::to_string(t).substr(0, std::to_string(t).find_last_not_of('0') + 1) + ": ";
     const auto at = three.output.find(key);
     REQUIRE_MESSAGE(at != std::string::npos, key);
     std::istringstream in(three.output.substr(at + key.size()));
@@ -414,7 +458,9 @@ TEST_CASE("densehead track --embed: the Khronos validator finds no errors and th
     for (int k = 0; k < f.model.mode_count(); ++k) {
       double w = 0;
       in >> w;
-      CHECK(w == doctest::Approx(expected[k]).epsilon(1e-4).scale(std::max(1.0, double(expected.cwiseAbs().maxCoeff()))));
+      CHECK(w == doctest::Approx(expected[k])
+                     .epsilon(1e-4)
+                     .scale(std::max(1.0, double(expected.cwiseAbs().maxCoeff()))));
     }
   }
 }
@@ -456,19 +502,24 @@ TEST_CASE("densehead say: French and English through espeak-ng, the track as lon
     // The bilabials espeak-ng places close the lips here too.
     for (int i = 0; i < track.frame_count(); ++i) {
       const std::string& p = track.phonemes[size_t(i)];
-      if (p == "b" || p == "p" || p == "m") CHECK(lip_distance(f, track.coefficients.row(i).transpose()) < 1.0);
+      if (p == "b" || p == "p" || p == "m")
+        CHECK(lip_distance(f, track.coefficients.row(i).transpose()) < 1.0);
     }
     if (std::system("command -v praat_nogui > /dev/null 2>&1") == 0) {  // it opens in Praat
       const fs::path script = fs::path(DENSEHEAD_SOURCE_DIR) / "tests/formats/praat/intervals.praat";
       const std::string listing = out.string() + ".praat.txt";
       CHECK(std::system(("praat_nogui --run '" + script.string() + "' '" + fs::absolute(out).string() +
-                         ".TextGrid' phones '" + fs::absolute(listing).string() + "' '" + fs::absolute(out).string() +
-                         ".long.TextGrid' '" + fs::absolute(out).string() + ".short.TextGrid'").c_str()) == 0);
+                         ".TextGrid' phones '" + fs::absolute(listing).string() + "' '" +
+                         fs::absolute(out).string() + ".long.TextGrid' '" + fs::absolute(out).string() +
+                         ".short.TextGrid'")
+                            .c_str()) == 0);
       CHECK(read_textgrid(out.string() + ".short.TextGrid").intervals.size() == grid.intervals.size());
     }
   }
-  const test::CommandResult bad = densehead("say --model " + f.model_file.string() + " --lang en --voice no-such-voice"
-                                            " --text hello --out " + (dir / "bad").string());
+  const test::CommandResult bad = densehead("say --model " + f.model_file.string() +
+                                            " --lang en --voice no-such-voice"
+                                            " --text hello --out " +
+                                            (dir / "bad").string());
   CHECK(bad.exit_code == 1);
   CHECK(bad.output.find("no voice 'no-such-voice'") != std::string::npos);
   CHECK(!fs::exists(dir / "bad.wav"));

@@ -54,7 +54,7 @@ TEST_CASE("phoneme symbols: stress, length, ties, ɡ and nasal vowels normalised
   CHECK(normalise_phoneme("i:") == "i");
   CHECK(normalise_phoneme("t͡ʃ") == "tʃ");
   CHECK(normalise_phoneme("\u0261") == "g");
-  CHECK(normalise_phoneme("a\u0303") == "\u00E3");  // NFC
+  CHECK(normalise_phoneme("a\u0303") == "\u00E3");   // NFC
   CHECK(normalise_phoneme("ɑ\u0303") == "ɑ\u0303");  // no precomposed form
   CHECK(normalise_phoneme("E") != normalise_phoneme("e"));
   CHECK(normalise_phoneme("a2") == "a2");  // digits are stress marks only after ARPAbet capitals
@@ -63,15 +63,17 @@ TEST_CASE("phoneme symbols: stress, length, ties, ɡ and nasal vowels normalised
 }
 
 TEST_CASE("viseme tables: the bundled ones name only the sample's visemes and cover their phone sets") {
-  const std::set<std::string> sample = {"a", "e", "E", "i", "o", "O", "u", "y", "2", "9", "f", "s", "S", "m", "neutral"};
+  const std::set<std::string> sample = {"a", "e", "E", "i", "o", "O", "u",      "y",
+                                        "2", "9", "f", "s", "S", "m", "neutral"};
   const VisemeTable fr = bundled("fr"), en = bundled("en");
   for (const VisemeTable* t : {&fr, &en})
-    for (const VisemeClass& c : t->classes) CHECK_MESSAGE(sample.count(c.viseme), c.name << " -> " << c.viseme);
+    for (const VisemeClass& c : t->classes)
+      CHECK_MESSAGE(sample.count(c.viseme), c.name << " -> " << c.viseme);
   // The French MFA model's phone set (IPA), espeak-ng names and X-SAMPA.
-  for (const char* p : {"a", "ɑ", "e", "ɛ", "i", "o", "ɔ", "u", "y", "ø", "œ", "ə", "ɑ̃", "ɛ̃", "ɔ̃", "œ̃", "p", "b",
-                        "t", "d", "k", "ɡ", "c", "ɟ", "f", "v", "s", "z", "ʃ", "ʒ", "m", "mʲ", "n", "ɲ", "ŋ", "l",
-                        "ʎ", "ʁ", "j", "w", "ɥ", "tʲ", "O~", "A~", "E~", "W~", "W", "Y", "Z", "S", "n^", "N", "@",
-                        "R", "H", "2", "9", "a~", "o~", "e~", "9~"})
+  for (const char* p : {"a", "ɑ", "e",  "ɛ", "i", "o", "ɔ", "u", "y", "ø",  "œ",  "ə",  "ɑ̃",  "ɛ̃",  "ɔ̃", "œ̃",
+                        "p", "b", "t",  "d", "k", "ɡ", "c", "ɟ", "f", "v",  "s",  "z",  "ʃ",  "ʒ",  "m", "mʲ",
+                        "n", "ɲ", "ŋ",  "l", "ʎ", "ʁ", "j", "w", "ɥ", "tʲ", "O~", "A~", "E~", "W~", "W", "Y",
+                        "Z", "S", "n^", "N", "@", "R", "H", "2", "9", "a~", "o~", "e~", "9~"})
     CHECK_MESSAGE(fr.class_of(p) >= 0, p);
   CHECK(class_name(fr, "p") == "bilabial");
   CHECK(class_name(fr, "mʲ") == "bilabial");
@@ -79,12 +81,14 @@ TEST_CASE("viseme tables: the bundled ones name only the sample's visemes and co
   CHECK(class_name(fr, "ʃ") == class_name(fr, "S"));
   CHECK(class_name(fr, "") == "silence");
   // ARPAbet, with and without stress digits.
-  for (const char* p : {"AA1", "AE0", "AH0", "AO1", "AW2", "AY1", "B", "CH", "D", "DH", "EH1", "ER0", "EY1", "F", "G",
-                        "HH", "IH0", "IY1", "JH", "K", "L", "M", "N", "NG", "OW1", "OY1", "P", "R", "S", "SH", "T",
-                        "TH", "UH1", "UW1", "V", "W", "Y", "Z", "ZH"})
+  for (const char* p :
+       {"AA1", "AE0", "AH0", "AO1", "AW2", "AY1", "B",   "CH",  "D", "DH", "EH1", "ER0", "EY1",
+        "F",   "G",   "HH",  "IH0", "IY1", "JH",  "K",   "L",   "M", "N",  "NG",  "OW1", "OY1",
+        "P",   "R",   "S",   "SH",  "T",   "TH",  "UH1", "UW1", "V", "W",  "Y",   "Z",   "ZH"})
     CHECK_MESSAGE(en.class_of(p) >= 0, p);
   // Every phone of the MFA English IPA file.
-  const PhonemeTimeline t = read_textgrid(fs::path(DENSEHEAD_SOURCE_DIR) / "tests/data/mfa-english/mfa_michael.TextGrid");
+  const PhonemeTimeline t =
+      read_textgrid(fs::path(DENSEHEAD_SOURCE_DIR) / "tests/data/mfa-english/mfa_michael.TextGrid");
   for (const auto& iv : t.intervals) CHECK_MESSAGE(en.class_of(iv.label) >= 0, iv.label);
   CHECK(en.class_of("QQ") == -1);
 }
@@ -95,9 +99,12 @@ TEST_CASE("viseme tables: malformed tables name the file, the line and what was 
   table_error("class silence neutral 1 30 30 1 2\n", {"line 1", "hold in [0, 1]"});
   table_error("class silence neutral 0 30 30 1 0\n", {"line 1", "dominance > 0"});
   table_error("class silence neutral 1 30 30 1 0\nclass silence m 1 1 1 1 0\n", {"line 2", "defined twice"});
-  table_error("class silence neutral 1 30 30 1 0\nphonemes round u\n", {"line 2", "class 'round' is not defined"});
-  table_error("class silence neutral 1 30 30 1 0\nclass a a 1 1 1 1 0\nclass b m 1 1 1 1 0\nphonemes a x\nphonemes b x\n",
-              {"line 5", "'x' is already in class 'a' (line 4)"});
+  table_error("class silence neutral 1 30 30 1 0\nphonemes round u\n",
+              {"line 2", "class 'round' is not defined"});
+  table_error(
+      "class silence neutral 1 30 30 1 0\nclass a a 1 1 1 1 0\nclass b m 1 1 1 1 0\nphonemes a x\nphonemes b "
+      "x\n",
+      {"line 5", "'x' is already in class 'a' (line 4)"});
   table_error("viseme a a\n", {"line 1", "unknown keyword 'viseme'"});
   table_error("class a a 1 1 1 1 0\n", {"no `class silence"});
 }
