@@ -46,7 +46,7 @@ void table_error(const std::string& text, std::initializer_list<std::string> fra
 
 }  // namespace
 
-TEST_CASE("phoneme symbols: stress, length, ties, ɡ and nasal vowels normalised; case kept") {
+TEST_CASE("phoneme symbols: stress, length, ties, ɡ and nasal vowels normalised, case kept") {
   CHECK(normalise_phoneme(" AH0 ") == "AH");
   CHECK(normalise_phoneme("ER1") == "ER");
   CHECK(normalise_phoneme("aː") == "a");
