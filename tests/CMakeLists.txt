@@ -24,7 +24,7 @@ function(dh_test_area area)
   # doctest_discover_tests hands names to CTest as a list: a ';' in a name splits it into tests that run nothing.
   set(one_process_files)
   foreach(source ${sources})
-    file(STRINGS ${source} semicolon_names REGEX "TEST_CASE\\(\"[^\"]*;")
+    file(STRINGS ${source} semicolon_names REGEX "TEST_CASE\\(\"[^\"]*;" ENCODING UTF-8)
     if(semicolon_names)
       message(FATAL_ERROR "${source}: a TEST_CASE name contains ';' (CTest would split it and run nothing)")
     endif()
