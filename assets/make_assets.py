@@ -8,13 +8,17 @@ ict-face/ict_face_basis.bin  the ICT-FaceKit face area (neutral + its mouth expr
 livelink/<capture>.csv       the Live Link Face captures reduced to the columns densehead uses (Timecode,
                              BlendShapeCount, the ARKit weights that have an ICT shape, HeadYaw/Pitch/Roll);
                              every kept field is the original text, rows (including empty ones) unchanged.
+../tests/data/               the real files the tests read (copied unchanged, licences beside them), the
+                             ICT landmark vertex list, and the first 2 s of one MFA test recording.
 """
 import csv
 import io
+import json
 import os
 import shutil
 import struct
 import sys
+import wave
 
 SHAPES = ["jawOpen", "mouthClose", "mouthFunnel", "mouthPucker", "mouthSmile_L", "mouthSmile_R",
           "mouthStretch_L", "mouthStretch_R", "mouthRollLower", "mouthRollUpper", "mouthShrugLower",
@@ -86,6 +90,31 @@ def main(data):
             for r in rows:
                 f.write(",".join(r[c] for c in cols if c < len(r)) + "\n")
     shutil.copyfile(os.path.join(data, "livelink", "LICENSE"), os.path.join(here, "livelink", "LICENSE"))
+    test_data(data, os.path.join(here, "..", "tests", "data"))
+
+
+def test_data(data, out):
+    """The test fixtures: real files unchanged, plus two small derived ones (see ATTRIBUTION.md)."""
+    copies = {"ict-face": ["generic_neutral_mesh.obj", "LICENSE", "CREDITS.md", "SOURCE.txt"],
+              "leeperrysmith": ["LeePerrySmith.glb", "Map-COL.jpg", "LeePerrySmith_License.txt", "SOURCE.txt"],
+              "mfa-english": ["LICENSE", "SOURCE.txt"]}
+    for folder, names in copies.items():
+        os.makedirs(os.path.join(out, folder), exist_ok=True)
+        for name in names:
+            shutil.copyfile(os.path.join(data, folder, name), os.path.join(out, folder, name))
+    with open(os.path.join(data, "ict-face", "vertex_indices.json")) as f:
+        landmarks = json.load(f)["idx_to_landmark_verts"]
+    with open(os.path.join(out, "ict-face", "landmark_vertices.txt"), "w") as f:
+        f.write("# iBUG-68 landmark vertex indices of the ICT-FaceKit face (idx_to_landmark_verts of "
+                "vertex_indices.json), one per line, landmark 0 first\n")
+        f.writelines("%d\n" % v for v in landmarks)
+    with wave.open(os.path.join(data, "mfa-english", "cold_corpus3.wav")) as w:
+        params, frames = w.getparams(), w.readframes(2 * w.getframerate())
+    with wave.open(os.path.join(out, "mfa-english", "cold_corpus3_first2s.wav"), "wb") as o:
+        o.setnchannels(params.nchannels)
+        o.setsampwidth(params.sampwidth)
+        o.setframerate(params.framerate)
+        o.writeframes(frames)
 
 
 if __name__ == "__main__":

@@ -39,7 +39,7 @@ function(dh_test_area area)
   target_include_directories(test_${area} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(test_${area} PRIVATE
     DENSEHEAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    DENSEHEAD_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
+    DENSEHEAD_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
     DENSEHEAD_BINARY="$<TARGET_FILE:densehead>"
     DENSEHEAD_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/output")
   add_dependencies(test_${area} densehead)
@@ -67,7 +67,7 @@ function(dh_test_area area)
 endfunction()
 
 dh_test_area(common offline_common)
-dh_test_area(formats offline_formats)
+dh_test_area(formats offline_formats offline_synth)
 dh_test_area(synth offline_synth)
 dh_test_area(sparse offline_sparse offline_synth test_synthetic_capture)
 dh_test_area(dense offline_dense offline_synth)

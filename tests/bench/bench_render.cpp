@@ -46,10 +46,10 @@ double median(std::vector<double> v) {
 // Gaussian bumps (σ 15 mm, a few mm high) in random directions.
 DenseModel sample_like_model(int q) {
   DenseModel m;
-  m.mean = read_gltf_mesh(fs::path(DENSEHEAD_SHARED_DATA_DIR) / "leeperrysmith/LeePerrySmith.glb");
+  m.mean = read_gltf_mesh(fs::path(DENSEHEAD_TEST_DATA_DIR) / "leeperrysmith/LeePerrySmith.glb");
   m.mean.positions *= 25.0f;
   if (m.mean.texture.empty()) {  // the colour map ships beside the .glb...
-    m.mean.texture = read_image(fs::path(DENSEHEAD_SHARED_DATA_DIR) / "leeperrysmith/Map-COL.jpg");
+    m.mean.texture = read_image(fs::path(DENSEHEAD_TEST_DATA_DIR) / "leeperrysmith/Map-COL.jpg");
     // ...for UVs in the OpenGL convention (three.js loads it with flipY), not glTF's top-down one.
     m.mean.uvs.col(1) = (1.0f - m.mean.uvs.col(1).array()).matrix();
   }

@@ -6,12 +6,11 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <random>
-#include <sstream>
 #include <stdexcept>
 
 #include "common/dense_decompositions.h"
+#include "synth/face_basis.h"
 
 namespace dh::test {
 namespace {
@@ -22,31 +21,16 @@ const char* kShapes[] = {"jawOpen",          "mouthClose",       "mouthFunnel", 
                          "mouthPress_L",     "mouthPress_R",     "mouthLowerDown_L", "mouthLowerDown_R",
                          "mouthUpperUp_L",   "mouthUpperUp_R"};
 
-void read_obj(const std::string& path, RowMatrixX3f* v, RowMatrixX3i* f) {
+// The iBUG-68 landmark vertices (tests/data/ict-face/landmark_vertices.txt: '#' comment lines, then one
+// vertex index per line, from ICT's vertex_indices.json).
+std::vector<int> read_landmarks(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot open " + path);
-  std::vector<Eigen::Vector3f> pts;
-  std::vector<Eigen::Vector3i> tris;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.size() > 2 && line[0] == 'v' && line[1] == ' ') {
-      std::istringstream s(line.substr(2));
-      Eigen::Vector3f p;
-      s >> p.x() >> p.y() >> p.z();
-      pts.push_back(p * 10.0f);  // cm → mm
-    } else if (f && line.size() > 2 && line[0] == 'f' && line[1] == ' ') {
-      std::istringstream s(line.substr(2));
-      std::vector<int> idx;
-      for (std::string w; s >> w;) idx.push_back(std::stoi(w.substr(0, w.find('/'))) - 1);
-      for (size_t k = 2; k < idx.size(); ++k) tris.emplace_back(idx[0], idx[k - 1], idx[k]);
-    }
-  }
-  v->resize(static_cast<Eigen::Index>(pts.size()), 3);
-  for (size_t i = 0; i < pts.size(); ++i) v->row(i) = pts[i].transpose();
-  if (f) {
-    f->resize(static_cast<Eigen::Index>(tris.size()), 3);
-    for (size_t i = 0; i < tris.size(); ++i) f->row(i) = tris[i].transpose();
-  }
+  std::vector<int> landmarks;
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty() && line[0] != '#') landmarks.push_back(std::stoi(line));
+  if (landmarks.size() != 68) throw std::runtime_error(path + ": expected 68 landmark vertices");
+  return landmarks;
 }
 
 }  // namespace
@@ -60,16 +44,18 @@ RowMatrixX3f IctFace::deformed(const Eigen::VectorXf& w) const {
 const IctFace& ict_face() {
   static const IctFace face = [] {
     IctFace f;
-    const std::string dir = std::string(DENSEHEAD_SHARED_DATA_DIR) + "/ict-face/";
-    read_obj(dir + "generic_neutral_mesh.obj", &f.neutral, &f.triangles);
+    // The bundled face basis (assets/ict-face, made from ICT's OBJs: cm -> mm, quads split (a b c d) ->
+    // (a b c), (a c d)); the shapes in this fixture's order.
+    const FaceBasis basis =
+        load_face_basis(std::string(DENSEHEAD_SOURCE_DIR) + "/assets/ict-face/ict_face_basis.bin");
+    f.neutral = basis.neutral;
+    f.triangles = basis.triangles;
     for (const char* name : kShapes) {
-      RowMatrixX3f s;
-      read_obj(dir + name + ".obj", &s, nullptr);
-      f.deltas.push_back(s - f.neutral);
+      const int k = basis.shape_index(name);
+      if (k < 0) throw std::runtime_error(std::string("face basis: no shape ") + name);
+      f.deltas.push_back(basis.deltas[static_cast<size_t>(k)]);
     }
-    std::ifstream js(dir + "vertex_indices.json");
-    const nlohmann::json j = nlohmann::json::parse(js);
-    for (int v : j["idx_to_landmark_verts"]) f.landmarks.push_back(v);
+    f.landmarks = read_landmarks(std::string(DENSEHEAD_TEST_DATA_DIR) + "/ict-face/landmark_vertices.txt");
     return f;
   }();
   return face;

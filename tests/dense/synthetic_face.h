@@ -1,9 +1,9 @@
-// Test fixture of the dense tests that do not need the sample dataset: the ICT face (neutral + 20 mouth
-// shapes, read by a tiny local OBJ parser) as a linear face model, a marker subset of its vertices with a
-// rank-q sparse model made from random low-rank weights, and "scans": visemes of that model, re-sampled
-// (every vertex slid to a random point of an incident triangle, so scans do not correspond), holed,
-// noised and moved into random scanner coordinates. Truth: the rigid transform, the weights, and each
-// scan vertex's surface location (ICT triangle + barycentrics).
+// Test fixture of the dense tests that do not need the sample dataset: the ICT face (neutral + 18 mouth
+// shapes, from the bundled face basis assets/ict-face/ict_face_basis.bin) as a linear face model, a marker
+// subset of its vertices with a rank-q sparse model made from random low-rank weights, and "scans": visemes
+// of that model, re-sampled (every vertex slid to a random point of an incident triangle, so scans do not
+// correspond), holed, noised and moved into random scanner coordinates. Truth: the rigid transform, the
+// weights, and each scan vertex's surface location (ICT triangle + barycentrics).
 #pragma once
 
 #include <Eigen/Core>

@@ -113,18 +113,21 @@ TEST_CASE("render: an MP4 with audio through ffmpeg and no temporary frames left
   const fs::path dir = fresh_dir("video");
   if (!write_model(dir / "model.glb", test::make_test_face(24, 30))) return;
   write_text(dir / "track.csv", kTrack);
-  fs::path wav;
-  for (const auto& e : fs::recursive_directory_iterator(fs::path(DENSEHEAD_SHARED_DATA_DIR) / "mfa-english"))
-    if (e.path().extension() == ".wav") {
-      wav = e.path();
-      break;
-    }
+  // Real speech (Montreal Forced Aligner test data, 16 kHz mono): the first 2 s of cold_corpus3.wav.
+  const fs::path wav = fs::path(DENSEHEAD_TEST_DATA_DIR) / "mfa-english/cold_corpus3_first2s.wav";
+  REQUIRE_MESSAGE(fs::exists(wav), "test data missing: " << wav);
   const Run run = densehead("render --validate -q --model " + (dir / "model.glb").string() + " --track " +
                             (dir / "track.csv").string() + " --video " + (dir / "out.mp4").string() +
-                            " --width 48 --height 32 --fps 30" + (wav.empty() ? "" : " --audio '" + wav.string() + "'"));
+                            " --width 48 --height 32 --fps 30 --audio '" + wav.string() + "'");
   INFO(run.output);
   REQUIRE(run.exit_code == 0);
   CHECK(fs::file_size(dir / "out.mp4") > 1000);
+  // The MP4 carries a video and an audio stream (ffprobe comes with ffmpeg).
+  const Run streams = dh::test::run_command("ffprobe -v error -show_entries stream=codec_type -of csv=p=0 " +
+                                            (dir / "out.mp4").string());
+  INFO(streams.output);
+  CHECK(streams.output.find("video") != std::string::npos);
+  CHECK(streams.output.find("audio") != std::string::npos);
   for (const auto& name : files_in(dir)) CHECK(name.find(".frames-") == std::string::npos);
   for (const auto& name : files_in(dir)) CHECK(name.find(".tmp") == std::string::npos);
 }
@@ -134,7 +137,7 @@ TEST_CASE("render: bad input gives a clear error and writes nothing") {
   DenseModel model = test::make_test_face(12, 12);
   if (!write_model(dir / "model.glb", model)) return;
   // A real glTF head scan without morph targets (our writer refuses to write such a model.glb).
-  const fs::path rigid = fs::path(DENSEHEAD_SHARED_DATA_DIR) / "leeperrysmith/LeePerrySmith.glb";
+  const fs::path rigid = fs::path(DENSEHEAD_TEST_DATA_DIR) / "leeperrysmith/LeePerrySmith.glb";
   write_text(dir / "track.csv", kTrack);
   write_text(dir / "narrow.csv", "time,jaw,smile\n0,0,0\n");
   write_text(dir / "a_file", "x");

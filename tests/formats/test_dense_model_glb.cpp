@@ -15,6 +15,7 @@
 #include "common/atomic_file.h"
 #include "formats/dense_model_io.h"
 #include "formats/mesh_io.h"
+#include "synth/face_basis.h"
 #include "test_mesh_util.h"
 
 using dh::test::check_error;
@@ -309,12 +310,14 @@ int run(const std::string& command, const std::filesystem::path& log, std::strin
   return status == -1 ? -1 : WEXITSTATUS(status);
 }
 
-// A realistic model: the ICT face (9,409 vertices, quads split) in mm with three of its real mouth
-// shapes as modes, a painted texture, and a sparse model.
+// A realistic model: the ICT face (9,409 vertices, quads split; the real OBJ) in mm with three of its real
+// mouth shapes as modes (their deltas from the bundled face basis, same vertex order), a painted texture,
+// and a sparse model.
 dh::DenseModel ict_model() {
-  const std::filesystem::path ict = std::filesystem::path(DENSEHEAD_SHARED_DATA_DIR) / "ict-face";
+  const dh::FaceBasis basis =
+      dh::load_face_basis(std::filesystem::path(DENSEHEAD_SOURCE_DIR) / "assets/ict-face/ict_face_basis.bin");
   dh::DenseModel m;
-  m.mean = dh::read_obj(ict / "generic_neutral_mesh.obj");
+  m.mean = dh::read_obj(std::filesystem::path(DENSEHEAD_TEST_DATA_DIR) / "ict-face/generic_neutral_mesh.obj");
   m.mean.positions *= 10.0f;  // cm -> mm
   m.mean.texture = test_image(64, 64, 3, 1);
   m.mean.texture_name = "skin.png";
@@ -322,7 +325,10 @@ dh::DenseModel ict_model() {
   const std::vector<std::string> shapes = {"jawOpen", "mouthFunnel", "mouthSmile_L"};
   m.position_modes.resize(3 * V, static_cast<Eigen::Index>(shapes.size()));
   for (std::size_t k = 0; k < shapes.size(); ++k) {
-    dh::RowMatrixX3f delta = dh::read_obj(ict / (shapes[k] + ".obj")).positions * 10.0f - m.mean.positions;
+    const int s = basis.shape_index(shapes[k]);
+    REQUIRE(s >= 0);
+    REQUIRE(basis.vertex_count() == V);
+    const dh::RowMatrixX3f& delta = basis.deltas[static_cast<std::size_t>(s)];
     m.position_modes.col(static_cast<Eigen::Index>(k)) =
         Eigen::Map<const Eigen::VectorXf>(delta.data(), 3 * V);
     m.mode_names.push_back(shapes[k]);

@@ -98,8 +98,8 @@ SmallGlb small_glb() {
 
 TEST_CASE("glTF: the Lee Perry-Smith scan reads with its counts, normals and UVs") {
   const std::filesystem::path path =
-      std::filesystem::path(DENSEHEAD_SHARED_DATA_DIR) / "leeperrysmith/LeePerrySmith.glb";
-  REQUIRE_MESSAGE(std::filesystem::exists(path), "shared data missing: " << path);
+      std::filesystem::path(DENSEHEAD_TEST_DATA_DIR) / "leeperrysmith/LeePerrySmith.glb";
+  REQUIRE_MESSAGE(std::filesystem::exists(path), "test data missing: " << path);
   const dh::Mesh mesh = dh::read_mesh(path);
   CHECK(mesh.vertex_count() == 9279);
   CHECK(mesh.triangle_count() == 17684);

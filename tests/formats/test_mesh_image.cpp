@@ -37,8 +37,8 @@ TEST_CASE("Images: PNG round trip is exact for 1 to 4 channels") {
 
 TEST_CASE("Images: the Lee Perry-Smith JPEG colour map reads") {
   const std::filesystem::path path =
-      std::filesystem::path(DENSEHEAD_SHARED_DATA_DIR) / "leeperrysmith/Map-COL.jpg";
-  REQUIRE_MESSAGE(std::filesystem::exists(path), "shared data missing: " << path);
+      std::filesystem::path(DENSEHEAD_TEST_DATA_DIR) / "leeperrysmith/Map-COL.jpg";
+  REQUIRE_MESSAGE(std::filesystem::exists(path), "test data missing: " << path);
   const dh::Image image = dh::read_image(path);
   CHECK(image.width == 1024);
   CHECK(image.height == 1024);

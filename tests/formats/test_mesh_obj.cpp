@@ -14,8 +14,8 @@ using dh::test::write_bytes;
 
 TEST_CASE("OBJ: the ICT face keeps the file's vertex count and order, quads split") {
   const std::filesystem::path path =
-      std::filesystem::path(DENSEHEAD_SHARED_DATA_DIR) / "ict-face/generic_neutral_mesh.obj";
-  REQUIRE_MESSAGE(std::filesystem::exists(path), "shared data missing: " << path);
+      std::filesystem::path(DENSEHEAD_TEST_DATA_DIR) / "ict-face/generic_neutral_mesh.obj";
+  REQUIRE_MESSAGE(std::filesystem::exists(path), "test data missing: " << path);
   // Independent count: v lines, vt lines and triangles = Σ (corners − 2) over f lines.
   std::ifstream in(path);
   std::string line;
