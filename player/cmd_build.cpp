@@ -44,8 +44,9 @@ std::function<int()> setup(CLI::App& app) {
   app.add_flag("--scale", args->scale, "Also fit a uniform scale per scan (scanner units other than mm)");
   app.add_option("--rigid-markers", args->rigid, "Regular expression for the rigid head markers")
       ->capture_default_str();
-  app.add_option("--threads", args->threads, "Worker threads (the result does not depend on it)")
-      ->check(CLI::PositiveNumber)
+  app.add_option("--threads", args->threads,
+                 "Worker threads (0 = all cores; the result does not depend on it)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_flag("--no-leave-one-out", args->no_loo, "Skip the leave-one-viseme-out errors");
   app.add_flag("-q,--quiet", args->quiet, "No progress on stderr");

@@ -9,9 +9,9 @@
 #include <map>
 #include <memory>
 #include <set>
-#include <thread>
 
 #include "common/error.h"
+#include "common/parallel_for.h"
 #include "formats/mesh_io.h"
 
 namespace dh {
@@ -19,28 +19,6 @@ namespace {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// Runs f(i) for i in [0, n) over `threads` workers, round-robin (results independent of the split).
-template <class F>
-void parallel_for(int n, int threads, F&& f) {
-  threads = std::max(1, std::min(threads, n));
-  std::vector<std::thread> pool;
-  std::vector<std::exception_ptr> errors(threads);
-  for (int w = 0; w < threads; ++w) {
-    auto body = [&, w] {
-      try {
-        for (int i = w; i < n; i += threads) f(i);
-      } catch (...) {
-        errors[w] = std::current_exception();
-      }
-    };
-    if (w + 1 < threads) pool.emplace_back(body);
-    else body();
-  }
-  for (auto& t : pool) t.join();
-  for (auto& e : errors)
-    if (e) std::rethrow_exception(e);
 }
 
 double percentile(std::vector<double> v, double q) {
@@ -202,6 +180,7 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
     tv[i].sparse = model.shape(r.visemes[i].fit.alpha);
     tv[i].positions = &registered[i];
     tv[i].triangles = &scans[i].mesh.triangles;
+    tv[i].name = scans[i].file.empty() ? scans[i].label : scans[i].file.string();
   }
   r.matched = transfer_visemes(tv, r.reference, model.triangles, opt.transfer, opt.threads);
   for (int i = 0; i < d; ++i) r.visemes[i].hit_rate = r.matched.hit_rate[i];

@@ -45,7 +45,7 @@ struct BuildOptions {
   DensifyOptions densify;
   bool weight_visemes_by_fit = true;         // densify weights (median ICP RMS / RMS_i)², capped at 1
   bool leave_one_out = true;                 // leave-one-viseme-out errors (report)
-  int threads = 2;                           // per-scan work in parallel; results do not depend on it
+  int threads = 2;                           // per-scan work in parallel (0 = all cores); same result for any
   std::function<void(const std::string&)> progress;  // one line per stage (optional)
 };
 

@@ -7,8 +7,9 @@
 #include <cmath>
 #include <memory>
 #include <nanoflann.hpp>
-#include <thread>
 
+#include "common/error.h"
+#include "common/parallel_for.h"
 #include "dense/ray_caster.h"
 
 namespace dh {
@@ -70,6 +71,16 @@ struct FacetSystem {
   Vec3d residual(Vec3d x) const { return c + x.x * e1 + x.y * e2 + x.z * normal(x.x, x.y) - m; }
 };
 
+// The ray caster of viseme j's scan; an error names the scan (its `name`, else its index).
+RayCaster scan_ray_caster(const TransferViseme& vis, int j) {
+  try {
+    return RayCaster(*vis.positions, *vis.triangles);
+  } catch (const Error& e) {
+    throw Error((vis.name.empty() ? "viseme #" + std::to_string(j) : vis.name) +
+                ": cannot transfer onto this scan: " + e.what());
+  }
+}
+
 }  // namespace
 
 bool solve_facet_coordinates(const Eigen::Vector3d& M, const Eigen::Matrix3d& P, const Eigen::Matrix3d& N,
@@ -126,9 +137,11 @@ bool solve_facet_coordinates(const Eigen::Vector3d& M, const Eigen::Matrix3d& P,
   return false;
 }
 
-std::vector<FacetCoordinates> attach_to_sparse_mesh(const RowMatrixX3f& vertices, const Eigen::MatrixX3d& sparse,
+std::vector<FacetCoordinates> attach_to_sparse_mesh(const RowMatrixX3f& vertices,
+                                                    const Eigen::MatrixX3d& sparse,
                                                     const Eigen::MatrixX3d& sparse_normals,
-                                                    const SparseTriangles& tris, const NormalTransferOptions& opt) {
+                                                    const SparseTriangles& tris,
+                                                    const NormalTransferOptions& opt, int threads) {
   const int nf = static_cast<int>(tris.rows());
   PointCloud cloud;
   for (int f = 0; f < nf; ++f)
@@ -138,10 +151,14 @@ std::vector<FacetCoordinates> attach_to_sparse_mesh(const RowMatrixX3f& vertices
   KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(8));
   tree.buildIndex();
   const size_t k = std::min<size_t>(opt.candidate_facets, nf);
-  auto work = [&](Eigen::Index begin, Eigen::Index end) {
+  // Every vertex is independent: a fixed split into chunks, so the result does not depend on the threads.
+  constexpr int kChunks = 16;
+  const int n = static_cast<int>(vertices.rows());
+  parallel_for(kChunks, threads, [&](int chunk) {
+    const auto [begin, end] = chunk_range(n, kChunks, chunk);
     std::vector<std::uint32_t> idx(k);
     std::vector<double> d2(k);
-    for (Eigen::Index v = begin; v < end; ++v) {
+    for (int v = begin; v < end; ++v) {
       const Eigen::Vector3d M = vertices.row(v).cast<double>().transpose();
       const size_t found = tree.knnSearch(M.data(), k, idx.data(), d2.data());
       FacetCoordinates best;
@@ -163,12 +180,7 @@ std::vector<FacetCoordinates> attach_to_sparse_mesh(const RowMatrixX3f& vertices
       }
       if (best.facet >= 0 && best.distance <= opt.max_attach_distance) out[v] = best;
     }
-  };
-  // Two halves in parallel: each vertex is independent, so the result does not depend on the split.
-  const Eigen::Index n = vertices.rows(), half = n / 2;
-  std::thread other(work, half, n);
-  work(0, half);
-  other.join();
+  });
   return out;
 }
 
@@ -179,7 +191,8 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
   const TransferViseme& ref = visemes[reference];
   const RowMatrixX3f& refv = *ref.positions;
   const Eigen::Index V = refv.rows();
-  out.coordinates = attach_to_sparse_mesh(refv, ref.sparse, sparse_vertex_normals(ref.sparse, tris), tris, opt);
+  out.coordinates =
+      attach_to_sparse_mesh(refv, ref.sparse, sparse_vertex_normals(ref.sparse, tris), tris, opt, threads);
   for (const auto& c : out.coordinates) out.covered += c.facet >= 0;
   out.positions.resize(d);
   out.present.resize(d);
@@ -200,7 +213,7 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
     } else {
       const TransferViseme& vis = visemes[j];
       const Eigen::MatrixX3d normals = sparse_vertex_normals(vis.sparse, tris);
-      const RayCaster caster(*vis.positions, *vis.triangles);
+      const RayCaster caster = scan_ray_caster(vis, j);
       const float max_t = static_cast<float>(opt.max_hit_distance);
       for (Eigen::Index v = 0; v < V; ++v) {
         const FacetCoordinates& c = out.coordinates[v];
@@ -230,15 +243,9 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
     }
     out.hit_rate[j] = out.covered > 0 ? static_cast<double>(hits) / out.covered : 0.0;
   };
-  // Visemes are independent: a fixed round-robin split, so the result does not depend on timing.
-  threads = std::max(1, std::min(threads, d));
-  std::vector<std::thread> pool;
-  for (int w = 1; w < threads; ++w)
-    pool.emplace_back([&, w] {
-      for (int j = w; j < d; j += threads) one(j);
-    });
-  for (int j = 0; j < d; j += threads) one(j);
-  for (auto& th : pool) th.join();
+  // Visemes are independent (each writes only its own outputs), so the result does not depend on timing; an
+  // error in one (a scan the ray caster refuses) reaches the caller as itself.
+  parallel_for(d, threads, one);
   return out;
 }
 

@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "common/mesh.h"
@@ -48,17 +49,18 @@ bool solve_facet_coordinates(const Eigen::Vector3d& M, const Eigen::Matrix3d& co
                              double* alpha, double* beta, double* t);
 
 // Facet and coordinates of every vertex of `vertices` (V × 3) on the sparse mesh `sparse` (N × 3) with
-// per-vertex `sparse_normals` (N × 3).
-std::vector<FacetCoordinates> attach_to_sparse_mesh(const RowMatrixX3f& vertices, const Eigen::MatrixX3d& sparse,
-                                                    const Eigen::MatrixX3d& sparse_normals,
-                                                    const SparseTriangles& triangles,
-                                                    const NormalTransferOptions& options = {});
+// per-vertex `sparse_normals` (N × 3). Vertices are processed over `threads` workers (0 = all cores; results
+// do not depend on it).
+std::vector<FacetCoordinates> attach_to_sparse_mesh(
+    const RowMatrixX3f& vertices, const Eigen::MatrixX3d& sparse, const Eigen::MatrixX3d& sparse_normals,
+    const SparseTriangles& triangles, const NormalTransferOptions& options = {}, int threads = 2);
 
 // One viseme as seen by the transfer: its fitted sparse shape and its scan, both in the head frame.
 struct TransferViseme {
   Eigen::MatrixX3d sparse;  // N × 3, fitted sparse mesh X̄ + U α
   const RowMatrixX3f* positions = nullptr;   // scan vertices, head frame
   const RowMatrixX3i* triangles = nullptr;   // scan triangles
+  std::string name;                          // for messages: the scan's file or label (optional)
 };
 
 struct MatchedVisemes {
@@ -70,7 +72,8 @@ struct MatchedVisemes {
 };
 
 // reference: index into visemes; reference_vertices: its scan vertices (head frame). Visemes are processed
-// in parallel over `threads` workers (results do not depend on it).
+// in parallel over `threads` workers (0 = all cores; results do not depend on it). An error in one viseme
+// (its scan refused by the ray caster) is rethrown here, after every worker has stopped.
 MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int reference,
                                 const SparseTriangles& triangles, const NormalTransferOptions& options = {},
                                 int threads = 2);

@@ -4,12 +4,22 @@
 #include <embree3/rtcore.h>
 
 #include <cstring>
+#include <string>
 
 #include "common/error.h"
 
 namespace dh {
 
 RayCaster::RayCaster(const RowMatrixX3f& positions, const RowMatrixX3i& triangles) {
+  // Embree takes the indices on trust (an index past the vertices reads out of bounds when the BVH is
+  // built), so they are checked here.
+  const Eigen::Index V = positions.rows();
+  if (triangles.rows() == 0) throw Error("ray casting: the mesh has no triangles");
+  for (Eigen::Index f = 0; f < triangles.rows(); ++f)
+    for (int c = 0; c < 3; ++c)
+      if (triangles(f, c) < 0 || triangles(f, c) >= V)
+        throw Error("ray casting: triangle " + std::to_string(f) + " refers to vertex " +
+                    std::to_string(triangles(f, c)) + " but the mesh has " + std::to_string(V) + " vertices");
   // One thread for the build keeps the BVH (and so hit order on ties) the same from run to run; builds
   // are parallel across scans instead.
   device_ = rtcNewDevice("threads=1");
@@ -20,7 +30,12 @@ RayCaster::RayCaster(const RowMatrixX3f& positions, const RowMatrixX3i& triangle
                                                          3 * sizeof(float), positions.rows()));
   auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                                             3 * sizeof(unsigned), triangles.rows()));
-  if (!vb || !ib) throw Error("Embree: cannot allocate geometry buffers");
+  if (!vb || !ib) {  // the destructor does not run for a constructor that throws
+    rtcReleaseGeometry(geom);
+    rtcReleaseScene(scene_);
+    rtcReleaseDevice(device_);
+    throw Error("Embree: cannot allocate geometry buffers");
+  }
   std::memcpy(vb, positions.data(), sizeof(float) * 3 * positions.rows());
   for (Eigen::Index i = 0; i < triangles.size(); ++i) ib[i] = static_cast<unsigned>(triangles.data()[i]);
   rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);

@@ -13,7 +13,8 @@ namespace dh {
 
 class RayCaster {
  public:
-  // positions: V × 3, triangles: F × 3 (same frame as the rays).
+  // positions: V × 3, triangles: F × 3 (same frame as the rays), F ≥ 1, indices in [0, V). Throws dh::Error
+  // otherwise, and when Embree cannot allocate.
   RayCaster(const RowMatrixX3f& positions, const RowMatrixX3i& triangles);
   ~RayCaster();
   RayCaster(const RayCaster&) = delete;

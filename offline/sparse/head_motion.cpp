@@ -10,8 +10,8 @@
 
 #include "common/dense_decompositions.h"
 #include "common/error.h"
+#include "common/parallel_for.h"
 #include "sparse/huge_pages.h"
-#include "sparse/parallel_chunks.h"
 #include "sparse/pose_smoothing.h"
 
 namespace dh {
@@ -207,7 +207,7 @@ HeadAlignmentResult estimate_head_motion(const MarkerSequence& markers, const st
   std::vector<double> residual(frames, 0.0);
   std::vector<char> ok(frames, 0);
   constexpr int kChunks = 16;
-  for_each_chunk(kChunks, resolve_thread_count(options.threads), [&](int chunk) {
+  parallel_for(kChunks, options.threads, [&](int chunk) {
     const auto [begin, end] = chunk_range(frames, kChunks, chunk);
     std::vector<int> local_slots;
     Points local_points, dst;
@@ -282,7 +282,7 @@ MarkerSequence apply_head_motion(const MarkerSequence& markers, const HeadAlignm
   advise_huge_pages(out.positions.data(), sizeof(float) * static_cast<std::size_t>(out.positions.size()));
   advise_huge_pages(out.observed.data(), static_cast<std::size_t>(out.observed.size()));
   constexpr int kChunks = 16;
-  for_each_chunk(kChunks, resolve_thread_count(threads), [&](int chunk) {
+  parallel_for(kChunks, threads, [&](int chunk) {
     const auto [begin, end] = chunk_range(frames, kChunks, chunk);
     for (int k = begin; k < end; ++k) {
       const int t = head.aligned_frames[k];

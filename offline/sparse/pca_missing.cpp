@@ -18,9 +18,9 @@
 
 #include "common/dense_decompositions.h"
 #include "common/error.h"
+#include "common/parallel_for.h"
 #include "sparse/canonical_modes.h"
 #include "sparse/data_pass.h"
-#include "sparse/parallel_chunks.h"
 
 namespace dh {
 
@@ -213,7 +213,7 @@ DataStatistics data_statistics(const RowMatrixXf& Y, const MaskPatterns& pat, in
   DataStatistics s;
   s.frame_norm2.resize(T);
   std::vector<std::vector<double>> sums(kChunks, std::vector<double>(2 * D, 0.0));
-  for_each_chunk(kChunks, threads, [&](int chunk) {
+  parallel_for(kChunks, threads, [&](int chunk) {
     const auto [begin, end] = chunk_range(T, kChunks, chunk);
     double* s1 = sums[chunk].data();
     double* s2 = s1 + D;
@@ -263,7 +263,7 @@ std::vector<double> run_pass(const RowMatrixXf& Y, const std::vector<double>& U,
   const int T = static_cast<int>(Y.rows());
   const int D = static_cast<int>(Y.cols());
   std::vector<std::vector<double>> partial(kChunks);
-  for_each_chunk(kChunks, threads, [&](int chunk) {
+  parallel_for(kChunks, threads, [&](int chunk) {
     const auto [begin, end] = chunk_range(T, kChunks, chunk);
     partial[chunk].assign(static_cast<size_t>(D) * kp, 0.0);
     const PassFrameFunction frame = frame_for_chunk(chunk);

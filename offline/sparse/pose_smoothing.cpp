@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "common/error.h"
-#include "sparse/parallel_chunks.h"
+#include "common/parallel_for.h"
 
 namespace dh {
 namespace {
@@ -142,7 +142,7 @@ PoseSmoothingResult smooth_rigid_poses(const std::vector<int>& frames,
     for (int candidate : out.candidates) {
       const LocalKernel kernel(candidate, options.degree);
       std::vector<double> score(kChunks, 0.0);
-      for_each_chunk(kChunks, threads, [&](int chunk) {
+      parallel_for(kChunks, threads, [&](int chunk) {
         std::vector<double> l;
         for_each_window(frames, candidate, chunk, [&](int k, int lo, int hi) {
           if (k % stride != 0 || !kernel.at(frames, weight, k, lo, hi, l)) return;
@@ -163,7 +163,7 @@ PoseSmoothingResult smooth_rigid_poses(const std::vector<int>& frames,
 
   const LocalKernel kernel(W, options.degree);
   std::vector<double> change_deg(n, 0.0), change_mm(n, 0.0);
-  for_each_chunk(kChunks, threads, [&](int chunk) {
+  parallel_for(kChunks, threads, [&](int chunk) {
     std::vector<double> l;
     for_each_window(frames, W, chunk, [&](int k, int lo, int hi) {
       if (!kernel.at(frames, weight, k, lo, hi, l)) return;

@@ -1,17 +1,15 @@
 #include "synth/sample_dataset.h"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <exception>
-#include <mutex>
-#include <Eigen/LU>
 #include <sstream>
-#include <thread>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/parallel_for.h"
 #include "formats/marker_io.h"
 #include "formats/mesh_io.h"
 #include "synth/random.h"
@@ -31,40 +29,6 @@ std::string fmt(const char* f, double x) {
   char buf[64];
   std::snprintf(buf, sizeof buf, f, x);
   return buf;
-}
-
-// Runs task(0) … task(n - 1) on up to `threads` threads; the first exception is rethrown. Every task writes
-// only its own outputs, so the results do not depend on the scheduling.
-void parallel_for(int n, int threads, const std::function<void(int)>& task) {
-  if (threads <= 0) threads = static_cast<int>(std::min(4u, std::max(1u, std::thread::hardware_concurrency())));
-  threads = std::min(threads, n);
-  if (threads <= 1) {
-    for (int i = 0; i < n; ++i) task(i);
-    return;
-  }
-  std::mutex mutex;
-  std::exception_ptr error;
-  int next = 0;
-  auto worker = [&] {
-    while (true) {
-      int i;
-      {
-        std::lock_guard lock(mutex);
-        if (next >= n || error) return;
-        i = next++;
-      }
-      try {
-        task(i);
-      } catch (...) {
-        std::lock_guard lock(mutex);
-        if (!error) error = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace

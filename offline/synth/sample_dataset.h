@@ -34,7 +34,7 @@ struct SynthOptions {
   double marker_noise_mm = 0.2;  // Gaussian σ per axis on observed marker positions
   double scan_noise_mm = 0.3;    // Gaussian σ per axis on scan vertices
   int texture_size = 1024;
-  int threads = 0;     // worker threads for scans and file writing; 0 = hardware threads (at most 4)
+  int threads = 0;    // worker threads for scans and file writing; 0 = all cores
   bool scans = true;  // false: markers and truth only (faster, for tests that need no scans)
   std::function<void(std::string_view)> progress;  // called with a line per step, when set
 };

@@ -9,7 +9,9 @@
 #include <chrono>
 #include <cstdio>
 #include <random>
+#include <string>
 
+#include "common/error.h"
 #include "dense/closest_point.h"
 #include "dense/densify.h"
 #include "dense/normal_transfer.h"
@@ -228,6 +230,61 @@ TEST_CASE("normal transfer: hit rate and matched points on the true surface loca
     CHECK(m.hit_rate[j] >= 0.96);
     CHECK(med < 0.5);
   }
+}
+
+namespace {
+
+// The fixture's transfer input again (reference 0), each viseme named "scan_<j>".
+std::vector<TransferViseme> transfer_input(const Pipeline& p) {
+  std::vector<TransferViseme> vis(p.registered.size());
+  for (size_t i = 0; i < vis.size(); ++i) {
+    vis[i].sparse = p.set.model.shape(p.fits[i].alpha);
+    vis[i].positions = &p.registered[i];
+    vis[i].triangles = &p.set.scans[i].mesh.triangles;
+    vis[i].name = "scan_" + std::to_string(i);
+  }
+  return vis;
+}
+
+}  // namespace
+
+TEST_CASE("normal transfer: the same matched points whatever the thread count") {
+  const Pipeline& p = pipeline();
+  const MatchedVisemes one = transfer_visemes(transfer_input(p), 0, p.set.model.triangles, {}, 1);
+  const MatchedVisemes three = transfer_visemes(transfer_input(p), 0, p.set.model.triangles, {}, 3);
+  REQUIRE(one.positions.size() == p.matched.positions.size());
+  for (size_t j = 0; j < one.positions.size(); ++j) {
+    CHECK(one.present[j] == p.matched.present[j]);
+    CHECK(three.present[j] == p.matched.present[j]);
+    // Bit for bit (the fixture ran with the default 2 threads).
+    CHECK((one.positions[j].array() == p.matched.positions[j].array()).all());
+    CHECK((three.positions[j].array() == p.matched.positions[j].array()).all());
+  }
+  CHECK(one.covered == p.matched.covered);
+}
+
+TEST_CASE("normal transfer: a scan the ray caster refuses fails on its worker thread with a clear error") {
+  // Viseme 1's scan as a point cloud (its vertices, no triangles): the ray caster of that viseme throws.
+  // With 2 threads the old fixed split ran viseme 1 on the second thread, where nothing caught it
+  // (std::terminate); the pool rethrows it here, naming the scan.
+  const Pipeline& p = pipeline();
+  std::vector<TransferViseme> vis = transfer_input(p);
+  const RowMatrixX3i no_triangles(0, 3);
+  vis[1].triangles = &no_triangles;
+  for (const int threads : {2, 1, 4})
+    CHECK_THROWS_WITH_AS(transfer_visemes(vis, 0, p.set.model.triangles, {}, threads),
+                         "scan_1: cannot transfer onto this scan: ray casting: the mesh has no triangles",
+                         Error);
+  // A triangle that refers past the last vertex is refused too (Embree would read out of bounds).
+  RowMatrixX3i bad = p.set.scans[2].mesh.triangles;
+  bad(5, 1) = static_cast<int>(p.registered[2].rows());
+  vis = transfer_input(p);
+  vis[2].triangles = &bad;
+  const std::string V = std::to_string(p.registered[2].rows());
+  const std::string expected =
+      "scan_2: cannot transfer onto this scan: ray casting: triangle 5 refers to vertex " + V +
+      " but the mesh has " + V + " vertices";
+  CHECK_THROWS_WITH_AS(transfer_visemes(vis, 0, p.set.model.triangles, {}, 2), expected.c_str(), Error);
 }
 
 TEST_CASE("facet coordinates solve M = H + tN on a curved facet") {
