@@ -21,12 +21,13 @@ function(dh_test_area area)
   if(NOT sources)
     return()
   endif()
-  # doctest_discover_tests hands names to CTest as a list: a ';' in a name splits it into tests that run nothing.
+  # doctest_discover_tests hands names to CTest as a list: a ';' in a name splits it into tests that run
+  # nothing, and an unmatched '[' (a CMake list bracket) swallows the names after it.
   set(one_process_files)
   foreach(source ${sources})
-    file(STRINGS ${source} semicolon_names REGEX "TEST_CASE\\(\"[^\"]*;" ENCODING UTF-8)
-    if(semicolon_names)
-      message(FATAL_ERROR "${source}: a TEST_CASE name contains ';' (CTest would split it and run nothing)")
+    file(STRINGS ${source} bad_names REGEX "TEST_CASE\\(\"[^\"]*[;[]" ENCODING UTF-8)
+    if(bad_names)
+      message(FATAL_ERROR "${source}: a TEST_CASE name contains ';' or '[' (CTest would run the wrong tests)")
     endif()
     file(STRINGS ${source} first_line LIMIT_COUNT 1)
     if(first_line STREQUAL "// ctest: one-process")
@@ -39,7 +40,7 @@ function(dh_test_area area)
   target_include_directories(test_${area} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(test_${area} PRIVATE
     DENSEHEAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    DENSEHEAD_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
+    DENSEHEAD_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
     DENSEHEAD_BINARY="$<TARGET_FILE:densehead>"
     DENSEHEAD_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/output")
   add_dependencies(test_${area} densehead)
@@ -67,7 +68,7 @@ function(dh_test_area area)
 endfunction()
 
 dh_test_area(common offline_common)
-dh_test_area(formats offline_formats)
+dh_test_area(formats offline_formats offline_synth)
 dh_test_area(synth offline_synth)
 dh_test_area(sparse offline_sparse offline_synth test_synthetic_capture)
 dh_test_area(dense offline_dense offline_synth)
