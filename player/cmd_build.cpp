@@ -1,8 +1,12 @@
 // densehead build: the whole offline stage (paper §3 + §4): sparse modes from the marker capture, the
 // sparse model fitted to every viseme scan, physically matched visemes by the affine normal transfer,
 // dense modes by least squares, written as model.glb (glTF 2.0 binary) with optional reports.
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <string>
 #include <vector>
@@ -69,6 +73,15 @@ std::function<int()> setup(CLI::App& app) {
       std::error_code ec;
       if (!std::filesystem::is_directory(parent, ec))
         throw dh::file_error(o, "", "cannot be written: the folder " + parent.string() + " does not exist");
+      // A folder where no file can be created (read-only, no permission) fails now, not after the work.
+      const std::filesystem::path probe = parent / (".densehead-probe-" + std::to_string(::getpid()));
+      std::FILE* f = std::fopen(probe.c_str(), "wb");
+      if (!f)
+        throw dh::file_error(o, "",
+                             "cannot be written: no file can be created in the folder " + parent.string() +
+                                 " (" + std::strerror(errno) + ")");
+      std::fclose(f);
+      std::filesystem::remove(probe, ec);
     }
     progress("reading " + args->markers);
     auto t0 = std::chrono::steady_clock::now();
@@ -84,6 +97,8 @@ std::function<int()> setup(CLI::App& app) {
     }
 
     dh::BuildOptions options;
+    // The front views' pictures only go into an HTML report; the openings are measured in any case.
+    for (const auto& r : args->reports) options.mouth_opening_images |= std::filesystem::path(r).extension() == ".html";
     options.sparse.modes = args->modes;
     options.sparse.rigid_pattern = args->rigid;
     options.sparse.threads = args->threads;

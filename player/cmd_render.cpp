@@ -25,6 +25,7 @@
 #include "formats/exr_io.h"
 #include "formats/mesh_io.h"
 #include "headless_renderer.h"
+#include "interrupt.h"
 #include "srgb_image.h"
 #include "track/track_csv.h"
 
@@ -82,6 +83,18 @@ void prepare_output_folder(const fs::path& dir) {
   if (!f) throw dh::Error(dir.string() + ": output folder is not writable");
   std::fclose(f);
   fs::remove(probe, ec);
+}
+
+// Moves the staged frames into the output folder, each by one rename (same file system): the step after
+// which the run's frames replace an earlier run's.
+void move_frames_into_place(const fs::path& staging, const fs::path& out) {
+  std::vector<fs::path> staged;
+  for (const auto& entry : fs::directory_iterator(staging)) staged.push_back(entry.path());
+  for (const fs::path& frame : staged) {
+    std::error_code ec;
+    fs::rename(frame, out / frame.filename(), ec);
+    if (ec) throw dh::Error((out / frame.filename()).string() + ": cannot write: " + ec.message());
+  }
 }
 
 void check_model(const dh::DenseModel& model, const fs::path& path) {
@@ -221,8 +234,16 @@ std::function<int()> setup(CLI::App& app) {
     if (!args->video.empty() && run_ffmpeg("ffmpeg -version > /dev/null 2>&1") != 0)
       throw dh::Error("--video: ffmpeg not found (Debian: apt-get install ffmpeg)");
 
-    if (!args->out.empty()) prepare_output_folder(args->out);
-    // The video's frames go to a private folder beside it, removed afterwards.
+    // Frames are written to a private folder inside --out and moved into place once all are written, and
+    // the video's frames to a private folder beside it: both are removed when the run fails or is
+    // interrupted (SIGINT, SIGTERM: checked between frames), so an earlier run's output stays as it was.
+    const dh::InterruptScope interruptible;
+    fs::path staging;
+    if (!args->out.empty()) {
+      prepare_output_folder(args->out);
+      staging = fs::path(args->out) / (".densehead-frames-" + std::to_string(::getpid()));
+      prepare_output_folder(staging);
+    }
     fs::path video_frames;
     if (!args->video.empty()) {
       const fs::path video = fs::absolute(args->video);
@@ -231,12 +252,13 @@ std::function<int()> setup(CLI::App& app) {
       prepare_output_folder(video_frames);
     }
     struct Cleanup {
-      fs::path dir;
+      std::vector<fs::path> dirs;
       ~Cleanup() {
         std::error_code ec;
-        if (!dir.empty()) fs::remove_all(dir, ec);
+        for (const auto& dir : dirs)
+          if (!dir.empty()) fs::remove_all(dir, ec);
       }
-    } cleanup{video_frames};
+    } cleanup{{staging, video_frames}};
 
     // Normal and distance are only written to EXR; PNG frames and the video need the colour alone.
     options.data_channels = !args->out.empty() && args->format == "exr";
@@ -245,6 +267,7 @@ std::function<int()> setup(CLI::App& app) {
     // Two frames in flight: frame i + 1 renders while frame i is converted and written.
     int slot = frames.empty() ? -1 : renderer.submit(frames[0].alpha, true);
     for (size_t i = 0; i < frames.size(); ++i) {
+      dh::throw_if_interrupted();
       const Frame& f = frames[i];
       const int next = i + 1 < frames.size() ? renderer.submit(frames[i + 1].alpha, true) : -1;
       dh::FrameImages images = renderer.collect(slot);
@@ -253,7 +276,7 @@ std::function<int()> setup(CLI::App& app) {
       if (!args->out.empty()) {
         if (args->format == "png") {
           std::snprintf(name, sizeof name, "frame_%05d.png", f.index);
-          dh::write_png(fs::path(args->out) / name, dh::srgb8_image(images, false, 0.02f));
+          dh::write_png(staging / name, dh::srgb8_image(images, false, 0.02f));
         } else {
           std::snprintf(name, sizeof name, "frame_%05d.exr", f.index);
           dh::ExrFrame exr;
@@ -268,7 +291,7 @@ std::function<int()> setup(CLI::App& app) {
           exr.coefficient_names = model.mode_names;
           exr.phoneme = f.phoneme;
           exr.fps = fps;
-          dh::write_exr(fs::path(args->out) / name, exr);
+          dh::write_exr(staging / name, exr);
         }
       }
       if (!video_frames.empty()) {
@@ -281,6 +304,7 @@ std::function<int()> setup(CLI::App& app) {
       }
     }
     if (renderer.context().validation_enabled()) check_validation(renderer);
+    dh::throw_if_interrupted();
 
     if (!video_frames.empty()) {
       const fs::path video = fs::absolute(args->video);
@@ -298,11 +322,14 @@ std::function<int()> setup(CLI::App& app) {
         throw dh::Error(args->video + ": ffmpeg failed (command: " + command + ")");
       }
       std::error_code ec;
+      if (dh::interrupt_pending()) fs::remove(temp, ec);
+      dh::throw_if_interrupted();
       fs::rename(temp, video, ec);
       if (ec) throw dh::Error(args->video + ": cannot write: " + ec.message());
       std::printf("wrote %s (%zu frames at %s frames/s%s)\n", args->video.c_str(), frames.size(), rate,
                   args->audio.empty() ? "" : ", with audio");
     }
+    if (!args->out.empty()) move_frames_into_place(staging, args->out);
     if (!args->out.empty())
       std::printf("wrote %zu %s frames to %s (%dx%d, %s camera)\n", frames.size(), args->format.c_str(),
                   args->out.c_str(), args->width, args->height, args->camera.c_str());

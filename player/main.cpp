@@ -6,6 +6,7 @@
 
 #include "command.h"
 #include "common/error.h"
+#include "interrupt.h"
 
 namespace dh {
 std::vector<Command>& command_registry() {
@@ -15,6 +16,7 @@ std::vector<Command>& command_registry() {
 }  // namespace dh
 
 int main(int argc, char** argv) {
+  dh::install_interrupt_handlers();
   CLI::App app{
       "densehead " DENSEHEAD_VERSION
       " - dense 3D talking heads from a marker capture and a few static scans\n"
@@ -46,6 +48,9 @@ int main(int argc, char** argv) {
   try {
     for (size_t i = 0; i < subcommands.size(); ++i)
       if (subcommands[i]->parsed()) return runners[i]();
+  } catch (const dh::Interrupted& e) {
+    std::fprintf(stderr, "densehead: %s\n", e.what());
+    return 128 + e.signal();
   } catch (const dh::Error& e) {
     std::fprintf(stderr, "densehead: error: %s\n", e.what());
     return 1;

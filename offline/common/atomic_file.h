@@ -32,9 +32,14 @@ class AtomicFile {
   std::filesystem::path final_path_;
   std::filesystem::path temp_path_;
   bool committed_ = false;
+  int pending_slot_ = -1;  // where remove_pending_temporaries() finds temp_path_
 };
 
 // Reads a whole file; throws dh::Error("PATH: cannot open ...") when it cannot.
 std::string read_file_bytes(const std::filesystem::path& path);
+
+// Removes the temporary file of every AtomicFile not yet committed nor destroyed. Async-signal-safe
+// (unlink(2) only, no allocation): for a signal handler that ends the process.
+void remove_pending_temporaries() noexcept;
 
 }  // namespace dh

@@ -79,17 +79,38 @@ FrontView render_front_view(const Eigen::MatrixX3d& positions, const RowMatrixX3
     const int x1 = std::min(view.width - 1, static_cast<int>(std::ceil(std::max({p0.x(), p1.x(), p2.x()}))));
     const int y0 = std::max(0, static_cast<int>(std::floor(std::min({p0.y(), p1.y(), p2.y()}))));
     const int y1 = std::min(view.height - 1, static_cast<int>(std::ceil(std::max({p0.y(), p1.y(), p2.y()}))));
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) {
-        const double px = x + 0.5, py = y + 0.5;
-        const double w0 = ((p1.x() - px) * (p2.y() - py) - (p1.y() - py) * (p2.x() - px)) / area;
-        const double w1 = ((p2.x() - px) * (p0.y() - py) - (p2.y() - py) * (p0.x() - px)) / area;
-        const double w2 = 1 - w0 - w1;
-        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+    // Edge function k at pixel centre (px, py): w_k = ea_k + eb_k px + ec_k py, linear in px on a row,
+    // so each row's covered span is an interval: cost follows the covered pixels, not the bounding box (long
+    // thin triangles seen edge-on at the face's sides have large boxes).
+    const Eigen::Vector3d* q[3] = {&p0, &p1, &p2};
+    double ea[3], eb[3], ec[3];
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d &u = *q[(k + 1) % 3], &w = *q[(k + 2) % 3];
+      // ((u.x − px)(w.y − py) − (u.y − py)(w.x − px)) / area
+      ea[k] = (u.x() * w.y() - u.y() * w.x()) / area;
+      eb[k] = (u.y() - w.y()) / area;
+      ec[k] = (w.x() - u.x()) / area;
+    }
+    for (int y = y0; y <= y1; ++y) {
+      const double py = y + 0.5;
+      double lo = x0 + 0.5, hi = x1 + 0.5;
+      for (int k = 0; k < 3 && lo <= hi; ++k) {
+        const double base = ea[k] + ec[k] * py;  // w_k = base + eb_k px ≥ 0
+        if (eb[k] > 0) lo = std::max(lo, -base / eb[k]);
+        else if (eb[k] < 0) hi = std::min(hi, -base / eb[k]);
+        else if (base < 0) hi = lo - 1;
+      }
+      if (lo > hi) continue;
+      const int xa = std::max(x0, static_cast<int>(std::ceil(lo - 0.5))), xb = std::min(x1, static_cast<int>(std::floor(hi - 0.5)));
+      for (int x = xa; x <= xb; ++x) {
+        const double px = x + 0.5;
+        const double w0 = ea[0] + eb[0] * px + ec[0] * py, w1 = ea[1] + eb[1] * px + ec[1] * py, w2 = 1 - w0 - w1;
+        if (w0 < 0 || w1 < 0 || w2 < 0) continue;  // rounding at the span's ends
         const float z = static_cast<float>(w0 * p0.z() + w1 * p1.z() + w2 * p2.z());
         const size_t i = static_cast<size_t>(y) * view.width + x;
         if (z > view.depth[i]) view.depth[i] = z, view.shade[i] = shade;
       }
+    }
   }
   return view;
 }

@@ -8,15 +8,16 @@
 namespace dh {
 
 // Directed edges as sorted 64-bit keys (a << 32 | b): a twin is a binary search away. The transfer calls
-// this once per viseme scan (~65 k edges); a std::map of pairs cost ~5x more.
+// this once per viseme scan (~65 k edges); a std::map of pairs cost several times more.
 std::vector<BoundaryLoop> boundary_loops(const RowMatrixX3i& triangles, int vertex_count) {
   auto key = [](int a, int b) { return static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32 | static_cast<std::uint32_t>(b); };
   std::vector<std::pair<std::uint64_t, int>> edges;  // directed edge -> triangle
   edges.reserve(static_cast<size_t>(triangles.rows()) * 3);
   for (Eigen::Index f = 0; f < triangles.rows(); ++f)
     for (int j = 0; j < 3; ++j) edges.emplace_back(key(triangles(f, j), triangles(f, (j + 1) % 3)), static_cast<int>(f));
-  // Stable: of repeated directed edges (a non-manifold mesh) the last triangle counts, as it always did.
-  std::stable_sort(edges.begin(), edges.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  // By key, then triangle: of repeated directed edges (a non-manifold mesh) the last triangle counts, as it
+  // always did.
+  std::sort(edges.begin(), edges.end());
   auto has = [&](std::uint64_t k) {
     const auto it = std::lower_bound(edges.begin(), edges.end(), k, [](const auto& e, std::uint64_t v) { return e.first < v; });
     return it != edges.end() && it->first == k;

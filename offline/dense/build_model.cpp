@@ -346,7 +346,9 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
       views[i].scan_triangles = &scans[i].mesh.triangles;
     }
     const Eigen::Vector3d mouth = most_moving_centroid(r.dense.mean, r.dense.modes, model.sigma);
-    r.openings = measure_mouth_openings(views, r.reference, ref_tris, front_view_frame(r), mouth);
+    MouthOpeningOptions mopt;
+    mopt.keep_images = opt.mouth_opening_images;
+    r.openings = measure_mouth_openings(views, r.reference, ref_tris, front_view_frame(r), mouth, mopt);
     std::string line = "mouth openings (fraction of /" + opt.reference + "/'s, model vs scan):";
     for (const auto& v : r.openings.visemes) {
       char buf[64];

@@ -47,7 +47,8 @@ struct BuildOptions {
   DensifyOptions densify;
   bool weight_visemes_by_fit = true;         // densify weights (median ICP RMS / RMS_i)², capped at 1
   bool leave_one_out = true;                 // leave-one-viseme-out errors (report)
-  bool mouth_openings = true;                // front views of every viseme rebuilt and its scan (report)
+  bool mouth_openings = true;                // every viseme rebuilt and its scan seen from the front (report)
+  bool mouth_opening_images = false;         // … and their pictures kept (report.html)
   int threads = 2;                           // per-scan work in parallel (0 = all cores); same result for any
   std::function<void(const std::string&)> progress;  // one line per stage (optional)
 };

@@ -35,18 +35,17 @@ MouthOpeningResult measure_mouth_openings(const std::vector<OpeningViseme>& vise
   r.frame = frame;
   const OpeningViseme& ref = visemes[reference];
   const ViewBox face_box = view_bounds(ref.model_shape, frame, 2.0);
-  // The opening is found at the measurement resolution around the whole face (an opening touching the
-  // window's border would not count as enclosed).
-  const FrontView ref_view = render_front_view(ref.model_shape, model_triangles, frame, face_box, opt.pixel_mm);
+  // The opening is found around the whole face (an opening touching the window's border would not count
+  // as enclosed), at a coarser resolution; then every shape is measured in its box (plus a margin).
+  const FrontView ref_view = render_front_view(ref.model_shape, model_triangles, frame, face_box, opt.search_pixel_mm);
   r.opening_box = enclosed_background_box(ref_view, frame.project(mouth_centre));
   if (r.opening_box.empty()) return r;
-  r.reference_area_mm2 = background_area(ref_view, r.opening_box);
-  // Only the box (plus a margin) is needed for the measure of the other shapes.
   const ViewBox window{r.opening_box.x_min - 1, r.opening_box.x_max + 1, r.opening_box.y_min - 1,
                        r.opening_box.y_max + 1};
   auto open_area = [&](const Eigen::MatrixX3d& x, const RowMatrixX3i& t) {
     return background_area(render_front_view(x, t, frame, window, opt.pixel_mm), r.opening_box);
   };
+  r.reference_area_mm2 = open_area(ref.model_shape, model_triangles);
   r.reference_scan_area_mm2 = open_area(to_double(*ref.scan_positions), *ref.scan_triangles);
   for (const OpeningViseme& v : visemes) {
     VisemeOpening o;

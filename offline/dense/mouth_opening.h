@@ -14,8 +14,9 @@
 namespace dh {
 
 struct MouthOpeningOptions {
-  double pixel_mm = 0.25;     // measurement resolution
-  double image_pixel_mm = 0.5;  // the pictures kept for the report (whole face)
+  double pixel_mm = 0.25;         // measurement resolution (in the opening's box)
+  double search_pixel_mm = 0.5;   // finding the opening over the whole face
+  double image_pixel_mm = 0.5;    // the pictures kept for the report (whole face)
   bool keep_images = true;
 };
 

@@ -2,7 +2,9 @@
 // stdout + stderr. (One helper for every test area; tests/<area>/ files include "common/run_command.h".)
 #pragma once
 
+#include <signal.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
@@ -26,6 +28,47 @@ inline CommandResult run_command(const std::string& command) {
   const int status = pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
+}
+
+// Runs `command` (through /bin/sh, which execs its last command, so the signal reaches the program) and
+// sends it `signal` once its combined output contains `trigger`: an interruption at a known point of the
+// run. exit_code as above; `signalled` tells whether the trigger was seen (and the signal sent).
+struct InterruptedResult {
+  CommandResult result;
+  bool signalled = false;
+};
+
+inline InterruptedResult run_command_interrupted(const std::string& command, const std::string& trigger,
+                                                 int signal) {
+  const std::string shell_command = "exec " + command;  // built before fork: no allocation in the child
+  int fds[2];
+  if (::pipe(fds) != 0) throw std::runtime_error("pipe failed");
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error("fork failed");
+  if (pid == 0) {
+    ::dup2(fds[1], STDOUT_FILENO);
+    ::dup2(fds[1], STDERR_FILENO);
+    ::close(fds[0]);
+    ::close(fds[1]);
+    ::execl("/bin/sh", "sh", "-c", shell_command.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(fds[1]);
+  InterruptedResult out;
+  std::array<char, 4096> buffer{};
+  ssize_t n;
+  while ((n = ::read(fds[0], buffer.data(), buffer.size())) > 0) {
+    out.result.output.append(buffer.data(), static_cast<size_t>(n));
+    if (!out.signalled && out.result.output.find(trigger) != std::string::npos) {
+      ::kill(pid, signal);
+      out.signalled = true;
+    }
+  }
+  ::close(fds[0]);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  out.result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return out;
 }
 
 }  // namespace dh::test

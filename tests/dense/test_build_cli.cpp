@@ -6,12 +6,17 @@
 // quick in the sanitizer build; they share one synthesized sample (hence one process).
 #include <doctest/doctest.h>
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
 
+#include "common/atomic_file.h"
 #include "common/run_command.h"
 #include "formats/marker_io.h"
 #include "formats/mesh_io.h"
@@ -38,7 +43,7 @@ const Inputs& inputs() {
     SynthOptions o;
     o.assets_dir = default_assets_dir(fs::path(DENSEHEAD_SOURCE_DIR) / "assets");
     o.capture = "apfel";
-    o.frames = 240;
+    o.frames = 1200;  // long enough for a 2-mode model that fits /a/ /i/ /u/ within the 1 mm limit
     o.texture_size = 16;
     o.threads = 2;
     const SampleDataset data = synthesize_sample(o);
@@ -141,4 +146,87 @@ TEST_CASE("build: a scan that does not overlap the face names the scan") {
   INFO(o.run.output);
   CHECK(contains(o.run.output, (dir / "0sheet.ply").string()));
   CHECK(contains(o.run.output, "does not fit"));
+}
+
+namespace {
+
+// An output folder holding a previous run's model.glb and report.json (stand-ins with known bytes).
+fs::path folder_with_previous_output(const std::string& name) {
+  const fs::path out = root() / name / "out";
+  fs::remove_all(out);
+  fs::create_directories(out);
+  std::ofstream(out / "model.glb") << "previous model";
+  std::ofstream(out / "report.json") << "previous report";
+  return out;
+}
+
+// The folder holds exactly the previous run's two files, unchanged: no partial or temporary file.
+void check_previous_output_untouched(const fs::path& out) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(out)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  CHECK(names == std::vector<std::string>{"model.glb", "report.json"});
+  CHECK(read_file_bytes(out / "model.glb") == "previous model");
+  CHECK(read_file_bytes(out / "report.json") == "previous report");
+}
+
+std::string build_command(const fs::path& scans, const fs::path& out) {
+  return std::string(DENSEHEAD_BINARY) + " build --markers " + inputs().markers.string() + " --scans " +
+         scans.string() + " --out " + (out / "model.glb").string() + " --report " +
+         (out / "report.json").string() + " --modes 2 --no-leave-one-out";
+}
+
+}  // namespace
+
+TEST_CASE("build: an output folder where no file can be created is refused before any work") {
+  const fs::path scans = scan_folder("unwritable", {"a", "i", "u"});
+  // As root every permission is granted, but nothing can be created in /proc.
+  fs::path folder = "/proc";
+  if (::geteuid() != 0) {
+    folder = root() / "unwritable" / "read-only";
+    fs::create_directories(folder);
+    fs::permissions(folder, fs::perms::owner_read | fs::perms::owner_exec);
+  }
+  const test::CommandResult r = test::run_command(std::string(DENSEHEAD_BINARY) + " build --markers " +
+                                                  inputs().markers.string() + " --scans " + scans.string() +
+                                                  " --out " + (folder / "model.glb").string() + " --modes 2");
+  INFO(r.output);
+  CHECK(r.exit_code == 1);
+  CHECK(contains(r.output, (folder / "model.glb").string() +
+                               ": cannot be written: no file can be created in the folder"));
+  CHECK(!contains(r.output, "sparse modes:"));  // refused before the sparse stage
+  CHECK(!fs::exists(folder / "model.glb"));
+  if (folder != "/proc") fs::permissions(folder, fs::perms::owner_all);
+}
+
+TEST_CASE("build: a full disk (a file size limit) is a clear error and leaves the previous output") {
+  const fs::path scans = scan_folder("full", {"a", "i", "u"});
+  const fs::path out = folder_with_previous_output("full");
+  // 40 blocks (20 KB in dash's 512-byte blocks, 40 KB in bash's): the model (~1 MB) does not fit.
+  const test::CommandResult r = test::run_command("ulimit -f 40 && " + build_command(scans, out));
+  INFO(r.output);
+  CHECK(r.exit_code == 1);
+  CHECK(contains(r.output, "densehead: error: " + (out / "model.glb").string()));
+  CHECK(contains(r.output, "File too large"));
+  check_previous_output_untouched(out);
+}
+
+TEST_CASE("build: SIGINT or SIGTERM in the middle of the run stops it and leaves the previous output") {
+  const fs::path scans = scan_folder("signal", {"a", "i", "u"});
+  struct Case {
+    int signal;
+    std::string at, message;
+  };
+  for (const Case& c : {Case{SIGINT, "build: fits:", "interrupted by SIGINT"},
+                        Case{SIGTERM, "build: sparse modes:", "interrupted by SIGTERM"}}) {
+    const fs::path out = folder_with_previous_output("signal");
+    const test::InterruptedResult r =
+        test::run_command_interrupted(build_command(scans, out), c.at, c.signal);
+    INFO(r.result.output);
+    REQUIRE(r.signalled);
+    CHECK(r.result.exit_code == 128 + c.signal);
+    CHECK(contains(r.result.output, "densehead: " + c.message));
+    CHECK(!contains(r.result.output, "wrote "));
+    check_previous_output_untouched(out);
+  }
 }

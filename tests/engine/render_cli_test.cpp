@@ -2,9 +2,12 @@
 // ranges, mode sheet, video, and bad input (no morph targets, wrong track width, unwritable folder).
 #include <doctest/doctest.h>
 
+#include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/run_command.h"
 #include "engine_test_support.h"
@@ -167,4 +170,62 @@ TEST_CASE("render: bad input gives a clear error and writes nothing") {
   }
   CHECK_FALSE(fs::exists(dir / "frames"));
   CHECK(files_in(dir) == std::vector<std::string>{"a_file", "model.glb", "narrow.csv", "track.csv"});
+}
+
+namespace {
+
+// Names and bytes of every file under `dir` (hidden staging folders included).
+std::map<std::string, std::string> snapshot(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    files[fs::relative(e.path(), dir).string()] =
+        e.is_regular_file() ? read_file_bytes(e.path()) : "<folder>";
+  return files;
+}
+
+}  // namespace
+
+TEST_CASE("render: a full disk or SIGTERM mid-run leaves the previous frames as they were") {
+  const fs::path dir = fresh_dir("faults");
+  if (!write_model(dir / "model.glb", test::make_test_face(12, 12))) return;
+  write_text(dir / "track.csv", kTrack);
+  // 0.2 s at 100 frames/s: 21 frames, progress every 10.
+  const std::string render = std::string(DENSEHEAD_BINARY) + " render --model " +
+                             (dir / "model.glb").string() + " --width 64 --height 48 --fps 100 --out " +
+                             (dir / "frames").string() + " --track ";
+  const Run first = dh::test::run_command(render + (dir / "track.csv").string());
+  INFO(first.output);
+  REQUIRE(first.exit_code == 0);
+  const auto previous = snapshot(dir / "frames");
+  REQUIRE(previous.size() == 21);
+  // The second run would write other pictures (other coefficients) under the same names.
+  write_text(dir / "other.csv", "time,jaw,smile,pucker\n0.0,1,1,1\n0.1,0,1,0.5\n0.2,1,0,0\n");
+
+  SUBCASE("a file size limit (ulimit -f): a clear error") {
+    const Run r = dh::test::run_command("ulimit -f 4 && " + render + (dir / "other.csv").string());
+    INFO(r.output);
+    CHECK(r.exit_code == 1);
+    CHECK(r.output.find("densehead: error: " + (dir / "frames").string()) != std::string::npos);
+    CHECK(r.output.find("File too large") != std::string::npos);
+  }
+  SUBCASE("SIGTERM after 10 frames") {
+    const auto r = dh::test::run_command_interrupted(render + (dir / "other.csv").string(),
+                                                     "render: frame 10/", SIGTERM);
+    INFO(r.result.output);
+    REQUIRE(r.signalled);
+    CHECK(r.result.exit_code == 128 + SIGTERM);
+    CHECK(r.result.output.find("densehead: interrupted by SIGTERM") != std::string::npos);
+  }
+  SUBCASE("SIGINT after 10 frames") {
+    const auto r =
+        dh::test::run_command_interrupted(render + (dir / "other.csv").string(), "render: frame 10/", SIGINT);
+    INFO(r.result.output);
+    REQUIRE(r.signalled);
+    CHECK(r.result.exit_code == 128 + SIGINT);
+    CHECK(r.result.output.find("densehead: interrupted by SIGINT") != std::string::npos);
+  }
+  // The same files with the same bytes: no frame of the second run, no staging folder, no temporary.
+  const auto after = snapshot(dir / "frames");
+  CHECK(after.size() == previous.size());
+  CHECK((after == previous));
 }
