@@ -267,6 +267,89 @@ std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boundary_segments(const
   return out;
 }
 
+// The point of `segments` (a scan's boundary) nearest to the line P + s·N, |s| ≤ max_hit_distance, when it
+// lies within rim_snap_mm of the line.
+bool nearest_boundary_point(const Eigen::Vector3d& P, const Eigen::Vector3d& N,
+                            const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>& segments,
+                            const NormalTransferOptions& opt, Eigen::Vector3d* at) {
+  const Eigen::Vector3d a0 = P - opt.max_hit_distance * N, a1 = P + opt.max_hit_distance * N;
+  double best = opt.rim_snap_mm * opt.rim_snap_mm;
+  bool found = false;
+  for (const auto& [q0, q1] : segments) {
+    double d2 = 0;
+    const Eigen::Vector3d cq = closest_on_second_segment(a0, a1, q0, q1, &d2);
+    if (d2 <= best) best = d2, *at = cq, found = true;
+  }
+  return found;
+}
+
+// Viseme j's matched points (the reference's own vertices for the reference), its hit rate and rim counts.
+void match_viseme(const std::vector<TransferViseme>& visemes, int j, int reference, const SparseTriangles& tris,
+                  const NormalTransferOptions& opt, bool follow_rim, MatchedVisemes* matched) {
+  MatchedVisemes& out = *matched;
+  const RowMatrixX3f& refv = *visemes[reference].positions;
+  const Eigen::Index V = refv.rows();
+  Eigen::MatrixX3d& pos = out.positions[j];
+  std::vector<std::uint8_t>& present = out.present[j];
+  pos = Eigen::MatrixX3d::Zero(V, 3);
+  present.assign(V, 0);
+  int hits = 0;
+  if (j == reference) {
+    for (Eigen::Index v = 0; v < V; ++v)
+      if (out.coordinates[v].facet >= 0) {
+        pos.row(v) = refv.row(v).cast<double>();
+        present[v] = 1;
+        ++hits;
+      }
+  } else {
+    const TransferViseme& vis = visemes[j];
+    const Eigen::MatrixX3d normals = sparse_vertex_normals(vis.sparse, tris);
+    const RayCaster caster = scan_ray_caster(vis, j);
+    const float max_t = static_cast<float>(opt.max_hit_distance);
+    const auto rim_segments = follow_rim ? boundary_segments(*vis.positions, *vis.triangles)
+                                         : std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>{};
+    for (Eigen::Index v = 0; v < V; ++v) {
+      const FacetCoordinates& c = out.coordinates[v];
+      if (c.facet < 0) continue;
+      const Eigen::Vector3d w(c.alpha, c.beta, 1 - c.alpha - c.beta);
+      Eigen::Vector3d H = Eigen::Vector3d::Zero(), N = Eigen::Vector3d::Zero();
+      for (int k = 0; k < 3; ++k) {
+        H += w[k] * vis.sparse.row(tris(c.facet, k)).transpose();
+        N += w[k] * normals.row(tris(c.facet, k)).transpose();
+      }
+      if (N.norm() < 1e-12) continue;
+      // Search from the point the reference offset predicts, P′ = H′ + t·N′ (t from the reference, N′
+      // blended like N there): where the skin lies off the sparse facet (lips, nose), the nearest
+      // crossing to H′ can be another sheet of skin; the one nearest to P′ is the same sheet.
+      const Eigen::Vector3d P = H + (opt.search_from_prediction ? c.offset : 0.0) * N;
+      N.normalize();
+      if (out.on_rim[v]) {
+        // The rim follows the viseme's boundary; none near means closed lips (see the options).
+        Eigen::Vector3d at = P;
+        if (!nearest_boundary_point(P, N, rim_segments, opt, &at)) {
+          ++out.rim_hidden[j];
+          continue;
+        }
+        pos.row(v) = at.transpose();
+        present[v] = 1;
+        ++hits;
+        ++out.rim_snapped[j];
+        continue;
+      }
+      const Eigen::Vector3f o = P.cast<float>(), dir = N.cast<float>();
+      const float tp = caster.intersect(o, dir, max_t);
+      const float tn = caster.intersect(o, -dir, max_t);
+      if (!std::isfinite(tp) && !std::isfinite(tn)) continue;
+      const double s = tp <= tn ? static_cast<double>(tp) : -static_cast<double>(tn);
+      H = P;
+      pos.row(v) = (H + s * N).transpose();
+      present[v] = 1;
+      ++hits;
+    }
+  }
+  out.hit_rate[j] = out.covered > 0 ? static_cast<double>(hits) / out.covered : 0.0;
+}
+
 }  // namespace
 
 MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int reference,
@@ -278,9 +361,10 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
   const Eigen::Index V = refv.rows();
   const Eigen::MatrixX3d ref_normals = sparse_vertex_normals(ref.sparse, tris);
   out.coordinates = attach_to_sparse_mesh(refv, ref.sparse, ref_normals, tris, opt, threads);
-  out.on_rim = opt.follow_rim ? mouth_rim(refv, *ref.triangles, out.coordinates, opt.min_opening_mm)
-                              : std::vector<std::uint8_t>(V, 0);
-  if (opt.follow_rim) {
+  const bool follow_rim = opt.follow_rim && ref.triangles;  // the rim is where the reference's surface ends
+  out.on_rim = follow_rim ? mouth_rim(refv, *ref.triangles, out.coordinates, opt.min_opening_mm)
+                          : std::vector<std::uint8_t>(V, 0);
+  if (follow_rim) {
     // Rim vertices beyond the innermost markers: again, allowed to extrapolate (only they, so the whole
     // mesh is not attached twice: a row subset).
     std::vector<int> uncovered;
@@ -298,78 +382,9 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
   out.positions.resize(d);
   out.present.resize(d);
   out.hit_rate.assign(d, 0.0);
-  auto one = [&](int j) {
-    Eigen::MatrixX3d& pos = out.positions[j];
-    std::vector<std::uint8_t>& present = out.present[j];
-    pos = Eigen::MatrixX3d::Zero(V, 3);
-    present.assign(V, 0);
-    int hits = 0;
-    if (j == reference) {
-      for (Eigen::Index v = 0; v < V; ++v)
-        if (out.coordinates[v].facet >= 0) {
-          pos.row(v) = refv.row(v).cast<double>();
-          present[v] = 1;
-          ++hits;
-        }
-    } else {
-      const TransferViseme& vis = visemes[j];
-      const Eigen::MatrixX3d normals = sparse_vertex_normals(vis.sparse, tris);
-      const RayCaster caster = scan_ray_caster(vis, j);
-      const float max_t = static_cast<float>(opt.max_hit_distance);
-      const auto rim_segments = opt.follow_rim ? boundary_segments(*vis.positions, *vis.triangles)
-                                               : std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>{};
-      for (Eigen::Index v = 0; v < V; ++v) {
-        const FacetCoordinates& c = out.coordinates[v];
-        if (c.facet < 0) continue;
-        const Eigen::Vector3d w(c.alpha, c.beta, 1 - c.alpha - c.beta);
-        Eigen::Vector3d H = Eigen::Vector3d::Zero(), N = Eigen::Vector3d::Zero();
-        for (int k = 0; k < 3; ++k) {
-          H += w[k] * vis.sparse.row(tris(c.facet, k)).transpose();
-          N += w[k] * normals.row(tris(c.facet, k)).transpose();
-        }
-        if (N.norm() < 1e-12) continue;
-        // Search from the point the reference offset predicts, P′ = H′ + t·N′ (t from the reference, N′
-        // blended like N there): where the skin lies off the sparse facet (lips, nose), the nearest
-        // crossing to H′ can be another sheet of skin; the one nearest to P′ is the same sheet.
-        const Eigen::Vector3d P = H + (opt.search_from_prediction ? c.offset : 0.0) * N;
-        N.normalize();
-        if (out.on_rim[v]) {
-          // The rim follows the viseme's boundary; none near means closed lips (see the options).
-          const Eigen::Vector3d a0 = P - opt.max_hit_distance * N, a1 = P + opt.max_hit_distance * N;
-          double best = opt.rim_snap_mm * opt.rim_snap_mm;
-          bool found = false;
-          Eigen::Vector3d at = P;
-          for (const auto& [q0, q1] : rim_segments) {
-            double d2 = 0;
-            const Eigen::Vector3d cq = closest_on_second_segment(a0, a1, q0, q1, &d2);
-            if (d2 <= best) best = d2, at = cq, found = true;
-          }
-          if (!found) {
-            ++out.rim_hidden[j];
-            continue;
-          }
-          pos.row(v) = at.transpose();
-          present[v] = 1;
-          ++hits;
-          ++out.rim_snapped[j];
-          continue;
-        }
-        const Eigen::Vector3f o = P.cast<float>(), dir = N.cast<float>();
-        const float tp = caster.intersect(o, dir, max_t);
-        const float tn = caster.intersect(o, -dir, max_t);
-        if (!std::isfinite(tp) && !std::isfinite(tn)) continue;
-        const double s = tp <= tn ? static_cast<double>(tp) : -static_cast<double>(tn);
-        H = P;
-        pos.row(v) = (H + s * N).transpose();
-        present[v] = 1;
-        ++hits;
-      }
-    }
-    out.hit_rate[j] = out.covered > 0 ? static_cast<double>(hits) / out.covered : 0.0;
-  };
   // Visemes are independent (each writes only its own outputs), so the result does not depend on timing; an
   // error in one (a scan the ray caster refuses) reaches the caller as itself.
-  parallel_for(d, threads, one);
+  parallel_for(d, threads, [&](int j) { match_viseme(visemes, j, reference, tris, opt, follow_rim, &out); });
   return out;
 }
 
