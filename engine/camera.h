@@ -22,6 +22,11 @@ struct CameraOptions {
   CameraView view = CameraView::front;
   float vertical_fov_deg = 25.0f;  // a portrait lens: little perspective distortion
   float margin = 1.08f;            // bounding box × margin fits the frame
+  // Orbit (the player's mouse): added to the view's yaw (degrees, towards the face's left), pitch
+  // (degrees, positive looks from above), and zoom (> 1 moves closer; the framed box then overflows).
+  float yaw_deg = 0.0f;
+  float pitch_deg = 0.0f;
+  float zoom = 1.0f;
 };
 
 // positions: 3V floats (x0 y0 z0 …, mm), the shape to frame (usually the mean).

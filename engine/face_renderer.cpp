@@ -312,7 +312,7 @@ void FaceRenderer::record(VkCommandBuffer cmd, RenderTarget& target, const Dense
     }
     color[i].loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
     color[i].storeOp = resolve ? VK_ATTACHMENT_STORE_OP_DONT_CARE : VK_ATTACHMENT_STORE_OP_STORE;
-    color[i].clearValue.color = face_pass_clear_value(i);
+    color[i].clearValue.color = target.clear_value(i);
   }
   auto depth = vk_info<VkRenderingAttachmentInfo>(VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO);
   depth.imageView = att.depth;
@@ -349,7 +349,6 @@ void FaceRenderer::record(VkCommandBuffer cmd, RenderTarget& target, const Dense
     vkCmdDraw(cmd, marker_count, 1, 0, 0);
   }
   vkCmdEndRendering(cmd);
-  target.end_frame(cmd);
 }
 
 }  // namespace dh

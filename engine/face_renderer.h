@@ -54,6 +54,7 @@ class FaceRenderer {
   FaceRenderer(const FaceRenderer&) = delete;
   FaceRenderer& operator=(const FaceRenderer&) = delete;
 
+  // Records target.begin_frame and the face pass (the frame is finished by the caller: FrameLoop).
   // shape_bounds: a box (model coordinates) holding the blended shape of this frame (DenseBlender::bounds);
   // the overlays' markers are added to it here.
   void record(VkCommandBuffer cmd, RenderTarget& target, const DenseBlender& blender,

@@ -85,8 +85,18 @@ std::string version_string(uint32_t v) {
          std::to_string(VK_API_VERSION_PATCH(v));
 }
 
-// What `device` lacks for the engine, empty when it fits. Sets `family` to a graphics+compute queue.
-std::string missing_requirements(VkPhysicalDevice device, uint32_t& family) {
+bool has_device_extension(VkPhysicalDevice device, const char* name) {
+  uint32_t count = 0;
+  VK_CHECK(vkEnumerateDeviceExtensionProperties(device, nullptr, &count, nullptr));
+  std::vector<VkExtensionProperties> extensions(count);
+  VK_CHECK(vkEnumerateDeviceExtensionProperties(device, nullptr, &count, extensions.data()));
+  return std::any_of(extensions.begin(), extensions.end(),
+                     [&](const VkExtensionProperties& e) { return std::strcmp(e.extensionName, name) == 0; });
+}
+
+// What `device` lacks for the engine, empty when it fits. Sets `family` to a graphics+compute queue (that
+// can present to `surface`, when there is one).
+std::string missing_requirements(VkPhysicalDevice device, VkSurfaceKHR surface, uint32_t& family) {
   std::vector<std::string> missing;
   VkPhysicalDeviceProperties props;
   vkGetPhysicalDeviceProperties(device, &props);
@@ -99,12 +109,17 @@ std::string missing_requirements(VkPhysicalDevice device, uint32_t& family) {
   bool found = false;
   for (uint32_t i = 0; i < count && !found; ++i) {
     const VkQueueFlags want = VK_QUEUE_GRAPHICS_BIT | VK_QUEUE_COMPUTE_BIT;
-    if ((families[i].queueFlags & want) == want) {
+    VkBool32 presents = VK_TRUE;
+    if (surface != VK_NULL_HANDLE) VK_CHECK(vkGetPhysicalDeviceSurfaceSupportKHR(device, i, surface, &presents));
+    if ((families[i].queueFlags & want) == want && presents) {
       family = i;
       found = true;
     }
   }
-  if (!found) missing.push_back("a queue with graphics and compute");
+  if (!found) missing.push_back(surface ? "a queue with graphics, compute and presentation to the window"
+                                        : "a queue with graphics and compute");
+  if (surface != VK_NULL_HANDLE && !has_device_extension(device, VK_KHR_SWAPCHAIN_EXTENSION_NAME))
+    missing.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
 
   if (props.apiVersion >= VK_API_VERSION_1_3) {
     auto f13 = vk_info<VkPhysicalDeviceVulkan13Features>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES);
@@ -193,11 +208,6 @@ GpuContext::GpuContext(const GpuContextOptions& options) {
     validation = false;
   }
 
-  auto app = vk_info<VkApplicationInfo>(VK_STRUCTURE_TYPE_APPLICATION_INFO);
-  app.pApplicationName = "densehead";
-  app.pEngineName = "densehead";
-  app.apiVersion = VK_API_VERSION_1_3;
-
   auto messenger_info = vk_info<VkDebugUtilsMessengerCreateInfoEXT>(VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT);
   messenger_info.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT |
                                    VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
@@ -206,11 +216,43 @@ GpuContext::GpuContext(const GpuContextOptions& options) {
                                VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
   messenger_info.pfnUserCallback = &GpuContext::debug_callback;
   messenger_info.pUserData = this;
+  create_instance(options, validation, messenger_info);
+
+  // From here on a throw must undo what was made: the destructor does, so hand over to it.
+  try {
+    if (validation) {
+      auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
+          vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
+      VK_CHECK(create(instance_, &messenger_info, nullptr, &messenger_));
+    }
+    if (options.create_surface) {
+      surface_ = options.create_surface(instance_);
+      if (surface_ == VK_NULL_HANDLE) throw Error("engine: the window system gave no Vulkan surface");
+    }
+    pick_physical_device(log);
+    create_device();
+  } catch (...) {
+    destroy();
+    throw;
+  }
+}
+
+void GpuContext::create_instance(const GpuContextOptions& options, bool validation,
+                                 const VkDebugUtilsMessengerCreateInfoEXT& messenger_info) {
+  auto app = vk_info<VkApplicationInfo>(VK_STRUCTURE_TYPE_APPLICATION_INFO);
+  app.pApplicationName = "densehead";
+  app.pEngineName = "densehead";
+  app.apiVersion = VK_API_VERSION_1_3;
 
   std::vector<const char*> layers, extensions;
   if (validation) {
     layers.push_back(kValidationLayer);
     extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+  }
+  for (const std::string& name : options.instance_extensions) {
+    if (!has_instance_extension(name.c_str()))
+      throw Error("the Vulkan driver lacks the instance extension " + name + " that the window system needs");
+    extensions.push_back(name.c_str());
   }
   auto instance_info = vk_info<VkInstanceCreateInfo>(VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO);
   instance_info.pNext = validation ? &messenger_info : nullptr;  // also covers create/destroy instance
@@ -224,48 +266,40 @@ GpuContext::GpuContext(const GpuContextOptions& options) {
     throw Error("no Vulkan 1.3 driver found (vkCreateInstance: VK_ERROR_INCOMPATIBLE_DRIVER); install a GPU "
                 "driver or Mesa's lavapipe (Debian: mesa-vulkan-drivers)");
   VK_CHECK(created);
+}
 
-  // From here on a throw must undo what was made: the destructor does, so hand over to it.
-  try {
-    if (validation) {
-      auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
-          vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
-      VK_CHECK(create(instance_, &messenger_info, nullptr, &messenger_));
-    }
-    pick_physical_device(log);
+void GpuContext::create_device() {
+  const float priority = 1.0f;
+  auto queue_info = vk_info<VkDeviceQueueCreateInfo>(VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO);
+  queue_info.queueFamilyIndex = queue_family_;
+  queue_info.queueCount = 1;
+  queue_info.pQueuePriorities = &priority;
 
-    const float priority = 1.0f;
-    auto queue_info = vk_info<VkDeviceQueueCreateInfo>(VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO);
-    queue_info.queueFamilyIndex = queue_family_;
-    queue_info.queueCount = 1;
-    queue_info.pQueuePriorities = &priority;
+  VkPhysicalDeviceFeatures supported{};
+  vkGetPhysicalDeviceFeatures(physical_device_, &supported);
+  auto f13 = vk_info<VkPhysicalDeviceVulkan13Features>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES);
+  f13.dynamicRendering = VK_TRUE;
+  f13.synchronization2 = VK_TRUE;
+  auto features = vk_info<VkPhysicalDeviceFeatures2>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &f13);
+  // Optional: the overlays use them when present.
+  features.features.fillModeNonSolid = supported.fillModeNonSolid;
+  features.features.largePoints = supported.largePoints;
+  features.features.independentBlend = VK_TRUE;
 
-    VkPhysicalDeviceFeatures supported{};
-    vkGetPhysicalDeviceFeatures(physical_device_, &supported);
-    auto f13 = vk_info<VkPhysicalDeviceVulkan13Features>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES);
-    f13.dynamicRendering = VK_TRUE;
-    f13.synchronization2 = VK_TRUE;
-    auto features = vk_info<VkPhysicalDeviceFeatures2>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &f13);
-    // Optional: the overlays use them when present.
-    features.features.fillModeNonSolid = supported.fillModeNonSolid;
-    features.features.largePoints = supported.largePoints;
-    features.features.independentBlend = VK_TRUE;
+  const char* swapchain = VK_KHR_SWAPCHAIN_EXTENSION_NAME;
+  auto device_info = vk_info<VkDeviceCreateInfo>(VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO);
+  device_info.pNext = &features;
+  device_info.queueCreateInfoCount = 1;
+  device_info.pQueueCreateInfos = &queue_info;
+  device_info.enabledExtensionCount = surface_ ? 1 : 0;
+  device_info.ppEnabledExtensionNames = surface_ ? &swapchain : nullptr;
+  VK_CHECK(vkCreateDevice(physical_device_, &device_info, nullptr, &device_));
+  vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
 
-    auto device_info = vk_info<VkDeviceCreateInfo>(VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO);
-    device_info.pNext = &features;
-    device_info.queueCreateInfoCount = 1;
-    device_info.pQueueCreateInfos = &queue_info;
-    VK_CHECK(vkCreateDevice(physical_device_, &device_info, nullptr, &device_));
-    vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
-
-    auto pool_info = vk_info<VkCommandPoolCreateInfo>(VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO);
-    pool_info.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
-    pool_info.queueFamilyIndex = queue_family_;
-    VK_CHECK(vkCreateCommandPool(device_, &pool_info, nullptr, &command_pool_));
-  } catch (...) {
-    destroy();
-    throw;
-  }
+  auto pool_info = vk_info<VkCommandPoolCreateInfo>(VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO);
+  pool_info.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+  pool_info.queueFamilyIndex = queue_family_;
+  VK_CHECK(vkCreateCommandPool(device_, &pool_info, nullptr, &command_pool_));
 }
 
 void GpuContext::pick_physical_device(const std::function<void(const std::string&)>& log) {
@@ -282,7 +316,7 @@ void GpuContext::pick_physical_device(const std::function<void(const std::string
     VkPhysicalDeviceProperties props;
     vkGetPhysicalDeviceProperties(d, &props);
     uint32_t family = 0;
-    const std::string missing = missing_requirements(d, family);
+    const std::string missing = missing_requirements(d, surface_, family);
     const std::string name = std::string("'") + props.deviceName + "' (" + type_name(props.deviceType) + ")";
     if (!missing.empty()) {
       rejected += "\n  " + name + " lacks " + missing;
@@ -330,7 +364,9 @@ void GpuContext::destroy() {
         vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
     destroy(instance_, messenger_, nullptr);
   }
+  if (surface_ != VK_NULL_HANDLE) vkDestroySurfaceKHR(instance_, surface_, nullptr);
   if (instance_ != VK_NULL_HANDLE) vkDestroyInstance(instance_, nullptr);
+  surface_ = VK_NULL_HANDLE;
   command_pool_ = VK_NULL_HANDLE;
   device_ = VK_NULL_HANDLE;
   messenger_ = VK_NULL_HANDLE;

@@ -40,6 +40,11 @@ struct GpuContextOptions {
   bool require_validation = false;
   // Prints the device choice; default: stderr. Set to a no-op to silence.
   std::function<void(const std::string&)> log;
+  // Presentation (the windowed player; the engine knows no window system): the instance extensions the
+  // window system needs, and a function creating the window's surface on the new instance. The context
+  // then owns the surface, picks a device whose queue can present to it, and enables VK_KHR_swapchain.
+  std::vector<std::string> instance_extensions;
+  std::function<VkSurfaceKHR(VkInstance)> create_surface;
 };
 
 class GpuContext {
@@ -55,6 +60,7 @@ class GpuContext {
   VkQueue queue() const { return queue_; }
   uint32_t queue_family() const { return queue_family_; }
   VkCommandPool command_pool() const { return command_pool_; }
+  VkSurfaceKHR surface() const { return surface_; }  // NULL without presentation
   const VkPhysicalDeviceProperties& properties() const { return properties_; }
   const std::string& device_description() const { return device_description_; }
   bool validation_enabled() const { return messenger_ != VK_NULL_HANDLE; }
@@ -80,10 +86,14 @@ class GpuContext {
                                                        const VkDebugUtilsMessengerCallbackDataEXT* data,
                                                        void* user);
   void destroy();
+  void create_instance(const GpuContextOptions& options, bool validation,
+                       const VkDebugUtilsMessengerCreateInfoEXT& messenger_info);
+  void create_device();
   void pick_physical_device(const std::function<void(const std::string&)>& log);
 
   VkInstance instance_ = VK_NULL_HANDLE;
   VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+  VkSurfaceKHR surface_ = VK_NULL_HANDLE;
   VkPhysicalDevice physical_device_ = VK_NULL_HANDLE;
   VkDevice device_ = VK_NULL_HANDLE;
   VkQueue queue_ = VK_NULL_HANDLE;

@@ -1,13 +1,11 @@
-// HeadlessRenderer: the engine put together for offline rendering: a GpuContext, the DenseBlender, an
-// OffscreenTarget and the FaceRenderer, with the camera framed on the model's mean. One call per frame:
-// coefficients in, FrameImages out (or nothing, for benchmarks). A windowed player builds the same parts
-// with its swapchain target instead of OffscreenTarget.
+// HeadlessRenderer: the engine put together for offline rendering: a GpuContext, an OffscreenTarget and the
+// FrameLoop (blend, normals, face pass, readback), with the camera framed on the model's mean. One call per
+// frame: coefficients in, FrameImages out (or nothing, for benchmarks). The windowed player drives the same
+// FrameLoop with its swapchain target instead.
 //
-// Frames in flight: submit() records the frame into one of kFramesInFlight command buffers and returns
-// without waiting, so the host can convert / write the previous frame (EXR, PNG) while the device renders
-// this one; collect() waits for a frame and reads it back. The frames share the model buffers and the
-// attachments (the barriers at the start of each frame order it after the previous one on the queue);
-// only the host readback copies are per frame.
+// Frames in flight: submit() records the frame into one of kFramesInFlight slots and returns without
+// waiting, so the host can convert / write the previous frame (EXR, PNG) while the device renders this one;
+// collect() waits for a frame and reads it back. Only the host readback copies are per slot.
 #pragma once
 
 #include <array>
@@ -17,8 +15,7 @@
 
 #include "camera.h"
 #include "common/dense_model.h"
-#include "dense_blender.h"
-#include "face_renderer.h"
+#include "frame_loop.h"
 #include "gpu_context.h"
 #include "offscreen_target.h"
 
@@ -39,16 +36,9 @@ struct HeadlessOptions {
   bool profile = false;      // timestamps around the phases of every frame (see FrameProfile)
 };
 
-// Device time of one frame's phases (ms), from timestamp queries; all zero without profiling.
-struct FrameProfile {
-  double blend_ms = 0;    // coefficient upload + blend compute
-  double normals_ms = 0;  // face normals + vertex normal gather
-  double render_ms = 0;   // the face pass: clears, raster, shading, MSAA resolve, + readback copies
-};
-
 class HeadlessRenderer {
  public:
-  static constexpr int kFramesInFlight = 2;
+  static constexpr int kFramesInFlight = FrameLoop::kFramesInFlight;
 
   // `model` must outlive the renderer only during construction (its data is uploaded), except
   // model.sparse, kept (copied) for the marker overlay.
@@ -70,39 +60,23 @@ class HeadlessRenderer {
   FrameImages collect(int slot);
   void wait_idle();
   // Phases of the last frame collected from `slot` (profile option).
-  FrameProfile profile(int slot) const { return profiles_.at(slot); }
+  FrameProfile profile(int slot) const { return loop_->profile(slot); }
   // Host milliseconds spent recording + submitting the last submit() (excluding the wait for the slot).
-  double last_record_ms() const { return last_record_ms_; }
+  double last_record_ms() const { return loop_->last_record_ms(); }
 
   GpuContext& context() { return *context_; }
-  const DenseBlender& blender() const { return *blender_; }
+  const DenseBlender& blender() const { return loop_->blender(); }
   const Camera& camera() const { return camera_; }
   VkSampleCountFlagBits samples() const { return target_->samples(); }
 
  private:
-  struct Slot {
-    VkCommandBuffer cmd = VK_NULL_HANDLE;
-    VkFence fence = VK_NULL_HANDLE;
-    bool pending = false;   // submitted, not waited for
-    bool readback = false;  // has host copies not collected yet
-  };
-  void record(VkCommandBuffer cmd, std::span<const float> alpha, int slot);
-  void wait_slot(int slot);
-  void destroy_frames();
   // Declaration order = creation order; destruction runs in reverse, the context last.
   std::unique_ptr<GpuContext> context_;
-  std::unique_ptr<DenseBlender> blender_;
   std::unique_ptr<OffscreenTarget> target_;
-  std::unique_ptr<FaceRenderer> renderer_;
+  std::unique_ptr<FrameLoop> loop_;
   Camera camera_;
   HeadlessOptions options_;
-  std::optional<SparseModel> sparse_;
-  std::vector<float> marker_positions_;
-  std::array<Slot, kFramesInFlight> slots_{};
-  std::array<FrameProfile, kFramesInFlight> profiles_{};
-  VkQueryPool queries_ = VK_NULL_HANDLE;  // 4 timestamps per slot
-  int next_slot_ = 0;
-  double last_record_ms_ = 0;
+  std::array<bool, kFramesInFlight> readback_pending_{};  // per slot: host copies not collected yet
 };
 
 }  // namespace dh

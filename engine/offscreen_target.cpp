@@ -69,29 +69,8 @@ FrameAttachments OffscreenTarget::begin_frame(VkCommandBuffer cmd, const VkRect2
                 VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT);
   out.depth = depth_.view();
   if (!covers_extent(drawn, extent())) {
-    // The face pass draws (and resolves) only inside `drawn`: clear the single-sampled outputs everywhere
-    // first, with a pass of their own (a render-pass clear: on lavapipe a threaded per-tile fill, one sample
-    // per pixel instead of the multisampled attachments' four).
-    VkRenderingAttachmentInfo clear[3];
-    for (int i = 0; i < 3; ++i) {
-      clear[i] = vk_info<VkRenderingAttachmentInfo>(VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO);
-      clear[i].imageView = resolved_[i] ? resolved_[i].view() : VK_NULL_HANDLE;
-      clear[i].imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-      clear[i].loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-      clear[i].storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-      clear[i].clearValue.color = face_pass_clear_value(i);
-    }
-    auto rendering = vk_info<VkRenderingInfo>(VK_STRUCTURE_TYPE_RENDERING_INFO);
-    rendering.renderArea = {{0, 0}, extent()};
-    rendering.layerCount = 1;
-    rendering.colorAttachmentCount = 3;
-    rendering.pColorAttachments = clear;
-    vkCmdBeginRendering(cmd, &rendering);
-    vkCmdEndRendering(cmd);
-    // The face pass's writes (draws or resolves) come after the clear's.
-    memory_barrier(cmd, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                   VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                   VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT);
+    // The face pass draws (and resolves) only inside `drawn`: clear the single-sampled outputs everywhere.
+    record_clear_outputs(cmd, {resolved_[0].view(), resolved_[1].view(), resolved_[2].view()}, extent(), *this);
   }
   return out;
 }

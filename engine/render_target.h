@@ -1,6 +1,8 @@
-// RenderTarget: where the face pass draws. The headless path (OffscreenTarget: colour, normal and
-// distance attachments read back to the host) and the windowed player (a swapchain target: colour only,
-// then present) implement it; FaceRenderer records the same commands for either.
+// RenderTarget: where a frame is drawn. The headless path (OffscreenTarget: colour, normal and distance
+// attachments read back to the host) and the windowed player (SwapchainTarget: colour only, then present)
+// implement it; FaceRenderer records the same commands for either, and the FrameLoop drives both:
+//
+//   acquire → begin_frame → face pass → finish_face_pass → [overlay pass] → end_frame → submit → present
 #pragma once
 
 #include <vulkan/vulkan.h>
@@ -37,6 +39,14 @@ inline bool covers_extent(const VkRect2D& area, VkExtent2D extent) {
          int64_t(area.offset.y) + area.extent.height >= extent.height;
 }
 
+class RenderTarget;
+
+// Clears each single-sampled output view (NULL: skipped) to target.clear_value(i) over the whole extent,
+// with a pass of its own (a render-pass clear: on lavapipe a threaded per-tile fill, one sample per pixel),
+// then orders the face pass's writes after it. For a face pass drawing only part of the target.
+void record_clear_outputs(VkCommandBuffer cmd, const std::array<VkImageView, 3>& views, VkExtent2D extent,
+                          const RenderTarget& target);
+
 class RenderTarget {
  public:
   virtual ~RenderTarget() = default;
@@ -50,8 +60,24 @@ class RenderTarget {
   // will draw only inside `drawn` (its render area): the target gives every pixel outside it the clear
   // value (face_pass_clear_value) by then.
   virtual FrameAttachments begin_frame(VkCommandBuffer cmd, const VkRect2D& drawn) = 0;
-  // Records what follows the pass: copies to host buffers here, a transition to PRESENT for a swapchain.
+  // What the face pass writes where nothing is drawn (per output). A window clears to its background.
+  virtual VkClearColorValue clear_value(int output) const { return face_pass_clear_value(output); }
+  // Records what follows the face pass and precedes any overlay pass (a post-process into the presented
+  // image). Afterwards overlay_view() is in COLOR_ATTACHMENT_OPTIMAL with the frame in it.
+  virtual void finish_face_pass(VkCommandBuffer /*cmd*/) {}
+  // The single-sampled colour image an overlay pass (the player's UI) draws onto; NULL: none.
+  virtual VkImageView overlay_view() const { return VK_NULL_HANDLE; }
+  // Records what follows the frame: copies to host buffers here, a transition to PRESENT for a swapchain.
   virtual void end_frame(VkCommandBuffer cmd) = 0;
+
+  // Presentation (a swapchain): acquire() picks the image this frame draws into, signalling `image_ready`
+  // when the presentation engine has released it; false: the target is out of date (resized), nothing
+  // may be recorded for it until it is re-created. present() queues the image, after `rendered`.
+  // An offscreen target presents nothing and waits for nothing.
+  virtual bool presents() const { return false; }
+  virtual bool acquire(VkSemaphore /*image_ready*/) { return true; }
+  virtual VkSemaphore rendered_semaphore() const { return VK_NULL_HANDLE; }
+  virtual void present(VkQueue /*queue*/) {}
 };
 
 }  // namespace dh
