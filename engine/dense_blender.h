@@ -53,6 +53,9 @@ class DenseBlender {
   void record(VkCommandBuffer cmd, std::span<const float> alpha) const;
   void record_blend(VkCommandBuffer cmd, std::span<const float> alpha) const;  // positions only
   void record_normals(VkCommandBuffer cmd) const;  // from the current positions
+  // difference() = Σ_k (other_k − alpha_k) Δ_k: per vertex, where `other`'s shape is relative to alpha's
+  // (mm). The face pass colours a heat map by its length (the player's learner-vs-reference view).
+  void record_difference(VkCommandBuffer cmd, std::span<const float> alpha, std::span<const float> other) const;
 
   // A box holding mean + Σ_k α_k Δ_k (model coordinates, mm): the face pass's render area comes from it.
   Box3 bounds(std::span<const float> alpha) const { return reach_.box(alpha); }
@@ -62,6 +65,7 @@ class DenseBlender {
   int triangle_count() const { return triangle_count_; }
   const GpuBuffer& positions() const { return positions_; }  // float 3V, storage + vertex buffer
   const GpuBuffer& normals() const { return normals_; }      // float 3V, storage + vertex buffer
+  const GpuBuffer& difference() const { return difference_; }  // float 3V (vec4 padded), zero until recorded
   const GpuBuffer& modes() const { return modes_; }  // tiled RGBA32F texels (shared_layout.h), zero padded
   size_t vec4_count() const { return (3 * size_t(vertex_count_) + 3) / 4; }
   const GpuBuffer& triangles() const { return triangles_; }  // uint 3F, storage + index buffer
@@ -74,13 +78,18 @@ class DenseBlender {
   const GpuContext& ctx_;
   int vertex_count_ = 0, mode_count_ = 0, triangle_count_ = 0;
   BlendReach reach_;
-  GpuBuffer mean_, modes_, coeffs_, positions_, triangles_, face_normals_, adj_offsets_, adj_faces_, normals_;
+  GpuBuffer mean_, modes_, coeffs_, positions_, difference_, triangles_, face_normals_, adj_offsets_, adj_faces_,
+      normals_;
   VkBufferView modes_view_ = VK_NULL_HANDLE;
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
   VkDescriptorPool pool_ = VK_NULL_HANDLE;
-  VkDescriptorSet set_ = VK_NULL_HANDLE;
+  VkDescriptorSet set_ = VK_NULL_HANDLE, difference_set_ = VK_NULL_HANDLE;
   VkPipelineLayout layout_ = VK_NULL_HANDLE;
   VkPipeline blend_ = VK_NULL_HANDLE, face_normals_pipeline_ = VK_NULL_HANDLE, vertex_normals_ = VK_NULL_HANDLE;
+  void upload_model(const BlendGeometry& geometry);
+  void create_descriptor_sets();
+  void create_pipelines();
+  void record_sum(VkCommandBuffer cmd, std::span<const float> alpha, VkDescriptorSet set, bool add_mean) const;
   void destroy();
 };
 

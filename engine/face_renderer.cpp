@@ -46,196 +46,223 @@ Image rgba_texture(const Mesh& mesh) {
 FaceRenderer::FaceRenderer(const GpuContext& ctx, const RenderTarget& target, const Mesh& mesh,
                            const FaceRendererOptions& options)
     : ctx_(ctx), clip_to_bounds_(options.clip_to_bounds) {
-  const VkDevice dev = ctx.device();
   try {
-    // UVs: per vertex, or zeros (the 1×1 texture then gives a flat skin tone).
-    std::vector<float> uvs(2 * size_t(mesh.vertex_count()), 0.0f);
-    if (mesh.uvs.rows() == mesh.vertex_count()) std::memcpy(uvs.data(), mesh.uvs.data(), uvs.size() * sizeof(float));
-    uvs_ = upload_buffer(ctx, std::span<const float>(uvs), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
-    frame_ubo_ = GpuBuffer(ctx, sizeof(gpu::FrameUniforms),
-                           VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
-    markers_ = GpuBuffer(ctx, kMaxMarkers * 3 * sizeof(float),
-                         VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
-
-    // Texture: staging copy into an sRGB image (sampling returns linear values).
-    const Image tex = rgba_texture(mesh);
-    texture_ = GpuImage(ctx, {uint32_t(tex.width), uint32_t(tex.height), VK_FORMAT_R8G8B8A8_SRGB,
-                              VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT});
-    {
-      GpuBuffer staging(ctx, tex.pixels.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
-      std::memcpy(staging.mapped(), tex.pixels.data(), tex.pixels.size());
-      ctx.submit_and_wait([&](VkCommandBuffer cmd) {
-        image_barrier(cmd, texture_.image(), VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
-                      VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, 0,
-                      VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
-        VkBufferImageCopy region{};
-        region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-        region.imageExtent = {uint32_t(tex.width), uint32_t(tex.height), 1};
-        vkCmdCopyBufferToImage(cmd, staging.buffer(), texture_.image(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1,
-                               &region);
-        image_barrier(cmd, texture_.image(), VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
-                      VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_TRANSFER_BIT,
-                      VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
-                      VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
-      });
-    }
-    auto sampler_info = vk_info<VkSamplerCreateInfo>(VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO);
-    sampler_info.magFilter = VK_FILTER_LINEAR;
-    sampler_info.minFilter = VK_FILTER_LINEAR;
-    sampler_info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
-    sampler_info.addressModeU = sampler_info.addressModeV = sampler_info.addressModeW =
-        VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-    sampler_info.maxLod = 0.0f;
-    VK_CHECK(vkCreateSampler(dev, &sampler_info, nullptr, &sampler_));
-
-    const VkDescriptorSetLayoutBinding bindings[] = {
-        {DH_BIND_FRAME, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
-         nullptr},
-        {DH_BIND_TEXTURE, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}};
-    auto set_info = vk_info<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
-    set_info.bindingCount = 2;
-    set_info.pBindings = bindings;
-    VK_CHECK(vkCreateDescriptorSetLayout(dev, &set_info, nullptr, &set_layout_));
-    const VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1},
-                                          {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1}};
-    auto pool_info = vk_info<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
-    pool_info.maxSets = 1;
-    pool_info.poolSizeCount = 2;
-    pool_info.pPoolSizes = sizes;
-    VK_CHECK(vkCreateDescriptorPool(dev, &pool_info, nullptr, &pool_));
-    auto alloc = vk_info<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
-    alloc.descriptorPool = pool_;
-    alloc.descriptorSetCount = 1;
-    alloc.pSetLayouts = &set_layout_;
-    VK_CHECK(vkAllocateDescriptorSets(dev, &alloc, &set_));
-    VkDescriptorBufferInfo ubo_info{frame_ubo_.buffer(), 0, VK_WHOLE_SIZE};
-    VkDescriptorImageInfo image_info{sampler_, texture_.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    VkWriteDescriptorSet writes[2] = {vk_info<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET),
-                                      vk_info<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET)};
-    writes[0].dstSet = set_;
-    writes[0].dstBinding = DH_BIND_FRAME;
-    writes[0].descriptorCount = 1;
-    writes[0].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
-    writes[0].pBufferInfo = &ubo_info;
-    writes[1].dstSet = set_;
-    writes[1].dstBinding = DH_BIND_TEXTURE;
-    writes[1].descriptorCount = 1;
-    writes[1].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-    writes[1].pImageInfo = &image_info;
-    vkUpdateDescriptorSets(dev, 2, writes, 0, nullptr);
-
-    auto layout_info = vk_info<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
-    layout_info.setLayoutCount = 1;
-    layout_info.pSetLayouts = &set_layout_;
-    VK_CHECK(vkCreatePipelineLayout(dev, &layout_info, nullptr, &layout_));
-
+    upload_surface(mesh);
+    create_descriptor_set();
     // Pipelines for the target's formats (dynamic rendering: no render pass objects).
     VkPhysicalDeviceFeatures features;
     vkGetPhysicalDeviceFeatures(ctx.physical_device(), &features);
-    const std::array<VkFormat, 3> formats = target.color_formats();
-    enum class Kind { face, wire, marker };
-    auto make = [&](Kind kind) {
-      VkShaderModule vert = create_shader_module(dev, kind == Kind::marker ? shaders::marker_vert() : shaders::face_vert());
-      VkShaderModule frag = VK_NULL_HANDLE;
-      try {
-        const bool data = formats[DH_OUT_NORMAL] != VK_FORMAT_UNDEFINED;
-        frag = create_shader_module(dev, kind == Kind::face && !options.flat_fragment && data ? shaders::face_frag()
-                                         : kind == Kind::face && !options.flat_fragment ? shaders::face_color_frag()
-                                         : kind == Kind::face ? shaders::overlay_frag()
-                                         : kind == Kind::wire ? shaders::overlay_frag()
-                                                              : shaders::marker_frag());
-      } catch (...) {
-        vkDestroyShaderModule(dev, vert, nullptr);
-        throw;
-      }
-      VkPipelineShaderStageCreateInfo stages[2];
-      for (auto& stage : stages)
-        stage = vk_info<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
-      stages[0].stage = VK_SHADER_STAGE_VERTEX_BIT;
-      stages[0].module = vert;
-      stages[0].pName = "main";
-      stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
-      stages[1].module = frag;
-      stages[1].pName = "main";
-
-      const VkVertexInputBindingDescription vbind[] = {{0, 12, VK_VERTEX_INPUT_RATE_VERTEX},
-                                                       {1, 12, VK_VERTEX_INPUT_RATE_VERTEX},
-                                                       {2, 8, VK_VERTEX_INPUT_RATE_VERTEX}};
-      const VkVertexInputAttributeDescription vattr[] = {{DH_LOC_POSITION, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
-                                                         {DH_LOC_NORMAL, 1, VK_FORMAT_R32G32B32_SFLOAT, 0},
-                                                         {DH_LOC_UV, 2, VK_FORMAT_R32G32_SFLOAT, 0}};
-      auto vertex_input = vk_info<VkPipelineVertexInputStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO);
-      vertex_input.vertexBindingDescriptionCount = kind == Kind::marker ? 1 : 3;
-      vertex_input.pVertexBindingDescriptions = vbind;
-      vertex_input.vertexAttributeDescriptionCount = kind == Kind::marker ? 1 : 3;
-      vertex_input.pVertexAttributeDescriptions = vattr;
-      auto assembly = vk_info<VkPipelineInputAssemblyStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO);
-      assembly.topology = kind == Kind::marker ? VK_PRIMITIVE_TOPOLOGY_POINT_LIST : VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
-      auto viewport = vk_info<VkPipelineViewportStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO);
-      viewport.viewportCount = 1;
-      viewport.scissorCount = 1;
-      auto raster = vk_info<VkPipelineRasterizationStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO);
-      raster.polygonMode = kind == Kind::wire ? VK_POLYGON_MODE_LINE : VK_POLYGON_MODE_FILL;
-      raster.cullMode = VK_CULL_MODE_NONE;  // open mesh: back faces (inside the lips) are shaded too
-      raster.frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;  // as in the model (glTF): the y flip in proj keeps it
-      raster.lineWidth = 1.0f;
-      if (kind == Kind::wire) {  // pull the lines in front of the surface they lie on
-        raster.depthBiasEnable = VK_TRUE;
-        raster.depthBiasConstantFactor = -1.0f;
-        raster.depthBiasSlopeFactor = -1.0f;
-      }
-      auto multisample = vk_info<VkPipelineMultisampleStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO);
-      multisample.rasterizationSamples = target.samples();
-      auto depth = vk_info<VkPipelineDepthStencilStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO);
-      depth.depthTestEnable = VK_TRUE;
-      depth.depthWriteEnable = kind == Kind::face ? VK_TRUE : VK_FALSE;
-      depth.depthCompareOp = kind == Kind::face ? VK_COMPARE_OP_LESS : VK_COMPARE_OP_LESS_OR_EQUAL;
-      VkPipelineColorBlendAttachmentState blend[3] = {};
-      for (int i = 0; i < 3; ++i)
-        blend[i].colorWriteMask = formats[i] != VK_FORMAT_UNDEFINED &&
-                                          ((kind == Kind::face && !options.flat_fragment) || i == DH_OUT_COLOR)
-                                      ? VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT |
-                                            VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT
-                                      : 0;  // overlays change the picture, not the data channels
-      auto blend_state = vk_info<VkPipelineColorBlendStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO);
-      blend_state.attachmentCount = 3;
-      blend_state.pAttachments = blend;
-      const VkDynamicState dynamic_states[] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
-      auto dynamic = vk_info<VkPipelineDynamicStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO);
-      dynamic.dynamicStateCount = 2;
-      dynamic.pDynamicStates = dynamic_states;
-      auto rendering = vk_info<VkPipelineRenderingCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO);
-      rendering.colorAttachmentCount = 3;
-      rendering.pColorAttachmentFormats = formats.data();
-      rendering.depthAttachmentFormat = target.depth_format();
-
-      auto info = vk_info<VkGraphicsPipelineCreateInfo>(VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO);
-      info.pNext = &rendering;
-      info.stageCount = 2;
-      info.pStages = stages;
-      info.pVertexInputState = &vertex_input;
-      info.pInputAssemblyState = &assembly;
-      info.pViewportState = &viewport;
-      info.pRasterizationState = &raster;
-      info.pMultisampleState = &multisample;
-      info.pDepthStencilState = &depth;
-      info.pColorBlendState = &blend_state;
-      info.pDynamicState = &dynamic;
-      info.layout = layout_;
-      VkPipeline pipeline = VK_NULL_HANDLE;
-      const VkResult r = vkCreateGraphicsPipelines(dev, VK_NULL_HANDLE, 1, &info, nullptr, &pipeline);
-      vkDestroyShaderModule(dev, frag, nullptr);
-      vkDestroyShaderModule(dev, vert, nullptr);
-      VK_CHECK(r);
-      return pipeline;
-    };
-    face_pipeline_ = make(Kind::face);
-    if (features.fillModeNonSolid) wire_pipeline_ = make(Kind::wire);
-    marker_pipeline_ = make(Kind::marker);
+    face_pipeline_ = create_pipeline(PipelineKind::face, target, options.flat_fragment);
+    if (features.fillModeNonSolid) wire_pipeline_ = create_pipeline(PipelineKind::wire, target, false);
+    marker_pipeline_ = create_pipeline(PipelineKind::marker, target, false);
   } catch (...) {
     destroy();
     throw;
   }
+}
+
+// UVs, the texture and the per-frame buffers.
+void FaceRenderer::upload_surface(const Mesh& mesh) {
+  // UVs: per vertex, or zeros (the 1×1 texture then gives a flat skin tone).
+  std::vector<float> uvs(2 * size_t(mesh.vertex_count()), 0.0f);
+  if (mesh.uvs.rows() == mesh.vertex_count()) std::memcpy(uvs.data(), mesh.uvs.data(), uvs.size() * sizeof(float));
+  uvs_ = upload_buffer(ctx_, std::span<const float>(uvs), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+  frame_ubo_ = GpuBuffer(ctx_, sizeof(gpu::FrameUniforms),
+                         VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
+  markers_ = GpuBuffer(ctx_, kMaxMarkers * 3 * sizeof(float),
+                       VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
+
+  // Texture: staging copy into an sRGB image (sampling returns linear values).
+  const Image tex = rgba_texture(mesh);
+  texture_ = GpuImage(ctx_, {uint32_t(tex.width), uint32_t(tex.height), VK_FORMAT_R8G8B8A8_SRGB,
+                            VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT});
+  {
+    GpuBuffer staging(ctx_, tex.pixels.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+    std::memcpy(staging.mapped(), tex.pixels.data(), tex.pixels.size());
+    ctx_.submit_and_wait([&](VkCommandBuffer cmd) {
+      image_barrier(cmd, texture_.image(), VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                    VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, 0,
+                    VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+      VkBufferImageCopy region{};
+      region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+      region.imageExtent = {uint32_t(tex.width), uint32_t(tex.height), 1};
+      vkCmdCopyBufferToImage(cmd, staging.buffer(), texture_.image(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1,
+                             &region);
+      image_barrier(cmd, texture_.image(), VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                    VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_TRANSFER_BIT,
+                    VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                    VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+    });
+  }
+}
+
+void FaceRenderer::create_descriptor_set() {
+  const VkDevice dev = ctx_.device();
+  auto sampler_info = vk_info<VkSamplerCreateInfo>(VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO);
+  sampler_info.magFilter = VK_FILTER_LINEAR;
+  sampler_info.minFilter = VK_FILTER_LINEAR;
+  sampler_info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
+  sampler_info.addressModeU = sampler_info.addressModeV = sampler_info.addressModeW =
+      VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+  sampler_info.maxLod = 0.0f;
+  VK_CHECK(vkCreateSampler(ctx_.device(), &sampler_info, nullptr, &sampler_));
+
+  const VkDescriptorSetLayoutBinding bindings[] = {
+      {DH_BIND_FRAME, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
+       nullptr},
+      {DH_BIND_TEXTURE, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}};
+  auto set_info = vk_info<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
+  set_info.bindingCount = 2;
+  set_info.pBindings = bindings;
+  VK_CHECK(vkCreateDescriptorSetLayout(dev, &set_info, nullptr, &set_layout_));
+  const VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1},
+                                        {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1}};
+  auto pool_info = vk_info<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
+  pool_info.maxSets = 1;
+  pool_info.poolSizeCount = 2;
+  pool_info.pPoolSizes = sizes;
+  VK_CHECK(vkCreateDescriptorPool(dev, &pool_info, nullptr, &pool_));
+  auto alloc = vk_info<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
+  alloc.descriptorPool = pool_;
+  alloc.descriptorSetCount = 1;
+  alloc.pSetLayouts = &set_layout_;
+  VK_CHECK(vkAllocateDescriptorSets(dev, &alloc, &set_));
+  VkDescriptorBufferInfo ubo_info{frame_ubo_.buffer(), 0, VK_WHOLE_SIZE};
+  VkDescriptorImageInfo image_info{sampler_, texture_.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+  VkWriteDescriptorSet writes[2] = {vk_info<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET),
+                                    vk_info<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET)};
+  writes[0].dstSet = set_;
+  writes[0].dstBinding = DH_BIND_FRAME;
+  writes[0].descriptorCount = 1;
+  writes[0].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+  writes[0].pBufferInfo = &ubo_info;
+  writes[1].dstSet = set_;
+  writes[1].dstBinding = DH_BIND_TEXTURE;
+  writes[1].descriptorCount = 1;
+  writes[1].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+  writes[1].pImageInfo = &image_info;
+  vkUpdateDescriptorSets(dev, 2, writes, 0, nullptr);
+
+  auto layout_info = vk_info<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
+  layout_info.setLayoutCount = 1;
+  layout_info.pSetLayouts = &set_layout_;
+  VK_CHECK(vkCreatePipelineLayout(dev, &layout_info, nullptr, &layout_));
+
+}
+
+namespace {
+
+// The vertex and fragment shaders of a pipeline (the caller destroys both modules).
+struct PipelineShaders {
+  VkShaderModule vert = VK_NULL_HANDLE, frag = VK_NULL_HANDLE;
+};
+
+PipelineShaders load_shaders(VkDevice dev, bool marker, bool wire, bool flat_fragment, bool data_channels) {
+  PipelineShaders out;
+  out.vert = create_shader_module(dev, marker ? shaders::marker_vert() : shaders::face_vert());
+  try {
+    out.frag = create_shader_module(dev, marker                            ? shaders::marker_frag()
+                                         : wire || flat_fragment           ? shaders::overlay_frag()
+                                         : data_channels                   ? shaders::face_frag()
+                                                                           : shaders::face_color_frag());
+  } catch (...) {
+    vkDestroyShaderModule(dev, out.vert, nullptr);
+    throw;
+  }
+  return out;
+}
+
+}  // namespace
+
+// Face (filled, shaded), wire (lines over it, depth-biased, colour only) or marker (points) pipeline.
+VkPipeline FaceRenderer::create_pipeline(PipelineKind kind, const RenderTarget& target, bool flat_fragment) const {
+  const VkDevice dev = ctx_.device();
+  const std::array<VkFormat, 3> formats = target.color_formats();
+  const bool marker = kind == PipelineKind::marker, wire = kind == PipelineKind::wire;
+  const PipelineShaders shader = load_shaders(dev, marker, wire, flat_fragment, formats[DH_OUT_NORMAL] != VK_FORMAT_UNDEFINED);
+  VkPipelineShaderStageCreateInfo stages[2];
+  for (auto& stage : stages) {
+    stage = vk_info<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
+    stage.pName = "main";
+  }
+  stages[0].stage = VK_SHADER_STAGE_VERTEX_BIT;
+  stages[0].module = shader.vert;
+  stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
+  stages[1].module = shader.frag;
+
+  // Positions, normals, UVs and the heat map's difference; the markers: positions only.
+  const VkVertexInputBindingDescription vbind[] = {{0, 12, VK_VERTEX_INPUT_RATE_VERTEX},
+                                                   {1, 12, VK_VERTEX_INPUT_RATE_VERTEX},
+                                                   {2, 8, VK_VERTEX_INPUT_RATE_VERTEX},
+                                                   {3, 12, VK_VERTEX_INPUT_RATE_VERTEX}};
+  const VkVertexInputAttributeDescription vattr[] = {{DH_LOC_POSITION, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
+                                                     {DH_LOC_NORMAL, 1, VK_FORMAT_R32G32B32_SFLOAT, 0},
+                                                     {DH_LOC_UV, 2, VK_FORMAT_R32G32_SFLOAT, 0},
+                                                     {DH_LOC_DIFFERENCE, 3, VK_FORMAT_R32G32B32_SFLOAT, 0}};
+  auto vertex_input = vk_info<VkPipelineVertexInputStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO);
+  vertex_input.vertexBindingDescriptionCount = marker ? 1 : 4;
+  vertex_input.pVertexBindingDescriptions = vbind;
+  vertex_input.vertexAttributeDescriptionCount = marker ? 1 : 4;
+  vertex_input.pVertexAttributeDescriptions = vattr;
+  auto assembly = vk_info<VkPipelineInputAssemblyStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO);
+  assembly.topology = marker ? VK_PRIMITIVE_TOPOLOGY_POINT_LIST : VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
+  auto viewport = vk_info<VkPipelineViewportStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO);
+  viewport.viewportCount = 1;
+  viewport.scissorCount = 1;
+  auto raster = vk_info<VkPipelineRasterizationStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO);
+  raster.polygonMode = wire ? VK_POLYGON_MODE_LINE : VK_POLYGON_MODE_FILL;
+  raster.cullMode = VK_CULL_MODE_NONE;  // open mesh: back faces (inside the lips) are shaded too
+  raster.frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;  // as in the model (glTF): the y flip in proj keeps it
+  raster.lineWidth = 1.0f;
+  if (wire) {  // pull the lines in front of the surface they lie on
+    raster.depthBiasEnable = VK_TRUE;
+    raster.depthBiasConstantFactor = -1.0f;
+    raster.depthBiasSlopeFactor = -1.0f;
+  }
+  auto multisample = vk_info<VkPipelineMultisampleStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO);
+  multisample.rasterizationSamples = target.samples();
+  auto depth = vk_info<VkPipelineDepthStencilStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO);
+  depth.depthTestEnable = VK_TRUE;
+  depth.depthWriteEnable = kind == PipelineKind::face ? VK_TRUE : VK_FALSE;
+  depth.depthCompareOp = kind == PipelineKind::face ? VK_COMPARE_OP_LESS : VK_COMPARE_OP_LESS_OR_EQUAL;
+  VkPipelineColorBlendAttachmentState blend[3] = {};
+  for (int i = 0; i < 3; ++i)  // overlays change the picture, not the data channels
+    blend[i].colorWriteMask = formats[size_t(i)] != VK_FORMAT_UNDEFINED &&
+                                      ((kind == PipelineKind::face && !flat_fragment) || i == DH_OUT_COLOR)
+                                  ? VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT |
+                                        VK_COLOR_COMPONENT_A_BIT
+                                  : 0;
+  auto blend_state = vk_info<VkPipelineColorBlendStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO);
+  blend_state.attachmentCount = 3;
+  blend_state.pAttachments = blend;
+  const VkDynamicState dynamic_states[] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
+  auto dynamic = vk_info<VkPipelineDynamicStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO);
+  dynamic.dynamicStateCount = 2;
+  dynamic.pDynamicStates = dynamic_states;
+  auto rendering = vk_info<VkPipelineRenderingCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO);
+  rendering.colorAttachmentCount = 3;
+  rendering.pColorAttachmentFormats = formats.data();
+  rendering.depthAttachmentFormat = target.depth_format();
+
+  auto info = vk_info<VkGraphicsPipelineCreateInfo>(VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO);
+  info.pNext = &rendering;
+  info.stageCount = 2;
+  info.pStages = stages;
+  info.pVertexInputState = &vertex_input;
+  info.pInputAssemblyState = &assembly;
+  info.pViewportState = &viewport;
+  info.pRasterizationState = &raster;
+  info.pMultisampleState = &multisample;
+  info.pDepthStencilState = &depth;
+  info.pColorBlendState = &blend_state;
+  info.pDynamicState = &dynamic;
+  info.layout = layout_;
+  VkPipeline pipeline = VK_NULL_HANDLE;
+  const VkResult r = vkCreateGraphicsPipelines(dev, VK_NULL_HANDLE, 1, &info, nullptr, &pipeline);
+  vkDestroyShaderModule(dev, shader.frag, nullptr);
+  vkDestroyShaderModule(dev, shader.vert, nullptr);
+  VK_CHECK(r);
+  return pipeline;
 }
 
 FaceRenderer::~FaceRenderer() { destroy(); }
@@ -275,7 +302,7 @@ VkRect2D FaceRenderer::render_area(const RenderTarget& target, const Box3& shape
 
 void FaceRenderer::record(VkCommandBuffer cmd, RenderTarget& target, const DenseBlender& blender,
                           const Box3& shape_bounds, const glm::mat4& view, const glm::mat4& proj,
-                          const Lighting& lighting, const Overlays& overlays) const {
+                          const Lighting& lighting, const Overlays& overlays, const SurfaceStyle& style) const {
   gpu::FrameUniforms frame{};
   frame.view = view;
   frame.proj = proj;
@@ -283,6 +310,8 @@ void FaceRenderer::record(VkCommandBuffer cmd, RenderTarget& target, const Dense
   frame.fill_light = lighting.fill_light;
   frame.shading = {lighting.ambient, lighting.specular, lighting.shininess, lighting.wrap};
   frame.overlay_color = {overlays.color, overlays.marker_size_px};
+  frame.surface = {style.textured ? 1.0f : 0.0f, style.heat_map ? 1.0f : 0.0f, std::max(style.heat_full_scale_mm, 1e-3f),
+                   0.0f};
   const uint32_t marker_count = static_cast<uint32_t>(std::min<size_t>(overlays.markers.size() / 3, kMaxMarkers));
 
   // Per-frame data travels in the command buffer; order after the previous frame's reads.
@@ -332,9 +361,10 @@ void FaceRenderer::record(VkCommandBuffer cmd, RenderTarget& target, const Dense
   vkCmdSetViewport(cmd, 0, 1, &viewport);
   vkCmdSetScissor(cmd, 0, 1, &area);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set_, 0, nullptr);
-  const VkBuffer vertex_buffers[] = {blender.positions().buffer(), blender.normals().buffer(), uvs_.buffer()};
-  const VkDeviceSize offsets[] = {0, 0, 0};
-  vkCmdBindVertexBuffers(cmd, 0, 3, vertex_buffers, offsets);
+  const VkBuffer vertex_buffers[] = {blender.positions().buffer(), blender.normals().buffer(), uvs_.buffer(),
+                                     blender.difference().buffer()};
+  const VkDeviceSize offsets[] = {0, 0, 0, 0};
+  vkCmdBindVertexBuffers(cmd, 0, 4, vertex_buffers, offsets);
   vkCmdBindIndexBuffer(cmd, blender.triangles().buffer(), 0, VK_INDEX_TYPE_UINT32);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, face_pipeline_);
   vkCmdDrawIndexed(cmd, 3 * uint32_t(blender.triangle_count()), 1, 0, 0, 0);

@@ -34,6 +34,14 @@ struct Overlays {
   float marker_size_px = 6.0f;
 };
 
+// How the skin is coloured.
+struct SurfaceStyle {
+  bool textured = true;  // false: a plain skin tone (shape without the texture's detail)
+  // Heat map of |DenseBlender::difference()| per vertex instead of the skin (0 blue … full scale red), mm.
+  bool heat_map = false;
+  float heat_full_scale_mm = 5.0f;
+};
+
 struct FaceRendererOptions {
   // Benchmarks only: shade the face with a flat colour (overlay.frag) to measure what rasterisation,
   // depth test, MSAA and resolve cost without the skin shading.
@@ -59,7 +67,7 @@ class FaceRenderer {
   // the overlays' markers are added to it here.
   void record(VkCommandBuffer cmd, RenderTarget& target, const DenseBlender& blender,
               const Box3& shape_bounds, const glm::mat4& view, const glm::mat4& proj,
-              const Lighting& lighting = {}, const Overlays& overlays = {}) const;
+              const Lighting& lighting = {}, const Overlays& overlays = {}, const SurfaceStyle& style = {}) const;
   // The render area record() uses for these bounds and overlays on `target`.
   VkRect2D render_area(const RenderTarget& target, const Box3& shape_bounds, const glm::mat4& view,
                        const glm::mat4& proj, const Overlays& overlays = {}) const;
@@ -67,6 +75,10 @@ class FaceRenderer {
   bool has_wireframe() const { return wire_pipeline_ != VK_NULL_HANDLE; }
 
  private:
+  enum class PipelineKind { face, wire, marker };
+  void upload_surface(const Mesh& mesh);
+  void create_descriptor_set();
+  VkPipeline create_pipeline(PipelineKind kind, const RenderTarget& target, bool flat_fragment) const;
   void destroy();
   const GpuContext& ctx_;
   bool clip_to_bounds_ = true;

@@ -78,6 +78,13 @@ void FrameLoop::record(VkCommandBuffer cmd, RenderTarget& target, const FrameInp
   blender_->record_blend(cmd, input.alpha);
   stamp(cmd, slot, 1);
   blender_->record_normals(cmd);
+  SurfaceStyle style;
+  style.textured = input.textured;
+  if (!input.compare_alpha.empty()) {
+    blender_->record_difference(cmd, input.alpha, input.compare_alpha);
+    style.heat_map = true;
+    style.heat_full_scale_mm = input.heat_full_scale_mm;
+  }
   stamp(cmd, slot, 2);
   Overlays overlays;
   overlays.wireframe = input.wireframe;
@@ -89,7 +96,7 @@ void FrameLoop::record(VkCommandBuffer cmd, RenderTarget& target, const FrameInp
     overlays.markers = marker_positions_;  // copied into the command buffer by vkCmdUpdateBuffer
   }
   renderer_->record(cmd, target, *blender_, blender_->bounds(input.alpha), input.camera->view, input.camera->proj,
-                    input.lighting, overlays);
+                    input.lighting, overlays, style);
   target.finish_face_pass(cmd);
   if (input.overlay_pass) input.overlay_pass(cmd);
   target.end_frame(cmd);

@@ -43,6 +43,11 @@ struct FrameInput {
   const Camera* camera = nullptr;
   bool wireframe = false;
   bool markers = false;  // the sparse markers, when the model has a sparse model with as many modes
+  bool textured = true;  // false: a plain skin tone
+  // A second pose to compare with (q floats): the face is coloured by how far each vertex of that pose is
+  // from this one (heat map, 0 … heat_full_scale_mm). Empty: no heat map.
+  std::span<const float> compare_alpha;
+  float heat_full_scale_mm = 5.0f;
   Lighting lighting;
   // Recorded after the face pass (and its post-process), before end_frame; draws onto overlay_view().
   std::function<void(VkCommandBuffer)> overlay_pass;

@@ -25,6 +25,7 @@ class GpuContext;
 struct SwapchainOptions {
   bool vsync = true;  // FIFO; off: MAILBOX, else IMMEDIATE, else FIFO (the only mode every driver has)
   VkSampleCountFlagBits samples = VK_SAMPLE_COUNT_1_BIT;
+  bool fxaa = false;  // post-process anti-aliasing (1 sample): the face pass renders offscreen, FXAA writes the image
   VkClearColorValue background{{0.045f, 0.05f, 0.06f, 1.0f}};  // linear
 };
 

@@ -25,8 +25,8 @@ void main() {
   uint j1 = j0 + kHalf;
   bool second = j1 < pc.vec4_count;
   int texel = int(tile * pc.mode_count * kTileVec4 + e);  // mode 0's slice of this tile
-  vec4 x0 = mean[j0];
-  vec4 x1 = second ? mean[j1] : vec4(0.0);
+  vec4 x0 = pc.add_mean != 0u ? mean[j0] : vec4(0.0);
+  vec4 x1 = second && pc.add_mean != 0u ? mean[j1] : vec4(0.0);
   for (uint k = 0u; k < pc.mode_count; ++k) {
     float a = alpha4[k >> 2u][k & 3u];
     x0 += a * texelFetch(modes, texel);

@@ -9,6 +9,7 @@
 layout(location = 0) in vec3 v_camera_position;
 layout(location = 1) in vec3 v_camera_normal;
 layout(location = 2) in vec2 v_uv;
+layout(location = 3) in float v_difference_mm;
 
 layout(std140, set = 0, binding = DH_BIND_FRAME) uniform Frame { FrameUniforms frame; };
 layout(set = 0, binding = DH_BIND_TEXTURE) uniform sampler2D albedo_map;
@@ -32,11 +33,21 @@ vec3 light(vec3 n, vec3 view, vec4 l, vec3 albedo) {
   return l.w * (diffuse + vec3(spec));
 }
 
+// Heat map colour of t in [0, 1]: blue (no difference) → cyan → green → yellow → red (full scale), linear.
+vec3 heat_color(float t) {
+  t = clamp(t, 0.0, 1.0);
+  vec3 c = clamp(vec3(1.5 - abs(4.0 * t - 3.0), 1.5 - abs(4.0 * t - 2.0), 1.5 - abs(4.0 * t - 1.0)), 0.0, 1.0);
+  return c * c;  // the ramp is drawn in sRGB-like steps; squared ≈ linear
+}
+
+const vec3 kPlainSkin = vec3(0.55, 0.36, 0.28);  // linear albedo of the untextured face
+
 void main() {
   vec3 n = normalize(v_camera_normal);
   if (!gl_FrontFacing) n = -n;  // open mesh: the inside of the lips / mouth is seen from the back
   vec3 view = normalize(-v_camera_position);
-  vec3 albedo = texture(albedo_map, v_uv).rgb;
+  vec3 albedo = mix(kPlainSkin, texture(albedo_map, v_uv).rgb, frame.surface.x);
+  if (frame.surface.y > 0.0) albedo = heat_color(v_difference_mm / frame.surface.z);
   vec3 radiance = albedo * frame.shading.x + light(n, view, frame.key_light, albedo) +
                   light(n, view, frame.fill_light, albedo);
   out_color = vec4(radiance, 1.0);

@@ -55,6 +55,7 @@ using mat4 = glm::mat4;
 #define DH_LOC_POSITION 0
 #define DH_LOC_NORMAL 1
 #define DH_LOC_UV 2
+#define DH_LOC_DIFFERENCE 3  // DenseBlender::difference(), the heat map's displacement
 
 // Fragment outputs (colour attachments of the face pass, in this order).
 #define DH_OUT_COLOR 0     // RGBA16F, linear radiance, alpha = coverage
@@ -65,7 +66,7 @@ struct BlendPush {
   uint vertex_count;
   uint mode_count;
   uint vec4_count;  // ceil(3V / 4)
-  uint pad1;
+  uint add_mean;    // 1: x = mean + Σ α_k Δ_k (eq. 3); 0: Σ α_k Δ_k alone (a difference of two shapes)
 };
 
 #ifdef __cplusplus
@@ -93,6 +94,8 @@ struct FrameUniforms {
   vec4 fill_light;      // same for the fill light
   vec4 shading;         // x: ambient, y: specular strength, z: specular exponent, w: wrap (diffuse softness)
   vec4 overlay_color;   // wireframe / marker colour (linear RGB), w: marker point size in pixels
+  vec4 surface;         // x: 1 textured, 0 a plain skin tone; y: 1 heat map of |difference| (mm) instead of
+                        // the skin, 0 none; z: the heat map's full scale, mm
 };
 
 #ifdef __cplusplus
