@@ -5,7 +5,6 @@
 #include <cstring>
 #include <string>
 
-#include "common/atomic_file.h"
 #include "common/error.h"
 #include "formats/phoneme_io.h"
 
@@ -66,24 +65,6 @@ Speech synthesize_speech(const std::string& text, const SpeechOptions& options) 
   if (speech.samples.empty() || speech.timeline.intervals.empty())
     throw Error("espeak-ng produced no speech for the text");
   return speech;
-}
-
-void write_wav(const std::filesystem::path& path, const std::vector<std::int16_t>& samples, int sample_rate) {
-  std::string out;
-  auto u32 = [&](std::uint32_t v) {
-    for (int i = 0; i < 4; ++i) out += static_cast<char>((v >> (8 * i)) & 0xFF);
-  };
-  auto u16 = [&](std::uint16_t v) { out += static_cast<char>(v & 0xFF), out += static_cast<char>(v >> 8); };
-  const std::uint32_t bytes = static_cast<std::uint32_t>(samples.size() * 2);
-  out += "RIFF";
-  u32(36 + bytes);
-  out += "WAVEfmt ";
-  u32(16), u16(1), u16(1), u32(std::uint32_t(sample_rate)), u32(std::uint32_t(sample_rate) * 2), u16(2),
-      u16(16);
-  out += "data";
-  u32(bytes);
-  for (std::int16_t s : samples) u16(static_cast<std::uint16_t>(s));
-  write_file_atomic(path, out);
 }
 
 }  // namespace dh

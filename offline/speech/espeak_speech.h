@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "common/phoneme_timeline.h"
+#include "formats/wav_io.h"  // write_wav: Speech::samples as 16-bit mono WAV
 
 namespace dh {
 
@@ -27,8 +28,5 @@ struct Speech {
 // Throws dh::Error when espeak-ng cannot start (its data not found), the voice is unknown, or the text gives
 // no speech. Not thread-safe (espeak-ng has global state).
 Speech synthesize_speech(const std::string& text, const SpeechOptions& options = {});
-
-// 16-bit PCM mono WAV (RIFF, little endian), atomic.
-void write_wav(const std::filesystem::path& path, const std::vector<std::int16_t>& samples, int sample_rate);
 
 }  // namespace dh
