@@ -73,7 +73,7 @@ dh_test_area(synth offline_synth)
 dh_test_area(sparse offline_sparse offline_synth test_synthetic_capture)
 dh_test_area(dense offline_dense offline_synth)
 dh_test_area(track offline_track offline_synth offline_dense test_synthetic_capture)
-dh_test_area(player offline)
+dh_test_area(player offline player_playback)
 dh_test_area(engine engine offline_formats)
 
 if(DENSEHEAD_BENCHMARKS)
