@@ -13,13 +13,53 @@ CameraView parse_camera_view(const std::string& name) {
   if (name == "front") return CameraView::front;
   if (name == "three-quarter") return CameraView::three_quarter;
   if (name == "profile") return CameraView::profile;
-  throw Error("--camera: expected front, three-quarter or profile, got '" + name + "'");
+  if (name == "mouth") return CameraView::mouth;
+  throw Error("camera: expected front, three-quarter, profile or mouth, got '" + name + "'");
+}
+
+const char* camera_view_name(CameraView view) {
+  switch (view) {
+    case CameraView::front: return "front";
+    case CameraView::three_quarter: return "three-quarter";
+    case CameraView::profile: return "profile";
+    case CameraView::mouth: return "mouth";
+  }
+  return "front";
+}
+
+CameraSubjects camera_subjects(const DenseModel& model) {
+  CameraSubjects out;
+  const int V = model.vertex_count(), q = model.mode_count();
+  std::vector<double> motion(size_t(V), 0.0);
+  double largest = 0;
+  for (int v = 0; v < V; ++v) {
+    for (int c = 0; c < 3; ++c) out.face.push_back(model.mean.positions(v, c));
+    double sum = 0;
+    for (int k = 0; k < q; ++k) {
+      const double sigma = k < model.sigma.size() && model.sigma[k] > 0 ? model.sigma[k] : 1.0;
+      sum += sigma * sigma * model.position_modes.block(3 * v, k, 3, 1).cast<double>().squaredNorm();
+    }
+    motion[size_t(v)] = std::sqrt(sum);
+    largest = std::max(largest, motion[size_t(v)]);
+  }
+  for (int v = 0; v < V; ++v)
+    if (largest > 0 && motion[size_t(v)] >= 0.5 * largest)
+      for (int c = 0; c < 3; ++c) out.mouth.push_back(model.mean.positions(v, c));
+  if (out.mouth.empty()) out.mouth = out.face;
+  return out;
+}
+
+Camera model_camera(const CameraSubjects& subjects, float aspect, const CameraOptions& options) {
+  if (options.view != CameraView::mouth) return frame_camera(subjects.face, aspect, options);
+  CameraOptions close_up = options;
+  close_up.margin = 2.2f * options.margin / 1.08f;
+  return frame_camera(subjects.mouth, aspect, close_up);
 }
 
 Camera frame_camera(std::span<const float> positions, float aspect, const CameraOptions& options) {
-  const float yaw = glm::radians(options.yaw_deg) + (options.view == CameraView::front           ? 0.0f
-                                                     : options.view == CameraView::three_quarter ? glm::radians(35.0f)
-                                                                                                 : glm::radians(90.0f));
+  const float yaw = glm::radians(options.yaw_deg) + (options.view == CameraView::three_quarter ? glm::radians(35.0f)
+                                                     : options.view == CameraView::profile     ? glm::radians(90.0f)
+                                                                                               : 0.0f);
   const float pitch = glm::radians(std::clamp(options.pitch_deg, -85.0f, 85.0f));
   // Camera axes in model space: it orbits around y towards +x (the face's left side), then up over the
   // head by the pitch; the image's up stays in the plane of the model's y axis.

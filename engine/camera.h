@@ -1,16 +1,21 @@
 // Camera framing: a perspective camera looking at the face from the front, three-quarter (35°) or in
 // profile (90°), at the distance that fits the face's bounding box (taken in the camera's orientation)
-// into the image with a margin. Model convention (glTF/ICT): y up, the face looks along +z, mm.
+// into the image with a margin; or a close-up of the mouth: from the front, framing the vertices the modes
+// move most. Model convention (glTF/ICT): y up, the face looks along +z, mm.
 #pragma once
 
 #include <glm/glm.hpp>
 #include <span>
 #include <string>
+#include <vector>
+
+#include "common/dense_model.h"
 
 namespace dh {
 
-enum class CameraView { front, three_quarter, profile };
-CameraView parse_camera_view(const std::string& name);  // "front" | "three-quarter" | "profile"
+enum class CameraView { front, three_quarter, profile, mouth };
+CameraView parse_camera_view(const std::string& name);  // "front" | "three-quarter" | "profile" | "mouth"
+const char* camera_view_name(CameraView view);
 
 struct Camera {
   glm::mat4 view{1.0f};  // model -> camera (right-handed, looking down -z)
@@ -29,7 +34,19 @@ struct CameraOptions {
   float zoom = 1.0f;
 };
 
-// positions: 3V floats (x0 y0 z0 …, mm), the shape to frame (usually the mean).
+// positions: 3V floats (x0 y0 z0 …, mm), the shape to frame (usually the mean). The mouth view frames
+// them from the front.
 Camera frame_camera(std::span<const float> positions, float aspect, const CameraOptions& options = {});
+
+// The points each view frames on a model: the mean (3V floats), and for the mouth close-up the vertices
+// whose motion over the modes, √(Σ_k (σ_k·|Δ_k(v)|)²), is at least half the largest (the lips and the chin
+// of a speech model; the mean when nothing moves).
+struct CameraSubjects {
+  std::vector<float> face;
+  std::vector<float> mouth;
+};
+CameraSubjects camera_subjects(const DenseModel& model);
+// frame_camera of the view's subject; the mouth close-up with a wider margin (the lips, chin and some cheek).
+Camera model_camera(const CameraSubjects& subjects, float aspect, const CameraOptions& options = {});
 
 }  // namespace dh

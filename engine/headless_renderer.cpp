@@ -13,8 +13,7 @@ HeadlessRenderer::HeadlessRenderer(const DenseModel& model, const HeadlessOption
                                               context_->msaa_samples(options.msaa), options.data_channels,
                                               kFramesInFlight);
   loop_ = std::make_unique<FrameLoop>(*context_, model, *target_, FrameLoopOptions{options.face, options.profile});
-  camera_ = frame_camera({model.mean.positions.data(), size_t(model.mean.positions.size())},
-                         float(options.width) / float(options.height), options.camera);
+  camera_ = model_camera(camera_subjects(model), float(options.width) / float(options.height), options.camera);
 }
 
 HeadlessRenderer::~HeadlessRenderer() = default;

@@ -156,13 +156,180 @@ void write_mode_sheet(const dh::DenseModel& model, const fs::path& out, dh::Head
               sheet.height);
 }
 
+struct Args {
+  std::string model, track, out, format = "exr", frames, camera = "front", mode_sheet, video, audio;
+  int width = 1280, height = 720, msaa = 4, cell = 256;
+  double fps = 0;
+  bool wireframe = false, markers = false, validate = false, quiet = false;
+};
+
+// Everything the user gave is checked before anything is written.
+void check_arguments(const Args& args) {
+  if (args.mode_sheet.empty() && args.track.empty()) throw dh::Error("render: give --track (with --out or --video) or --mode-sheet");
+  if (!args.mode_sheet.empty() && !args.track.empty()) throw dh::Error("render: --track and --mode-sheet exclude each other");
+  if (!args.track.empty() && args.out.empty() && args.video.empty()) throw dh::Error("render: --track needs --out DIR or --video OUT.mp4");
+  if (!args.audio.empty() && args.video.empty()) throw dh::Error("render: --audio needs --video");
+  if (!args.audio.empty() && !fs::is_regular_file(args.audio)) throw dh::Error(args.audio + ": cannot open the audio file");
+}
+
+dh::HeadlessOptions renderer_options(const Args& args) {
+  dh::HeadlessOptions options;
+  options.width = args.width;
+  options.height = args.height;
+  options.msaa = args.msaa;
+  options.camera.view = dh::parse_camera_view(args.camera);
+  options.wireframe = args.wireframe;
+  options.markers = args.markers;
+  if (args.validate) options.gpu.validation = true;
+  if (args.quiet) options.gpu.log = [](const std::string&) {};
+  return options;
+}
+
+// The frames to render: the track (resampled at --fps), cut to --frames; `fps` gets the frame rate.
+std::vector<Frame> frames_to_render(const Args& args, const dh::DenseModel& model, double& fps) {
+  const dh::Track track = dh::read_track_csv(args.track);
+  if (track.mode_count() != model.mode_count())
+    throw dh::file_error(args.track, "line 1",
+                         "the track has " + std::to_string(track.mode_count()) +
+                             " coefficient column(s) but the model has " + std::to_string(model.mode_count()) +
+                             " mode(s); expected `time` + one column per mode [+ `phoneme`]");
+  std::vector<Frame> frames = frames_of(track, args.fps);
+  if (!args.frames.empty()) {
+    const auto [a, b] = parse_range(args.frames, int(frames.size()));
+    frames = std::vector<Frame>(frames.begin() + a, frames.begin() + b);
+  }
+  fps = args.fps;
+  if (fps <= 0 && track.frame_count() > 1)  // the track's own rate
+    fps = double(track.frame_count() - 1) / (track.times[track.frame_count() - 1] - track.times[0]);
+  return frames;
+}
+
+void write_exr_frame(const fs::path& path, const dh::FrameImages& images, const Frame& f, const dh::DenseModel& model,
+                     double fps) {
+  dh::ExrFrame exr;
+  exr.width = images.width;
+  exr.height = images.height;
+  exr.rgba = images.rgba;
+  exr.depth = images.distance;
+  exr.normal = images.normal;
+  exr.frame_index = f.index;
+  exr.time = f.time;
+  exr.coefficients = f.alpha;
+  exr.coefficient_names = model.mode_names;
+  exr.phoneme = f.phoneme;
+  exr.fps = fps;
+  dh::write_exr(path, exr);
+}
+
+// Where the frames go while they are written: private folders inside --out and beside the video, moved
+// into place (or removed) at the end.
+struct Staging {
+  fs::path frames, video_frames;
+};
+
+// Renders every frame, two in flight (frame i + 1 renders while frame i is converted and written), into
+// the staging folders.
+void render_frames(const Args& args, const dh::DenseModel& model, const std::vector<Frame>& frames, double fps,
+                   const Staging& staging) {
+  dh::HeadlessOptions options = renderer_options(args);
+  // Normal and distance are only written to EXR; PNG frames and the video need the colour alone.
+  options.data_channels = !args.out.empty() && args.format == "exr";
+  dh::HeadlessRenderer renderer(model, options);
+  const auto start = std::chrono::steady_clock::now();
+  int slot = frames.empty() ? -1 : renderer.submit(frames[0].alpha, true);
+  for (size_t i = 0; i < frames.size(); ++i) {
+    dh::throw_if_interrupted();
+    const Frame& f = frames[i];
+    const int next = i + 1 < frames.size() ? renderer.submit(frames[i + 1].alpha, true) : -1;
+    const dh::FrameImages images = renderer.collect(slot);
+    slot = next;
+    char name[32];
+    if (!args.out.empty()) {
+      std::snprintf(name, sizeof name, "frame_%05d.%s", f.index, args.format.c_str());
+      if (args.format == "png") dh::write_png(staging.frames / name, dh::srgb8_image(images, false, 0.02f));
+      else write_exr_frame(staging.frames / name, images, f, model, fps);
+    }
+    if (!staging.video_frames.empty()) {
+      std::snprintf(name, sizeof name, "frame_%05zu.png", i);
+      dh::write_png(staging.video_frames / name, dh::srgb8_image(images, false, 0.02f));
+    }
+    if (!args.quiet && (i + 1 == frames.size() || (i + 1) % 10 == 0)) {
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::fprintf(stderr, "render: frame %zu/%zu (%.1f frames/s)\n", i + 1, frames.size(), (i + 1) / s);
+    }
+  }
+  if (renderer.context().validation_enabled()) check_validation(renderer);
+}
+
+// ffmpeg (H.264, the audio muxed in) from the staged PNG frames, to a temporary file renamed at the end.
+void encode_video(const Args& args, const fs::path& video_frames, size_t frame_count, double fps) {
+  const fs::path video = fs::absolute(args.video);
+  const fs::path temp = video.parent_path() / (video.stem().string() + ".tmp-" + std::to_string(::getpid()) + ".mp4");
+  char rate[32];
+  std::snprintf(rate, sizeof rate, "%.6g", fps > 0 ? fps : 30.0);
+  std::string command = "ffmpeg -loglevel error -y -framerate " + std::string(rate) + " -i " +
+                        quote(video_frames / "frame_%05d.png");
+  if (!args.audio.empty()) command += " -i " + quote(args.audio) + " -c:a aac -shortest";
+  // yuv420p needs even sizes: pad by one pixel when odd.
+  command += " -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -c:v libx264 -pix_fmt yuv420p -movflags +faststart " + quote(temp);
+  if (run_ffmpeg(command) != 0) {
+    std::error_code ec;
+    fs::remove(temp, ec);
+    throw dh::Error(args.video + ": ffmpeg failed (command: " + command + ")");
+  }
+  std::error_code ec;
+  if (dh::interrupt_pending()) fs::remove(temp, ec);
+  dh::throw_if_interrupted();
+  fs::rename(temp, video, ec);
+  if (ec) throw dh::Error(args.video + ": cannot write: " + ec.message());
+  std::printf("wrote %s (%zu frames at %s frames/s%s)\n", args.video.c_str(), frame_count, rate,
+              args.audio.empty() ? "" : ", with audio");
+}
+
+int render_track(const Args& args, const dh::DenseModel& model) {
+  double fps = 0;
+  const std::vector<Frame> frames = frames_to_render(args, model, fps);
+  if (!args.video.empty() && run_ffmpeg("ffmpeg -version > /dev/null 2>&1") != 0)
+    throw dh::Error("--video: ffmpeg not found (Debian: apt-get install ffmpeg)");
+
+  // Frames are written to a private folder inside --out and moved into place once all are written, and
+  // the video's frames to a private folder beside it: both are removed when the run fails or is
+  // interrupted (SIGINT, SIGTERM: checked between frames), so an earlier run's output stays as it was.
+  const dh::InterruptScope interruptible;
+  Staging staging;
+  if (!args.out.empty()) {
+    prepare_output_folder(args.out);
+    staging.frames = fs::path(args.out) / (".densehead-frames-" + std::to_string(::getpid()));
+    prepare_output_folder(staging.frames);
+  }
+  if (!args.video.empty()) {
+    const fs::path video = fs::absolute(args.video);
+    if (!fs::is_directory(video.parent_path()))
+      throw dh::Error(args.video + ": cannot write: folder '" + video.parent_path().string() + "' does not exist");
+    staging.video_frames = video.parent_path() / (video.filename().string() + ".frames-" + std::to_string(::getpid()));
+    prepare_output_folder(staging.video_frames);
+  }
+  struct Cleanup {
+    std::vector<fs::path> dirs;
+    ~Cleanup() {
+      std::error_code ec;
+      for (const auto& dir : dirs)
+        if (!dir.empty()) fs::remove_all(dir, ec);
+    }
+  } cleanup{{staging.frames, staging.video_frames}};
+
+  render_frames(args, model, frames, fps, staging);
+  dh::throw_if_interrupted();
+  if (!staging.video_frames.empty()) encode_video(args, staging.video_frames, frames.size(), fps);
+  if (!args.out.empty()) {
+    move_frames_into_place(staging.frames, args.out);
+    std::printf("wrote %zu %s frames to %s (%dx%d, %s camera)\n", frames.size(), args.format.c_str(),
+                args.out.c_str(), args.width, args.height, args.camera.c_str());
+  }
+  return 0;
+}
+
 std::function<int()> setup(CLI::App& app) {
-  struct Args {
-    std::string model, track, out, format = "exr", frames, camera = "front", mode_sheet, video, audio;
-    int width = 1280, height = 720, msaa = 4, cell = 256;
-    double fps = 0;
-    bool wireframe = false, markers = false, validate = false, quiet = false;
-  };
   auto args = std::make_shared<Args>();
   app.description(
       "Render a dense model with the Vulkan engine (GPU blending and normals, textured skin shading, 4x MSAA).\n"
@@ -177,7 +344,7 @@ std::function<int()> setup(CLI::App& app) {
   app.add_option("--height", args->height, "Image height")->check(CLI::Range(16, 16384))->capture_default_str();
   app.add_option("--frames", args->frames, "Frame range A:B (B exclusive), e.g. 0:240");
   app.add_option("--fps", args->fps, "Resample the track at F frames/s (linear interpolation)")->check(CLI::PositiveNumber);
-  app.add_option("--camera", args->camera, "front, three-quarter or profile")->capture_default_str();
+  app.add_option("--camera", args->camera, "front, three-quarter, profile or mouth (a close-up of the lips)")->capture_default_str();
   app.add_option("--msaa", args->msaa, "Samples per pixel (highest supported <= this)")->check(CLI::Range(1, 64))->capture_default_str();
   app.add_flag("--wireframe", args->wireframe, "Overlay the mesh edges");
   app.add_flag("--markers", args->markers, "Overlay the sparse markers (when the model has a sparse model)");
@@ -188,151 +355,15 @@ std::function<int()> setup(CLI::App& app) {
   app.add_flag("--validate", args->validate, "Vulkan validation layer on (also DENSEHEAD_VALIDATION=1); any message fails");
   app.add_flag("-q,--quiet", args->quiet, "No progress on stderr");
   return [args]() {
+    check_arguments(*args);
     const fs::path model_path = args->model;
-    dh::HeadlessOptions options;
-    options.width = args->width;
-    options.height = args->height;
-    options.msaa = args->msaa;
-    options.camera.view = dh::parse_camera_view(args->camera);
-    options.wireframe = args->wireframe;
-    options.markers = args->markers;
-    if (args->validate) options.gpu.validation = true;
-    if (args->quiet) options.gpu.log = [](const std::string&) {};
-
-    // Everything the user gave is checked before anything is written.
-    if (args->mode_sheet.empty() && args->track.empty()) throw dh::Error("render: give --track (with --out or --video) or --mode-sheet");
-    if (!args->mode_sheet.empty() && !args->track.empty()) throw dh::Error("render: --track and --mode-sheet exclude each other");
-    if (!args->track.empty() && args->out.empty() && args->video.empty()) throw dh::Error("render: --track needs --out DIR or --video OUT.mp4");
-    if (!args->audio.empty() && args->video.empty()) throw dh::Error("render: --audio needs --video");
-    if (!args->audio.empty() && !fs::is_regular_file(args->audio)) throw dh::Error(args->audio + ": cannot open the audio file");
     const dh::DenseModel model = dh::read_dense_model_glb(model_path);
     check_model(model, model_path);
-
-    if (!args->mode_sheet.empty()) {
-      const fs::path folder = fs::absolute(args->mode_sheet).parent_path();
-      if (!fs::is_directory(folder))
-        throw dh::Error(args->mode_sheet + ": cannot write: folder '" + folder.string() + "' does not exist");
-      write_mode_sheet(model, args->mode_sheet, options, args->cell, args->quiet);
-      return 0;
-    }
-
-    const dh::Track track = dh::read_track_csv(args->track);
-    if (track.mode_count() != model.mode_count())
-      throw dh::file_error(args->track, "line 1",
-                           "the track has " + std::to_string(track.mode_count()) +
-                               " coefficient column(s) but the model has " +
-                               std::to_string(model.mode_count()) +
-                               " mode(s); expected `time` + one column per mode [+ `phoneme`]");
-    std::vector<Frame> frames = frames_of(track, args->fps);
-    if (!args->frames.empty()) {
-      const auto [a, b] = parse_range(args->frames, int(frames.size()));
-      frames = std::vector<Frame>(frames.begin() + a, frames.begin() + b);
-    }
-    double fps = args->fps;
-    if (fps <= 0 && track.frame_count() > 1)  // the track's own rate
-      fps = double(track.frame_count() - 1) / (track.times[track.frame_count() - 1] - track.times[0]);
-    if (!args->video.empty() && run_ffmpeg("ffmpeg -version > /dev/null 2>&1") != 0)
-      throw dh::Error("--video: ffmpeg not found (Debian: apt-get install ffmpeg)");
-
-    // Frames are written to a private folder inside --out and moved into place once all are written, and
-    // the video's frames to a private folder beside it: both are removed when the run fails or is
-    // interrupted (SIGINT, SIGTERM: checked between frames), so an earlier run's output stays as it was.
-    const dh::InterruptScope interruptible;
-    fs::path staging;
-    if (!args->out.empty()) {
-      prepare_output_folder(args->out);
-      staging = fs::path(args->out) / (".densehead-frames-" + std::to_string(::getpid()));
-      prepare_output_folder(staging);
-    }
-    fs::path video_frames;
-    if (!args->video.empty()) {
-      const fs::path video = fs::absolute(args->video);
-      if (!fs::is_directory(video.parent_path())) throw dh::Error(args->video + ": cannot write: folder '" + video.parent_path().string() + "' does not exist");
-      video_frames = video.parent_path() / (video.filename().string() + ".frames-" + std::to_string(::getpid()));
-      prepare_output_folder(video_frames);
-    }
-    struct Cleanup {
-      std::vector<fs::path> dirs;
-      ~Cleanup() {
-        std::error_code ec;
-        for (const auto& dir : dirs)
-          if (!dir.empty()) fs::remove_all(dir, ec);
-      }
-    } cleanup{{staging, video_frames}};
-
-    // Normal and distance are only written to EXR; PNG frames and the video need the colour alone.
-    options.data_channels = !args->out.empty() && args->format == "exr";
-    dh::HeadlessRenderer renderer(model, options);
-    const auto start = std::chrono::steady_clock::now();
-    // Two frames in flight: frame i + 1 renders while frame i is converted and written.
-    int slot = frames.empty() ? -1 : renderer.submit(frames[0].alpha, true);
-    for (size_t i = 0; i < frames.size(); ++i) {
-      dh::throw_if_interrupted();
-      const Frame& f = frames[i];
-      const int next = i + 1 < frames.size() ? renderer.submit(frames[i + 1].alpha, true) : -1;
-      dh::FrameImages images = renderer.collect(slot);
-      slot = next;
-      char name[32];
-      if (!args->out.empty()) {
-        if (args->format == "png") {
-          std::snprintf(name, sizeof name, "frame_%05d.png", f.index);
-          dh::write_png(staging / name, dh::srgb8_image(images, false, 0.02f));
-        } else {
-          std::snprintf(name, sizeof name, "frame_%05d.exr", f.index);
-          dh::ExrFrame exr;
-          exr.width = images.width;
-          exr.height = images.height;
-          exr.rgba = images.rgba;
-          exr.depth = images.distance;
-          exr.normal = images.normal;
-          exr.frame_index = f.index;
-          exr.time = f.time;
-          exr.coefficients = f.alpha;
-          exr.coefficient_names = model.mode_names;
-          exr.phoneme = f.phoneme;
-          exr.fps = fps;
-          dh::write_exr(staging / name, exr);
-        }
-      }
-      if (!video_frames.empty()) {
-        std::snprintf(name, sizeof name, "frame_%05zu.png", i);
-        dh::write_png(video_frames / name, dh::srgb8_image(images, false, 0.02f));
-      }
-      if (!args->quiet && (i + 1 == frames.size() || (i + 1) % 10 == 0)) {
-        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        std::fprintf(stderr, "render: frame %zu/%zu (%.1f frames/s)\n", i + 1, frames.size(), (i + 1) / s);
-      }
-    }
-    if (renderer.context().validation_enabled()) check_validation(renderer);
-    dh::throw_if_interrupted();
-
-    if (!video_frames.empty()) {
-      const fs::path video = fs::absolute(args->video);
-      const fs::path temp = video.parent_path() / (video.stem().string() + ".tmp-" + std::to_string(::getpid()) + ".mp4");
-      char rate[32];
-      std::snprintf(rate, sizeof rate, "%.6g", fps > 0 ? fps : 30.0);
-      std::string command = "ffmpeg -loglevel error -y -framerate " + std::string(rate) + " -i " +
-                            quote(video_frames / "frame_%05d.png");
-      if (!args->audio.empty()) command += " -i " + quote(args->audio) + " -c:a aac -shortest";
-      // yuv420p needs even sizes: pad by one pixel when odd.
-      command += " -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -c:v libx264 -pix_fmt yuv420p -movflags +faststart " + quote(temp);
-      if (run_ffmpeg(command) != 0) {
-        std::error_code ec;
-        fs::remove(temp, ec);
-        throw dh::Error(args->video + ": ffmpeg failed (command: " + command + ")");
-      }
-      std::error_code ec;
-      if (dh::interrupt_pending()) fs::remove(temp, ec);
-      dh::throw_if_interrupted();
-      fs::rename(temp, video, ec);
-      if (ec) throw dh::Error(args->video + ": cannot write: " + ec.message());
-      std::printf("wrote %s (%zu frames at %s frames/s%s)\n", args->video.c_str(), frames.size(), rate,
-                  args->audio.empty() ? "" : ", with audio");
-    }
-    if (!args->out.empty()) move_frames_into_place(staging, args->out);
-    if (!args->out.empty())
-      std::printf("wrote %zu %s frames to %s (%dx%d, %s camera)\n", frames.size(), args->format.c_str(),
-                  args->out.c_str(), args->width, args->height, args->camera.c_str());
+    if (args->mode_sheet.empty()) return render_track(*args, model);
+    const fs::path folder = fs::absolute(args->mode_sheet).parent_path();
+    if (!fs::is_directory(folder))
+      throw dh::Error(args->mode_sheet + ": cannot write: folder '" + folder.string() + "' does not exist");
+    write_mode_sheet(model, args->mode_sheet, renderer_options(*args), args->cell, args->quiet);
     return 0;
   };
 }

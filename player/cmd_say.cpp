@@ -55,23 +55,16 @@ std::function<int()> setup(CLI::App& app) {
     const fs::path folder = fs::absolute(args->out).parent_path();
     if (!fs::is_directory(folder))
       throw dh::Error("--out " + args->out + ": folder '" + folder.string() + "' does not exist");
-    const fs::path table_path = dh::viseme_table_path(args->visemes.empty() ? args->lang : args->visemes);
-    const dh::VisemeTable table = dh::read_viseme_table(table_path);
     const dh::DenseModel model = dh::read_dense_model_glb(args->model);
     if (model.mode_count() == 0) throw dh::file_error(args->model, "", "the model has no dense modes");
-    const std::vector<Eigen::VectorXd> targets = dh::class_targets(table, model.visemes, args->model);
-
     dh::SpeechOptions speech_options;
     speech_options.voice = args->voice.empty() ? args->lang : args->voice;
     speech_options.words_per_minute = args->rate;
-    const dh::Speech speech = dh::synthesize_speech(args->text, speech_options);
-    dh::CoarticulationOptions options;
-    options.rate_hz = args->fps;
-    options.end_time = speech.duration();
-    dh::CoarticulationResult result =
-        dh::coarticulate(speech.timeline, table, targets, model.mode_names, options);
+    dh::SpokenTrack spoken = dh::spoken_track(model, args->model, args->text, speech_options,
+                                              args->visemes.empty() ? args->lang : args->visemes, args->fps);
+    const dh::Speech& speech = spoken.speech;
+    dh::CoarticulationResult& result = spoken.result;
     result.track.audio = args->out + ".wav";
-    dh::warn_unknown_phonemes(result, "espeak-ng voice " + speech_options.voice, table_path);
 
     dh::write_wav(args->out + ".wav", speech.samples, speech.sample_rate);
     dh::write_textgrid(args->out + ".TextGrid", speech.timeline, "phones", speech.duration());

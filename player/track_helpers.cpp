@@ -5,6 +5,7 @@
 #include "common/error.h"
 #include "synth/face_basis.h"
 #include "track/track_csv.h"
+#include "track/viseme_table.h"
 #include "track/track_gltf.h"
 
 namespace dh {
@@ -27,6 +28,21 @@ void warn_unknown_phonemes(const CoarticulationResult& result, const std::string
                  "densehead: warning: %s: phoneme '%s' (%d time%s) is not in the viseme table %s; given the "
                  "silence shape\n",
                  source.c_str(), symbol.c_str(), count, count == 1 ? "" : "s", table.c_str());
+}
+
+SpokenTrack spoken_track(const DenseModel& model, const std::string& model_name, const std::string& text,
+                         const SpeechOptions& speech_options, const std::string& table_name, double fps) {
+  SpokenTrack out;
+  out.table = viseme_table_path(table_name);
+  const VisemeTable table = read_viseme_table(out.table);
+  const std::vector<Eigen::VectorXd> targets = class_targets(table, model.visemes, model_name);
+  out.speech = synthesize_speech(text, speech_options);
+  CoarticulationOptions options;
+  options.rate_hz = fps;
+  options.end_time = out.speech.duration();
+  out.result = coarticulate(out.speech.timeline, table, targets, model.mode_names, options);
+  warn_unknown_phonemes(out.result, "espeak-ng voice " + speech_options.voice, out.table);
+  return out;
 }
 
 void write_track_outputs(const std::string& csv, const std::string& embed, const DenseModel& model,

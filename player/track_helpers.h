@@ -6,6 +6,7 @@
 #include <string>
 
 #include "common/dense_model.h"
+#include "speech/espeak_speech.h"
 #include "track/coarticulation.h"
 #include "track/track.h"
 
@@ -17,6 +18,17 @@ std::filesystem::path viseme_table_path(const std::string& name);
 // One warning line per unknown symbol, naming the timeline's source and the table.
 void warn_unknown_phonemes(const CoarticulationResult& result, const std::string& source,
                            const std::filesystem::path& table);
+
+// Text to speech and the model's track for it (what `say` writes and the player's sentence field plays):
+// espeak-ng's audio and timeline, blended through the viseme table `table_name` (viseme_table_path) at
+// `fps`, running to the end of the audio. Unknown phonemes are warned about on stderr.
+struct SpokenTrack {
+  Speech speech;
+  CoarticulationResult result;
+  std::filesystem::path table;
+};
+SpokenTrack spoken_track(const DenseModel& model, const std::string& model_name, const std::string& text,
+                         const SpeechOptions& speech_options, const std::string& table_name, double fps);
 
 // The track CSV, and when `embed` is not empty the model with the track as glTF animation 0.
 void write_track_outputs(const std::string& csv, const std::string& embed, const DenseModel& model,

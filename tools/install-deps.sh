@@ -5,7 +5,7 @@ set -euo pipefail
 build_packages=(cmake g++ ninja-build pkg-config doctest-dev libeigen3-dev libglm-dev libnanoflann-dev
   libembree-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libtinyobjloader-dev libopenexr-dev
   libcli11-dev libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-validationlayers-dev glslang-tools spirv-tools
-  libglfw3-dev libimgui-dev libsdl2-dev ffmpeg libespeak-ng-dev)
+  libglfw3-dev libimgui-dev libsdl2-dev fonts-dejavu-core ffmpeg libespeak-ng-dev)
 test_packages=(xvfb xauth openexr openimageio-tools nodejs npm praat)
 packages=("${build_packages[@]}")
 [ "${1:-build}" = test ] && packages+=("${test_packages[@]}")

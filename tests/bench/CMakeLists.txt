@@ -25,3 +25,11 @@ add_executable(bench_track bench_track.cpp)
 target_link_libraries(bench_track PRIVATE offline_track offline_speech test_synthetic_capture)
 target_compile_definitions(bench_track PRIVATE DENSEHEAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 dh_warnings(bench_track)
+
+add_executable(bench_play bench_play.cpp)
+target_link_libraries(bench_play PRIVATE engine offline_formats)
+target_include_directories(bench_play PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_compile_definitions(bench_play PRIVATE DENSEHEAD_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+                                              DENSEHEAD_BINARY="$<TARGET_FILE:densehead>")
+add_dependencies(bench_play densehead)
+dh_warnings(bench_play)

@@ -217,7 +217,7 @@ TEST_CASE("camera views and overlays render without validation messages") {
       INFO(view);
       CHECK(covered > 0.1 * 64 * 64);  // the face is framed, whatever the view
     }
-    CHECK_THROWS_WITH_AS(parse_camera_view("top"), doctest::Contains("front, three-quarter or profile"), dh::Error);
+    CHECK_THROWS_WITH_AS(parse_camera_view("top"), doctest::Contains("front, three-quarter, profile or mouth"), dh::Error);
   }
   guard.check();
 }
