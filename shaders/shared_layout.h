@@ -95,6 +95,22 @@ struct FrameUniforms {
   vec4 overlay_color;   // wireframe / marker colour (linear RGB), w: marker point size in pixels
 };
 
+// FXAA pass (engine/fxaa_pass.h, shaders/fxaa*.glsl): set 0 binding 0 is the input colour
+// (combined image sampler, linear filter, clamp to edge; premultiplied linear RGBA, A = coverage).
+#define DH_BIND_FXAA_INPUT 0
+
+// Push constants of the FXAA fragment stages (std430: 8 floats, no padding rules involved).
+struct FxaaPush {
+  float inv_width;           // 1 / extent.width: pixel coordinates -> normalised texture coordinates
+  float inv_height;          // 1 / extent.height
+  float edge_threshold;      // FxaaOptions (fxaa_pass.h)
+  float edge_threshold_min;
+  float subpixel;
+  float pad0;
+  float pad1;
+  float pad2;
+};
+
 #ifdef __cplusplus
 }  // namespace dh::gpu
 #endif

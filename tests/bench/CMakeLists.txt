@@ -3,6 +3,7 @@
 add_executable(bench_render bench_render.cpp)
 target_link_libraries(bench_render PRIVATE engine offline_formats)
 target_compile_definitions(bench_render PRIVATE DENSEHEAD_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+target_include_directories(bench_render PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)  # engine/fxaa_harness.h
 dh_warnings(bench_render)
 
 add_executable(bench_marker_io bench_marker_io.cpp)

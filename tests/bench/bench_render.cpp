@@ -3,7 +3,7 @@
 //      blend + normals + render per frame without readback (target ≥ 120 frames/s on lavapipe), with
 //      readback, and with readback + EXR writing, frames in flight (the host writes frame i while the
 //      device renders frame i + 1); configurations that bound the cost (colour only, no MSAA, a flat
-//      fragment shader) and a per-phase breakdown from timestamps.
+//      fragment shader), the FXAA pass alone next to 4x MSAA, and a per-phase breakdown from timestamps.
 //   2. synthetic 1 M vertices × 64 modes (a grid mesh): blend time per frame (GPU timestamps) and achieved
 //      bandwidth, next to vkCmdCopyBuffer of the same bytes in the same run (target ≥ 50 % of the copy);
 //      the normals (face normals + gather) timed separately.
@@ -24,6 +24,7 @@
 #include <unistd.h>
 
 #include "dense_blender.h"
+#include "engine/fxaa_harness.h"
 #include "formats/exr_io.h"
 #include "formats/mesh_io.h"
 #include "gpu_context.h"
@@ -130,6 +131,19 @@ void grid(int nx, int ny, std::vector<float>& positions, std::vector<std::int32_
       const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
       triangles.insert(triangles.end(), {a, b, d, a, d, c});
     }
+}
+
+// Bounding rectangle of the pixels with coverage > 0, grown by `margin` pixels (within the frame).
+VkRect2D covered_rect(const FrameImages& img, int margin) {
+  int x0 = img.width, y0 = img.height, x1 = -1, y1 = -1;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x)
+      if (img.rgba[4 * (size_t(y) * img.width + x) + 3] > 0)
+        x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
+  if (x1 < 0) return {{0, 0}, {1, 1}};
+  x0 = std::max(0, x0 - margin), y0 = std::max(0, y0 - margin);
+  x1 = std::min(img.width - 1, x1 + margin), y1 = std::min(img.height - 1, y1 + margin);
+  return {{x0, y0}, {uint32_t(x1 - x0 + 1), uint32_t(y1 - y0 + 1)}};
 }
 
 struct Timestamps {
@@ -276,6 +290,35 @@ int main(int argc, char** argv) {
       {
         auto r = make(4, true, true, false);
         row("EXR config with a flat fragment shader (clears + raster + 3 MSAA resolves bound), 2 in flight", no_readback(*r));
+      }
+      // FXAA (engine/fxaa_pass.h) on the 1-sample colour frame of this model, the pass alone (timestamps),
+      // next to what the 1-sample and the 4x MSAA colour-only frames cost in the same run.
+      {
+        auto one = make(1, false, false, false);
+        auto four = make(4, false, false, false);
+        const double one_ms = no_readback(*one), four_ms = no_readback(*four);
+        const FrameImages img = one->render(alpha_at(0, q));
+        test::FxaaHarness fxaa(one->context(), img.width, img.height);
+        fxaa.upload(img.rgba);
+        const VkRect2D face = covered_rect(img, 2);
+        Timestamps ts(one->context());
+        auto time_pass = [&](const VkRect2D& area) {
+          std::vector<double> ms;
+          for (int f = 0; f <= frames; ++f) {
+            const double t = ts.measure([&](VkCommandBuffer cmd) { fxaa.record_pass(cmd, area); });
+            if (f > 0) ms.push_back(t);  // the first: warm-up
+          }
+          return median(ms);
+        };
+        const double whole_ms = time_pass({{0, 0}, {uint32_t(img.width), uint32_t(img.height)}});
+        const double face_ms = time_pass(face);
+        row("FXAA pass alone, whole 1280x720 frame (RGBA16F -> RGBA16F, the 1-sample face frame)", whole_ms);
+        char what[160];
+        std::snprintf(what, sizeof what, "FXAA pass alone, area = the face's rectangle + 2 px (%ux%u)", face.extent.width,
+                      face.extent.height);
+        row(what, face_ms);
+        std::printf("| colour only: 1 sample %.2f ms + FXAA (face area) %.2f ms = %.2f ms vs 4x MSAA %.2f ms (same run) | %.2f | %.1f |\n",
+                    one_ms, face_ms, one_ms + face_ms, four_ms, one_ms + face_ms, 1000.0 / (one_ms + face_ms));
       }
       // Per phase, from timestamps (lavapipe flushes at each timestamp: frames do not overlap here).
       for (const bool data : {true, false}) {
