@@ -36,8 +36,11 @@ SwapchainTarget::SwapchainTarget(const GpuContext& ctx, VkExtent2D wanted, const
     : ctx_(ctx), options_(options) {
   if (ctx.surface() == VK_NULL_HANDLE)
     throw Error("engine: a swapchain target needs a GpuContext made with a window surface (create_surface)");
+  if (options.fxaa && options.samples != VK_SAMPLE_COUNT_1_BIT)
+    throw Error("engine: FXAA and MSAA exclude each other (FXAA filters one sample per pixel)");
   try {
     choose_surface_format();
+    if (options.fxaa) fxaa_ = std::make_unique<FxaaPass>(ctx, format_);
     recreate(wanted);
   } catch (...) {
     destroy();
@@ -78,6 +81,10 @@ void SwapchainTarget::choose_surface_format() {
   });
   present_mode_ = choose_present_mode(modes, options_.vsync);
   present_mode_name_ = string_VkPresentModeKHR(present_mode_);
+}
+
+std::array<VkFormat, 3> SwapchainTarget::color_formats() const {
+  return {fxaa_ ? GpuContext::kColorFormat : format_, VK_FORMAT_UNDEFINED, VK_FORMAT_UNDEFINED};
 }
 
 VkFormat SwapchainTarget::depth_format() const { return GpuContext::kDepthFormat; }
@@ -159,6 +166,11 @@ void SwapchainTarget::create_images() {
                             options_.samples});
   depth_ = GpuImage(ctx_, {extent_.width, extent_.height, GpuContext::kDepthFormat,
                            VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, options_.samples, VK_IMAGE_ASPECT_DEPTH_BIT});
+  if (fxaa_) {
+    scene_ = GpuImage(ctx_, {extent_.width, extent_.height, GpuContext::kColorFormat,
+                             VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT});
+    fxaa_->update_input(scene_.view(), extent_);  // the device is idle (recreate)
+  }
   if (copyable_)
     screenshot_ = GpuBuffer(ctx_, VkDeviceSize(extent_.width) * extent_.height * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                             true);
@@ -175,6 +187,7 @@ void SwapchainTarget::destroy_images() {
   images_.clear();
   msaa_ = GpuImage();
   depth_ = GpuImage();
+  scene_ = GpuImage();
   screenshot_ = GpuBuffer();
   screenshot_recorded_ = false;
 }
@@ -201,7 +214,14 @@ FrameAttachments SwapchainTarget::begin_frame(VkCommandBuffer cmd, const VkRect2
                 VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
                 VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT);
   FrameAttachments out;
-  if (msaa_) {
+  if (scene_) {  // FXAA: the face pass draws into scene_; the previous frame's filter may still read it
+    image_barrier(cmd, scene_.image(), VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                  VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                  VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, 0,
+                  VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                  VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT);
+    out.color[DH_OUT_COLOR] = {scene_.view(), VK_NULL_HANDLE};
+  } else if (msaa_) {
     image_barrier(cmd, msaa_.image(), VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
                   VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
                   VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
@@ -217,8 +237,19 @@ FrameAttachments SwapchainTarget::begin_frame(VkCommandBuffer cmd, const VkRect2
                 VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                 VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT);
   out.depth = depth_.view();
-  if (!covers_extent(drawn, extent_)) record_clear_outputs(cmd, {s.view, VK_NULL_HANDLE, VK_NULL_HANDLE}, extent_, *this);
+  const VkImageView drawn_into = scene_ ? scene_.view() : s.view;
+  if (!covers_extent(drawn, extent_)) record_clear_outputs(cmd, {drawn_into, VK_NULL_HANDLE, VK_NULL_HANDLE}, extent_, *this);
   return out;
+}
+
+// FXAA: scene_ → the swapchain image, every pixel (the filter copies where it finds no edge).
+void SwapchainTarget::finish_face_pass(VkCommandBuffer cmd) {
+  if (!scene_) return;
+  image_barrier(cmd, scene_.image(), VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+  fxaa_->record(cmd, scene_.view(), images_.at(current_).view, extent_, {{0, 0}, extent_});
 }
 
 void SwapchainTarget::end_frame(VkCommandBuffer cmd) {

@@ -3,18 +3,21 @@
 // the hardware encodes), MSAA with a resolve into the swapchain image when samples > 1, D32 depth.
 //
 // Per frame (driven by FrameLoop): acquire → begin_frame (image to COLOR_ATTACHMENT, background outside the
-// face's rectangle) → face pass → overlay pass onto overlay_view() → end_frame (→ PRESENT_SRC, after an
-// optional copy for a screenshot) → present. A resize or a minimised window makes the swapchain out of
+// face's rectangle) → face pass → finish_face_pass → overlay pass onto overlay_view() → end_frame
+// (→ PRESENT_SRC, after an optional copy for a screenshot) → present. With FXAA the face pass draws into an
+// RGBA16F image of the target's own, and finish_face_pass filters it into the swapchain image (FxaaPass). A resize or a minimised window makes the swapchain out of
 // date: acquire() then returns false and the owner calls recreate() with the window's new size.
 #pragma once
 
 #include <vulkan/vulkan.h>
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "common/mesh.h"
+#include "fxaa_pass.h"
 #include "gpu_resources.h"
 #include "render_target.h"
 
@@ -46,10 +49,11 @@ class SwapchainTarget final : public RenderTarget {
 
   VkExtent2D extent() const override { return extent_; }
   VkSampleCountFlagBits samples() const override { return options_.samples; }
-  std::array<VkFormat, 3> color_formats() const override { return {format_, VK_FORMAT_UNDEFINED, VK_FORMAT_UNDEFINED}; }
+  std::array<VkFormat, 3> color_formats() const override;
   VkFormat depth_format() const override;
   VkClearColorValue clear_value(int output) const override;
   FrameAttachments begin_frame(VkCommandBuffer cmd, const VkRect2D& drawn) override;
+  void finish_face_pass(VkCommandBuffer cmd) override;
   VkImageView overlay_view() const override { return images_.at(current_).view; }
   void end_frame(VkCommandBuffer cmd) override;
 
@@ -96,6 +100,8 @@ class SwapchainTarget final : public RenderTarget {
   VkExtent2D extent_{0, 0};
   std::vector<SwapImage> images_;
   GpuImage msaa_, depth_;
+  GpuImage scene_;                  // FXAA: the face pass's linear colour, filtered into the swapchain image
+  std::unique_ptr<FxaaPass> fxaa_;  // with options_.fxaa
   GpuBuffer screenshot_;  // host copy of one image, tightly packed rows
   uint32_t current_ = 0;
   uint64_t generation_ = 0;

@@ -23,6 +23,7 @@
 #include "formats/mesh_io.h"
 #include "headless_renderer.h"
 #include "player/xvfb_display.h"
+#include "bench_models.h"
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -32,34 +33,6 @@ namespace {
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0.0 : v[v.size() / 2];
-}
-
-// Lee Perry-Smith scan in mm with q smooth random modes (three Gaussian bumps each).
-dh::DenseModel sample_like_model(int q) {
-  dh::DenseModel m;
-  m.mean = dh::read_gltf_mesh(fs::path(DENSEHEAD_TEST_DATA_DIR) / "leeperrysmith/LeePerrySmith.glb");
-  m.mean.positions *= 25.0f;
-  if (m.mean.texture.empty()) {
-    m.mean.texture = dh::read_image(fs::path(DENSEHEAD_TEST_DATA_DIR) / "leeperrysmith/Map-COL.jpg");
-    m.mean.uvs.col(1) = (1.0f - m.mean.uvs.col(1).array()).matrix();
-  }
-  const int V = m.vertex_count();
-  std::mt19937 rng(3);
-  std::uniform_int_distribution<int> pick(0, V - 1);
-  std::normal_distribution<float> normal(0.0f, 1.0f);
-  m.position_modes = Eigen::MatrixXf::Zero(3 * V, q);
-  for (int k = 0; k < q; ++k)
-    for (int b = 0; b < 3; ++b) {
-      const Eigen::Vector3f c = m.mean.positions.row(pick(rng)).transpose();
-      const Eigen::Vector3f dir = Eigen::Vector3f(normal(rng), normal(rng), normal(rng)).normalized() * 4.0f;
-      for (int v = 0; v < V; ++v) {
-        const float d2 = (m.mean.positions.row(v).transpose() - c).squaredNorm();
-        m.position_modes.block<3, 1>(3 * v, k) += dir * std::exp(-d2 / (2 * 15.0f * 15.0f));
-      }
-    }
-  for (int k = 0; k < q; ++k) m.mode_names.push_back("mode" + std::to_string(k + 1));
-  m.sigma = Eigen::VectorXd::Ones(q);
-  return m;
 }
 
 // An n × n grid "face" (a dome, 200 mm across) with q modes of smooth waves: (n + 1)² vertices.
@@ -189,7 +162,7 @@ int main(int argc, char** argv) {
     const fs::path dir = fs::temp_directory_path() / ("bench_play-" + std::to_string(::getpid()));
     fs::create_directories(dir);
     if (model_path.empty()) {
-      const dh::DenseModel sample = sample_like_model(7);
+      const dh::DenseModel sample = dh::bench::sample_like_model(7);
       dh::write_dense_model_glb(dir / "sample.glb", sample);
       bench_model("sample-like model (Lee Perry-Smith scan)", sample, dir / "sample.glb", frames);
     } else {

@@ -4,6 +4,7 @@
 // against what the model and the tracks say must be seen.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -238,4 +239,43 @@ TEST_CASE("play: a bad script line is an error naming the file and the line, bef
   CHECK(run.exit_code == 1);
   CHECK(run.output.find("script.txt: line 3") != std::string::npos);
   CHECK(run.output.find("set takes 2") != std::string::npos);
+}
+
+TEST_CASE("play --aa fxaa: the picture differs from one sample only along edges, and the run says FXAA") {
+  const fs::path dir = case_dir("fxaa");
+  dh::write_dense_model_glb(dir / "model.glb", dh::test::make_test_face());
+  const std::string script = "toggle ui off\norbit 25 10 1\nwait 2\nscreenshot " + (dir / "shot.png").string() + "\nquit\n";
+  const auto plain = play(dir, script, "--width 480 --height 360 --aa none");
+  REQUIRE(plain.exit_code == 0);
+  fs::rename(dir / "shot.png", dir / "plain.png");
+  const auto fxaa = play(dir, script, "--width 480 --height 360 --aa fxaa");
+  INFO(fxaa.output);
+  REQUIRE(fxaa.exit_code == 0);
+  CHECK(fxaa.output.find("anti-aliasing FXAA") != std::string::npos);
+  const Image a = dh::read_image(dir / "plain.png"), b = dh::read_image(dir / "shot.png");
+  REQUIRE(a.width == b.width);
+  // An edge pixel of the one-sample picture: some neighbour differs from it by more than 24 levels.
+  auto on_edge = [&](int x, int y) {
+    for (int dy = -2; dy <= 2; ++dy)
+      for (int dx = -2; dx <= 2; ++dx) {
+        const int u = std::clamp(x + dx, 0, a.width - 1), v = std::clamp(y + dy, 0, a.height - 1);
+        int d = 0;
+        for (int c = 0; c < 3; ++c)
+          d = std::max(d, std::abs(int(a.pixels[(size_t(v) * a.width + u) * 3 + c]) -
+                                   int(a.pixels[(size_t(y) * a.width + x) * 3 + c])));
+        if (d > 24) return true;
+      }
+    return false;
+  };
+  size_t changed = 0, off_edge = 0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x) {
+      if (channel_difference(a, b, size_t(y) * a.width + x) <= 3) continue;
+      ++changed;
+      if (!on_edge(x, y)) ++off_edge;
+    }
+  INFO("changed " << changed << ", away from any edge " << off_edge);
+  CHECK(changed > 100);                                  // the silhouette was filtered
+  CHECK(changed < size_t(0.05 * a.width * a.height));    // the rest was left alone
+  CHECK(off_edge == 0);
 }
