@@ -237,19 +237,25 @@ FrameAttachments SwapchainTarget::begin_frame(VkCommandBuffer cmd, const VkRect2
                 VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                 VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT);
   out.depth = depth_.view();
-  const VkImageView drawn_into = scene_ ? scene_.view() : s.view;
-  if (!covers_extent(drawn, extent_)) record_clear_outputs(cmd, {drawn_into, VK_NULL_HANDLE, VK_NULL_HANDLE}, extent_, *this);
+  // Outside the face's rectangle: the background, in the image the face pass draws into and, with FXAA
+  // (which then filters only that rectangle), in the presented image too.
+  drawn_ = drawn;
+  if (!covers_extent(drawn, extent_)) {
+    record_clear_outputs(cmd, {scene_ ? scene_.view() : s.view, VK_NULL_HANDLE, VK_NULL_HANDLE}, extent_, *this);
+    if (scene_) record_clear_outputs(cmd, {s.view, VK_NULL_HANDLE, VK_NULL_HANDLE}, extent_, *this);
+  }
   return out;
 }
 
-// FXAA: scene_ → the swapchain image, every pixel (the filter copies where it finds no edge).
+// FXAA: scene_ → the swapchain image inside the face's rectangle (the filter copies where it finds no edge;
+// the rectangle keeps a 2-pixel background margin around the face, so its outline is filtered whole).
 void SwapchainTarget::finish_face_pass(VkCommandBuffer cmd) {
   if (!scene_) return;
   image_barrier(cmd, scene_.image(), VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
                 VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
                 VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
                 VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
-  fxaa_->record(cmd, scene_.view(), images_.at(current_).view, extent_, {{0, 0}, extent_});
+  fxaa_->record(cmd, scene_.view(), images_.at(current_).view, extent_, drawn_);
 }
 
 void SwapchainTarget::end_frame(VkCommandBuffer cmd) {

@@ -103,6 +103,7 @@ class SwapchainTarget final : public RenderTarget {
   GpuImage scene_;                  // FXAA: the face pass's linear colour, filtered into the swapchain image
   std::unique_ptr<FxaaPass> fxaa_;  // with options_.fxaa
   GpuBuffer screenshot_;  // host copy of one image, tightly packed rows
+  VkRect2D drawn_{};  // this frame's face pass render area
   uint32_t current_ = 0;
   uint64_t generation_ = 0;
   bool out_of_date_ = false;
