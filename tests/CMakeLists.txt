@@ -1,6 +1,7 @@
 # One doctest executable per source area (tests/<area>/*.cpp), each registered with CTest test by test.
 # A file whose first line is `// ctest: one-process` is registered as ONE CTest test instead (all its cases in
-# one process), so that a static fixture its cases share (a synthesized sample, a model build) is computed once;
+# one process; `// ctest: one-process, release-only` also labels it release_only, see below), so that a
+# static fixture its cases share (a synthesized sample, a model build) is computed once;
 # the long single-case tests carry the same mark so that they are scheduled first (COST below).
 include(doctest)
 
@@ -24,15 +25,19 @@ function(dh_test_area area)
   # doctest_discover_tests hands names to CTest as a list: a ';' in a name splits it into tests that run
   # nothing, and an unmatched '[' (a CMake list bracket) swallows the names after it.
   set(one_process_files)
+  set(release_only_files)
   foreach(source ${sources})
     file(STRINGS ${source} bad_names REGEX "TEST_CASE\\(\"[^\"]*[;[]" ENCODING UTF-8)
     if(bad_names)
       message(FATAL_ERROR "${source}: a TEST_CASE name contains ';' or '[' (CTest would run the wrong tests)")
     endif()
     file(STRINGS ${source} first_line LIMIT_COUNT 1)
-    if(first_line STREQUAL "// ctest: one-process")
+    if(first_line MATCHES "^// ctest: one-process")
       get_filename_component(file_name ${source} NAME)
       list(APPEND one_process_files ${file_name})
+      if(first_line MATCHES "release-only")
+        list(APPEND release_only_files ${file_name})
+      endif()
     endif()
   endforeach()
   add_executable(test_${area} ${sources})
@@ -64,6 +69,11 @@ function(dh_test_area area)
     # timing history for CTest to order by).
     set_tests_properties("${area}: ${file_name} (all cases, one process)"
                          PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}" COST 1000)
+    # `// ctest: one-process, release-only`: a long numerical validation whose code the shorter tests also
+    # run; tools/test.sh runs it in the Release pass only (ctest -LE release_only under the sanitizers).
+    if(file_name IN_LIST release_only_files)
+      set_tests_properties("${area}: ${file_name} (all cases, one process)" PROPERTIES LABELS release_only)
+    endif()
   endforeach()
 endfunction()
 

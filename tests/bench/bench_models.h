@@ -39,6 +39,7 @@ inline DenseModel sample_like_model(int q) {
     }
   for (int k = 0; k < q; ++k) m.mode_names.push_back("mode" + std::to_string(k + 1));
   m.sigma = Eigen::VectorXd::Ones(q);
+  m.explained_variance = Eigen::VectorXd::Constant(q, 1.0 / q);
   return m;
 }
 

@@ -1,4 +1,4 @@
-// ctest: one-process
+// ctest: one-process, release-only
 // Issue 17: the lips close on a set-up unlike the bundled sample's. The "unseen lips" variant (densehead
 // synth --lip-markers spread --head-markers 5 --head-placement forehead --weld-lips 1.5): 45 lip markers
 // spread over the most moving lip skin at points inside triangles (none on a contour), 5 rigid markers on

@@ -1,4 +1,4 @@
-// ctest: one-process
+// ctest: one-process, release-only
 // The sparse stage on the sample dataset (offline/synth, `densehead synth`): hold out 5 % of the observed
 // face-marker entries, run the whole stage on the rest, and predict the held-out positions from each frame's
 // remaining observations. Three models, the same prediction: ours (head alignment + PCA with missing
