@@ -134,30 +134,13 @@ void DenseBlender::create_descriptor_sets() {
   VkDescriptorSetLayoutBinding layout_bindings[kBindings];
   for (int i = 0; i < kBindings; ++i)
     layout_bindings[i] = {bindings[i], type_of(bindings[i]), 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
-  auto set_info = vk_info<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
-  set_info.bindingCount = kBindings;
-  set_info.pBindings = layout_bindings;
-  VK_CHECK(vkCreateDescriptorSetLayout(dev, &set_info, nullptr, &set_layout_));
-
   // Two sets: the blend into positions_ (set_) and the difference blend into difference_ (difference_set_).
-  const VkDescriptorPoolSize pool_sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2 * (kBindings - 2)},
-                                             {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 2},
-                                             {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2}};
-  auto pool_info = vk_info<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
-  pool_info.maxSets = 2;
-  pool_info.poolSizeCount = 3;
-  pool_info.pPoolSizes = pool_sizes;
-  VK_CHECK(vkCreateDescriptorPool(dev, &pool_info, nullptr, &pool_));
-  const VkDescriptorSetLayout layouts[2] = {set_layout_, set_layout_};
-  VkDescriptorSet sets[2];
-  auto alloc = vk_info<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
-  alloc.descriptorPool = pool_;
-  alloc.descriptorSetCount = 2;
-  alloc.pSetLayouts = layouts;
-  VK_CHECK(vkAllocateDescriptorSets(dev, &alloc, sets));
-  set_ = sets[0];
-  difference_set_ = sets[1];
-  for (VkDescriptorSet set : sets) {
+  const DescriptorSets sets = dh::create_descriptor_sets(dev, layout_bindings, 2);
+  set_layout_ = sets.layout;
+  pool_ = sets.pool;
+  set_ = sets.sets[0];
+  difference_set_ = sets.sets[1];
+  for (VkDescriptorSet set : sets.sets) {
     VkDescriptorBufferInfo infos[kBindings];
     VkWriteDescriptorSet writes[kBindings];
     for (int i = 0; i < kBindings; ++i) {

@@ -98,35 +98,15 @@ void FaceRenderer::upload_surface(const Mesh& mesh) {
 
 void FaceRenderer::create_descriptor_set() {
   const VkDevice dev = ctx_.device();
-  auto sampler_info = vk_info<VkSamplerCreateInfo>(VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO);
-  sampler_info.magFilter = VK_FILTER_LINEAR;
-  sampler_info.minFilter = VK_FILTER_LINEAR;
-  sampler_info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
-  sampler_info.addressModeU = sampler_info.addressModeV = sampler_info.addressModeW =
-      VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-  sampler_info.maxLod = 0.0f;
-  VK_CHECK(vkCreateSampler(ctx_.device(), &sampler_info, nullptr, &sampler_));
-
+  sampler_ = create_linear_clamp_sampler(dev);
   const VkDescriptorSetLayoutBinding bindings[] = {
       {DH_BIND_FRAME, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
        nullptr},
       {DH_BIND_TEXTURE, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}};
-  auto set_info = vk_info<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
-  set_info.bindingCount = 2;
-  set_info.pBindings = bindings;
-  VK_CHECK(vkCreateDescriptorSetLayout(dev, &set_info, nullptr, &set_layout_));
-  const VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1},
-                                        {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1}};
-  auto pool_info = vk_info<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
-  pool_info.maxSets = 1;
-  pool_info.poolSizeCount = 2;
-  pool_info.pPoolSizes = sizes;
-  VK_CHECK(vkCreateDescriptorPool(dev, &pool_info, nullptr, &pool_));
-  auto alloc = vk_info<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
-  alloc.descriptorPool = pool_;
-  alloc.descriptorSetCount = 1;
-  alloc.pSetLayouts = &set_layout_;
-  VK_CHECK(vkAllocateDescriptorSets(dev, &alloc, &set_));
+  const DescriptorSets sets = create_descriptor_sets(dev, bindings, 1);
+  set_layout_ = sets.layout;
+  pool_ = sets.pool;
+  set_ = sets.sets[0];
   VkDescriptorBufferInfo ubo_info{frame_ubo_.buffer(), 0, VK_WHOLE_SIZE};
   VkDescriptorImageInfo image_info{sampler_, texture_.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
   VkWriteDescriptorSet writes[2] = {vk_info<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET),

@@ -129,32 +129,13 @@ void FxaaPass::destroy() {
 // border repeats its last pixels), the one-binding set layout, its set and the pipeline layout.
 void FxaaPass::create_descriptors() {
   const VkDevice dev = ctx_.device();
-  auto sampler_info = vk_info<VkSamplerCreateInfo>(VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO);
-  sampler_info.magFilter = VK_FILTER_LINEAR;
-  sampler_info.minFilter = VK_FILTER_LINEAR;
-  sampler_info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
-  sampler_info.addressModeU = sampler_info.addressModeV = sampler_info.addressModeW =
-      VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-  sampler_info.maxLod = 0.0f;
-  VK_CHECK(vkCreateSampler(dev, &sampler_info, nullptr, &sampler_));
-
+  sampler_ = create_linear_clamp_sampler(dev);
   const VkDescriptorSetLayoutBinding binding{DH_BIND_FXAA_INPUT, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1,
                                              VK_SHADER_STAGE_FRAGMENT_BIT, nullptr};
-  auto set_info = vk_info<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
-  set_info.bindingCount = 1;
-  set_info.pBindings = &binding;
-  VK_CHECK(vkCreateDescriptorSetLayout(dev, &set_info, nullptr, &set_layout_));
-  const VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1};
-  auto pool_info = vk_info<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
-  pool_info.maxSets = 1;
-  pool_info.poolSizeCount = 1;
-  pool_info.pPoolSizes = &size;
-  VK_CHECK(vkCreateDescriptorPool(dev, &pool_info, nullptr, &pool_));
-  auto alloc = vk_info<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
-  alloc.descriptorPool = pool_;
-  alloc.descriptorSetCount = 1;
-  alloc.pSetLayouts = &set_layout_;
-  VK_CHECK(vkAllocateDescriptorSets(dev, &alloc, &set_));
+  const DescriptorSets sets = create_descriptor_sets(dev, {&binding, 1}, 1);
+  set_layout_ = sets.layout;
+  pool_ = sets.pool;
+  set_ = sets.sets[0];
 
   const VkPushConstantRange push{VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(gpu::FxaaPush)};
   auto layout_info = vk_info<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);

@@ -1,5 +1,7 @@
 #include "gpu_resources.h"
 
+#include <algorithm>
+
 #include <cstring>
 #include <utility>
 
@@ -170,6 +172,52 @@ VkShaderModule create_shader_module(VkDevice device, std::span<const std::uint32
   VkShaderModule module = VK_NULL_HANDLE;
   VK_CHECK(vkCreateShaderModule(device, &info, nullptr, &module));
   return module;
+}
+
+VkSampler create_linear_clamp_sampler(VkDevice device) {
+  auto info = vk_info<VkSamplerCreateInfo>(VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO);
+  info.magFilter = VK_FILTER_LINEAR;
+  info.minFilter = VK_FILTER_LINEAR;
+  info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
+  info.addressModeU = info.addressModeV = info.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+  info.maxLod = 0.0f;
+  VkSampler sampler = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateSampler(device, &info, nullptr, &sampler));
+  return sampler;
+}
+
+DescriptorSets create_descriptor_sets(VkDevice device, std::span<const VkDescriptorSetLayoutBinding> bindings,
+                                      uint32_t count) {
+  DescriptorSets out;
+  try {
+    auto layout_info = vk_info<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
+    layout_info.bindingCount = static_cast<uint32_t>(bindings.size());
+    layout_info.pBindings = bindings.data();
+    VK_CHECK(vkCreateDescriptorSetLayout(device, &layout_info, nullptr, &out.layout));
+    std::vector<VkDescriptorPoolSize> sizes;  // one entry per descriptor type, × count
+    for (const VkDescriptorSetLayoutBinding& b : bindings) {
+      auto same = std::find_if(sizes.begin(), sizes.end(), [&](const auto& p) { return p.type == b.descriptorType; });
+      if (same == sizes.end()) sizes.push_back({b.descriptorType, b.descriptorCount * count});
+      else same->descriptorCount += b.descriptorCount * count;
+    }
+    auto pool_info = vk_info<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
+    pool_info.maxSets = count;
+    pool_info.poolSizeCount = static_cast<uint32_t>(sizes.size());
+    pool_info.pPoolSizes = sizes.data();
+    VK_CHECK(vkCreateDescriptorPool(device, &pool_info, nullptr, &out.pool));
+    const std::vector<VkDescriptorSetLayout> layouts(count, out.layout);
+    out.sets.resize(count);
+    auto alloc = vk_info<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
+    alloc.descriptorPool = out.pool;
+    alloc.descriptorSetCount = count;
+    alloc.pSetLayouts = layouts.data();
+    VK_CHECK(vkAllocateDescriptorSets(device, &alloc, out.sets.data()));
+  } catch (...) {
+    if (out.pool) vkDestroyDescriptorPool(device, out.pool, nullptr);
+    if (out.layout) vkDestroyDescriptorSetLayout(device, out.layout, nullptr);
+    throw;
+  }
+  return out;
 }
 
 }  // namespace dh

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <vector>
 
 namespace dh {
 
@@ -86,5 +87,18 @@ void memory_barrier(VkCommandBuffer cmd, VkPipelineStageFlags2 src_stage, VkAcce
                     VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access);
 
 VkShaderModule create_shader_module(VkDevice device, std::span<const std::uint32_t> spirv);
+
+// A linear-filtered, clamp-to-edge sampler without mipmaps (the skin texture, post-process inputs).
+VkSampler create_linear_clamp_sampler(VkDevice device);
+
+// One descriptor set layout from `bindings`, a pool sized for exactly `count` sets of it, and the sets
+// (freed with the pool). The owner destroys the pool, then the layout. Throws leaving nothing behind.
+struct DescriptorSets {
+  VkDescriptorSetLayout layout = VK_NULL_HANDLE;
+  VkDescriptorPool pool = VK_NULL_HANDLE;
+  std::vector<VkDescriptorSet> sets;
+};
+DescriptorSets create_descriptor_sets(VkDevice device, std::span<const VkDescriptorSetLayoutBinding> bindings,
+                                      uint32_t count);
 
 }  // namespace dh

@@ -40,7 +40,7 @@ UiRequests PlayerUi::draw(PlaySession& session, const UiStatus& status, float fp
 }
 
 void PlayerUi::draw_modes(PlaySession& session) {
-  place_next_window(10, 10, 300);
+  place_next_window(10, 10, 340);
   ImGui::Begin("Modes");
   for (int k = 0; k < int(session.modes().size()); ++k) {
     const ModeInfo& m = session.modes()[size_t(k)];
@@ -199,7 +199,7 @@ static void draw_heat_legend(float full_scale_mm) {
 
 bool PlayerUi::draw_compare(PlaySession& session) {
   const ImVec2 display = ImGui::GetIO().DisplaySize;
-  place_next_window(std::max(320.0f, display.x - 300.0f), 200, 290);
+  place_next_window(std::max(360.0f, display.x - 300.0f), 240, 290);
   ImGui::Begin("Compare");
   bool seeked = false;
   ImGui::Checkbox("heat map", &session.view.heat_map);

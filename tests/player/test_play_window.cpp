@@ -279,3 +279,20 @@ TEST_CASE("play --aa fxaa: the picture differs from one sample only along edges,
   CHECK(changed < size_t(0.05 * a.width * a.height));    // the rest was left alone
   CHECK(off_edge == 0);
 }
+
+TEST_CASE("play --lang fr: a sentence said from the script plays as a track with its phonemes") {
+  const fs::path dir = case_dir("say");
+  dh::DenseModel model = dh::test::make_test_face(24, 30);
+  // The French viseme table names the sample's visemes: give the test face each of them (any pose will do).
+  for (const char* label : {"a", "e", "E", "i", "o", "O", "u", "y", "2", "9", "f", "s", "S", "m", "neutral"})
+    model.visemes.push_back({label, Eigen::Vector3d(0.5, 0.2, label[0] == 'm' ? 1.0 : 0.0)});
+  dh::write_dense_model_glb(dir / "model.glb", model);
+  const auto run = play(dir, "say Bonjour, ça va ?\nwait 2\nreport\nwait 8\nreport\nquit\n", "--lang fr --width 320 --height 240");
+  INFO(run.output);
+  REQUIRE(run.exit_code == 0);
+  const auto r = reports(run.output);
+  REQUIRE(r.size() == 2);
+  CHECK(r[0].at("playing") == "1");
+  CHECK(number(r[1], "time") > number(r[0], "time"));
+  CHECK((r[0].at("phoneme") != "-" || r[1].at("phoneme") != "-"));  // espeak-ng's phonemes reached the strip
+}
