@@ -83,6 +83,9 @@ class GpuImage {
 void image_barrier(VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect, VkImageLayout from,
                    VkImageLayout to, VkPipelineStageFlags2 src_stage, VkAccessFlags2 src_access,
                    VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access);
+// A depth image whose old contents are not needed (UNDEFINED) made a depth attachment, after the previous
+// frame's depth tests on it.
+void discard_into_depth_attachment(VkCommandBuffer cmd, VkImage depth);
 void memory_barrier(VkCommandBuffer cmd, VkPipelineStageFlags2 src_stage, VkAccessFlags2 src_access,
                     VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access);
 

@@ -61,12 +61,7 @@ FrameAttachments OffscreenTarget::begin_frame(VkCommandBuffer cmd, const VkRect2
       out.color[i] = {resolved_[i].view(), VK_NULL_HANDLE};
     }
   }
-  image_barrier(cmd, depth_.image(), VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
-                VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
-                VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
-                VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
-                VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
-                VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT);
+  discard_into_depth_attachment(cmd, depth_.image());
   out.depth = depth_.view();
   if (!covers_extent(drawn, extent())) {
     // The face pass draws (and resolves) only inside `drawn`: clear the single-sampled outputs everywhere.

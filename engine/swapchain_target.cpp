@@ -13,6 +13,10 @@ namespace dh {
 
 namespace {
 
+// The face pass's image under FXAA: 8-bit sRGB like the presented image (sampling returns linear values),
+// half the bytes of RGBA16F per pixel written and read.
+constexpr VkFormat kSceneFormat = VK_FORMAT_R8G8B8A8_SRGB;
+
 template <class T, class F>
 std::vector<T> enumerate(F&& query) {
   uint32_t count = 0;
@@ -84,7 +88,7 @@ void SwapchainTarget::choose_surface_format() {
 }
 
 std::array<VkFormat, 3> SwapchainTarget::color_formats() const {
-  return {fxaa_ ? GpuContext::kColorFormat : format_, VK_FORMAT_UNDEFINED, VK_FORMAT_UNDEFINED};
+  return {fxaa_ ? kSceneFormat : format_, VK_FORMAT_UNDEFINED, VK_FORMAT_UNDEFINED};
 }
 
 VkFormat SwapchainTarget::depth_format() const { return GpuContext::kDepthFormat; }
@@ -167,7 +171,7 @@ void SwapchainTarget::create_images() {
   depth_ = GpuImage(ctx_, {extent_.width, extent_.height, GpuContext::kDepthFormat,
                            VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, options_.samples, VK_IMAGE_ASPECT_DEPTH_BIT});
   if (fxaa_) {
-    scene_ = GpuImage(ctx_, {extent_.width, extent_.height, GpuContext::kColorFormat,
+    scene_ = GpuImage(ctx_, {extent_.width, extent_.height, kSceneFormat,
                              VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT});
     fxaa_->update_input(scene_.view(), extent_);  // the device is idle (recreate)
   }
@@ -230,12 +234,7 @@ FrameAttachments SwapchainTarget::begin_frame(VkCommandBuffer cmd, const VkRect2
   } else {
     out.color[DH_OUT_COLOR] = {s.view, VK_NULL_HANDLE};
   }
-  image_barrier(cmd, depth_.image(), VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
-                VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
-                VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
-                VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
-                VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
-                VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT);
+  discard_into_depth_attachment(cmd, depth_.image());
   out.depth = depth_.view();
   // Outside the face's rectangle: the background, in the image the face pass draws into and, with FXAA
   // (which then filters only that rectangle), in the presented image too.

@@ -14,6 +14,7 @@
 #include "common/error.h"
 #include "formats/dense_model_io.h"
 #include "formats/phoneme_io.h"
+#include "formats/wav_io.h"
 #include "play_app.h"
 #include "play_script.h"
 #include "play_session.h"
@@ -104,7 +105,7 @@ std::function<int()> setup(CLI::App& app) {
     options.validate = args->validate;
     options.quiet = args->quiet;
     options.lang = args->lang;
-    options.audio = audio;
+    if (!audio.empty()) options.audio = dh::read_wav(audio);  // a bad file fails here, before the window
     options.initial_text = args->text;
     return dh::run_player(model, session, options);
   };

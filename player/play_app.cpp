@@ -173,11 +173,11 @@ PlayerApp::PlayerApp(const DenseModel& model, PlaySession& session, const Player
   status_.present_mode = target_->present_mode_name();
   status_.can_say = !options.lang.empty();
   status_.audio = "none";
-  if (!options.audio.empty()) {
+  if (options.audio) {
     try {
-      audio_ = std::make_unique<AudioPlayback>(read_wav(options.audio));
+      audio_ = std::make_unique<AudioPlayback>(*options.audio);
       status_.audio = "ready (" + audio_->driver_name() + ")";
-    } catch (const Error& e) {  // the face still plays; say why there is no sound
+    } catch (const Error& e) {  // no output device: the face still plays; say why there is no sound
       status_.audio = "none (no audio device)";
       if (!options.quiet) std::fprintf(stderr, "play: %s; playing without sound\n", e.what());
     }
@@ -233,7 +233,12 @@ bool PlayerApp::draw_frame() {
   imgui_->new_frame();
   const UiRequests requests = session_.view.ui ? ui_.draw(session_, status_, 60.0f) : UiRequests{};
   handle_mouse();
-  if (!requests.say.empty()) say(requests.say);
+  if (!requests.say.empty()) {
+    try {
+      say(requests.say);
+    } catch (const Error&) {  // shown in the Playback panel (status_.message); the player goes on
+    }
+  }
   follow_audio(requests.seeked);
 
   std::vector<float> alpha = session_.alpha();

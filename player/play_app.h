@@ -6,10 +6,12 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "common/dense_model.h"
+#include "formats/wav_io.h"
 #include "play_script.h"
 #include "play_session.h"
 
@@ -26,7 +28,7 @@ struct PlayerOptions {
   bool validate = false;           // Vulkan validation layer on; any message fails the run (exit 1)
   bool quiet = false;              // no device line or notices on stderr
   std::string lang;                // language of `say` (fr, en); empty: no sentence field
-  std::filesystem::path audio;     // WAV played in sync with the track; empty: none
+  std::optional<WavAudio> audio;   // played in sync with the track; none: silent
   std::string initial_text;        // a sentence said when the window opens (needs lang)
   std::vector<ScriptCommand> script;
   std::string script_source;       // the script's file, for messages

@@ -23,17 +23,14 @@
 #include "formats/mesh_io.h"
 #include "headless_renderer.h"
 #include "player/xvfb_display.h"
-#include "bench_models.h"
+#include "bench_support.h"
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 namespace {
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
+using dh::bench::median;
 
 // An n × n grid "face" (a dome, 200 mm across) with q modes of smooth waves: (n + 1)² vertices.
 dh::DenseModel grid_model(int n, int q) {

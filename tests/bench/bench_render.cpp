@@ -31,7 +31,7 @@
 #include "headless_renderer.h"
 #include "srgb_image.h"
 #include "vk_check.h"
-#include "bench_models.h"
+#include "bench_support.h"
 
 using namespace dh;
 namespace fs = std::filesystem;
@@ -39,10 +39,7 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
+using dh::bench::median;
 
 std::vector<float> alpha_at(int frame, int q) {
   std::vector<float> a(q);

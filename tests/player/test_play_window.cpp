@@ -228,7 +228,7 @@ TEST_CASE("play --compare: a track against itself differs by nothing, a delayed 
   CHECK(hot_on_lips == hot);
 }
 
-TEST_CASE("play: a bad script line is an error naming the file and the line, before any window opens") {
+TEST_CASE("play: a bad script line or audio file is an error naming the file, before any window opens") {
   const fs::path dir = case_dir("bad_script");
   dh::write_dense_model_glb(dir / "model.glb", dh::test::make_test_face(24, 30));
   write_text(dir / "script.txt", "wait 2\n# a comment\nset jaw\nquit\n");
@@ -239,6 +239,16 @@ TEST_CASE("play: a bad script line is an error naming the file and the line, bef
   CHECK(run.exit_code == 1);
   CHECK(run.output.find("script.txt: line 3") != std::string::npos);
   CHECK(run.output.find("set takes 2") != std::string::npos);
+  // A WAV that is not one: the reader's message (file, byte, what was expected), also before any window.
+  write_text(dir / "script.txt", "quit\n");
+  write_text(dir / "noise.wav", "RIFF....WAVEjunk");
+  const auto audio = dh::test::run_command(std::string("env -u DISPLAY ") + DENSEHEAD_BINARY + " play --model " +
+                                           (dir / "model.glb").string() + " --script " + (dir / "script.txt").string() +
+                                           " --audio " + (dir / "noise.wav").string());
+  INFO(audio.output);
+  CHECK(audio.exit_code == 1);
+  CHECK(audio.output.find("noise.wav") != std::string::npos);
+  CHECK(audio.output.find("cannot open a window") == std::string::npos);
 }
 
 TEST_CASE("play --aa fxaa: the picture differs from one sample only along edges, and the run says FXAA") {

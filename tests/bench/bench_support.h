@@ -1,16 +1,23 @@
-// Models the render benchmarks share (bench_render, bench_play): a real textured head scan with smooth
-// random modes, as the sample model is to the engine (same vertex count order, texture, mode count).
+// What the render benchmarks share (bench_render, bench_play): the median, and a real textured head scan with
+// smooth random modes, as the sample model is to the engine (same vertex count order, texture, mode count).
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
+#include <vector>
 
 #include "common/dense_model.h"
 #include "formats/mesh_io.h"
 
 namespace dh::bench {
+
+inline double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
 
 // Lee Perry-Smith scan scaled to mm (×25: ~200 mm tall) with q smooth random modes: each a sum of three
 // Gaussian bumps (σ 15 mm, a few mm high) in random directions.
