@@ -155,6 +155,8 @@ PipelineShaders load_shaders(VkDevice dev, bool marker, bool wire, bool flat_fra
 }  // namespace
 
 // Face (filled, shaded), wire (lines over it, depth-biased, colour only) or marker (points) pipeline.
+// Longer than 80 lines on purpose: it is Vulkan's fixed-function state of one pipeline, one field per line,
+// and reads best in one place (the three kinds differ in a few fields, named where they do).
 VkPipeline FaceRenderer::create_pipeline(PipelineKind kind, const RenderTarget& target, bool flat_fragment) const {
   const VkDevice dev = ctx_.device();
   const std::array<VkFormat, 3> formats = target.color_formats();

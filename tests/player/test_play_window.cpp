@@ -18,6 +18,7 @@
 #include "engine/engine_test_support.h"
 #include "formats/dense_model_io.h"
 #include "formats/mesh_io.h"
+#include "formats/wav_io.h"
 #include "track/track_csv.h"
 #include "xvfb_display.h"
 
@@ -305,4 +306,34 @@ TEST_CASE("play --lang fr: a sentence said from the script plays as a track with
   CHECK(r[0].at("playing") == "1");
   CHECK(number(r[1], "time") > number(r[0], "time"));
   CHECK((r[0].at("phoneme") != "-" || r[1].at("phoneme") != "-"));  // espeak-ng's phonemes reached the strip
+}
+
+TEST_CASE("play --audio: at 1x the audio clock is the track time, at other speeds the audio holds (muted)") {
+  const fs::path dir = case_dir("audio");
+  dh::write_dense_model_glb(dir / "model.glb", dh::test::make_test_face(24, 30));
+  dh::write_track_csv(dir / "track.csv", swing_track(0));  // 4 s
+  std::vector<std::int16_t> tone(size_t(22050 * 4));
+  for (size_t i = 0; i < tone.size(); ++i) tone[i] = std::int16_t(8000 * std::sin(2 * M_PI * 440.0 * double(i) / 22050));
+  dh::write_wav(dir / "tone.wav", tone, 22050);
+  write_text(dir / "script.txt", "play\nwait 10\nreport\nwait 10\nreport\nspeed 0.5\nwait 10\nreport\nwait 5\nreport\nquit\n");
+  const dh::test::XvfbDisplay x;
+  // SDL's disk driver plays in real time into a file: a sound card without one.
+  const auto run = dh::test::run_command(x.environment() + "SDL_AUDIODRIVER=disk SDL_DISKAUDIOFILE=" +
+                                         (dir / "heard.raw").string() + " " + DENSEHEAD_BINARY + " play --validate --model " +
+                                         (dir / "model.glb").string() + " --track " + (dir / "track.csv").string() +
+                                         " --audio " + (dir / "tone.wav").string() + " --script " +
+                                         (dir / "script.txt").string() + " --width 320 --height 240");
+  INFO(run.output);
+  REQUIRE(run.exit_code == 0);
+  const auto r = reports(run.output);
+  REQUIRE(r.size() == 4);
+  for (int i = 0; i < 2; ++i) {  // 1x: the frame's time came from the audio clock read at the frame's start
+    CHECK(r[size_t(i)].at("playing") == "1");
+    CHECK(std::abs(number(r[size_t(i)], "time") - number(r[size_t(i)], "audio")) < 1.0 / 60);
+  }
+  CHECK(number(r[1], "audio") > number(r[0], "audio"));
+  // 0.5x: the audio is paused where it was, the picture goes on at half speed on wall time.
+  CHECK(number(r[3], "audio") == doctest::Approx(number(r[2], "audio")).epsilon(1e-9));
+  CHECK(number(r[3], "time") > number(r[2], "time"));
+  CHECK(fs::file_size(dir / "heard.raw") > 0);
 }
