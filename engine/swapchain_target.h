@@ -5,8 +5,9 @@
 // Per frame (driven by FrameLoop): acquire → begin_frame (image to COLOR_ATTACHMENT, background outside the
 // face's rectangle) → face pass → finish_face_pass → overlay pass onto overlay_view() → end_frame
 // (→ PRESENT_SRC, after an optional copy for a screenshot) → present. With FXAA the face pass draws into an
-// RGBA16F image of the target's own, and finish_face_pass filters it into the swapchain image (FxaaPass). A resize or a minimised window makes the swapchain out of
-// date: acquire() then returns false and the owner calls recreate() with the window's new size.
+// 8-bit sRGB image of the target's own, and finish_face_pass filters it into the swapchain image (FxaaPass),
+// inside the face's rectangle. A resize or a minimised window makes the swapchain out of date: acquire() then
+// returns false and the owner calls recreate() with the window's new size.
 #pragma once
 
 #include <vulkan/vulkan.h>
@@ -100,7 +101,7 @@ class SwapchainTarget final : public RenderTarget {
   VkExtent2D extent_{0, 0};
   std::vector<SwapImage> images_;
   GpuImage msaa_, depth_;
-  GpuImage scene_;                  // FXAA: the face pass's linear colour, filtered into the swapchain image
+  GpuImage scene_;                  // FXAA: the face pass's colour (8-bit sRGB), filtered into the swapchain image
   std::unique_ptr<FxaaPass> fxaa_;  // with options_.fxaa
   GpuBuffer screenshot_;  // host copy of one image, tightly packed rows
   VkRect2D drawn_{};  // this frame's face pass render area
