@@ -100,20 +100,38 @@ class PatternSolver {
   std::map<std::uint64_t, PatternSystem> cache_;
 };
 
+// The pattern solvers of the final solve: the prior at its full weight on the skin, at `rim_prior_weight`
+// on the mouth rim (DensifyOptions).
+class VertexSolvers {
+ public:
+  VertexSolvers(const MatchedVisemes& m, const Eigen::MatrixXd& beta, const DensifyOptions& opt)
+      : on_rim_(m.on_rim),
+        skin_(beta, opt.viseme_weights, opt.ridge, &opt.prior_modes, opt.prior_weight),
+        rim_(beta, opt.viseme_weights, opt.ridge, &opt.prior_modes, opt.rim_prior_weight) {}
+  const Eigen::MatrixXd& design() const { return skin_.design(); }
+  PatternSolver& of(Eigen::Index v) {
+    return static_cast<size_t>(v) < on_rim_.size() && on_rim_[v] ? rim_ : skin_;
+  }
+
+ private:
+  const std::vector<std::uint8_t>& on_rim_;
+  PatternSolver skin_, rim_;
+};
+
 // Per-vertex least squares for mean + modes given β over the entries in `present`; fills mean/modes for
 // solved vertices. Returns the RMS residual over present entries.
 double solve_vertices(const MatchedVisemes& m, const Presence& present, const Eigen::MatrixXd& beta,
                       const DensifyOptions& opt, const std::vector<std::uint8_t>& solved, Eigen::MatrixX3d* mean,
                       Eigen::MatrixXd* modes) {
   const int d = static_cast<int>(beta.rows()), q = static_cast<int>(beta.cols());
-  PatternSolver solver(beta, opt.viseme_weights, opt.ridge, &opt.prior_modes, opt.prior_weight);
-  const Eigen::MatrixXd& G = solver.design();
+  VertexSolvers solvers(m, beta, opt);
+  const Eigen::MatrixXd& G = solvers.design();
   double sum = 0;
   long count = 0;
   for (Eigen::Index v = 0; v < static_cast<Eigen::Index>(solved.size()); ++v) {
     if (!solved[v]) continue;
     const std::uint64_t mask = mask_of(present, v);
-    const Eigen::MatrixXd theta = solver.solve(m, v, mask);  // (q+1) × 3
+    const Eigen::MatrixXd theta = solvers.of(v).solve(m, v, mask);  // (q+1) × 3
     mean->row(v) = theta.row(0);
     for (int k = 0; k < q; ++k) modes->block<3, 1>(3 * v, k) = theta.row(1 + k).transpose();
     for (int i = 0; i < d; ++i)
@@ -186,6 +204,9 @@ void reject_by_residual(const MatchedVisemes& m, const Eigen::MatrixXd& beta, co
                         int min_visemes, Presence* present, std::vector<int>* count, DensifyResult* r) {
   const int d = static_cast<int>(beta.rows());
   const Eigen::Index V = static_cast<Eigen::Index>(count->size());
+  // The full prior everywhere, the rim included: an outlier is judged against a well-regularised fit (with
+  // the rim's lighter prior the test drops more good rim entries: on the unseen-lips variant 15 instead of
+  // 11 at /m/, and the rim error rises from 1.26 to 1.36 mm).
   PatternSolver solver(beta, opt.viseme_weights, opt.ridge, &opt.prior_modes, opt.prior_weight);
   std::vector<double> all;
   for (Eigen::Index v = 0; v < V; ++v) {

@@ -54,6 +54,12 @@ struct DensifyOptions {
   // determine; the prior only the rest. Empty = no prior (ridge only).
   Eigen::MatrixXd prior_modes;
   double prior_weight = 5.0;
+  // The prior's weight on the mouth rim (MatchedVisemes::on_rim): the sparse modes interpolated there are
+  // the lip markers' motion extrapolated to where the lips end, which moves differently (measured on the
+  // sample at /m/: rim error 1.17 mm RMS at weight 5, 1.06 at 1, 1.04 at 0.5, but no prior at all leaves
+  // the rim's fit ill-determined: 7.7 mm). The rest of the face keeps prior_weight (its reason: the spikes),
+  // and so does the outlier test everywhere (see reject_by_residual).
+  double rim_prior_weight = 1.0;
   bool diagnostics = true;  // mode_roughness_mm and ill_conditioned (the leave-one-out models skip them)
   double neighbour_factor = 5.0, neighbour_floor_mm = 1.5;  // test 1 threshold
   double residual_factor = 5.0, residual_floor_mm = 2.0;    // test 2 threshold

@@ -232,9 +232,15 @@ Eigen::Vector3d closest_on_second_segment(const Eigen::Vector3d& p0, const Eigen
 }
 
 // The reference's mouth rim (NormalTransferOptions::follow_rim): vertices of its boundary loops other than
-// the border (the loop with the largest extent), at least `min_opening_mm` across, more than half covered.
-std::vector<std::uint8_t> mouth_rim(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles,
-                                    const std::vector<FacetCoordinates>& coordinates, double min_opening_mm) {
+// the border (the loop with the largest extent), at least `min_opening_mm` across, more than half covered;
+// with each rim vertex's neighbours along its loop, in the order the boundary edges run.
+struct MouthRim {
+  std::vector<std::uint8_t> on_rim;  // V
+  std::vector<int> previous, next;   // V: loop neighbours of a rim vertex (−1 elsewhere)
+};
+
+MouthRim mouth_rim(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles,
+                   const std::vector<FacetCoordinates>& coordinates, double min_opening_mm) {
   const std::vector<BoundaryLoop> loops = boundary_loops(triangles, static_cast<int>(vertices.rows()));
   std::vector<double> extent(loops.size(), 0.0);
   for (size_t l = 0; l < loops.size(); ++l) {
@@ -243,13 +249,22 @@ std::vector<std::uint8_t> mouth_rim(const RowMatrixX3f& vertices, const RowMatri
     extent[l] = (hi - lo).norm();
   }
   const size_t border = std::max_element(extent.begin(), extent.end()) - extent.begin();
-  std::vector<std::uint8_t> rim(vertices.rows(), 0);
+  MouthRim rim;
+  rim.on_rim.assign(vertices.rows(), 0);
+  rim.previous.assign(vertices.rows(), -1);
+  rim.next.assign(vertices.rows(), -1);
   for (size_t l = 0; l < loops.size(); ++l) {
     if (l == border || extent[l] < min_opening_mm) continue;
+    const std::vector<int>& loop = loops[l].vertices;
     size_t covered = 0;
-    for (int v : loops[l].vertices) covered += coordinates[v].facet >= 0;
-    if (2 * covered <= loops[l].vertices.size()) continue;
-    for (int v : loops[l].vertices) rim[v] = 1;
+    for (int v : loop) covered += coordinates[v].facet >= 0;
+    if (2 * covered <= loop.size()) continue;
+    const size_t n = loop.size();
+    for (size_t k = 0; k < n; ++k) {
+      rim.on_rim[loop[k]] = 1;
+      rim.previous[loop[k]] = loop[(k + n - 1) % n];
+      rim.next[loop[k]] = loop[(k + 1) % n];
+    }
   }
   return rim;
 }
@@ -268,14 +283,18 @@ std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boundary_segments(const
 }
 
 // The point of `segments` (a scan's boundary) nearest to the line P + s·N, |s| ≤ max_hit_distance, when it
-// lies within rim_snap_mm of the line.
-bool nearest_boundary_point(const Eigen::Vector3d& P, const Eigen::Vector3d& N,
+// lies within rim_snap_mm of the line, on a segment that runs the way the rim runs there (`direction`, the
+// rim's predicted tangent in loop order): across the mouth, the other lip's boundary runs the opposite way,
+// so where the lips nearly touch the rim cannot snap onto the other lip (measured on the sample at /m/: 6 of
+// 74 rim entries 6-8 mm off, on the other lip, before this test).
+bool nearest_boundary_point(const Eigen::Vector3d& P, const Eigen::Vector3d& N, const Eigen::Vector3d& direction,
                             const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>& segments,
                             const NormalTransferOptions& opt, Eigen::Vector3d* at) {
   const Eigen::Vector3d a0 = P - opt.max_hit_distance * N, a1 = P + opt.max_hit_distance * N;
   double best = opt.rim_snap_mm * opt.rim_snap_mm;
   bool found = false;
   for (const auto& [q0, q1] : segments) {
+    if ((q1 - q0).dot(direction) <= 0) continue;
     double d2 = 0;
     const Eigen::Vector3d cq = closest_on_second_segment(a0, a1, q0, q1, &d2);
     if (d2 <= best) best = d2, *at = cq, found = true;
@@ -283,9 +302,31 @@ bool nearest_boundary_point(const Eigen::Vector3d& P, const Eigen::Vector3d& N,
   return found;
 }
 
+// Where the affine transfer puts a reference vertex with facet coordinates c on a viseme's sparse mesh
+// (`sparse`, its vertex `normals`): the search line's origin P′ = H′ + t·N′ (t from the reference, N′
+// blended like N there) and unit direction N′. False where the blended normal vanishes. Searching from P′
+// rather than H′ is the same line, but where the skin lies off the sparse facet (lips, nose) the nearest
+// crossing to H′ can be another sheet of skin; the one nearest to P′ is the same sheet.
+bool predicted_line(const FacetCoordinates& c, const Eigen::MatrixX3d& sparse, const Eigen::MatrixX3d& normals,
+                    const SparseTriangles& tris, const NormalTransferOptions& opt, Eigen::Vector3d* P,
+                    Eigen::Vector3d* N) {
+  const Eigen::Vector3d w(c.alpha, c.beta, 1 - c.alpha - c.beta);
+  Eigen::Vector3d H = Eigen::Vector3d::Zero();
+  N->setZero();
+  for (int k = 0; k < 3; ++k) {
+    H += w[k] * sparse.row(tris(c.facet, k)).transpose();
+    *N += w[k] * normals.row(tris(c.facet, k)).transpose();
+  }
+  if (N->norm() < 1e-12) return false;
+  *P = H + (opt.search_from_prediction ? c.offset : 0.0) * *N;
+  N->normalize();
+  return true;
+}
+
 // Viseme j's matched points (the reference's own vertices for the reference), its hit rate and rim counts.
+// rim: the reference's mouth rim, or null when the rim is not followed.
 void match_viseme(const std::vector<TransferViseme>& visemes, int j, int reference, const SparseTriangles& tris,
-                  const NormalTransferOptions& opt, bool follow_rim, MatchedVisemes* matched) {
+                  const NormalTransferOptions& opt, const MouthRim* rim, MatchedVisemes* matched) {
   MatchedVisemes& out = *matched;
   const RowMatrixX3f& refv = *visemes[reference].positions;
   const Eigen::Index V = refv.rows();
@@ -306,27 +347,26 @@ void match_viseme(const std::vector<TransferViseme>& visemes, int j, int referen
     const Eigen::MatrixX3d normals = sparse_vertex_normals(vis.sparse, tris);
     const RayCaster caster = scan_ray_caster(vis, j);
     const float max_t = static_cast<float>(opt.max_hit_distance);
-    const auto rim_segments = follow_rim ? boundary_segments(*vis.positions, *vis.triangles)
-                                         : std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>{};
+    const auto rim_segments = rim ? boundary_segments(*vis.positions, *vis.triangles)
+                                  : std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>{};
+    // The rim's predicted tangent at vertex v, in loop order: from its loop neighbours' predicted points.
+    auto rim_direction = [&](Eigen::Index v) {
+      Eigen::Vector3d ends[2], unused;
+      const int around[2] = {rim->previous[v], rim->next[v]};
+      for (int e = 0; e < 2; ++e)
+        if (out.coordinates[around[e]].facet < 0 ||
+            !predicted_line(out.coordinates[around[e]], vis.sparse, normals, tris, opt, &ends[e], &unused))
+          ends[e] = refv.row(around[e]).cast<double>().transpose();  // a neighbour not transferred: its place
+      return Eigen::Vector3d(ends[1] - ends[0]);
+    };
     for (Eigen::Index v = 0; v < V; ++v) {
       const FacetCoordinates& c = out.coordinates[v];
-      if (c.facet < 0) continue;
-      const Eigen::Vector3d w(c.alpha, c.beta, 1 - c.alpha - c.beta);
-      Eigen::Vector3d H = Eigen::Vector3d::Zero(), N = Eigen::Vector3d::Zero();
-      for (int k = 0; k < 3; ++k) {
-        H += w[k] * vis.sparse.row(tris(c.facet, k)).transpose();
-        N += w[k] * normals.row(tris(c.facet, k)).transpose();
-      }
-      if (N.norm() < 1e-12) continue;
-      // Search from the point the reference offset predicts, P′ = H′ + t·N′ (t from the reference, N′
-      // blended like N there): where the skin lies off the sparse facet (lips, nose), the nearest
-      // crossing to H′ can be another sheet of skin; the one nearest to P′ is the same sheet.
-      const Eigen::Vector3d P = H + (opt.search_from_prediction ? c.offset : 0.0) * N;
-      N.normalize();
+      Eigen::Vector3d P, N;
+      if (c.facet < 0 || !predicted_line(c, vis.sparse, normals, tris, opt, &P, &N)) continue;
       if (out.on_rim[v]) {
         // The rim follows the viseme's boundary; none near means closed lips (see the options).
         Eigen::Vector3d at = P;
-        if (!nearest_boundary_point(P, N, rim_segments, opt, &at)) {
+        if (!nearest_boundary_point(P, N, rim_direction(v), rim_segments, opt, &at)) {
           ++out.rim_hidden[j];
           continue;
         }
@@ -341,8 +381,7 @@ void match_viseme(const std::vector<TransferViseme>& visemes, int j, int referen
       const float tn = caster.intersect(o, -dir, max_t);
       if (!std::isfinite(tp) && !std::isfinite(tn)) continue;
       const double s = tp <= tn ? static_cast<double>(tp) : -static_cast<double>(tn);
-      H = P;
-      pos.row(v) = (H + s * N).transpose();
+      pos.row(v) = (P + s * N).transpose();
       present[v] = 1;
       ++hits;
     }
@@ -362,8 +401,8 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
   const Eigen::MatrixX3d ref_normals = sparse_vertex_normals(ref.sparse, tris);
   out.coordinates = attach_to_sparse_mesh(refv, ref.sparse, ref_normals, tris, opt, threads);
   const bool follow_rim = opt.follow_rim && ref.triangles;  // the rim is where the reference's surface ends
-  out.on_rim = follow_rim ? mouth_rim(refv, *ref.triangles, out.coordinates, opt.min_opening_mm)
-                          : std::vector<std::uint8_t>(V, 0);
+  const MouthRim rim = follow_rim ? mouth_rim(refv, *ref.triangles, out.coordinates, opt.min_opening_mm) : MouthRim{};
+  out.on_rim = follow_rim ? rim.on_rim : std::vector<std::uint8_t>(V, 0);
   if (follow_rim) {
     // Rim vertices beyond the innermost markers: again, allowed to extrapolate (only they, so the whole
     // mesh is not attached twice: a row subset).
@@ -384,7 +423,7 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
   out.hit_rate.assign(d, 0.0);
   // Visemes are independent (each writes only its own outputs), so the result does not depend on timing; an
   // error in one (a scan the ray caster refuses) reaches the caller as itself.
-  parallel_for(d, threads, [&](int j) { match_viseme(visemes, j, reference, tris, opt, follow_rim, &out); });
+  parallel_for(d, threads, [&](int j) { match_viseme(visemes, j, reference, tris, opt, follow_rim ? &rim : nullptr, &out); });
   return out;
 }
 

@@ -52,7 +52,8 @@ struct NormalTransferOptions {
   // most on rounded lips, the funnel rolls the rim outward). A rim vertex beyond the innermost markers
   // follows the nearest facet extrapolated (above), and in each viseme it takes the point of the
   // viseme's boundary nearest to its line H′ + s·N′ (|s| ≤ max_hit_distance) when one lies within
-  // `rim_snap_mm` of it. None there: the lips are closed at that point (touching, or welded into one surface
+  // `rim_snap_mm` of it, on a boundary segment that runs the way the rim runs there (the other lip's
+  // boundary runs the opposite way: so the upper rim never snaps onto the lower lip). None there: the lips are closed at that point (touching, or welded into one surface
   // by the scanner) and the rim is hidden between them, where no ray can see it; the ray's hit would be the
   // visible skin in front, so the entry is left missing and the densification fills it from the visemes
   // that see it (issue 17).

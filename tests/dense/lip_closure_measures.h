@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "common/mesh_boundary.h"
 #include "dense/built_sample.h"
 
 namespace dh::test {
@@ -130,6 +131,65 @@ inline LipClosureReport report_lip_closure(const BuiltSample& s, const std::vect
               r.rim.model_motion_mm, r.rim.true_motion_mm, s.build.visemes[closed].label.c_str(), r.rim.error_rms_mm,
               r.rim.floor_rms_mm, r.rim.error_rms_mm / r.rim.floor_rms_mm, 100 * r.rim.within_2mm);
   return r;
+}
+
+// The transfer's rim entries at the closed viseme against the truth: how many are present, their error
+// (and its part along the true rim: sliding), how many the densification dropped; and the model's rim
+// error split into the vertices it solved and those it filled from the fall-off (present in too few
+// visemes: the mouth corners).
+inline void print_rim_entries(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth,
+                              const std::vector<int>& rim, int closed) {
+  const MatchedVisemes& m = s.build.matched;
+  int present = 0, rejected = 0;
+  double sum = 0, along = 0;
+  for (const BoundaryLoop& loop : boundary_loops(s.build.model.mean.triangles, static_cast<int>(truth[closed].rows()))) {
+    const int n = static_cast<int>(loop.vertices.size());
+    for (int k = 0; k < n; ++k) {
+      const int v = loop.vertices[k];
+      if (!m.on_rim[v] || !m.present[closed][v]) continue;
+      const Eigen::RowVector3d error = m.positions[closed].row(v) - truth[closed].row(v);
+      const Eigen::RowVector3d tangent =
+          (truth[closed].row(loop.vertices[(k + 1) % n]) - truth[closed].row(loop.vertices[(k + n - 1) % n])).normalized();
+      ++present;
+      rejected += !s.build.dense.present[closed][v];
+      sum += error.squaredNorm();
+      along += std::pow(error.dot(tangent), 2);
+    }
+  }
+  const Eigen::MatrixX3d model = dense_shape(s.build.dense, s.build.visemes[closed].fit.alpha);
+  std::vector<int> solved, filled;
+  for (int v : rim) (s.build.dense.solved[v] ? solved : filled).push_back(v);
+  const char* label = s.build.visemes[closed].label.c_str();
+  std::printf("  rim entries at /%s/: %d of %zu present (error RMS %.2f mm, along the rim %.2f mm), %d dropped by the "
+              "outlier tests; model at /%s/: %zu solved rim vertices %.2f mm RMS, %zu filled from the fall-off %.2f mm\n",
+              label, present, rim.size(), present ? std::sqrt(sum / present) : 0.0,
+              present ? std::sqrt(along / present) : 0.0, rejected, label, solved.size(),
+              rms_over(model, truth[closed], solved), filled.size(), rms_over(model, truth[closed], filled));
+}
+
+// Rim error at the closed viseme when the densification is handed better data: where the remaining error
+// comes from (printed; the first row is the model as built).
+inline void print_rim_ladder(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth,
+                             const std::vector<int>& rim, int closed) {
+  const int d = static_cast<int>(truth.size());
+  const int q = static_cast<int>(s.build.visemes[0].fit.alpha.size());
+  Eigen::MatrixXd alpha(d, q);
+  for (int i = 0; i < d; ++i) alpha.row(i) = s.build.visemes[i].fit.alpha.transpose();
+  auto rung = [&](bool true_points, bool all_present, bool prior) {
+    MatchedVisemes mv = s.build.matched;
+    for (int i = 0; i < d; ++i) {
+      if (true_points) mv.positions[i] = truth[i];
+      if (all_present) mv.present[i].assign(mv.present[i].size(), 1);
+    }
+    DensifyOptions o = s.build.densify_options;
+    if (!prior) o.prior_modes.resize(0, 0);
+    const DensifyResult r = densify(mv, alpha, s.build.reference_head, s.build.model.mean.triangles, o);
+    return rms_over(dense_shape(r, alpha.row(closed).transpose()), truth[closed], rim);
+  };
+  std::printf("  rim ladder (RMS at /%s/, mm): ours %.2f | true points at the transferred entries %.2f | every entry "
+              "present %.2f | and no mode prior (the floor) %.2f\n",
+              s.build.visemes[closed].label.c_str(), rung(false, false, true), rung(true, false, true),
+              rung(true, true, true), rung(true, true, false));
 }
 
 }  // namespace dh::test

@@ -154,14 +154,18 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
   const int a = s.build.reference, m = viseme_index(s, "m");
   REQUIRE(m >= 0);
   const LipClosureReport r = report_lip_closure(s, truth, rim, a, m, "sample");
+  print_rim_entries(s, truth, rim, m);
+  print_rim_ladder(s, truth, rim, m);
   // The front view of the model rebuilt at /m/ shows none of the /a/ opening; the rim is where it should be.
   CHECK(r.m_open <= 0.01);
-  CHECK(r.rim.within_2mm >= 0.85);
+  CHECK(r.rim.within_2mm >= 0.9);
   // Target 2x the floor; reached on the unseen-lips variant (test_lip_closure.cpp), not on this sample, whose
-  // floor is lower (0.37 mm: its β are better): measured 1.23 mm, 3.3x (before the rim followed the scans'
-  // boundary: 2.84 mm on the 74 rim vertices of the ICT opening). What is left is the outlier rejection and
-  // the mode prior at the rim (prior weight 1 instead of 5 gives 0.90 mm there, but it is the whole model's).
-  CHECK(r.rim.error_rms_mm <= 4.0 * r.rim.floor_rms_mm);
+  // floor is lower (0.37 mm: its β are better). Measured 1.06 mm, 2.87x: 1.23 mm (3.3x) before the rim
+  // snapped only onto its own lip's boundary and took the rim's lighter mode prior; 2.84 mm on the 74 rim
+  // vertices of the ICT opening before the rim followed the scans' boundary. What is left (the printed
+  // lines): the 9 rim vertices at the mouth corners that no viseme's boundary is found for (filled from the
+  // fall-off, ~2 mm), the transferred entries' own error (~0.8 mm) and the entries missing at closed lips.
+  CHECK(r.rim.error_rms_mm <= 3.2 * r.rim.floor_rms_mm);
   // The open visemes keep openings close to their scans'.
   CHECK(r.worst_open_difference <= 0.12);
 }

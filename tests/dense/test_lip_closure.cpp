@@ -42,31 +42,6 @@ const BuiltSample& variant_with_lip_spanning_triangles() {
   return s;
 }
 
-// Rim error at the closed viseme when the densification is handed better data: where the remaining error
-// comes from (printed; the first row is the model as built).
-void print_rim_ladder(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth, const std::vector<int>& rim,
-                      int closed) {
-  const int d = static_cast<int>(truth.size());
-  const int q = static_cast<int>(s.build.visemes[0].fit.alpha.size());
-  Eigen::MatrixXd alpha(d, q);
-  for (int i = 0; i < d; ++i) alpha.row(i) = s.build.visemes[i].fit.alpha.transpose();
-  auto rung = [&](bool true_points, bool all_present, bool prior) {
-    MatchedVisemes mv = s.build.matched;
-    for (int i = 0; i < d; ++i) {
-      if (true_points) mv.positions[i] = truth[i];
-      if (all_present) mv.present[i].assign(mv.present[i].size(), 1);
-    }
-    DensifyOptions o = s.build.densify_options;
-    if (!prior) o.prior_modes.resize(0, 0);
-    const DensifyResult r = densify(mv, alpha, s.build.reference_head, s.build.model.mean.triangles, o);
-    return rms_over(dense_shape(r, alpha.row(closed).transpose()), truth[closed], rim);
-  };
-  std::printf("  rim ladder (RMS at /%s/, mm): ours %.2f | true points at the transferred entries %.2f | every entry "
-              "present %.2f | and no mode prior (the floor) %.2f\n",
-              s.build.visemes[closed].label.c_str(), rung(false, false, true), rung(true, false, true),
-              rung(true, true, true), rung(true, true, false));
-}
-
 void check_lips_close(const BuiltSample& s, const char* name) {
   const auto truth = true_viseme_locations(s);
   const std::vector<int> rim = mouth_rim_vertices(s);
@@ -74,6 +49,7 @@ void check_lips_close(const BuiltSample& s, const char* name) {
   REQUIRE(m >= 0);
   REQUIRE(rim.size() > 20);
   const LipClosureReport r = report_lip_closure(s, truth, rim, a, m, name);
+  print_rim_entries(s, truth, rim, m);
   print_rim_ladder(s, truth, rim, m);
   int snapped = 0, hidden = 0;
   for (size_t i = 0; i < s.build.matched.rim_snapped.size(); ++i)
@@ -82,7 +58,7 @@ void check_lips_close(const BuiltSample& s, const char* name) {
               hidden);
   // Before the fix (the rim following the affine facet like any vertex), measured on this variant: rim error
   // at /m/ 4.73 mm RMS (5.2x the floor), 30 % within 2 mm; with the lip-spanning triangles kept 6.28 mm,
-  // 14 %, and /m/ 5 % open, neutral 11 %.
+  // 14 %, and /m/ 5 % open, neutral 11 %. Now 1.26 mm (1.46x), 93 %; kept: 1.21 mm (1.40x), 90 %.
   CHECK(r.m_open <= 0.05);
   CHECK(r.rim.error_rms_mm <= 2.0 * r.rim.floor_rms_mm);
   CHECK(r.rim.within_2mm >= 0.9);
