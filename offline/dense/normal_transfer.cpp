@@ -231,9 +231,11 @@ Eigen::Vector3d closest_on_second_segment(const Eigen::Vector3d& p0, const Eigen
   return cq;
 }
 
-// The reference's mouth rim (NormalTransferOptions::follow_rim): vertices of its boundary loops other than
-// the border (the loop with the largest extent), at least `min_opening_mm` across, more than half covered;
-// with each rim vertex's neighbours along its loop, in the order the boundary edges run.
+// The reference's mouth rim (NormalTransferOptions::follow_rim): the vertices of its largest boundary loop
+// other than the border (the loop with the largest extent) that is at least `min_opening_mm` across and
+// more than half covered; with each rim vertex's neighbours along the loop, in the order its edges run.
+// One loop only: a scan's hole inside the sparse coverage is no rim (on the sample a 9-vertex hole
+// next to the lips counted as rim, snapped onto no viseme's boundary, was filled from the fall-off).
 struct MouthRim {
   std::vector<std::uint8_t> on_rim;  // V
   std::vector<int> previous, next;   // V: loop neighbours of a rim vertex (−1 elsewhere)
@@ -253,18 +255,21 @@ MouthRim mouth_rim(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles,
   rim.on_rim.assign(vertices.rows(), 0);
   rim.previous.assign(vertices.rows(), -1);
   rim.next.assign(vertices.rows(), -1);
+  int mouth = -1;
   for (size_t l = 0; l < loops.size(); ++l) {
     if (l == border || extent[l] < min_opening_mm) continue;
-    const std::vector<int>& loop = loops[l].vertices;
     size_t covered = 0;
-    for (int v : loop) covered += coordinates[v].facet >= 0;
-    if (2 * covered <= loop.size()) continue;
-    const size_t n = loop.size();
-    for (size_t k = 0; k < n; ++k) {
-      rim.on_rim[loop[k]] = 1;
-      rim.previous[loop[k]] = loop[(k + n - 1) % n];
-      rim.next[loop[k]] = loop[(k + 1) % n];
-    }
+    for (int v : loops[l].vertices) covered += coordinates[v].facet >= 0;
+    if (2 * covered <= loops[l].vertices.size()) continue;
+    if (mouth < 0 || extent[l] > extent[mouth]) mouth = static_cast<int>(l);
+  }
+  if (mouth < 0) return rim;
+  const std::vector<int>& loop = loops[mouth].vertices;
+  const size_t n = loop.size();
+  for (size_t k = 0; k < n; ++k) {
+    rim.on_rim[loop[k]] = 1;
+    rim.previous[loop[k]] = loop[(k + n - 1) % n];
+    rim.next[loop[k]] = loop[(k + 1) % n];
   }
   return rim;
 }

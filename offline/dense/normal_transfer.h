@@ -46,7 +46,7 @@ struct NormalTransferOptions {
   // point H is at most this far from the facet in its plane; only the mouth rim does (below).
   double max_extrapolation_mm = 6.0;
   // The mouth rim: a reference vertex on an opening of its surface inside the sparse coverage (a boundary
-  // loop other than the border, at least `min_opening_mm` across, mostly covered: the mouth) is where skin
+  // loop other than the border, at least `min_opening_mm` across, mostly covered, the largest such: the mouth) is where skin
   // ends, and in every other viseme it is where that viseme's skin ends too. The affine transfer is wrong
   // there (measured on the sample: rays from the rim hit the viseme's skin 1.5-7 mm from the true point,
   // most on rounded lips, the funnel rolls the rim outward). A rim vertex beyond the innermost markers

@@ -158,14 +158,14 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
   print_rim_ladder(s, truth, rim, m);
   // The front view of the model rebuilt at /m/ shows none of the /a/ opening; the rim is where it should be.
   CHECK(r.m_open <= 0.01);
-  CHECK(r.rim.within_2mm >= 0.9);
-  // Target 2x the floor; reached on the unseen-lips variant (test_lip_closure.cpp), not on this sample, whose
-  // floor is lower (0.37 mm: its β are better). Measured 1.06 mm, 2.87x: 1.23 mm (3.3x) before the rim
-  // snapped only onto its own lip's boundary and took the rim's lighter mode prior; 2.84 mm on the 74 rim
-  // vertices of the ICT opening before the rim followed the scans' boundary. What is left (the printed
-  // lines): the 9 rim vertices at the mouth corners that no viseme's boundary is found for (filled from the
-  // fall-off, ~2 mm), the transferred entries' own error (~0.8 mm) and the entries missing at closed lips.
-  CHECK(r.rim.error_rms_mm <= 3.2 * r.rim.floor_rms_mm);
+  CHECK(r.rim.within_2mm >= 0.95);
+  // Target 2x the floor; reached on the unseen-lips variant (test_lip_closure.cpp), not quite on this
+  // sample, whose floor is lower (0.38 mm: its β are better). Measured 0.87 mm, 2.27x, 99 % within 2 mm.
+  // Before (over 83 "rim" vertices, 9 of them a scan hole's border next to the lips, and the rim snapping
+  // onto either lip, the rim under the skin's prior weight): 1.23 mm, 3.3x, 87 %; before the rim followed
+  // the scans' boundary: 2.84 mm on the 74 vertices of the ICT opening. What is left (the printed ladder):
+  // the transferred rim entries' own error (0.80 mm at /m/, most of it sliding along the rim).
+  CHECK(r.rim.error_rms_mm <= 2.5 * r.rim.floor_rms_mm);
   // The open visemes keep openings close to their scans'.
   CHECK(r.worst_open_difference <= 0.12);
 }
