@@ -237,8 +237,9 @@ Eigen::Vector3d closest_on_second_segment(const Eigen::Vector3d& p0, const Eigen
 // One loop only: a scan's hole inside the sparse coverage is no rim (on the sample a 9-vertex hole
 // next to the lips counted as rim, snapped onto no viseme's boundary, was filled from the fall-off).
 struct MouthRim {
-  std::vector<std::uint8_t> on_rim;  // V
-  std::vector<int> previous, next;   // V: loop neighbours of a rim vertex (−1 elsewhere)
+  std::vector<std::uint8_t> on_rim;    // V
+  std::vector<int> previous, next;     // V: loop neighbours of a rim vertex (−1 elsewhere)
+  std::vector<std::vector<int>> loops;  // the rim's loop, vertices in the order its edges run
 };
 
 MouthRim mouth_rim(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles,
@@ -265,6 +266,7 @@ MouthRim mouth_rim(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles,
   }
   if (mouth < 0) return rim;
   const std::vector<int>& loop = loops[mouth].vertices;
+  rim.loops.push_back(loop);
   const size_t n = loop.size();
   for (size_t k = 0; k < n; ++k) {
     rim.on_rim[loop[k]] = 1;
@@ -274,37 +276,116 @@ MouthRim mouth_rim(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles,
   return rim;
 }
 
-// A viseme scan's boundary edges (both ends), head frame.
-std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boundary_segments(const RowMatrixX3f& positions,
-                                                                         const RowMatrixX3i& triangles) {
-  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> out;
+// A viseme scan's boundary as closed polylines (head frame), each in the order its edges run, with the arc
+// length from the loop's first point to each point (arc[l].back(): the loop's length).
+struct ScanBoundary {
+  std::vector<std::vector<Eigen::Vector3d>> points;
+  std::vector<std::vector<double>> arc;  // points[l].size() + 1 entries
+};
+
+// A place on a ScanBoundary: the loop, the arc length along it, the point.
+struct BoundaryPlace {
+  int loop = -1;  // -1: none
+  double arc = 0;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+};
+
+ScanBoundary scan_boundary(const RowMatrixX3f& positions, const RowMatrixX3i& triangles) {
+  ScanBoundary out;
   for (const BoundaryLoop& loop : boundary_loops(triangles, static_cast<int>(positions.rows()))) {
     const size_t n = loop.vertices.size();
-    for (size_t i = 0; i < n; ++i)
-      out.emplace_back(positions.row(loop.vertices[i]).cast<double>().transpose(),
-                       positions.row(loop.vertices[(i + 1) % n]).cast<double>().transpose());
+    std::vector<Eigen::Vector3d> pts(n);
+    std::vector<double> arc(n + 1, 0.0);
+    for (size_t i = 0; i < n; ++i) pts[i] = positions.row(loop.vertices[i]).cast<double>().transpose();
+    for (size_t i = 0; i < n; ++i) arc[i + 1] = arc[i] + (pts[(i + 1) % n] - pts[i]).norm();
+    out.points.push_back(std::move(pts));
+    out.arc.push_back(std::move(arc));
   }
   return out;
 }
 
-// The point of `segments` (a scan's boundary) nearest to the line P + s·N, |s| ≤ max_hit_distance, when it
-// lies within rim_snap_mm of the line, on a segment that runs the way the rim runs there (`direction`, the
+// The point at arc length `arc` (taken modulo the loop's length) along loop `l`.
+Eigen::Vector3d point_along(const ScanBoundary& b, int l, double arc) {
+  const std::vector<double>& a = b.arc[l];
+  const std::vector<Eigen::Vector3d>& p = b.points[l];
+  const double length = a.back();
+  if (length <= 0) return p[0];
+  arc = std::fmod(arc, length);
+  if (arc < 0) arc += length;
+  const size_t i = std::min<size_t>(std::upper_bound(a.begin(), a.end(), arc) - a.begin() - 1, p.size() - 1);
+  const double seg = a[i + 1] - a[i];
+  const double u = seg > 0 ? (arc - a[i]) / seg : 0.0;
+  return p[i] + u * (p[(i + 1) % p.size()] - p[i]);
+}
+
+// The point of the scan's boundary nearest to the line P + s·N, |s| ≤ max_hit_distance, when it lies
+// within rim_snap_mm of the line, on a segment that runs the way the rim runs there (`direction`, the
 // rim's predicted tangent in loop order): across the mouth, the other lip's boundary runs the opposite way,
 // so where the lips nearly touch the rim cannot snap onto the other lip (measured on the sample at /m/: 6 of
-// 74 rim entries 6-8 mm off, on the other lip, before this test).
-bool nearest_boundary_point(const Eigen::Vector3d& P, const Eigen::Vector3d& N, const Eigen::Vector3d& direction,
-                            const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>& segments,
-                            const NormalTransferOptions& opt, Eigen::Vector3d* at) {
+// 74 rim entries 6-8 mm off, on the other lip, before this test). loop = -1: none.
+BoundaryPlace nearest_boundary_point(const Eigen::Vector3d& P, const Eigen::Vector3d& N, const Eigen::Vector3d& direction,
+                                     const ScanBoundary& boundary, const NormalTransferOptions& opt) {
   const Eigen::Vector3d a0 = P - opt.max_hit_distance * N, a1 = P + opt.max_hit_distance * N;
   double best = opt.rim_snap_mm * opt.rim_snap_mm;
-  bool found = false;
-  for (const auto& [q0, q1] : segments) {
-    if ((q1 - q0).dot(direction) <= 0) continue;
-    double d2 = 0;
-    const Eigen::Vector3d cq = closest_on_second_segment(a0, a1, q0, q1, &d2);
-    if (d2 <= best) best = d2, *at = cq, found = true;
+  BoundaryPlace place;
+  for (size_t l = 0; l < boundary.points.size(); ++l) {
+    const std::vector<Eigen::Vector3d>& p = boundary.points[l];
+    for (size_t i = 0; i < p.size(); ++i) {
+      const Eigen::Vector3d &q0 = p[i], &q1 = p[(i + 1) % p.size()];
+      if ((q1 - q0).dot(direction) <= 0) continue;
+      double d2 = 0;
+      const Eigen::Vector3d cq = closest_on_second_segment(a0, a1, q0, q1, &d2);
+      if (d2 > best) continue;
+      best = d2;
+      place.loop = static_cast<int>(l);
+      place.arc = boundary.arc[l][i] + (cq - q0).norm();
+      place.point = cq;
+    }
   }
-  return found;
+  return place;
+}
+
+// The rim entries of one viseme, smoothed along the rim: each snapped entry's place on the scan's boundary
+// (arc length s) replaced by a straight-line fit of s against the reference rim's arc length r over its
+// snapped neighbours within ±`window` steps on the same scan loop, evaluated at its own r. Snapping each rim
+// vertex on its own slides it along the boundary by the prediction's local error (measured on the sample
+// at /m/: 0.69 of the entries' 0.80 mm RMS error is along the rim, partly jitter from vertex to vertex);
+// the fit keeps the stretch of the lip and removes the jitter (window 5: 0.64 mm RMS, 0.49 along).
+void smooth_rim_along_boundary(const MouthRim& rim, const RowMatrixX3f& reference, const ScanBoundary& boundary,
+                               int window, std::vector<BoundaryPlace>* snapped, Eigen::MatrixX3d* positions) {
+  const std::vector<BoundaryPlace> raw = *snapped;
+  for (const std::vector<int>& loop : rim.loops) {
+    const int n = static_cast<int>(loop.size());
+    std::vector<double> r(n, 0.0);  // reference arc length along the rim
+    for (int k = 1; k < n; ++k) r[k] = r[k - 1] + (reference.row(loop[k]) - reference.row(loop[k - 1])).norm();
+    const double ref_length = r[n - 1] + (reference.row(loop[0]) - reference.row(loop[n - 1])).norm();
+    for (int k = 0; k < n; ++k) {
+      const BoundaryPlace& here = raw[loop[k]];
+      if (here.loop < 0) continue;
+      const double length = boundary.arc[here.loop].back();
+      double sw = 0, sr = 0, ss = 0, srr = 0, srs = 0;
+      for (int g = -window; g <= window; ++g) {
+        const BoundaryPlace& there = raw[loop[(k + g + n) % n]];
+        if (there.loop != here.loop) continue;
+        // Arc lengths relative to this vertex's, unwrapped around the loops.
+        double dr = r[(k + g + n) % n] - r[k];
+        if (dr > ref_length / 2) dr -= ref_length;
+        if (dr < -ref_length / 2) dr += ref_length;
+        double ds = std::fmod(there.arc - here.arc, length);
+        if (ds > length / 2) ds -= length;
+        if (ds < -length / 2) ds += length;
+        sw += 1, sr += dr, ss += ds, srr += dr * dr, srs += dr * ds;
+      }
+      if (sw < 3) continue;
+      const double var = srr - sr * sr / sw;
+      const double slope = var > 1e-12 ? (srs - sr * ss / sw) / var : 0.0;
+      const double ds0 = (ss - slope * sr) / sw;  // the line at this vertex (dr = 0)
+      BoundaryPlace& out = (*snapped)[loop[k]];
+      out.arc = here.arc + ds0;
+      out.point = point_along(boundary, here.loop, out.arc);
+      positions->row(loop[k]) = out.point.transpose();
+    }
+  }
 }
 
 // Where the affine transfer puts a reference vertex with facet coordinates c on a viseme's sparse mesh
@@ -352,8 +433,8 @@ void match_viseme(const std::vector<TransferViseme>& visemes, int j, int referen
     const Eigen::MatrixX3d normals = sparse_vertex_normals(vis.sparse, tris);
     const RayCaster caster = scan_ray_caster(vis, j);
     const float max_t = static_cast<float>(opt.max_hit_distance);
-    const auto rim_segments = rim ? boundary_segments(*vis.positions, *vis.triangles)
-                                  : std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>{};
+    const ScanBoundary boundary = rim ? scan_boundary(*vis.positions, *vis.triangles) : ScanBoundary{};
+    std::vector<BoundaryPlace> snapped(rim ? V : 0);
     // The rim's predicted tangent at vertex v, in loop order: from its loop neighbours' predicted points.
     auto rim_direction = [&](Eigen::Index v) {
       Eigen::Vector3d ends[2], unused;
@@ -370,12 +451,12 @@ void match_viseme(const std::vector<TransferViseme>& visemes, int j, int referen
       if (c.facet < 0 || !predicted_line(c, vis.sparse, normals, tris, opt, &P, &N)) continue;
       if (out.on_rim[v]) {
         // The rim follows the viseme's boundary; none near means closed lips (see the options).
-        Eigen::Vector3d at = P;
-        if (!nearest_boundary_point(P, N, rim_direction(v), rim_segments, opt, &at)) {
+        snapped[v] = nearest_boundary_point(P, N, rim_direction(v), boundary, opt);
+        if (snapped[v].loop < 0) {
           ++out.rim_hidden[j];
           continue;
         }
-        pos.row(v) = at.transpose();
+        pos.row(v) = snapped[v].point.transpose();
         present[v] = 1;
         ++hits;
         ++out.rim_snapped[j];
@@ -390,6 +471,8 @@ void match_viseme(const std::vector<TransferViseme>& visemes, int j, int referen
       present[v] = 1;
       ++hits;
     }
+    if (rim && opt.rim_smoothing_window > 0)
+      smooth_rim_along_boundary(*rim, refv, boundary, opt.rim_smoothing_window, &snapped, &pos);
   }
   out.hit_rate[j] = out.covered > 0 ? static_cast<double>(hits) / out.covered : 0.0;
 }

@@ -57,9 +57,15 @@ struct NormalTransferOptions {
   // by the scanner) and the rim is hidden between them, where no ray can see it; the ray's hit would be the
   // visible skin in front, so the entry is left missing and the densification fills it from the visemes
   // that see it (issue 17).
+  // The snapped places are then smoothed along the rim: each one's arc length along the scan's boundary
+  // becomes a straight-line fit against the reference rim's arc length over its neighbours within ±this
+  // many rim vertices (0 = off). Measured on the sample, rim error at /m/ (window 0 / 2 / 3 / 5 / 7 / 10):
+  // 0.87 / 0.82 / 0.80 / 0.79 / 0.81 / 0.82 mm; the unseen-lips variant 1.16 / 1.16 / 1.14 / 1.06 / 1.06 /
+  // 1.07 mm.
   bool follow_rim = true;
   double min_opening_mm = 15.0;
   double rim_snap_mm = 3.0;
+  int rim_smoothing_window = 5;
 };
 
 // Solves M = H(α,β) + t·N(α,β) for one facet. Returns false when no start converges.

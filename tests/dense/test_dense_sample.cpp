@@ -160,12 +160,12 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
   CHECK(r.m_open <= 0.01);
   CHECK(r.rim.within_2mm >= 0.95);
   // Target 2x the floor; reached on the unseen-lips variant (test_lip_closure.cpp), not quite on this
-  // sample, whose floor is lower (0.38 mm: its β are better). Measured 0.87 mm, 2.27x, 99 % within 2 mm.
-  // Before (over 83 "rim" vertices, 9 of them a scan hole's border next to the lips, and the rim snapping
-  // onto either lip, the rim under the skin's prior weight): 1.23 mm, 3.3x, 87 %; before the rim followed
+  // sample, whose floor is lower (0.38 mm: its β are better). Measured 0.79 mm, 2.06x, 100 % within 2 mm.
+  // Before (over 83 "rim" vertices, 9 of them a scan hole's border next to the lips, the rim snapping onto
+  // either lip, unsmoothed, under the skin's prior weight): 1.23 mm, 3.3x, 87 %; before the rim followed
   // the scans' boundary: 2.84 mm on the 74 vertices of the ICT opening. What is left (the printed ladder):
-  // the transferred rim entries' own error (0.80 mm at /m/, most of it sliding along the rim).
-  CHECK(r.rim.error_rms_mm <= 2.5 * r.rim.floor_rms_mm);
+  // the transferred rim entries' own error (0.64 mm at /m/, most of it along the rim).
+  CHECK(r.rim.error_rms_mm <= 2.3 * r.rim.floor_rms_mm);
   // The open visemes keep openings close to their scans'.
   CHECK(r.worst_open_difference <= 0.12);
 }

@@ -59,7 +59,7 @@ void check_lips_close(const BuiltSample& s, const char* name) {
   // Before the fix (the rim following the affine facet like any vertex), measured on this variant: rim error
   // at /m/ 4.73 mm RMS (5.2x the floor), 30 % within 2 mm; with the lip-spanning triangles kept 6.28 mm,
   // 14 %, and /m/ 5 % open, neutral 11 %. Now (74 rim vertices, no longer a scan hole's 9 with them):
-  // 1.16 mm (1.28x), 97 %; with the spanning triangles kept 1.09 mm (1.21x), 95 %.
+  // 1.06 mm (1.17x), 97 %; with the spanning triangles kept 1.06 mm (1.17x), 95 %.
   CHECK(r.m_open <= 0.05);
   CHECK(r.rim.error_rms_mm <= 2.0 * r.rim.floor_rms_mm);
   CHECK(r.rim.within_2mm >= 0.93);
