@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <queue>
 
@@ -256,6 +257,156 @@ void refine_beta(const MatchedVisemes& m, const Presence& present, const std::ve
   }
 }
 
+// The reference mesh's adjacency: per vertex its edges with their lengths (the fall-off's surface
+// distance) and its neighbours without repeats (test 1, the roughness measure).
+struct MeshAdjacency {
+  std::vector<std::vector<std::pair<int, double>>> edges;  // V: (neighbour, edge length mm)
+  std::vector<std::vector<int>> neighbours;                // V: sorted, unique
+};
+
+MeshAdjacency mesh_adjacency(const RowMatrixX3f& reference, const RowMatrixX3i& triangles) {
+  const Eigen::Index V = reference.rows();
+  MeshAdjacency mesh;
+  mesh.edges.resize(V);
+  mesh.neighbours.resize(V);
+  for (Eigen::Index f = 0; f < triangles.rows(); ++f)
+    for (int e = 0; e < 3; ++e) {
+      const int a = triangles(f, e), b = triangles(f, (e + 1) % 3);
+      const double len = (reference.row(a) - reference.row(b)).cast<double>().norm();
+      mesh.edges[a].emplace_back(b, len);
+      mesh.edges[b].emplace_back(a, len);
+    }
+  for (Eigen::Index v = 0; v < V; ++v) {
+    std::vector<int>& nb = mesh.neighbours[v];
+    for (const auto& edge : mesh.edges[v]) nb.push_back(edge.first);
+    std::sort(nb.begin(), nb.end());
+    nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
+  }
+  return mesh;
+}
+
+// Which vertices eq. 3 is solved for: present in at least min_visemes visemes, and (with min_rcond) a
+// normal matrix conditioned well enough. Counts the solved and the ill-conditioned ones into r.
+void mark_solved(const Eigen::MatrixXd& alpha, const Presence& present, const std::vector<int>& count,
+                 int min_visemes, const DensifyOptions& opt, DensifyResult* r) {
+  const size_t V = count.size();
+  r->solved.assign(V, 0);
+  PatternSolver conditioning(alpha, opt.viseme_weights, opt.ridge);
+  const bool check = opt.min_rcond > 0 || opt.diagnostics;
+  for (size_t v = 0; v < V; ++v) {
+    r->solved[v] = count[v] >= min_visemes;
+    if (r->solved[v] && check) {
+      const double rc = conditioning.system(mask_of(present, static_cast<Eigen::Index>(v))).rcond;
+      if (opt.min_rcond > 0 && rc < opt.min_rcond) r->solved[v] = 0;
+      else if (rc < 1e-3) ++r->ill_conditioned;
+    }
+    r->solved_count += r->solved[v];
+  }
+}
+
+// Spike measure per mode (DensifyResult::mode_roughness_mm), before the fall-off: at one standard
+// deviation of β_k over the visemes.
+std::vector<double> mode_roughness(const DensifyResult& r, const std::vector<std::vector<int>>& neighbours) {
+  const int d = static_cast<int>(r.beta.rows()), q = static_cast<int>(r.beta.cols());
+  std::vector<double> roughness(q, 0.0);
+  for (int k = 0; k < q; ++k) {
+    const Eigen::VectorXd b = r.beta.col(k);
+    const double sd = std::sqrt((b.array() - b.mean()).square().sum() / std::max(1, d - 1));
+    double worst = 0;
+    for (size_t v = 0; v < r.solved.size(); ++v) {
+      if (!r.solved[v]) continue;
+      Eigen::Vector3d acc = Eigen::Vector3d::Zero();
+      int n = 0;
+      for (int u : neighbours[v])
+        if (r.solved[u]) acc += r.modes.block<3, 1>(3 * u, k), ++n;
+      if (n < 3) continue;
+      worst = std::max(worst, sd * (r.modes.block<3, 1>(3 * static_cast<Eigen::Index>(v), k) - acc / n).norm());
+    }
+    roughness[k] = worst;
+  }
+  return roughness;
+}
+
+// Surface distance (Dijkstra along edges, up to `width` mm) from every vertex to the nearest solved one,
+// and which solved vertex that is (−1 beyond the width).
+void distance_to_solved(const MeshAdjacency& mesh, const std::vector<std::uint8_t>& solved, double width,
+                        std::vector<double>* dist, std::vector<int>* source) {
+  const size_t V = solved.size();
+  dist->assign(V, std::numeric_limits<double>::infinity());
+  source->assign(V, -1);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
+  for (size_t v = 0; v < V; ++v)
+    if (solved[v]) (*dist)[v] = 0, (*source)[v] = static_cast<int>(v), heap.emplace(0.0, static_cast<int>(v));
+  while (!heap.empty()) {
+    const auto [dv, v] = heap.top();
+    heap.pop();
+    if (dv > (*dist)[v] || dv > width) continue;
+    for (const auto& [u, len] : mesh.edges[v])
+      if (dv + len < (*dist)[u] || (dv + len == (*dist)[u] && (*source)[v] < (*source)[u])) {
+        (*dist)[u] = dv + len;
+        (*source)[u] = (*source)[v];
+        heap.emplace((*dist)[u], u);
+      }
+  }
+}
+
+// The fall-off outside the solved region (densify.h): each band vertex takes the displacement (mean −
+// reference, and the modes) of its nearest solved vertex, smoothed over the band, scaled by a smoothstep of
+// its surface distance; beyond the band the reference with zero modes. Fills r.weight.
+void fade_outside_solved(const RowMatrixX3f& reference, const MeshAdjacency& mesh, const DensifyOptions& opt,
+                         DensifyResult* r) {
+  const Eigen::Index V = reference.rows();
+  const int q = static_cast<int>(r->modes.cols());
+  std::vector<double> dist;
+  std::vector<int> source;
+  distance_to_solved(mesh, r->solved, opt.falloff_width, &dist, &source);
+  const int cols = 3 + 3 * q;  // displacement of the mean + the mode vectors, per vertex
+  Eigen::MatrixXd disp = Eigen::MatrixXd::Zero(V, cols);
+  auto pack = [&](Eigen::Index v) {
+    Eigen::VectorXd x(cols);
+    x.head<3>() = (r->mean.row(v) - reference.row(v).cast<double>()).transpose();
+    for (int k = 0; k < q; ++k) x.segment<3>(3 + 3 * k) = r->modes.block<3, 1>(3 * v, k);
+    return x;
+  };
+  std::vector<std::uint8_t> band(V, 0);
+  for (Eigen::Index v = 0; v < V; ++v) {
+    if (r->solved[v]) {
+      disp.row(v) = pack(v).transpose();
+    } else if (source[v] >= 0 && dist[v] < opt.falloff_width) {
+      disp.row(v) = pack(source[v]).transpose();
+      band[v] = 1;
+    }
+  }
+  for (int it = 0; it < opt.smoothing_iterations; ++it) {
+    Eigen::MatrixXd next = disp;
+    for (Eigen::Index v = 0; v < V; ++v) {
+      if (!band[v] || mesh.edges[v].empty()) continue;
+      Eigen::RowVectorXd acc = Eigen::RowVectorXd::Zero(cols);
+      for (const auto& edge : mesh.edges[v]) acc += disp.row(edge.first);
+      next.row(v) = acc / static_cast<double>(mesh.edges[v].size());
+    }
+    disp.swap(next);
+  }
+  r->weight = Eigen::VectorXd::Zero(V);
+  for (Eigen::Index v = 0; v < V; ++v) {
+    if (r->solved[v]) {
+      r->weight[v] = 1;
+      continue;
+    }
+    if (!band[v]) {
+      r->mean.row(v) = reference.row(v).cast<double>();
+      r->modes.middleRows(3 * v, 3).setZero();
+      continue;
+    }
+    const double s = std::clamp(1 - dist[v] / opt.falloff_width, 0.0, 1.0);
+    const double w = s * s * (3 - 2 * s);  // smoothstep: zero slope at both ends of the band
+    r->weight[v] = w;
+    r->mean.row(v) = reference.row(v).cast<double>() + w * disp.block<1, 3>(v, 0);
+    for (int k = 0; k < q; ++k) r->modes.block<3, 1>(3 * v, k) = w * disp.block<1, 3>(v, 3 + 3 * k).transpose();
+  }
+}
+
 }  // namespace
 
 DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, const RowMatrixX3f& reference,
@@ -269,53 +420,28 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
                 " modes (need at least " + std::to_string(q + 1) + ")");
   const int min_visemes = opt.min_visemes > 0 ? opt.min_visemes : std::min(d, q + 2);
   DensifyResult r;
-  // Mesh adjacency of the reference (edge lengths for the fall-off's surface distance; neighbour lists,
-  // without repeats, for test 1 and the roughness measure).
-  // (Not needed by a plain solve: the leave-one-out models skip it.)
+  // (A plain solve needs no mesh: the leave-one-out models skip it.)
   const bool need_mesh = opt.reject_outliers || opt.diagnostics || opt.falloff_width > 0;
-  std::vector<std::vector<std::pair<int, double>>> adj(need_mesh ? V : 0);
-  for (Eigen::Index f = 0; need_mesh && f < triangles.rows(); ++f)
-    for (int e = 0; e < 3; ++e) {
-      const int a = triangles(f, e), b = triangles(f, (e + 1) % 3);
-      const double len = (reference.row(a) - reference.row(b)).cast<double>().norm();
-      adj[a].emplace_back(b, len);
-      adj[b].emplace_back(a, len);
-    }
-  std::vector<std::vector<int>> neighbours(need_mesh ? V : 0);
-  for (Eigen::Index v = 0; need_mesh && v < V; ++v) {
-    for (const auto& nb : adj[v]) neighbours[v].push_back(nb.first);
-    std::sort(neighbours[v].begin(), neighbours[v].end());
-    neighbours[v].erase(std::unique(neighbours[v].begin(), neighbours[v].end()), neighbours[v].end());
-  }
+  const MeshAdjacency mesh = need_mesh ? mesh_adjacency(reference, triangles) : MeshAdjacency{};
 
+  // The entries: the transfer's, less the outliers. Without a prior, dropping entries can leave a vertex's
+  // fit ill-determined (worse than the outlier it removes: the synthetic test's inner-lip RMS doubles), so
+  // the tests run only with a prior.
   Presence present = m.present;
   std::vector<int> count(V, 0);
   for (Eigen::Index v = 0; v < V; ++v)
     for (int i = 0; i < d; ++i) count[v] += present[i][v];
   r.rejected_neighbour.assign(d, 0);
   r.rejected_residual.assign(d, 0);
-  // Without a prior, dropping entries can leave a vertex's fit ill-determined (worse than the outlier it
-  // removes: the synthetic test's inner-lip RMS doubles), so the tests run only with a prior.
   if (opt.reject_outliers && opt.prior_modes.size() > 0) {
-    reject_by_neighbours(m, reference, neighbours, opt, min_visemes, &present, &count, &r);
+    reject_by_neighbours(m, reference, mesh.neighbours, opt, min_visemes, &present, &count, &r);
     reject_by_residual(m, alpha, opt, min_visemes, &present, &count, &r);
   }
   r.viseme_count = count;
   r.present = present;
-  r.solved.assign(V, 0);
-  {
-    PatternSolver conditioning(alpha, opt.viseme_weights, opt.ridge);
-    const bool check = opt.min_rcond > 0 || opt.diagnostics;
-    for (Eigen::Index v = 0; v < V; ++v) {
-      r.solved[v] = count[v] >= min_visemes;
-      if (r.solved[v] && check) {
-        const double rc = conditioning.system(mask_of(present, v)).rcond;
-        if (opt.min_rcond > 0 && rc < opt.min_rcond) r.solved[v] = 0;
-        else if (rc < 1e-3) ++r.ill_conditioned;
-      }
-      r.solved_count += r.solved[v];
-    }
-  }
+  mark_solved(alpha, present, count, min_visemes, opt, &r);
+
+  // Eq. 3 per vertex with β = α (eq. 4), then optionally alternating β and the dense modes.
   r.mean = reference.cast<double>();
   r.modes = Eigen::MatrixXd::Zero(3 * V, q);
   r.beta = alpha;
@@ -324,92 +450,13 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
     refine_beta(m, present, r.solved, r.mean, r.modes, &r.beta);
     r.residual_history.push_back(solve_vertices(m, present, r.beta, opt, r.solved, &r.mean, &r.modes));
   }
+  r.mode_roughness_mm = opt.diagnostics ? mode_roughness(r, mesh.neighbours) : std::vector<double>(q, 0.0);
 
-  // Spike measure per mode (before the fall-off): at one standard deviation of β_k over the visemes.
-  r.mode_roughness_mm.assign(q, 0);
-  for (int k = 0; opt.diagnostics && k < q; ++k) {
-    const Eigen::VectorXd b = r.beta.col(k);
-    const double sd = std::sqrt((b.array() - b.mean()).square().sum() / std::max(1, d - 1));
-    double worst = 0;
-    for (Eigen::Index v = 0; v < V; ++v) {
-      if (!r.solved[v]) continue;
-      Eigen::Vector3d acc = Eigen::Vector3d::Zero();
-      int n = 0;
-      for (int u : neighbours[v])
-        if (r.solved[u]) acc += r.modes.block<3, 1>(3 * u, k), ++n;
-      if (n < 3) continue;
-      worst = std::max(worst, sd * (r.modes.block<3, 1>(3 * v, k) - acc / n).norm());
-    }
-    r.mode_roughness_mm[k] = worst;
-  }
-
-  if (opt.falloff_width <= 0) {  // no band: unsolved vertices keep the reference and zero modes
+  if (opt.falloff_width > 0) {
+    fade_outside_solved(reference, mesh, opt, &r);
+  } else {  // no band: unsolved vertices keep the reference and zero modes
     r.weight = Eigen::VectorXd::Zero(V);
     for (Eigen::Index v = 0; v < V; ++v) r.weight[v] = r.solved[v] ? 1.0 : 0.0;
-    return r;
-  }
-  // Fall-off outside the solved region: surface distance (Dijkstra along edges) to the nearest solved
-  // vertex, its displacement copied and smoothed over the band, scaled by a smoothstep of the distance.
-  std::vector<double> dist(V, std::numeric_limits<double>::infinity());
-  std::vector<int> source(V, -1);
-  using Item = std::pair<double, int>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
-  for (Eigen::Index v = 0; v < V; ++v)
-    if (r.solved[v]) dist[v] = 0, source[v] = static_cast<int>(v), heap.emplace(0.0, static_cast<int>(v));
-  while (!heap.empty()) {
-    const auto [dv, v] = heap.top();
-    heap.pop();
-    if (dv > dist[v] || dv > opt.falloff_width) continue;
-    for (const auto& [u, len] : adj[v])
-      if (dv + len < dist[u] || (dv + len == dist[u] && source[v] < source[u])) {
-        dist[u] = dv + len;
-        source[u] = source[v];
-        heap.emplace(dist[u], u);
-      }
-  }
-  const int cols = 3 + 3 * q;  // displacement of the mean + the mode vectors, per vertex
-  Eigen::MatrixXd disp = Eigen::MatrixXd::Zero(V, cols);
-  auto pack = [&](Eigen::Index v) {
-    Eigen::VectorXd x(cols);
-    x.head<3>() = (r.mean.row(v) - reference.row(v).cast<double>()).transpose();
-    for (int k = 0; k < q; ++k) x.segment<3>(3 + 3 * k) = r.modes.block<3, 1>(3 * v, k);
-    return x;
-  };
-  std::vector<std::uint8_t> band(V, 0);
-  for (Eigen::Index v = 0; v < V; ++v) {
-    if (r.solved[v]) {
-      disp.row(v) = pack(v).transpose();
-    } else if (source[v] >= 0 && dist[v] < opt.falloff_width) {
-      disp.row(v) = pack(source[v]).transpose();
-      band[v] = 1;
-    }
-  }
-  for (int it = 0; it < opt.smoothing_iterations; ++it) {
-    Eigen::MatrixXd next = disp;
-    for (Eigen::Index v = 0; v < V; ++v) {
-      if (!band[v] || adj[v].empty()) continue;
-      Eigen::RowVectorXd acc = Eigen::RowVectorXd::Zero(cols);
-      for (const auto& nb : adj[v]) acc += disp.row(nb.first);
-      next.row(v) = acc / static_cast<double>(adj[v].size());
-    }
-    disp.swap(next);
-  }
-  r.weight = Eigen::VectorXd::Zero(V);
-  for (Eigen::Index v = 0; v < V; ++v) {
-    if (r.solved[v]) {
-      r.weight[v] = 1;
-      continue;
-    }
-    if (!band[v]) {
-      r.mean.row(v) = reference.row(v).cast<double>();
-      r.modes.middleRows(3 * v, 3).setZero();
-      continue;
-    }
-    const double s = std::clamp(1 - dist[v] / opt.falloff_width, 0.0, 1.0);
-    const double w = s * s * (3 - 2 * s);  // smoothstep: zero slope at both ends of the band
-    r.weight[v] = w;
-    r.mean.row(v) = reference.row(v).cast<double>() + w * disp.block<1, 3>(v, 0);
-    for (int k = 0; k < q; ++k) r.modes.block<3, 1>(3 * v, k) = w * disp.block<1, 3>(v, 3 + 3 * k).transpose();
   }
   return r;
 }
