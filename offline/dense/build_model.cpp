@@ -88,85 +88,78 @@ std::vector<double> distances_to_scan(const Eigen::MatrixX3d& points, const Mesh
   return d;
 }
 
-BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<LabelledScan>& scans,
-                              const BuildOptions& opt) {
-  BuildResult r;
-  auto say = [&](const std::string& line) {
-    if (opt.progress) opt.progress(line);
-  };
-  auto stage_done = [&](const std::string& stage, std::chrono::steady_clock::time_point t0) {
-    r.timings.push_back({stage, seconds_since(t0)});
+namespace {
+
+// The progress lines and the stage timings of one build.
+class StageLog {
+ public:
+  StageLog(const BuildOptions& opt, BuildResult* r) : opt_(opt), r_(*r) {}
+  void say(const std::string& line) const {
+    if (opt_.progress) opt_.progress(line);
+  }
+  // Records the stage's time since t0; returns " (x.xxx s)" for its progress line.
+  std::string done(const std::string& stage, std::chrono::steady_clock::time_point t0) const {
+    r_.timings.push_back({stage, seconds_since(t0)});
     char buf[64];
-    std::snprintf(buf, sizeof buf, " (%.3f s)", r.timings.back().seconds);
-    return std::string(buf);
-  };
+    std::snprintf(buf, sizeof buf, " (%.3f s)", r_.timings.back().seconds);
+    return buf;
+  }
+
+ private:
+  const BuildOptions& opt_;
+  BuildResult& r_;
+};
+
+// What can be checked before the expensive stages: enough scans for the requested q, the reference label.
+// Returns the reference's index.
+int check_scans(const std::vector<LabelledScan>& scans, const BuildOptions& opt) {
   const int d = static_cast<int>(scans.size());
   const int q_requested = opt.sparse.variance > 0 ? 0 : opt.sparse.modes;
-  // Check what can be checked before the expensive stages.
   if (q_requested > 0 && d < q_requested + 1)
     throw Error("build: " + std::to_string(d) + " viseme scan" + (d == 1 ? "" : "s") + " cannot determine a dense mean and " +
                 std::to_string(q_requested) + " dense modes: need at least " + std::to_string(q_requested + 1) +
                 " (q + 1); give more scans or fewer --modes");
-  r.reference = -1;
   for (int i = 0; i < d; ++i)
-    if (scans[i].label == opt.reference) r.reference = i;
-  if (r.reference < 0) {
-    std::string have;
-    for (const auto& s : scans) have += (have.empty() ? "" : ", ") + s.label;
-    throw Error("build: no scan labelled '" + opt.reference + "' for --reference (scans: " + have + ")");
+    if (scans[i].label == opt.reference) return i;
+  std::string have;
+  for (const auto& s : scans) have += (have.empty() ? "" : ", ") + s.label;
+  throw Error("build: no scan labelled '" + opt.reference + "' for --reference (scans: " + have + ")");
+}
+
+// Stage 2: the sparse mesh, from the user's file (oriented like the automatic one: counter-clockwise seen
+// from the front) or computed.
+SparseTriangulationResult sparse_triangulation(const SparseModel& model, const BuildOptions& opt) {
+  if (opt.triangulation_file.empty()) return triangulate_sparse_model(model, opt.triangulation);
+  SparseTriangulationResult t;
+  t.triangles = read_triangulation_file(opt.triangulation_file, model.labels);
+  const SparseTriangulationResult automatic = triangulate_sparse_model(model, opt.triangulation);
+  t.frontal_axis = automatic.frontal_axis;
+  const Eigen::MatrixX3d mean = model.shape(Eigen::VectorXd::Zero(model.mode_count()));
+  for (int f = 0; f < t.triangles.rows(); ++f) {
+    auto tri = t.triangles.row(f);
+    const Eigen::Vector3d a = mean.row(tri(0)), b = mean.row(tri(1)), c = mean.row(tri(2));
+    if ((b - a).cross(c - a).dot(automatic.frontal_axis) < 0) std::swap(tri(1), tri(2));
   }
+  return t;
+}
 
-  // 1. Sparse modes (paper §3).
-  auto t0 = std::chrono::steady_clock::now();
-  const auto t_start = t0;
-  r.sparse = compute_sparse_modes(markers, opt.sparse);
-  SparseModel& model = r.sparse.model;
-  const int q = model.mode_count();
-  say("sparse modes: " + std::to_string(model.marker_count()) + " markers, " + std::to_string(q) + " modes, " +
-      std::to_string(r.sparse.pca.iterations) + " EM iterations (" + r.sparse.pca.stop_message + ")" +
-      stage_done("sparse modes", t0));
-  if (d < q + 1)
-    throw Error("build: " + std::to_string(d) + " viseme scans cannot determine a dense mean and " + std::to_string(q) +
-                " dense modes: need at least " + std::to_string(q + 1) + " (q + 1)");
-  for (const auto& w : r.sparse.warnings) r.warnings.push_back(w);
-
-  // 2. Sparse triangulation.
-  t0 = std::chrono::steady_clock::now();
-  if (!opt.triangulation_file.empty()) {
-    r.triangulation.triangles = read_triangulation_file(opt.triangulation_file, model.labels);
-    // Orient every triangle like the automatic one: counter-clockwise seen from the front.
-    const SparseTriangulationResult automatic = triangulate_sparse_model(model, opt.triangulation);
-    r.triangulation.frontal_axis = automatic.frontal_axis;
-    const Eigen::MatrixX3d mean = model.shape(Eigen::VectorXd::Zero(q));
-    for (int f = 0; f < r.triangulation.triangles.rows(); ++f) {
-      auto t = r.triangulation.triangles.row(f);
-      const Eigen::Vector3d a = mean.row(t(0)), b = mean.row(t(1)), c = mean.row(t(2));
-      if ((b - a).cross(c - a).dot(automatic.frontal_axis) < 0) std::swap(t(1), t(2));
-    }
-  } else {
-    r.triangulation = triangulate_sparse_model(model, opt.triangulation);
-  }
-  model.triangles = r.triangulation.triangles;
-  say("sparse triangulation: " + std::to_string(model.triangles.rows()) + " triangles" +
-      (opt.triangulation_file.empty()
-           ? ", " + std::to_string(r.triangulation.mouth_edges.size()) + " lip-gap edges left open"
-           : " from " + opt.triangulation_file.string()) +
-      stage_done("sparse triangulation", t0));
-
-  // 3. Fit the sparse model to each scan (§4.2), scans in parallel.
-  t0 = std::chrono::steady_clock::now();
+// Stage 3 (§4.2): the sparse model fitted to each scan (rigid transform + α by ICP), scans in parallel;
+// a scan the model does not fit is an error naming it. Fills r.visemes; returns the scans' surfaces.
+std::vector<std::unique_ptr<MeshSurface>> fit_scans(const SparseModel& model, const std::vector<LabelledScan>& scans,
+                                                    const BuildOptions& opt, BuildResult* r) {
+  const int d = static_cast<int>(scans.size());
   std::vector<std::unique_ptr<MeshSurface>> surfaces(d);
-  r.visemes.resize(d);
+  r->visemes.resize(d);
   parallel_for(d, opt.threads, [&](int i) {
     surfaces[i] = std::make_unique<MeshSurface>(scans[i].mesh.positions, scans[i].mesh.triangles);
-    VisemeBuildInfo& v = r.visemes[i];
+    VisemeBuildInfo& v = r->visemes[i];
     v.label = scans[i].label;
     v.file = scans[i].file;
     v.vertices = scans[i].mesh.vertex_count();
     v.triangles = scans[i].mesh.triangle_count();
     v.fit = fit_sparse_model_to_scan(model, *surfaces[i], opt.fit);
   });
-  for (const auto& v : r.visemes)
+  for (const auto& v : r->visemes)
     if (!v.fit.ok) {
       char buf[256];
       std::snprintf(buf, sizeof buf,
@@ -175,18 +168,14 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
                     v.fit.rms, opt.fit.max_rms, 100 * v.fit.inlier_fraction, 100 * opt.fit.min_inlier_fraction);
       throw file_error((v.file.empty() ? v.label : v.file.string()), "", buf);
     }
-  {
-    double worst = 0;
-    for (const auto& v : r.visemes) worst = std::max(worst, v.fit.rms);
-    char buf[96];
-    std::snprintf(buf, sizeof buf, "fits: %d scans, worst inlier RMS %.3f mm", d, worst);
-    say(buf + stage_done("scan fits", t0));
-  }
+  return surfaces;
+}
 
-  // 4. Register (head frame) and transfer (§4.2, Fig. 3).
-  t0 = std::chrono::steady_clock::now();
+// Stage 4, first half: every scan in the head frame, x = (R^T (y − t)) / s through its fit (y = sRx + t).
+std::vector<RowMatrixX3f> register_scans(const std::vector<LabelledScan>& scans, const BuildResult& r, int threads) {
+  const int d = static_cast<int>(scans.size());
   std::vector<RowMatrixX3f> registered(d);
-  parallel_for(d, opt.threads, [&](int i) {
+  parallel_for(d, threads, [&](int i) {
     const ScanFitResult& f = r.visemes[i].fit;
     const Eigen::Matrix3d A = f.rotation.transpose() / f.scale;
     const Eigen::Vector3d b = -A * f.translation;
@@ -195,38 +184,15 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
     for (Eigen::Index v = 0; v < p.rows(); ++v)
       registered[i].row(v) = (A * p.row(v).cast<double>().transpose() + b).cast<float>().transpose();
   });
-  std::vector<TransferViseme> tv(d);
-  for (int i = 0; i < d; ++i) {
-    tv[i].sparse = model.shape(r.visemes[i].fit.alpha);
-    tv[i].positions = &registered[i];
-    tv[i].triangles = &scans[i].mesh.triangles;
-    tv[i].name = scans[i].file.empty() ? scans[i].label : scans[i].file.string();
-  }
-  r.matched = transfer_visemes(tv, r.reference, model.triangles, opt.transfer, opt.threads);
-  for (int i = 0; i < d; ++i) r.visemes[i].hit_rate = r.matched.hit_rate[i];
-  {
-    double worst = 1;
-    for (int i = 0; i < d; ++i)
-      if (i != r.reference) worst = std::min(worst, r.matched.hit_rate[i]);
-    char buf[128];
-    std::snprintf(buf, sizeof buf,
-                  "transfer: %d of %d reference vertices covered (%d on the mouth rim by an extrapolated facet), "
-                  "lowest hit rate %.1f %%",
-                  r.matched.covered, static_cast<int>(registered[r.reference].rows()), r.matched.extrapolated,
-                  100 * worst);
-    say(buf + stage_done("transfer", t0));
-  }
+  return registered;
+}
 
-  // 5. Densify (§4.1, eq. 3).
-  t0 = std::chrono::steady_clock::now();
-  Eigen::MatrixXd alpha(d, q);
-  for (int i = 0; i < d; ++i) alpha.row(i) = r.visemes[i].fit.alpha.transpose();
-  const RowMatrixX3i& ref_tris = scans[r.reference].mesh.triangles;
-  r.reference_head = registered[r.reference];
-  DensifyOptions& dopt = r.densify_options;  // kept in the result as used
-  dopt = opt.densify;
+// Stage 5's options (densify.h): the user's, with the per-viseme weights (median ICP RMS / RMS_i)², at most
+// 1 (a viseme's registered points are as good as its fit), and the prior of the dense modes: the sparse modes
+// at each vertex's facet coordinates.
+DensifyOptions densify_options(const BuildResult& r, const BuildOptions& opt) {
+  DensifyOptions dopt = opt.densify;
   if (opt.weight_visemes_by_fit && dopt.viseme_weights.empty()) {
-    // A viseme's registered points are as good as its fit: weight (median RMS / RMS_i)², at most 1.
     std::vector<double> rms;
     for (const auto& v : r.visemes) rms.push_back(v.fit.rms);
     const double typical = percentile(rms, 0.5);
@@ -234,8 +200,8 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
       dopt.viseme_weights.push_back(std::min(1.0, std::pow(typical / std::max(v.fit.rms, 1e-6), 2)));
   }
   if (dopt.prior_modes.size() == 0) {
-    // Prior of the dense modes (densify.h): the sparse modes at the vertex's facet coordinates.
-    dopt.prior_modes = Eigen::MatrixXd::Zero(3 * r.reference_head.rows(), q);
+    const SparseModel& model = r.sparse.model;
+    dopt.prior_modes = Eigen::MatrixXd::Zero(3 * r.reference_head.rows(), model.mode_count());
     for (size_t v = 0; v < r.matched.coordinates.size(); ++v) {
       const FacetCoordinates& c = r.matched.coordinates[v];
       if (c.facet < 0) continue;
@@ -244,65 +210,52 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
         dopt.prior_modes.middleRows(3 * v, 3) += w[j] * model.modes.middleRows(3 * model.triangles(c.facet, j), 3);
     }
   }
-  r.dense = densify(r.matched, alpha, r.reference_head, ref_tris, dopt);
-  {
-    long a = 0, b = 0;
-    for (int c : r.dense.rejected_neighbour) a += c;
-    for (int c : r.dense.rejected_residual) b += c;
-    char buf[320];
-    std::snprintf(buf, sizeof buf,
-                  "densify: %d vertices solved, %ld + %ld transferred points rejected as outliers (neighbourhood > "
-                  "%.2f mm, deleted residual > %.2f mm), fit residual %.3f mm, %d vertices ill-determined by the "
-                  "visemes alone (prior)",
-                  r.dense.solved_count, a, b, r.dense.neighbour_threshold_mm, r.dense.residual_threshold_mm,
-                  r.dense.residual_history.back(), r.dense.ill_conditioned);
-    say(buf + stage_done("densify", t0));
-  }
+  return dopt;
+}
 
-  // 6. Leave-one-viseme-out: the held-out viseme from its own sparse fit through modes built without it.
-  if (opt.leave_one_out) {
-    t0 = std::chrono::steady_clock::now();
-    DensifyOptions lo = dopt;
-    lo.falloff_width = 0;  // the solved vertices are what is measured
-    lo.smoothing_iterations = 0;
-    // The outliers were found with every viseme; the held-out models reuse that cleaned presence (a
-    // held-out viseme is not scored against entries the full build already discarded as mis-transfers).
-    lo.reject_outliers = false;
-    lo.diagnostics = false;
-    parallel_for(d, opt.threads, [&](int i) {
-      MatchedVisemes m;
-      Eigen::MatrixXd a(d - 1, q);
-      DensifyOptions held_opt = lo;
-      held_opt.viseme_weights.clear();
-      for (int j = 0; j < d; ++j)
-        if (j != i && !lo.viseme_weights.empty()) held_opt.viseme_weights.push_back(lo.viseme_weights[j]);
-      for (int j = 0, k = 0; j < d; ++j) {
-        if (j == i) continue;
-        m.positions.push_back(r.matched.positions[j]);
-        m.present.push_back(r.dense.present[j]);
-        a.row(k++) = alpha.row(j);
-      }
-      if (d - 1 < q + 1) return;
-      const DensifyResult held = densify(m, a, r.reference_head, ref_tris, held_opt);
-      const Eigen::MatrixX3d pred = dense_shape(held, alpha.row(i).transpose());
-      Eigen::MatrixX3d pts(held.solved_count, 3);
-      for (Eigen::Index v = 0, k = 0; v < pred.rows(); ++v)
-        if (held.solved[v]) pts.row(k++) = pred.row(v);
-      const std::vector<double> dist = distances_to_scan(pts, *surfaces[i], r.visemes[i].fit);
-      r.visemes[i].loo_median = percentile(dist, 0.5);
-      r.visemes[i].loo_p95 = percentile(dist, 0.95);
-    });
-    std::vector<double> med;
-    for (const auto& v : r.visemes) med.push_back(v.loo_median);
-    char buf[96];
-    std::snprintf(buf, sizeof buf, "leave-one-viseme-out: median of medians %.3f mm", percentile(med, 0.5));
-    say(buf + stage_done("leave-one-out", t0));
-  }
+// Stage 6: each viseme predicted from its own sparse fit through dense modes built without it (eq. 3 over
+// the other d − 1), scored point-to-surface against its scan. Fills loo_median / loo_p95 of r.visemes.
+void leave_one_viseme_out(const Eigen::MatrixXd& alpha, const RowMatrixX3i& ref_tris,
+                          const std::vector<std::unique_ptr<MeshSurface>>& surfaces, int threads, BuildResult* r) {
+  const int d = static_cast<int>(alpha.rows()), q = static_cast<int>(alpha.cols());
+  DensifyOptions lo = r->densify_options;
+  lo.falloff_width = 0;  // the solved vertices are what is measured
+  lo.smoothing_iterations = 0;
+  // The outliers were found with every viseme; the held-out models reuse that cleaned presence (a
+  // held-out viseme is not scored against entries the full build already discarded as mis-transfers).
+  lo.reject_outliers = false;
+  lo.diagnostics = false;
+  if (d - 1 < q + 1) return;
+  parallel_for(d, threads, [&](int i) {
+    MatchedVisemes m;
+    Eigen::MatrixXd a(d - 1, q);
+    DensifyOptions held_opt = lo;
+    held_opt.viseme_weights.clear();
+    for (int j = 0; j < d; ++j)
+      if (j != i && !lo.viseme_weights.empty()) held_opt.viseme_weights.push_back(lo.viseme_weights[j]);
+    for (int j = 0, k = 0; j < d; ++j) {
+      if (j == i) continue;
+      m.positions.push_back(r->matched.positions[j]);
+      m.present.push_back(r->dense.present[j]);
+      a.row(k++) = alpha.row(j);
+    }
+    const DensifyResult held = densify(m, a, r->reference_head, ref_tris, held_opt);
+    const Eigen::MatrixX3d pred = dense_shape(held, alpha.row(i).transpose());
+    Eigen::MatrixX3d pts(held.solved_count, 3);
+    for (Eigen::Index v = 0, k = 0; v < pred.rows(); ++v)
+      if (held.solved[v]) pts.row(k++) = pred.row(v);
+    const std::vector<double> dist = distances_to_scan(pts, *surfaces[i], r->visemes[i].fit);
+    r->visemes[i].loo_median = percentile(dist, 0.5);
+    r->visemes[i].loo_p95 = percentile(dist, 0.95);
+  });
+}
 
-  // 7. The DenseModel: reference topology, UVs and texture; normals and their per-mode deltas.
-  t0 = std::chrono::steady_clock::now();
-  DenseModel& dm = r.model;
-  const Mesh& ref = scans[r.reference].mesh;
+// Stage 7: the DenseModel: the reference's topology, UVs and texture; the dense mean and modes; normals
+// and their per-mode deltas.
+DenseModel assemble_dense_model(const BuildResult& r, const Mesh& ref, int threads) {
+  const SparseModel& model = r.sparse.model;
+  const int q = model.mode_count();
+  DenseModel dm;
   dm.mean.positions = r.dense.mean.cast<float>();
   dm.mean.triangles = ref.triangles;
   dm.mean.uvs = ref.uvs;
@@ -312,7 +265,7 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   dm.mean.normals = vertex_normals(dm.mean.positions, dm.mean.triangles);
   dm.position_modes = r.dense.modes.cast<float>();
   dm.normal_modes.resize(dm.position_modes.rows(), q);
-  parallel_for(q, opt.threads, [&](int k) {
+  parallel_for(q, threads, [&](int k) {
     // glTF blends NORMAL deltas linearly in the weight (α_k): the delta per unit α, taken as the change
     // of the normals over ±1σ (a secant, so it stays a good fit across the range the face moves in).
     const double s = std::max(1e-6, model.sigma[k]);
@@ -326,37 +279,170 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
     for (Eigen::Index v = 0; v < plus.rows(); ++v)
       dm.normal_modes.block<3, 1>(3 * v, k) = ((np.row(v) - nm.row(v)) / static_cast<float>(2 * s)).transpose();
   });
-  dm.mode_names.clear();
   for (int k = 0; k < q; ++k) dm.mode_names.push_back("mode" + std::to_string(k + 1));
   dm.sigma = model.sigma;
   dm.explained_variance = model.explained_variance;
-  for (int i = 0; i < d; ++i) dm.visemes.emplace_back(r.visemes[i].label, r.visemes[i].fit.alpha);
+  for (const auto& v : r.visemes) dm.visemes.emplace_back(v.label, v.fit.alpha);
   dm.sparse = model;
   dm.units = "mm";
-  say("model: " + std::to_string(dm.vertex_count()) + " vertices, " + std::to_string(dm.mean.triangle_count()) +
-      " triangles, " + std::to_string(q) + " morph targets" + stage_done("model", t0));
-  // 8. Does the model close the lips where the scans do? Each viseme rebuilt and its scan, from the front.
+  return dm;
+}
+
+// Stage 8: does the model close the lips where the scans do? Each viseme rebuilt and its scan, from the front.
+MouthOpeningResult mouth_openings(const BuildResult& r, const Eigen::MatrixXd& alpha,
+                                  const std::vector<RowMatrixX3f>& registered, const std::vector<LabelledScan>& scans,
+                                  const BuildOptions& opt) {
+  const int d = static_cast<int>(scans.size());
+  std::vector<OpeningViseme> views(d);
+  for (int i = 0; i < d; ++i) {
+    views[i].label = r.visemes[i].label;
+    views[i].model_shape = dense_shape(r.dense, alpha.row(i).transpose());
+    views[i].scan_positions = &registered[i];
+    views[i].scan_triangles = &scans[i].mesh.triangles;
+  }
+  const Eigen::Vector3d mouth = most_moving_centroid(r.dense.mean, r.dense.modes, r.sparse.model.sigma);
+  MouthOpeningOptions mopt;
+  mopt.keep_images = opt.mouth_opening_images;
+  return measure_mouth_openings(views, r.reference, scans[r.reference].mesh.triangles, front_view_frame(r), mouth, mopt);
+}
+
+// The progress lines of stages 3–8.
+std::string fits_line(const BuildResult& r) {
+  double worst = 0;
+  for (const auto& v : r.visemes) worst = std::max(worst, v.fit.rms);
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "fits: %d scans, worst inlier RMS %.3f mm", static_cast<int>(r.visemes.size()), worst);
+  return buf;
+}
+
+std::string transfer_line(const BuildResult& r) {
+  double worst = 1;
+  for (size_t i = 0; i < r.matched.hit_rate.size(); ++i)
+    if (static_cast<int>(i) != r.reference) worst = std::min(worst, r.matched.hit_rate[i]);
+  char buf[128];
+  std::snprintf(buf, sizeof buf,
+                "transfer: %d of %d reference vertices covered (%d on the mouth rim by an extrapolated facet), "
+                "lowest hit rate %.1f %%",
+                r.matched.covered, static_cast<int>(r.reference_head.rows()), r.matched.extrapolated, 100 * worst);
+  return buf;
+}
+
+std::string densify_line(const DensifyResult& dense) {
+  long a = 0, b = 0;
+  for (int c : dense.rejected_neighbour) a += c;
+  for (int c : dense.rejected_residual) b += c;
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "densify: %d vertices solved, %ld + %ld transferred points rejected as outliers (neighbourhood > "
+                "%.2f mm, deleted residual > %.2f mm), fit residual %.3f mm, %d vertices ill-determined by the "
+                "visemes alone (prior)",
+                dense.solved_count, a, b, dense.neighbour_threshold_mm, dense.residual_threshold_mm,
+                dense.residual_history.back(), dense.ill_conditioned);
+  return buf;
+}
+
+std::string leave_one_out_line(const BuildResult& r) {
+  std::vector<double> med;
+  for (const auto& v : r.visemes) med.push_back(v.loo_median);
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "leave-one-viseme-out: median of medians %.3f mm", percentile(med, 0.5));
+  return buf;
+}
+
+std::string openings_line(const MouthOpeningResult& openings, const std::string& reference) {
+  std::string line = "mouth openings (fraction of /" + reference + "/'s, model vs scan):";
+  for (const auto& v : openings.visemes) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, " %s %.0f/%.0f %%", v.label.c_str(), 100 * v.model_open, 100 * v.scan_open);
+    line += buf;
+  }
+  if (openings.reference_area_mm2 == 0) line += " (the reference shows no mouth opening)";
+  return line;
+}
+
+}  // namespace
+
+// The method's eight stages in order, each a call and its progress line (~80 lines: kept in one piece so
+// the stages read as the paper's sequence).
+BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<LabelledScan>& scans,
+                              const BuildOptions& opt) {
+  BuildResult r;
+  const StageLog log(opt, &r);
+  const int d = static_cast<int>(scans.size());
+  r.reference = check_scans(scans, opt);
+
+  // 1. Sparse modes (paper §3).
+  auto t0 = std::chrono::steady_clock::now();
+  const auto t_start = t0;
+  r.sparse = compute_sparse_modes(markers, opt.sparse);
+  SparseModel& model = r.sparse.model;
+  const int q = model.mode_count();
+  log.say("sparse modes: " + std::to_string(model.marker_count()) + " markers, " + std::to_string(q) + " modes, " +
+          std::to_string(r.sparse.pca.iterations) + " EM iterations (" + r.sparse.pca.stop_message + ")" +
+          log.done("sparse modes", t0));
+  if (d < q + 1)
+    throw Error("build: " + std::to_string(d) + " viseme scans cannot determine a dense mean and " + std::to_string(q) +
+                " dense modes: need at least " + std::to_string(q + 1) + " (q + 1)");
+  for (const auto& w : r.sparse.warnings) r.warnings.push_back(w);
+
+  // 2. Sparse triangulation.
+  t0 = std::chrono::steady_clock::now();
+  r.triangulation = sparse_triangulation(model, opt);
+  model.triangles = r.triangulation.triangles;
+  log.say("sparse triangulation: " + std::to_string(model.triangles.rows()) + " triangles" +
+          (opt.triangulation_file.empty()
+               ? ", " + std::to_string(r.triangulation.mouth_edges.size()) + " lip-gap edges left open"
+               : " from " + opt.triangulation_file.string()) +
+          log.done("sparse triangulation", t0));
+
+  // 3. Fit the sparse model to each scan (§4.2).
+  t0 = std::chrono::steady_clock::now();
+  const std::vector<std::unique_ptr<MeshSurface>> surfaces = fit_scans(model, scans, opt, &r);
+  log.say(fits_line(r) + log.done("scan fits", t0));
+
+  // 4. Register (head frame) and transfer (§4.2, Fig. 3).
+  t0 = std::chrono::steady_clock::now();
+  const std::vector<RowMatrixX3f> registered = register_scans(scans, r, opt.threads);
+  std::vector<TransferViseme> tv(d);
+  for (int i = 0; i < d; ++i) {
+    tv[i].sparse = model.shape(r.visemes[i].fit.alpha);
+    tv[i].positions = &registered[i];
+    tv[i].triangles = &scans[i].mesh.triangles;
+    tv[i].name = scans[i].file.empty() ? scans[i].label : scans[i].file.string();
+  }
+  r.matched = transfer_visemes(tv, r.reference, model.triangles, opt.transfer, opt.threads);
+  for (int i = 0; i < d; ++i) r.visemes[i].hit_rate = r.matched.hit_rate[i];
+  r.reference_head = registered[r.reference];
+  log.say(transfer_line(r) + log.done("transfer", t0));
+
+  // 5. Densify (§4.1, eq. 3, with β = α: eq. 4).
+  t0 = std::chrono::steady_clock::now();
+  Eigen::MatrixXd alpha(d, q);
+  for (int i = 0; i < d; ++i) alpha.row(i) = r.visemes[i].fit.alpha.transpose();
+  const RowMatrixX3i& ref_tris = scans[r.reference].mesh.triangles;
+  r.densify_options = densify_options(r, opt);  // kept in the result as used
+  r.dense = densify(r.matched, alpha, r.reference_head, ref_tris, r.densify_options);
+  log.say(densify_line(r.dense) + log.done("densify", t0));
+
+  // 6. Leave-one-viseme-out.
+  if (opt.leave_one_out) {
+    t0 = std::chrono::steady_clock::now();
+    leave_one_viseme_out(alpha, ref_tris, surfaces, opt.threads, &r);
+    log.say(leave_one_out_line(r) + log.done("leave-one-out", t0));
+  }
+
+  // 7. The DenseModel.
+  t0 = std::chrono::steady_clock::now();
+  r.model = assemble_dense_model(r, scans[r.reference].mesh, opt.threads);
+  log.say("model: " + std::to_string(r.model.vertex_count()) + " vertices, " +
+          std::to_string(r.model.mean.triangle_count()) + " triangles, " + std::to_string(q) + " morph targets" +
+          log.done("model", t0));
+
+  // 8. The mouth openings, model vs scan.
   if (opt.mouth_openings) {
     t0 = std::chrono::steady_clock::now();
-    std::vector<OpeningViseme> views(d);
-    for (int i = 0; i < d; ++i) {
-      views[i].label = r.visemes[i].label;
-      views[i].model_shape = dense_shape(r.dense, alpha.row(i).transpose());
-      views[i].scan_positions = &registered[i];
-      views[i].scan_triangles = &scans[i].mesh.triangles;
-    }
-    const Eigen::Vector3d mouth = most_moving_centroid(r.dense.mean, r.dense.modes, model.sigma);
-    MouthOpeningOptions mopt;
-    mopt.keep_images = opt.mouth_opening_images;
-    r.openings = measure_mouth_openings(views, r.reference, ref_tris, front_view_frame(r), mouth, mopt);
-    std::string line = "mouth openings (fraction of /" + opt.reference + "/'s, model vs scan):";
-    for (const auto& v : r.openings.visemes) {
-      char buf[64];
-      std::snprintf(buf, sizeof buf, " %s %.0f/%.0f %%", v.label.c_str(), 100 * v.model_open, 100 * v.scan_open);
-      line += buf;
-    }
-    if (r.openings.reference_area_mm2 == 0) line += " (the reference shows no mouth opening)";
-    say(line + stage_done("mouth openings", t0));
+    r.openings = mouth_openings(r, alpha, registered, scans, opt);
+    log.say(openings_line(r.openings, opt.reference) + log.done("mouth openings", t0));
   }
   r.timings.push_back({"total", seconds_since(t_start)});
   return r;
