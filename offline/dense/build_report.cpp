@@ -170,11 +170,11 @@ std::string mouth_openings_section(const BuildResult& r) {
   return h.str();
 }
 
-json build_report_json(const BuildResult& r) {
+namespace {
+
+// report.json's sections (build_report_json).
+json sparse_json(const BuildResult& r) {
   const SparseModel& m = r.sparse.model;
-  json j;
-  j["timings_s"] = json::object();
-  for (const auto& t : r.timings) j["timings_s"][t.stage] = t.seconds;
   json sp;
   sp["markers"] = m.marker_count();
   sp["modes"] = m.mode_count();
@@ -198,7 +198,11 @@ json build_report_json(const BuildResult& r) {
     log.push_back({{"iteration", it.iteration}, {"objective_mm2", it.objective}, {"rms_mm", it.rms_mm},
                    {"relative_decrease", it.relative_decrease}});
   sp["em_log"] = log;
-  j["sparse"] = sp;
+  return sp;
+}
+
+json triangulation_json(const BuildResult& r) {
+  const SparseModel& m = r.sparse.model;
   json tri;
   tri["triangles"] = r.triangulation.triangles.rows();
   tri["frontal_axis"] = {r.triangulation.frontal_axis.x(), r.triangulation.frontal_axis.y(),
@@ -208,7 +212,10 @@ json build_report_json(const BuildResult& r) {
   tri["lip_gap_edges"] = gaps;
   tri["removed_mouth"] = r.triangulation.removed_mouth;
   tri["removed_border"] = r.triangulation.removed_border;
-  j["triangulation"] = tri;
+  return tri;
+}
+
+json visemes_json(const BuildResult& r) {
   json vis = json::array();
   for (const auto& v : r.visemes) {
     const auto& f = v.fit;
@@ -232,8 +239,10 @@ json build_report_json(const BuildResult& r) {
                    {"leave_one_out_median_mm", v.loo_median},
                    {"leave_one_out_p95_mm", v.loo_p95}});
   }
-  j["visemes"] = vis;
-  j["reference"] = r.visemes.empty() ? "" : r.visemes[r.reference].label;
+  return vis;
+}
+
+json dense_json(const BuildResult& r) {
   json dn;
   dn["vertices"] = r.model.vertex_count();
   dn["covered"] = r.matched.covered;
@@ -254,20 +263,35 @@ json build_report_json(const BuildResult& r) {
   dn["neighbour_threshold_mm"] = r.dense.neighbour_threshold_mm;
   dn["residual_threshold_mm"] = r.dense.residual_threshold_mm;
   dn["mode_roughness_mm"] = r.dense.mode_roughness_mm;
-  j["dense"] = dn;
-  if (!r.openings.visemes.empty()) {
-    // Mouth opening of each viseme rebuilt through the model and of its scan, as a fraction of the
-    // reference's opening (mouth_opening.h): 0 = lips closed.
-    json op;
-    op["reference_area_mm2"] = r.openings.reference_area_mm2;
-    op["reference_scan_area_mm2"] = r.openings.reference_scan_area_mm2;
-    const ViewBox& b = r.openings.opening_box;
-    op["opening_box_mm"] = {b.x_min, b.x_max, b.y_min, b.y_max};
-    json per = json::object();
-    for (const auto& v : r.openings.visemes) per[v.label] = {{"model", v.model_open}, {"scan", v.scan_open}};
-    op["visemes"] = per;
-    j["mouth_openings"] = op;
-  }
+  return dn;
+}
+
+// Mouth opening of each viseme rebuilt through the model and of its scan, as a fraction of the reference's
+// opening (mouth_opening.h): 0 = lips closed.
+json mouth_openings_json(const BuildResult& r) {
+  json op;
+  op["reference_area_mm2"] = r.openings.reference_area_mm2;
+  op["reference_scan_area_mm2"] = r.openings.reference_scan_area_mm2;
+  const ViewBox& b = r.openings.opening_box;
+  op["opening_box_mm"] = {b.x_min, b.x_max, b.y_min, b.y_max};
+  json per = json::object();
+  for (const auto& v : r.openings.visemes) per[v.label] = {{"model", v.model_open}, {"scan", v.scan_open}};
+  op["visemes"] = per;
+  return op;
+}
+
+}  // namespace
+
+json build_report_json(const BuildResult& r) {
+  json j;
+  j["timings_s"] = json::object();
+  for (const auto& t : r.timings) j["timings_s"][t.stage] = t.seconds;
+  j["sparse"] = sparse_json(r);
+  j["triangulation"] = triangulation_json(r);
+  j["visemes"] = visemes_json(r);
+  j["reference"] = r.visemes.empty() ? "" : r.visemes[r.reference].label;
+  j["dense"] = dense_json(r);
+  if (!r.openings.visemes.empty()) j["mouth_openings"] = mouth_openings_json(r);
   j["warnings"] = r.warnings;
   return j;
 }
