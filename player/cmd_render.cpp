@@ -158,6 +158,8 @@ void write_mode_sheet(const dh::DenseModel& model, const fs::path& out, dh::Head
 
 struct Args {
   std::string model, track, out, format = "exr", frames, camera = "front", mode_sheet, video, audio;
+  std::string exr_compression = "zip";
+  int threads = 0;
   int width = 1280, height = 720, msaa = 4, cell = 256;
   double fps = 0;
   bool wireframe = false, markers = false, validate = false, quiet = false;
@@ -205,7 +207,7 @@ std::vector<Frame> frames_to_render(const Args& args, const dh::DenseModel& mode
 }
 
 void write_exr_frame(const fs::path& path, const dh::FrameImages& images, const Frame& f, const dh::DenseModel& model,
-                     double fps) {
+                     double fps, const dh::ExrWriteOptions& options) {
   dh::ExrFrame exr;
   exr.width = images.width;
   exr.height = images.height;
@@ -218,7 +220,7 @@ void write_exr_frame(const fs::path& path, const dh::FrameImages& images, const 
   exr.coefficient_names = model.mode_names;
   exr.phoneme = f.phoneme;
   exr.fps = fps;
-  dh::write_exr(path, exr);
+  dh::write_exr(path, exr, options);
 }
 
 // Where the frames go while they are written: private folders inside --out and beside the video, moved
@@ -235,6 +237,10 @@ void render_frames(const Args& args, const dh::DenseModel& model, const std::vec
   // Normal and distance are only written to EXR; PNG frames and the video need the colour alone.
   options.data_channels = !args.out.empty() && args.format == "exr";
   dh::HeadlessRenderer renderer(model, options);
+  dh::ExrWriteOptions exr;
+  exr.compression = dh::parse_exr_compression(args.exr_compression);
+  // A frame's blocks of scan lines are compressed on OpenEXR's threads while the device renders the next.
+  dh::set_exr_thread_count(args.threads);
   const auto start = std::chrono::steady_clock::now();
   int slot = frames.empty() ? -1 : renderer.submit(frames[0].alpha, true);
   for (size_t i = 0; i < frames.size(); ++i) {
@@ -247,7 +253,7 @@ void render_frames(const Args& args, const dh::DenseModel& model, const std::vec
     if (!args.out.empty()) {
       std::snprintf(name, sizeof name, "frame_%05d.%s", f.index, args.format.c_str());
       if (args.format == "png") dh::write_png(staging.frames / name, dh::srgb8_image(images, false, 0.02f));
-      else write_exr_frame(staging.frames / name, images, f, model, fps);
+      else write_exr_frame(staging.frames / name, images, f, model, fps, exr);
     }
     if (!staging.video_frames.empty()) {
       std::snprintf(name, sizeof name, "frame_%05zu.png", i);
@@ -340,6 +346,13 @@ std::function<int()> setup(CLI::App& app) {
   app.add_option("--track", args->track, "Coefficient track (CSV)");
   app.add_option("--out", args->out, "Output folder for frame_00000.exr … (created if needed)");
   app.add_option("--format", args->format, "Frame format")->check(CLI::IsMember({"exr", "png"}))->capture_default_str();
+  app.add_option("--exr-compression", args->exr_compression,
+                 "EXR compression: zip or piz (lossless), dwaa (lossy on colour and normals, Z exact), none")
+      ->check(CLI::IsMember({"zip", "piz", "dwaa", "none"}))
+      ->capture_default_str();
+  app.add_option("--threads", args->threads, "Threads compressing EXR frames (0 = all cores)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--width", args->width, "Image width")->check(CLI::Range(16, 16384))->capture_default_str();
   app.add_option("--height", args->height, "Image height")->check(CLI::Range(16, 16384))->capture_default_str();
   app.add_option("--frames", args->frames, "Frame range A:B (B exclusive), e.g. 0:240");

@@ -11,6 +11,7 @@
 #include <ImfStandardAttributes.h>
 #include <ImfStringAttribute.h>
 #include <ImfStringVectorAttribute.h>
+#include <ImfThreading.h>
 #include <Imath/half.h>
 
 #include <cmath>
@@ -18,6 +19,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/parallel_for.h"
 
 namespace dh {
 
@@ -26,9 +28,32 @@ constexpr const char* kNormalSpace = "camera: x right, y up, z towards the camer
 constexpr const char* kZMeaning = "Euclidean distance from the camera centre, mm; +inf where nothing was hit";
 constexpr const char* kRgba[4] = {"R", "G", "B", "A"};
 constexpr const char* kNormal[3] = {"N.X", "N.Y", "N.Z"};
+
+Imf::Compression imf_compression(ExrCompression c) {
+  switch (c) {
+    case ExrCompression::None: return Imf::NO_COMPRESSION;
+    case ExrCompression::Zip: return Imf::ZIP_COMPRESSION;
+    case ExrCompression::Piz: return Imf::PIZ_COMPRESSION;
+    case ExrCompression::Dwaa: return Imf::DWAA_COMPRESSION;
+  }
+  return Imf::ZIP_COMPRESSION;
+}
 }  // namespace
 
-void write_exr(const std::filesystem::path& path, const ExrFrame& f) {
+ExrCompression parse_exr_compression(const std::string& name) {
+  if (name == "none") return ExrCompression::None;
+  if (name == "zip") return ExrCompression::Zip;
+  if (name == "piz") return ExrCompression::Piz;
+  if (name == "dwaa") return ExrCompression::Dwaa;
+  throw Error("EXR compression '" + name + "': expected none, zip, piz or dwaa");
+}
+
+void set_exr_thread_count(int threads) {
+  // OpenEXR counts the workers beside the calling thread: 0 there means "compress on the caller".
+  Imf::setGlobalThreadCount(resolve_thread_count(threads) - 1);
+}
+
+void write_exr(const std::filesystem::path& path, const ExrFrame& f, const ExrWriteOptions& options) {
   const size_t n = size_t(f.width) * size_t(f.height);
   if (f.width <= 0 || f.height <= 0 || f.rgba.size() != 4 * n || (!f.depth.empty() && f.depth.size() != n) ||
       (!f.normal.empty() && f.normal.size() != 3 * n))
@@ -43,7 +68,7 @@ void write_exr(const std::filesystem::path& path, const ExrFrame& f) {
   }
 
   Imf::Header header(f.width, f.height);
-  header.compression() = Imf::ZIP_COMPRESSION;
+  header.compression() = imf_compression(options.compression);
   Imf::FrameBuffer fb;
   for (int c = 0; c < 4; ++c) {
     header.channels().insert(kRgba[c], Imf::Channel(Imf::HALF));

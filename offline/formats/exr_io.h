@@ -2,7 +2,8 @@
 //   R G B A   half   linear radiance, A = coverage (0 background)
 //   Z         float  Euclidean distance from the camera centre to the surface, mm; +inf on the background
 //   N.X N.Y N.Z half camera-space unit normal: x right, y up, z towards the camera (0 on the background)
-// ZIP compression; attributes: frameIndex (int), time (double, s), coefficients (floatvector, α of the
+// Compression: ZIP by default (lossless); PIZ (lossless wavelet), DWAA (lossy on the half channels, colour
+// and normals; Z stays exact) or none on request; attributes: frameIndex (int), time (double, s), coefficients (floatvector, α of the
 // frame), coefficientNames (stringvector, when known), phoneme (string, when known), framesPerSecond
 // (standard rational, when known), normalSpace and zMeaning (strings documenting the two data layers).
 // Channel lookup is by name (EXR stores them sorted).
@@ -29,8 +30,22 @@ struct ExrFrame {
   std::vector<std::string> channels;
 };
 
+enum class ExrCompression { None, Zip, Piz, Dwaa };
+
+// "none", "zip", "piz", "dwaa" (the names write_exr's users are offered); throws dh::Error naming `name`
+// and the names expected.
+ExrCompression parse_exr_compression(const std::string& name);
+
+struct ExrWriteOptions {
+  ExrCompression compression = ExrCompression::Zip;
+};
+
+// OpenEXR's own worker threads, which compress a file's blocks of scan lines in parallel (process-wide:
+// every later write_exr uses them). threads: as everywhere in the library (0 = all cores, 1 = none extra).
+void set_exr_thread_count(int threads);
+
 // Atomic (temporary in the same folder, renamed when complete). Throws dh::Error naming the file.
-void write_exr(const std::filesystem::path& path, const ExrFrame& frame);
+void write_exr(const std::filesystem::path& path, const ExrFrame& frame, const ExrWriteOptions& options = {});
 // Reads what write_exr writes (missing optional channels/attributes stay empty). Throws dh::Error.
 ExrFrame read_exr(const std::filesystem::path& path);
 

@@ -225,6 +225,41 @@ int main(int argc, char** argv) {
         row("... + readback + EXR write (ZIP), one frame at a time", median(exr_sequential));
         std::printf("| (of which EXR conversion + ZIP + write: %.2f ms) | | |\n", median(exr_only));
         row("... + readback + EXR write, EXR of frame i written while frame i+1 renders", pipelined_ms(*r, exr_frames, q, true, write));
+        // The EXR path as `densehead render` runs it (frame i written while frame i + 1 renders) for each
+        // compression, with OpenEXR compressing on one thread (the old path) or on all cores, the
+        // configurations interleaved twice (A B C … A B C …) so that the machine's drift hits all of them.
+        struct ExrConfig {
+          const char* name;
+          ExrCompression compression;
+          int threads;
+          std::vector<double> ms;
+          std::uintmax_t bytes = 0;
+        };
+        std::vector<ExrConfig> configs = {{"ZIP, 1 thread (before)", ExrCompression::Zip, 1, {}},
+                                          {"ZIP, OpenEXR threads on all cores (default)", ExrCompression::Zip, 0, {}},
+                                          {"PIZ, all cores", ExrCompression::Piz, 0, {}},
+                                          {"DWAA, all cores", ExrCompression::Dwaa, 0, {}},
+                                          {"none, all cores", ExrCompression::None, 0, {}}};
+        for (int round = 0; round < 2; ++round)
+          for (ExrConfig& c : configs) {
+            set_exr_thread_count(c.threads);
+            ExrWriteOptions options;
+            options.compression = c.compression;
+            c.ms.push_back(pipelined_ms(*r, exr_frames, q, true, [&](int f, FrameImages&& img) {
+              char name[32];
+              std::snprintf(name, sizeof name, "frame_%05d.exr", f);
+              write_exr(exr_dir / name, exr_frame(std::move(img), f, q), options);
+            }));
+            c.bytes = fs::file_size(exr_dir / "frame_00000.exr");
+          }
+        set_exr_thread_count(1);
+        const double before = median(configs[0].ms);
+        for (const ExrConfig& c : configs) {
+          char what[160];
+          std::snprintf(what, sizeof what, "... EXR %s, 2 in flight: %.2fx the frames/s of the first, %.1f MB a frame",
+                        c.name, before / median(c.ms), double(c.bytes) / 1e6);
+          row(what, median(c.ms));
+        }
         fs::remove_all(exr_dir);
       }
       {

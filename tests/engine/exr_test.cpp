@@ -2,6 +2,7 @@
 // by the OpenEXR / OpenImageIO command-line tools.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -123,6 +124,44 @@ TEST_CASE("EXR frame: exrheader and oiiotool see the channels and ZIP and the at
   CHECK(info.find("compression: \"zip\"") != std::string::npos);
   CHECK(info.find("frameIndex: 17") != std::string::npos);
   CHECK(info.find("phoneme: \"AA\"") != std::string::npos);
+}
+
+TEST_CASE("EXR compressions: PIZ and none lossless like ZIP, DWAA lossy on the half channels only, exrheader names each") {
+  const ExrFrame written = rendered_frame();
+  const fs::path zip_path = output_dir() / "frame_zip.exr";
+  write_exr(zip_path, written);
+  const ExrFrame zip = read_exr(zip_path);
+  for (const auto& [name, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"none", "none"}, {"piz", "piz"}, {"dwaa", "dwa, small scanline blocks"}}) {
+    INFO(name);
+    ExrWriteOptions options;
+    options.compression = parse_exr_compression(name);
+    const fs::path path = output_dir() / ("frame_" + name + ".exr");
+    write_exr(path, written, options);
+    const ExrFrame read = read_exr(path);
+    // Z (float) is exact in every mode; the half channels (R G B A, N) too, except under DWAA (lossy DCT:
+    // measured 0.016 on colour and 0.007 on the normals here).
+    CHECK(read.depth.size() == zip.depth.size());
+    CHECK(std::equal(read.depth.begin(), read.depth.end(), zip.depth.begin(),
+                     [](float a, float b) { return a == b || (std::isinf(a) && std::isinf(b)); }));
+    auto worst = [](const std::vector<float>& a, const std::vector<float>& b) {
+      double w = a.size() == b.size() ? 0.0 : 1e9;
+      for (size_t i = 0; i < a.size() && i < b.size(); ++i) w = std::max(w, double(std::abs(a[i] - b[i])));
+      return w;
+    };
+    if (name == "dwaa") {
+      CHECK(worst(read.rgba, zip.rgba) < 0.05);
+      CHECK(worst(read.normal, zip.normal) < 0.03);
+    } else {
+      CHECK(worst(read.rgba, zip.rgba) == 0.0);
+      CHECK(worst(read.normal, zip.normal) == 0.0);
+    }
+    int status = 0;
+    const std::string header = run("exrheader '" + path.string() + "'", &status);
+    REQUIRE(status == 0);
+    CHECK(header.find("compression (type compression): " + expected) != std::string::npos);
+  }
+  CHECK_THROWS_WITH_AS(parse_exr_compression("lzw"), doctest::Contains("expected none, zip, piz or dwaa"), dh::Error);
 }
 
 TEST_CASE("EXR errors name the file and an unwritable folder leaves nothing behind") {

@@ -86,6 +86,28 @@ TEST_CASE("render: EXR frames resampled with --fps carry the interpolated coeffi
   CHECK(f1.fps == doctest::Approx(20.0));
 }
 
+TEST_CASE("render: --exr-compression piz writes PIZ frames with the same pixels as the default ZIP") {
+  const fs::path dir = fresh_dir("exr_piz");
+  if (!write_model(dir / "model.glb", test::make_test_face(24, 30))) return;
+  write_text(dir / "track.csv", kTrack);
+  const std::string common = "render --model " + (dir / "model.glb").string() + " --track " +
+                             (dir / "track.csv").string() + " --width 64 --height 48 --frames 1:2 --threads 2 --out ";
+  const Run zip = densehead(common + (dir / "zip").string());
+  const Run piz = densehead(common + (dir / "piz").string() + " --exr-compression piz");
+  INFO(zip.output << piz.output);
+  REQUIRE(zip.exit_code == 0);
+  REQUIRE(piz.exit_code == 0);
+  const Run header = dh::test::run_command("exrheader " + (dir / "piz/frame_00001.exr").string());
+  CHECK(header.output.find("compression (type compression): piz") != std::string::npos);
+  const ExrFrame a = read_exr(dir / "zip/frame_00001.exr"), b = read_exr(dir / "piz/frame_00001.exr");
+  CHECK(a.rgba == b.rgba);
+  CHECK(a.normal == b.normal);
+  const Run bad = densehead(common + (dir / "bad").string() + " --exr-compression lzw");
+  CHECK(bad.exit_code != 0);
+  CHECK(bad.output.find("--exr-compression") != std::string::npos);
+  CHECK(!fs::exists(dir / "bad"));
+}
+
 TEST_CASE("render: PNG frames of a range and a mode sheet") {
   const fs::path dir = fresh_dir("png");
   if (!write_model(dir / "model.glb", test::make_test_face(24, 30))) return;
