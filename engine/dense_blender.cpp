@@ -1,6 +1,5 @@
 #include "dense_blender.h"
 
-#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -271,11 +270,6 @@ void DenseBlender::record_normals(VkCommandBuffer cmd) const {
                      VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
 }
 
-void DenseBlender::record(VkCommandBuffer cmd, std::span<const float> alpha) const {
-  record_blend(cmd, alpha);
-  record_normals(cmd);
-}
-
 namespace {
 std::vector<float> read_back(const GpuContext& ctx, const GpuBuffer& buffer, size_t floats) {
   GpuBuffer host(ctx, buffer.size(), VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
@@ -293,37 +287,5 @@ std::vector<float> read_back(const GpuContext& ctx, const GpuBuffer& buffer, siz
 
 std::vector<float> DenseBlender::read_positions() const { return read_back(ctx_, positions_, 3 * size_t(vertex_count_)); }
 std::vector<float> DenseBlender::read_normals() const { return read_back(ctx_, normals_, 3 * size_t(vertex_count_)); }
-
-std::vector<float> blend_positions_cpu(const BlendGeometry& g, std::span<const float> alpha) {
-  const size_t n3 = 3 * static_cast<size_t>(g.vertex_count);
-  std::vector<float> out(n3);
-  for (size_t i = 0; i < n3; ++i) {
-    double x = g.mean[i];
-    for (int k = 0; k < g.mode_count; ++k) x += double(alpha[k]) * g.modes[k * n3 + i];
-    out[i] = static_cast<float>(x);
-  }
-  return out;
-}
-
-std::vector<float> vertex_normals_cpu(int vertex_count, std::span<const float> p,
-                                      std::span<const std::int32_t> triangles) {
-  std::vector<double> acc(3 * static_cast<size_t>(vertex_count), 0.0);
-  for (size_t f = 0; f + 2 < triangles.size(); f += 3) {
-    const Eigen::Vector3d p0(p[3 * triangles[f]], p[3 * triangles[f] + 1], p[3 * triangles[f] + 2]);
-    const Eigen::Vector3d p1(p[3 * triangles[f + 1]], p[3 * triangles[f + 1] + 1], p[3 * triangles[f + 1] + 2]);
-    const Eigen::Vector3d p2(p[3 * triangles[f + 2]], p[3 * triangles[f + 2] + 1], p[3 * triangles[f + 2] + 2]);
-    const Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);  // |n| = 2·area: area weighting
-    for (int c = 0; c < 3; ++c)
-      for (int d = 0; d < 3; ++d) acc[3 * triangles[f + c] + d] += n[d];
-  }
-  std::vector<float> out(acc.size());
-  for (int v = 0; v < vertex_count; ++v) {
-    const Eigen::Vector3d n(acc[3 * v], acc[3 * v + 1], acc[3 * v + 2]);
-    const double len = n.norm();
-    const Eigen::Vector3d u = len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d(0, 0, 1);
-    for (int d = 0; d < 3; ++d) out[3 * v + d] = static_cast<float>(u[d]);
-  }
-  return out;
-}
 
 }  // namespace dh

@@ -48,11 +48,11 @@ class DenseBlender {
   DenseBlender(const DenseBlender&) = delete;
   DenseBlender& operator=(const DenseBlender&) = delete;
 
-  // blend + normals, ending with a barrier that makes positions/normals visible to vertex input, compute
-  // and transfer. alpha.size() must equal mode_count().
-  void record(VkCommandBuffer cmd, std::span<const float> alpha) const;
-  void record_blend(VkCommandBuffer cmd, std::span<const float> alpha) const;  // positions only
-  void record_normals(VkCommandBuffer cmd) const;  // from the current positions
+  // Positions for α (alpha.size() must equal mode_count()), then the normals from the current positions,
+  // the latter ending with a barrier that makes positions/normals visible to vertex input, compute and
+  // transfer. The frame loop records both, with the face pass's set-up between them.
+  void record_blend(VkCommandBuffer cmd, std::span<const float> alpha) const;
+  void record_normals(VkCommandBuffer cmd) const;
   // difference() = Σ_k (other_k − alpha_k) Δ_k: per vertex, where `other`'s shape is relative to alpha's
   // (mm). The face pass colours a heat map by its length (the player's learner-vs-reference view).
   void record_difference(VkCommandBuffer cmd, std::span<const float> alpha, std::span<const float> other) const;
@@ -92,10 +92,5 @@ class DenseBlender {
   void record_sum(VkCommandBuffer cmd, std::span<const float> alpha, VkDescriptorSet set, bool add_mean) const;
   void destroy();
 };
-
-// CPU references (tests): the same sums in double, and area-weighted normals of a position array.
-std::vector<float> blend_positions_cpu(const BlendGeometry& geometry, std::span<const float> alpha);
-std::vector<float> vertex_normals_cpu(int vertex_count, std::span<const float> positions,
-                                      std::span<const std::int32_t> triangles);
 
 }  // namespace dh

@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "common/error.h"
+#include "common/linear_shape.h"
 #include "vk_check.h"
 
 namespace dh {
@@ -91,7 +92,7 @@ void FrameLoop::record(VkCommandBuffer cmd, RenderTarget& target, const FrameInp
   if (input.markers && sparse_) {  // sparse shape X = mean + modes·α (paper eq. 2), few markers: on the host
     Eigen::VectorXd a(input.alpha.size());
     for (size_t k = 0; k < input.alpha.size(); ++k) a[Eigen::Index(k)] = input.alpha[k];
-    const Eigen::VectorXd x = sparse_->mean + sparse_->modes * a;
+    const Eigen::VectorXd x = linear_shape(sparse_->mean, sparse_->modes, a);
     marker_positions_.assign(x.data(), x.data() + x.size());
     overlays.markers = marker_positions_;  // copied into the command buffer by vkCmdUpdateBuffer
   }

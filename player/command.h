@@ -8,8 +8,12 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <initializer_list>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include "common/error.h"
 
 namespace dh {
 
@@ -21,6 +25,20 @@ struct Command {
 };
 
 std::vector<Command>& command_registry();
+
+// The library names no flags: its dh::OptionError names the options field. Runs `work`; such an error about a
+// field listed in `flags` ({field, flag}) comes out as "FLAG: message", naming the flag the user typed.
+template <class Work>
+auto naming_flags(std::initializer_list<std::pair<const char*, const char*>> flags, Work&& work)
+    -> decltype(work()) {
+  try {
+    return work();
+  } catch (const OptionError& e) {
+    for (const auto& [field, flag] : flags)
+      if (e.option() == field) throw Error(std::string(flag) + ": " + e.what());
+    throw;
+  }
+}
 
 struct CommandRegistration {
   explicit CommandRegistration(Command command) { command_registry().push_back(std::move(command)); }

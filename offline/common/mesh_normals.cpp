@@ -16,21 +16,40 @@ RowMatrixX3f triangle_normals(const RowMatrixX3f& positions, const RowMatrixX3i&
   return normals;
 }
 
-RowMatrixX3f vertex_normals(const RowMatrixX3f& positions, const RowMatrixX3i& triangles) {
-  using RowMatrixX3d = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+namespace {
+using RowMatrixX3d = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
+// Σ over incident triangles of the unnormalised face normal, per vertex, in double.
+template <class Positions>
+RowMatrixX3d area_normal_sums(const Positions& positions, const RowMatrixX3i& triangles) {
   RowMatrixX3d sum = RowMatrixX3d::Zero(positions.rows(), 3);
   for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
-    const Eigen::Vector3d a = positions.row(triangles(f, 0)).cast<double>().transpose();
-    const Eigen::Vector3d b = positions.row(triangles(f, 1)).cast<double>().transpose();
-    const Eigen::Vector3d c = positions.row(triangles(f, 2)).cast<double>().transpose();
+    const Eigen::Vector3d a = positions.row(triangles(f, 0)).template cast<double>().transpose();
+    const Eigen::Vector3d b = positions.row(triangles(f, 1)).template cast<double>().transpose();
+    const Eigen::Vector3d c = positions.row(triangles(f, 2)).template cast<double>().transpose();
     const Eigen::RowVector3d area_normal = (b - a).cross(c - a).transpose();  // |.| = 2 × area
     for (int k = 0; k < 3; ++k) sum.row(triangles(f, k)) += area_normal;
   }
+  return sum;
+}
+}  // namespace
+
+RowMatrixX3f vertex_normals(const RowMatrixX3f& positions, const RowMatrixX3i& triangles) {
+  const RowMatrixX3d sum = area_normal_sums(positions, triangles);
   RowMatrixX3f normals(positions.rows(), 3);
   for (Eigen::Index v = 0; v < positions.rows(); ++v) {
     const double length = sum.row(v).norm();
     normals.row(v) = length > 0 ? Eigen::RowVector3f((sum.row(v) / length).cast<float>())
                                 : Eigen::RowVector3f::Zero();
+  }
+  return normals;
+}
+
+Eigen::MatrixX3d vertex_normals(const Eigen::MatrixX3d& positions, const RowMatrixX3i& triangles) {
+  Eigen::MatrixX3d normals = area_normal_sums(positions, triangles);
+  for (Eigen::Index v = 0; v < normals.rows(); ++v) {
+    const double length = normals.row(v).norm();
+    if (length > 0) normals.row(v) /= length;
   }
   return normals;
 }

@@ -1,5 +1,6 @@
-// Normals of a triangle mesh, the one implementation shared by the synthetic scans, the scan fit, the dense
-// model and its glTF export (the GPU recomputes the same area-weighted normals in shaders/vertex_normals.comp).
+// Normals of a triangle mesh, the one implementation shared by the synthetic scans, the scan fit, the sparse
+// mesh, the dense model and its glTF export, and the tests' reference for the GPU (which recomputes the same
+// area-weighted normals in shaders/vertex_normals.comp, with (0, 0, 1) for a vertex in no triangle).
 #pragma once
 
 #include "common/mesh.h"
@@ -14,5 +15,8 @@ RowMatrixX3f triangle_normals(const RowMatrixX3f& positions, const RowMatrixX3i&
 // incident triangles per vertex round the same way on every platform. A vertex no triangle uses gets a zero
 // row: callers that need a unit vector everywhere (glTF) choose their own fallback.
 RowMatrixX3f vertex_normals(const RowMatrixX3f& positions, const RowMatrixX3i& triangles);
+
+// The same in double throughout (the sparse mesh of the dense stage: N × 3 marker positions).
+Eigen::MatrixX3d vertex_normals(const Eigen::MatrixX3d& positions, const RowMatrixX3i& triangles);
 
 }  // namespace dh

@@ -6,7 +6,11 @@
 #include <string>
 #include <vector>
 
+#include "common/linear_shape.h"
+
 namespace dh {
+
+using SparseTriangles = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;  // F × 3 marker indices
 
 struct SparseModel {
   std::vector<std::string> labels;  // N markers (rigid HEAD* markers included)
@@ -19,13 +23,13 @@ struct SparseModel {
   Eigen::MatrixX3d rigid_reference;         // |rigid_markers| × 3, their reference configuration (mm)
   std::vector<int> always_observed;         // R: markers seen in every aligned frame
   Eigen::VectorXd observation_rate;         // N, fraction of frames each marker was seen in
-  Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> triangles;  // sparse triangulation (dense stage)
+  SparseTriangles triangles;                // sparse triangulation (dense stage)
 
   int marker_count() const { return static_cast<int>(labels.size()); }
   int mode_count() const { return static_cast<int>(modes.cols()); }
   // Shape for coefficients α (q): N × 3 positions.
   Eigen::MatrixX3d shape(const Eigen::VectorXd& alpha) const {
-    const Eigen::VectorXd x = mean + modes * alpha;
+    const Eigen::VectorXd x = linear_shape(mean, modes, alpha);
     return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(x.data(),
                                                                                           marker_count(), 3);
   }

@@ -7,6 +7,7 @@
 
 #include "common/dense_decompositions.h"
 #include "common/error.h"
+#include "common/linear_shape.h"
 
 namespace dh {
 
@@ -118,7 +119,7 @@ MarkerTrackResult track_from_markers(const MarkerSequence& markers, const Sparse
       ++observed;
     }
     alpha = normal.ldlt().solve(rhs);
-    const Eigen::VectorXd fitted = model.mean + model.modes * alpha;
+    const Eigen::VectorXd fitted = linear_shape(model.mean, model.modes, alpha);
     double sum = 0;
     for (int i = 0; i < N; ++i)
       if (!is_rigid[size_t(i)] && seen[size_t(i)])

@@ -5,12 +5,44 @@
 #include <random>
 
 #include "common/error.h"
+#include "common/mesh_normals.h"
 #include "dense_blender.h"
 #include "engine_test_support.h"
 
 using namespace dh;
 
 namespace {
+// CPU reference of the blend: the same sum in double.
+std::vector<float> blend_positions_cpu(const BlendGeometry& g, std::span<const float> alpha) {
+  const size_t n3 = 3 * static_cast<size_t>(g.vertex_count);
+  std::vector<float> out(n3);
+  for (size_t i = 0; i < n3; ++i) {
+    double x = g.mean[i];
+    for (int k = 0; k < g.mode_count; ++k) x += double(alpha[k]) * g.modes[k * n3 + i];
+    out[i] = static_cast<float>(x);
+  }
+  return out;
+}
+
+// CPU reference of the GPU normals: the library's area-weighted vertex normals (mesh_normals.h), with the
+// shader's fallback for a vertex in no triangle, (0, 0, 1).
+std::vector<float> vertex_normals_cpu(int vertex_count, std::span<const float> p,
+                                      std::span<const std::int32_t> triangles) {
+  const RowMatrixX3f positions = Eigen::Map<const RowMatrixX3f>(p.data(), vertex_count, 3);
+  const RowMatrixX3i tris =
+      Eigen::Map<const RowMatrixX3i>(triangles.data(), static_cast<Eigen::Index>(triangles.size() / 3), 3);
+  RowMatrixX3f n = vertex_normals(positions, tris);
+  for (int v = 0; v < vertex_count; ++v)
+    if (n.row(v).isZero(0)) n.row(v) << 0, 0, 1;
+  return std::vector<float>(n.data(), n.data() + n.size());
+}
+
+// Blend and normals, as the frame loop records them.
+void record(const DenseBlender& blender, VkCommandBuffer cmd, std::span<const float> alpha) {
+  blender.record_blend(cmd, alpha);
+  blender.record_normals(cmd);
+}
+
 float extent_of(const DenseModel& m) {
   return (m.mean.positions.colwise().maxCoeff() - m.mean.positions.colwise().minCoeff()).maxCoeff();
 }
@@ -40,7 +72,7 @@ TEST_CASE("GPU blend equals the CPU reference and GPU normals equal CPU normals"
     for (int trial = 0; trial < 3; ++trial) {
       std::vector<float> alpha(8);
       for (float& a : alpha) a = trial == 0 ? 0.0f : 1.5f * normal(rng);
-      ctx.submit_and_wait([&](VkCommandBuffer cmd) { blender.record(cmd, alpha); });
+      ctx.submit_and_wait([&](VkCommandBuffer cmd) { record(blender, cmd, alpha); });
       const std::vector<float> gpu = blender.read_positions();
       const std::vector<float> cpu = blend_positions_cpu(geometry, alpha);
       REQUIRE(gpu.size() == cpu.size());
@@ -91,7 +123,7 @@ TEST_CASE("GPU normals are area weighted") {
     g.triangles = tris;
     GpuContext ctx(test::test_gpu_options());
     DenseBlender blender(ctx, g);
-    ctx.submit_and_wait([&](VkCommandBuffer cmd) { blender.record(cmd, {}); });
+    ctx.submit_and_wait([&](VkCommandBuffer cmd) { record(blender, cmd, {}); });
     const std::vector<float> n = blender.read_normals();
     const std::vector<float> ref = vertex_normals_cpu(4, mean, tris);
     CHECK(angle_deg(&n[0], &ref[0]) < 0.1);
@@ -108,7 +140,7 @@ TEST_CASE("a coefficient vector of the wrong length is refused") {
     GpuContext ctx(test::test_gpu_options());
     DenseBlender blender(ctx, blend_geometry(model));
     const std::vector<float> alpha(2, 0.0f);
-    CHECK_THROWS_WITH_AS(ctx.submit_and_wait([&](VkCommandBuffer cmd) { blender.record(cmd, alpha); }),
+    CHECK_THROWS_WITH_AS(ctx.submit_and_wait([&](VkCommandBuffer cmd) { record(blender, cmd, alpha); }),
                          doctest::Contains("2 coefficients for a model with 3 modes"), dh::Error);
   }
   guard.check();
