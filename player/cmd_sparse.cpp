@@ -1,5 +1,5 @@
 // densehead sparse: the sparse speech modes of a marker capture (paper §3): head-motion compensation, PCA
-// with missing data, canonical modes; writes sparse.json (schema: offline/sparse/sparse_model_json.h).
+// with missing data, canonical modes; writes sparse.json (schema: offline/formats/sparse_model_json.h).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -9,8 +9,9 @@
 
 #include "command.h"
 #include "common/error.h"
+#include "common/timing.h"
 #include "formats/marker_io.h"
-#include "sparse/sparse_model_json.h"
+#include "sparse/sparse_model_file.h"
 #include "sparse/sparse_modes.h"
 #include "track/track_csv.h"
 
@@ -29,13 +30,96 @@ void write_coefficient_track(const std::string& path, const dh::SparseModesResul
   dh::write_track_csv(path, track);
 }
 
+struct Args {
+  std::string markers, out, coefficients, rigid = "^HEAD", pose_smoothing = "auto";
+  int modes = 7, max_iterations = 200, threads = 0;
+  double variance = 0, tolerance = 1e-6;
+  bool quiet = false;
+};
+
+// --pose-smoothing: 'auto' or a number of frames.
+void set_pose_smoothing(const std::string& text, dh::HeadAlignmentOptions& head) {
+  if (text == "auto") {
+    head.pose_smoothing = -1;
+    return;
+  }
+  size_t used = 0;
+  int frames = -1;
+  try {
+    frames = std::stoi(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || frames < 0 || frames > 100000)
+    throw dh::Error("--pose-smoothing: expected 'auto' or a number of frames >= 0, got '" + text + "'");
+  head.pose_smoothing = frames;
+  head.pose_smoothing_max = std::max(frames, 1);
+}
+
+dh::SparseModesOptions sparse_options(const Args& args,
+                                      const std::function<void(const std::string&)>& progress) {
+  dh::SparseModesOptions options;
+  options.rigid_pattern = args.rigid;
+  options.modes = args.modes;
+  options.variance = args.variance;
+  options.tolerance = args.tolerance;
+  options.max_iterations = args.max_iterations;
+  options.threads = args.threads;
+  options.progress = progress;
+  set_pose_smoothing(args.pose_smoothing, options.head);
+  return options;
+}
+
+// What was written and how it was obtained: frames, head alignment, R, EM, the modes' variances.
+void print_summary(const Args& args, const dh::SparseModesResult& result, double seconds) {
+  const dh::SparseModel& model = result.model;
+  const dh::PcaMissingResult& pca = result.pca;
+  std::printf("wrote %s: %d markers, %d modes (%.2f s)\n", args.out.c_str(), model.marker_count(),
+              model.mode_count(), seconds);
+  std::printf("  frames: %d in, %zu aligned, %zu used, %zu excluded", result.input_frames,
+              result.head.aligned_frames.size(), result.pca_frames.size(), result.excluded_frames.size());
+  if (!result.excluded_frames.empty())
+    std::printf(
+        " (%zu with fewer than 3 rigid markers visible, %d with nothing observed, %d with only rigid "
+        "markers)",
+        result.head.excluded_frames.size(), result.frames_without_markers, result.frames_only_rigid);
+  std::printf("\n  head: %zu rigid markers matching '%s'; rigid-fit residual median %.3f mm, max %.3f mm\n",
+              result.head.rigid_markers.size(), args.rigid.c_str(), result.head.residual_median_mm,
+              result.head.residual_max_mm);
+  if (result.head.pose_smoothing > 0)
+    std::printf(
+        "        poses smoothed over ±%d frames%s: rotation changed by median %.4f deg, max %.4f deg\n",
+        result.head.pose_smoothing, args.pose_smoothing == "auto" ? " (auto)" : "",
+        result.head.smoothing_change_median_deg, result.head.smoothing_change_max_deg);
+  else
+    std::printf("        poses not smoothed (--pose-smoothing 0)\n");
+  if (!result.dropped_markers.empty()) {
+    std::printf("  dropped (never observed):");
+    for (const auto& label : result.dropped_markers) std::printf(" %s", label.c_str());
+    std::printf("\n");
+  }
+  std::printf("  R: %zu of %d markers seen in every used frame; %d observation patterns; initialisation %s\n",
+              pca.always_observed.size(), model.marker_count(), pca.patterns,
+              dh::to_string(pca.initialisation));
+  if (!pca.initialisation_note.empty()) std::printf("    (%s)\n", pca.initialisation_note.c_str());
+  std::printf("  EM: %d iterations, stopped on %s: %s\n", pca.iterations, dh::to_string(pca.stop_reason),
+              pca.stop_message.c_str());
+  if (!pca.log.empty())
+    std::printf("      observed-entry RMS %.4f mm (first iteration %.4f mm)\n", pca.log.back().rms_mm,
+                pca.log.front().rms_mm);
+  std::printf("  mode   sigma (mm)   explained   cumulative\n");
+  double cumulative = 0;
+  for (int k = 0; k < model.mode_count(); ++k) {
+    cumulative += model.explained_variance(k);
+    std::printf("  %4d   %10.3f   %8.2f %%   %8.2f %%\n", k + 1, model.sigma(k),
+                100 * model.explained_variance(k), 100 * cumulative);
+  }
+  if (args.variance > 0 && cumulative < args.variance)
+    std::printf("  note: --variance %.3g was chosen on the step-1 PCA; the final modes explain %.2f %%\n",
+                args.variance, 100 * cumulative);
+}
+
 std::function<int()> setup(CLI::App& app) {
-  struct Args {
-    std::string markers, out, coefficients, rigid = "^HEAD", pose_smoothing = "auto";
-    int modes = 7, max_iterations = 200, threads = 0;
-    double variance = 0, tolerance = 1e-6;
-    bool quiet = false;
-  };
   auto args = std::make_shared<Args>();
   app.description(
       "Sparse speech modes of a marker capture (paper §3): every frame is aligned to a reference head pose\n"
@@ -79,79 +163,17 @@ std::function<int()> setup(CLI::App& app) {
     };
     progress("reading " + args->markers);
     const dh::MarkerSequence markers = dh::read_markers(args->markers);
-
-    dh::SparseModesOptions options;
-    options.rigid_pattern = args->rigid;
-    options.modes = args->modes;
-    options.variance = args->variance;
-    options.tolerance = args->tolerance;
-    options.max_iterations = args->max_iterations;
-    options.threads = args->threads;
-    options.progress = progress;
-    if (args->pose_smoothing == "auto") {
-      options.head.pose_smoothing = -1;
-    } else {
-      size_t used = 0;
-      int frames = -1;
-      try {
-        frames = std::stoi(args->pose_smoothing, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != args->pose_smoothing.size() || frames < 0 || frames > 100000)
-        throw dh::Error("--pose-smoothing: expected 'auto' or a number of frames >= 0, got '" + args->pose_smoothing +
-                        "'");
-      options.head.pose_smoothing = frames;
-      options.head.pose_smoothing_max = std::max(frames, 1);
-    }
-    const dh::SparseModesResult result = dh::compute_sparse_modes(markers, options);
-    const dh::SparseModelFile file = dh::make_sparse_model_file(result, options);
-    dh::write_sparse_model_json(args->out, file);
+    const dh::SparseModesOptions options = sparse_options(*args, progress);
+    const dh::SparseModesResult result =
+        dh::naming_flags({{"rigid_pattern", "--rigid-markers"},
+                          {"modes", "--modes"},
+                          {"variance", "--variance"},
+                          {"tolerance", "--tolerance"},
+                          {"max_iterations", "--max-iterations"}},
+                         [&] { return dh::compute_sparse_modes(markers, options); });
+    dh::write_sparse_model_json(args->out, dh::make_sparse_model_file(result, options));
     if (!args->coefficients.empty()) write_coefficient_track(args->coefficients, result, markers.rate_hz);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-
-    const dh::SparseModel& model = result.model;
-    const dh::PcaMissingResult& pca = result.pca;
-    std::printf("wrote %s: %d markers, %d modes (%.2f s)\n", args->out.c_str(), model.marker_count(),
-                model.mode_count(), seconds);
-    std::printf("  frames: %d in, %zu aligned, %zu used, %zu excluded", result.input_frames,
-                result.head.aligned_frames.size(), result.pca_frames.size(), result.excluded_frames.size());
-    if (!result.excluded_frames.empty())
-      std::printf(" (%zu with fewer than 3 rigid markers visible, %d with nothing observed, %d with only rigid "
-                  "markers)",
-                  result.head.excluded_frames.size(), result.frames_without_markers, result.frames_only_rigid);
-    std::printf("\n  head: %zu rigid markers matching '%s'; rigid-fit residual median %.3f mm, max %.3f mm\n",
-                result.head.rigid_markers.size(), args->rigid.c_str(), result.head.residual_median_mm,
-                result.head.residual_max_mm);
-    if (result.head.pose_smoothing > 0)
-      std::printf("        poses smoothed over ±%d frames%s: rotation changed by median %.4f deg, max %.4f deg\n",
-                  result.head.pose_smoothing, args->pose_smoothing == "auto" ? " (auto)" : "",
-                  result.head.smoothing_change_median_deg, result.head.smoothing_change_max_deg);
-    else
-      std::printf("        poses not smoothed (--pose-smoothing 0)\n");
-    if (!result.dropped_markers.empty()) {
-      std::printf("  dropped (never observed):");
-      for (const auto& label : result.dropped_markers) std::printf(" %s", label.c_str());
-      std::printf("\n");
-    }
-    std::printf("  R: %zu of %d markers seen in every used frame; %d observation patterns; initialisation %s\n",
-                pca.always_observed.size(), model.marker_count(), pca.patterns, dh::to_string(pca.initialisation));
-    if (!pca.initialisation_note.empty()) std::printf("    (%s)\n", pca.initialisation_note.c_str());
-    std::printf("  EM: %d iterations, stopped on %s: %s\n", pca.iterations, dh::to_string(pca.stop_reason),
-                pca.stop_message.c_str());
-    if (!pca.log.empty())
-      std::printf("      observed-entry RMS %.4f mm (first iteration %.4f mm)\n", pca.log.back().rms_mm,
-                  pca.log.front().rms_mm);
-    std::printf("  mode   sigma (mm)   explained   cumulative\n");
-    double cumulative = 0;
-    for (int k = 0; k < model.mode_count(); ++k) {
-      cumulative += model.explained_variance(k);
-      std::printf("  %4d   %10.3f   %8.2f %%   %8.2f %%\n", k + 1, model.sigma(k), 100 * model.explained_variance(k),
-                  100 * cumulative);
-    }
-    if (args->variance > 0 && cumulative < args->variance)
-      std::printf("  note: --variance %.3g was chosen on the step-1 PCA; the final modes explain %.2f %%\n",
-                  args->variance, 100 * cumulative);
+    print_summary(*args, result, dh::seconds_since(start));
     for (const auto& w : result.warnings) std::fprintf(stderr, "sparse: warning: %s\n", w.c_str());
     return 0;
   };

@@ -6,7 +6,8 @@
 //   ─▶ DenseModel (reference topology, UVs, texture; normal deltas per mode) + leave-one-viseme-out errors
 //   + the mouth opening of every viseme rebuilt through the model beside its scan's (mouth_opening.h).
 //
-// Nothing is written here: `densehead build` (player/cmd_build.cpp) reads the files, calls this, and
+// Nothing is read or written here: `densehead build` (player/cmd_build.cpp) reads the files (the scans with
+// read_scan_folder, formats/scan_folder.h), calls this, and
 // writes model.glb and the reports atomically, so a failure leaves no partial output.
 #pragma once
 
@@ -23,19 +24,10 @@
 #include "dense/normal_transfer.h"
 #include "dense/sparse_scan_fit.h"
 #include "dense/sparse_triangulation.h"
+#include "formats/scan_folder.h"
 #include "sparse/sparse_modes.h"
 
 namespace dh {
-
-struct LabelledScan {
-  std::string label;            // file stem, e.g. "a"
-  std::filesystem::path file;   // for messages
-  Mesh mesh;                    // scanner coordinates
-};
-
-// All *.ply, *.obj, *.glb, *.gltf in `dir`, sorted by label; throws dh::Error for a missing folder, an
-// empty one, two files with the same stem, or an unreadable scan (the reader's message names the file).
-std::vector<LabelledScan> read_scan_folder(const std::filesystem::path& dir);
 
 struct BuildOptions {
   SparseModesOptions sparse;                 // modes (q), rigid pattern, EM settings

@@ -1,17 +1,17 @@
 // Sparse triangulation (see sparse_triangulation.h).
 #include "dense/sparse_triangulation.h"
 
-#include <Eigen/Geometry>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <fstream>
+#include <functional>
 #include <map>
 #include <set>
-#include <sstream>
 
 #include "common/error.h"
+#include "common/mesh_normals.h"
 
 namespace dh {
 
@@ -79,65 +79,56 @@ SparseTriangles delaunay_2d(const Eigen::MatrixX2d& in) {
 }
 
 Eigen::MatrixX3d sparse_vertex_normals(const Eigen::MatrixX3d& x, const SparseTriangles& f) {
-  Eigen::MatrixX3d n = Eigen::MatrixX3d::Zero(x.rows(), 3);
-  for (int i = 0; i < f.rows(); ++i) {
-    const Eigen::Vector3d a = x.row(f(i, 0)), b = x.row(f(i, 1)), c = x.row(f(i, 2));
-    const Eigen::RowVector3d an = (b - a).cross(c - a).transpose();
-    for (int k = 0; k < 3; ++k) n.row(f(i, k)) += an;
-  }
-  for (int v = 0; v < n.rows(); ++v) {
-    const double len = n.row(v).norm();
-    if (len > 0) n.row(v) /= len;
-  }
-  return n;
+  return vertex_normals(x, f);
 }
 
-SparseTriangulationResult triangulate_sparse_model(const SparseModel& model,
-                                                   const SparseTriangulationOptions& options) {
-  SparseTriangulationResult result;
-  const int n = model.marker_count();
-  const Eigen::MatrixX3d mean = model.shape(Eigen::VectorXd::Zero(model.mode_count()));
+namespace {
+
+// The markers to triangulate: all but the excluded ones.
+std::vector<int> used_markers(int n, const std::vector<int>& excluded_markers) {
+  const std::set<int> excluded(excluded_markers.begin(), excluded_markers.end());
   std::vector<int> used;
-  {
-    std::set<int> excluded(options.excluded_markers.begin(), options.excluded_markers.end());
-    for (int i = 0; i < n; ++i)
-      if (!excluded.count(i)) used.push_back(i);
-  }
+  for (int i = 0; i < n; ++i)
+    if (!excluded.count(i)) used.push_back(i);
   if (used.size() < 3) throw Error("sparse triangulation: fewer than 3 markers to triangulate");
-  Eigen::MatrixX3d x(used.size(), 3);
-  for (size_t i = 0; i < used.size(); ++i) x.row(i) = mean.row(used[i]);
-  const Eigen::RowVector3d centroid = x.colwise().mean();
-  const Eigen::MatrixX3d xc = x.rowwise() - centroid;
+  return used;
+}
+
+// The frontal frame of a marker cloud x (centred: xc): right and up span the projection plane, axis points
+// out of the face; (right, up, axis) right-handed.
+struct FrontalFrame {
+  Eigen::Vector3d right, up, axis;
+};
+
+FrontalFrame frontal_frame(const Eigen::MatrixX3d& xc) {
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(xc.transpose() * xc);
   // Smallest principal axis = depth. It points out of the face where the centre of the marker cloud
   // (nose, lips) stands in front of its rim (cheeks, jaw line).
   Eigen::Vector3d axis = eig.eigenvectors().col(0);
   const Eigen::Vector3d u = eig.eigenvectors().col(2), v = eig.eigenvectors().col(1);
-  {
-    Eigen::VectorXd depth = xc * axis, radial(x.rows());
-    for (int i = 0; i < x.rows(); ++i) radial[i] = std::hypot(xc.row(i).dot(u), xc.row(i).dot(v));
-    double median_r;
-    {
-      std::vector<double> r(radial.data(), radial.data() + radial.size());
-      std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
-      median_r = r[r.size() / 2];
-    }
-    double inner = 0, outer = 0;
-    int ni = 0, no = 0;
-    for (int i = 0; i < x.rows(); ++i) {
-      if (radial[i] < median_r) inner += depth[i], ++ni;
-      else outer += depth[i], ++no;
-    }
-    if (ni > 0 && no > 0 && inner / ni < outer / no) axis = -axis;
+  Eigen::VectorXd depth = xc * axis, radial(xc.rows());
+  for (int i = 0; i < xc.rows(); ++i) radial[i] = std::hypot(xc.row(i).dot(u), xc.row(i).dot(v));
+  std::vector<double> r(radial.data(), radial.data() + radial.size());
+  std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+  const double median_r = r[r.size() / 2];
+  double inner = 0, outer = 0;
+  int ni = 0, no = 0;
+  for (int i = 0; i < xc.rows(); ++i) {
+    if (radial[i] < median_r)
+      inner += depth[i], ++ni;
+    else
+      outer += depth[i], ++no;
   }
-  result.frontal_axis = axis;
-  const Eigen::Vector3d right = u, up = axis.cross(right);  // (right, up, axis) right-handed
-  Eigen::MatrixX2d proj(x.rows(), 2);
-  for (int i = 0; i < x.rows(); ++i) proj.row(i) << xc.row(i).dot(right), xc.row(i).dot(up);
-  SparseTriangles local = delaunay_2d(proj);  // CCW in (right, up) = CCW seen from the front
+  if (ni > 0 && no > 0 && inner / ni < outer / no) axis = -axis;
+  return {u, axis.cross(u), axis};
+}
 
-  // Edge lengths and their change over the modes (first order, ±1σ).
-  std::map<std::pair<int, int>, int> edge_id;
+// The Delaunay edges (into result.edges, in first-seen order) with their length and their change over the
+// modes (first order, ±1σ, as a fraction of the length: result.edge_strain). Returns the lengths.
+std::vector<double> measure_edges(const SparseModel& model, const Eigen::MatrixX3d& mean,
+                                  const std::vector<int>& used, const SparseTriangles& local,
+                                  std::map<std::pair<int, int>, int>& edge_id,
+                                  SparseTriangulationResult& result) {
   for (int t = 0; t < local.rows(); ++t)
     for (int e = 0; e < 3; ++e) {
       const int a = used[local(t, e)], b = used[local(t, (e + 1) % 3)];
@@ -160,42 +151,44 @@ SparseTriangulationResult triangulate_sparse_model(const SparseModel& model,
     }
     result.edge_strain.push_back(std::sqrt(var) / std::max(1e-9, length[e]));
   }
-  std::vector<double> sorted = length;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  const double median_length = sorted.empty() ? 0 : sorted[sorted.size() / 2];
+  return length;
+}
 
-  std::vector<std::array<int, 3>> tris;
-  for (int t = 0; t < local.rows(); ++t) tris.push_back({used[local(t, 0)], used[local(t, 1)], used[local(t, 2)]});
-  auto eid = [&](int a, int b) { return edge_id.at({std::min(a, b), std::max(a, b)}); };
+using Triangle = std::array<int, 3>;
 
-  // Mouth: drop triangles with a lip-gap edge.
+// Mouth: drops the triangles with a lip-gap edge (strain above the threshold).
+void remove_mouth(std::vector<Triangle>& tris, const std::function<int(int, int)>& eid, double threshold,
+                  SparseTriangulationResult& result) {
   std::set<int> mouth;
   for (size_t e = 0; e < result.edges.size(); ++e)
-    if (result.edge_strain[e] > options.mouth_strain_threshold) mouth.insert(static_cast<int>(e));
-  {
-    std::vector<std::array<int, 3>> keep;
-    for (const auto& t : tris) {
-      bool gap = false;
-      for (int e = 0; e < 3; ++e) gap |= mouth.count(eid(t[e], t[(e + 1) % 3])) > 0;
-      if (gap) ++result.removed_mouth;
-      else keep.push_back(t);
-    }
-    tris.swap(keep);
+    if (result.edge_strain[e] > threshold) mouth.insert(static_cast<int>(e));
+  std::vector<Triangle> keep;
+  for (const auto& t : tris) {
+    bool gap = false;
+    for (int e = 0; e < 3; ++e) gap |= mouth.count(eid(t[e], t[(e + 1) % 3])) > 0;
+    if (gap)
+      ++result.removed_mouth;
+    else
+      keep.push_back(t);
   }
+  tris.swap(keep);
   for (int e : mouth) result.mouth_edges.push_back(result.edges[e]);
+}
 
-  // Border: peel hull triangles whose boundary edge is long, until none is.
+// Border: peels hull triangles whose boundary edge is longer than max_length, until none is.
+void peel_border(std::vector<Triangle>& tris, const std::function<int(int, int)>& eid,
+                 const std::vector<double>& length, double max_length, SparseTriangulationResult& result) {
   for (bool changed = true; changed;) {
     changed = false;
     std::map<int, int> uses;
     for (const auto& t : tris)
       for (int e = 0; e < 3; ++e) ++uses[eid(t[e], t[(e + 1) % 3])];
-    std::vector<std::array<int, 3>> keep;
+    std::vector<Triangle> keep;
     for (const auto& t : tris) {
       bool drop = false;
       for (int e = 0; e < 3; ++e) {
         const int id = eid(t[e], t[(e + 1) % 3]);
-        if (uses[id] == 1 && length[id] > options.max_edge_factor * median_length) drop = true;
+        if (uses[id] == 1 && length[id] > max_length) drop = true;
       }
       if (drop) {
         ++result.removed_border;
@@ -206,51 +199,40 @@ SparseTriangulationResult triangulate_sparse_model(const SparseModel& model,
     }
     tris.swap(keep);
   }
+}
+
+}  // namespace
+
+SparseTriangulationResult triangulate_sparse_model(const SparseModel& model,
+                                                   const SparseTriangulationOptions& options) {
+  SparseTriangulationResult result;
+  const Eigen::MatrixX3d mean = model.shape(Eigen::VectorXd::Zero(model.mode_count()));
+  const std::vector<int> used = used_markers(model.marker_count(), options.excluded_markers);
+  Eigen::MatrixX3d x(used.size(), 3);
+  for (size_t i = 0; i < used.size(); ++i) x.row(i) = mean.row(used[i]);
+  const Eigen::RowVector3d centroid = x.colwise().mean();
+  const Eigen::MatrixX3d xc = x.rowwise() - centroid;
+  const FrontalFrame frame = frontal_frame(xc);
+  result.frontal_axis = frame.axis;
+  Eigen::MatrixX2d proj(x.rows(), 2);
+  for (int i = 0; i < x.rows(); ++i) proj.row(i) << xc.row(i).dot(frame.right), xc.row(i).dot(frame.up);
+  const SparseTriangles local = delaunay_2d(proj);  // CCW in (right, up) = CCW seen from the front
+
+  std::map<std::pair<int, int>, int> edge_id;
+  const std::vector<double> length = measure_edges(model, mean, used, local, edge_id, result);
+  std::vector<double> sorted = length;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double median_length = sorted.empty() ? 0 : sorted[sorted.size() / 2];
+
+  std::vector<Triangle> tris;
+  for (int t = 0; t < local.rows(); ++t)
+    tris.push_back({used[local(t, 0)], used[local(t, 1)], used[local(t, 2)]});
+  const auto eid = [&](int a, int b) { return edge_id.at({std::min(a, b), std::max(a, b)}); };
+  remove_mouth(tris, eid, options.mouth_strain_threshold, result);
+  peel_border(tris, eid, length, options.max_edge_factor * median_length, result);
   result.triangles.resize(static_cast<int>(tris.size()), 3);
   for (size_t t = 0; t < tris.size(); ++t) result.triangles.row(t) << tris[t][0], tris[t][1], tris[t][2];
   return result;
-}
-
-SparseTriangles read_triangulation_file(const std::filesystem::path& path, const std::vector<std::string>& labels) {
-  std::ifstream in(path);
-  if (!in) throw file_error(path.string(), "", "cannot open the triangulation file");
-  std::map<std::string, int> by_label;
-  for (size_t i = 0; i < labels.size(); ++i) by_label[labels[i]] = static_cast<int>(i);
-  std::vector<std::array<int, 3>> tris;
-  std::string line;
-  for (int line_no = 1; std::getline(in, line); ++line_no) {
-    if (const auto hash = line.find('#'); hash != std::string::npos) line.resize(hash);
-    std::replace(line.begin(), line.end(), ',', ' ');
-    std::istringstream fields(line);
-    std::vector<std::string> words;
-    for (std::string w; fields >> w;) words.push_back(w);
-    if (words.empty()) continue;
-    const std::string place = "line " + std::to_string(line_no);
-    if (words.size() != 3)
-      throw file_error(path.string(), place, "expected 3 marker labels or indices, found " + std::to_string(words.size()));
-    std::array<int, 3> t{};
-    for (int k = 0; k < 3; ++k) {
-      if (auto it = by_label.find(words[k]); it != by_label.end()) {
-        t[k] = it->second;
-        continue;
-      }
-      char* end = nullptr;
-      const long idx = std::strtol(words[k].c_str(), &end, 10);
-      if (end == words[k].c_str() || *end != '\0')
-        throw file_error(path.string(), place, "'" + words[k] + "' is neither a marker label nor an index");
-      if (idx < 0 || idx >= static_cast<long>(labels.size()))
-        throw file_error(path.string(), place,
-                         "marker index " + words[k] + " out of range 0.." + std::to_string(labels.size() - 1));
-      t[k] = static_cast<int>(idx);
-    }
-    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
-      throw file_error(path.string(), place, "a triangle needs three different markers");
-    tris.push_back(t);
-  }
-  if (tris.empty()) throw file_error(path.string(), "", "no triangles in the triangulation file");
-  SparseTriangles f(static_cast<int>(tris.size()), 3);
-  for (size_t i = 0; i < tris.size(); ++i) f.row(i) << tris[i][0], tris[i][1], tris[i][2];
-  return f;
 }
 
 }  // namespace dh

@@ -1,7 +1,7 @@
 // The sparse mesh the dense stage works on (paper §4.2): a triangulation of the markers, made from the mean
 // sparse shape by a Delaunay triangulation in its frontal projection, with the mouth opening left open —
 // no triangle joins the upper and the lower lip, or the normal transfer would paste lip skin across the
-// mouth. Or read from a file. Per-vertex normals of the sparse mesh.
+// mouth. (Or read from a file: formats/triangulation_file.h.) Per-vertex normals of the sparse mesh.
 #pragma once
 
 #include <Eigen/Core>
@@ -13,8 +13,6 @@
 #include "common/sparse_model.h"
 
 namespace dh {
-
-using SparseTriangles = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;  // F × 3 marker indices
 
 struct SparseTriangulationOptions {
   // Border clean-up: the Delaunay triangulation covers the convex hull; triangles on the border with an
@@ -44,10 +42,6 @@ SparseTriangulationResult triangulate_sparse_model(const SparseModel& model,
 
 // Plain 2D Delaunay (Bowyer–Watson) of points (n × 2); triangles counter-clockwise in the plane.
 SparseTriangles delaunay_2d(const Eigen::MatrixX2d& points);
-
-// A triangulation file: one triangle per line, three marker labels or three 0-based marker indices,
-// separated by spaces, tabs or commas; '#' starts a comment. Throws dh::Error naming the file and line.
-SparseTriangles read_triangulation_file(const std::filesystem::path& path, const std::vector<std::string>& labels);
 
 // Area-weighted unit vertex normals of a sparse mesh (N × 3); zero rows for markers in no triangle.
 Eigen::MatrixX3d sparse_vertex_normals(const Eigen::MatrixX3d& positions, const SparseTriangles& triangles);

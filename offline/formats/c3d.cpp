@@ -78,9 +78,9 @@ OpenC3d open_c3d(const std::filesystem::path& path) {
 
 // ---- parameter parsing ---------------------------------------------------------------------------------
 
-// `bytes` holds the file's first min(file_size, kPrefixBytes) bytes.
-C3dInfo parse_c3d(Bytes bytes, std::size_t file_size, const std::string& file) {
-  C3dInfo info;
+// The header (block 1) and the 4-byte parameter header: sizes, processor, the header words. Returns the
+// byte where the parameter section starts.
+std::size_t parse_header(Bytes bytes, std::size_t file_size, const std::string& file, C3dInfo& info) {
   info.file_size = file_size;
   if (file_size < kBlock)
     throw file_error(file, at_byte(file_size),
@@ -121,7 +121,83 @@ C3dInfo parse_c3d(Bytes bytes, std::size_t file_size, const std::string& file) {
   info.header_data_start = info.header_words[8];
   info.header_analog_samples_per_frame = info.header_words[9];
   info.header_rate = c3d::decode_f32(&bytes[20], proc);
+  return param_start;
+}
 
+// The parameter section's bytes, bounded by its declared end: every read of a record is checked first.
+struct ParameterSection {
+  Bytes bytes;
+  std::size_t end = 0;
+  C3dProcessor processor = C3dProcessor::Intel;
+  const std::string& file;
+
+  void need(std::size_t record, std::size_t until, const char* what) const {
+    if (until > end)
+      throw file_error(file, at_byte(record),
+                       std::string("parameter record runs past the end of the parameter section (byte ") +
+                           std::to_string(end) + ") while reading its " + what);
+  }
+  std::string text(std::size_t at, std::size_t length) const {
+    return trim(std::string(reinterpret_cast<const char*>(&bytes[at]), length));
+  }
+};
+
+// The values of a parameter record from its type byte at `body` on, and its description.
+void read_parameter_values(const ParameterSection& section, std::size_t record, std::size_t body,
+                           C3dParameter& parameter) {
+  const Bytes bytes = section.bytes;
+  section.need(record, body + 2, "type and dimension count");
+  parameter.type = static_cast<std::int8_t>(bytes[body]);
+  const int dimension_count = bytes[body + 1];
+  if (parameter.type != -1 && parameter.type != 1 && parameter.type != 2 && parameter.type != 4)
+    throw file_error(section.file, at_byte(body),
+                     "parameter " + parameter.name + " has type " + std::to_string(parameter.type) +
+                         ", expected -1 (char), 1 (byte), 2 (int16) or 4 (float)");
+  if (dimension_count > 7)
+    throw file_error(section.file, at_byte(body + 1),
+                     "parameter " + parameter.name + " has " + std::to_string(dimension_count) +
+                         " dimensions, expected at most 7");
+  body += 2;
+  section.need(record, body + dimension_count, "dimensions");
+  std::size_t elements = 1;
+  for (int d = 0; d < dimension_count; ++d) {
+    parameter.dimensions.push_back(bytes[body + d]);
+    elements *= bytes[body + d];
+  }
+  body += dimension_count;
+  const std::size_t element_size = static_cast<std::size_t>(std::abs(parameter.type));
+  section.need(record, body + elements * element_size, "data");
+  const unsigned char* data = &bytes[body];
+  if (parameter.type == -1) {
+    std::size_t length = dimension_count == 0 ? 1 : static_cast<std::size_t>(parameter.dimensions[0]);
+    std::size_t count = dimension_count <= 1 ? 1 : (length == 0 ? 0 : elements / length);
+    for (std::size_t s = 0; s < count; ++s)
+      parameter.strings.push_back(
+          trim(std::string(reinterpret_cast<const char*>(data + s * length), length)));
+  } else {
+    parameter.numbers.reserve(elements);
+    for (std::size_t e = 0; e < elements; ++e) {
+      const unsigned char* p = data + e * element_size;
+      if (parameter.type == 1)
+        parameter.numbers.push_back(p[0]);
+      else if (parameter.type == 2)
+        parameter.numbers.push_back(c3d::decode_i16(p, section.processor));
+      else
+        parameter.numbers.push_back(c3d::decode_f32(p, section.processor));
+    }
+  }
+  body += elements * element_size;
+  section.need(record, body + 1, "description length");
+  const std::size_t dlen = bytes[body];
+  section.need(record, body + 1 + dlen, "description");
+  parameter.description = section.text(body + 1, dlen);
+}
+
+// `bytes` holds the file's first min(file_size, kPrefixBytes) bytes: the header, then the group and
+// parameter records one after the other (each says where the next starts).
+C3dInfo parse_c3d(Bytes bytes, std::size_t file_size, const std::string& file) {
+  C3dInfo info;
+  const std::size_t param_start = parse_header(bytes, file_size, file, info);
   if (info.parameter_blocks == 0)
     throw file_error(file, at_byte(param_start + 2), "parameter block count is 0, expected at least 1");
   const std::size_t section_end = param_start + static_cast<std::size_t>(info.parameter_blocks) * kBlock;
@@ -131,79 +207,33 @@ C3dInfo parse_c3d(Bytes bytes, std::size_t file_size, const std::string& file) {
                          " blocks (to byte " + std::to_string(section_end) + ") but the file has only " +
                          std::to_string(file_size) + " bytes");
   // Within the prefix by construction: section_end <= (254 + 255) blocks and <= file_size.
+  const ParameterSection section{bytes, section_end, info.processor, file};
 
   std::vector<std::pair<int, std::string>> groups;  // id (positive), name
   std::size_t pos = param_start + 4;
-  auto need = [&](std::size_t record, std::size_t end, const char* what) {
-    if (end > section_end)
-      throw file_error(file, at_byte(record),
-                       std::string("parameter record runs past the end of the parameter section (byte ") +
-                           std::to_string(section_end) + ") while reading its " + what);
-  };
   while (true) {
     const std::size_t record = pos;
-    need(record, pos + 2, "name length and id");
+    section.need(record, pos + 2, "name length and id");
     const auto name_length_raw = static_cast<std::int8_t>(bytes[pos]);
     const auto id = static_cast<std::int8_t>(bytes[pos + 1]);
     if (name_length_raw == 0) break;  // some writers end the section with an empty record
     const std::size_t name_length = static_cast<std::size_t>(std::abs(static_cast<int>(name_length_raw)));
-    need(record, pos + 2 + name_length + 2, "name and next-record offset");
-    std::string name(reinterpret_cast<const char*>(&bytes[pos + 2]), name_length);
+    section.need(record, pos + 2 + name_length + 2, "name and next-record offset");
+    const std::string name = section.text(pos + 2, name_length);
     const std::size_t offset_field = pos + 2 + name_length;
-    const std::uint16_t next_offset = c3d::decode_u16(&bytes[offset_field], proc);
-    std::size_t body = offset_field + 2;
+    const std::uint16_t next_offset = c3d::decode_u16(&bytes[offset_field], info.processor);
+    const std::size_t body = offset_field + 2;
     if (id < 0) {
-      need(record, body + 1, "description length");
-      const std::size_t dlen = bytes[body];
-      need(record, body + 1 + dlen, "description");
-      groups.emplace_back(-static_cast<int>(id), trim(name));
+      section.need(record, body + 1, "description length");
+      section.need(record, body + 1 + bytes[body], "description");
+      groups.emplace_back(-static_cast<int>(id), name);
     } else if (id > 0) {
       C3dParameter parameter;
-      parameter.name = trim(name);
+      parameter.name = name;
       parameter.group_id = id;
       parameter.locked = name_length_raw < 0;
       parameter.offset = record;
-      need(record, body + 2, "type and dimension count");
-      parameter.type = static_cast<std::int8_t>(bytes[body]);
-      const int dimension_count = bytes[body + 1];
-      if (parameter.type != -1 && parameter.type != 1 && parameter.type != 2 && parameter.type != 4)
-        throw file_error(file, at_byte(body),
-                         "parameter " + parameter.name + " has type " + std::to_string(parameter.type) +
-                             ", expected -1 (char), 1 (byte), 2 (int16) or 4 (float)");
-      if (dimension_count > 7)
-        throw file_error(file, at_byte(body + 1),
-                         "parameter " + parameter.name + " has " + std::to_string(dimension_count) +
-                             " dimensions, expected at most 7");
-      body += 2;
-      need(record, body + dimension_count, "dimensions");
-      std::size_t elements = 1;
-      for (int d = 0; d < dimension_count; ++d) {
-        parameter.dimensions.push_back(bytes[body + d]);
-        elements *= bytes[body + d];
-      }
-      body += dimension_count;
-      const std::size_t element_size = static_cast<std::size_t>(std::abs(parameter.type));
-      need(record, body + elements * element_size, "data");
-      const unsigned char* data = &bytes[body];
-      if (parameter.type == -1) {
-        std::size_t length = dimension_count == 0 ? 1 : static_cast<std::size_t>(parameter.dimensions[0]);
-        std::size_t count = dimension_count <= 1 ? 1 : (length == 0 ? 0 : elements / length);
-        for (std::size_t s = 0; s < count; ++s)
-          parameter.strings.push_back(trim(std::string(reinterpret_cast<const char*>(data + s * length), length)));
-      } else {
-        parameter.numbers.reserve(elements);
-        for (std::size_t e = 0; e < elements; ++e) {
-          const unsigned char* p = data + e * element_size;
-          if (parameter.type == 1) parameter.numbers.push_back(p[0]);
-          else if (parameter.type == 2) parameter.numbers.push_back(c3d::decode_i16(p, proc));
-          else parameter.numbers.push_back(c3d::decode_f32(p, proc));
-        }
-      }
-      body += elements * element_size;
-      need(record, body + 1, "description length");
-      const std::size_t dlen = bytes[body];
-      need(record, body + 1 + dlen, "description");
-      parameter.description = trim(std::string(reinterpret_cast<const char*>(&bytes[body + 1]), dlen));
+      read_parameter_values(section, record, body, parameter);
       info.parameters.push_back(std::move(parameter));
     } else {
       throw file_error(file, at_byte(record + 1),
@@ -264,8 +294,9 @@ std::optional<std::int64_t> trial_field(const C3dInfo& info, std::string_view na
   return word(p->numbers[0]) + word(p->numbers[1]) * 65536;
 }
 
-void resolve_layout(C3dInfo& info, const std::string& file) {
-  // Points: POINT:USED, which the header's word 2 copies.
+// Points and their storage: POINT:USED (header word 2 copies it), the sign of POINT:SCALE (header words 7-8
+// copy it: < 0 float, > 0 scaled int16) and POINT:RATE.
+void resolve_points(C3dInfo& info, const std::string& file) {
   const std::optional<std::int64_t> used = count(info, "POINT", "USED", file);
   if (used && *used != info.header_points)
     throw file_error(file, at_byte(info.find("POINT", "USED")->offset),
@@ -273,7 +304,6 @@ void resolve_layout(C3dInfo& info, const std::string& file) {
                          std::to_string(info.header_points) + " points; they must agree");
   info.points = static_cast<int>(used.value_or(info.header_points));
 
-  // Storage: the sign of POINT:SCALE (header words 7-8 copy it).
   const std::optional<double> point_scale = scalar(info, "POINT", "SCALE", false, file);
   const double scale = point_scale.value_or(info.header_scale);
   if (!std::isfinite(scale) || scale == 0)
@@ -293,61 +323,67 @@ void resolve_layout(C3dInfo& info, const std::string& file) {
   if (!std::isfinite(info.rate_hz) || info.rate_hz <= 0)
     throw file_error(file, rate ? at_byte(info.find("POINT", "RATE")->offset) : at_byte(20),
                      "POINT:RATE is " + std::to_string(info.rate_hz) + ", expected a frame rate > 0 Hz");
+}
 
-  // Frames (c3d.org "Reading the frame count"): POINT:FRAMES unless it is 65535, then POINT:LONG_FRAMES or
-  // the TRIAL fields. Without POINT:FRAMES, the header's raw frame range.
+// Frames (c3d.org "Reading the frame count"): POINT:FRAMES unless it is 65535, then POINT:LONG_FRAMES or
+// the TRIAL fields. Without POINT:FRAMES, the header's raw frame range.
+void resolve_frames(C3dInfo& info, const std::string& file) {
   const std::optional<std::int64_t> frames = count(info, "POINT", "FRAMES", file);
-  if (frames) {
-    info.frames = *frames;
-    if (*frames == 65535) {
-      const std::optional<std::int64_t> long_frames = count(info, "POINT", "LONG_FRAMES", file);
-      const std::optional<std::int64_t> start = trial_field(info, "ACTUAL_START_FIELD");
-      const std::optional<std::int64_t> end = trial_field(info, "ACTUAL_END_FIELD");
-      if (long_frames) {
-        info.frames = *long_frames;
-      } else if (start && end) {
-        if (*end < *start)
-          throw file_error(file, at_byte(info.find("TRIAL", "ACTUAL_END_FIELD")->offset),
-                           "TRIAL:ACTUAL_END_FIELD " + std::to_string(*end) +
-                               " is before TRIAL:ACTUAL_START_FIELD " + std::to_string(*start));
-        info.frames = *end - *start + 1;
-      }
-    }
-  } else {
+  if (!frames) {
     info.frames = info.header_last_frame >= info.header_first_frame
                       ? info.header_last_frame - info.header_first_frame + 1
                       : 0;
+    return;
   }
+  info.frames = *frames;
+  if (*frames != 65535) return;
+  const std::optional<std::int64_t> long_frames = count(info, "POINT", "LONG_FRAMES", file);
+  const std::optional<std::int64_t> start = trial_field(info, "ACTUAL_START_FIELD");
+  const std::optional<std::int64_t> end = trial_field(info, "ACTUAL_END_FIELD");
+  if (long_frames) {
+    info.frames = *long_frames;
+  } else if (start && end) {
+    if (*end < *start)
+      throw file_error(file, at_byte(info.find("TRIAL", "ACTUAL_END_FIELD")->offset),
+                       "TRIAL:ACTUAL_END_FIELD " + std::to_string(*end) +
+                           " is before TRIAL:ACTUAL_START_FIELD " + std::to_string(*start));
+    info.frames = *end - *start + 1;
+  }
+}
 
-  // Analog values after the points in each frame: channels (ANALOG:USED) × samples per frame (ANALOG:RATE /
-  // POINT:RATE, or header word 10). Without ANALOG:USED, header word 3 (their product).
+// Analog values after the points in each frame: channels (ANALOG:USED) × samples per frame (ANALOG:RATE /
+// POINT:RATE, or header word 10). Without ANALOG:USED, header word 3 (their product).
+void resolve_analog(C3dInfo& info, const std::string& file) {
   const std::optional<std::int64_t> channels = count(info, "ANALOG", "USED", file);
-  if (channels) {
-    std::int64_t samples = info.header_analog_samples_per_frame;
-    const std::optional<double> analog_rate = scalar(info, "ANALOG", "RATE", false, file);
-    if (*channels > 0 && analog_rate && std::isfinite(*analog_rate) && *analog_rate > 0) {
-      const double ratio = *analog_rate / info.rate_hz;
-      if (std::abs(ratio - std::round(ratio)) > 1e-3 || ratio > 65535)
-        throw file_error(file, at_byte(info.find("ANALOG", "RATE")->offset),
-                         "ANALOG:RATE " + std::to_string(*analog_rate) + " is not a whole multiple of POINT:RATE " +
-                             std::to_string(info.rate_hz));
-      samples = static_cast<std::int64_t>(std::round(ratio));
-      if (info.header_analog_samples_per_frame != 0 && samples != info.header_analog_samples_per_frame)
-        throw file_error(file, at_byte(18),
-                         "header word 10 says " + std::to_string(info.header_analog_samples_per_frame) +
-                             " analog samples per frame, ANALOG:RATE / POINT:RATE says " +
-                             std::to_string(samples));
-    }
-    const std::int64_t values = *channels * samples;
-    if (values > 0xFFFFFF)
-      throw file_error(file, at_byte(info.find("ANALOG", "USED")->offset),
-                       "ANALOG:USED × samples per frame = " + std::to_string(values) + " is absurd");
-    info.analog_values_per_frame = static_cast<int>(values);
-  } else {
+  if (!channels) {
     info.analog_values_per_frame = info.header_analog_values_per_frame;
+    return;
   }
+  std::int64_t samples = info.header_analog_samples_per_frame;
+  const std::optional<double> analog_rate = scalar(info, "ANALOG", "RATE", false, file);
+  if (*channels > 0 && analog_rate && std::isfinite(*analog_rate) && *analog_rate > 0) {
+    const double ratio = *analog_rate / info.rate_hz;
+    if (std::abs(ratio - std::round(ratio)) > 1e-3 || ratio > 65535)
+      throw file_error(file, at_byte(info.find("ANALOG", "RATE")->offset),
+                       "ANALOG:RATE " + std::to_string(*analog_rate) +
+                           " is not a whole multiple of POINT:RATE " + std::to_string(info.rate_hz));
+    samples = static_cast<std::int64_t>(std::round(ratio));
+    if (info.header_analog_samples_per_frame != 0 && samples != info.header_analog_samples_per_frame)
+      throw file_error(file, at_byte(18),
+                       "header word 10 says " + std::to_string(info.header_analog_samples_per_frame) +
+                           " analog samples per frame, ANALOG:RATE / POINT:RATE says " +
+                           std::to_string(samples));
+  }
+  const std::int64_t values = *channels * samples;
+  if (values > 0xFFFFFF)
+    throw file_error(file, at_byte(info.find("ANALOG", "USED")->offset),
+                     "ANALOG:USED × samples per frame = " + std::to_string(values) + " is absurd");
+  info.analog_values_per_frame = static_cast<int>(values);
+}
 
-  // Data start: POINT:DATA_START, which header word 9 copies.
+// Data start: POINT:DATA_START, which header word 9 copies; then the data must be in the file (checked
+// before anything is allocated from these counts).
+void resolve_data(C3dInfo& info, const std::string& file) {
   const std::optional<std::int64_t> data_start = count(info, "POINT", "DATA_START", file);
   if (data_start && *data_start != info.header_data_start)
     throw file_error(file, at_byte(info.find("POINT", "DATA_START")->offset),
@@ -361,10 +397,6 @@ void resolve_layout(C3dInfo& info, const std::string& file) {
                          std::to_string(info.parameter_block) + ")");
   info.data_offset = (static_cast<std::size_t>(info.data_start) - 1) * kBlock;
 
-  if (const C3dParameter* units = info.find("POINT", "UNITS"); units && !units->strings.empty())
-    info.units = units->strings[0];
-
-  // The data must be in the file: check before anything is allocated from these counts.
   const std::uint64_t value_size = info.float_storage ? 4 : 2;
   const std::uint64_t frame_bytes =
       (4 * static_cast<std::uint64_t>(info.points) + static_cast<std::uint64_t>(info.analog_values_per_frame)) *
@@ -384,6 +416,17 @@ void resolve_layout(C3dInfo& info, const std::string& file) {
                          std::to_string(info.analog_values_per_frame) + " analog values) × " +
                          std::to_string(value_size) + " bytes need " + std::to_string(frames_u * frame_bytes) +
                          " bytes of data, the file has " + std::to_string(available) + " after DATA_START");
+}
+
+// The layout the data section is read with, from the parameters (the header's copies where they are
+// absent), checked against each other and against the file's size.
+void resolve_layout(C3dInfo& info, const std::string& file) {
+  resolve_points(info, file);
+  resolve_frames(info, file);
+  resolve_analog(info, file);
+  if (const C3dParameter* units = info.find("POINT", "UNITS"); units && !units->strings.empty())
+    info.units = units->strings[0];
+  resolve_data(info, file);
 }
 
 float units_to_mm(const C3dInfo& info, const std::string& file) {
@@ -571,21 +614,24 @@ const C3dParameter* C3dInfo::find(std::string_view group, std::string_view name)
   return nullptr;
 }
 
-C3dInfo inspect_c3d(const std::filesystem::path& path) {
-  const std::string file = path.string();
-  const OpenC3d f = open_c3d(path);
+namespace {
+// The parameters and the resolved layout of an open file (checks frames × frame size against its size).
+C3dInfo read_layout(const OpenC3d& f, const std::string& file) {
   C3dInfo info = parse_c3d(Bytes(reinterpret_cast<const unsigned char*>(f.prefix.data()), f.prefix.size()), f.size,
                            file);
   resolve_layout(info, file);
   return info;
 }
+}  // namespace
+
+C3dInfo inspect_c3d(const std::filesystem::path& path) {
+  return read_layout(open_c3d(path), path.string());
+}
 
 MarkerSequence read_c3d(const std::filesystem::path& path) {
   const std::string file = path.string();
   OpenC3d f = open_c3d(path);
-  C3dInfo info = parse_c3d(Bytes(reinterpret_cast<const unsigned char*>(f.prefix.data()), f.prefix.size()), f.size,
-                           file);
-  resolve_layout(info, file);  // checks frames × frame size against the file size
+  const C3dInfo info = read_layout(f, file);
   const float factor = units_to_mm(info, file);
   if (info.frames > std::numeric_limits<int>::max())
     throw file_error(file, at_byte(info.data_offset),
@@ -616,8 +662,11 @@ MarkerSequence read_c3d(const std::filesystem::path& path) {
   return out;
 }
 
-void write_c3d(const std::filesystem::path& path, const MarkerSequence& markers, const C3dWriteOptions& options) {
-  const std::string file = path.string();
+namespace {
+
+// What write_c3d refuses before writing anything: inconsistent sizes, more markers or longer labels than
+// C3D holds, a bad rate, a non-finite observed coordinate. Returns the largest coordinate magnitude.
+float check_writable(const MarkerSequence& markers, const std::string& file) {
   const int n = markers.marker_count();
   const int frames = markers.frame_count();
   if (markers.positions.cols() != 3 * n || markers.observed.cols() != n || markers.observed.rows() != frames)
@@ -630,9 +679,8 @@ void write_c3d(const std::filesystem::path& path, const MarkerSequence& markers,
     throw Error(file + ": cannot write C3D: rate " + std::to_string(markers.rate_hz) + " Hz, expected > 0");
   for (const std::string& label : markers.labels)
     if (label.size() > 255)
-      throw Error(file + ": cannot write C3D: label \"" + label.substr(0, 40) + "…\" is longer than 255 bytes");
-
-  // Coordinates: finite where observed; the largest magnitude sets the float scale.
+      throw Error(file + ": cannot write C3D: label \"" + label.substr(0, 40) +
+                  "…\" is longer than 255 bytes");
   float max_abs = 0;
   for (int t = 0; t < frames; ++t)
     for (int m = 0; m < n; ++m) {
@@ -645,94 +693,135 @@ void write_c3d(const std::filesystem::path& path, const MarkerSequence& markers,
         max_abs = std::max(max_abs, std::abs(v));
       }
     }
-  const bool use_float = options.storage == C3dStorage::Float;
-  float scale;
-  if (use_float) {
-    scale = max_abs > 0 ? -(max_abs / 32000.0f) : -0.01f;
-  } else {
-    scale = options.int16_scale;
-    if (!std::isfinite(scale) || scale <= 0)
-      throw Error(file + ": cannot write C3D: int16 scale " + std::to_string(scale) + ", expected > 0");
-    if (max_abs / scale > 32767.0f)
-      throw Error(file + ": cannot write C3D: a coordinate of " + std::to_string(max_abs) +
-                  " mm does not fit in int16 at " + std::to_string(scale) +
-                  " mm per step; use a larger int16_scale or float storage");
-  }
+  return max_abs;
+}
+
+// POINT:SCALE: negative for float storage (the largest magnitude sets it), the int16 step otherwise.
+float point_scale(const C3dWriteOptions& options, float max_abs, const std::string& file) {
+  if (options.storage == C3dStorage::Float) return max_abs > 0 ? -(max_abs / 32000.0f) : -0.01f;
+  const float scale = options.int16_scale;
+  if (!std::isfinite(scale) || scale <= 0)
+    throw Error(file + ": cannot write C3D: int16 scale " + std::to_string(scale) + ", expected > 0");
+  if (max_abs / scale > 32767.0f)
+    throw Error(file + ": cannot write C3D: a coordinate of " + std::to_string(max_abs) +
+                " mm does not fit in int16 at " + std::to_string(scale) +
+                " mm per step; use a larger int16_scale or float storage");
+  return scale;
+}
+
+// The group and parameter records. DATA_START depends on the section's size, which does not depend on
+// DATA_START's value (so the caller builds them twice).
+std::vector<unsigned char> c3d_parameters(const MarkerSequence& markers, float scale, int data_start) {
+  const int n = markers.marker_count();
+  const int frames = markers.frame_count();
   const bool long_frames = frames >= 65535;
+  ParameterWriter w;
+  w.group(1, "POINT", "3-D point parameters");
+  const std::uint16_t used = static_cast<std::uint16_t>(n);
+  w.int16(1, "USED", true, std::span(&used, 1), false, "Number of 3-D points");
+  w.float32(1, "SCALE", true, scale, "3-D scale factor (negative: float storage)");
+  w.float32(1, "RATE", true, static_cast<float>(markers.rate_hz), "3-D frame rate (Hz)");
+  const std::uint16_t start = static_cast<std::uint16_t>(data_start);
+  w.int16(1, "DATA_START", true, std::span(&start, 1), false, "Block number of the 3-D data");
+  if (!long_frames) {
+    const std::uint16_t f = static_cast<std::uint16_t>(frames);
+    w.int16(1, "FRAMES", true, std::span(&f, 1), false, "Number of frames");
+  } else {
+    w.float32(1, "FRAMES", true, static_cast<float>(frames), "Number of frames");
+    w.float32(1, "LONG_FRAMES", true, static_cast<float>(frames), "Number of frames");
+  }
+  w.text(1, "UNITS", {"mm"}, false, "Units of the 3-D coordinates");
+  for (int chunk = 0; chunk == 0 || chunk * 255 < n; ++chunk) {
+    const auto first = markers.labels.begin() + std::min(n, chunk * 255);
+    const auto last = markers.labels.begin() + std::min(n, chunk * 255 + 255);
+    w.text(1, chunk == 0 ? "LABELS" : "LABELS" + std::to_string(chunk + 1),
+           std::vector<std::string>(first, last), true, "Point labels");
+  }
+  w.group(2, "ANALOG", "Analog data parameters");
+  const std::uint16_t zero = 0;
+  w.int16(2, "USED", true, std::span(&zero, 1), false, "Number of analog channels");
+  w.group(3, "FORCE_PLATFORM", "Force platform parameters");
+  w.int16(3, "USED", true, std::span(&zero, 1), false, "Number of force platforms");
+  if (long_frames) {
+    w.group(4, "TRIAL", "Trial frame range");
+    const std::uint16_t start_field[2] = {1, 0};
+    const std::uint16_t end_field[2] = {static_cast<std::uint16_t>(frames & 0xFFFF),
+                                        static_cast<std::uint16_t>(frames >> 16)};
+    w.int16(4, "ACTUAL_START_FIELD", true, start_field, true, "First frame (low word, high word)");
+    w.int16(4, "ACTUAL_END_FIELD", true, end_field, true, "Last frame (low word, high word)");
+  }
+  return w.finish();
+}
 
-  // Parameters. DATA_START depends on the section's size, which does not depend on DATA_START's value.
-  auto build_parameters = [&](int data_start) {
-    ParameterWriter w;
-    w.group(1, "POINT", "3-D point parameters");
-    const std::uint16_t used = static_cast<std::uint16_t>(n);
-    w.int16(1, "USED", true, std::span(&used, 1), false, "Number of 3-D points");
-    w.float32(1, "SCALE", true, scale, "3-D scale factor (negative: float storage)");
-    w.float32(1, "RATE", true, static_cast<float>(markers.rate_hz), "3-D frame rate (Hz)");
-    const std::uint16_t start = static_cast<std::uint16_t>(data_start);
-    w.int16(1, "DATA_START", true, std::span(&start, 1), false, "Block number of the 3-D data");
-    if (!long_frames) {
-      const std::uint16_t f = static_cast<std::uint16_t>(frames);
-      w.int16(1, "FRAMES", true, std::span(&f, 1), false, "Number of frames");
-    } else {
-      w.float32(1, "FRAMES", true, static_cast<float>(frames), "Number of frames");
-      w.float32(1, "LONG_FRAMES", true, static_cast<float>(frames), "Number of frames");
-    }
-    w.text(1, "UNITS", {"mm"}, false, "Units of the 3-D coordinates");
-    for (int chunk = 0; chunk == 0 || chunk * 255 < n; ++chunk) {
-      const auto first = markers.labels.begin() + std::min(n, chunk * 255);
-      const auto last = markers.labels.begin() + std::min(n, chunk * 255 + 255);
-      w.text(1, chunk == 0 ? "LABELS" : "LABELS" + std::to_string(chunk + 1), std::vector<std::string>(first, last),
-             true, "Point labels");
-    }
-    w.group(2, "ANALOG", "Analog data parameters");
-    const std::uint16_t zero = 0;
-    w.int16(2, "USED", true, std::span(&zero, 1), false, "Number of analog channels");
-    w.group(3, "FORCE_PLATFORM", "Force platform parameters");
-    w.int16(3, "USED", true, std::span(&zero, 1), false, "Number of force platforms");
-    if (long_frames) {
-      w.group(4, "TRIAL", "Trial frame range");
-      const std::uint16_t start_field[2] = {1, 0};
-      const std::uint16_t end_field[2] = {static_cast<std::uint16_t>(frames & 0xFFFF),
-                                          static_cast<std::uint16_t>(frames >> 16)};
-      w.int16(4, "ACTUAL_START_FIELD", true, start_field, true, "First frame (low word, high word)");
-      w.int16(4, "ACTUAL_END_FIELD", true, end_field, true, "Last frame (low word, high word)");
-    }
-    return w.finish();
-  };
-  const std::size_t parameter_bytes = 4 + build_parameters(0).size();
-  const std::size_t parameter_blocks = (parameter_bytes + kBlock - 1) / kBlock;
-  if (parameter_blocks > 255)
-    throw Error(file + ": cannot write C3D: the parameters need " + std::to_string(parameter_blocks) +
-                " blocks, at most 255 (too many or too long labels)");
-  const int data_start = 2 + static_cast<int>(parameter_blocks);
-  const std::vector<unsigned char> records = build_parameters(data_start);
-
-  const std::size_t value_size = use_float ? 4 : 2;
-  const std::size_t frame_bytes = static_cast<std::size_t>(n) * 4 * value_size;
-  const std::size_t data_offset = static_cast<std::size_t>(data_start - 1) * kBlock;
-  std::vector<unsigned char> head(data_offset, 0);
-
-  // Header (block 1).
+// Everything before the data: the header (block 1) and the parameter section (block 2…), data_start − 1
+// blocks.
+std::vector<unsigned char> c3d_head(const MarkerSequence& markers, float scale, int data_start,
+                                    std::size_t parameter_blocks, const std::vector<unsigned char>& records) {
+  std::vector<unsigned char> head(static_cast<std::size_t>(data_start - 1) * kBlock, 0);
   head[0] = 2;
   head[1] = kKey;
-  set_u16(&head[2], static_cast<std::uint16_t>(n));
+  set_u16(&head[2], static_cast<std::uint16_t>(markers.marker_count()));
   set_u16(&head[4], 0);
   set_u16(&head[6], 1);
-  set_u16(&head[8], static_cast<std::uint16_t>(std::min(frames, 65535)));
+  set_u16(&head[8], static_cast<std::uint16_t>(std::min(markers.frame_count(), 65535)));
   set_u16(&head[10], 0);
   set_f32(&head[12], scale);
   set_u16(&head[16], static_cast<std::uint16_t>(data_start));
   set_u16(&head[18], 0);
   set_f32(&head[20], static_cast<float>(markers.rate_hz));
-
-  // Parameter section (block 2…).
   head[kBlock + 0] = 0x01;
   head[kBlock + 1] = kKey;
   head[kBlock + 2] = static_cast<unsigned char>(parameter_blocks);
   head[kBlock + 3] = static_cast<unsigned char>(C3dProcessor::Intel);
   std::memcpy(&head[kBlock + 4], records.data(), records.size());
+  return head;
+}
+
+// Frames [t0, t1) encoded at p (x, y, z, residual per point: residual 0 = seen, −1 = missing); returns the
+// end of what was written.
+unsigned char* encode_frames(const MarkerSequence& markers, int t0, int t1, bool use_float, float scale,
+                             unsigned char* p) {
+  const int n = markers.marker_count();
+  for (int t = t0; t < t1; ++t) {
+    const float* row = markers.positions.row(t).data();
+    for (int m = 0; m < n; ++m) {
+      const bool seen = markers.observed(t, m) != 0;
+      if (use_float) {
+        for (int c = 0; c < 3; ++c) set_f32(p + 4 * c, seen ? row[3 * m + c] : 0.0f);
+        set_f32(p + 12, seen ? 0.0f : -1.0f);
+        p += 16;
+      } else {
+        for (int c = 0; c < 3; ++c) {
+          const long v = seen ? std::lround(row[3 * m + c] / scale) : 0;
+          set_u16(p + 2 * c, static_cast<std::uint16_t>(static_cast<std::int16_t>(v)));
+        }
+        set_u16(p + 6, static_cast<std::uint16_t>(static_cast<std::int16_t>(seen ? 0 : -1)));
+        p += 8;
+      }
+    }
+  }
+  return p;
+}
+
+}  // namespace
+
+void write_c3d(const std::filesystem::path& path, const MarkerSequence& markers,
+               const C3dWriteOptions& options) {
+  const std::string file = path.string();
+  const float scale = point_scale(options, check_writable(markers, file), file);
+  const bool use_float = options.storage == C3dStorage::Float;
+  const std::size_t parameter_bytes = 4 + c3d_parameters(markers, scale, 0).size();
+  const std::size_t parameter_blocks = (parameter_bytes + kBlock - 1) / kBlock;
+  if (parameter_blocks > 255)
+    throw Error(file + ": cannot write C3D: the parameters need " + std::to_string(parameter_blocks) +
+                " blocks, at most 255 (too many or too long labels)");
+  const int data_start = 2 + static_cast<int>(parameter_blocks);
+  const std::vector<unsigned char> head =
+      c3d_head(markers, scale, data_start, parameter_blocks, c3d_parameters(markers, scale, data_start));
 
   // Data, streamed in chunks of frames so memory stays small; the file is padded to whole blocks.
+  const int frames = markers.frame_count();
+  const std::size_t frame_bytes = static_cast<std::size_t>(markers.marker_count()) * 4 * (use_float ? 4 : 2);
   AtomicFile atomic(path);
   std::FILE* out = std::fopen(atomic.temp_path().c_str(), "wb");
   if (!out) throw Error(file + ": cannot write: " + std::strerror(errno));
@@ -740,27 +829,9 @@ void write_c3d(const std::filesystem::path& path, const MarkerSequence& markers,
   const int chunk_frames = static_cast<int>(std::max<std::size_t>(1, (std::size_t{4} << 20) / std::max<std::size_t>(frame_bytes, 1)));
   std::vector<unsigned char> chunk(static_cast<std::size_t>(std::min(chunk_frames, std::max(frames, 1))) * frame_bytes);
   for (int t0 = 0; ok && t0 < frames; t0 += chunk_frames) {
-    const int t1 = std::min(frames, t0 + chunk_frames);
-    unsigned char* p = chunk.data();
-    for (int t = t0; t < t1; ++t) {
-      const float* row = markers.positions.row(t).data();
-      for (int m = 0; m < n; ++m) {
-        const bool seen = markers.observed(t, m) != 0;
-        if (use_float) {
-          for (int c = 0; c < 3; ++c) set_f32(p + 4 * c, seen ? row[3 * m + c] : 0.0f);
-          set_f32(p + 12, seen ? 0.0f : -1.0f);
-          p += 16;
-        } else {
-          for (int c = 0; c < 3; ++c) {
-            const long v = seen ? std::lround(row[3 * m + c] / scale) : 0;
-            set_u16(p + 2 * c, static_cast<std::uint16_t>(static_cast<std::int16_t>(v)));
-          }
-          set_u16(p + 6, static_cast<std::uint16_t>(static_cast<std::int16_t>(seen ? 0 : -1)));
-          p += 8;
-        }
-      }
-    }
-    const std::size_t length = static_cast<std::size_t>(p - chunk.data());
+    const unsigned char* end =
+        encode_frames(markers, t0, std::min(frames, t0 + chunk_frames), use_float, scale, chunk.data());
+    const std::size_t length = static_cast<std::size_t>(end - chunk.data());
     ok = std::fwrite(chunk.data(), 1, length, out) == length;
   }
   const std::size_t data_bytes = static_cast<std::size_t>(frames) * frame_bytes;

@@ -6,11 +6,12 @@
 //   meshes[0]: one TRIANGLES primitive with `targets`, `weights` all 0, `extras.targetNames`.
 //   images/textures/samplers/materials: the mean mesh's texture as PNG (none when it has none).
 //   extras (top level, "densehead_model" = 1): units, sigma, explained_variance, visemes [{label, alpha}],
-//   sparse {labels, rate_hz, mean, modes, sigma, explained_variance, rigid_markers, rigid_reference,
-//   always_observed, observation_rate, triangles}. Matrices are {"rows", "cols", "data" row-major}.
+//   sparse: the sparse model in the JSON form sparse.json has (formats/sparse_model_json.h: labels, rate_hz,
+//   mean, modes, sigma, …). Matrices elsewhere are {"rows", "cols", "data" row-major}.
 // Binary data round-trips bit for bit; JSON doubles too (nlohmann writes the shortest form that reads back
 // exactly). Index: normals (for NORMAL targets when the model has none), writer, reader.
 #include "formats/dense_model_io.h"
+#include "formats/sparse_model_json.h"
 
 #include <nlohmann/json.hpp>
 
@@ -46,14 +47,6 @@ RowMatrixX3f unit_vertex_normals(const RowMatrixX3f& positions, const RowMatrixX
 
 json to_json(const Eigen::VectorXd& v) {
   return json(std::vector<double>(v.data(), v.data() + v.size()));
-}
-
-template <typename Matrix>
-json matrix_json(const Matrix& m) {
-  json data = json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r)
-    for (Eigen::Index c = 0; c < m.cols(); ++c) data.push_back(m(r, c));
-  return {{"rows", m.rows()}, {"cols", m.cols()}, {"data", std::move(data)}};
 }
 
 void require_finite(const Eigen::Ref<const Eigen::MatrixXd>& m, const std::string& file, const char* what) {
@@ -147,8 +140,8 @@ void write_dense_model_glb(const std::filesystem::path& path, const DenseModel& 
 
 namespace {
 
-void write_glb(const std::filesystem::path& path, const DenseModel& model, const WeightAnimation* animation) {
-  const std::string file = path.string();
+// What write_dense_model_glb refuses: sizes that disagree, indices out of range, NaN or infinite values.
+void check_writable(const DenseModel& model, const std::string& file) {
   const Mesh& mean = model.mean;
   const int V = mean.vertex_count();
   const int F = mean.triangle_count();
@@ -186,14 +179,19 @@ void write_glb(const std::filesystem::path& path, const DenseModel& model, const
                  std::to_string(q));
     require_finite(alpha, file, "a viseme's coefficients");
   }
+}
 
-  // NORMAL: the mesh's own when it has unit normals; a zero normal (unused vertex) would fail validation.
-  RowMatrixX3f normals =
-      mean.normals.rows() == V ? mean.normals : unit_vertex_normals(mean.positions, mean.triangles);
+// The NORMAL attribute and targets: the mesh's own normals when they are unit (a zero normal, an unused
+// vertex, would fail validation), and the model's normal deltas or, when it has none, by finite
+// difference N(mean + Δ_k) − N(mean).
+void export_normals(const DenseModel& model, RowMatrixX3f& normals, Eigen::MatrixXf& normal_modes) {
+  const Mesh& mean = model.mean;
+  const int V = mean.vertex_count();
+  const int q = model.mode_count();
+  normals = mean.normals.rows() == V ? mean.normals : unit_vertex_normals(mean.positions, mean.triangles);
   for (int v = 0; v < V; ++v)
     if (!(std::abs(normals.row(v).norm() - 1.0f) < 1e-3f)) normals.row(v) << 0, 0, 1;
-  // NORMAL deltas by finite difference when the model has none: N(mean + Δ_k) − N(mean).
-  Eigen::MatrixXf normal_modes = model.normal_modes;
+  normal_modes = model.normal_modes;
   if (normal_modes.cols() == 0) {
     normal_modes.resize(3 * V, q);
     const RowMatrixX3f base = unit_vertex_normals(mean.positions, mean.triangles);
@@ -204,6 +202,68 @@ void write_glb(const std::filesystem::path& path, const DenseModel& model, const
       normal_modes.col(k) = Eigen::Map<const Eigen::VectorXf>(delta.data(), 3 * V);
     }
   }
+}
+
+// The top-level extras: units, σ, explained variances, the viseme table, the sparse model.
+json model_extras(const DenseModel& model, const std::string& file) {
+  json extras = {{"densehead_model", 1},
+                 {"units", model.units},
+                 {"sigma", to_json(model.sigma)},
+                 {"explained_variance", to_json(model.explained_variance)}};
+  json visemes = json::array();
+  for (const auto& [label, alpha] : model.visemes)
+    visemes.push_back({{"label", label}, {"alpha", to_json(alpha)}});
+  extras["visemes"] = std::move(visemes);
+  if (model.sparse) {
+    const SparseModel& s = *model.sparse;
+    require_finite(s.mean, file, "the sparse mean");
+    require_finite(s.modes, file, "the sparse modes");
+    require_finite(s.rigid_reference, file, "the rigid reference");
+    json sparse = json::object();
+    sparse_model_to_json(s, sparse);  // the same form as in sparse.json
+    extras["sparse"] = std::move(sparse);
+  }
+  return extras;
+}
+
+// The GLB container: the JSON chunk (padded with spaces) and the BIN chunk (spec §4.4.3).
+void write_glb_file(const std::filesystem::path& path, const json& doc, const std::string& bin_bytes) {
+  const auto fail = [&](const std::string& message) {
+    return Error(path.string() + ": cannot write model: " + message);
+  };
+  std::string text = doc.dump();
+  while (text.size() % 4) text += ' ';  // JSON chunk padded with spaces, BIN with zeros (spec §4.4.3)
+  const std::size_t total = 12 + 8 + text.size() + 8 + bin_bytes.size();
+  if (total > std::numeric_limits<std::uint32_t>::max()) throw fail("model larger than 4 GiB");
+  std::string out;
+  out.reserve(total);
+  const auto u32 = [&](std::uint32_t v) {
+    char b[4];
+    std::memcpy(b, &v, 4);
+    out.append(b, 4);
+  };
+  out += "glTF";
+  u32(2);
+  u32(static_cast<std::uint32_t>(total));
+  u32(static_cast<std::uint32_t>(text.size()));
+  out += "JSON";
+  out += text;
+  u32(static_cast<std::uint32_t>(bin_bytes.size()));
+  out.append("BIN\0", 4);
+  out += bin_bytes;
+  write_file_atomic(path, out);
+}
+
+void write_glb(const std::filesystem::path& path, const DenseModel& model, const WeightAnimation* animation) {
+  const std::string file = path.string();
+  check_writable(model, file);
+  const Mesh& mean = model.mean;
+  const int V = mean.vertex_count();
+  const int F = mean.triangle_count();
+  const int q = model.mode_count();
+  RowMatrixX3f normals;
+  Eigen::MatrixXf normal_modes;
+  export_normals(model, normals, normal_modes);
 
   BinBuilder bin;
   AccessorBuilder acc{bin};
@@ -257,54 +317,8 @@ void write_glb(const std::filesystem::path& path, const DenseModel& model, const
   doc["bufferViews"] = std::move(bin.views);
   doc["buffers"] = json::array({{{"byteLength", bin.bytes.size()}}});
 
-  json extras = {{"densehead_model", 1},
-                 {"units", model.units},
-                 {"sigma", to_json(model.sigma)},
-                 {"explained_variance", to_json(model.explained_variance)}};
-  json visemes = json::array();
-  for (const auto& [label, alpha] : model.visemes)
-    visemes.push_back({{"label", label}, {"alpha", to_json(alpha)}});
-  extras["visemes"] = std::move(visemes);
-  if (model.sparse) {
-    const SparseModel& s = *model.sparse;
-    require_finite(s.mean, file, "the sparse mean");
-    require_finite(s.modes, file, "the sparse modes");
-    require_finite(s.rigid_reference, file, "the rigid reference");
-    extras["sparse"] = {{"labels", s.labels},
-                        {"rate_hz", s.rate_hz},
-                        {"mean", to_json(s.mean)},
-                        {"modes", matrix_json(s.modes)},
-                        {"sigma", to_json(s.sigma)},
-                        {"explained_variance", to_json(s.explained_variance)},
-                        {"rigid_markers", s.rigid_markers},
-                        {"rigid_reference", matrix_json(s.rigid_reference)},
-                        {"always_observed", s.always_observed},
-                        {"observation_rate", to_json(s.observation_rate)},
-                        {"triangles", matrix_json(s.triangles)}};
-  }
-  doc["extras"] = std::move(extras);
-
-  std::string text = doc.dump();
-  while (text.size() % 4) text += ' ';  // JSON chunk padded with spaces, BIN with zeros (spec §4.4.3)
-  const std::size_t total = 12 + 8 + text.size() + 8 + bin.bytes.size();
-  if (total > std::numeric_limits<std::uint32_t>::max()) throw fail("model larger than 4 GiB");
-  std::string out;
-  out.reserve(total);
-  const auto u32 = [&](std::uint32_t v) {
-    char b[4];
-    std::memcpy(b, &v, 4);
-    out.append(b, 4);
-  };
-  out += "glTF";
-  u32(2);
-  u32(static_cast<std::uint32_t>(total));
-  u32(static_cast<std::uint32_t>(text.size()));
-  out += "JSON";
-  out += text;
-  u32(static_cast<std::uint32_t>(bin.bytes.size()));
-  out.append("BIN\0", 4);
-  out += bin.bytes;
-  write_file_atomic(path, out);
+  doc["extras"] = model_extras(model, file);
+  write_glb_file(path, doc, bin.bytes);
 }
 
 }  // namespace
@@ -335,15 +349,6 @@ struct JsonReader {
     for (std::size_t i = 0; i < j.size(); ++i) v[i] = number(j[i], key + "[" + std::to_string(i) + "]");
     return v;
   }
-  std::vector<int> ints(const json& j, const std::string& key) const {
-    if (!j.is_array()) fail(key, "an array of integers");
-    std::vector<int> out;
-    for (std::size_t i = 0; i < j.size(); ++i) {
-      if (!j[i].is_number_integer()) fail(key + "[" + std::to_string(i) + "]", "an integer");
-      out.push_back(j[i].get<int>());
-    }
-    return out;
-  }
   std::vector<std::string> strings(const json& j, const std::string& key) const {
     if (!j.is_array()) fail(key, "an array of strings");
     std::vector<std::string> out;
@@ -353,60 +358,18 @@ struct JsonReader {
     }
     return out;
   }
-  template <typename Matrix>
-  Matrix matrix(const json& j, const std::string& key) const {
-    const double rows = number(member(j, key, "rows"), key + ".rows");
-    const double cols = number(member(j, key, "cols"), key + ".cols");
-    const json& data = member(j, key, "data");
-    if (rows < 0 || cols < 0 || rows != std::floor(rows) || cols != std::floor(cols) || !data.is_array() ||
-        static_cast<double>(data.size()) != rows * cols)
-      fail(key, "rows × cols numbers in data (" + std::to_string(rows) + " × " + std::to_string(cols) +
-                    ", found " + std::to_string(data.size()) + ")");
-    constexpr int fixed_cols = Matrix::ColsAtCompileTime;
-    if (fixed_cols != Eigen::Dynamic && cols != static_cast<double>(fixed_cols))
-      fail(key + ".cols", std::to_string(fixed_cols) + ", found " + std::to_string(cols));
-    Matrix m(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
-    for (Eigen::Index r = 0; r < m.rows(); ++r)
-      for (Eigen::Index c = 0; c < m.cols(); ++c) {
-        const json& x = data[std::size_t(r * m.cols() + c)];
-        if constexpr (std::is_integral_v<typename Matrix::Scalar>) {
-          if (!x.is_number_integer()) fail(key + ".data", "integers");
-          m(r, c) = x.get<typename Matrix::Scalar>();
-        } else {
-          m(r, c) = number(x, key + ".data");
-        }
-      }
-    return m;
-  }
 };
 
 }  // namespace
 
-DenseModel read_dense_model_glb(const std::filesystem::path& path) {
-  const std::string file = path.string();
-  const std::string raw = read_file_bytes(path);
-  const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(raw.data()), raw.size());
-  const gltf::GlbChunks chunks = gltf::split_glb(bytes, file);
-  json doc;
-  try {
-    doc = json::parse(chunks.json);
-  } catch (const json::parse_error& e) {
-    throw file_error(file, "JSON chunk byte " + std::to_string(e.byte),
-                     "invalid JSON (" + std::string(e.what()) + ")");
-  }
-  const std::string base_dir = path.has_parent_path() ? path.parent_path().string() : ".";
-  const tinygltf::Model model = gltf::load_model(bytes, true, base_dir, file);
-  if (model.meshes.empty() || model.meshes[0].primitives.empty())
-    throw file_error(file, "meshes", "no mesh with a primitive, expected the dense head");
-  const tinygltf::Primitive& primitive = model.meshes[0].primitives[0];
+namespace {
 
-  DenseModel out;
-  out.mean = gltf::read_primitive(model, primitive, file);
+// The morph targets: POSITION deltas into position_modes, NORMAL deltas (when every target has them) into
+// normal_modes.
+void read_targets(const tinygltf::Model& model, const tinygltf::Primitive& primitive, const std::string& file,
+                  DenseModel& out) {
   const int V = out.mean.vertex_count();
   const int q = static_cast<int>(primitive.targets.size());
-  if (q == 0)
-    throw file_error(file, "meshes[0].primitives[0]",
-                     "no morph targets, expected one per dense mode (is this a densehead model.glb?)");
   out.position_modes.resize(3 * V, q);
   bool all_normals = true;
   for (int k = 0; k < q; ++k) all_normals = all_normals && primitive.targets[k].count("NORMAL");
@@ -431,19 +394,11 @@ DenseModel read_dense_model_glb(const std::filesystem::path& path) {
       out.normal_modes.col(k) = Eigen::Map<const Eigen::VectorXf>(dn.data(), 3 * V);
     }
   }
+}
 
-  const JsonReader r{file};
-  const json& mesh_json = doc["meshes"][0];
-  if (mesh_json.contains("extras") && mesh_json["extras"].contains("targetNames")) {
-    out.mode_names = r.strings(mesh_json["extras"]["targetNames"], "meshes[0].extras.targetNames");
-    if (static_cast<int>(out.mode_names.size()) != q)
-      r.fail("meshes[0].extras.targetNames", std::to_string(q) + " names (one per morph target), found " +
-                                                 std::to_string(out.mode_names.size()));
-  } else {
-    for (int k = 0; k < q; ++k) out.mode_names.push_back("mode" + std::to_string(k + 1));
-  }
-  if (mesh_json.contains("weights")) r.vector(mesh_json["weights"], "meshes[0].weights", q);
-
+// The top-level extras: units, σ, explained variances, the viseme table, the sparse model.
+void read_extras(const json& doc, const JsonReader& r, const std::string& file, DenseModel& out) {
+  const int q = out.mode_count();
   if (!doc.contains("extras") || !doc["extras"].is_object() || !doc["extras"].contains("densehead_model"))
     throw file_error(file, "extras",
                      "no densehead model data (extras.densehead_model), expected a densehead model.glb");
@@ -463,37 +418,51 @@ DenseModel read_dense_model_glb(const std::filesystem::path& path) {
     out.visemes.emplace_back(label.get<std::string>(),
                              r.vector(r.member(visemes[i], key, "alpha"), key + ".alpha", q));
   }
-  if (extras.contains("sparse")) {
-    const json& s = extras["sparse"];
-    const std::string key = "extras.sparse";
-    SparseModel sparse;
-    sparse.labels = r.strings(r.member(s, key, "labels"), key + ".labels");
-    const Eigen::Index N = static_cast<Eigen::Index>(sparse.labels.size());
-    sparse.rate_hz = r.number(r.member(s, key, "rate_hz"), key + ".rate_hz");
-    sparse.mean = r.vector(r.member(s, key, "mean"), key + ".mean", 3 * N);
-    sparse.modes = r.matrix<Eigen::MatrixXd>(r.member(s, key, "modes"), key + ".modes");
-    if (sparse.modes.rows() != 3 * N) r.fail(key + ".modes", std::to_string(3 * N) + " rows (3 per marker)");
-    const Eigen::Index qs = sparse.modes.cols();
-    sparse.sigma = r.vector(r.member(s, key, "sigma"), key + ".sigma", qs);
-    sparse.explained_variance =
-        r.vector(r.member(s, key, "explained_variance"), key + ".explained_variance", qs);
-    sparse.rigid_markers = r.ints(r.member(s, key, "rigid_markers"), key + ".rigid_markers");
-    sparse.rigid_reference =
-        r.matrix<Eigen::MatrixX3d>(r.member(s, key, "rigid_reference"), key + ".rigid_reference");
-    if (sparse.rigid_reference.rows() != static_cast<Eigen::Index>(sparse.rigid_markers.size()))
-      r.fail(key + ".rigid_reference", "one row per rigid marker");
-    sparse.always_observed = r.ints(r.member(s, key, "always_observed"), key + ".always_observed");
-    sparse.observation_rate = r.vector(r.member(s, key, "observation_rate"), key + ".observation_rate", N);
-    using Tri = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;
-    sparse.triangles = r.matrix<Tri>(r.member(s, key, "triangles"), key + ".triangles");
-    for (const std::vector<int>* list : {&sparse.rigid_markers, &sparse.always_observed})
-      for (const int i : *list)
-        if (i < 0 || i >= N)
-          r.fail(key, "marker indices in 0.." + std::to_string(N - 1) + ", found " + std::to_string(i));
-    if (sparse.triangles.size() && (sparse.triangles.minCoeff() < 0 || sparse.triangles.maxCoeff() >= N))
-      r.fail(key + ".triangles", "marker indices in 0.." + std::to_string(N - 1));
-    out.sparse = std::move(sparse);
+  if (extras.contains("sparse"))
+    out.sparse = sparse_model_from_json(extras["sparse"], file, "/extras/sparse");
+}
+
+}  // namespace
+
+DenseModel read_dense_model_glb(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  const std::string raw = read_file_bytes(path);
+  const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(raw.data()), raw.size());
+  const gltf::GlbChunks chunks = gltf::split_glb(bytes, file);
+  json doc;
+  try {
+    doc = json::parse(chunks.json);
+  } catch (const json::parse_error& e) {
+    throw file_error(file, "JSON chunk byte " + std::to_string(e.byte),
+                     "invalid JSON (" + std::string(e.what()) + ")");
   }
+  const std::string base_dir = path.has_parent_path() ? path.parent_path().string() : ".";
+  const tinygltf::Model model = gltf::load_model(bytes, true, base_dir, file);
+  if (model.meshes.empty() || model.meshes[0].primitives.empty())
+    throw file_error(file, "meshes", "no mesh with a primitive, expected the dense head");
+  const tinygltf::Primitive& primitive = model.meshes[0].primitives[0];
+
+  DenseModel out;
+  out.mean = gltf::read_primitive(model, primitive, file);
+  const int q = static_cast<int>(primitive.targets.size());
+  if (q == 0)
+    throw file_error(file, "meshes[0].primitives[0]",
+                     "no morph targets, expected one per dense mode (is this a densehead model.glb?)");
+  read_targets(model, primitive, file, out);
+
+  const JsonReader r{file};
+  const json& mesh_json = doc["meshes"][0];
+  if (mesh_json.contains("extras") && mesh_json["extras"].contains("targetNames")) {
+    out.mode_names = r.strings(mesh_json["extras"]["targetNames"], "meshes[0].extras.targetNames");
+    if (static_cast<int>(out.mode_names.size()) != q)
+      r.fail("meshes[0].extras.targetNames", std::to_string(q) + " names (one per morph target), found " +
+                                                 std::to_string(out.mode_names.size()));
+  } else {
+    for (int k = 0; k < q; ++k) out.mode_names.push_back("mode" + std::to_string(k + 1));
+  }
+  if (mesh_json.contains("weights")) r.vector(mesh_json["weights"], "meshes[0].weights", q);
+
+  read_extras(doc, r, file, out);
   return out;
 }
 

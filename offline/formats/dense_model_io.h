@@ -23,9 +23,10 @@ namespace dh {
 //     vertex.
 //   extras: {"densehead_model": 1, "units", "sigma": [q], "explained_variance": [q],
 //            "visemes": [{"label", "alpha": [q]}] (in order),
-//            "sparse" (when model.sparse): {"labels", "rate_hz", "mean": [3N], "modes", "sigma",
+//            "sparse" (when model.sparse): the SparseModel in the one JSON form sparse.json uses too
+//              (formats/sparse_model_json.h: "labels", "rate_hz", "mean": [[x,y,z] × N], "modes", "sigma",
 //              "explained_variance", "rigid_markers", "rigid_reference", "always_observed",
-//              "observation_rate", "triangles"}}, matrices as {"rows", "cols", "data": row-major}.
+//              "observation_rate", "triangles" when there are some)}.
 // Floats in the BIN chunk and doubles in the JSON read back bit for bit.
 // Throws dh::Error naming the file when the model is inconsistent (sizes, NaN/Inf, no modes); nothing is
 // left at `path` then.

@@ -124,6 +124,10 @@ struct C3dInfo {
   const C3dParameter* find(std::string_view group, std::string_view name) const;
 };
 
+// The header, parameters and data layout of a C3D file, as read_c3d resolves them (same checks, same
+// errors), without reading the data. Only the tests call it today; it ships because it is the reader's own
+// first half (read_c3d is this plus the data section): outside formats/ it would need parse_c3d and
+// resolve_layout exposed, more of the reader's inside in the product than this one call.
 C3dInfo inspect_c3d(const std::filesystem::path& path);
 
 // ---------------------------------------------------------------------------------------------------------

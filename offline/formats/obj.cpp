@@ -121,34 +121,22 @@ ObjCounts prescan(std::string_view text, const std::string& file) {
 
 }  // namespace
 
-Mesh read_obj(const std::filesystem::path& path) {
-  const std::string file = path.string();
-  const std::string text = read_file_bytes(path);
-  const ObjCounts counts = prescan(text, file);
-  if (counts.v == 0) throw file_error(file, "", "no vertices ('v' lines), expected a mesh");
-  if (counts.face_lines.empty()) throw file_error(file, "", "no faces ('f' lines), expected a mesh");
+namespace {
 
-  tinyobj::attrib_t attrib;
-  std::vector<tinyobj::shape_t> shapes;
-  std::vector<tinyobj::material_t> materials;
-  std::string warn, err;
-  const std::string base_dir = (path.has_parent_path() ? path.parent_path().string() : ".") + "/";
-  // triangulate = false: we fan polygons ourselves so the corner order is under our control.
-  if (!tinyobj::LoadObj(&attrib, &shapes, &materials, &warn, &err, file.c_str(), base_dir.c_str(), false))
-    throw file_error(file, "", "cannot parse OBJ: " + err);
-  if (static_cast<long long>(attrib.vertices.size()) != 3 * counts.v)
-    throw file_error(file, "",
-                     "tinyobjloader read " + std::to_string(attrib.vertices.size() / 3) +
-                         " vertices, the file has " + std::to_string(counts.v) + " 'v' lines");
-
-  Mesh mesh;
-  const int vertex_count = static_cast<int>(counts.v);
-  mesh.positions = Eigen::Map<const RowMatrixX3f>(attrib.vertices.data(), vertex_count, 3);
-
-  // Triangles by fan (0, i, i+1), faces in file order (shapes follow the file, faces within each too).
+// The triangles' corners: vertex index, UV (when the file has texcoords) and normal index (-1 when none).
+struct ObjCorners {
   std::vector<std::int32_t> tri;
   std::vector<float> corner_uv;
-  std::vector<int> corner_normal;  // normal index per triangle corner, -1 when none
+  std::vector<int> corner_normal;
+};
+
+// Triangles by fan (0, i, i+1), faces in file order (shapes follow the file, faces within each too).
+ObjCorners fan_triangles(const tinyobj::attrib_t& attrib, const std::vector<tinyobj::shape_t>& shapes,
+                         const ObjCounts& counts, int vertex_count, const std::string& file) {
+  ObjCorners out;
+  std::vector<std::int32_t>& tri = out.tri;
+  std::vector<float>& corner_uv = out.corner_uv;
+  std::vector<int>& corner_normal = out.corner_normal;
   const bool has_uv = !attrib.texcoords.empty();
   std::size_t face_index = 0;
   for (const tinyobj::shape_t& shape : shapes) {
@@ -181,28 +169,12 @@ Mesh read_obj(const std::filesystem::path& path) {
     throw file_error(file, "",
                      "tinyobjloader read " + std::to_string(face_index) + " faces, the file has " +
                          std::to_string(counts.face_lines.size()) + " 'f' lines");
-  const int triangle_count = static_cast<int>(tri.size() / 3);
-  mesh.triangles = Eigen::Map<const RowMatrixX3i>(tri.data(), triangle_count, 3);
+  return out;
+}
 
-  // Per-vertex attributes from each vertex's first corner (a vertex no face uses keeps zeros).
-  std::vector<bool> seen(vertex_count, false);
-  if (has_uv) {
-    mesh.corner_uvs = Eigen::Map<const RowMatrixX2f>(corner_uv.data(), 3 * triangle_count, 2);
-    mesh.uvs = RowMatrixX2f::Zero(vertex_count, 2);
-  }
-  const bool has_normals = !attrib.normals.empty();
-  if (has_normals) mesh.normals = RowMatrixX3f::Zero(vertex_count, 3);
-  for (std::size_t k = 0; k < tri.size(); ++k) {
-    const int v = tri[k];
-    if (seen[v]) continue;
-    seen[v] = true;
-    if (has_uv) mesh.uvs.row(v) = mesh.corner_uvs.row(static_cast<Eigen::Index>(k));
-    if (has_normals && corner_normal[k] >= 0 && 3 * std::size_t(corner_normal[k]) + 2 < attrib.normals.size())
-      mesh.normals.row(v) =
-          Eigen::Map<const Eigen::RowVector3f>(&attrib.normals[3 * std::size_t(corner_normal[k])]);
-  }
-
-  // Texture: the first material with a map_Kd, relative to the OBJ's folder.
+// The first material's map_Kd, relative to the OBJ's folder (base_dir), into the mesh.
+void read_texture(const std::vector<tinyobj::material_t>& materials, const std::string& base_dir,
+                  const std::string& file, Mesh& mesh) {
   for (const tinyobj::material_t& material : materials) {
     if (material.diffuse_texname.empty()) continue;
     const std::filesystem::path texture_path = std::filesystem::path(base_dir) / material.diffuse_texname;
@@ -215,6 +187,60 @@ Mesh read_obj(const std::filesystem::path& path) {
     mesh.texture_name = texture_path.filename().string();
     break;
   }
+}
+
+}  // namespace
+
+Mesh read_obj(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  const std::string text = read_file_bytes(path);
+  const ObjCounts counts = prescan(text, file);
+  if (counts.v == 0) throw file_error(file, "", "no vertices ('v' lines), expected a mesh");
+  if (counts.face_lines.empty()) throw file_error(file, "", "no faces ('f' lines), expected a mesh");
+
+  tinyobj::attrib_t attrib;
+  std::vector<tinyobj::shape_t> shapes;
+  std::vector<tinyobj::material_t> materials;
+  std::string warn, err;
+  const std::string base_dir = (path.has_parent_path() ? path.parent_path().string() : ".") + "/";
+  // triangulate = false: we fan polygons ourselves so the corner order is under our control.
+  if (!tinyobj::LoadObj(&attrib, &shapes, &materials, &warn, &err, file.c_str(), base_dir.c_str(), false))
+    throw file_error(file, "", "cannot parse OBJ: " + err);
+  if (static_cast<long long>(attrib.vertices.size()) != 3 * counts.v)
+    throw file_error(file, "",
+                     "tinyobjloader read " + std::to_string(attrib.vertices.size() / 3) +
+                         " vertices, the file has " + std::to_string(counts.v) + " 'v' lines");
+
+  Mesh mesh;
+  const int vertex_count = static_cast<int>(counts.v);
+  mesh.positions = Eigen::Map<const RowMatrixX3f>(attrib.vertices.data(), vertex_count, 3);
+
+  const ObjCorners corners = fan_triangles(attrib, shapes, counts, vertex_count, file);
+  const std::vector<std::int32_t>& tri = corners.tri;
+  const bool has_uv = !attrib.texcoords.empty();
+  const int triangle_count = static_cast<int>(tri.size() / 3);
+  mesh.triangles = Eigen::Map<const RowMatrixX3i>(tri.data(), triangle_count, 3);
+
+  // Per-vertex attributes from each vertex's first corner (a vertex no face uses keeps zeros).
+  std::vector<bool> seen(vertex_count, false);
+  if (has_uv) {
+    mesh.corner_uvs = Eigen::Map<const RowMatrixX2f>(corners.corner_uv.data(), 3 * triangle_count, 2);
+    mesh.uvs = RowMatrixX2f::Zero(vertex_count, 2);
+  }
+  const bool has_normals = !attrib.normals.empty();
+  if (has_normals) mesh.normals = RowMatrixX3f::Zero(vertex_count, 3);
+  for (std::size_t k = 0; k < tri.size(); ++k) {
+    const int v = tri[k];
+    if (seen[v]) continue;
+    seen[v] = true;
+    if (has_uv) mesh.uvs.row(v) = mesh.corner_uvs.row(static_cast<Eigen::Index>(k));
+    if (has_normals && corners.corner_normal[k] >= 0 &&
+        3 * std::size_t(corners.corner_normal[k]) + 2 < attrib.normals.size())
+      mesh.normals.row(v) =
+          Eigen::Map<const Eigen::RowVector3f>(&attrib.normals[3 * std::size_t(corners.corner_normal[k])]);
+  }
+
+  read_texture(materials, base_dir, file, mesh);
   return mesh;
 }
 

@@ -108,6 +108,39 @@ std::vector<std::string_view> split_words(std::string_view line) {
   return words;
 }
 
+// "property TYPE NAME" or "property list COUNT_TYPE TYPE NAME" (words w).
+PlyProperty parse_property(const std::vector<std::string_view>& w, const std::string& place,
+                           const std::string& file) {
+  PlyProperty p;
+  if (w.size() == 5 && w[1] == "list") {
+    const auto ct = parse_type(w[2]);
+    const auto t = parse_type(w[3]);
+    if (!ct || !t || !is_integer_type(*ct))
+      throw file_error(file, place, "expected 'property list INTEGER_TYPE TYPE NAME'");
+    p.is_list = true;
+    p.count_type = *ct;
+    p.type = *t;
+    p.name = std::string(w[4]);
+  } else if (w.size() == 3) {
+    const auto t = parse_type(w[1]);
+    if (!t) throw file_error(file, place, "unknown property type '" + std::string(w[1]) + "'");
+    p.type = *t;
+    p.name = std::string(w[2]);
+  } else {
+    throw file_error(file, place, "expected 'property TYPE NAME' or 'property list COUNT_TYPE TYPE NAME'");
+  }
+  return p;
+}
+
+// The name in "comment TextureFile NAME": everything after "TextureFile " (it may contain spaces).
+std::string texture_file_name(std::string_view line) {
+  const std::size_t at = line.find("TextureFile") + std::strlen("TextureFile");
+  std::string_view name = line.substr(at);
+  while (!name.empty() && (name.front() == ' ' || name.front() == '\t')) name.remove_prefix(1);
+  while (!name.empty() && (name.back() == ' ' || name.back() == '\r')) name.remove_suffix(1);
+  return std::string(name);
+}
+
 PlyHeader parse_header(std::string_view data, const std::string& file) {
   if (data.size() < 4 || data.substr(0, 3) != "ply" || (data[3] != '\n' && data[3] != '\r'))
     throw file_error(file, "byte 0", "not a PLY file (expected the magic line 'ply')");
@@ -130,14 +163,8 @@ PlyHeader parse_header(std::string_view data, const std::string& file) {
     if (w.empty()) continue;
     if (w[0] == "end_header") break;
     if (w[0] == "comment" || w[0] == "obj_info") {
-      if (w.size() >= 3 && w[0] == "comment" && w[1] == "TextureFile") {
-        // The name may contain spaces: everything after "TextureFile ".
-        const std::size_t at = line.find("TextureFile") + std::strlen("TextureFile");
-        std::string_view name = line.substr(at);
-        while (!name.empty() && (name.front() == ' ' || name.front() == '\t')) name.remove_prefix(1);
-        while (!name.empty() && (name.back() == ' ' || name.back() == '\r')) name.remove_suffix(1);
-        header.texture_file = std::string(name);
-      }
+      if (w.size() >= 3 && w[0] == "comment" && w[1] == "TextureFile")
+        header.texture_file = texture_file_name(line);
       continue;
     }
     if (w[0] == "format") {
@@ -163,26 +190,7 @@ PlyHeader parse_header(std::string_view data, const std::string& file) {
       header.elements.push_back(std::move(e));
     } else if (w[0] == "property") {
       if (header.elements.empty()) throw file_error(file, place, "property before any element");
-      PlyProperty p;
-      if (w.size() == 5 && w[1] == "list") {
-        const auto ct = parse_type(w[2]);
-        const auto t = parse_type(w[3]);
-        if (!ct || !t || !is_integer_type(*ct))
-          throw file_error(file, place, "expected 'property list INTEGER_TYPE TYPE NAME'");
-        p.is_list = true;
-        p.count_type = *ct;
-        p.type = *t;
-        p.name = std::string(w[4]);
-      } else if (w.size() == 3) {
-        const auto t = parse_type(w[1]);
-        if (!t) throw file_error(file, place, "unknown property type '" + std::string(w[1]) + "'");
-        p.type = *t;
-        p.name = std::string(w[2]);
-      } else {
-        throw file_error(file, place,
-                         "expected 'property TYPE NAME' or 'property list COUNT_TYPE TYPE NAME'");
-      }
-      header.elements.back().properties.push_back(std::move(p));
+      header.elements.back().properties.push_back(parse_property(w, place, file));
     } else {
       throw file_error(file, place, "unknown header keyword '" + std::string(w[0]) + "'");
     }
@@ -321,79 +329,143 @@ VertexLayout vertex_layout(const PlyElement& e) {
 
 }  // namespace
 
-Mesh read_ply(const std::filesystem::path& path) {
-  const std::string file = path.string();
-  const std::string bytes = read_file_bytes(path);
-  const std::string_view data(bytes);
-  const PlyHeader header = parse_header(data, file);
-  const bool ascii = header.format == PlyFormat::kAscii;
+namespace {
 
-  const PlyElement* vertex_element = nullptr;
-  const PlyElement* face_element = nullptr;
+// The elements and properties read_ply reads: the vertex element (x y z, optional normals and UVs) and the
+// face element (the index list, an optional per-corner texcoord list).
+struct MeshLayout {
+  const PlyElement* vertex = nullptr;
+  const PlyElement* face = nullptr;
+  VertexLayout vl;
+  bool has_normals = false, has_uv = false;
+  int index_slot = -1, texcoord_slot = -1;
+};
+
+MeshLayout mesh_layout(const PlyHeader& header, const std::string& file) {
+  MeshLayout m;
   for (const PlyElement& e : header.elements) {
-    if (e.name == "vertex" && !vertex_element) vertex_element = &e;
-    if (e.name == "face" && !face_element) face_element = &e;
+    if (e.name == "vertex" && !m.vertex) m.vertex = &e;
+    if (e.name == "face" && !m.face) m.face = &e;
   }
-  if (!vertex_element) throw file_error(file, "header", "no 'element vertex', expected a mesh");
-  if (!face_element) throw file_error(file, "header", "no 'element face', expected a mesh");
-  const VertexLayout vl = vertex_layout(*vertex_element);
+  if (!m.vertex) throw file_error(file, "header", "no 'element vertex', expected a mesh");
+  if (!m.face) throw file_error(file, "header", "no 'element face', expected a mesh");
+  const VertexLayout& vl = m.vl = vertex_layout(*m.vertex);
   if (vl.x < 0 || vl.y < 0 || vl.z < 0)
     throw file_error(file, "header", "element vertex has no x, y and z properties");
   for (const int slot : {vl.x, vl.y, vl.z, vl.nx, vl.ny, vl.nz, vl.u, vl.v})
-    if (slot >= 0 && vertex_element->properties[slot].is_list)
+    if (slot >= 0 && m.vertex->properties[slot].is_list)
       throw file_error(
           file, "header",
-          "vertex property '" + vertex_element->properties[slot].name + "' is a list, expected a scalar");
-  const bool has_normals = vl.nx >= 0 && vl.ny >= 0 && vl.nz >= 0;
-  const bool has_uv = vl.u >= 0;
-  int index_slot = face_element->find("vertex_indices");
-  if (index_slot < 0) index_slot = face_element->find("vertex_index");
-  if (index_slot < 0 || !face_element->properties[index_slot].is_list)
+          "vertex property '" + m.vertex->properties[slot].name + "' is a list, expected a scalar");
+  m.has_normals = vl.nx >= 0 && vl.ny >= 0 && vl.nz >= 0;
+  m.has_uv = vl.u >= 0;
+  m.index_slot = m.face->find("vertex_indices");
+  if (m.index_slot < 0) m.index_slot = m.face->find("vertex_index");
+  if (m.index_slot < 0 || !m.face->properties[m.index_slot].is_list)
     throw file_error(file, "header", "element face has no 'vertex_indices' (or 'vertex_index') list");
-  const int texcoord_slot = face_element->find("texcoord");
-  if (texcoord_slot >= 0 && !face_element->properties[texcoord_slot].is_list)
+  m.texcoord_slot = m.face->find("texcoord");
+  if (m.texcoord_slot >= 0 && !m.face->properties[m.texcoord_slot].is_list)
     throw file_error(file, "header", "face property 'texcoord' is not a list");
-  // Refuse counts the file cannot hold before allocating anything.
-  {
-    const std::uint64_t available = data.size() - header.data_offset;
-    std::uint64_t needed = 0;
-    for (const PlyElement& e : header.elements) {
-      const std::uint64_t per = e.min_bytes(ascii);
-      if (per > 0 && e.count > (available - std::min(needed, available)) / per)
-        throw file_error(file, "header",
-                         "element '" + e.name + "' declares " + std::to_string(e.count) +
-                             " items of at least " + std::to_string(per) + " bytes each, but only " +
-                             std::to_string(available) +
-                             " bytes follow the header (truncated file or wrong count?)");
-      needed += e.count * per;
-    }
+  return m;
+}
+
+// Refuses counts the file cannot hold, before anything is allocated from them.
+void check_counts(std::string_view data, const PlyHeader& header, const MeshLayout& m,
+                  const std::string& file) {
+  const bool ascii = header.format == PlyFormat::kAscii;
+  const std::uint64_t available = data.size() - header.data_offset;
+  std::uint64_t needed = 0;
+  for (const PlyElement& e : header.elements) {
+    const std::uint64_t per = e.min_bytes(ascii);
+    if (per > 0 && e.count > (available - std::min(needed, available)) / per)
+      throw file_error(file, "header",
+                       "element '" + e.name + "' declares " + std::to_string(e.count) +
+                           " items of at least " + std::to_string(per) + " bytes each, but only " +
+                           std::to_string(available) +
+                           " bytes follow the header (truncated file or wrong count?)");
+    needed += e.count * per;
   }
-
-  if (vertex_element->count > std::uint64_t(std::numeric_limits<int>::max()) ||
-      face_element->count > std::uint64_t(std::numeric_limits<int>::max() / 3))
+  if (m.vertex->count > std::uint64_t(std::numeric_limits<int>::max()) ||
+      m.face->count > std::uint64_t(std::numeric_limits<int>::max() / 3))
     throw file_error(file, "header", "too many vertices or faces for one mesh");
-  const int vertex_count = static_cast<int>(vertex_element->count);
-  if (vertex_count == 0 || face_element->count == 0)
+  if (m.vertex->count == 0 || m.face->count == 0)
     throw file_error(file, "header", "element vertex or face has count 0, expected a mesh");
+}
 
+// What the data section gives: positions (normals, UVs) per vertex; triangles (the polygons split by fan)
+// with their corners' UVs.
+struct PlyData {
   Mesh mesh;
   std::vector<std::int32_t> tri;
   std::vector<float> corner_uv;
+};
+
+void store_vertex(const MeshLayout& m, const std::vector<double>& values, int v, const std::string& place,
+                  const std::string& file, Mesh& mesh) {
+  const VertexLayout& vl = m.vl;
+  for (const int slot : {vl.x, vl.y, vl.z, vl.nx, vl.ny, vl.nz, vl.u, vl.v})
+    if (slot >= 0 && !std::isfinite(values[slot]))
+      throw file_error(file, place,
+                       "vertex " + std::to_string(v) + " has a non-finite '" +
+                           m.vertex->properties[slot].name + "', expected a finite number");
+  mesh.positions.row(v) << float(values[vl.x]), float(values[vl.y]), float(values[vl.z]);
+  if (m.has_normals) mesh.normals.row(v) << float(values[vl.nx]), float(values[vl.ny]), float(values[vl.nz]);
+  if (m.has_uv) mesh.uvs.row(v) << float(values[vl.u]), float(1.0 - values[vl.v]);
+}
+
+void store_face(const MeshLayout& m, const std::vector<double>& corners, const std::vector<double>& texcoords,
+                std::uint64_t i, int vertex_count, const std::string& place, const std::string& file,
+                PlyData& out) {
+  const std::size_t n = corners.size();
+  if (n < 3)
+    throw file_error(
+        file, place,
+        "face " + std::to_string(i) + " has " + std::to_string(n) + " vertices, expected at least 3");
+  for (std::size_t k = 0; k < n; ++k)
+    if (corners[k] < 0 || corners[k] >= vertex_count)
+      throw file_error(file, place,
+                       "face " + std::to_string(i) + " vertex index " +
+                           std::to_string(static_cast<long long>(corners[k])) +
+                           " is out of range, expected 0.." + std::to_string(vertex_count - 1));
+  if (m.texcoord_slot >= 0) {
+    if (texcoords.size() != 2 * n)
+      throw file_error(file, place,
+                       "face " + std::to_string(i) + " has " + std::to_string(texcoords.size()) +
+                           " texcoord values, expected 2 per vertex = " + std::to_string(2 * n));
+    for (const double t : texcoords)
+      if (!std::isfinite(t))
+        throw file_error(file, place, "face " + std::to_string(i) + " has a non-finite texcoord");
+  }
+  for (std::size_t k = 1; k + 1 < n; ++k)
+    for (const std::size_t c : {std::size_t(0), k, k + 1}) {
+      out.tri.push_back(static_cast<std::int32_t>(corners[c]));
+      if (m.texcoord_slot >= 0) {
+        out.corner_uv.push_back(float(texcoords[2 * c]));
+        out.corner_uv.push_back(float(1.0 - texcoords[2 * c + 1]));
+      }
+    }
+}
+
+// Every element in file order; the vertex and face elements stored, the others read past.
+PlyData read_elements(std::string_view data, const PlyHeader& header, const MeshLayout& m,
+                      const std::string& file) {
+  const bool ascii = header.format == PlyFormat::kAscii;
+  const int vertex_count = static_cast<int>(m.vertex->count);
+  PlyData out;
   PlyReader reader(data, header, file);
   std::vector<double> values;
   std::vector<double> corner_values;  // current face's indices
   std::vector<double> texcoord_values;
-
   for (const PlyElement& e : header.elements) {
-    const bool is_vertex = &e == vertex_element;
-    const bool is_face = &e == face_element;
+    const bool is_vertex = &e == m.vertex;
+    const bool is_face = &e == m.face;
     if (is_vertex) {
-      mesh.positions.resize(vertex_count, 3);
-      if (has_normals) mesh.normals.resize(vertex_count, 3);
-      if (has_uv) mesh.uvs.resize(vertex_count, 2);
+      out.mesh.positions.resize(vertex_count, 3);
+      if (m.has_normals) out.mesh.normals.resize(vertex_count, 3);
+      if (m.has_uv) out.mesh.uvs.resize(vertex_count, 2);
       values.assign(e.properties.size(), 0.0);
     }
-    if (is_face) tri.reserve(3 * e.count);
+    if (is_face) out.tri.reserve(3 * e.count);
     for (std::uint64_t i = 0; i < e.count; ++i) {
       const std::string item_place = reader.place();
       for (std::size_t p = 0; p < e.properties.size(); ++p) {
@@ -413,64 +485,41 @@ Mesh read_ply(const std::filesystem::path& path) {
                       " is more than the rest of the file can hold (truncated?)");
         const std::size_t count = static_cast<std::size_t>(n);
         std::vector<double>* sink = nullptr;
-        if (is_face && static_cast<int>(p) == index_slot) sink = &corner_values;
-        if (is_face && static_cast<int>(p) == texcoord_slot) sink = &texcoord_values;
+        if (is_face && static_cast<int>(p) == m.index_slot) sink = &corner_values;
+        if (is_face && static_cast<int>(p) == m.texcoord_slot) sink = &texcoord_values;
         if (sink) sink->resize(count);
         for (std::size_t k = 0; k < count; ++k) {
           const double value = reader.read(prop.type, "a list entry");
           if (sink) (*sink)[k] = value;
         }
       }
-      if (is_vertex) {
-        const int v = static_cast<int>(i);
-        for (const int slot : {vl.x, vl.y, vl.z, vl.nx, vl.ny, vl.nz, vl.u, vl.v})
-          if (slot >= 0 && !std::isfinite(values[slot]))
-            throw file_error(file, item_place,
-                             "vertex " + std::to_string(v) + " has a non-finite '" + e.properties[slot].name +
-                                 "', expected a finite number");
-        mesh.positions.row(v) << float(values[vl.x]), float(values[vl.y]), float(values[vl.z]);
-        if (has_normals)
-          mesh.normals.row(v) << float(values[vl.nx]), float(values[vl.ny]), float(values[vl.nz]);
-        if (has_uv) mesh.uvs.row(v) << float(values[vl.u]), float(1.0 - values[vl.v]);
-      } else if (is_face) {
-        const std::size_t n = corner_values.size();
-        if (n < 3)
-          throw file_error(
-              file, item_place,
-              "face " + std::to_string(i) + " has " + std::to_string(n) + " vertices, expected at least 3");
-        for (std::size_t k = 0; k < n; ++k)
-          if (corner_values[k] < 0 || corner_values[k] >= vertex_count)
-            throw file_error(file, item_place,
-                             "face " + std::to_string(i) + " vertex index " +
-                                 std::to_string(static_cast<long long>(corner_values[k])) +
-                                 " is out of range, expected 0.." + std::to_string(vertex_count - 1));
-        if (texcoord_slot >= 0) {
-          if (texcoord_values.size() != 2 * n)
-            throw file_error(file, item_place,
-                             "face " + std::to_string(i) + " has " + std::to_string(texcoord_values.size()) +
-                                 " texcoord values, expected 2 per vertex = " + std::to_string(2 * n));
-          for (const double t : texcoord_values)
-            if (!std::isfinite(t))
-              throw file_error(file, item_place, "face " + std::to_string(i) + " has a non-finite texcoord");
-        }
-        for (std::size_t k = 1; k + 1 < n; ++k) {
-          for (const std::size_t c : {std::size_t(0), k, k + 1}) {
-            tri.push_back(static_cast<std::int32_t>(corner_values[c]));
-            if (texcoord_slot >= 0) {
-              corner_uv.push_back(float(texcoord_values[2 * c]));
-              corner_uv.push_back(float(1.0 - texcoord_values[2 * c + 1]));
-            }
-          }
-        }
-      }
+      if (is_vertex)
+        store_vertex(m, values, static_cast<int>(i), item_place, file, out.mesh);
+      else if (is_face)
+        store_face(m, corner_values, texcoord_values, i, vertex_count, item_place, file, out);
     }
   }
+  return out;
+}
 
+}  // namespace
+
+Mesh read_ply(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  const std::string bytes = read_file_bytes(path);
+  const std::string_view data(bytes);
+  const PlyHeader header = parse_header(data, file);
+  const MeshLayout layout = mesh_layout(header, file);
+  check_counts(data, header, layout, file);
+  const int vertex_count = static_cast<int>(layout.vertex->count);
+  PlyData read = read_elements(data, header, layout, file);
+  Mesh& mesh = read.mesh;
+  const std::vector<std::int32_t>& tri = read.tri;
   const int triangle_count = static_cast<int>(tri.size() / 3);
   mesh.triangles = Eigen::Map<const RowMatrixX3i>(tri.data(), triangle_count, 3);
-  if (texcoord_slot >= 0) {
-    mesh.corner_uvs = Eigen::Map<const RowMatrixX2f>(corner_uv.data(), 3 * triangle_count, 2);
-    if (!has_uv) {  // per-vertex UV = the UV of each vertex's first corner
+  if (layout.texcoord_slot >= 0) {
+    mesh.corner_uvs = Eigen::Map<const RowMatrixX2f>(read.corner_uv.data(), 3 * triangle_count, 2);
+    if (!layout.has_uv) {  // per-vertex UV = the UV of each vertex's first corner
       mesh.uvs = RowMatrixX2f::Zero(vertex_count, 2);
       std::vector<bool> seen(vertex_count, false);
       for (std::size_t k = 0; k < tri.size(); ++k) {
@@ -491,7 +540,7 @@ Mesh read_ply(const std::filesystem::path& path) {
     mesh.texture = read_image(texture_path);
     mesh.texture_name = header.texture_file;
   }
-  return mesh;
+  return std::move(mesh);
 }
 
 namespace {
@@ -522,6 +571,24 @@ void put_int(std::string& out, std::int32_t value, bool binary) {
 
 }  // namespace
 
+namespace {
+std::string ply_header(bool binary, const std::string& texture_name, int V, int F, bool has_normals,
+                       bool has_uv, bool has_corner_uv) {
+  std::string out;
+  out += "ply\nformat ";
+  out += binary ? "binary_little_endian" : "ascii";
+  out += " 1.0\ncomment written by densehead\n";
+  if (!texture_name.empty()) out += "comment TextureFile " + texture_name + "\n";
+  out += "element vertex " + std::to_string(V) + "\nproperty float x\nproperty float y\nproperty float z\n";
+  if (has_normals) out += "property float nx\nproperty float ny\nproperty float nz\n";
+  if (has_uv) out += "property float u\nproperty float v\n";
+  out += "element face " + std::to_string(F) + "\nproperty list uchar int vertex_indices\n";
+  if (has_corner_uv) out += "property list uchar float texcoord\n";
+  out += "end_header\n";
+  return out;
+}
+}  // namespace
+
 void write_ply(const std::filesystem::path& path, const Mesh& mesh, const PlyWriteOptions& options) {
   const std::string file = path.string();
   const int V = mesh.vertex_count();
@@ -538,6 +605,8 @@ void write_ply(const std::filesystem::path& path, const Mesh& mesh, const PlyWri
   if (F > 0 && (mesh.triangles.minCoeff() < 0 || mesh.triangles.maxCoeff() >= V))
     throw Error(file + ": cannot write PLY: a triangle index is outside 0.." + std::to_string(V - 1));
 
+  // The texture beside the PNG's name: the mesh's texture name (or the file's stem), never the PLY's own
+  // name.
   std::string texture_name;
   if (!mesh.texture.empty()) {
     const std::filesystem::path stem =
@@ -547,17 +616,7 @@ void write_ply(const std::filesystem::path& path, const Mesh& mesh, const PlyWri
   }
 
   const bool binary = options.binary;
-  std::string out;
-  out += "ply\nformat ";
-  out += binary ? "binary_little_endian" : "ascii";
-  out += " 1.0\ncomment written by densehead\n";
-  if (!texture_name.empty()) out += "comment TextureFile " + texture_name + "\n";
-  out += "element vertex " + std::to_string(V) + "\nproperty float x\nproperty float y\nproperty float z\n";
-  if (has_normals) out += "property float nx\nproperty float ny\nproperty float nz\n";
-  if (has_uv) out += "property float u\nproperty float v\n";
-  out += "element face " + std::to_string(F) + "\nproperty list uchar int vertex_indices\n";
-  if (has_corner_uv) out += "property list uchar float texcoord\n";
-  out += "end_header\n";
+  std::string out = ply_header(binary, texture_name, V, F, has_normals, has_uv, has_corner_uv);
   out.reserve(out.size() + std::size_t(V) * (binary ? 32 : 96) + std::size_t(F) * (binary ? 38 : 80));
 
   const char sep = ' ';

@@ -54,6 +54,120 @@ void append_double(std::string& out, double v) {
 
 }  // namespace
 
+namespace {
+
+// Lines 2 and 3 of the header: the names, and under them the values, of DataRate, NumFrames, NumMarkers,
+// Units.
+struct TrcHeader {
+  double rate = 0, frames = 0, markers = 0;
+  float factor = 1;  // Units to mm
+};
+
+TrcHeader read_trc_header(const std::vector<Line>& lines, const std::string& file) {
+  TrcHeader h;
+  const std::vector<std::string_view> keys = text::split_fields(lines[1].text, '\t');
+  const std::vector<std::string_view> values = text::split_fields(lines[2].text, '\t');
+  auto value_of = [&](std::string_view key) -> std::string_view {
+    for (std::size_t i = 0; i < keys.size(); ++i)
+      if (iequals(trim(keys[i]), key)) {
+        if (i >= values.size())
+          throw file_error(file, at_line(3), "no value under \"" + std::string(key) + "\" (line 2)");
+        return trim(values[i]);
+      }
+    throw file_error(file, at_line(2), "expected a \"" + std::string(key) + "\" column in the TRC header");
+  };
+  if (!parse_number(value_of("DataRate"), h.rate) || !std::isfinite(h.rate) || h.rate <= 0)
+    throw file_error(file, at_line(3),
+                     "DataRate is \"" + std::string(value_of("DataRate")) + "\", expected a rate > 0 Hz");
+  auto whole = [&](std::string_view key, double& v) {
+    if (!parse_number(value_of(key), v) || !(v >= 0) || v != std::floor(v) || v > 2147483647.0)
+      throw file_error(file, at_line(3),
+                       std::string(key) + " is \"" + std::string(value_of(key)) + "\", expected a whole number >= 0");
+  };
+  whole("NumFrames", h.frames);
+  whole("NumMarkers", h.markers);
+  const std::string_view units = value_of("Units");
+  if (iequals(units, "mm"))
+    h.factor = 1.0f;
+  else if (iequals(units, "cm"))
+    h.factor = 10.0f;
+  else if (iequals(units, "m"))
+    h.factor = 1000.0f;
+  else
+    throw file_error(file, at_line(3), "Units is \"" + std::string(units) + "\", expected mm, cm or m");
+
+  return h;
+}
+
+// Line 4: Frame#, Time, then each label followed by two empty fields.
+std::vector<std::string> read_trc_labels(const Line& line, const std::string& file) {
+  std::vector<std::string> labels;
+  const std::vector<std::string_view> names = text::split_fields(line.text, '\t');
+  if (names.size() < 2 || !iequals(trim(names[0]), "Frame#") || !iequals(trim(names[1]), "Time"))
+    throw file_error(file, at_line(4), "expected \"Frame#<tab>Time<tab><marker names>…\"");
+  for (std::size_t i = 2; i < names.size(); ++i) {
+    const std::string_view name = trim(names[i]);
+    if (name.empty()) continue;
+    if ((i - 2) % 3 != 0)
+      throw file_error(file, at_line(4),
+                       "marker name \"" + std::string(name) + "\" in field " + std::to_string(i + 1) +
+                           ", expected names in fields 3, 6, 9, … (each followed by two empty fields)");
+    labels.emplace_back(name);
+  }
+  return labels;
+}
+
+// One data row into frame t: Frame#, Time, then x y z per marker (empty or nan = missing), in `factor` units.
+void read_trc_row(const Line& line, std::size_t t, std::size_t fields_expected, float factor,
+                  const std::string& file, MarkerSequence& out) {
+  const std::size_t n = out.labels.size();
+  text::FieldCursor cursor(line.text, '\t');
+  for (const char* what : {"Frame#", "Time"}) {
+    double v;
+    const std::string_view field = cursor.next();
+    if (!parse_number(field, v) || !std::isfinite(v))
+      throw file_error(file, at_line(line.number),
+                       std::string(what) + " field is \"" + std::string(field) + "\", expected a number");
+  }
+  float* row = out.positions.row(static_cast<Eigen::Index>(t)).data();
+  for (std::size_t m = 0; m < n; ++m) {
+    float xyz[3];
+    bool missing = false;
+    for (int c = 0; c < 3; ++c) {
+      const std::string_view field = cursor.next();
+      switch (parse_field(field, xyz[c])) {
+        case Field::Number:
+          break;
+        case Field::Missing:
+          missing = true;
+          break;
+        case Field::Infinite:
+          throw file_error(file, at_line(line.number),
+                           "field " + std::to_string(cursor.column()) + " (" + out.labels[m] + " " +
+                               "XYZ"[c] + ") is infinite, expected a number, empty or nan");
+        case Field::Bad:
+          throw file_error(file, at_line(line.number),
+                           "field " + std::to_string(cursor.column()) + " (" + out.labels[m] + " " +
+                               "XYZ"[c] + ") is \"" + std::string(field) +
+                               "\", expected a number, empty or nan");
+      }
+    }
+    if (missing) continue;
+    for (int c = 0; c < 3; ++c) row[3 * m + c] = xyz[c] * factor;
+    out.observed(static_cast<Eigen::Index>(t), static_cast<Eigen::Index>(m)) = 1;
+  }
+  // Whatever follows must be empty (trailing tabs).
+  while (!cursor.done()) {
+    const std::string_view field = cursor.next();
+    if (!trim(field).empty())
+      throw file_error(file, at_line(line.number),
+                       "field " + std::to_string(cursor.column()) + " is \"" + std::string(field) +
+                           "\", expected " + std::to_string(fields_expected) + " fields per row");
+  }
+}
+
+}  // namespace
+
 MarkerSequence read_trc(const std::filesystem::path& path) {
   const std::string file = path.string();
   const std::string data = read_file_bytes(path);
@@ -66,58 +180,13 @@ MarkerSequence read_trc(const std::filesystem::path& path) {
   if (trim(lines[0].text).substr(0, 12) != "PathFileType")
     throw file_error(file, at_line(1), "expected a TRC header starting with \"PathFileType\"");
 
-  // Lines 2 and 3: names and values.
-  const std::vector<std::string_view> keys = text::split_fields(lines[1].text, '\t');
-  const std::vector<std::string_view> values = text::split_fields(lines[2].text, '\t');
-  auto value_of = [&](std::string_view key) -> std::string_view {
-    for (std::size_t i = 0; i < keys.size(); ++i)
-      if (iequals(trim(keys[i]), key)) {
-        if (i >= values.size())
-          throw file_error(file, at_line(3), "no value under \"" + std::string(key) + "\" (line 2)");
-        return trim(values[i]);
-      }
-    throw file_error(file, at_line(2), "expected a \"" + std::string(key) + "\" column in the TRC header");
-  };
-  double rate = 0, frames_declared = 0, markers_declared = 0;
-  if (!parse_number(value_of("DataRate"), rate) || !std::isfinite(rate) || rate <= 0)
-    throw file_error(file, at_line(3),
-                     "DataRate is \"" + std::string(value_of("DataRate")) + "\", expected a rate > 0 Hz");
-  auto whole = [&](std::string_view key, double& v) {
-    if (!parse_number(value_of(key), v) || !(v >= 0) || v != std::floor(v) || v > 2147483647.0)
-      throw file_error(file, at_line(3),
-                       std::string(key) + " is \"" + std::string(value_of(key)) + "\", expected a whole number >= 0");
-  };
-  whole("NumFrames", frames_declared);
-  whole("NumMarkers", markers_declared);
-  const std::string_view units = value_of("Units");
-  float factor;
-  if (iequals(units, "mm")) factor = 1.0f;
-  else if (iequals(units, "cm")) factor = 10.0f;
-  else if (iequals(units, "m")) factor = 1000.0f;
-  else
-    throw file_error(file, at_line(3), "Units is \"" + std::string(units) + "\", expected mm, cm or m");
-
-  // Line 4: Frame#, Time, then each label followed by two empty fields.
-  std::vector<std::string> labels;
-  {
-    const std::vector<std::string_view> names = text::split_fields(lines[3].text, '\t');
-    if (names.size() < 2 || !iequals(trim(names[0]), "Frame#") || !iequals(trim(names[1]), "Time"))
-      throw file_error(file, at_line(4), "expected \"Frame#<tab>Time<tab><marker names>…\"");
-    for (std::size_t i = 2; i < names.size(); ++i) {
-      const std::string_view name = trim(names[i]);
-      if (name.empty()) continue;
-      if ((i - 2) % 3 != 0)
-        throw file_error(file, at_line(4),
-                         "marker name \"" + std::string(name) + "\" in field " + std::to_string(i + 1) +
-                             ", expected names in fields 3, 6, 9, … (each followed by two empty fields)");
-      labels.emplace_back(name);
-    }
-  }
+  const TrcHeader header = read_trc_header(lines, file);
+  std::vector<std::string> labels = read_trc_labels(lines[3], file);
   const std::size_t n = labels.size();
-  if (n != static_cast<std::size_t>(markers_declared))
+  if (n != static_cast<std::size_t>(header.markers))
     throw file_error(file, at_line(4),
                      "names " + std::to_string(n) + " markers, NumMarkers (line 3) says " +
-                         std::to_string(static_cast<long long>(markers_declared)));
+                         std::to_string(static_cast<long long>(header.markers)));
 
   // Data rows (line 6 on; blank lines skipped). Check every row's width before allocating.
   const std::size_t fields_expected = 2 + 3 * n;
@@ -131,54 +200,15 @@ MarkerSequence read_trc(const std::filesystem::path& path) {
                            " (Frame#, Time, x y z for each of " + std::to_string(n) + " markers)");
     rows.push_back(&lines[i]);
   }
-  if (rows.size() != static_cast<std::size_t>(frames_declared))
+  if (rows.size() != static_cast<std::size_t>(header.frames))
     throw file_error(file, at_line(3),
-                     "NumFrames says " + std::to_string(static_cast<long long>(frames_declared)) +
+                     "NumFrames says " + std::to_string(static_cast<long long>(header.frames)) +
                          " frames, the file has " + std::to_string(rows.size()) + " data rows");
 
-  MarkerSequence out = MarkerSequence::with_size(static_cast<int>(rows.size()), std::move(labels), rate);
-  for (std::size_t t = 0; t < rows.size(); ++t) {
-    const Line& line = *rows[t];
-    text::FieldCursor cursor(line.text, '\t');
-    for (const char* what : {"Frame#", "Time"}) {
-      double v;
-      const std::string_view field = cursor.next();
-      if (!parse_number(field, v) || !std::isfinite(v))
-        throw file_error(file, at_line(line.number),
-                         std::string(what) + " field is \"" + std::string(field) + "\", expected a number");
-    }
-    float* row = out.positions.row(static_cast<Eigen::Index>(t)).data();
-    for (std::size_t m = 0; m < n; ++m) {
-      float xyz[3];
-      bool missing = false;
-      for (int c = 0; c < 3; ++c) {
-        const std::string_view field = cursor.next();
-        switch (parse_field(field, xyz[c])) {
-          case Field::Number: break;
-          case Field::Missing: missing = true; break;
-          case Field::Infinite:
-            throw file_error(file, at_line(line.number),
-                             "field " + std::to_string(cursor.column()) + " (" + out.labels[m] + " " + "XYZ"[c] +
-                                 ") is infinite, expected a number, empty or nan");
-          case Field::Bad:
-            throw file_error(file, at_line(line.number),
-                             "field " + std::to_string(cursor.column()) + " (" + out.labels[m] + " " + "XYZ"[c] +
-                                 ") is \"" + std::string(field) + "\", expected a number, empty or nan");
-        }
-      }
-      if (missing) continue;
-      for (int c = 0; c < 3; ++c) row[3 * m + c] = xyz[c] * factor;
-      out.observed(static_cast<Eigen::Index>(t), static_cast<Eigen::Index>(m)) = 1;
-    }
-    // Whatever follows must be empty (trailing tabs).
-    while (!cursor.done()) {
-      const std::string_view field = cursor.next();
-      if (!trim(field).empty())
-        throw file_error(file, at_line(line.number),
-                         "field " + std::to_string(cursor.column()) + " is \"" + std::string(field) + "\", expected " +
-                             std::to_string(fields_expected) + " fields per row");
-    }
-  }
+  MarkerSequence out =
+      MarkerSequence::with_size(static_cast<int>(rows.size()), std::move(labels), header.rate);
+  for (std::size_t t = 0; t < rows.size(); ++t)
+    read_trc_row(*rows[t], t, fields_expected, header.factor, file, out);
   return out;
 }
 

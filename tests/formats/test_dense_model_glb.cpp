@@ -272,14 +272,15 @@ TEST_CASE("model.glb: damaged or foreign files are refused with what was expecte
       {"extras.sigma[1]", "a number"});
   bad("viseme.glb", edit([](json& d) { d["extras"]["visemes"][1].erase("alpha"); }),
       {"extras.visemes[1].alpha", "missing"});
+  // The sparse model is in sparse.json's form (formats/sparse_model_json.h), its places JSON pointers.
   bad("sparse_mean.glb", edit([](json& d) { d["extras"]["sparse"]["mean"].erase(0); }),
-      {"extras.sparse.mean", "30 numbers, found 29"});
-  bad("sparse_modes.glb", edit([](json& d) { d["extras"]["sparse"]["modes"]["rows"] = 27; }),
-      {"extras.sparse.modes", "rows × cols"});
-  bad("sparse_rigid.glb", edit([](json& d) { d["extras"]["sparse"]["rigid_reference"]["cols"] = 4; }),
-      {"extras.sparse.rigid_reference"});
+      {"at /extras/sparse/mean:", "expected 10 elements, got 9"});
+  bad("sparse_modes.glb", edit([](json& d) { d["extras"]["sparse"]["modes"][1].erase(0); }),
+      {"at /extras/sparse/modes/1:", "expected 10 elements, got 9"});
+  bad("sparse_rigid.glb", edit([](json& d) { d["extras"]["sparse"]["rigid_reference"][0].push_back(1.0); }),
+      {"at /extras/sparse/rigid_reference/0:", "expected 3 elements, got 4"});
   bad("sparse_index.glb", edit([](json& d) { d["extras"]["sparse"]["always_observed"].push_back(10); }),
-      {"extras.sparse", "0..9", "found 10"});
+      {"at /extras/sparse/always_observed/6:", "[0, 9], got 10"});
   check_error([&] { dh::read_dense_model_glb(dir / "missing.glb"); }, {"missing.glb", "cannot open"});
 }
 

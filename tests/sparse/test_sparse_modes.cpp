@@ -1,4 +1,4 @@
-// The whole sparse stage (offline/sparse/sparse_modes.h) and sparse.json (sparse_model_json.h).
+// The whole sparse stage (offline/sparse/sparse_modes.h) and sparse.json (formats/sparse_model_json.h).
 #include <doctest/doctest.h>
 
 #include <Eigen/Geometry>
@@ -9,7 +9,7 @@
 #include "common/atomic_file.h"
 #include "common/dense_decompositions.h"
 #include "common/error.h"
-#include "sparse/sparse_model_json.h"
+#include "sparse/sparse_model_file.h"
 #include "sparse/sparse_modes.h"
 #include "sparse/synthetic_capture.h"
 

@@ -1,23 +1,24 @@
 // sparse.json: the sparse model (paper §3) and how it was obtained, as `densehead sparse` writes it.
-// Written atomically (common/atomic_file.h); read back by `densehead build` and the tests.
+// Written atomically (common/atomic_file.h); read back by `densehead build --sparse` and the tests.
 //
 // Schema (version 1). Positions in mm, in the head frame; N markers, q modes; indices are 0-based into
-// "labels":
+// "labels". The members marked * are the SparseModel itself, in the one JSON form model.glb's
+// extras.sparse uses too (sparse_model_to_json / sparse_model_from_json below):
 // {
 //   "format": "densehead-sparse-model",  "version": 1,  "units": "mm",
-//   "labels": [N strings],                       marker names, model order
-//   "rate_hz": 120.0,                            capture rate
-//   "rigid_pattern": "^HEAD",                    the --rigid-markers regex
-//   "rigid_markers": [indices],                  markers that define the head frame
-//   "rigid_reference": [[x,y,z], …],             their reference configuration (one per rigid marker)
-//   "always_observed": [indices],                R: markers seen in every used frame (paper eq. 1)
-//   "mean": [[x,y,z] × N],                       X̄
-//   "modes": [[[x,y,z] × N] × q],                u_k: orthonormal over the 3N coordinates, σ descending
-//   "sigma": [q],                                standard deviation of α_k over the frames (mm)
-//   "explained_variance": [q],                   σ_k² / total variance (fraction)
-//   "total_variance": number,                    per frame, mm²: Σ σ_k² + residual variance of all markers
-//   "observation_rate": [N],                     fraction of used frames each marker is seen in
-//   "triangles": [[a,b,c], …],                   sparse triangulation (only once the dense stage adds it)
+//   "labels": [N strings],                     *  marker names, model order
+//   "rate_hz": 120.0,                          *  capture rate
+//   "rigid_pattern": "^HEAD",                     SparseModesOptions::rigid_pattern
+//   "rigid_markers": [indices],                *  markers that define the head frame
+//   "rigid_reference": [[x,y,z], …],           *  their reference configuration (one per rigid marker)
+//   "always_observed": [indices],              *  R: markers seen in every used frame (paper eq. 1)
+//   "mean": [[x,y,z] × N],                     *  X̄
+//   "modes": [[[x,y,z] × N] × q],              *  u_k: orthonormal over the 3N coordinates, σ descending
+//   "sigma": [q],                              *  standard deviation of α_k over the frames (mm)
+//   "explained_variance": [q],                 *  σ_k² / total variance (fraction)
+//   "total_variance": number,                     per frame, mm²: Σ σ_k² + residual variance of all markers
+//   "observation_rate": [N],                   *  fraction of used frames each marker is seen in
+//   "triangles": [[a,b,c], …],                 *  sparse triangulation (only once the dense stage adds it)
 //   "head_motion": {
 //     "input_frames": T, "aligned_frames": count, "used_frames": count,
 //     "excluded_frames": [input frame indices not used],
@@ -42,18 +43,21 @@
 #pragma once
 
 #include <filesystem>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
 #include "common/sparse_model.h"
-#include "sparse/pca_missing.h"
 
 namespace dh {
 
-struct SparseModesResult;
-struct SparseModesOptions;
+// One entry of the EM log (sparse/pca_missing.h: PcaIteration).
+struct SparseModelFileIteration {
+  int iteration = 0;
+  double objective = 0, rms_mm = 0, relative_decrease = 0;
+};
 
-// Everything sparse.json holds.
+// Everything sparse.json holds (sparse/sparse_modes.h: sparse_model_file makes it from a result).
 struct SparseModelFile {
   SparseModel model;
   std::string rigid_pattern;
@@ -74,11 +78,9 @@ struct SparseModelFile {
   int max_iterations = 0;
   int iterations = 0;
   std::string stop_reason, stop_message;
-  std::vector<PcaIteration> log;
+  std::vector<SparseModelFileIteration> log;
   std::vector<std::string> warnings;
 };
-
-SparseModelFile make_sparse_model_file(const SparseModesResult& result, const SparseModesOptions& options);
 
 // Throws dh::Error naming the file when it cannot be written (nothing is left under `path` then).
 void write_sparse_model_json(const std::filesystem::path& path, const SparseModelFile& file);
@@ -86,5 +88,12 @@ std::string sparse_model_json_text(const SparseModelFile& file);
 
 // Throws dh::Error "FILE: at /json/pointer: what was expected" for bad JSON or a bad structure.
 SparseModelFile read_sparse_model_json(const std::filesystem::path& path);
+
+// The SparseModel members marked * above, into `object` (triangles only when there are some).
+void sparse_model_to_json(const SparseModel& model, nlohmann::json& object);
+// … and back from `object`, found at JSON pointer `where` of `file` (for the messages: "FILE: at
+// /extras/sparse/mean/3: expected …"). Throws dh::Error.
+SparseModel sparse_model_from_json(const nlohmann::json& object, const std::string& file,
+                                   const std::string& where);
 
 }  // namespace dh
