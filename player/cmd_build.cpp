@@ -1,6 +1,7 @@
-// densehead build: the whole offline stage (paper §3 + §4): sparse modes from the marker capture, the
-// sparse model fitted to every viseme scan, physically matched visemes by the affine normal transfer,
-// dense modes by least squares, written as model.glb (glTF 2.0 binary) with optional reports.
+// densehead build: the whole offline stage (paper §3 + §4): sparse modes from the marker capture (or read
+// back from the sparse.json of `densehead sparse`), the sparse model fitted to every viseme scan, physically
+// matched visemes by the affine normal transfer, dense modes by least squares, written as model.glb (glTF 2.0
+// binary) with optional reports.
 #include <unistd.h>
 
 #include <cerrno>
@@ -14,20 +15,133 @@
 #include "command.h"
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/format.h"
+#include "common/timing.h"
 #include "dense/build_model.h"
 #include "dense/build_report.h"
 #include "formats/dense_model_io.h"
 #include "formats/marker_io.h"
+#include "formats/scan_folder.h"
+#include "sparse/sparse_model_file.h"
 
 namespace {
 
+struct Args {
+  std::string markers, sparse, scans, out, reference = "a", triangulation, rigid = "^HEAD";
+  std::vector<std::string> reports;
+  int modes = 7, threads = 2;
+  bool scale = false, quiet = false, no_loo = false;
+};
+
+// Refuses what would fail at the end before doing the work: report names, output folders where no file can
+// be created (read-only, no permission).
+void check_outputs(const Args& args) {
+  std::vector<std::string> outputs{args.out};
+  for (const auto& r : args.reports) {
+    const std::string ext = std::filesystem::path(r).extension().string();
+    if (ext != ".json" && ext != ".html")
+      throw dh::Error("--report " + r + ": expected a .json or .html file name");
+    outputs.push_back(r);
+  }
+  for (const auto& o : outputs) {
+    const std::filesystem::path parent = std::filesystem::absolute(o).parent_path();
+    std::error_code ec;
+    if (!std::filesystem::is_directory(parent, ec))
+      throw dh::file_error(o, "", "cannot be written: the folder " + parent.string() + " does not exist");
+    const std::filesystem::path probe = parent / (".densehead-probe-" + std::to_string(::getpid()));
+    std::FILE* f = std::fopen(probe.c_str(), "wb");
+    if (!f)
+      throw dh::file_error(o, "",
+                           "cannot be written: no file can be created in the folder " + parent.string() +
+                               " (" + std::strerror(errno) + ")");
+    std::fclose(f);
+    std::filesystem::remove(probe, ec);
+  }
+}
+
+// --reference names one of the scans (checked before the sparse stage, so the message names the flag).
+void check_reference(const std::string& reference, const std::vector<dh::LabelledScan>& scans) {
+  std::string have;
+  for (const auto& s : scans) {
+    if (s.label == reference) return;
+    have += (have.empty() ? "" : ", ") + s.label;
+  }
+  throw dh::Error("--reference: no scan is labelled '" + reference + "' (scans: " + have + ")");
+}
+
+// The build's inputs: the capture (--markers), or the sparse stage already run on it (--sparse), and the
+// scans.
+struct Inputs {
+  dh::MarkerSequence markers;                           // empty with --sparse
+  std::shared_ptr<const dh::SparseModesResult> sparse;  // with --sparse
+  std::vector<dh::LabelledScan> scans;
+  double read_s = 0;
+};
+
+Inputs read_inputs(const Args& args, const std::function<void(const std::string&)>& progress) {
+  Inputs in;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string what;
+  if (!args.sparse.empty()) {
+    progress("reading " + args.sparse);
+    in.sparse = std::make_shared<const dh::SparseModesResult>(
+        dh::sparse_modes_from_file(dh::read_sparse_model_json(args.sparse)));
+    what = dh::format("a sparse model of %d markers and %d modes", in.sparse->model.marker_count(),
+                      in.sparse->model.mode_count());
+  } else {
+    progress("reading " + args.markers);
+    in.markers = dh::read_markers(args.markers);
+    what = dh::format("%d frames x %d markers", in.markers.frame_count(), in.markers.marker_count());
+  }
+  progress("reading scans in " + args.scans);
+  in.scans = dh::read_scan_folder(args.scans);
+  in.read_s = dh::seconds_since(t0);
+  progress(dh::format("read %s and %zu scans (%.3f s)", what.c_str(), in.scans.size(), in.read_s));
+  return in;
+}
+
+dh::BuildOptions build_options(const Args& args, const Inputs& in,
+                               const std::function<void(const std::string&)>& progress) {
+  dh::BuildOptions options;
+  // The front views' pictures only go into an HTML report; the openings are measured in any case.
+  for (const auto& r : args.reports)
+    options.mouth_opening_images |= std::filesystem::path(r).extension() == ".html";
+  options.sparse.modes = args.modes;
+  options.sparse.rigid_pattern = args.rigid;
+  options.sparse.threads = args.threads;
+  if (in.sparse) {  // the sparse stage is not run again: its result, with its own q
+    options.sparse.reuse = in.sparse;
+    options.sparse.modes = in.sparse->model.mode_count();
+  }
+  options.reference = args.reference;
+  options.triangulation_file = args.triangulation;
+  options.fit.estimate_scale = args.scale;
+  options.leave_one_out = !args.no_loo;
+  options.threads = args.threads;
+  options.progress = progress;
+  return options;
+}
+
+// Every output goes to a temporary beside its final name and is renamed only once all are complete, so a
+// failure anywhere (the model, a report) leaves none of them behind.
+void write_outputs(const Args& args, dh::BuildResult& result, std::chrono::steady_clock::time_point start) {
+  std::vector<std::unique_ptr<dh::AtomicFile>> files;
+  const auto t0 = std::chrono::steady_clock::now();
+  files.push_back(std::make_unique<dh::AtomicFile>(args.out));
+  dh::write_dense_model_glb(files.back()->temp_path(), result.model);
+  result.timings.push_back({"write model", dh::seconds_since(t0)});
+  result.timings.push_back({"end to end", dh::seconds_since(start)});
+  for (const auto& r : args.reports) {
+    files.push_back(std::make_unique<dh::AtomicFile>(r));
+    if (std::filesystem::path(r).extension() == ".json")
+      dh::write_file_atomic(files.back()->temp_path(), dh::build_report_json(result).dump(1) + "\n");
+    else
+      dh::write_file_atomic(files.back()->temp_path(), dh::build_report_html(result));
+  }
+  for (auto& f : files) f->commit();
+}
+
 std::function<int()> setup(CLI::App& app) {
-  struct Args {
-    std::string markers, scans, out, reference = "a", triangulation, rigid = "^HEAD";
-    std::vector<std::string> reports;
-    int modes = 7, threads = 2;
-    bool scale = false, quiet = false, no_loo = false;
-  };
   auto args = std::make_shared<Args>();
   app.description(
       "The whole offline stage: sparse speech modes of the marker capture (paper §3), the sparse model fitted\n"
@@ -35,11 +149,19 @@ std::function<int()> setup(CLI::App& app) {
       "transfer onto the --reference scan (§4.2, Fig. 3), dense mean and modes by least squares (§4.1, eq. 3).\n"
       "Writes MODEL.glb (glTF 2.0: the dense mean, one morph target per mode, the viseme table and the sparse\n"
       "model in extras). Nothing is written when any stage fails.");
-  app.add_option("--markers", args->markers, "Marker sequence (.c3d, .trc or .csv)")->required();
+  auto* markers = app.add_option("--markers", args->markers, "Marker sequence (.c3d, .trc or .csv)");
+  auto* sparse =
+      app.add_option("--sparse", args->sparse,
+                     "Instead of --markers: the sparse model `densehead sparse` computed (sparse.json); "
+                     "the sparse stage is not run again")
+          ->excludes(markers);
   app.add_option("--scans", args->scans, "Folder of viseme scans (<label>.ply/.obj/.glb; label = file stem)")
       ->required();
   app.add_option("--out", args->out, "Output model (.glb, written atomically)")->required();
-  app.add_option("--modes", args->modes, "Number of modes q")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--modes", args->modes, "Number of modes q")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str()
+      ->excludes(sparse);
   app.add_option("--reference", args->reference, "Label of the reference scan (its mesh becomes the model's)")
       ->capture_default_str();
   app.add_option("--report", args->reports, "Report file(s): .json (all diagnostics) and/or .html (plots)");
@@ -47,7 +169,8 @@ std::function<int()> setup(CLI::App& app) {
                  "Sparse triangulation file (3 marker labels or 0-based indices per line) instead of Delaunay");
   app.add_flag("--scale", args->scale, "Also fit a uniform scale per scan (scanner units other than mm)");
   app.add_option("--rigid-markers", args->rigid, "Regular expression for the rigid head markers")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->excludes(sparse);
   app.add_option("--threads", args->threads,
                  "Worker threads (0 = all cores; the result does not depend on it)")
       ->check(CLI::NonNegativeNumber)
@@ -56,81 +179,24 @@ std::function<int()> setup(CLI::App& app) {
   app.add_flag("-q,--quiet", args->quiet, "No progress on stderr");
   return [args]() {
     const auto start = std::chrono::steady_clock::now();
-    auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
     auto progress = [args](const std::string& line) {
       if (!args->quiet) std::fprintf(stderr, "build: %s\n", line.c_str());
     };
-    // Refuse what would fail at the end before doing the work: report names, output folders.
-    std::vector<std::string> outputs{args->out};
-    for (const auto& r : args->reports) {
-      const std::string ext = std::filesystem::path(r).extension().string();
-      if (ext != ".json" && ext != ".html")
-        throw dh::Error("--report " + r + ": expected a .json or .html file name");
-      outputs.push_back(r);
-    }
-    for (const auto& o : outputs) {
-      const std::filesystem::path parent = std::filesystem::absolute(o).parent_path();
-      std::error_code ec;
-      if (!std::filesystem::is_directory(parent, ec))
-        throw dh::file_error(o, "", "cannot be written: the folder " + parent.string() + " does not exist");
-      // A folder where no file can be created (read-only, no permission) fails now, not after the work.
-      const std::filesystem::path probe = parent / (".densehead-probe-" + std::to_string(::getpid()));
-      std::FILE* f = std::fopen(probe.c_str(), "wb");
-      if (!f)
-        throw dh::file_error(o, "",
-                             "cannot be written: no file can be created in the folder " + parent.string() +
-                                 " (" + std::strerror(errno) + ")");
-      std::fclose(f);
-      std::filesystem::remove(probe, ec);
-    }
-    progress("reading " + args->markers);
-    auto t0 = std::chrono::steady_clock::now();
-    const dh::MarkerSequence markers = dh::read_markers(args->markers);
-    progress("reading scans in " + args->scans);
-    const std::vector<dh::LabelledScan> scans = dh::read_scan_folder(args->scans);
-    const double read_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    {
-      char buf[160];
-      std::snprintf(buf, sizeof buf, "read %d frames x %d markers and %zu scans (%.3f s)", markers.frame_count(),
-                    markers.marker_count(), scans.size(), read_s);
-      progress(buf);
-    }
-
-    dh::BuildOptions options;
-    // The front views' pictures only go into an HTML report; the openings are measured in any case.
-    for (const auto& r : args->reports) options.mouth_opening_images |= std::filesystem::path(r).extension() == ".html";
-    options.sparse.modes = args->modes;
-    options.sparse.rigid_pattern = args->rigid;
-    options.sparse.threads = args->threads;
-    options.reference = args->reference;
-    options.triangulation_file = args->triangulation;
-    options.fit.estimate_scale = args->scale;
-    options.leave_one_out = !args->no_loo;
-    options.threads = args->threads;
-    options.progress = progress;
-    dh::BuildResult result = dh::build_dense_model(markers, scans, options);
-    result.timings.insert(result.timings.begin(), {"read inputs", read_s});
-
-    // Every output goes to a temporary beside its final name and is renamed only once all are complete,
-    // so a failure anywhere (the build, the model, a report) leaves none of them behind.
-    std::vector<std::unique_ptr<dh::AtomicFile>> files;
-    t0 = std::chrono::steady_clock::now();
-    files.push_back(std::make_unique<dh::AtomicFile>(args->out));
-    dh::write_dense_model_glb(files.back()->temp_path(), result.model);
-    const double write_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    result.timings.push_back({"write model", write_s});
-    result.timings.push_back({"end to end", elapsed()});
-    for (const auto& r : args->reports) {
-      files.push_back(std::make_unique<dh::AtomicFile>(r));
-      if (std::filesystem::path(r).extension() == ".json")
-        dh::write_file_atomic(files.back()->temp_path(), dh::build_report_json(result).dump(1) + "\n");
-      else
-        dh::write_file_atomic(files.back()->temp_path(), dh::build_report_html(result));
-    }
-    for (auto& f : files) f->commit();
+    if (args->markers.empty() == args->sparse.empty())
+      throw dh::Error("--markers (a capture) or --sparse (its sparse.json) is needed, one of them");
+    check_outputs(*args);
+    const Inputs in = read_inputs(*args, progress);
+    check_reference(args->reference, in.scans);
+    const dh::BuildOptions options = build_options(*args, in, progress);
+    dh::BuildResult result =
+        dh::naming_flags({{"rigid_pattern", "--rigid-markers"}, {"modes", "--modes"}},
+                         [&] { return dh::build_dense_model(in.markers, in.scans, options); });
+    result.timings.insert(result.timings.begin(), {"read inputs", in.read_s});
+    write_outputs(*args, result, start);
     progress("wrote " + args->out + (args->reports.empty() ? "" : " and the report(s)"));
     std::printf("wrote %s: %d vertices, %d triangles, %d morph targets (%.2f s)\n", args->out.c_str(),
-                result.model.vertex_count(), result.model.mean.triangle_count(), result.model.mode_count(), elapsed());
+                result.model.vertex_count(), result.model.mean.triangle_count(), result.model.mode_count(),
+                dh::seconds_since(start));
     std::fputs(dh::build_summary(result).c_str(), stdout);
     for (const auto& w : result.warnings) std::fprintf(stderr, "build: warning: %s\n", w.c_str());
     return 0;

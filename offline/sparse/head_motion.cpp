@@ -61,60 +61,11 @@ std::string label_list(const std::vector<std::string>& labels, const std::vector
   return out;
 }
 
-}  // namespace
-
-std::vector<int> match_rigid_markers(const std::vector<std::string>& labels, const std::string& pattern) {
-  std::regex re;
-  try {
-    re = std::regex(pattern, std::regex::ECMAScript);
-  } catch (const std::regex_error& e) {
-    throw Error("--rigid-markers: '" + pattern + "' is not a valid regular expression (" + e.what() + ")");
-  }
-  std::vector<int> matched;
-  for (int i = 0; i < static_cast<int>(labels.size()); ++i)
-    if (std::regex_search(labels[i], re)) matched.push_back(i);
-  return matched;
-}
-
-double rotation_angle_deg(const Eigen::Matrix3d& rotation) {
-  // Through the quaternion (2·atan2), accurate for the tiny angles the tests measure, unlike acos(trace).
-  return Eigen::AngleAxisd(Eigen::Quaterniond(rotation).normalized()).angle() * 180.0 / M_PI;
-}
-
-HeadAlignmentResult estimate_head_motion(const MarkerSequence& markers, const std::vector<int>& rigid_in,
-                                      const HeadAlignmentOptions& options) {
-  const int frames = markers.frame_count();
-  HeadAlignmentResult result;
-
-  // Rigid markers never seen cannot define anything.
-  std::vector<int> rigid;
-  for (int m : rigid_in) {
-    bool seen = false;
-    for (int t = 0; t < frames && !seen; ++t) seen = markers.is_observed(t, m);
-    if (seen)
-      rigid.push_back(m);
-    else
-      result.warnings.push_back("rigid marker " + markers.labels[m] + " is never observed; not used");
-  }
-  if (rigid.size() < 3)
-    throw Error("head-motion compensation needs at least 3 observed rigid markers, found " +
-                std::to_string(rigid.size()) + (rigid_in.empty() ? "" : " (" + label_list(markers.labels, rigid_in) + ")"));
-
-  // Frame that shows the most rigid markers: it anchors the head frame.
-  std::vector<int> visible_count(frames, 0);
-  for (int t = 0; t < frames; ++t)
-    for (int m : rigid) visible_count[t] += markers.is_observed(t, m) ? 1 : 0;
-  const int anchor = static_cast<int>(std::max_element(visible_count.begin(), visible_count.end()) -
-                                      visible_count.begin());
-  if (frames == 0 || visible_count[anchor] < 3)
-    throw Error("no frame shows at least 3 of the rigid markers (" + label_list(markers.labels, rigid) +
-                "): the head cannot be aligned");
-  std::vector<int> alignable;
-  for (int t = 0; t < frames; ++t)
-    if (visible_count[t] >= 3) alignable.push_back(t);
-  const std::vector<int> sample = spread_sample(alignable, std::max(1, options.reference_frames));
-
-  // Initial reference: the anchor frame's markers; the others placed from frames that also show >= 3 known.
+// The rigid markers' reference configuration to start from: the anchor frame's markers where it shows them,
+// the others placed from the sample frames that also show >= 3 of those. Markers that cannot be placed
+// are dropped from `rigid` (warning). Returns one column per marker left.
+Points initial_reference(const MarkerSequence& markers, std::vector<int>& rigid, int anchor,
+                         const std::vector<int>& sample, std::vector<std::string>& warnings) {
   const int r = static_cast<int>(rigid.size());
   Points reference = Points::Zero(3, r);
   std::vector<char> known(r, 0);
@@ -155,8 +106,8 @@ HeadAlignmentResult estimate_head_motion(const MarkerSequence& markers, const st
     std::vector<int> dropped;
     for (int s = 0; s < r; ++s) (known[s] ? used : dropped).push_back(s);
     for (int s : dropped)
-      result.warnings.push_back("rigid marker " + markers.labels[rigid[s]] +
-                                " is never seen together with 3 other rigid markers; not used");
+      warnings.push_back("rigid marker " + markers.labels[rigid[s]] +
+                         " is never seen together with 3 other rigid markers; not used");
     Points kept(3, used.size());
     std::vector<int> kept_markers;
     for (size_t k = 0; k < used.size(); ++k) {
@@ -166,21 +117,17 @@ HeadAlignmentResult estimate_head_motion(const MarkerSequence& markers, const st
     reference = kept;
     rigid = kept_markers;
   }
-  if (rigid.size() < 3)
-    throw Error("head-motion compensation needs at least 3 usable rigid markers, found " +
-                std::to_string(rigid.size()));
-  {
-    // Nearly collinear markers leave the rotation about their line undetermined.
-    const Points centred = reference.colwise() - reference.rowwise().mean();
-    const Eigen::VectorXd s = singular_values(centred);
-    if (!(s(1) > 1e-3 * s(0)))
-      throw Error("the rigid markers (" + label_list(markers.labels, rigid) +
-                  ") are collinear: they cannot fix the head's rotation");
-  }
+  return reference;
+}
 
-  // Generalised Procrustes: align the sample, average per marker, re-anchor to the anchor frame's pose.
+// Generalised Procrustes over the sample: align it to the reference, average per marker, re-anchor to the
+// starting reference's pose; `iterations` rounds.
+Points procrustes_reference(const MarkerSequence& markers, const std::vector<int>& rigid,
+                            const std::vector<int>& sample, Points reference, int iterations) {
+  std::vector<int> slots;
+  Points points;
   const Points anchor_reference = reference;
-  for (int iteration = 0; iteration < options.reference_iterations; ++iteration) {
+  for (int iteration = 0; iteration < iterations; ++iteration) {
     Points sum = Points::Zero(3, reference.cols());
     Eigen::VectorXd count = Eigen::VectorXd::Zero(reference.cols());
     for (int t : sample) {
@@ -199,15 +146,22 @@ HeadAlignmentResult estimate_head_motion(const MarkerSequence& markers, const st
     const Pose back = fit_rigid(mean, anchor_reference);
     reference = (back.rotation * mean).colwise() + back.translation;
   }
-  result.rigid_markers = rigid;
-  result.reference = reference.transpose();
+  return reference;
+}
 
-  // Align every frame.
-  std::vector<Pose> pose(frames);
-  std::vector<double> residual(frames, 0.0);
-  std::vector<char> ok(frames, 0);
+// Every frame's least-squares rigid fit of its visible rigid markers onto the reference (>= 3 of them).
+struct FramePoses {
+  std::vector<Pose> pose;
+  std::vector<double> residual;  // RMS rigid-fit residual (mm)
+  std::vector<char> ok;          // aligned
+};
+
+FramePoses align_frames(const MarkerSequence& markers, const std::vector<int>& rigid, const Points& reference,
+                        int threads) {
+  const int frames = markers.frame_count();
+  FramePoses out{std::vector<Pose>(frames), std::vector<double>(frames, 0.0), std::vector<char>(frames, 0)};
   constexpr int kChunks = 16;
-  parallel_for(kChunks, options.threads, [&](int chunk) {
+  parallel_for(kChunks, threads, [&](int chunk) {
     const auto [begin, end] = chunk_range(frames, kChunks, chunk);
     std::vector<int> local_slots;
     Points local_points, dst;
@@ -216,42 +170,36 @@ HeadAlignmentResult estimate_head_motion(const MarkerSequence& markers, const st
       if (k < 3) continue;
       dst.resize(3, k);
       for (int j = 0; j < k; ++j) dst.col(j) = reference.col(local_slots[j]);
-      pose[t] = fit_rigid(local_points, dst);
-      const Points moved = (pose[t].rotation * local_points).colwise() + pose[t].translation;
-      residual[t] = std::sqrt((moved - dst).colwise().squaredNorm().mean());
-      ok[t] = 1;
+      out.pose[t] = fit_rigid(local_points, dst);
+      const Points moved = (out.pose[t].rotation * local_points).colwise() + out.pose[t].translation;
+      out.residual[t] = std::sqrt((moved - dst).colwise().squaredNorm().mean());
+      out.ok[t] = 1;
     }
   });
-  std::vector<double> weight;
-  for (int t = 0; t < frames; ++t) {
-    if (ok[t]) {
-      result.aligned_frames.push_back(t);
-      result.rotation.push_back(pose[t].rotation);
-      result.translation.push_back(pose[t].translation);
-      weight.push_back(visible_count[t]);  // a fit of k markers has noise variance ~ 1/k
-    } else {
-      result.excluded_frames.push_back(t);
-      bool any = false;
-      for (int m = 0; m < markers.marker_count() && !any; ++m) any = markers.is_observed(t, m);
-      if (!any) ++result.frames_without_markers;
-    }
-  }
-  if (options.pose_smoothing != 0) {
-    PoseSmoothingOptions smoothing;
-    smoothing.half_window = options.pose_smoothing;
-    smoothing.degree = options.pose_smoothing_degree;
-    smoothing.max_half_window = options.pose_smoothing_max;
-    const Eigen::Vector3d centre = reference.rowwise().mean();
-    PoseSmoothingResult smoothed = smooth_rigid_poses(result.aligned_frames, result.rotation, result.translation,
-                                                      weight, centre, smoothing, options.threads);
-    result.rotation = std::move(smoothed.rotation);
-    result.translation = std::move(smoothed.translation);
-    result.pose_smoothing = smoothed.half_window;
-    result.smoothing_change_median_deg = smoothed.change_median_deg;
-    result.smoothing_change_max_deg = smoothed.change_max_deg;
-    result.smoothing_change_median_mm = smoothed.change_median_mm;
-    result.smoothing_change_max_mm = smoothed.change_max_mm;
-  }
+  return out;
+}
+
+// The poses smoothed over time (pose_smoothing.h), about the rigid markers' centre.
+void smooth_poses(const HeadAlignmentOptions& options, const std::vector<double>& weight,
+                  const Points& reference, HeadAlignmentResult& result) {
+  PoseSmoothingOptions smoothing;
+  smoothing.half_window = options.pose_smoothing;
+  smoothing.degree = options.pose_smoothing_degree;
+  smoothing.max_half_window = options.pose_smoothing_max;
+  const Eigen::Vector3d centre = reference.rowwise().mean();
+  PoseSmoothingResult smoothed = smooth_rigid_poses(
+      result.aligned_frames, result.rotation, result.translation, weight, centre, smoothing, options.threads);
+  result.rotation = std::move(smoothed.rotation);
+  result.translation = std::move(smoothed.translation);
+  result.pose_smoothing = smoothed.half_window;
+  result.smoothing_change_median_deg = smoothed.change_median_deg;
+  result.smoothing_change_max_deg = smoothed.change_max_deg;
+  result.smoothing_change_median_mm = smoothed.change_median_mm;
+  result.smoothing_change_max_mm = smoothed.change_max_mm;
+}
+
+// Per aligned frame its rigid-fit residual, and their median and maximum.
+void residual_summary(const std::vector<double>& residual, HeadAlignmentResult& result) {
   result.residual_rms.resize(static_cast<Eigen::Index>(result.aligned_frames.size()));
   for (size_t k = 0; k < result.aligned_frames.size(); ++k)
     result.residual_rms(static_cast<Eigen::Index>(k)) = residual[result.aligned_frames[k]];
@@ -264,6 +212,98 @@ HeadAlignmentResult estimate_head_motion(const MarkerSequence& markers, const st
     result.residual_median_mm = median;
     result.residual_max_mm = result.residual_rms.maxCoeff();
   }
+}
+
+}  // namespace
+
+std::vector<int> match_rigid_markers(const std::vector<std::string>& labels, const std::string& pattern) {
+  std::regex re;
+  try {
+    re = std::regex(pattern, std::regex::ECMAScript);
+  } catch (const std::regex_error& e) {
+    throw OptionError("rigid_pattern", "the rigid-marker pattern '" + pattern +
+                                           "' is not a valid regular expression (" + e.what() + ")");
+  }
+  std::vector<int> matched;
+  for (int i = 0; i < static_cast<int>(labels.size()); ++i)
+    if (std::regex_search(labels[i], re)) matched.push_back(i);
+  return matched;
+}
+
+double rotation_angle_deg(const Eigen::Matrix3d& rotation) {
+  // Through the quaternion (2·atan2), accurate for the tiny angles the tests measure, unlike acos(trace).
+  return Eigen::AngleAxisd(Eigen::Quaterniond(rotation).normalized()).angle() * 180.0 / M_PI;
+}
+
+HeadAlignmentResult estimate_head_motion(const MarkerSequence& markers, const std::vector<int>& rigid_in,
+                                         const HeadAlignmentOptions& options) {
+  const int frames = markers.frame_count();
+  HeadAlignmentResult result;
+
+  // Rigid markers never seen cannot define anything.
+  std::vector<int> rigid;
+  for (int m : rigid_in) {
+    bool seen = false;
+    for (int t = 0; t < frames && !seen; ++t) seen = markers.is_observed(t, m);
+    if (seen)
+      rigid.push_back(m);
+    else
+      result.warnings.push_back("rigid marker " + markers.labels[m] + " is never observed; not used");
+  }
+  if (rigid.size() < 3)
+    throw Error("head-motion compensation needs at least 3 observed rigid markers, found " +
+                std::to_string(rigid.size()) +
+                (rigid_in.empty() ? "" : " (" + label_list(markers.labels, rigid_in) + ")"));
+
+  // Frame that shows the most rigid markers: it anchors the head frame.
+  std::vector<int> visible_count(frames, 0);
+  for (int t = 0; t < frames; ++t)
+    for (int m : rigid) visible_count[t] += markers.is_observed(t, m) ? 1 : 0;
+  const int anchor =
+      static_cast<int>(std::max_element(visible_count.begin(), visible_count.end()) - visible_count.begin());
+  if (frames == 0 || visible_count[anchor] < 3)
+    throw Error("no frame shows at least 3 of the rigid markers (" + label_list(markers.labels, rigid) +
+                "): the head cannot be aligned");
+  std::vector<int> alignable;
+  for (int t = 0; t < frames; ++t)
+    if (visible_count[t] >= 3) alignable.push_back(t);
+  const std::vector<int> sample = spread_sample(alignable, std::max(1, options.reference_frames));
+
+  // Initial reference, then generalised Procrustes over the sample.
+  Points reference = initial_reference(markers, rigid, anchor, sample, result.warnings);
+  if (rigid.size() < 3)
+    throw Error("head-motion compensation needs at least 3 usable rigid markers, found " +
+                std::to_string(rigid.size()));
+  {
+    // Nearly collinear markers leave the rotation about their line undetermined.
+    const Points centred = reference.colwise() - reference.rowwise().mean();
+    const Eigen::VectorXd s = singular_values(centred);
+    if (!(s(1) > 1e-3 * s(0)))
+      throw Error("the rigid markers (" + label_list(markers.labels, rigid) +
+                  ") are collinear: they cannot fix the head's rotation");
+  }
+
+  reference = procrustes_reference(markers, rigid, sample, reference, options.reference_iterations);
+  result.rigid_markers = rigid;
+  result.reference = reference.transpose();
+
+  const FramePoses fits = align_frames(markers, rigid, reference, options.threads);
+  std::vector<double> weight;
+  for (int t = 0; t < frames; ++t) {
+    if (fits.ok[t]) {
+      result.aligned_frames.push_back(t);
+      result.rotation.push_back(fits.pose[t].rotation);
+      result.translation.push_back(fits.pose[t].translation);
+      weight.push_back(visible_count[t]);  // a fit of k markers has noise variance ~ 1/k
+    } else {
+      result.excluded_frames.push_back(t);
+      bool any = false;
+      for (int m = 0; m < markers.marker_count() && !any; ++m) any = markers.is_observed(t, m);
+      if (!any) ++result.frames_without_markers;
+    }
+  }
+  if (options.pose_smoothing != 0) smooth_poses(options, weight, reference, result);
+  residual_summary(fits.residual, result);
   return result;
 }
 

@@ -12,13 +12,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <unordered_map>
 
 #include "common/dense_decompositions.h"
 #include "common/error.h"
+#include "common/format.h"
 #include "common/parallel_for.h"
+#include "common/timing.h"
 #include "sparse/canonical_modes.h"
 #include "sparse/data_pass.h"
 
@@ -39,19 +40,10 @@ const char* to_string(PcaStopReason reason) {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-std::string format(const char* fmt, double a, double b = 0, double c = 0) {
-  char buffer[256];
-  std::snprintf(buffer, sizeof buffer, fmt, a, b, c);
-  return buffer;
-}
-
 // Fixed number of chunks for every pass: the split, hence every sum, is the same whatever the thread count.
 constexpr int kChunks = 8;
+
+using RowMatrixXd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 int round_up4(int k) { return (k + 3) / 4 * 4; }
 
@@ -291,6 +283,35 @@ struct Spectrum {
   Eigen::MatrixXd V;
 };
 
+// A deterministic start for the subspace iteration (xorshift), orthonormalised: rs × K.
+Eigen::MatrixXd deterministic_start(int rs, int K) {
+  Eigen::MatrixXd Us(rs, K);
+  std::uint64_t state = 0x2545F4914F6CDD1Dull;
+  for (int k = 0; k < K; ++k)
+    for (int r = 0; r < rs; ++r) {
+      state ^= state << 13;
+      state ^= state >> 7;
+      state ^= state << 17;
+      Us(r, k) = static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
+    }
+  return thin_qr(Us).q;
+}
+
+// Σ_{t ∈ O_i} w_t per marker (N × K), from the per-frame w (T × K): the mean correction of (C U).
+std::vector<double> sum_w_per_marker(const MaskPatterns& pat, const RowMatrixXu8& observed,
+                                     const DataStatistics& stats, const std::vector<double>& w_frames,
+                                     int K) {
+  const int T = static_cast<int>(pat.of_frame.size());
+  std::vector<double> w_pattern(static_cast<size_t>(pat.count()) * K, 0.0), w_marker;
+  for (int t = 0; t < T; ++t) {
+    double* dst = w_pattern.data() + static_cast<size_t>(pat.of_frame[t]) * K;
+    const double* w = w_frames.data() + static_cast<size_t>(t) * K;
+    for (int k = 0; k < K; ++k) dst[k] += w[k];
+  }
+  sum_over_observed_frames(pat, observed, stats.seen_frames, w_pattern, K, w_marker);
+  return w_marker;
+}
+
 Spectrum leading_eigenvectors(const RowMatrixXf& Y, const RowMatrixXu8& observed, const MaskPatterns& pat,
                               const DataStatistics& stats, const std::vector<int>& selected_markers, int K,
                               int wanted, int frames_used, int threads) {
@@ -303,23 +324,13 @@ Spectrum leading_eigenvectors(const RowMatrixXf& Y, const RowMatrixXu8& observed
   for (int i : selected_markers)
     for (int c = 0; c < 3; ++c) rows.push_back(3 * i + c);
 
-  // Deterministic start (xorshift), orthonormalised.
-  Eigen::MatrixXd Us(rs, K);
-  std::uint64_t state = 0x2545F4914F6CDD1Dull;
-  for (int k = 0; k < K; ++k)
-    for (int r = 0; r < rs; ++r) {
-      state ^= state << 13;
-      state ^= state >> 7;
-      state ^= state << 17;
-      Us(r, k) = static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
-    }
-  Us = thin_qr(Us).q;
+  Eigen::MatrixXd Us = deterministic_start(rs, K);
 
   Spectrum out;
   Eigen::VectorXd previous;
   std::vector<double> U(static_cast<size_t>(D) * kp, 0.0);
   std::vector<double> w_frames(static_cast<size_t>(T) * K);
-  std::vector<double> g_marker(static_cast<size_t>(N) * K), c_pattern, w_pattern, w_marker;
+  std::vector<double> g_marker(static_cast<size_t>(N) * K), c_pattern;
   constexpr int kMaxPasses = 100;
   for (int pass = 1; pass <= kMaxPasses; ++pass) {
     std::fill(U.begin(), U.end(), 0.0);
@@ -339,14 +350,7 @@ Spectrum leading_eigenvectors(const RowMatrixXf& Y, const RowMatrixXu8& observed
       };
     });
     ++out.passes;
-    // Σ_{t ∈ O_i} w_t per marker, for the mean correction.
-    w_pattern.assign(static_cast<size_t>(pat.count()) * K, 0.0);
-    for (int t = 0; t < T; ++t) {
-      double* dst = w_pattern.data() + static_cast<size_t>(pat.of_frame[t]) * K;
-      const double* w = w_frames.data() + static_cast<size_t>(t) * K;
-      for (int k = 0; k < K; ++k) dst[k] += w[k];
-    }
-    sum_over_observed_frames(pat, observed, stats.seen_frames, w_pattern, K, w_marker);
+    const std::vector<double> w_marker = sum_w_per_marker(pat, observed, stats, w_frames, K);
     Eigen::MatrixXd X(rs, K);
     for (int r = 0; r < rs; ++r) {
       const int j = rows[r];
@@ -534,187 +538,240 @@ std::string marker_name(const PcaMissingOptions& options, int i) {
   return name;
 }
 
-}  // namespace
+// ---------------------------------------------------------------------------------------------------------
+// pca_with_missing, in the steps of pca_missing.h.
 
-PcaMissingResult pca_with_missing(const RowMatrixXf& Y, const RowMatrixXu8& observed,
-                                  const PcaMissingOptions& options) {
-  const auto start = Clock::now();
-  const int T = static_cast<int>(Y.rows());
+// The number of leading entries of a descending spectrum above `relative` × the first: the directions the
+// data vary in.
+int numerical_rank(const Eigen::VectorXd& descending, double relative) {
+  int rank = 0;
+  while (rank < descending.size() && descending(rank) > relative * descending(0)) ++rank;
+  return rank;
+}
+
+Error too_few_directions(int q, int rank, const std::string& detail) {
+  return Error("cannot compute " + std::to_string(q) + " modes: the data vary in only " +
+               std::to_string(rank) + " independent directions" + detail + "; ask for at most " +
+               std::to_string(rank));
+}
+
+void check_arguments(const RowMatrixXf& Y, const RowMatrixXu8& observed, const PcaMissingOptions& options) {
   const int D = static_cast<int>(Y.cols());
   const int N = static_cast<int>(observed.cols());
   if (observed.rows() != Y.rows() || D != 3 * N)
     throw Error("PCA with missing data: positions are " + std::to_string(Y.rows()) + " × " +
                 std::to_string(D) + " but the observed mask is " + std::to_string(observed.rows()) + " × " +
                 std::to_string(N) + " (expected T × 3N and T × N)");
-  if (options.max_iterations < 1) throw Error("--max-iterations must be at least 1");
-  if (!(options.tolerance >= 0)) throw Error("--tolerance must be >= 0");
+  if (options.max_iterations < 1)
+    throw OptionError("max_iterations", "the EM iteration cap must be at least 1, got " +
+                                            std::to_string(options.max_iterations));
+  if (!(options.tolerance >= 0))
+    throw OptionError("tolerance", format("the EM tolerance must be >= 0, got %g", options.tolerance));
   if (options.variance != 0 && !(options.variance > 0 && options.variance <= 1))
-    throw Error("--variance must be in (0, 1], got " + format("%g", options.variance));
-  const int threads = resolve_thread_count(options.threads);
-  auto say = [&](const std::string& line) {
-    if (options.progress) options.progress(line);
-  };
+    throw OptionError("variance", format("the share of the variance to explain must be in (0, 1], got %g",
+                                         options.variance));
+}
 
-  PcaMissingResult result;
-  const MaskPatterns pat = group_mask_patterns(observed);
+// The data and what every step reads from it.
+struct Problem {
+  Problem(const RowMatrixXf& y, const RowMatrixXu8& mask, const PcaMissingOptions& opt)
+      : Y(y), observed(mask), options(opt) {}
+
+  const RowMatrixXf& Y;          // T × D
+  const RowMatrixXu8& observed;  // T × N
+  const PcaMissingOptions& options;
+  int threads = 1;
+  MaskPatterns pat;
+  DataStatistics stats;
+  int used_frames = 0;  // frames with something observed
+
+  int frames() const { return static_cast<int>(Y.rows()); }
+  int coordinates() const { return static_cast<int>(Y.cols()); }
+  int markers() const { return static_cast<int>(observed.cols()); }
+  void say(const std::string& line) const {
+    if (options.progress) options.progress(line);
+  }
+};
+
+// Mask patterns and data statistics; fills the result's pattern counts, R and the observation rates.
+Problem prepare(const RowMatrixXf& Y, const RowMatrixXu8& observed, const PcaMissingOptions& options,
+                PcaMissingResult& result) {
+  Problem pr(Y, observed, options);
+  pr.threads = resolve_thread_count(options.threads);
+  pr.pat = group_mask_patterns(observed);
+  const MaskPatterns& pat = pr.pat;
   result.patterns = pat.count() - (pat.empty >= 0 ? 1 : 0);
   result.empty_frames = pat.empty >= 0 ? pat.frame_count[pat.empty] : 0;
-  const int used_frames = T - result.empty_frames;
+  pr.used_frames = pr.frames() - result.empty_frames;
   if (result.empty_frames > 0)
     result.warnings.push_back(std::to_string(result.empty_frames) +
                               " frames have no marker observed; they are ignored");
-  const DataStatistics stats = data_statistics(Y, pat, threads);
+  pr.stats = data_statistics(Y, pat, pr.threads);
+  const int N = pr.markers();
   for (int i = 0; i < N; ++i)
-    if (stats.seen_frames[i] == 0)
+    if (pr.stats.seen_frames[i] == 0)
       throw Error("marker " + marker_name(options, i) + " is never observed: it has no data for the PCA");
-  if (used_frames < 2)
+  if (pr.used_frames < 2)
     throw Error("PCA with missing data needs at least 2 frames with observed markers, got " +
-                std::to_string(used_frames));
+                std::to_string(pr.used_frames));
   result.observation_rate.resize(N);
   for (int i = 0; i < N; ++i) {
-    result.observation_rate(i) = static_cast<double>(stats.seen_frames[i]) / used_frames;
-    if (stats.seen_frames[i] == used_frames) result.always_observed.push_back(i);
+    result.observation_rate(i) = static_cast<double>(pr.stats.seen_frames[i]) / pr.used_frames;
+    if (pr.stats.seen_frames[i] == pr.used_frames) result.always_observed.push_back(i);
   }
-  result.timings.setup_s = seconds_since(start);
-  const int q_limit = std::min(used_frames - 1, D);
-  auto check_q = [&](int q) {
-    if (q < 1) throw Error("the number of modes must be at least 1, got " + std::to_string(q));
-    if (q > q_limit)
-      throw Error("cannot compute " + std::to_string(q) + " modes: " + std::to_string(used_frames) +
-                  " usable frames and " + std::to_string(N) + " markers allow at most " +
-                  std::to_string(q_limit));
-  };
-  if (options.variance == 0) check_q(options.modes);
-  say(std::to_string(used_frames) + " frames, " + std::to_string(N) + " markers, " +
-      std::to_string(result.patterns) + " distinct observation patterns; R = " +
-      std::to_string(result.always_observed.size()) + " markers seen in every frame");
+  return pr;
+}
 
-  // ---- Step 1: reduced PCA on R (or mean-imputed PCA when R cannot carry q components).
-  const auto init_start = Clock::now();
-  // Spectrum of `markers`, with enough vectors for q (or for the variance target), and the q chosen.
-  auto spectrum_for = [&](const std::vector<int>& markers, double total, int& q) {
-    const int rs = 3 * static_cast<int>(markers.size());
-    int wanted = options.variance > 0 ? 8 : q;
-    for (;;) {
-      const int K = std::min(rs, round_up4(std::min(wanted, rs) + 5));
-      Spectrum s = leading_eigenvectors(Y, observed, pat, stats, markers, K, std::min(wanted, K), used_frames,
-                                        threads);
-      result.timings.init_passes += s.passes;
-      if (options.variance == 0) return s;
-      // Smallest q whose leading eigenvalues reach the target share of the total variance.
-      double cumulative = 0;
-      const int reliable = K == rs ? K : K - 5;
-      for (int k = 0; k < reliable; ++k) {
-        cumulative += s.values(k);
-        if (cumulative >= options.variance * total * (1 - 1e-12)) {
-          q = k + 1;
-          return s;
-        }
-      }
-      if (K == rs) {
-        q = rs;
+void check_mode_count(const Problem& pr, int q) {
+  const int q_limit = std::min(pr.used_frames - 1, pr.coordinates());
+  if (q < 1) throw OptionError("modes", "the number of modes must be at least 1, got " + std::to_string(q));
+  if (q > q_limit)
+    throw Error("cannot compute " + std::to_string(q) + " modes: " + std::to_string(pr.used_frames) +
+                " usable frames and " + std::to_string(pr.markers()) + " markers allow at most " +
+                std::to_string(q_limit));
+}
+
+// Total variance per frame of the coordinates of `markers` (the trace of their covariance, mm²).
+double variance_of(const Problem& pr, const std::vector<int>& markers) {
+  double total = 0;
+  for (int i : markers)
+    for (int c = 0; c < 3; ++c) {
+      const int j = 3 * i + c;
+      total += (pr.stats.sum_squares[j] - pr.stats.sum[j] * pr.stats.mean[j]) / pr.used_frames;
+    }
+  return total;
+}
+
+// Spectrum of the covariance of `markers`' coordinates with enough vectors for q modes; with a variance
+// target (options.variance > 0) q is chosen: the smallest whose leading eigenvalues reach that share of
+// `total`. `passes` counts the data passes.
+Spectrum spectrum_for(const Problem& pr, const std::vector<int>& markers, double total, int& q, int& passes) {
+  const double target = pr.options.variance;
+  const int rs = 3 * static_cast<int>(markers.size());
+  int wanted = target > 0 ? 8 : q;
+  for (;;) {
+    const int K = std::min(rs, round_up4(std::min(wanted, rs) + 5));
+    Spectrum s = leading_eigenvectors(pr.Y, pr.observed, pr.pat, pr.stats, markers, K, std::min(wanted, K),
+                                      pr.used_frames, pr.threads);
+    passes += s.passes;
+    if (target == 0) return s;
+    double cumulative = 0;
+    const int reliable = K == rs ? K : K - 5;
+    for (int k = 0; k < reliable; ++k) {
+      cumulative += s.values(k);
+      if (cumulative >= target * total * (1 - 1e-12)) {
+        q = k + 1;
         return s;
       }
-      wanted = std::min(rs, 2 * wanted);
     }
-  };
-  auto total_of = [&](const std::vector<int>& markers) {
-    double total = 0;
-    for (int i : markers)
-      for (int c = 0; c < 3; ++c) {
-        const int j = 3 * i + c;
-        total += (stats.sum_squares[j] - stats.sum[j] * stats.mean[j]) / used_frames;
-      }
-    return total;
-  };
-  int q = options.variance > 0 ? 0 : options.modes;
+    if (K == rs) {
+      q = rs;
+      return s;
+    }
+    wanted = std::min(rs, 2 * wanted);
+  }
+}
+
+// Step 1: classical PCA on R, the markers seen in every frame (eq. 1: X^r_t ≈ X̄^r + Σ_k α_k,t u^r_k), or
+// PCA of the mean-imputed data when R cannot carry q components. Sets the result's initialisation fields
+// and q; returns the spectrum.
+Spectrum initial_pca(const Problem& pr, PcaMissingResult& result, int& q) {
+  const PcaMissingOptions& options = pr.options;
+  const std::vector<int>& R = result.always_observed;
+  q = options.variance > 0 ? 0 : options.modes;
   Spectrum spectrum;
   std::string fallback;
-  const int r = 3 * static_cast<int>(result.always_observed.size());
+  const int r = 3 * static_cast<int>(R.size());
   if (options.variance == 0 && r < q) {
-    fallback = "only " + std::to_string(result.always_observed.size()) + " markers (" + std::to_string(r) +
-               " coordinates) are seen in every frame, fewer than the " + std::to_string(q) +
-               " modes need";
+    fallback = "only " + std::to_string(R.size()) + " markers (" + std::to_string(r) +
+               " coordinates) are seen in every frame, fewer than the " + std::to_string(q) + " modes need";
   } else if (r == 0) {
     fallback = "no marker is seen in every frame";
   } else {
-    const double total = total_of(result.always_observed);
-    say("reduced PCA on the " + std::to_string(result.always_observed.size()) + " always-seen markers");
-    spectrum = spectrum_for(result.always_observed, total, q);
+    const double total = variance_of(pr, R);
+    pr.say("reduced PCA on the " + std::to_string(R.size()) + " always-seen markers");
+    spectrum = spectrum_for(pr, R, total, q, result.timings.init_passes);
     result.initial_total_variance = total;
-    if (options.variance > 0) check_q(q);
-    if (r < q || !(spectrum.values(q - 1) > 1e-10 * spectrum.values(0))) {
-      int rank = 0;
-      while (rank < spectrum.values.size() && spectrum.values(rank) > 1e-10 * spectrum.values(0)) ++rank;
-      fallback = "the " + std::to_string(result.always_observed.size()) +
-                 " markers seen in every frame vary in only " + std::to_string(rank) +
-                 " independent directions, fewer than the " + std::to_string(q) + " modes need";
-    }
+    if (options.variance > 0) check_mode_count(pr, q);
+    const int rank = numerical_rank(spectrum.values, 1e-10);
+    if (rank < q)
+      fallback = "the " + std::to_string(R.size()) + " markers seen in every frame vary in only " +
+                 std::to_string(rank) + " independent directions, fewer than the " + std::to_string(q) +
+                 " modes need";
   }
-  std::vector<double> U;
-  int kp = 0;
-  if (fallback.empty()) {
-    result.initialisation = PcaInitialisation::ReducedPca;
-  } else {
-    result.initialisation = PcaInitialisation::MeanImputedPca;
+  result.initialisation =
+      fallback.empty() ? PcaInitialisation::ReducedPca : PcaInitialisation::MeanImputedPca;
+  if (!fallback.empty()) {
     result.initialisation_note = fallback + "; initialising from PCA of the mean-imputed data instead";
     result.warnings.push_back(result.initialisation_note);
-    say(result.initialisation_note);
-    std::vector<int> all(N);
-    for (int i = 0; i < N; ++i) all[i] = i;
-    const double total = total_of(all);
+    pr.say(result.initialisation_note);
+    std::vector<int> all(pr.markers());
+    for (int i = 0; i < pr.markers(); ++i) all[i] = i;
+    const double total = variance_of(pr, all);
     if (options.variance > 0) q = 0;
-    spectrum = spectrum_for(all, total, q);
+    spectrum = spectrum_for(pr, all, total, q, result.timings.init_passes);
     result.initial_total_variance = total;
-    check_q(q);
-    if (!(spectrum.values(q - 1) > 1e-10 * spectrum.values(0))) {
-      int rank = 0;
-      while (rank < spectrum.values.size() && spectrum.values(rank) > 1e-10 * spectrum.values(0)) ++rank;
-      throw Error("cannot compute " + std::to_string(q) + " modes: the data vary in only " +
-                  std::to_string(rank) + " independent directions; ask for at most " + std::to_string(rank));
-    }
+    check_mode_count(pr, q);
+    const int rank = numerical_rank(spectrum.values, 1e-10);
+    if (rank < q) throw too_few_directions(q, rank, "");
   }
   if (!spectrum.converged)
     result.warnings.push_back("the step-1 PCA did not fully converge in its pass limit (close eigenvalues)");
-  result.initial_spectrum = spectrum.values.head(std::min<Eigen::Index>(spectrum.values.size(), std::max(q, 1) + 5));
-  {
-    double cumulative = 0;
-    for (int k = 0; k < q; ++k) cumulative += spectrum.values(k);
-    say("step 1 (" + std::string(to_string(result.initialisation)) + "): q = " + std::to_string(q) +
-        format(", %.1f %% of its variance, %.0f passes", 100.0 * cumulative / std::max(result.initial_total_variance, 1e-300),
-               result.timings.init_passes));
-  }
-  for (int i = 0; i < N; ++i)
-    if (stats.seen_frames[i] <= q)
-      result.warnings.push_back("marker " + marker_name(options, i) + " is seen in only " +
-                                std::to_string(stats.seen_frames[i]) + " frames, not more than the " +
-                                std::to_string(q) + " modes: its mode entries are underdetermined");
+  result.initial_spectrum =
+      spectrum.values.head(std::min<Eigen::Index>(spectrum.values.size(), std::max(q, 1) + 5));
+  double cumulative = 0;
+  for (int k = 0; k < q; ++k) cumulative += spectrum.values(k);
+  pr.say("step 1 (" + std::string(to_string(result.initialisation)) + "): q = " + std::to_string(q) +
+         format(", %.1f %% of its variance, %d passes",
+                100.0 * cumulative / std::max(result.initial_total_variance, 1e-300),
+                result.timings.init_passes));
+  return spectrum;
+}
 
-  // Model matrix [U | X̄]: step-1 vectors on their coordinates (0 elsewhere), mean on the same coordinates.
-  kp = round_up4(q + 1);
-  U.assign(static_cast<size_t>(D) * kp, 0.0);
+// The model matrix and the coefficients the EM works on.
+struct Model {
+  int q = 0;
+  int kp = 0;                 // row stride of U: q + 1 rounded up to a multiple of 4
+  std::vector<double> U;      // D × kp, row j = [u_1,j … u_q,j, X̄_j, 0…]
+  std::vector<double> alpha;  // T × q
+};
+
+// [U | X̄] from step 1: its vectors on their coordinates (0 elsewhere), the mean on the same coordinates.
+Model initial_model(const Problem& pr, const Spectrum& spectrum, int q, PcaInitialisation initialisation) {
+  Model model;
+  model.q = q;
+  model.kp = round_up4(q + 1);
+  const int D = pr.coordinates();
+  model.U.assign(static_cast<size_t>(D) * model.kp, 0.0);
   for (int j = 0; j < D; ++j) {
-    bool selected = result.initialisation == PcaInitialisation::MeanImputedPca;
-    if (!selected) selected = stats.seen_frames[j / 3] == used_frames;
+    bool selected = initialisation == PcaInitialisation::MeanImputedPca;
+    if (!selected) selected = pr.stats.seen_frames[j / 3] == pr.used_frames;
     if (!selected) continue;
-    for (int k = 0; k < q; ++k) U[static_cast<size_t>(j) * kp + k] = spectrum.vectors(j, k);
-    U[static_cast<size_t>(j) * kp + q] = stats.mean[j];
+    for (int k = 0; k < q; ++k) model.U[static_cast<size_t>(j) * model.kp + k] = spectrum.vectors(j, k);
+    model.U[static_cast<size_t>(j) * model.kp + q] = pr.stats.mean[j];
   }
-  result.timings.reduced_pca_s = seconds_since(init_start);
-  std::vector<double> alpha(static_cast<size_t>(T) * q, 0.0);
-  // Steps 2-3: α by projection on the step-1 components (with U zero outside R, the E-step is exactly that
-  // projection: G_p = I for every pattern), then the stacked least squares for every marker.
-  if (result.initialisation == PcaInitialisation::ReducedPca && !spectrum.w.empty()) {
+  model.alpha.assign(static_cast<size_t>(pr.frames()) * q, 0.0);
+  return model;
+}
+
+// Steps 2-3: α by projection on the step-1 components (with U zero outside R the E-step is exactly that
+// projection: G_p = I for every pattern), then for every marker its mean and mode entries by least squares
+// over the frames it is seen in (eq. 2, X_i,t = X̄_i + Σ_k α_k,t u_k,i, stacked over t).
+void initial_least_squares(const Problem& pr, const Spectrum& spectrum, PcaInitialisation initialisation,
+                           Model& model) {
+  const int q = model.q, kp = model.kp;
+  if (initialisation == PcaInitialisation::ReducedPca && !spectrum.w.empty()) {
     // That projection is already in step 1's last pass: α_t = V_qᵀ w_t and Σ_t y_t [α_t, 1]ᵀ =
     // [B_pass V_q, Σ_t y_t] (one pass over the data saved).
     const int K = static_cast<int>(spectrum.V.rows());
     const int skp = spectrum.kp_pass;
-    for (int t = 0; t < T; ++t)
+    for (int t = 0; t < pr.frames(); ++t)
       for (int k = 0; k < q; ++k) {
         double a = 0;
         for (int l = 0; l < K; ++l) a += spectrum.V(l, k) * spectrum.w[static_cast<size_t>(t) * K + l];
-        alpha[static_cast<size_t>(t) * q + k] = a;
+        model.alpha[static_cast<size_t>(t) * q + k] = a;
       }
+    const int D = pr.coordinates();
     std::vector<double> B(static_cast<size_t>(D) * kp, 0.0);
     for (int j = 0; j < D; ++j) {
       for (int k = 0; k < q; ++k) {
@@ -722,88 +779,104 @@ PcaMissingResult pca_with_missing(const RowMatrixXf& Y, const RowMatrixXu8& obse
         for (int l = 0; l < K; ++l) b += spectrum.B[static_cast<size_t>(j) * skp + l] * spectrum.V(l, k);
         B[static_cast<size_t>(j) * kp + k] = b;
       }
-      B[static_cast<size_t>(j) * kp + q] = stats.sum[j];
+      B[static_cast<size_t>(j) * kp + q] = pr.stats.sum[j];
     }
-    m_step(pat, observed, stats, alpha, B, kp, q, U);
+    m_step(pr.pat, pr.observed, pr.stats, model.alpha, B, kp, q, model.U);
   } else {
-    const EStepOutput e = e_step_pass(Y, pat, stats, U, kp, q, alpha, threads);
-    m_step(pat, observed, stats, alpha, e.B, kp, q, U);
+    const EStepOutput e = e_step_pass(pr.Y, pr.pat, pr.stats, model.U, kp, q, model.alpha, pr.threads);
+    m_step(pr.pat, pr.observed, pr.stats, model.alpha, e.B, kp, q, model.U);
   }
-  result.timings.init_s = seconds_since(init_start);
+}
 
-  // ---- Step 4: EM.
-  const auto em_start = Clock::now();
-  double n_points = 0;
-  for (int i = 0; i < N; ++i) n_points += stats.seen_frames[i];
+// Whether EM stops after this iteration's E-step, and why (into the result).
+bool em_stops(const PcaIteration& entry, double norm_all, const PcaMissingOptions& options,
+              PcaMissingResult& result) {
+  const int iteration = entry.iteration;
+  if (entry.objective <= 1e-24 * norm_all) {
+    result.stop_reason = PcaStopReason::ZeroResidual;
+    result.stop_message = format("the model fits the observations exactly (objective %.3g) at iteration %d",
+                                 entry.objective, iteration);
+    return true;
+  }
+  if (iteration > 1 && entry.relative_decrease < options.tolerance) {
+    result.stop_reason = PcaStopReason::Tolerance;
+    result.stop_message = format("relative decrease %.3g < tolerance %.3g at iteration %d",
+                                 entry.relative_decrease, options.tolerance, iteration);
+    return true;
+  }
+  if (iteration >= options.max_iterations) {
+    result.stop_reason = PcaStopReason::MaxIterations;
+    result.stop_message =
+        format("reached the iteration cap (%d) with relative decrease %.3g (tolerance %.3g)", iteration,
+               entry.relative_decrease, options.tolerance);
+    return true;
+  }
+  return false;
+}
+
+// Step 4: EM. E-step α_t from all observed entries of frame t, M-step each marker's mean and mode entries
+// (eq. 2 per marker), until em_stops. The objective J is logged after every E-step.
+void run_em(const Problem& pr, Model& model, double n_points, PcaMissingResult& result) {
   double norm_all = 0;
-  for (double v : stats.frame_norm2) norm_all += v;
+  for (double v : pr.stats.frame_norm2) norm_all += v;
   double previous = 0;
   for (int iteration = 1;; ++iteration) {
-    const EStepOutput e = e_step_pass(Y, pat, stats, U, kp, q, alpha, threads);
+    const EStepOutput e =
+        e_step_pass(pr.Y, pr.pat, pr.stats, model.U, model.kp, model.q, model.alpha, pr.threads);
     PcaIteration entry;
     entry.iteration = iteration;
     entry.objective = e.objective;
     entry.rms_mm = std::sqrt(e.objective / n_points);
     entry.relative_decrease = iteration > 1 ? (previous - e.objective) / previous : 0.0;
     result.log.push_back(entry);
-    say(format("EM iteration %3.0f: observed-entry RMS %.6f mm", iteration, entry.rms_mm) +
-        (iteration > 1 ? format(", relative decrease %.3g", entry.relative_decrease) : ""));
+    pr.say(format("EM iteration %3d: observed-entry RMS %.6f mm", iteration, entry.rms_mm) +
+           (iteration > 1 ? format(", relative decrease %.3g", entry.relative_decrease) : ""));
     result.iterations = iteration;
-    if (e.objective <= 1e-24 * norm_all) {
-      result.stop_reason = PcaStopReason::ZeroResidual;
-      result.stop_message = "the model fits the observations exactly (objective " +
-                            format("%.3g", e.objective) + format(") at iteration %.0f", iteration);
-      break;
-    }
-    if (iteration > 1 && entry.relative_decrease < options.tolerance) {
-      result.stop_reason = PcaStopReason::Tolerance;
-      result.stop_message = format("relative decrease %.3g < tolerance %.3g", entry.relative_decrease,
-                                   options.tolerance) +
-                            format(" at iteration %.0f", iteration);
-      break;
-    }
-    if (iteration >= options.max_iterations) {
-      result.stop_reason = PcaStopReason::MaxIterations;
-      result.stop_message = format("reached the iteration cap (%.0f) with relative decrease %.3g", iteration,
-                                   entry.relative_decrease) +
-                            format(" (tolerance %.3g)", options.tolerance);
-      break;
-    }
+    if (em_stops(entry, norm_all, pr.options, result)) break;
     previous = e.objective;
-    m_step(pat, observed, stats, alpha, e.B, kp, q, U);
+    m_step(pr.pat, pr.observed, pr.stats, model.alpha, e.B, model.kp, model.q, model.U);
   }
-  result.timings.em_s = seconds_since(em_start);
-  say("EM stopped: " + result.stop_message);
+}
 
-  // ---- Step 5: canonical form. α and U are consistent here (the last E-step used this U).
-  const auto canonical_start = Clock::now();
+// Mean and covariance of α over the frames with something observed.
+void coefficient_moments(const Problem& pr, const Eigen::Map<const RowMatrixXd>& A, Eigen::VectorXd& mean,
+                         Eigen::MatrixXd& cov) {
+  const int q = static_cast<int>(A.cols());
+  mean = Eigen::VectorXd::Zero(q);
+  for (int t = 0; t < pr.frames(); ++t)
+    if (pr.pat.of_frame[t] != pr.pat.empty) mean += A.row(t).transpose();
+  mean /= pr.used_frames;
+  cov = Eigen::MatrixXd::Zero(q, q);
+  for (int t = 0; t < pr.frames(); ++t)
+    if (pr.pat.of_frame[t] != pr.pat.empty) {
+      const Eigen::VectorXd d = A.row(t).transpose() - mean;
+      cov.selfadjointView<Eigen::Lower>().rankUpdate(d);
+    }
+  cov = cov.selfadjointView<Eigen::Lower>();
+  cov /= pr.used_frames;
+}
+
+// Step 5: canonical form (canonical_modes.h), σ and explained variances. α and U are consistent here
+// (the last E-step used this U).
+void canonical_form(const Problem& pr, const Model& model, double n_points, PcaMissingResult& result) {
+  const int D = pr.coordinates(), T = pr.frames(), q = model.q, kp = model.kp;
   Eigen::VectorXd mean(D);
   Eigen::MatrixXd basis(D, q);
   for (int j = 0; j < D; ++j) {
-    for (int k = 0; k < q; ++k) basis(j, k) = U[static_cast<size_t>(j) * kp + k];
-    mean(j) = U[static_cast<size_t>(j) * kp + q];
+    for (int k = 0; k < q; ++k) basis(j, k) = model.U[static_cast<size_t>(j) * kp + k];
+    mean(j) = model.U[static_cast<size_t>(j) * kp + q];
   }
-  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> A(
-      alpha.data(), T, q);
-  Eigen::VectorXd alpha_mean = Eigen::VectorXd::Zero(q);
-  for (int t = 0; t < T; ++t)
-    if (pat.of_frame[t] != pat.empty) alpha_mean += A.row(t).transpose();
-  alpha_mean /= used_frames;
-  Eigen::MatrixXd alpha_cov = Eigen::MatrixXd::Zero(q, q);
-  for (int t = 0; t < T; ++t)
-    if (pat.of_frame[t] != pat.empty) {
-      const Eigen::VectorXd d = A.row(t).transpose() - alpha_mean;
-      alpha_cov.selfadjointView<Eigen::Lower>().rankUpdate(d);
-    }
-  alpha_cov = alpha_cov.selfadjointView<Eigen::Lower>();
-  alpha_cov /= used_frames;
+  const Eigen::Map<const RowMatrixXd> A(model.alpha.data(), T, q);
+  Eigen::VectorXd alpha_mean;
+  Eigen::MatrixXd alpha_cov;
+  coefficient_moments(pr, A, alpha_mean, alpha_cov);
   const CanonicalModes canonical = canonicalize_modes(mean, basis, alpha_mean, alpha_cov);
   result.mean = canonical.mean;
   result.modes = canonical.modes;
   result.sigma = canonical.sigma;
   result.coefficients.resize(T, q);
   for (int t = 0; t < T; ++t) {
-    if (pat.of_frame[t] == pat.empty)
+    if (pr.pat.of_frame[t] == pr.pat.empty)
       result.coefficients.row(t).setZero();
     else
       result.coefficients.row(t) = (canonical.transform * (A.row(t).transpose() - canonical.offset)).transpose();
@@ -812,20 +885,55 @@ PcaMissingResult pca_with_missing(const RowMatrixXf& Y, const RowMatrixXu8& obse
   // the observed-entry residual per marker position extrapolated to all N markers. (The plain variance of
   // the observed entries would undercount markers that vanish in the extreme poses, and Σ explained could
   // exceed 1.) So Σ_k explained_k < 1, and 1 − Σ is the unexplained share.
-  const double residual_per_frame = result.log.back().objective / n_points * N;
+  const double residual_per_frame = result.log.back().objective / n_points * pr.markers();
   result.total_variance = result.sigma.squaredNorm() + residual_per_frame;
   result.explained_variance = result.sigma.array().square() / std::max(result.total_variance, 1e-300);
-  {
-    int rank = 0;
-    while (rank < q && result.sigma(rank) > 1e-5 * result.sigma(0)) ++rank;  // float storage: ~1e-6
-    if (rank < q)
-      throw Error("cannot compute " + std::to_string(q) + " modes: the data vary in only " + std::to_string(rank) +
-                  " independent directions (mode " + std::to_string(rank + 1) + " has σ = " +
-                  format("%.3g", result.sigma(rank)) + format(" mm against %.3g mm for mode 1)", result.sigma(0)) +
-                  "; ask for at most " + std::to_string(rank));
-  }
+  const int rank = numerical_rank(result.sigma, 1e-5);  // float storage: ~1e-6
+  if (rank < q)
+    throw too_few_directions(
+        q, rank,
+        " (mode " + std::to_string(rank + 1) +
+            " has σ = " + format("%.3g mm against %.3g mm for mode 1)", result.sigma(rank), result.sigma(0)));
   if (!result.mean.allFinite() || !result.modes.allFinite() || !result.sigma.allFinite())
     throw Error("PCA with missing data produced non-finite values (degenerate data?)");
+}
+
+}  // namespace
+
+PcaMissingResult pca_with_missing(const RowMatrixXf& Y, const RowMatrixXu8& observed,
+                                  const PcaMissingOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  check_arguments(Y, observed, options);
+  PcaMissingResult result;
+  const Problem pr = prepare(Y, observed, options, result);
+  result.timings.setup_s = seconds_since(start);
+  if (options.variance == 0) check_mode_count(pr, options.modes);
+  pr.say(std::to_string(pr.used_frames) + " frames, " + std::to_string(pr.markers()) + " markers, " +
+         std::to_string(result.patterns) + " distinct observation patterns; R = " +
+         std::to_string(result.always_observed.size()) + " markers seen in every frame");
+
+  const auto init_start = std::chrono::steady_clock::now();
+  int q = 0;
+  const Spectrum spectrum = initial_pca(pr, result, q);  // step 1
+  for (int i = 0; i < pr.markers(); ++i)
+    if (pr.stats.seen_frames[i] <= q)
+      result.warnings.push_back("marker " + marker_name(options, i) + " is seen in only " +
+                                std::to_string(pr.stats.seen_frames[i]) + " frames, not more than the " +
+                                std::to_string(q) + " modes: its mode entries are underdetermined");
+  Model model = initial_model(pr, spectrum, q, result.initialisation);
+  result.timings.reduced_pca_s = seconds_since(init_start);
+  initial_least_squares(pr, spectrum, result.initialisation, model);  // steps 2-3
+  result.timings.init_s = seconds_since(init_start);
+
+  const auto em_start = std::chrono::steady_clock::now();
+  double n_points = 0;  // observed marker positions
+  for (int i = 0; i < pr.markers(); ++i) n_points += pr.stats.seen_frames[i];
+  run_em(pr, model, n_points, result);  // step 4
+  result.timings.em_s = seconds_since(em_start);
+  pr.say("EM stopped: " + result.stop_message);
+
+  const auto canonical_start = std::chrono::steady_clock::now();
+  canonical_form(pr, model, n_points, result);  // step 5
   result.timings.canonical_s = seconds_since(canonical_start);
   return result;
 }

@@ -77,7 +77,7 @@ struct PcaMissingResult {
   PcaInitialisation initialisation = PcaInitialisation::ReducedPca;
   std::string initialisation_note;     // why the fallback was used, when it was
   Eigen::VectorXd initial_spectrum;    // leading eigenvalues of the step-1 PCA (mm², per frame)
-  double initial_total_variance = 0;   // trace of that PCA's covariance (mm²): the --variance reference
+  double initial_total_variance = 0;   // trace of that PCA's covariance (mm²): what `variance` is a share of
   std::vector<PcaIteration> log;       // one entry per EM iteration
   int iterations = 0;
   PcaStopReason stop_reason = PcaStopReason::MaxIterations;

@@ -102,6 +102,43 @@ void for_each_window(const std::vector<int>& frames, int W, int chunk, Fn&& fn) 
 
 }  // namespace
 
+namespace {
+
+// The half window chosen by leave-one-out cross-validation of the rotation fit (quaternions `quat`), over
+// the candidates (into out.candidates, with their scores in out.cv_score).
+int cross_validated_half_window(const std::vector<int>& frames, const std::vector<double>& weight,
+                                const std::vector<Eigen::Vector4d>& quat, const PoseSmoothingOptions& options,
+                                int threads, PoseSmoothingResult& out) {
+  const int n = static_cast<int>(frames.size());
+  // Candidates 4, 6, 8, 11, 16, 23, 32, 45, 64 (×√2 steps), up to max_half_window; CV on every
+  // `stride`-th pose (plenty of frames for the choice, a fraction of the cost).
+  for (double w = 4; std::lround(w) <= std::max(options.max_half_window, 1); w *= std::sqrt(2.0))
+    out.candidates.push_back(static_cast<int>(std::lround(w)));
+  if (out.candidates.empty()) out.candidates.push_back(std::max(options.max_half_window, 1));
+  const int stride = std::max(1, n / 8000);
+  for (int candidate : out.candidates) {
+    const LocalKernel kernel(candidate, options.degree);
+    std::vector<double> score(kChunks, 0.0);
+    parallel_for(kChunks, threads, [&](int chunk) {
+      std::vector<double> l;
+      for_each_window(frames, candidate, chunk, [&](int k, int lo, int hi) {
+        if (k % stride != 0 || !kernel.at(frames, weight, k, lo, hi, l)) return;
+        const double self = l[k - lo];
+        if (!(self < 1 - 1e-9)) return;
+        Eigen::Vector4d fit = Eigen::Vector4d::Zero();
+        for (int s = lo; s < hi; ++s) fit += l[s - lo] * quat[s];
+        score[chunk] += weight[k] * (quat[k] - fit).squaredNorm() / ((1 - self) * (1 - self));
+      });
+    });
+    double total = 0;
+    for (double s : score) total += s;
+    out.cv_score.push_back(total);
+  }
+  return out.candidates[std::min_element(out.cv_score.begin(), out.cv_score.end()) - out.cv_score.begin()];
+}
+
+}  // namespace
+
 PoseSmoothingResult smooth_rigid_poses(const std::vector<int>& frames,
                                        const std::vector<Eigen::Matrix3d>& rotation,
                                        const std::vector<Eigen::Vector3d>& translation,
@@ -132,33 +169,7 @@ PoseSmoothingResult smooth_rigid_poses(const std::vector<int>& frames,
   }
 
   int W = options.half_window;
-  if (W < 0) {
-    // Candidates 4, 6, 8, 11, 16, 23, 32, 45, 64 (×√2 steps), up to max_half_window; CV on every
-    // `stride`-th pose (plenty of frames for the choice, a fraction of the cost).
-    for (double w = 4; std::lround(w) <= std::max(options.max_half_window, 1); w *= std::sqrt(2.0))
-      out.candidates.push_back(static_cast<int>(std::lround(w)));
-    if (out.candidates.empty()) out.candidates.push_back(std::max(options.max_half_window, 1));
-    const int stride = std::max(1, n / 8000);
-    for (int candidate : out.candidates) {
-      const LocalKernel kernel(candidate, options.degree);
-      std::vector<double> score(kChunks, 0.0);
-      parallel_for(kChunks, threads, [&](int chunk) {
-        std::vector<double> l;
-        for_each_window(frames, candidate, chunk, [&](int k, int lo, int hi) {
-          if (k % stride != 0 || !kernel.at(frames, weight, k, lo, hi, l)) return;
-          const double self = l[k - lo];
-          if (!(self < 1 - 1e-9)) return;
-          Eigen::Vector4d fit = Eigen::Vector4d::Zero();
-          for (int s = lo; s < hi; ++s) fit += l[s - lo] * quat[s];
-          score[chunk] += weight[k] * (quat[k] - fit).squaredNorm() / ((1 - self) * (1 - self));
-        });
-      });
-      double total = 0;
-      for (double s : score) total += s;
-      out.cv_score.push_back(total);
-    }
-    W = out.candidates[std::min_element(out.cv_score.begin(), out.cv_score.end()) - out.cv_score.begin()];
-  }
+  if (W < 0) W = cross_validated_half_window(frames, weight, quat, options, threads, out);
   out.half_window = W;
 
   const LocalKernel kernel(W, options.degree);

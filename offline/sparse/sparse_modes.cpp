@@ -4,47 +4,35 @@
 #include <chrono>
 
 #include "common/error.h"
+#include "common/timing.h"
 
 namespace dh {
+
 namespace {
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
+
+void say(const SparseModesOptions& options, const std::string& line) {
+  if (options.progress) options.progress(line);
 }
-}  // namespace
 
-SparseModesResult compute_sparse_modes(const MarkerSequence& markers, const SparseModesOptions& options) {
-  const auto start = Clock::now();
-  auto say = [&](const std::string& line) {
-    if (options.progress) options.progress(line);
-  };
-  SparseModesResult out;
-  const int T = markers.frame_count();
-  const int N = markers.marker_count();
-  out.input_frames = T;
-  if (markers.positions.cols() != 3 * N || markers.observed.cols() != N || markers.observed.rows() != T)
-    throw Error("marker sequence has inconsistent sizes: " + std::to_string(N) + " labels, positions " +
-                std::to_string(markers.positions.rows()) + " × " + std::to_string(markers.positions.cols()) +
-                ", observed " + std::to_string(markers.observed.rows()) + " × " +
-                std::to_string(markers.observed.cols()));
-  if (T == 0) throw Error("the marker sequence has no frames");
-
-  // ---- Head motion.
+// The markers that move with the skull (options.rigid_pattern), at least 3.
+std::vector<int> rigid_markers_of(const MarkerSequence& markers, const SparseModesOptions& options) {
   const std::vector<int> rigid = match_rigid_markers(markers.labels, options.rigid_pattern);
   if (rigid.size() < 3)
-    throw Error("--rigid-markers '" + options.rigid_pattern + "' matches " + std::to_string(rigid.size()) +
-                " of the " + std::to_string(N) +
-                " markers; at least 3 rigid (head) markers are needed to compensate head motion");
-  say(std::to_string(T) + " frames, " + std::to_string(N) + " markers; " + std::to_string(rigid.size()) +
-      " rigid markers match '" + options.rigid_pattern + "'");
-  HeadAlignmentOptions head_options = options.head;
-  head_options.threads = options.threads;
-  out.head = estimate_head_motion(markers, rigid, head_options);
-  for (const auto& w : out.head.warnings) out.warnings.push_back(w);
-  out.timings.head_s = seconds_since(start);
+    throw OptionError("rigid_pattern",
+                      "the rigid-marker pattern '" + options.rigid_pattern + "' matches " +
+                          std::to_string(rigid.size()) + " of the " + std::to_string(markers.marker_count()) +
+                          " markers; at least 3 rigid (head) markers are needed to compensate "
+                          "head motion");
+  return rigid;
+}
 
-  // ---- Frames to use: aligned and showing at least one face (non-rigid) marker.
-  const auto align_start = Clock::now();
+// The frames to use: aligned (out.head) and showing at least one face (non-rigid) marker; fills the frame
+// bookkeeping of `out` and returns the per-frame transforms of those frames.
+HeadAlignmentResult frames_to_use(const MarkerSequence& markers, const std::vector<int>& rigid,
+                                  const SparseModesOptions& options, SparseModesResult& out) {
+  const int T = markers.frame_count();
+  const int N = markers.marker_count();
+  const auto say = [&](const std::string& line) { dh::say(options, line); };
   std::vector<char> is_rigid(N, 0);
   for (int m : rigid) is_rigid[m] = 1;
   const bool has_face_markers = static_cast<int>(rigid.size()) < N;
@@ -101,8 +89,14 @@ SparseModesResult compute_sparse_modes(const MarkerSequence& markers, const Spar
   if (out.pca_frames.size() < 2)
     throw Error("only " + std::to_string(out.pca_frames.size()) + " of " + std::to_string(T) +
                 " frames can be aligned and show face markers; at least 2 are needed");
+  return used_head;
+}
 
-  // ---- Markers never observed in those frames: name them, drop them.
+// Markers never observed in the frames used: named (warning) and dropped; the others are out.kept_markers.
+void drop_unseen_markers(const MarkerSequence& markers, const SparseModesOptions& options,
+                         SparseModesResult& out) {
+  const int N = markers.marker_count();
+  const auto say = [&](const std::string& line) { dh::say(options, line); };
   std::vector<int> seen(N, 0);
   for (int t : out.pca_frames)
     for (int m = 0; m < N; ++m) seen[m] += markers.is_observed(t, m) ? 1 : 0;
@@ -117,24 +111,11 @@ SparseModesResult compute_sparse_modes(const MarkerSequence& markers, const Spar
       say("warning: " + w);
     }
   }
-  const MarkerSequence aligned = apply_head_motion(markers, used_head, out.kept_markers, options.threads);
-  out.timings.align_s = seconds_since(align_start);
+}
 
-  // ---- PCA with missing data.
-  const auto pca_start = Clock::now();
-  PcaMissingOptions pca_options;
-  pca_options.modes = options.modes;
-  pca_options.variance = options.variance;
-  pca_options.tolerance = options.tolerance;
-  pca_options.max_iterations = options.max_iterations;
-  pca_options.threads = options.threads;
-  pca_options.labels = aligned.labels;
-  pca_options.progress = options.progress;
-  out.pca = pca_with_missing(aligned.positions, aligned.observed, pca_options);
-  for (const auto& w : out.pca.warnings) out.warnings.push_back(w);
-  out.timings.pca_s = seconds_since(pca_start);
-
-  // ---- The model.
+// The SparseModel from the PCA (out.pca) over the kept markers; the rigid markers renumbered into them.
+void fill_model(const MarkerSequence& markers, const MarkerSequence& aligned, SparseModesResult& out) {
+  const int N = markers.marker_count();
   SparseModel& model = out.model;
   model.labels = aligned.labels;
   model.rate_hz = markers.rate_hz;
@@ -157,6 +138,50 @@ SparseModesResult compute_sparse_modes(const MarkerSequence& markers, const Spar
     model.rigid_reference.row(static_cast<Eigen::Index>(k)) = out.head.reference.row(reference_rows[k]);
   model.always_observed = out.pca.always_observed;
   model.observation_rate = out.pca.observation_rate;
+}
+
+}  // namespace
+
+SparseModesResult compute_sparse_modes(const MarkerSequence& markers, const SparseModesOptions& options) {
+  if (options.reuse) return *options.reuse;
+  const auto start = std::chrono::steady_clock::now();
+  SparseModesResult out;
+  const int T = markers.frame_count();
+  const int N = markers.marker_count();
+  out.input_frames = T;
+  if (markers.positions.cols() != 3 * N || markers.observed.cols() != N || markers.observed.rows() != T)
+    throw Error("marker sequence has inconsistent sizes: " + std::to_string(N) + " labels, positions " +
+                std::to_string(markers.positions.rows()) + " × " + std::to_string(markers.positions.cols()) +
+                ", observed " + std::to_string(markers.observed.rows()) + " × " +
+                std::to_string(markers.observed.cols()));
+  if (T == 0) throw Error("the marker sequence has no frames");
+
+  // ---- Head motion.
+  const std::vector<int> rigid = rigid_markers_of(markers, options);
+  say(options, std::to_string(T) + " frames, " + std::to_string(N) + " markers; " +
+                   std::to_string(rigid.size()) + " rigid markers match '" + options.rigid_pattern + "'");
+  HeadAlignmentOptions head_options = options.head;
+  head_options.threads = options.threads;
+  out.head = estimate_head_motion(markers, rigid, head_options);
+  for (const auto& w : out.head.warnings) out.warnings.push_back(w);
+  out.timings.head_s = seconds_since(start);
+
+  // ---- Frames and markers to use, then the one aligned copy of the data.
+  const auto align_start = std::chrono::steady_clock::now();
+  const HeadAlignmentResult used_head = frames_to_use(markers, rigid, options, out);
+  drop_unseen_markers(markers, options, out);
+  const MarkerSequence aligned = apply_head_motion(markers, used_head, out.kept_markers, options.threads);
+  out.timings.align_s = seconds_since(align_start);
+
+  // ---- PCA with missing data.
+  const auto pca_start = std::chrono::steady_clock::now();
+  PcaMissingOptions pca_options = options;
+  pca_options.labels = aligned.labels;
+  out.pca = pca_with_missing(aligned.positions, aligned.observed, pca_options);
+  for (const auto& w : out.pca.warnings) out.warnings.push_back(w);
+  out.timings.pca_s = seconds_since(pca_start);
+
+  fill_model(markers, aligned, out);
   out.timings.total_s = seconds_since(start);
   return out;
 }

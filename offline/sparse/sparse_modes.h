@@ -1,13 +1,14 @@
 // The whole sparse stage (paper §3): head-motion compensation, then PCA with missing data, giving the
 // canonical SparseModel. This is what `densehead sparse` runs and what `densehead build` starts with.
 //
-//   markers ─ match --rigid-markers ─▶ estimate_head_motion (head_motion.h) ─▶ exclude frames that cannot
+//   markers ─ match rigid_pattern ─▶ estimate_head_motion (head_motion.h) ─▶ exclude frames that cannot
 //   be aligned (fewer than 3 visible rigid markers) or show no face marker ─▶ drop markers never observed in
 //   the aligned frames (warning) ─▶ apply_head_motion (the one copy of the data) ─▶ pca_with_missing
 //   (pca_missing.h) ─▶ SparseModel (every field but `triangles`).
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -18,15 +19,16 @@
 
 namespace dh {
 
-struct SparseModesOptions {
+// The PCA's options (q or the variance share, EM tolerance and cap, threads, progress) are the base, not a
+// copy; `labels` is set from the markers here. `threads` serves the head alignment too.
+struct SparseModesResult;
+
+struct SparseModesOptions : PcaMissingOptions {
   std::string rigid_pattern = "^HEAD";  // ECMAScript regex on labels: the markers that move with the skull
-  int modes = 7;                        // q (ignored when variance > 0)
-  double variance = 0;                  // > 0: smallest q reaching this share of the variance
-  double tolerance = 1e-6;              // EM relative tolerance
-  int max_iterations = 200;             // EM iteration cap
-  int threads = 0;                      // 0 = all cores; results do not depend on it
-  HeadAlignmentOptions head;               // reference building (threads taken from above)
-  std::function<void(const std::string&)> progress;  // optional progress lines
+  HeadAlignmentOptions head;            // reference building (threads taken from above)
+  // A sparse stage already run (`densehead build --sparse`: read back from sparse.json,
+  // sparse_model_file.h): compute_sparse_modes returns it as it is and does not look at the markers.
+  std::shared_ptr<const SparseModesResult> reuse;
 };
 
 struct SparseModesTimings {

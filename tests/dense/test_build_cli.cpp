@@ -1,9 +1,11 @@
 // ctest: one-process
-// `densehead build` on bad input, run as a user runs it (DENSEHEAD_BINARY): fewer visemes than q + 1, a scan
+// `densehead build` run as a user runs it (DENSEHEAD_BINARY). On bad input: fewer visemes than q + 1, a scan
 // that does not overlap the face, an unreadable scan, a missing reference label. Each must fail with a
 // non-zero exit and a message naming the file or label, and leave no model.glb (nor report, nor temporary
-// file) behind. The inputs are small (a 240-frame capture, three or four scans) so that the cases also stay
-// quick in the sanitizer build; they share one synthesized sample (hence one process).
+// file) behind. And `build --sparse` (the sparse.json of `densehead sparse`) gives the same model.glb as the
+// build that ran the sparse stage itself. The inputs are small (a 240-frame capture, three or four scans) so
+// that the cases also stay quick in the sanitizer build; they share one synthesized sample (hence one
+// process).
 #include <doctest/doctest.h>
 
 #include <unistd.h>
@@ -229,4 +231,40 @@ TEST_CASE("build: SIGINT or SIGTERM in the middle of the run stops it and leaves
     CHECK(!contains(r.result.output, "wrote "));
     check_previous_output_untouched(out);
   }
+}
+
+TEST_CASE("build --sparse: the model built from sparse.json is the model of the build that computed it") {
+  // `densehead sparse` writes the sparse stage; `build --sparse` takes it instead of running the stage again:
+  // the model.glb must be the same, byte for byte (sparse.json's doubles read back exactly).
+  const fs::path scans = scan_folder("from_sparse", {"a", "i", "u"});
+  const fs::path dir = root() / "from_sparse";
+  auto densehead = [](const std::string& arguments) {
+    const std::string command = std::string(DENSEHEAD_BINARY) + " " + arguments;
+    const test::CommandResult r = test::run_command(command);
+    INFO("command: " << command);
+    INFO("output: " << r.output);
+    CHECK(r.exit_code == 0);
+    return r;
+  };
+  const std::string markers = inputs().markers.string();
+  densehead("sparse -q --modes 2 --markers " + markers + " --out " + (dir / "sparse.json").string());
+  densehead("build -q --no-leave-one-out --modes 2 --markers " + markers + " --scans " + scans.string() +
+            " --out " + (dir / "computed.glb").string());
+  densehead("build -q --no-leave-one-out --sparse " + (dir / "sparse.json").string() + " --scans " +
+            scans.string() + " --out " + (dir / "reused.glb").string());
+  const std::string computed = read_file_bytes(dir / "computed.glb"),
+                    reused = read_file_bytes(dir / "reused.glb");
+  CHECK(!computed.empty());
+  CHECK(computed == reused);
+  // Both inputs, or neither, is refused before any work.
+  const test::CommandResult both =
+      test::run_command(std::string(DENSEHEAD_BINARY) + " build --markers " + markers + " --sparse " +
+                        (dir / "sparse.json").string() + " --scans " + scans.string() + " --out " +
+                        (dir / "both.glb").string());
+  CHECK(both.exit_code != 0);
+  const test::CommandResult neither =
+      test::run_command(std::string(DENSEHEAD_BINARY) + " build --scans " + scans.string() + " --out " +
+                        (dir / "neither.glb").string());
+  CHECK(neither.exit_code == 1);
+  CHECK(contains(neither.output, "--markers (a capture) or --sparse"));
 }

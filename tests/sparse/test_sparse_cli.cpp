@@ -208,7 +208,7 @@ TEST_CASE("densehead sparse: inputs that cannot be used are errors naming the pr
   SUBCASE("a rigid pattern matching fewer than 3 markers") {
     const SparseRun r = run_sparse("bad_pattern", s.markers, "--rigid-markers '^NOSE'");
     CHECK(r.run.exit_code == 1);
-    CHECK(has(r.run, "--rigid-markers '^NOSE' matches 0 of the 60 markers"));
+    CHECK(has(r.run, "--rigid-markers: the rigid-marker pattern '^NOSE' matches 0 of the 60 markers"));
     CHECK(!std::filesystem::exists(r.json));
   }
   SUBCASE("a bad --pose-smoothing") {
