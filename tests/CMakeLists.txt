@@ -1,7 +1,9 @@
 # One doctest executable per source area (tests/<area>/*.cpp), each registered with CTest test by test.
 # A file whose first line is `// ctest: one-process` is registered as ONE CTest test instead (all its cases in
 # one process; `// ctest: one-process, release-only` also labels it release_only, see below), so that a
-# static fixture its cases share (a synthesized sample, a model build) is computed once;
+# static fixture its cases share (a synthesized sample, a model build) is computed once; files marked
+# `// ctest: one-process, group=NAME` run together as one test "AREA: NAME (all cases, one process)" (test
+# files named for what they test that share one fixture);
 # the long single-case tests carry the same mark so that they are scheduled first (COST below).
 include(doctest)
 
@@ -25,6 +27,7 @@ function(dh_test_area area)
   # doctest_discover_tests hands names to CTest as a list: a ';' in a name splits it into tests that run
   # nothing, and an unmatched '[' (a CMake list bracket) swallows the names after it.
   set(one_process_files)
+  set(one_process_entries)  # a file name, or a group name; files_of_<entry> lists its files
   set(release_only_files)
   foreach(source ${sources})
     file(STRINGS ${source} bad_names REGEX "TEST_CASE\\(\"[^\"]*[;[]" ENCODING UTF-8)
@@ -35,8 +38,17 @@ function(dh_test_area area)
     if(first_line MATCHES "^// ctest: one-process")
       get_filename_component(file_name ${source} NAME)
       list(APPEND one_process_files ${file_name})
+      set(entry ${file_name})
+      if(first_line MATCHES "group=([A-Za-z0-9_-]+)")
+        set(entry ${CMAKE_MATCH_1})
+      endif()
+      if(NOT entry IN_LIST one_process_entries)
+        list(APPEND one_process_entries ${entry})
+        set(files_of_${entry})
+      endif()
+      list(APPEND files_of_${entry} ${file_name})
       if(first_line MATCHES "release-only")
-        list(APPEND release_only_files ${file_name})
+        list(APPEND release_only_files ${entry})
       endif()
     endif()
   endforeach()
@@ -61,9 +73,11 @@ function(dh_test_area area)
   doctest_discover_tests(test_${area} TEST_PREFIX "${area}: " WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
                          TEST_SPEC ${spec}
                          PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}")
-  foreach(file_name ${one_process_files})
+  foreach(file_name ${one_process_entries})
+    list(TRANSFORM files_of_${file_name} PREPEND "*" OUTPUT_VARIABLE patterns)
+    list(JOIN patterns "," patterns)
     add_test(NAME "${area}: ${file_name} (all cases, one process)"
-             COMMAND test_${area} "--source-file=*${file_name}" WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+             COMMAND test_${area} "--source-file=${patterns}" WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
     # These are the long tests (a shared sample or model build): a high COST makes `ctest -j` start them
     # first, so that they do not run alone at the end while the other cores idle (a fresh clone has no
     # timing history for CTest to order by).

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/linear_shape.h"
+
 namespace dh {
 namespace {
 
@@ -61,20 +63,36 @@ struct Correspondences {
   std::vector<std::uint8_t> valid;       // closest point not on the boundary
 };
 
+// The markers a pass works on (all that take part, or the coarse search's subsample) with their rigidity
+// ρ_i, and the last closest triangle of each (a hint for the next search; empty = no hints).
+struct MarkerSet {
+  std::vector<int> markers;
+  std::vector<double> rigidity;  // per entry of markers: ρ_i (pose steps)
+  std::vector<int> hints;
+
+  void reset_hints() { hints.assign(markers.size(), -1); }
+};
+
+// A coarse candidate: one of the 24 axis rotations (at one coarse scale) after a few rigid steps.
+struct Candidate {
+  double score;  // trimmed RMS (mm)
+  int id;
+  State st;
+};
+
 class Fitter {
  public:
   Fitter(const SparseModel& model, const MeshSurface& scan, const ScanFitOptions& opt)
-      : model_(model), scan_(scan), opt_(opt) {
+      : model_(model), scan_(scan), opt_(opt), q_(model.mode_count()) {
     if (opt.markers.empty()) {
-      for (int i = 0; i < model.marker_count(); ++i) markers_.push_back(i);
+      for (int i = 0; i < model.marker_count(); ++i) all_.markers.push_back(i);
     } else {
-      markers_ = opt.markers;
+      all_.markers = opt.markers;
     }
-    q_ = model.mode_count();
     // Rigidity ρ_i = 1 / (1 + (m_i/τ)²), m_i = sqrt(Σ_k σ_k² |u_k,i|²) the RMS motion of marker i in the
     // capture (mm): HEAD markers ≈ 1, lips ≈ 0.
     std::vector<double> motion;
-    for (int i : markers_) {
+    for (int i : all_.markers) {
       double m2 = 0;
       for (int k = 0; k < q_; ++k) m2 += model.sigma[k] * model.sigma[k] * model.modes.middleRows<3>(3 * i).col(k).squaredNorm();
       motion.push_back(std::sqrt(m2));
@@ -83,24 +101,43 @@ class Fitter {
     // Without rigid markers the model has no anchor for its head frame: every marker pulls on the pose
     // and pose and α are fitted jointly.
     anchored_ = !model.rigid_markers.empty();
-    for (double m : motion) rigidity_.push_back(anchored_ && tau > 0 ? 1.0 / (1.0 + (m / tau) * (m / tau)) : 1.0);
+    for (double m : motion)
+      all_.rigidity.push_back(anchored_ && tau > 0 ? 1.0 / (1.0 + (m / tau) * (m / tau)) : 1.0);
   }
 
+  ScanFitResult run() {
+    ScanFitResult res;
+    res.alpha = Eigen::VectorXd::Zero(q_);
+    State st = coarse_alignment(res);
+    res.pose_iterations = fit_pose(st);
+    const std::vector<Eigen::VectorXd> starts = alpha_starts();
+    std::vector<double> history;
+    st = best_start(st, starts, history);
+    std::string reason;
+    all_.reset_hints();
+    res.iterations = fit_shape(st, opt_.max_iterations, &history, &reason) +
+                     (starts.size() > 1 ? opt_.start_iterations : 0);
+    res.rms_history = history;
+    res.stop_reason = reason;
+    finish(st, res);
+    return res;
+  }
+
+ private:
+  // The sparse shape X̄ + Σ_k α_k u_k at marker i (eq. 4), head frame.
   Eigen::Vector3d marker(int i, const Eigen::VectorXd& alpha) const {
-    Eigen::Vector3d p = model_.mean.segment<3>(3 * i);
-    if (q_ > 0) p += model_.modes.middleRows<3>(3 * i) * alpha;
-    return p;
+    return linear_shape_point(model_.mean, model_.modes, alpha, i);
   }
 
-  Correspondences match(const State& st) const {
+  Correspondences match(const State& st, MarkerSet& set) const {
     Correspondences m;
-    const size_t n = markers_.size();
+    const size_t n = set.markers.size();
     m.y.resize(n), m.c.resize(n), m.n.resize(n), m.dist_mm.resize(n), m.valid.resize(n);
     for (size_t k = 0; k < n; ++k) {
-      const Eigen::Vector3d y = st.s * st.R * marker(markers_[k], st.alpha) + st.t;
-      const int hint = hints_.empty() ? -1 : hints_[k];
+      const Eigen::Vector3d y = st.s * st.R * marker(set.markers[k], st.alpha) + st.t;
+      const int hint = set.hints.empty() ? -1 : set.hints[k];
       const ClosestPointHit hit = scan_.bvh.closest_with_hint(y.cast<float>(), hint);
-      if (!hints_.empty()) hints_[k] = hit.triangle;
+      if (!set.hints.empty()) set.hints[k] = hit.triangle;
       m.y[k] = y;
       if (hit.triangle < 0) {
         m.valid[k] = 0;
@@ -120,9 +157,10 @@ class Fitter {
   struct Step {
     double rotation = 0, translation_mm = 0, alpha = 0;
   };
-  // One Gauss–Newton step over the markers with weights w (0 = not taking part); `blocks` says which
-  // unknowns move, the others stay fixed. Returns the step sizes.
-  Step step(State& st, const Correspondences& m, const std::vector<double>& w, int blocks) const {
+  // One Gauss–Newton step over the markers of `markers` with weights w (0 = not taking part); `blocks` says
+  // which unknowns move, the others stay fixed. Returns the step sizes.
+  Step step(State& st, const Correspondences& m, const std::vector<int>& markers,
+            const std::vector<double>& w, int blocks) const {
     const bool with_pose = blocks & kPose, with_alpha = (blocks & kAlpha) && q_ > 0, with_scale = blocks & kScale;
     const int np = with_pose ? 6 : 0, nq = with_alpha ? q_ : 0;
     const int dim = np + nq + (with_scale ? 1 : 0);
@@ -150,7 +188,7 @@ class Fitter {
         Jp.block<3, 3>(0, 0) << 0, qv.z(), -qv.y(), -qv.z(), 0, qv.x(), qv.y(), -qv.x(), 0;  // −[q]×
         Jp.block<3, 3>(0, 3) = Eigen::Matrix3d::Identity() / unit_;
       }
-      if (nq > 0) Jp.block(0, np, 3, nq) = (st.s / unit_) * st.R * model_.modes.middleRows<3>(3 * markers_[k]);
+      if (nq > 0) Jp.block(0, np, 3, nq) = (st.s / unit_) * st.R * model_.modes.middleRows<3>(3 * markers[k]);
       if (with_scale) Jp.col(np + nq) = (m.y[k] - st.t) / unit_;
       const Eigen::VectorXd J = Jp.transpose() * nn;
       A.selfadjointView<Eigen::Lower>().rankUpdate(J, w[k]);
@@ -173,8 +211,15 @@ class Fitter {
     A.diagonal().array() += 1e-9 * (A.diagonal().array().abs().maxCoeff() + 1);
     const Eigen::VectorXd x = A.ldlt().solve(b);
     if (!x.allFinite()) return {};
+    return apply_step(st, x, ybar, np, nq, with_scale);
+  }
+
+  // Moves the state by the solved step x = (ω, δt, δα, δlog s) (the blocks present), about the weighted
+  // marker centroid ybar.
+  Step apply_step(State& st, const Eigen::VectorXd& x, const Eigen::Vector3d& ybar, int np, int nq,
+                  bool with_scale) const {
     Step out;
-    if (with_pose) {
+    if (np > 0) {
       const Eigen::Matrix3d dR = exp_so3(x.segment<3>(0));
       st.t = dR * (st.t - ybar) + ybar + x.segment<3>(3);
       st.R = dR * st.R;
@@ -248,10 +293,21 @@ class Fitter {
     return w;
   }
 
-  ScanFitResult run() const {
-    ScanFitResult res;
-    res.alpha = Eigen::VectorXd::Zero(q_);
-    // Coarse alignment: centroids + principal axes (scan: area-weighted triangle centroids).
+  // A few rigid trimmed ICP steps from `st`; returns the trimmed score after them.
+  double rigid_steps(State& st, MarkerSet& set) const {
+    std::vector<double> w;
+    for (int it = 0; it < opt_.coarse_iterations; ++it) {
+      const Correspondences m = match(st, set);
+      trimmed_score(m, opt_.coarse_keep_fraction, &w);
+      step(st, m, set.markers, w, kPose);
+    }
+    return trimmed_score(match(st, set), opt_.coarse_keep_fraction, &w);
+  }
+
+  // Stage 1, coarse alignment: centroids and principal axes (scan: area-weighted triangle centroids), the
+  // 24 axis rotations (at each coarse scale) refined by a few rigid steps on a subsample of the markers
+  // (every k-th, ~64); the best three again on all markers, the best of those wins. Fixes unit_.
+  State coarse_alignment(ScanFitResult& res) {
     const Eigen::Index f = scan_.triangles.rows();
     Eigen::MatrixX3d cent(f, 3);
     Eigen::VectorXd area(f);
@@ -262,8 +318,9 @@ class Fitter {
       cent.row(i) = ((a + b + c) / 3).transpose();
       area[i] = 0.5 * (b - a).cross(c - a).norm() + 1e-30;
     }
-    Eigen::MatrixX3d mk(markers_.size(), 3);
-    for (size_t k = 0; k < markers_.size(); ++k) mk.row(k) = marker(markers_[k], res.alpha).transpose();
+    Eigen::MatrixX3d mk(all_.markers.size(), 3);
+    for (size_t k = 0; k < all_.markers.size(); ++k)
+      mk.row(k) = marker(all_.markers[k], res.alpha).transpose();
     const Frame fs = principal_frame(cent, area);
     const Frame fm = principal_frame(mk, Eigen::VectorXd::Ones(mk.rows()));
     std::vector<double> scales{1.0};
@@ -274,24 +331,11 @@ class Fitter {
       scales.clear();
       for (int k = -4; k <= 4; ++k) scales.push_back(s0 * std::pow(2.0, k / 4.0));
     }
+    MarkerSet sub;  // no hints: each candidate starts somewhere else
+    const size_t stride = std::max<size_t>(1, all_.markers.size() / 64);
+    for (size_t k = 0; k < all_.markers.size(); k += stride)
+      sub.markers.push_back(all_.markers[k]), sub.rigidity.push_back(all_.rigidity[k]);
     const auto rots = axis_rotations();
-    // Coarse search on a subsample of the markers (every k-th, ~64), a few rigid steps per candidate;
-    // the best few candidates are then refined on all markers.
-    const std::vector<int> all_markers = markers_;
-    const std::vector<double> all_rigidity = rigidity_;
-    {
-      std::vector<int> sub;
-      std::vector<double> sub_rigidity;
-      const size_t stride = std::max<size_t>(1, all_markers.size() / 64);
-      for (size_t k = 0; k < all_markers.size(); k += stride) sub.push_back(all_markers[k]), sub_rigidity.push_back(all_rigidity[k]);
-      markers_ = sub;
-      rigidity_ = sub_rigidity;
-    }
-    struct Candidate {
-      double score;
-      int id;
-      State st;
-    };
     std::vector<Candidate> cands;
     int cand = 0;
     for (double s0 : scales)
@@ -301,30 +345,17 @@ class Fitter {
         st.s = s0;
         st.t = fs.centroid - s0 * st.R * fm.centroid;
         st.alpha = res.alpha;
-        std::vector<double> w;
-        hints_.clear();
-        for (int it = 0; it < opt_.coarse_iterations; ++it) {
-          const Correspondences m = match(st);
-          trimmed_score(m, opt_.coarse_keep_fraction, &w);
-          step(st, m, w, kPose);
-        }
-        cands.push_back({trimmed_score(match(st), opt_.coarse_keep_fraction, &w), cand, st});
+        const double score = rigid_steps(st, sub);
+        cands.push_back({score, cand, st});
       }
-    std::stable_sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
-    markers_ = all_markers;
-    rigidity_ = all_rigidity;
+    std::stable_sort(cands.begin(), cands.end(),
+                     [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
     double best = std::numeric_limits<double>::infinity();
     State best_state;
     for (size_t c = 0; c < std::min<size_t>(3, cands.size()); ++c) {
       State st = cands[c].st;
-      std::vector<double> w;
-      hints_.assign(markers_.size(), -1);
-      for (int it = 0; it < opt_.coarse_iterations; ++it) {
-        const Correspondences m = match(st);
-        trimmed_score(m, opt_.coarse_keep_fraction, &w);
-        step(st, m, w, kPose);
-      }
-      const double score = trimmed_score(match(st), opt_.coarse_keep_fraction, &w);
+      all_.reset_hints();
+      const double score = rigid_steps(st, all_);
       if (score < best) {
         best = score;
         best_state = st;
@@ -332,101 +363,111 @@ class Fitter {
       }
     }
     res.coarse_score = best;
-    const int pose_blocks = kPose | (opt_.estimate_scale ? kScale : 0);
+    return best_state;
+  }
 
-    // Stage 1, the pose from the markers speech moves least (rigidity weights ρ_i): with α = 0 the moving
-    // markers — the lips of a rounded vowel sit 10 mm and more off the mean — would drag the pose along.
-    {
-      State& st = best_state;
-      hints_.assign(markers_.size(), -1);
-      for (int it = 0; it < opt_.pose_iterations; ++it) {
-        const Correspondences m = match(st);
-        std::vector<double> w = robust_weights(m);
-        for (size_t k = 0; k < w.size(); ++k) w[k] *= rigidity_[k];
-        const Step s = step(st, m, w, pose_blocks);
-        ++res.pose_iterations;
-        if (s.rotation < opt_.step_tolerance && s.translation_mm < opt_.step_tolerance * 10) break;
-      }
+  int pose_blocks() const { return kPose | (opt_.estimate_scale ? kScale : 0); }
+
+  // Stage 2, the pose from the markers speech moves least (rigidity weights ρ_i): with α = 0 the moving
+  // markers — the lips of a rounded vowel sit 10 mm and more off the mean — would drag the pose along.
+  // Returns the steps taken.
+  int fit_pose(State& st) {
+    int iterations = 0;
+    all_.reset_hints();
+    for (int it = 0; it < opt_.pose_iterations; ++it) {
+      const Correspondences m = match(st, all_);
+      std::vector<double> w = robust_weights(m);
+      for (size_t k = 0; k < w.size(); ++k) w[k] *= all_.rigidity[k];
+      const Step s = step(st, m, all_.markers, w, pose_blocks());
+      ++iterations;
+      if (s.rotation < opt_.step_tolerance && s.translation_mm < opt_.step_tolerance * 10) break;
     }
+    return iterations;
+  }
 
-
-    // Stage 2, shape and pose by alternation: each iteration matches once, moves the pose (ρ-weighted,
-    // α fixed), then α (all inliers, pose fixed) against the same tangent planes. The pose stays
-    // anchored on the rigid part of the face, α explains the rest. Several starts of α (the
-    // point-to-surface distance leaves markers free to slide along the skin, so a large mouth opening
-    // seen from α = 0 can settle in a wrong but locally flat minimum): α = 0 and ±1.5σ_k along the first
-    // modes, unless given. Each start gets a few iterations; the one with the lowest energy then runs to
-    // convergence.
+  // The starts of α for stage 3: the given ones, or α = 0 and ±start_sigmas·σ_k along the first modes.
+  std::vector<Eigen::VectorXd> alpha_starts() const {
     std::vector<Eigen::VectorXd> starts = opt_.alpha_starts;
-    if (starts.empty()) {
-      starts.push_back(Eigen::VectorXd::Zero(q_));
-      if (opt_.multi_start)
-        for (int k = 0; k < std::min(q_, opt_.start_modes); ++k)
-          for (double sgn : {-opt_.start_sigmas, opt_.start_sigmas}) {
-            Eigen::VectorXd a = Eigen::VectorXd::Zero(q_);
-            a[k] = sgn * model_.sigma[k];
-            starts.push_back(a);
-          }
-    }
-    auto run_fit = [&](State& cur, int max_iterations, std::vector<double>* history, std::string* reason) {
-      int iterations = 0;
-      *reason = "iteration cap";
-      for (int it = 0; it < max_iterations; ++it) {
-        Correspondences m = match(cur);
-        const auto w = robust_weights(m);
-        double sum = 0;
-        int cnt = 0;
-        for (size_t k = 0; k < w.size(); ++k)
-          if (w[k] > 0) sum += m.dist_mm[k] * m.dist_mm[k], ++cnt;
-        history->push_back(cnt ? std::sqrt(sum / cnt) : std::numeric_limits<double>::infinity());
-        iterations = it + 1;
-        if (cnt < 6) {
-          *reason = "too few inliers to continue";
-          break;
+    if (!starts.empty()) return starts;
+    starts.push_back(Eigen::VectorXd::Zero(q_));
+    if (opt_.multi_start)
+      for (int k = 0; k < std::min(q_, opt_.start_modes); ++k)
+        for (double sgn : {-opt_.start_sigmas, opt_.start_sigmas}) {
+          Eigen::VectorXd a = Eigen::VectorXd::Zero(q_);
+          a[k] = sgn * model_.sigma[k];
+          starts.push_back(a);
         }
-        Step sp, sa;
-        if (!anchored_) {
-          sp = step(cur, m, w, pose_blocks | kAlpha);
-          sa.alpha = sp.alpha;
-        } else if (opt_.refine_pose) {
-          std::vector<double> wp = w;
-          for (size_t k = 0; k < wp.size(); ++k) wp[k] *= rigidity_[k];
-          sp = step(cur, m, wp, pose_blocks);
-          for (size_t k = 0; k < m.y.size(); ++k) m.y[k] = cur.s * cur.R * marker(markers_[k], cur.alpha) + cur.t;
-        }
-        if (anchored_) sa = step(cur, m, w, kAlpha);
-        if (sp.rotation < opt_.step_tolerance && sp.translation_mm < opt_.step_tolerance * 10 &&
-            sa.alpha < opt_.step_tolerance * 10) {
-          *reason = "converged (step below tolerance)";
-          break;
-        }
+    return starts;
+  }
+
+  // Stage 3, shape and pose by alternation: each iteration matches once, moves the pose (ρ-weighted, α
+  // fixed), then α (all inliers, pose fixed) against the same tangent planes. The pose stays anchored on
+  // the rigid part of the face, α explains the rest. Appends the inlier RMS of every iteration to history;
+  // returns the iterations run.
+  int fit_shape(State& cur, int max_iterations, std::vector<double>* history, std::string* reason) {
+    int iterations = 0;
+    *reason = "iteration cap";
+    for (int it = 0; it < max_iterations; ++it) {
+      Correspondences m = match(cur, all_);
+      const auto w = robust_weights(m);
+      double sum = 0;
+      int cnt = 0;
+      for (size_t k = 0; k < w.size(); ++k)
+        if (w[k] > 0) sum += m.dist_mm[k] * m.dist_mm[k], ++cnt;
+      history->push_back(cnt ? std::sqrt(sum / cnt) : std::numeric_limits<double>::infinity());
+      iterations = it + 1;
+      if (cnt < 6) {
+        *reason = "too few inliers to continue";
+        break;
       }
-      return iterations;
-    };
+      Step sp, sa;
+      if (!anchored_) {
+        sp = step(cur, m, all_.markers, w, pose_blocks() | kAlpha);
+        sa.alpha = sp.alpha;
+      } else if (opt_.refine_pose) {
+        std::vector<double> wp = w;
+        for (size_t k = 0; k < wp.size(); ++k) wp[k] *= all_.rigidity[k];
+        sp = step(cur, m, all_.markers, wp, pose_blocks());
+        for (size_t k = 0; k < m.y.size(); ++k)
+          m.y[k] = cur.s * cur.R * marker(all_.markers[k], cur.alpha) + cur.t;
+      }
+      if (anchored_) sa = step(cur, m, all_.markers, w, kAlpha);
+      if (sp.rotation < opt_.step_tolerance && sp.translation_mm < opt_.step_tolerance * 10 &&
+          sa.alpha < opt_.step_tolerance * 10) {
+        *reason = "converged (step below tolerance)";
+        break;
+      }
+    }
+    return iterations;
+  }
+
+  // Several starts of α (the point-to-surface distance leaves markers free to slide along the skin, so a
+  // large mouth opening seen from α = 0 can settle in a wrong but locally flat minimum): each gets a few
+  // iterations of stage 3 from the pose; returns the one with the lowest energy (its history in `history`).
+  State best_start(const State& pose, const std::vector<Eigen::VectorXd>& starts,
+                   std::vector<double>& history) {
     double best_energy = std::numeric_limits<double>::infinity();
-    State st = best_state;
-    std::vector<double> best_history;
+    State st = pose;
     for (const Eigen::VectorXd& a0 : starts) {
-      State cur = best_state;
+      State cur = pose;
       cur.alpha = a0;
-      std::vector<double> history;
+      std::vector<double> h;
       std::string reason;
-      hints_.assign(markers_.size(), -1);
-      run_fit(cur, starts.size() > 1 ? opt_.start_iterations : 0, &history, &reason);
-      const double e = energy(match(cur), cur);
+      all_.reset_hints();
+      fit_shape(cur, starts.size() > 1 ? opt_.start_iterations : 0, &h, &reason);
+      const double e = energy(match(cur, all_), cur);
       if (e < best_energy) {
         best_energy = e;
         st = cur;
-        best_history = history;
+        history = h;
       }
     }
-    hints_.assign(markers_.size(), -1);
-    std::string reason;
-    res.iterations = run_fit(st, opt_.max_iterations, &best_history, &reason) +
-                     (starts.size() > 1 ? opt_.start_iterations : 0);
-    res.rms_history = best_history;
-    res.stop_reason = reason;
-    const Correspondences m = match(st);
+    return st;
+  }
+
+  // The fitted state and its residuals into the result.
+  void finish(const State& st, ScanFitResult& res) {
+    const Correspondences m = match(st, all_);
     const auto w = robust_weights(m);
     double sum = 0;
     int cnt = 0;
@@ -439,25 +480,23 @@ class Fitter {
     res.alpha = st.alpha;
     // Reported in mm of the head frame: scan distances divided by the fitted scale.
     res.rms = cnt ? std::sqrt(sum / cnt) * unit_ / st.s : std::numeric_limits<double>::infinity();
-    res.inlier_fraction = markers_.empty() ? 0 : static_cast<double>(cnt) / static_cast<double>(markers_.size());
+    const size_t n = all_.markers.size();
+    res.inlier_fraction = n == 0 ? 0 : static_cast<double>(cnt) / static_cast<double>(n);
     res.inlier.assign(model_.marker_count(), 0);
-    for (size_t k = 0; k < w.size(); ++k) res.inlier[markers_[k]] = w[k] > 0;
+    for (size_t k = 0; k < w.size(); ++k) res.inlier[all_.markers[k]] = w[k] > 0;
     res.ok = res.rms <= opt_.max_rms && res.inlier_fraction >= opt_.min_inlier_fraction;
-    return res;
   }
 
- private:
   const SparseModel& model_;
   const MeshSurface& scan_;
   const ScanFitOptions& opt_;
-  // Scan units per mm used to measure distances during the fit: fixed (1, or the coarse scale estimate),
-  // so a growing scale cannot shrink the residuals it is judged by.
-  mutable double unit_ = 1.0;
-  mutable std::vector<int> hints_;  // per marker, last closest triangle (empty = no hints)
-  mutable std::vector<int> markers_;
+  const int q_;
   bool anchored_ = true;  // the model has rigid markers: the pose comes from the rigid part
-  mutable std::vector<double> rigidity_;  // per entry of markers_, ρ_i (pose steps)
-  int q_ = 0;
+  MarkerSet all_;         // the markers taking part
+  // Scan units per mm used to measure distances during the fit: fixed (1, or the coarse scale estimate, set
+  // by coarse_alignment before any distance is measured), so a growing scale cannot shrink the residuals it
+  // is judged by.
+  double unit_ = 1.0;
 };
 
 }  // namespace
