@@ -109,96 +109,79 @@ std::string arkit_name(const std::string& ict_shape) {
   return n;
 }
 
-LiveLinkCapture read_live_link_csv(const std::filesystem::path& path, const std::vector<std::string>& ict_shapes) {
-  const std::string file = path.string();
-  const std::string bytes = read_file_bytes(path);
+namespace {
+
+std::vector<std::string_view> split_lines(std::string_view rest) {
   std::vector<std::string_view> lines;
-  {
-    std::string_view rest(bytes);
-    while (!rest.empty()) {
-      const std::size_t nl = rest.find('\n');
-      lines.push_back(rest.substr(0, nl));
-      if (nl == std::string_view::npos) break;
-      rest.remove_prefix(nl + 1);
-    }
+  while (!rest.empty()) {
+    const std::size_t nl = rest.find('\n');
+    lines.push_back(rest.substr(0, nl));
+    if (nl == std::string_view::npos) break;
+    rest.remove_prefix(nl + 1);
   }
-  if (lines.empty() || trim(lines[0]).empty())
-    throw file_error(file, "line 1", "expected a Live Link Face header (Timecode,BlendShapeCount,…)");
+  return lines;
+}
+
+// The columns a Live Link Face CSV is read by: the header's names, Timecode, BlendShapeCount, one per ICT
+// shape (its ARKit name; -1 when the capture lacks it) and the head's yaw, pitch, roll.
+struct LiveLinkColumns {
   std::vector<std::string> header;
-  for (auto f : split_commas(lines[0])) header.emplace_back(trim(f));
-  auto column_of = [&](const std::string& name) {
-    for (std::size_t c = 0; c < header.size(); ++c)
-      if (header[c] == name) return static_cast<int>(c);
-    return -1;
-  };
-  const int timecode = column_of("Timecode");
-  if (timecode < 0) throw file_error(file, "line 1", "expected a 'Timecode' column in the header");
-  const int count_column = column_of("BlendShapeCount");
+  int timecode = -1, count = -1;
+  std::vector<int> shapes;
+  int head[3] = {-1, -1, -1};
+};
 
-  LiveLinkCapture cap;
-  cap.name = path.stem().string();
-  cap.shapes = ict_shapes;
-  std::vector<int> shape_columns;
-  int matched = 0;
-  for (const auto& s : ict_shapes) {
-    shape_columns.push_back(column_of(arkit_name(s)));
-    if (shape_columns.back() < 0)
-      cap.unmatched_shapes.push_back(s);
-    else
-      ++matched;
-  }
-  if (matched == 0)
-    throw file_error(file, "line 1",
-                     "no ARKit mouth column (JawOpen, MouthFunnel, …) in the header: not a Live Link Face CSV?");
-  const int head_columns[3] = {column_of("HeadYaw"), column_of("HeadPitch"), column_of("HeadRoll")};
+struct LiveLinkRow {
+  double seconds, frames;
+  int line;
+};
 
-  struct Row {
-    double seconds, frames;
-    int line;
-  };
-  std::vector<Row> rows;
-  std::vector<std::vector<float>> values;
-  double max_frames = 0;
-  for (std::size_t i = 1; i < lines.size(); ++i) {
-    if (trim(lines[i]).empty()) continue;
-    const int line = static_cast<int>(i) + 1;
-    const auto fields = split_commas(lines[i]);
-    Row row{0, 0, line};
-    if (static_cast<int>(fields.size()) <= timecode || !parse_timecode(fields[timecode], row.seconds, row.frames))
-      throw file_error(file, "line " + std::to_string(line),
-                       "expected a timecode HH:MM:SS:FF[.fff] in column Timecode");
-    max_frames = std::max(max_frames, row.frames);
-    bool empty_row = count_column >= 0 && static_cast<int>(fields.size()) > count_column &&
-                     trim(fields[count_column]) == "0";
-    std::vector<float> v(ict_shapes.size() + 3, kNaN);
-    bool any = false;
-    for (std::size_t k = 0; k < ict_shapes.size() + 3; ++k) {
-      const int c = k < ict_shapes.size() ? shape_columns[k] : head_columns[k - ict_shapes.size()];
-      if (c < 0) {
-        if (k < ict_shapes.size()) v[k] = 0.0f;  // a shape the capture does not have: weight 0
-        continue;
-      }
-      if (empty_row || static_cast<int>(fields.size()) <= c) continue;
-      v[k] = parse_value(fields[c], file, line, header[c]);
-      if (k < ict_shapes.size() && std::isfinite(v[k])) {
-        any = true;
-        v[k] = std::clamp(v[k], 0.0f, 1.0f);
-      }
+// Row `i` of the file (0-based line index): its timecode, and the shape weights (clamped to [0, 1]; NaN
+// where the row has none) followed by the head angles. Counts an empty row into cap.empty_rows.
+LiveLinkRow read_live_link_row(std::string_view text, std::size_t i, const LiveLinkColumns& cols,
+                               std::size_t shape_count, const std::string& file, std::vector<float>& v,
+                               LiveLinkCapture& cap) {
+  const int timecode = cols.timecode, count_column = cols.count;
+  const std::vector<std::string>& header = cols.header;
+  const int line = static_cast<int>(i) + 1;
+  const auto fields = split_commas(text);
+  LiveLinkRow row{0, 0, line};
+  if (static_cast<int>(fields.size()) <= timecode ||
+      !parse_timecode(fields[timecode], row.seconds, row.frames))
+    throw file_error(file, "line " + std::to_string(line),
+                     "expected a timecode HH:MM:SS:FF[.fff] in column Timecode");
+  bool empty_row = count_column >= 0 && static_cast<int>(fields.size()) > count_column &&
+                   trim(fields[count_column]) == "0";
+  v.assign(shape_count + 3, kNaN);
+  bool any = false;
+  for (std::size_t k = 0; k < shape_count + 3; ++k) {
+    const int c = k < shape_count ? cols.shapes[k] : cols.head[k - shape_count];
+    if (c < 0) {
+      if (k < shape_count) v[k] = 0.0f;  // a shape the capture does not have: weight 0
+      continue;
     }
-    if (!any) {
-      ++cap.empty_rows;
-      for (std::size_t k = 0; k < ict_shapes.size(); ++k) v[k] = kNaN;
+    if (empty_row || static_cast<int>(fields.size()) <= c) continue;
+    v[k] = parse_value(fields[c], file, line, header[c]);
+    if (k < shape_count && std::isfinite(v[k])) {
+      any = true;
+      v[k] = std::clamp(v[k], 0.0f, 1.0f);
     }
-    rows.push_back(row);
-    values.push_back(std::move(v));
   }
-  if (rows.size() - cap.empty_rows < 2)
-    throw file_error(file, "", "expected at least 2 rows with weights, found " +
-                                   std::to_string(rows.size() - cap.empty_rows));
-  // Live Link writes the frame field at 60 Hz (it counts to 59); an older 30 Hz timecode counts to 29.
+  if (!any) {
+    ++cap.empty_rows;
+    for (std::size_t k = 0; k < shape_count; ++k) v[k] = kNaN;
+  }
+  return row;
+}
+
+// Capture times in seconds from the first row: the timecode's frame field at 60 Hz (Live Link counts it to
+// 59) or, when it never passes 29, at 30 Hz; past midnight the day rolls over. Must increase.
+std::vector<double> row_times(const std::vector<LiveLinkRow>& rows, double max_frames,
+                              const std::string& file) {
+  std::vector<double> times;
   const double frame_rate = max_frames >= 30.0 ? 60.0 : 30.0;
   double day = 0, previous = -1;
-  for (const Row& r : rows) {
+  for (const LiveLinkRow& r : rows) {
     double t = r.seconds + r.frames / frame_rate + day;
     if (previous >= 0 && t < previous - 43200.0) {  // past midnight
       day += 86400.0;
@@ -206,11 +189,67 @@ LiveLinkCapture read_live_link_csv(const std::filesystem::path& path, const std:
     }
     if (previous >= 0 && t <= previous)
       throw file_error(file, "line " + std::to_string(r.line), "Timecode does not increase");
-    cap.times.push_back(t);
+    times.push_back(t);
     previous = t;
   }
-  const double t0 = cap.times.front();
-  for (double& t : cap.times) t -= t0;
+  const double t0 = times.front();
+  for (double& t : times) t -= t0;
+  return times;
+}
+
+}  // namespace
+
+LiveLinkCapture read_live_link_csv(const std::filesystem::path& path,
+                                   const std::vector<std::string>& ict_shapes) {
+  const std::string file = path.string();
+  const std::string bytes = read_file_bytes(path);
+  const std::vector<std::string_view> lines = split_lines(bytes);
+  if (lines.empty() || trim(lines[0]).empty())
+    throw file_error(file, "line 1", "expected a Live Link Face header (Timecode,BlendShapeCount,…)");
+  LiveLinkColumns cols;
+  std::vector<std::string>& header = cols.header;
+  for (auto f : split_commas(lines[0])) header.emplace_back(trim(f));
+  auto column_of = [&](const std::string& name) {
+    for (std::size_t c = 0; c < header.size(); ++c)
+      if (header[c] == name) return static_cast<int>(c);
+    return -1;
+  };
+  cols.timecode = column_of("Timecode");
+  if (cols.timecode < 0) throw file_error(file, "line 1", "expected a 'Timecode' column in the header");
+  cols.count = column_of("BlendShapeCount");
+
+  LiveLinkCapture cap;
+  cap.name = path.stem().string();
+  cap.shapes = ict_shapes;
+  int matched = 0;
+  for (const auto& s : ict_shapes) {
+    cols.shapes.push_back(column_of(arkit_name(s)));
+    if (cols.shapes.back() < 0)
+      cap.unmatched_shapes.push_back(s);
+    else
+      ++matched;
+  }
+  if (matched == 0)
+    throw file_error(file, "line 1",
+                     "no ARKit mouth column (JawOpen, MouthFunnel, …) in the header: not a Live Link Face CSV?");
+  cols.head[0] = column_of("HeadYaw");
+  cols.head[1] = column_of("HeadPitch");
+  cols.head[2] = column_of("HeadRoll");
+
+  std::vector<LiveLinkRow> rows;
+  std::vector<std::vector<float>> values;
+  double max_frames = 0;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    if (trim(lines[i]).empty()) continue;
+    std::vector<float> v;
+    rows.push_back(read_live_link_row(lines[i], i, cols, ict_shapes.size(), file, v, cap));
+    max_frames = std::max(max_frames, rows.back().frames);
+    values.push_back(std::move(v));
+  }
+  if (rows.size() - cap.empty_rows < 2)
+    throw file_error(file, "", "expected at least 2 rows with weights, found " +
+                                   std::to_string(rows.size() - cap.empty_rows));
+  cap.times = row_times(rows, max_frames, file);
   const int S = static_cast<int>(ict_shapes.size());
   cap.weights.resize(static_cast<Eigen::Index>(rows.size()), S);
   cap.head.resize(static_cast<Eigen::Index>(rows.size()), 3);

@@ -75,18 +75,14 @@ Eigen::VectorXd mouth_state_signal(const CaptureTrack& track) {
   return m.closed + 2.0 * (m.press_l + m.press_r) + 2.0 * m.round + m.roll_lower + m.roll_upper;
 }
 
-OcclusionResult simulate_occlusion(const MarkerLayout& layout, const CaptureTrack& track, const HeadMotion& head,
-                                   const OcclusionOptions& options) {
-  const int N = layout.marker_count(), T = track.frame_count();
-  OcclusionResult out;
-  out.observed = RowMatrixXu8::Ones(T, N);
-  out.buckets.assign(N, VisibilityBucket::Always);
-  out.target_rate = Eigen::VectorXd::Ones(N);
-  out.mouth_closure = mouth_state_signal(track);
-  if (T == 0) return out;
-  Rng rng(options.seed, "occlusion");
+namespace {
 
-  // --- Buckets. Rarely seen: mostly inner-lip markers (they vanish whenever the lips meet), a couple on
+// Which markers are rarely or partly seen, and their target observation rates (into out). Returns the face
+// markers chosen at the sides (hidden by the head's yaw).
+std::vector<int> assign_buckets(const MarkerLayout& layout, const OcclusionOptions& options, Rng& rng,
+                                OcclusionResult& out) {
+  const int N = layout.marker_count();
+  // Rarely seen: mostly inner-lip markers (they vanish whenever the lips meet), a couple on
   // the lower outer lip. Partly seen: the remaining inner-lip markers, most outer-lip ones, a few face
   // markers next to the mouth (shadowed when the lips round or press) and at the sides (view boundary).
   std::vector<int> inner, outer, face_side, face_mouth;
@@ -149,38 +145,65 @@ OcclusionResult simulate_occlusion(const MarkerLayout& layout, const CaptureTrac
     out.buckets[i] = VisibilityBucket::Partly;
     out.target_rate[i] = rng.uniform(options.partly_min_rate, options.partly_max_rate);
   }
+  return face_side;
+}
+
+// Marker i hidden in the frames where its score is highest: exactly round((1 - rate) T) of them. The score
+// per frame, from the mouth channels (and the head's yaw for the side markers), plus smooth noise.
+void hide_by_score(const MarkerLayout& layout, const CaptureTrack& track, const HeadMotion& head,
+                   const OcclusionOptions& options, const MouthChannels& m, bool at_side, int i, Rng& rng,
+                   OcclusionResult& out) {
+  const int T = track.frame_count();
+  const float left = layout.left_sign;
+  const MarkerRegion r = layout.regions[i];
+  const double x = layout.neutral(i, 0);
+  // Press on this marker's side: mouthPress_L acts on ICT's left.
+  const double side = std::clamp(x * left / 25.0, -1.0, 1.0);
+  const Eigen::VectorXd press = 0.5 * (1 + side) * m.press_l + 0.5 * (1 - side) * m.press_r;
+  const bool lower = r == MarkerRegion::LipLowerInner || r == MarkerRegion::LipLowerOuter;
+  const Eigen::VectorXd& roll = lower ? m.roll_lower : m.roll_upper;
+  Eigen::VectorXd score;
+  if (r == MarkerRegion::LipUpperInner || r == MarkerRegion::LipLowerInner)
+    score = m.closed + 1.5 * m.close + 4.0 * press + 1.5 * m.round + 1.5 * roll;
+  else if (is_lip(r))
+    score = 0.6 * m.closed + 4.0 * press + 2.5 * m.round + 2.0 * roll;
+  else if (at_side)
+    // The side turning away from the cameras: yaw > 0 turns +x away (rotation about +y).
+    score = (x > 0 ? 1.0 : -1.0) * head.yaw_rad;
+  else
+    score = 2.0 * m.round + 2.0 * (m.press_l + m.press_r) + 0.5 * m.closed;
+  Eigen::VectorXd s = standardised(score) + options.noise * smooth_noise(rng, T, track.rate_hz);
+  // Missing in the frames with the highest scores: exactly round((1 - rate) T) of them.
+  const int hidden = static_cast<int>(std::lround((1.0 - out.target_rate[i]) * T));
+  if (hidden <= 0) return;
+  std::vector<int> order(T);
+  std::iota(order.begin(), order.end(), 0);
+  std::nth_element(order.begin(), order.begin() + (hidden - 1), order.end(),
+                   [&](int a, int b) { return s[a] > s[b] || (s[a] == s[b] && a < b); });
+  for (int k = 0; k < hidden; ++k) out.observed(order[k], i) = 0;
+}
+
+}  // namespace
+
+OcclusionResult simulate_occlusion(const MarkerLayout& layout, const CaptureTrack& track,
+                                   const HeadMotion& head, const OcclusionOptions& options) {
+  const int N = layout.marker_count(), T = track.frame_count();
+  OcclusionResult out;
+  out.observed = RowMatrixXu8::Ones(T, N);
+  out.buckets.assign(N, VisibilityBucket::Always);
+  out.target_rate = Eigen::VectorXd::Ones(N);
+  out.mouth_closure = mouth_state_signal(track);
+  if (T == 0) return out;
+  Rng rng(options.seed, "occlusion");
+
+  const std::vector<int> face_side = assign_buckets(layout, options, rng, out);
 
   // --- Scores and thresholds.
   const MouthChannels m = mouth_channels(track);
-  const float left = layout.left_sign;
   for (int i = 0; i < N; ++i) {
     if (out.buckets[i] == VisibilityBucket::Always) continue;
-    const MarkerRegion r = layout.regions[i];
-    const double x = layout.neutral(i, 0);
-    // Press on this marker's side: mouthPress_L acts on ICT's left.
-    const double side = std::clamp(x * left / 25.0, -1.0, 1.0);
-    const Eigen::VectorXd press = 0.5 * (1 + side) * m.press_l + 0.5 * (1 - side) * m.press_r;
-    const bool lower = r == MarkerRegion::LipLowerInner || r == MarkerRegion::LipLowerOuter;
-    const Eigen::VectorXd& roll = lower ? m.roll_lower : m.roll_upper;
-    Eigen::VectorXd score;
-    if (r == MarkerRegion::LipUpperInner || r == MarkerRegion::LipLowerInner)
-      score = m.closed + 1.5 * m.close + 4.0 * press + 1.5 * m.round + 1.5 * roll;
-    else if (is_lip(r))
-      score = 0.6 * m.closed + 4.0 * press + 2.5 * m.round + 2.0 * roll;
-    else if (std::find(face_side.begin(), face_side.end(), i) != face_side.end())
-      // The side turning away from the cameras: yaw > 0 turns +x away (rotation about +y).
-      score = (x > 0 ? 1.0 : -1.0) * head.yaw_rad;
-    else
-      score = 2.0 * m.round + 2.0 * (m.press_l + m.press_r) + 0.5 * m.closed;
-    Eigen::VectorXd s = standardised(score) + options.noise * smooth_noise(rng, T, track.rate_hz);
-    // Missing in the frames with the highest scores: exactly round((1 - rate) T) of them.
-    const int hidden = static_cast<int>(std::lround((1.0 - out.target_rate[i]) * T));
-    if (hidden <= 0) continue;
-    std::vector<int> order(T);
-    std::iota(order.begin(), order.end(), 0);
-    std::nth_element(order.begin(), order.begin() + (hidden - 1), order.end(),
-                     [&](int a, int b) { return s[a] > s[b] || (s[a] == s[b] && a < b); });
-    for (int k = 0; k < hidden; ++k) out.observed(order[k], i) = 0;
+    const bool at_side = std::find(face_side.begin(), face_side.end(), i) != face_side.end();
+    hide_by_score(layout, track, head, options, m, at_side, i, rng, out);
   }
   return out;
 }

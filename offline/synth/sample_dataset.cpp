@@ -9,7 +9,9 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/format.h"
 #include "common/parallel_for.h"
+#include "common/timing.h"
 #include "formats/marker_io.h"
 #include "formats/mesh_io.h"
 #include "synth/random.h"
@@ -23,12 +25,6 @@ namespace {
 
 void say(const SynthOptions& options, const std::string& line) {
   if (options.progress) options.progress(line);
-}
-
-std::string fmt(const char* f, double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, x);
-  return buf;
 }
 
 }  // namespace
@@ -45,38 +41,12 @@ fs::path capture_path(const SynthOptions& options) {
   return p;
 }
 
-SampleDataset synthesize_sample(const SynthOptions& options) {
-  if (!(options.marker_noise_mm >= 0) || !(options.scan_noise_mm >= 0)) throw Error("noise must be >= 0");
-  if (options.texture_size < 16 || options.texture_size > 8192) throw Error("texture size must be in [16, 8192]");
-  SampleDataset d;
-  d.options = options;
-  const auto start = std::chrono::steady_clock::now();
-  auto elapsed = [&] {
-    return fmt("%.2f s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  };
+namespace {
 
-  d.face = load_face_basis(options.assets_dir / "ict-face" / "ict_face_basis.bin");
-  d.layout = make_marker_layout(d.face, options.layout);
-  say(options, "face: " + std::to_string(d.face.vertex_count()) + " vertices, " +
-                   std::to_string(d.face.shape_count()) + " shapes; " + std::to_string(d.layout.marker_count()) +
-                   " markers (" + std::to_string(d.layout.lip_markers().size()) + " on the lips, " +
-                   std::to_string(d.layout.head_markers().size()) + " HEAD) [" + elapsed() + "]");
-
-  const fs::path csv = capture_path(options);
-  const LiveLinkCapture capture = read_live_link_csv(csv, d.face.shape_names);
-  d.capture_name = capture.name;
-  d.track = resample_capture(capture, {options.rate_hz, options.repeat, options.frames});
-  HeadMotionOptions head_options;
-  head_options.seed = options.seed;
-  d.head = synthesize_head_motion(d.track, head_options);
+// The markers: their truth in the head frame and in the capture frame, then occlusion and noise (one draw
+// per entry, seen or not, so the streams stay stable).
+void synthesize_markers(const SynthOptions& options, SampleDataset& d) {
   const int T = d.track.frame_count(), N = d.layout.marker_count();
-  say(options, "capture " + capture.name + ": " + std::to_string(capture.times.size()) + " rows (" +
-                   std::to_string(capture.empty_rows) + " empty), " + fmt("%.1f s", d.track.source_duration_s) +
-                   " -> " + std::to_string(T) + " frames at " + fmt("%g Hz", options.rate_hz) + "; head motion " +
-                   (d.head.from_capture ? "from the capture" : "synthesized (the capture's head angles are all 0)") +
-                   " [" + elapsed() + "]");
-
-  // Markers: truth in the head frame and the capture frame, then occlusion and noise.
   d.markers_head = d.layout.positions(d.track.weights);
   d.markers_capture.resize(T, 3 * N);
   for (int t = 0; t < T; ++t) {
@@ -99,44 +69,85 @@ SampleDataset synthesize_sample(const SynthOptions& options) {
         if (d.markers.observed(t, i))
           d.markers.positions(t, 3 * i + k) = static_cast<float>(d.markers_capture(t, 3 * i + k) + e);
       }
-  say(options, "markers: " + std::to_string(T) + " × " + std::to_string(N) + ", " +
-                   fmt("%.1f %% of entries missing", 100.0 * (1.0 - d.occlusion.observed.cast<double>().mean())) +
-                   " [" + elapsed() + "]");
+}
+
+// The skin texture and the 15 viseme scans (in parallel). Returns their vertex counts, for the progress line.
+std::string synthesize_scans(const SynthOptions& options, SampleDataset& d) {
+  SkinTextureOptions texture_options;
+  texture_options.size = options.texture_size;
+  texture_options.seed = options.seed;
+  d.texture = make_skin_texture(d.face, d.layout, texture_options);
+  ScanOptions scan_options;
+  scan_options.seed = options.seed;
+  scan_options.noise_mm = options.scan_noise_mm;
+  scan_options.weld_lips_mm = options.weld_lips_mm;
+  const auto& visemes = sample_visemes();
+  d.scans.resize(visemes.size());
+  parallel_for(static_cast<int>(visemes.size()), options.threads, [&](int i) {
+    d.scans[i] = synthesize_scan(d.face, d.layout, visemes[i], scan_options, d.texture.uv_transform);
+  });
+  for (const VisemeSpec& v : visemes) d.scan_descriptions.push_back(v.description);
+  std::string counts;
+  for (const auto& s : d.scans) {
+    if (!counts.empty()) counts += ' ';
+    counts += std::to_string(s.mesh.vertex_count());
+  }
+  return counts;
+}
+
+}  // namespace
+
+SampleDataset synthesize_sample(const SynthOptions& options) {
+  if (!(options.marker_noise_mm >= 0) || !(options.scan_noise_mm >= 0)) throw Error("noise must be >= 0");
+  if (options.texture_size < 16 || options.texture_size > 8192) throw Error("texture size must be in [16, 8192]");
+  SampleDataset d;
+  d.options = options;
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return format("%.2f s", seconds_since(start)); };
+
+  d.face = load_face_basis(options.assets_dir / "ict-face" / "ict_face_basis.bin");
+  d.layout = make_marker_layout(d.face, options.layout);
+  say(options, "face: " + std::to_string(d.face.vertex_count()) + " vertices, " +
+                   std::to_string(d.face.shape_count()) + " shapes; " + std::to_string(d.layout.marker_count()) +
+                   " markers (" + std::to_string(d.layout.lip_markers().size()) + " on the lips, " +
+                   std::to_string(d.layout.head_markers().size()) + " HEAD) [" + elapsed() + "]");
+
+  const fs::path csv = capture_path(options);
+  const LiveLinkCapture capture = read_live_link_csv(csv, d.face.shape_names);
+  d.capture_name = capture.name;
+  d.track = resample_capture(capture, {options.rate_hz, options.repeat, options.frames});
+  HeadMotionOptions head_options;
+  head_options.seed = options.seed;
+  d.head = synthesize_head_motion(d.track, head_options);
+  const int T = d.track.frame_count(), N = d.layout.marker_count();
+  say(options,
+      "capture " + capture.name + ": " + std::to_string(capture.times.size()) + " rows (" +
+          std::to_string(capture.empty_rows) + " empty), " + format("%.1f s", d.track.source_duration_s) +
+          " -> " + std::to_string(T) + " frames at " + format("%g Hz", options.rate_hz) + "; head motion " +
+          (d.head.from_capture ? "from the capture" : "synthesized (the capture's head angles are all 0)") +
+          " [" + elapsed() + "]");
+
+  synthesize_markers(options, d);
+  say(options,
+      "markers: " + std::to_string(T) + " × " + std::to_string(N) + ", " +
+          format("%.1f %% of entries missing", 100.0 * (1.0 - d.occlusion.observed.cast<double>().mean())) +
+          " [" + elapsed() + "]");
 
   if (options.scans) {
-    SkinTextureOptions texture_options;
-    texture_options.size = options.texture_size;
-    texture_options.seed = options.seed;
-    d.texture = make_skin_texture(d.face, d.layout, texture_options);
-    ScanOptions scan_options;
-    scan_options.seed = options.seed;
-    scan_options.noise_mm = options.scan_noise_mm;
-    scan_options.weld_lips_mm = options.weld_lips_mm;
-    const auto& visemes = sample_visemes();
-    d.scans.resize(visemes.size());
-    parallel_for(static_cast<int>(visemes.size()), options.threads, [&](int i) {
-      d.scans[i] = synthesize_scan(d.face, d.layout, visemes[i], scan_options, d.texture.uv_transform);
-    });
-    for (const VisemeSpec& v : visemes) d.scan_descriptions.push_back(v.description);
-    std::string counts;
-    for (const auto& s : d.scans) {
-      if (!counts.empty()) counts += ' ';
-      counts += std::to_string(s.mesh.vertex_count());
-    }
+    const std::string counts = synthesize_scans(options, d);
     say(options, std::to_string(d.scans.size()) + " scans, vertices: " + counts + " [" + elapsed() + "]");
   }
   d.stats = measure_statistics(d);
   return d;
 }
 
-SampleStatistics measure_statistics(const SampleDataset& d) {
-  SampleStatistics s;
+namespace {
+
+// The markers' visibility: the shares of always, partly (70–95 %), rarely (< 50 %) and otherwise seen
+// markers, the missing entries and the lips' share of them, and how the lip markers' absence follows the
+// mouth's closure (mean correlation).
+void measure_visibility(const SampleDataset& d, const std::vector<int>& lips, SampleStatistics& s) {
   const int T = d.markers.frame_count(), N = d.markers.marker_count();
-  s.frames = T;
-  s.markers = N;
-  const std::vector<int> lips = d.layout.lip_markers();
-  s.lip_markers = static_cast<int>(lips.size());
-  s.head_markers = static_cast<int>(d.layout.head_markers().size());
   std::vector<char> is_lip_marker(N, 0);
   for (int i : lips) is_lip_marker[i] = 1;
   double missing = 0, lip_missing = 0, corr_sum = 0;
@@ -174,6 +185,11 @@ SampleStatistics measure_statistics(const SampleDataset& d) {
   s.missing_fraction = T * N > 0 ? missing / (static_cast<double>(T) * N) : 0;
   s.lip_share_of_missing = missing > 0 ? lip_missing / missing : 0;
   s.mouth_correlation = corr_n > 0 ? corr_sum / corr_n : 0;
+}
+
+// RMS of the capture's marker noise (observed positions against the noise-free ones), mm per axis.
+double marker_noise_rms(const SampleDataset& d) {
+  const int T = d.markers.frame_count(), N = d.markers.marker_count();
   double se = 0;
   long count = 0;
   for (int t = 0; t < T; ++t)
@@ -184,32 +200,32 @@ SampleStatistics measure_statistics(const SampleDataset& d) {
           se += e * e;
           ++count;
         }
-  s.marker_noise_rms_mm = count > 0 ? std::sqrt(se / count) : 0;
-  for (int i : d.layout.head_markers())
-    for (int t = 0; t < T; ++t)
-      s.head_marker_max_motion_mm =
-          std::max<double>(s.head_marker_max_motion_mm,
-                           (d.markers_head.block<1, 3>(t, 3 * i) - d.layout.neutral.row(i)).norm());
+  return count > 0 ? std::sqrt(se / count) : 0;
+}
+
   // What the marker noise alone costs a rigid fit to the HEAD markers, per frame: rotation covariance
   // σ² J⁻¹ with J = Σ_i ([p_i]×)ᵀ [p_i]× over the centred markers (linearised Procrustes).
-  {
-    const auto head = d.layout.head_markers();
-    Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    for (int i : head) c += d.layout.neutral.row(i).cast<double>().transpose() / static_cast<double>(head.size());
-    Eigen::Matrix3d J = Eigen::Matrix3d::Zero();
-    for (int i : head) {
-      const Eigen::Vector3d p = d.layout.neutral.row(i).cast<double>().transpose() - c;
-      J += p.squaredNorm() * Eigen::Matrix3d::Identity() - p * p.transpose();
-    }
-    if (head.size() >= 3 && std::abs(J.determinant()) > 1e-9)
-      s.head_rotation_noise_deg = d.options.marker_noise_mm * std::sqrt(J.inverse().trace()) * 180.0 / 3.14159265358979323846;
+double head_rotation_noise_deg(const SampleDataset& d) {
+  const auto head = d.layout.head_markers();
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int i : head)
+    c += d.layout.neutral.row(i).cast<double>().transpose() / static_cast<double>(head.size());
+  Eigen::Matrix3d J = Eigen::Matrix3d::Zero();
+  for (int i : head) {
+    const Eigen::Vector3d p = d.layout.neutral.row(i).cast<double>().transpose() - c;
+    J += p.squaredNorm() * Eigen::Matrix3d::Identity() - p * p.transpose();
   }
-  s.head_max_angle_deg = d.head.max_angle_deg;
-  s.head_max_translation_mm = d.head.max_translation_mm;
-  se = 0;
-  count = 0;
+  if (head.size() < 3 || !(std::abs(J.determinant()) > 1e-9)) return 0;
+  return d.options.marker_noise_mm * std::sqrt(J.inverse().trace()) * 180.0 / 3.14159265358979323846;
+}
+
+// RMS of the scans' noise (vertices in the head frame against their true locations), mm per axis; and the
+// scans' vertex counts.
+double scan_noise_rms(const SampleDataset& d, std::vector<int>& vertex_counts) {
+  double se = 0;
+  long count = 0;
   for (const auto& scan : d.scans) {
-    s.scan_vertex_counts.push_back(scan.mesh.vertex_count());
+    vertex_counts.push_back(scan.mesh.vertex_count());
     for (int v = 0; v < scan.mesh.vertex_count(); ++v) {
       const Eigen::Vector3d head =
           scan.rotation.transpose() * (scan.mesh.positions.row(v).cast<double>().transpose() - scan.translation);
@@ -217,7 +233,30 @@ SampleStatistics measure_statistics(const SampleDataset& d) {
       count += 3;
     }
   }
-  s.scan_noise_rms_mm = count > 0 ? std::sqrt(se / count) : 0;
+  return count > 0 ? std::sqrt(se / count) : 0;
+}
+
+}  // namespace
+
+SampleStatistics measure_statistics(const SampleDataset& d) {
+  SampleStatistics s;
+  const int T = d.markers.frame_count(), N = d.markers.marker_count();
+  s.frames = T;
+  s.markers = N;
+  const std::vector<int> lips = d.layout.lip_markers();
+  s.lip_markers = static_cast<int>(lips.size());
+  s.head_markers = static_cast<int>(d.layout.head_markers().size());
+  measure_visibility(d, lips, s);
+  s.marker_noise_rms_mm = marker_noise_rms(d);
+  for (int i : d.layout.head_markers())
+    for (int t = 0; t < T; ++t)
+      s.head_marker_max_motion_mm =
+          std::max<double>(s.head_marker_max_motion_mm,
+                           (d.markers_head.block<1, 3>(t, 3 * i) - d.layout.neutral.row(i)).norm());
+  s.head_rotation_noise_deg = head_rotation_noise_deg(d);
+  s.head_max_angle_deg = d.head.max_angle_deg;
+  s.head_max_translation_mm = d.head.max_translation_mm;
+  s.scan_noise_rms_mm = scan_noise_rms(d, s.scan_vertex_counts);
   return s;
 }
 
@@ -239,6 +278,7 @@ std::string marker_label_description(const MarkerLayoutOptions& o) {
   return std::string(lips) + rest;
 }
 
+// Longer than 80 lines on purpose: the text of the dataset's README.md, one line of it per line here.
 std::string sample_readme(const SampleDataset& d) {
   const SampleStatistics& s = d.stats;
   const int T = s.frames, N = s.markers, S = d.face.shape_count();
@@ -247,7 +287,7 @@ std::string sample_readme(const SampleDataset& d) {
        "========================\n\n"
        "Made by `densehead synth` (seed "
     << d.options.seed << ", capture " << d.capture_name << ", " << T << " frames at " << d.options.rate_hz
-    << " Hz = " << fmt("%.1f", T / d.options.rate_hz)
+    << " Hz = " << format("%.1f", T / d.options.rate_hz)
     << " s).\n"
        "The same seed and options give byte-identical files.\n\n"
        "Ground truth: the ICT-FaceKit face area (neutral + "
@@ -320,25 +360,29 @@ std::string sample_readme(const SampleDataset& d) {
        "Measured statistics\n"
        "-------------------\n";
   o << "markers: " << N << " (" << s.lip_markers << " on the lips, " << s.head_markers << " HEAD)\n";
-  o << "always seen:            " << fmt("%.1f %%", 100 * s.always_fraction) << " of the markers (paper: 77 %)\n";
-  o << "seen in 70-95 % frames: " << fmt("%.1f %%", 100 * s.partly_fraction) << " (paper: 17 %)\n";
-  o << "seen in < 50 % frames:  " << fmt("%.1f %%", 100 * s.rarely_fraction) << " (paper: 6 %, mostly lips)\n";
-  o << "other rates:            " << fmt("%.1f %%", 100 * s.other_fraction) << "\n";
-  o << "missing entries:        " << fmt("%.2f %%", 100 * s.missing_fraction) << ", of which "
-    << fmt("%.1f %%", 100 * s.lip_share_of_missing) << " on lip markers\n";
+  o << "always seen:            " << format("%.1f %%", 100 * s.always_fraction)
+    << " of the markers (paper: 77 %)\n";
+  o << "seen in 70-95 % frames: " << format("%.1f %%", 100 * s.partly_fraction) << " (paper: 17 %)\n";
+  o << "seen in < 50 % frames:  " << format("%.1f %%", 100 * s.rarely_fraction)
+    << " (paper: 6 %, mostly lips)\n";
+  o << "other rates:            " << format("%.1f %%", 100 * s.other_fraction) << "\n";
+  o << "missing entries:        " << format("%.2f %%", 100 * s.missing_fraction) << ", of which "
+    << format("%.1f %%", 100 * s.lip_share_of_missing) << " on lip markers\n";
   o << "correlation of a lip marker's missing with the mouth state (closed + pressed + rounded): "
-    << fmt("%.2f", s.mouth_correlation) << " (mean over lip markers that go missing)\n";
-  o << "marker noise RMS per axis: " << fmt("%.3f mm", s.marker_noise_rms_mm) << "\n";
-  o << "head motion: " << (d.head.from_capture ? "from the capture" : "synthesized (capture head angles are 0)")
-    << ", up to " << fmt("%.1f deg", s.head_max_angle_deg) << " and " << fmt("%.1f mm", s.head_max_translation_mm)
-    << "; HEAD markers move at most " << fmt("%.3f mm", s.head_marker_max_motion_mm) << " in the head frame\n";
+    << format("%.2f", s.mouth_correlation) << " (mean over lip markers that go missing)\n";
+  o << "marker noise RMS per axis: " << format("%.3f mm", s.marker_noise_rms_mm) << "\n";
+  o << "head motion: "
+    << (d.head.from_capture ? "from the capture" : "synthesized (capture head angles are 0)") << ", up to "
+    << format("%.1f deg", s.head_max_angle_deg) << " and " << format("%.1f mm", s.head_max_translation_mm)
+    << "; HEAD markers move at most " << format("%.3f mm", s.head_marker_max_motion_mm)
+    << " in the head frame\n";
   o << "rigid fit to the HEAD markers: the marker noise alone gives a per-frame rotation error of about "
-    << fmt("%.3f deg", s.head_rotation_noise_deg) << " RMS (less on averages over frames)\n";
+    << format("%.3f deg", s.head_rotation_noise_deg) << " RMS (less on averages over frames)\n";
   if (!d.scans.empty()) {
     int lo = *std::min_element(s.scan_vertex_counts.begin(), s.scan_vertex_counts.end());
     int hi = *std::max_element(s.scan_vertex_counts.begin(), s.scan_vertex_counts.end());
-    o << "scan vertices: " << lo << " - " << hi << "; scan noise RMS per axis: " << fmt("%.3f mm", s.scan_noise_rms_mm)
-      << "\n";
+    o << "scan vertices: " << lo << " - " << hi
+      << "; scan noise RMS per axis: " << format("%.3f mm", s.scan_noise_rms_mm) << "\n";
   }
   return o.str();
 }
@@ -350,9 +394,7 @@ void write_sample(const fs::path& dir, const SampleDataset& d) {
   if (ec || !fs::is_directory(dir / "truth"))
     throw Error(dir.string() + ": cannot create the output folder: " + ec.message());
   const auto start = std::chrono::steady_clock::now();
-  auto elapsed = [&] {
-    return fmt("%.2f s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  };
+  auto elapsed = [&] { return format("%.2f s", seconds_since(start)); };
   // Tasks: 0 markers.c3d, 1 markers.trc, 2 truth/, 3… one scan each (PLY + its texture PNG).
   const int tasks = 3 + static_cast<int>(d.scans.size());
   parallel_for(tasks, d.options.threads, [&](int i) {
