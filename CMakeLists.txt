@@ -11,9 +11,20 @@ endif()
 
 option(DENSEHEAD_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(DENSEHEAD_BENCHMARKS "Build the benchmark executables" ON)
+# The fuzz tree (tools/fuzz.sh): only the offline libraries the readers need and the libFuzzer targets of
+# tests/fuzz, everything instrumented for libFuzzer + ASan + UBSan. Clang only.
+option(DENSEHEAD_FUZZ "Build only the libFuzzer targets of tests/fuzz (clang)" OFF)
 
 if(DENSEHEAD_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(DENSEHEAD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DENSEHEAD_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -41,6 +52,12 @@ pkg_check_modules(espeak REQUIRED IMPORTED_TARGET espeak-ng)  # libespeak-ng-dev
 
 enable_testing()
 
+if(DENSEHEAD_FUZZ)
+  # The offline libraries are built only as far as the fuzz targets link them.
+  add_subdirectory(offline EXCLUDE_FROM_ALL)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 add_subdirectory(offline)
 add_subdirectory(shaders)
 add_subdirectory(engine)

@@ -86,6 +86,8 @@ dh_test_area(track offline_track offline_synth offline_dense test_synthetic_capt
 dh_test_area(player offline player_playback)
 dh_test_area(engine engine offline_formats)
 
+add_subdirectory(fuzz)
+
 if(DENSEHEAD_BENCHMARKS)
   add_subdirectory(bench)
 endif()

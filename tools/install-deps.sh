@@ -1,14 +1,17 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages densehead needs, skipping apt entirely when they are all present.
-# Usage: tools/install-deps.sh [build|test]   (test = build + the checking tools the tests call)
+# Usage: tools/install-deps.sh [build|test|fuzz]   (test = build + the checking tools the tests call and
+# the fuzz tree's compiler; fuzz = build + clang with libFuzzer, for tools/fuzz.sh)
 set -euo pipefail
 build_packages=(cmake g++ ninja-build pkg-config doctest-dev libeigen3-dev libglm-dev libnanoflann-dev
   libembree-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libtinyobjloader-dev libopenexr-dev
   libcli11-dev libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-validationlayers-dev glslang-tools spirv-tools
   libglfw3-dev libimgui-dev libsdl2-dev fonts-dejavu-core ffmpeg libespeak-ng-dev)
-test_packages=(xvfb xauth openexr openimageio-tools nodejs npm praat)
+fuzz_packages=(clang libclang-rt-14-dev)  # libFuzzer and the sanitizer runtimes of Debian 12's clang 14
+test_packages=(xvfb xauth openexr openimageio-tools nodejs npm praat "${fuzz_packages[@]}")
 packages=("${build_packages[@]}")
 [ "${1:-build}" = test ] && packages+=("${test_packages[@]}")
+[ "${1:-build}" = fuzz ] && packages+=("${fuzz_packages[@]}")
 
 missing=()
 for p in "${packages[@]}"; do
