@@ -36,12 +36,54 @@ void append_bytes(void* context, void* data, int size) {
   out->insert(out->end(), bytes, bytes + size);
 }
 
+// stb_image 2.27 (Debian 12's) builds a JPEG Huffman table without checking that its 16 code counts add up to
+// at most 256, the size of its tables, and writes past them when they do not (found by tests/fuzz; stb_image
+// 2.28 checks). So the DHT segments are checked here before stb sees the bytes, walking the markers as stb
+// does: bytes between segments skipped one by one, 0xFF fill bytes, the entropy-coded data after SOS
+// skipped up to the next marker (0xFF followed by neither 0x00 nor a restart marker), each DHT segment's
+// tables read while its length lasts (a count past the end of the file reads as 0, as stb's do).
+void check_jpeg_huffman_tables(std::span<const std::uint8_t> bytes, const std::string& name) {
+  const std::size_t size = bytes.size();
+  auto at = [&](std::size_t i) -> unsigned { return i < size ? bytes[i] : 0u; };
+  std::size_t p = 2;  // after SOI
+  while (p < size) {
+    if (bytes[p] != 0xFF) {
+      ++p;
+      continue;
+    }
+    while (p < size && bytes[p] == 0xFF) ++p;
+    if (p >= size) break;
+    const unsigned marker = bytes[p++];
+    if (marker == 0x00 || marker == 0x01 || marker == 0xD8 || marker == 0xD9 || (marker >= 0xD0 && marker <= 0xD7))
+      continue;  // no length field
+    const std::size_t length = at(p) << 8 | at(p + 1);
+    if (marker == 0xC4) {
+      long remaining = static_cast<long>(length) - 2;
+      std::size_t q = p + 2;
+      while (remaining > 0) {
+        unsigned codes = 0;
+        for (std::size_t i = 1; i <= 16; ++i) codes += at(q + i);
+        if (codes > 256)
+          throw file_error(name, "byte " + std::to_string(q) + " (JPEG Huffman table, DHT segment)",
+                           "the table declares " + std::to_string(codes) + " codes, expected at most 256");
+        q += 17 + codes;
+        remaining -= 17 + static_cast<long>(codes);
+      }
+    }
+    p += length;
+    if (marker == 0xDA)  // start of scan: entropy-coded data up to the next marker
+      while (p + 1 < size && !(bytes[p] == 0xFF && bytes[p + 1] != 0x00 && (bytes[p + 1] < 0xD0 || bytes[p + 1] > 0xD7)))
+        ++p;
+  }
+}
+
 }  // namespace
 
 Image decode_image(std::span<const std::uint8_t> bytes, const std::string& name) {
   if (bytes.size() > std::size_t(INT_MAX))
     throw file_error(name, "", "image of " + std::to_string(bytes.size()) + " bytes is too large");
   const int len = static_cast<int>(bytes.size());
+  if (bytes.size() >= 2 && bytes[0] == 0xFF && bytes[1] == 0xD8) check_jpeg_huffman_tables(bytes, name);
   int w = 0, h = 0, c = 0;
   if (!stbi_info_from_memory(bytes.data(), len, &w, &h, &c))
     throw file_error(name, "byte 0",

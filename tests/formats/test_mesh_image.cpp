@@ -91,3 +91,13 @@ TEST_CASE("Images: bad files and bad images are refused") {
   check_error([&] { dh::encode_png(inconsistent); }, {"1..4 channels"});
   CHECK_FALSE(std::filesystem::exists(dir / "x.png"));
 }
+
+// tests/fuzz (image target): a DHT segment whose 16 code counts add up to more than 256 made stb_image 2.27
+// write past its Huffman tables (UBSan: index 257 out of bounds for 'stbi_uc[257]'), in stbi_info already.
+TEST_CASE("Images: fuzz regression jpeg_huffman_table_over_256_codes: an error naming the table, no overflow") {
+  const auto input = std::filesystem::path(DENSEHEAD_SOURCE_DIR) /
+                     "tests/fuzz/regressions/image/jpeg_huffman_table_over_256_codes.jpg";
+  check_error([&] { dh::read_image(input); },
+              {"jpeg_huffman_table_over_256_codes.jpg", "at byte 151 (JPEG Huffman table, DHT segment)",
+               "the table declares 324 codes, expected at most 256"});
+}
