@@ -66,9 +66,11 @@ std::function<int()> setup(CLI::App& app) {
     dh::CoarticulationResult& result = spoken.result;
     result.track.audio = args->out + ".wav";
 
-    dh::write_wav(args->out + ".wav", speech.samples, speech.sample_rate);
-    dh::write_textgrid(args->out + ".TextGrid", speech.timeline, "phones", speech.duration());
-    dh::write_track_outputs(args->out + ".csv", args->embed, model, result.track, args->quiet);
+    // All three (four with --embed) are renamed into place together, once every one is written.
+    dh::StagedOutputs outputs;
+    dh::write_wav(outputs.stage(args->out + ".wav"), speech.samples, speech.sample_rate);
+    dh::write_textgrid(outputs.stage(args->out + ".TextGrid"), speech.timeline, "phones", speech.duration());
+    dh::write_track_outputs(outputs, args->out + ".csv", args->embed, model, result.track, args->quiet);
     if (!args->quiet)
       std::printf(
           "wrote %s.wav (%.3f s at %d Hz), %s.TextGrid (%zu phonemes), %s.csv (%d frames at %g frames/s)\n",

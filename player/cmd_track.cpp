@@ -42,7 +42,8 @@ int track_from_phonemes(const Args& args, const dh::DenseModel& model) {
   const dh::CoarticulationResult result =
       dh::coarticulate(timeline, table, targets, model.mode_names, options);
   dh::warn_unknown_phonemes(result, args.phonemes, table_path);
-  dh::write_track_outputs(args.out, args.embed, model, result.track, args.quiet);
+  dh::StagedOutputs outputs;
+  dh::write_track_outputs(outputs, args.out, args.embed, model, result.track, args.quiet);
   const dh::Track& t = result.track;
   if (!args.quiet)
     std::printf("wrote %s: %d frames at %g frames/s (%.3f s), %zu phonemes%s%s, viseme table %s\n",
@@ -66,6 +67,7 @@ int track_from_marker_file(const Args& args, const dh::DenseModel& model) {
     throw dh::Error(args.markers + ": " + e.what());
   }
   r.track.mode_names = model.mode_names;
+  dh::StagedOutputs outputs;  // the report, the track and the embedded model are renamed into place together
   if (!args.report.empty()) {
     nlohmann::json frames = nlohmann::json::array();
     for (int i = 0; i < r.track.frame_count(); ++i)
@@ -81,9 +83,9 @@ int track_from_marker_file(const Args& args, const dh::DenseModel& model) {
                                    {"absent_markers", r.absent_labels},
                                    {"rigid_reference_rms_mm", r.rigid_fit_rms_mm},
                                    {"frames", frames}};
-    dh::write_file_atomic(args.report, report.dump(1) + "\n");
+    dh::write_file_atomic(outputs.stage(args.report), report.dump(1) + "\n");
   }
-  dh::write_track_outputs(args.out, args.embed, model, r.track, args.quiet);
+  dh::write_track_outputs(outputs, args.out, args.embed, model, r.track, args.quiet);
   if (!args.quiet) {
     const double median = r.residual_rms.size() ? [&] {
       std::vector<double> v(r.residual_rms.data(), r.residual_rms.data() + r.residual_rms.size());

@@ -45,12 +45,21 @@ SpokenTrack spoken_track(const DenseModel& model, const std::string& model_name,
   return out;
 }
 
-void write_track_outputs(const std::string& csv, const std::string& embed, const DenseModel& model,
-                         const Track& track, bool quiet) {
-  write_track_csv(csv, track);
-  if (embed.empty()) return;
-  write_model_with_track(embed, model, track, fs::path(csv).stem().string());
-  if (!quiet)
+fs::path StagedOutputs::stage(const fs::path& path) {
+  files_.push_back(std::make_unique<AtomicFile>(path));
+  return files_.back()->temp_path();
+}
+
+void StagedOutputs::commit() {
+  for (auto& file : files_) file->commit();
+}
+
+void write_track_outputs(StagedOutputs& outputs, const std::string& csv, const std::string& embed,
+                         const DenseModel& model, const Track& track, bool quiet) {
+  write_track_csv(outputs.stage(csv), track);
+  if (!embed.empty()) write_model_with_track(outputs.stage(embed), model, track, fs::path(csv).stem().string());
+  outputs.commit();
+  if (!quiet && !embed.empty())
     std::printf("wrote %s: the model with the track as glTF animation 0 (weights, LINEAR)\n", embed.c_str());
 }
 

@@ -3,7 +3,11 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <string>
+#include <vector>
+
+#include "common/atomic_file.h"
 
 #include "common/dense_model.h"
 #include "speech/espeak_speech.h"
@@ -30,8 +34,21 @@ struct SpokenTrack {
 SpokenTrack spoken_track(const DenseModel& model, const std::string& model_name, const std::string& text,
                          const SpeechOptions& speech_options, const std::string& table_name, double fps);
 
-// The track CSV, and when `embed` is not empty the model with the track as glTF animation 0.
-void write_track_outputs(const std::string& csv, const std::string& embed, const DenseModel& model,
-                         const Track& track, bool quiet);
+// Files a command writes as one set (as `build` does): each is written to a temporary beside its final name
+// and all are renamed only by commit(), so a failure or a signal before then leaves every earlier file as it
+// was. stage(path) is where to write `path` (a writer's own atomic write goes there).
+class StagedOutputs {
+ public:
+  std::filesystem::path stage(const std::filesystem::path& path);
+  void commit();
+
+ private:
+  std::vector<std::unique_ptr<AtomicFile>> files_;
+};
+
+// Stages the track CSV, and when `embed` is not empty the model with the track as glTF animation 0, then
+// commits `outputs` (with whatever the command staged before).
+void write_track_outputs(StagedOutputs& outputs, const std::string& csv, const std::string& embed,
+                         const DenseModel& model, const Track& track, bool quiet);
 
 }  // namespace dh
