@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # The whole test suite: installs what is missing (Debian 12, as root), builds (Release) and runs every test,
 # then builds again with AddressSanitizer + UndefinedBehaviorSanitizer and runs every test there too.
-# Any failing test or any sanitizer report fails the command.
+# Any failing test or any sanitizer report fails the command. Both passes replay the committed inputs of the
+# readers' fuzz targets (CTest "fuzz replay: …", tests/fuzz); DENSEHEAD_TEST_FUZZ_SECONDS=N also builds the
+# libFuzzer targets (clang, build/fuzz) and fuzzes each for N seconds: off by default, as it does not fit in
+# CI's 30 minutes on 2 cores (README, Fuzzing: what it costs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 start=$(date +%s)
@@ -34,5 +37,10 @@ export LSAN_OPTIONS="suppressions=$PWD/tools/lsan.supp:print_suppressions=0"
 # 110 s CPU here) run in the Release pass only; the code they exercise runs here through the dense sample,
 # dense synthetic and sparse tests.
 ctest --test-dir build/sanitize --output-on-failure -j "$jobs" -LE release_only
+
+if [ "${DENSEHEAD_TEST_FUZZ_SECONDS:-0}" -gt 0 ]; then
+  echo "== libFuzzer targets of the readers: ${DENSEHEAD_TEST_FUZZ_SECONDS} s each"
+  bash tools/fuzz.sh "$DENSEHEAD_TEST_FUZZ_SECONDS"
+fi
 
 echo "== all tests passed in $(( $(date +%s) - start )) s"
