@@ -2,6 +2,8 @@
 #include <stb_image.h>
 #include <stb_image_write.h>
 
+#include <algorithm>
+#include <cctype>
 #include <climits>
 #include <cstring>
 #include <string>
@@ -77,6 +79,26 @@ void check_jpeg_huffman_tables(std::span<const std::uint8_t> bytes, const std::s
   }
 }
 
+// stb_image reserves a PNG chunk's declared length before reading it (IDAT: realloc to the sum of the
+// lengths so far), so 171 bytes declaring a 1.5 GB IDAT made it allocate 1.5 GB (found by tests/fuzz). The
+// chunk lengths are checked against the file first, up to IEND.
+void check_png_chunks(std::span<const std::uint8_t> bytes, const std::string& name) {
+  std::size_t p = 8;  // after the signature
+  while (p + 8 <= bytes.size()) {
+    const std::size_t length = std::size_t(bytes[p]) << 24 | std::size_t(bytes[p + 1]) << 16 |
+                               std::size_t(bytes[p + 2]) << 8 | std::size_t(bytes[p + 3]);
+    std::string type;
+    for (std::size_t i = p + 4; i < p + 8; ++i)
+      type += std::isprint(bytes[i]) ? static_cast<char>(bytes[i]) : '?';
+    if (length > bytes.size() - p - 8)
+      throw file_error(name, "byte " + std::to_string(p) + " (PNG chunk '" + type + "')",
+                       "the chunk declares " + std::to_string(length) + " bytes of data, but the file ends " +
+                           std::to_string(bytes.size() - p - 8) + " bytes further");
+    if (type == "IEND") return;
+    p += 12 + length;  // length, type, data, CRC
+  }
+}
+
 }  // namespace
 
 Image decode_image(std::span<const std::uint8_t> bytes, const std::string& name) {
@@ -84,6 +106,8 @@ Image decode_image(std::span<const std::uint8_t> bytes, const std::string& name)
     throw file_error(name, "", "image of " + std::to_string(bytes.size()) + " bytes is too large");
   const int len = static_cast<int>(bytes.size());
   if (bytes.size() >= 2 && bytes[0] == 0xFF && bytes[1] == 0xD8) check_jpeg_huffman_tables(bytes, name);
+  static constexpr std::uint8_t kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  if (bytes.size() >= 8 && std::equal(kPngSignature, kPngSignature + 8, bytes.begin())) check_png_chunks(bytes, name);
   int w = 0, h = 0, c = 0;
   if (!stbi_info_from_memory(bytes.data(), len, &w, &h, &c))
     throw file_error(name, "byte 0",

@@ -101,3 +101,13 @@ TEST_CASE("Images: fuzz regression jpeg_huffman_table_over_256_codes: an error n
               {"jpeg_huffman_table_over_256_codes.jpg", "at byte 151 (JPEG Huffman table, DHT segment)",
                "the table declares 324 codes, expected at most 256"});
 }
+
+// tests/fuzz (image target, -malloc_limit_mb): 171 bytes whose IDAT chunk declares 1 560 281 088 bytes made
+// stb_image reserve that much before reading it.
+TEST_CASE("Images: fuzz regression png_chunk_longer_than_file: an error naming the chunk, no 1.5 GB allocation") {
+  const auto input =
+      std::filesystem::path(DENSEHEAD_SOURCE_DIR) / "tests/fuzz/regressions/image/png_chunk_longer_than_file.png";
+  check_error([&] { dh::read_image(input); },
+              {"png_chunk_longer_than_file.png", "at byte 54 (PNG chunk 'IDAT')",
+               "the chunk declares 1560281088 bytes of data, but the file ends 109 bytes further"});
+}
