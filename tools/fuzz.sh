@@ -25,4 +25,4 @@ else
   pattern='^fuzz: '
 fi
 ctest --test-dir build/fuzz -R "$pattern" -j "${FUZZ_JOBS:-$(nproc)}" --output-on-failure -V 2>&1 |
-  grep -E '^[0-9]+: [a-z_0-9]+ +[0-9?]+ s |finding|^ *[0-9]+/[0-9]+ Test|tests passed|tests failed' | sed -E 's/^[0-9]+: //'
+  grep -E '^[0-9]+: [a-z_0-9]+ +[0-9?]+ s |finding|^ *[0-9]+/[0-9]+ Test|^[0-9]+% tests' | sed -E 's/^[0-9]+: //'

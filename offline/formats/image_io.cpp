@@ -43,11 +43,15 @@ void append_bytes(void* context, void* data, int size) {
 // 2.28 checks). So the DHT segments are checked here before stb sees the bytes, walking the markers as stb
 // does: bytes between segments skipped one by one, 0xFF fill bytes, the entropy-coded data after SOS
 // skipped up to the next marker (0xFF followed by neither 0x00 nor a restart marker), each DHT segment's
-// tables read while its length lasts (a count past the end of the file reads as 0, as stb's do).
+// tables read while its length lasts (a count past the end of the file reads as 0, as stb's do). A file is
+// a JPEG to stb when it starts with SOI after any number of 0xFF fill bytes.
 void check_jpeg_huffman_tables(std::span<const std::uint8_t> bytes, const std::string& name) {
   const std::size_t size = bytes.size();
   auto at = [&](std::size_t i) -> unsigned { return i < size ? bytes[i] : 0u; };
-  std::size_t p = 2;  // after SOI
+  std::size_t p = 0;
+  while (p < size && bytes[p] == 0xFF) ++p;
+  if (p == 0 || p >= size || bytes[p] != 0xD8) return;  // not a JPEG
+  ++p;  // after SOI
   while (p < size) {
     if (bytes[p] != 0xFF) {
       ++p;
@@ -105,9 +109,15 @@ Image decode_image(std::span<const std::uint8_t> bytes, const std::string& name)
   if (bytes.size() > std::size_t(INT_MAX))
     throw file_error(name, "", "image of " + std::to_string(bytes.size()) + " bytes is too large");
   const int len = static_cast<int>(bytes.size());
-  if (bytes.size() >= 2 && bytes[0] == 0xFF && bytes[1] == 0xD8) check_jpeg_huffman_tables(bytes, name);
+  // Only PNG and JPEG reach stb: it would decode BMP, GIF, PSD, TGA, HDR, PIC and PNM too, parsers no
+  // texture of ours needs and that the checks here do not cover.
   static constexpr std::uint8_t kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
-  if (bytes.size() >= 8 && std::equal(kPngSignature, kPngSignature + 8, bytes.begin())) check_png_chunks(bytes, name);
+  const bool png = bytes.size() >= 8 && std::equal(kPngSignature, kPngSignature + 8, bytes.begin());
+  const bool jpeg = bytes.size() >= 2 && bytes[0] == 0xFF;  // SOI after 0xFF fill bytes, as stb finds it
+  if (!png && !jpeg)
+    throw file_error(name, "byte 0", "not a readable PNG or JPEG image (no PNG signature or JPEG SOI marker)");
+  if (png) check_png_chunks(bytes, name);
+  if (jpeg) check_jpeg_huffman_tables(bytes, name);
   int w = 0, h = 0, c = 0;
   if (!stbi_info_from_memory(bytes.data(), len, &w, &h, &c))
     throw file_error(name, "byte 0",

@@ -111,3 +111,28 @@ TEST_CASE("Images: fuzz regression png_chunk_longer_than_file: an error naming t
               {"png_chunk_longer_than_file.png", "at byte 54 (PNG chunk 'IDAT')",
                "the chunk declares 1560281088 bytes of data, but the file ends 109 bytes further"});
 }
+
+// The same overflow, found again once the first was fixed: the file starts with a 0xFF fill byte before SOI,
+// which stb skips (so it is a JPEG to stb) and the first check did not.
+TEST_CASE("Images: fuzz regression jpeg_huffman_table_over_256_codes_after_fill_bytes: the same error") {
+  const auto input = std::filesystem::path(DENSEHEAD_SOURCE_DIR) /
+                     "tests/fuzz/regressions/image/jpeg_huffman_table_over_256_codes_after_fill_bytes.jpg";
+  check_error([&] { dh::read_image(input); },
+              {"jpeg_huffman_table_over_256_codes_after_fill_bytes.jpg",
+               "at byte 133 (JPEG Huffman table, DHT segment)", "the table declares 930 codes, expected at most 256"});
+}
+
+// stb would decode this 1 × 1 BMP; only PNG and JPEG are handed to it (the formats the checks above cover).
+TEST_CASE("Images: a BMP, which stb could decode, is refused: PNG and JPEG only") {
+  const auto dir = mesh_test_dir("image_bmp");
+  std::string bmp = "BM";
+  auto u32 = [&](std::uint32_t v) { for (int i = 0; i < 4; ++i) bmp += char(v >> (8 * i) & 0xFF); };
+  auto u16 = [&](std::uint16_t v) { bmp += char(v & 0xFF); bmp += char(v >> 8); };
+  u32(58); u32(0); u32(54);                        // file size, reserved, pixel data offset
+  u32(40); u32(1); u32(1); u16(1); u16(24); u32(0);  // BITMAPINFOHEADER: 1 × 1, 24 bits, no compression
+  u32(4); u32(2835); u32(2835); u32(0); u32(0);
+  bmp += std::string("\x10\x20\x30\x00", 4);        // one pixel, row padded to 4 bytes
+  write_bytes(dir / "pixel.bmp", bmp);
+  check_error([&] { dh::read_image(dir / "pixel.bmp"); },
+              {"pixel.bmp", "at byte 0", "no PNG signature or JPEG SOI marker"});
+}

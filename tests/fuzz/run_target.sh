@@ -31,7 +31,7 @@ printf '%-16s %5s s  %9s execs  %6s execs/s  cov %5s  ft %6s  corpus %5s  findin
   "$(grep -o 'Done [0-9]* runs in [0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')" "$(stat number_of_executed_units)" \
   "$(stat average_exec_per_sec)" "$(last cov)" "$(last ft)" "$(last corp)" "$findings"
 if [ "$status" -ne 0 ] || [ "$findings" -ne 0 ]; then
-  echo "$name: finding (libFuzzer exit $status); the input: $(find "$work/artifacts" -type f -newer "$stamp" | head -3 | tr '\n' ' ')"
+  echo "$name: finding (libFuzzer exit $status), log $log; the input: $(find "$work/artifacts" -type f -newer "$stamp" | head -3 | tr '\n' ' ')"
   grep -m1 -B2 -A30 -E '^==[0-9]+==|^fuzz: |ERROR: libFuzzer|SUMMARY' "$log" | head -60
   exit 1
 fi
