@@ -19,6 +19,11 @@ set(DENSEHEAD_FUZZ_SECONDS 15 CACHE STRING "Seconds each fuzz target fuzzes in t
 # image the reader accepts).
 set(fuzz_malloc_limit_mb 64)
 set(fuzz_malloc_limit_mb_image 300)
+# Seconds one input may take (run_target.sh). Images: a 314-byte JPEG (stb decodes missing data as 0) may
+# declare 63249 × 244 pixels, which stb decodes in 0.33 s in the Release build and in over 15 s instrumented
+# on a loaded machine; the decoded size is capped (256 MB), so that is work in proportion, not a hang.
+set(fuzz_timeout_s 10)
+set(fuzz_timeout_s_image 60)
 
 add_library(fuzz_input STATIC fuzz_input.cpp)
 target_include_directories(fuzz_input PUBLIC ${PROJECT_SOURCE_DIR}/offline)
@@ -52,13 +57,15 @@ foreach(name ${fuzz_targets})
     add_executable(${target} fuzz_${name}.cpp)
     target_link_libraries(${target} PRIVATE ${libraries})
     target_link_options(${target} PRIVATE -fsanitize=fuzzer)
-    set(limit ${fuzz_malloc_limit_mb})
-    if(DEFINED fuzz_malloc_limit_mb_${name})
-      set(limit ${fuzz_malloc_limit_mb_${name}})
-    endif()
+    foreach(setting malloc_limit_mb timeout_s)
+      set(${setting} ${fuzz_${setting}})
+      if(DEFINED fuzz_${setting}_${name})
+        set(${setting} ${fuzz_${setting}_${name}})
+      endif()
+    endforeach()
     add_test(NAME "fuzz: ${name}"
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_target.sh $<TARGET_FILE:${target}> ${name}
-                     ${DENSEHEAD_FUZZ_SECONDS} ${CMAKE_CURRENT_BINARY_DIR}/work/${name} ${limit})
+                     ${DENSEHEAD_FUZZ_SECONDS} ${CMAKE_CURRENT_BINARY_DIR}/work/${name} ${malloc_limit_mb} ${timeout_s})
   else()
     set(target fuzz_replay_${name})
     add_executable(${target} fuzz_${name}.cpp)

@@ -5,14 +5,15 @@
 # WORK/artifacts/ by this run: crash-, leak-, timeout-, oom- or slow-unit-). Exit status non-zero on a finding.
 # Used by the fuzz tree's CTest tests (tools/test.sh) and by tools/fuzz.sh, so both fuzz alike.
 #
-# Usage: tests/fuzz/run_target.sh FUZZER NAME SECONDS WORK MALLOC_LIMIT_MB
+# Usage: tests/fuzz/run_target.sh FUZZER NAME SECONDS WORK MALLOC_LIMIT_MB [TIMEOUT_S]
 #   -max_len=65536: inputs up to 64 KiB (the seeds are smaller; enough for every format's structures).
 #   -malloc_limit_mb: the largest single allocation allowed, sized in tests/fuzz/CMakeLists.txt so that a
 #     reader allocating far more than a 64 KiB file can hold is reported (as an out-of-memory finding).
 #   -rss_limit_mb=2048: the whole process (ASan's shadow and quarantine included).
-#   -timeout=10: an input taking over 10 s is a hang.
+#   -timeout=TIMEOUT_S (default 10): an input taking longer is a hang (wall clock: allow for the sanitizers'
+#     ~40× slowdown and a loaded machine).
 set -uo pipefail
-fuzzer=$1 name=$2 seconds=$3 work=$4 malloc_limit_mb=$5
+fuzzer=$1 name=$2 seconds=$3 work=$4 malloc_limit_mb=$5 timeout_s=${6:-10}
 source_dir=$(cd "$(dirname "$0")" && pwd)
 mkdir -p "$work/corpus" "$work/artifacts"
 inputs=("$source_dir/corpus/$name")
@@ -20,7 +21,7 @@ inputs=("$source_dir/corpus/$name")
 log=$work/fuzz.log
 stamp=$work/started
 : >"$stamp"
-"$fuzzer" -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
+"$fuzzer" -max_total_time="$seconds" -max_len=65536 -timeout="$timeout_s" -rss_limit_mb=2048 \
   -malloc_limit_mb="$malloc_limit_mb" -print_final_stats=1 -artifact_prefix="$work/artifacts/" \
   "$work/corpus" "${inputs[@]}" >"$log" 2>&1
 status=$?
