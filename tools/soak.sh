@@ -8,9 +8,9 @@
 #   (b) `densehead play --validate --script` in a private Xvfb for about PLAYER-SECONDS: a track looping with
 #       mode, viseme, camera and speed changes between `report` lines, then `quit`.
 # Each run's VmRSS (/proc/PID/status) is sampled every 2 s; the report compares RSS after warm-up (10 % of
-# the frames / the first 60 s) with RSS at the end (target: < 1 % growth) and counts validation messages
-# (target: none; objects still alive at vkDestroyDevice are reported by the layer's object tracking as
-# validation errors, so "leaked at exit" is the count of those).
+# the frames / the script's first block, where every command runs once) with RSS at the end (target: < 1 %
+# growth) and counts validation messages (target: none; objects still alive at vkDestroyDevice are
+# reported by the layer's object tracking as validation errors, so "leaked at exit" is the count of those).
 # Logs and samples: build/soak/. Exit status 1 when a target is missed. SOAK_PARTS="render" or "play" runs
 # one of the two (default: both).
 set -euo pipefail
@@ -107,7 +107,7 @@ for _ in $(seq 50); do [ -e "/tmp/.X11-unix/X$display" ] && break; sleep 0.1; do
 block() {  # one pass of changes, ~$1 frames
   local w=$(($1 / 8))
   printf 'play\nloop 0 4\nwait %d\nreport\nspeed 0.5\nset mode1 2\nwait %d\nspeed 1\ncamera mouth\nwait %d\n' "$w" "$w" "$w"
-  printf 'viseme m\nwait %d\nreset\ncamera three-quarter\nwait %d\norbit 20 5 1.2\nseek 1.5\nwait %d\n' "$w" "$w" "$w"
+  printf 'viseme m\nwait %d\nreset\nplay\ncamera three-quarter\nwait %d\norbit 20 5 1.2\nseek 1.5\nwait %d\n' "$w" "$w" "$w"
   printf 'loop off\ncamera front\nwait %d\nspeed 2\nwait %d\nreport\n' "$w" "$w"
 }
 # Calibration: frames per second of this machine now.
@@ -125,5 +125,7 @@ run_sampled play "$densehead" play --validate --model "$model" --track "$work/tr
   --height 600 --vsync off --script "$work/script.txt"
 echo "play: $(grep -c '^report' "$work/play.log" || true) report lines, $elapsed s; last: $(grep '^report' "$work/play.log" | tail -1)" |
   tee -a "$work/summary.txt"
-report play "$work/play_rss.txt" "$work/play.log" 60 "$code"
+# Warm-up: the first block (every command of the script done once), up to its second report line.
+warmup=$(grep '^report' "$work/play.log" | sed -n 2p | sed -E 's/.* wall=([0-9]+).*/\1/')
+report play "$work/play_rss.txt" "$work/play.log" "${warmup:-60}" "$code"
 exit $status

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # One libFuzzer target (tests/fuzz/fuzz_NAME.cpp): loads and runs its committed inputs (corpus/NAME and
 # regressions/NAME: one that crashes ends the run at once), then fuzzes for SECONDS, and prints one line:
-# seconds, executions, executions/s, coverage (cov: edges, ft: features) and findings (inputs saved under
-# WORK/artifacts/ by this run: crash-, leak-, timeout-, oom- or slow-unit-). Exit status non-zero on a finding.
+# seconds, executions, executions/s, coverage (cov: edges, ft: features), findings (inputs saved under
+# WORK/artifacts/ by this run: crash-, leak-, timeout- or oom-) and slow inputs (slow-unit-: over 10 s, saved
+# for a look, not a failure). Exit status non-zero on a finding.
 # Used by the fuzz tree's CTest tests (tools/test.sh) and by tools/fuzz.sh, so both fuzz alike.
 #
 # Usage: tests/fuzz/run_target.sh FUZZER NAME SECONDS WORK MALLOC_LIMIT_MB [TIMEOUT_S]
@@ -27,12 +28,14 @@ stamp=$work/started
 status=$?
 stat() { grep -o "stat::$1: *[0-9]*" "$log" | grep -o '[0-9]*$' | tail -1; }
 last() { grep -o "$1: [0-9]*" "$log" | tail -1 | grep -o '[0-9]*$'; }
-findings=$(find "$work/artifacts" -type f -newer "$stamp" | wc -l)
-printf '%-16s %5s s  %9s execs  %6s execs/s  cov %5s  ft %6s  corpus %5s  findings %s\n' "$name" \
+new_inputs() { find "$work/artifacts" -type f -newer "$stamp" "$@"; }
+findings=$(new_inputs ! -name 'slow-unit-*' | wc -l)
+printf '%-16s %5s s  %9s execs  %6s execs/s  cov %5s  ft %6s  corpus %5s  findings %s  slow %s\n' "$name" \
   "$(grep -o 'Done [0-9]* runs in [0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')" "$(stat number_of_executed_units)" \
-  "$(stat average_exec_per_sec)" "$(last cov)" "$(last ft)" "$(last corp)" "$findings"
+  "$(stat average_exec_per_sec)" "$(last cov)" "$(last ft)" "$(last corp)" "$findings" \
+  "$(new_inputs -name 'slow-unit-*' | wc -l)"
 if [ "$status" -ne 0 ] || [ "$findings" -ne 0 ]; then
-  echo "$name: finding (libFuzzer exit $status), log $log; the input: $(find "$work/artifacts" -type f -newer "$stamp" | head -3 | tr '\n' ' ')"
+  echo "$name: finding (libFuzzer exit $status), log $log; the input: $(new_inputs ! -name 'slow-unit-*' | head -3 | tr '\n' ' ')"
   grep -m1 -B2 -A30 -E '^==[0-9]+==|^fuzz: |ERROR: libFuzzer|SUMMARY' "$log" | head -60
   exit 1
 fi
