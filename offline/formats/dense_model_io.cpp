@@ -393,6 +393,8 @@ DenseModel read_dense_model_glb(const std::filesystem::path& path) {
   } catch (const json::parse_error& e) {
     throw file_error(file, "JSON chunk byte " + std::to_string(e.byte),
                      "invalid JSON (" + std::string(e.what()) + ")");
+  } catch (const json::exception& e) {  // out_of_range 406: a number beyond a double (as in sparse.json)
+    throw file_error(file, "JSON chunk, a number", "invalid JSON (" + std::string(e.what()) + ")");
   }
   const std::string base_dir = path.has_parent_path() ? path.parent_path().string() : ".";
   const tinygltf::Model model = gltf::load_model(bytes, true, base_dir, file);

@@ -207,6 +207,8 @@ SparseModelFile read_sparse_model_json(const std::filesystem::path& path) {
     j = json::parse(text);
   } catch (const json::parse_error& e) {
     throw file_error(path.string(), "byte " + std::to_string(e.byte), std::string("invalid JSON: ") + e.what());
+  } catch (const json::exception& e) {  // out_of_range 406: a number beyond a double (found by tests/fuzz)
+    throw file_error(path.string(), "a number", std::string("invalid JSON: ") + e.what());
   }
   if (!j.is_object()) in.fail("", "expected a JSON object");
   if (in.string(in.member(j, "", "format"), "/format") != kFormat)

@@ -280,6 +280,11 @@ TEST_CASE("model.glb: damaged or foreign files are refused with what was expecte
       {"extras.sparse.rigid_reference"});
   bad("sparse_index.glb", edit([](json& d) { d["extras"]["sparse"]["always_observed"].push_back(10); }),
       {"extras.sparse", "0..9", "found 10"});
+  // A number beyond a double (nlohmann's out_of_range 406; found in sparse.json by tests/fuzz): same length
+  // as the number it replaces, so the chunk lengths stay right.
+  std::string huge = edit([](json& d) { d["extras"]["probe"] = 12345.678; });
+  huge.replace(huge.find("12345.678"), 9, "4e8710000");
+  bad("number.glb", huge, {"number.glb", "at JSON chunk, a number", "number overflow parsing '4e8710000'"});
   check_error([&] { dh::read_dense_model_glb(dir / "missing.glb"); }, {"missing.glb", "cannot open"});
 }
 

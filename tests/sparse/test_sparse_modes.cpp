@@ -207,3 +207,14 @@ TEST_CASE("sparse.json round trip, and its reader rejects bad files with the pla
   CHECK_THROWS_AS(write_sparse_model_json(missing_dir, file), dh::Error);
   CHECK(!std::filesystem::exists(missing_dir));
 }
+
+// tests/fuzz (sparse_json target): a number beyond a double made nlohmann::json throw out_of_range (406), which
+// the reader let through instead of an error naming the file. Minimised by libFuzzer to these 5 bytes.
+TEST_CASE("sparse.json: fuzz regression number_beyond_double: an error naming the file") {
+  const auto input =
+      std::filesystem::path(DENSEHEAD_SOURCE_DIR) / "tests/fuzz/regressions/sparse_json/number_beyond_double.json";
+  CHECK_THROWS_WITH_AS(read_sparse_model_json(input),
+                       doctest::Contains("number_beyond_double.json: at a number: invalid JSON: "
+                                         "[json.exception.out_of_range.406] number overflow parsing '4e871'"),
+                       dh::Error);
+}
