@@ -48,10 +48,13 @@ sample_rss() {
   done
 }
 
-# growth LOG WARMUP-SECONDS: RSS at the first sample at or after the warm-up, at the last sample, growth in %.
+# growth LOG WARMUP-SECONDS: RSS at the first sample at or after the warm-up; RSS at the end, the largest
+# sample of the last 10 % of the run (the very last samples fall in the tear-down, when memory is given back);
+# the peak; growth from warm-up to end in %.
 growth() {
-  awk -v w="$2" '$1 >= w && !warm { warm = $2 } { last = $2; max = ($2 > max ? $2 : max) }
-    END { if (!warm) warm = last; printf "%d %d %d %.2f\n", warm, last, max, 100 * (last - warm) / warm }' "$1"
+  awk -v w="$2" '{ t[NR] = $1; r[NR] = $2; if ($1 >= w && !warm) warm = $2; if ($2 > max) max = $2 }
+    END { if (!warm) warm = r[NR]; for (i = 1; i <= NR; ++i) if (t[i] >= 0.9 * t[NR] && r[i] > end) end = r[i];
+          printf "%d %d %d %.2f\n", warm, end, max, 100 * (end - warm) / warm }' "$1"
 }
 
 # run_sampled NAME COMMAND…: runs it with stdout + stderr to $work/NAME.log and its RSS sampled to
