@@ -281,6 +281,11 @@ TEST_CASE("model.glb: damaged or foreign files are refused with what was expecte
       {"at /extras/sparse/rigid_reference/0:", "expected 3 elements, got 4"});
   bad("sparse_index.glb", edit([](json& d) { d["extras"]["sparse"]["always_observed"].push_back(10); }),
       {"at /extras/sparse/always_observed/6:", "[0, 9], got 10"});
+  // A number beyond a double (nlohmann's out_of_range 406; found in sparse.json by tests/fuzz): same length
+  // as the number it replaces, so the chunk lengths stay right.
+  std::string huge = edit([](json& d) { d["extras"]["probe"] = 12345.678; });
+  huge.replace(huge.find("12345.678"), 9, "4e8710000");
+  bad("number.glb", huge, {"number.glb", "at JSON chunk, a number", "number overflow parsing '4e8710000'"});
   check_error([&] { dh::read_dense_model_glb(dir / "missing.glb"); }, {"missing.glb", "cannot open"});
 }
 
