@@ -108,7 +108,6 @@ dh::BuildOptions build_options(const Args& args, const Inputs& in,
     options.mouth_opening_images |= std::filesystem::path(r).extension() == ".html";
   options.sparse.modes = args.modes;
   options.sparse.rigid_pattern = args.rigid;
-  options.sparse.threads = args.threads;
   if (in.sparse) {  // the sparse stage is not run again: its result, with its own q
     options.sparse.reuse = in.sparse;
     options.sparse.modes = in.sparse->model.mode_count();
@@ -189,7 +188,7 @@ std::function<int()> setup(CLI::App& app) {
     check_reference(args->reference, in.scans);
     const dh::BuildOptions options = build_options(*args, in, progress);
     dh::BuildResult result =
-        dh::naming_flags({{"rigid_pattern", "--rigid-markers"}, {"modes", "--modes"}},
+        dh::naming_flags({{"rigid_pattern", "--rigid-markers"}, {"modes", "--modes"}, {"reference", "--reference"}},
                          [&] { return dh::build_dense_model(in.markers, in.scans, options); });
     result.timings.insert(result.timings.begin(), {"read inputs", in.read_s});
     write_outputs(*args, result, start);

@@ -84,14 +84,16 @@ int check_scans(const std::vector<LabelledScan>& scans, const BuildOptions& opt)
   const int d = static_cast<int>(scans.size());
   const int q_requested = opt.sparse.variance > 0 ? 0 : opt.sparse.modes;
   if (q_requested > 0 && d < q_requested + 1)
-    throw Error("build: " + std::to_string(d) + " viseme scan" + (d == 1 ? "" : "s") + " cannot determine a dense mean and " +
-                std::to_string(q_requested) + " dense modes: need at least " + std::to_string(q_requested + 1) +
-                " (q + 1); give more scans or fewer --modes");
+    throw OptionError("modes", "build: " + std::to_string(d) + " viseme scan" + (d == 1 ? "" : "s") +
+                                   " cannot determine a dense mean and " + std::to_string(q_requested) +
+                                   " dense modes: need at least " + std::to_string(q_requested + 1) +
+                                   " (q + 1); give more scans or fewer modes");
   for (int i = 0; i < d; ++i)
     if (scans[i].label == opt.reference) return i;
   std::string have;
   for (const auto& s : scans) have += (have.empty() ? "" : ", ") + s.label;
-  throw Error("build: no scan labelled '" + opt.reference + "' for --reference (scans: " + have + ")");
+  throw OptionError("reference", "build: no scan labelled '" + opt.reference + "' for the reference viseme (scans: " +
+                                     have + ")");
 }
 
 // Stage 2: the sparse mesh, from the user's file (oriented like the automatic one: counter-clockwise seen
@@ -342,7 +344,9 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   // 1. Sparse modes (paper §3).
   auto t0 = std::chrono::steady_clock::now();
   const auto t_start = t0;
-  r.sparse = compute_sparse_modes(markers, opt.sparse);
+  SparseModesOptions sparse_options = opt.sparse;
+  sparse_options.threads = opt.threads;  // one thread count for the whole build
+  r.sparse = compute_sparse_modes(markers, sparse_options);
   SparseModel& model = r.sparse.model;
   const int q = model.mode_count();
   log.say("sparse modes: " + std::to_string(model.marker_count()) + " markers, " + std::to_string(q) + " modes, " +

@@ -41,7 +41,8 @@ struct BuildOptions {
   bool leave_one_out = true;                 // leave-one-viseme-out errors (report)
   bool mouth_openings = true;                // every viseme rebuilt and its scan seen from the front (report)
   bool mouth_opening_images = false;         // … and their pictures kept (report.html)
-  int threads = 2;                           // per-scan work in parallel (0 = all cores); same result for any
+  int threads = 2;                           // every stage's workers, the sparse stage's too (sparse.threads is
+                                             // not used; 0 = all cores); same result for any
   std::function<void(const std::string&)> progress;  // one line per stage (optional)
 };
 

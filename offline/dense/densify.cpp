@@ -10,6 +10,7 @@
 #include <queue>
 
 #include "common/dense_decompositions.h"
+#include "common/linear_shape.h"
 #include "common/error.h"
 
 namespace dh {
@@ -462,10 +463,7 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
 }
 
 Eigen::MatrixX3d dense_shape(const DensifyResult& model, const Eigen::VectorXd& alpha) {
-  const Eigen::VectorXd flat = model.modes * alpha;
-  Eigen::MatrixX3d x = model.mean;
-  for (Eigen::Index v = 0; v < x.rows(); ++v) x.row(v) += flat.segment<3>(3 * v).transpose();
-  return x;
+  return linear_shape(model.mean, model.modes, alpha);  // eq. 3
 }
 
 }  // namespace dh

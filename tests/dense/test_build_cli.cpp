@@ -105,6 +105,7 @@ TEST_CASE("build: fewer visemes than q + 1 is an error before any work") {
   INFO(o.run.output);
   CHECK(contains(o.run.output, "3 viseme scans"));
   CHECK(contains(o.run.output, "need at least 8"));
+  CHECK(contains(o.run.output, "--modes: "));  // the command names its flag, the library the value
   CHECK(!contains(o.run.output, "sparse modes:"));  // refused before the sparse stage
 }
 
