@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "common/format.h"
 #include "formats/mesh_io.h"
 
 namespace dh {
@@ -14,12 +15,6 @@ namespace {
 using nlohmann::json;
 
 json vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
-
-std::string fmt(const char* f, double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, x);
-  return buf;
-}
 
 std::string escape(const std::string& s) {
   std::string o;
@@ -57,7 +52,7 @@ std::string chart(const std::string& title, const std::vector<double>& y, const 
     const double yy = T + (H - T - B) * (1 - k / 4.0);
     const double shown = log_scale ? std::pow(10, v) : v;
     s << "<text x='" << L - 4 << "' y='" << yy + 4 << "' text-anchor='end' font-size='10'>"
-      << fmt(std::abs(shown) >= 100 || (std::abs(shown) < 0.01 && shown != 0) ? "%.3g" : "%.3f", shown) << "</text>";
+      << format(std::abs(shown) >= 100 || (std::abs(shown) < 0.01 && shown != 0) ? "%.3g" : "%.3f", shown) << "</text>";
   }
   s << "<text x='12' y='" << (T + H - B) / 2 << "' font-size='10' transform='rotate(-90 12 " << (T + H - B) / 2
     << ")' text-anchor='middle'>" << escape(ylabel) << "</text>";
@@ -66,7 +61,7 @@ std::string chart(const std::string& title, const std::vector<double>& y, const 
     for (size_t i = 0; i < y.size(); ++i)
       s << "<rect x='" << X(static_cast<double>(i)) - bw / 2 << "' y='" << std::min(Y(y[i]), Y(0)) << "' width='" << bw
         << "' height='" << std::abs(Y(0) - Y(y[i])) << "' fill='#4a7ab7'><title>" << escape(xlabels[i]) << ": "
-        << fmt("%.4g", y[i]) << "</title></rect>";
+        << format("%.4g", y[i]) << "</title></rect>";
   } else {
     s << "<polyline fill='none' stroke='#c0392b' stroke-width='1.5' points='";
     for (size_t i = 0; i < y.size(); ++i) s << X(static_cast<double>(i)) << ',' << Y(y[i]) << ' ';
@@ -120,7 +115,7 @@ std::string marker_view(const BuildResult& r) {
   for (int i = 0; i < x.rows(); ++i) {
     const double rate = i < m.observation_rate.size() ? m.observation_rate[i] : 1.0;
     s << "<circle cx='" << X(p(i, 0)) << "' cy='" << Y(p(i, 1)) << "' r='3.2' fill='" << colour(rate)
-      << "' stroke='black' stroke-width='0.3'><title>" << escape(m.labels[i]) << ": " << fmt("%.1f", 100 * rate)
+      << "' stroke='black' stroke-width='0.3'><title>" << escape(m.labels[i]) << ": " << format("%.1f", 100 * rate)
       << " %</title></circle>";
   }
   const double ly = H - 30;
@@ -165,7 +160,7 @@ std::string mouth_openings_section(const BuildResult& r) {
   for (const auto& v : r.openings.visemes)
     h << "<figure style='margin:6px'>" << inline_png(v.model_view, v.label + " model")
       << inline_png(v.scan_view, v.label + " scan") << "<figcaption>" << escape(v.label) << ": "
-      << fmt("%.0f %%", 100 * v.model_open) << " / " << fmt("%.0f %%", 100 * v.scan_open) << "</figcaption></figure>";
+      << format("%.0f %%", 100 * v.model_open) << " / " << format("%.0f %%", 100 * v.scan_open) << "</figcaption></figure>";
   h << "</div>";
   return h.str();
 }
@@ -302,7 +297,7 @@ std::string build_summary(const BuildResult& r) {
   s << "sparse: " << m.marker_count() << " markers, " << m.mode_count() << " modes, explained";
   double cum = 0;
   for (int k = 0; k < m.mode_count(); ++k) cum += m.explained_variance[k];
-  s << fmt(" %.1f %%", 100 * cum) << ", EM " << r.sparse.pca.iterations << " iterations ("
+  s << format(" %.1f %%", 100 * cum) << ", EM " << r.sparse.pca.iterations << " iterations ("
     << to_string(r.sparse.pca.stop_reason) << ")\n";
   s << "viseme  vertices  ICP rms  inliers  iters  hit rate  LOO median / p95 (mm)\n";
   for (const auto& v : r.visemes) {
@@ -325,12 +320,12 @@ std::string build_summary(const BuildResult& r) {
     if (!med.empty()) {
       std::sort(med.begin(), med.end());
       std::sort(p95.begin(), p95.end());
-      s << fmt("leave-one-viseme-out: median of medians %.3f mm", med[med.size() / 2])
-        << fmt(", median p95 %.3f mm", p95[p95.size() / 2]) << fmt(", worst p95 %.3f mm\n", p95.back());
+      s << format("leave-one-viseme-out: median of medians %.3f mm", med[med.size() / 2])
+        << format(", median p95 %.3f mm", p95[p95.size() / 2]) << format(", worst p95 %.3f mm\n", p95.back());
     }
   }
   s << "time:";
-  for (const auto& t : r.timings) s << fmt(" %.3f s", t.seconds).insert(0, " " + t.stage);
+  for (const auto& t : r.timings) s << format(" %.3f s", t.seconds).insert(0, " " + t.stage);
   s << "\n";
   return s.str();
 }
@@ -371,10 +366,10 @@ std::string build_report_html(const BuildResult& r) {
   h << "<h2>Visemes</h2><table><tr><th>label</th><th>vertices</th><th>ICP RMS (mm)</th><th>inliers</th>"
        "<th>iterations</th><th>hit rate</th><th>LOO median (mm)</th><th>LOO p95 (mm)</th></tr>";
   for (const auto& v : r.visemes)
-    h << "<tr><td>" << escape(v.label) << "</td><td>" << v.vertices << "</td><td>" << fmt("%.3f", v.fit.rms) << "</td><td>"
-      << fmt("%.1f %%", 100 * v.fit.inlier_fraction) << "</td><td>" << v.fit.iterations << "</td><td>"
-      << fmt("%.2f %%", 100 * v.hit_rate) << "</td><td>" << fmt("%.3f", v.loo_median) << "</td><td>"
-      << fmt("%.3f", v.loo_p95) << "</td></tr>";
+    h << "<tr><td>" << escape(v.label) << "</td><td>" << v.vertices << "</td><td>" << format("%.3f", v.fit.rms) << "</td><td>"
+      << format("%.1f %%", 100 * v.fit.inlier_fraction) << "</td><td>" << v.fit.iterations << "</td><td>"
+      << format("%.2f %%", 100 * v.hit_rate) << "</td><td>" << format("%.3f", v.loo_median) << "</td><td>"
+      << format("%.3f", v.loo_p95) << "</td></tr>";
   h << "</table><h2>Summary</h2><pre>" << escape(build_summary(r)) << "</pre></body></html>\n";
   return h.str();
 }
