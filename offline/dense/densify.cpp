@@ -145,6 +145,11 @@ double solve_vertices(const MatchedVisemes& m, const Presence& present, const Ei
   return count ? std::sqrt(sum / static_cast<double>(count)) : 0.0;
 }
 
+// A mouth-rim vertex's entries are not judged by the outlier tests (DensifyOptions::test_rim_entries).
+bool exempt(const MatchedVisemes& m, const DensifyOptions& opt, Eigen::Index v) {
+  return !opt.test_rim_entries && static_cast<size_t>(v) < m.on_rim.size() && m.on_rim[v];
+}
+
 double median_of(std::vector<double> v) {
   if (v.empty()) return 0;
   const size_t k = v.size() / 2;
@@ -187,6 +192,7 @@ void reject_by_neighbours(const MatchedVisemes& m, const RowMatrixX3f& reference
   // Decide on the deviations computed before any removal (a bad entry must not protect or condemn its
   // neighbours by the order of the loop); the worst entries of a vertex go first while it keeps enough.
   for (Eigen::Index v = 0; v < V; ++v) {
+    if (exempt(m, opt, v)) continue;
     std::vector<std::pair<float, int>> bad;
     for (int i = 0; i < d; ++i)
       if (deviation[i][v] > r->neighbour_threshold_mm) bad.emplace_back(deviation[i][v], i);
@@ -221,7 +227,7 @@ void reject_by_residual(const MatchedVisemes& m, const Eigen::MatrixXd& beta, co
   r->residual_threshold_mm = std::max(opt.residual_floor_mm, opt.residual_factor * median_of(all));
   r->rejected_residual.assign(d, 0);
   for (Eigen::Index v = 0; v < V; ++v) {
-    while ((*count)[v] > min_visemes) {
+    while ((*count)[v] > min_visemes && !exempt(m, opt, v)) {
       const std::uint64_t mask = mask_of(*present, v);
       const Eigen::MatrixXd theta = solver.solve(m, v, mask);
       int worst = -1;

@@ -61,6 +61,14 @@ struct DensifyOptions {
   // and so does the outlier test everywhere (see reject_by_residual).
   double rim_prior_weight = 1.0;
   bool diagnostics = true;  // mode_roughness_mm and ill_conditioned (the leave-one-out models skip them)
+  // Whether the two tests judge the mouth rim's entries too. They do not by default. A rim entry is the
+  // viseme's own boundary, snapped onto a segment that runs the rim's way (normal_transfer.h), so it cannot
+  // be the wrong sheet of skin the tests look for. And the visemes with closed lips are the only ones where
+  // the rim moves that far, so their entries have the largest deleted residuals of all and were the ones
+  // dropped. Measured at /m/: 9 of 74 rim entries dropped on the sample, 12 on the unseen-lips variant, each
+  // 0.3-0.8 mm from its true place; the model then put those vertices up to 3 mm off, mostly in front of
+  // the closed lips. Rim error at /m/, judged / not judged: sample 0.79 / 0.65 mm, variant 1.06 / 1.01 mm.
+  bool test_rim_entries = false;
   double neighbour_factor = 5.0, neighbour_floor_mm = 1.5;  // test 1 threshold
   double residual_factor = 5.0, residual_floor_mm = 2.0;    // test 2 threshold
 };

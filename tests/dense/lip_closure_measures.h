@@ -8,11 +8,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <queue>
 #include <string>
 #include <vector>
 
 #include "common/mesh_boundary.h"
 #include "dense/built_sample.h"
+#include "dense/mouth_opening.h"
 
 namespace dh::test {
 
@@ -190,6 +192,89 @@ inline void print_rim_ladder(const BuiltSample& s, const std::vector<Eigen::Matr
               "present %.2f | and no mode prior (the floor) %.2f\n",
               s.build.visemes[closed].label.c_str(), rung(false, false, true), rung(true, false, true),
               rung(true, true, true), rung(true, true, false));
+}
+
+}  // namespace dh::test
+
+namespace dh::test {
+
+// Can any model with this β close the lips? The openings of the floor model (eq. 3 from perfectly matched
+// points) and of the truth itself, both on the reference's topology, seen as the build sees the model.
+inline void print_floor_openings(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth) {
+  const int d = static_cast<int>(truth.size());
+  std::vector<RowMatrixX3f> true_f(d);
+  std::vector<OpeningViseme> views(d);
+  for (int i = 0; i < d; ++i) {
+    true_f[i] = truth[i].cast<float>();
+    views[i].label = s.build.visemes[i].label;
+    views[i].model_shape = floor_shape(s, truth, i);
+    views[i].scan_positions = &true_f[i];
+    views[i].scan_triangles = &s.build.model.mean.triangles;
+  }
+  MouthOpeningOptions o;
+  o.keep_images = false;
+  const Eigen::Vector3d mouth = most_moving_centroid(s.build.dense.mean, s.build.dense.modes, s.build.sparse.model.sigma);
+  const MouthOpeningResult r = measure_mouth_openings(views, s.build.reference, s.build.model.mean.triangles,
+                                                      s.build.openings.frame, mouth, o);
+  std::string openings;
+  for (const auto& v : r.visemes) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, " %s %.0f/%.0f", v.label.c_str(), 100 * v.model_open, 100 * v.scan_open);
+    openings += buf;
+  }
+  std::printf("  openings of the floor model / of the truth (reference topology):%s\n", openings.c_str());
+}
+
+// Surface distance (mm, along the reference's edges) from the mouth rim to every model vertex.
+inline std::vector<double> distance_from_rim(const BuiltSample& s) {
+  const RowMatrixX3f& x = s.build.reference_head;
+  const RowMatrixX3i& t = s.build.model.mean.triangles;
+  std::vector<std::vector<std::pair<int, double>>> edges(x.rows());
+  for (Eigen::Index f = 0; f < t.rows(); ++f)
+    for (int e = 0; e < 3; ++e) {
+      const int a = t(f, e), b = t(f, (e + 1) % 3);
+      const double len = (x.row(a) - x.row(b)).cast<double>().norm();
+      edges[a].emplace_back(b, len), edges[b].emplace_back(a, len);
+    }
+  std::vector<double> dist(x.rows(), 1e30);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
+  for (int v : mouth_rim_vertices(s)) dist[v] = 0, heap.emplace(0.0, v);
+  while (!heap.empty()) {
+    const auto [dv, v] = heap.top();
+    heap.pop();
+    if (dv > dist[v]) continue;
+    for (const auto& [u, len] : edges[v])
+      if (dv + len < dist[u]) dist[u] = dv + len, heap.emplace(dist[u], u);
+  }
+  return dist;
+}
+
+// Where an opening left at the closed viseme comes from: the model's opening there with its vertices
+// within X mm of the rim replaced by their true places, for growing X (X < 0: the model as it is).
+inline void print_opening_with_true_band(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth, int closed) {
+  const std::vector<double> dist = distance_from_rim(s);
+  const RowMatrixX3i& t = s.build.model.mean.triangles;
+  const RowMatrixX3f true_f = truth[closed].cast<float>();
+  const Eigen::Vector3d mouth = most_moving_centroid(s.build.dense.mean, s.build.dense.modes, s.build.sparse.model.sigma);
+  MouthOpeningOptions o;
+  o.keep_images = false;
+  std::string out;
+  for (double within : {-1.0, 0.0, 2.0, 4.0, 6.0, 10.0}) {
+    std::vector<OpeningViseme> views(2);
+    views[0].model_shape = dense_shape(s.build.dense, s.build.visemes[s.build.reference].fit.alpha);
+    views[1].model_shape = dense_shape(s.build.dense, s.build.visemes[closed].fit.alpha);
+    for (size_t v = 0; v < dist.size(); ++v)
+      if (dist[v] <= within) views[1].model_shape.row(static_cast<Eigen::Index>(v)) = truth[closed].row(static_cast<Eigen::Index>(v));
+    for (auto& view : views) view.scan_positions = &true_f, view.scan_triangles = &t;
+    const MouthOpeningResult r = measure_mouth_openings(views, 0, t, s.build.openings.frame, mouth, o);
+    char buf[48];
+    if (within < 0) std::snprintf(buf, sizeof buf, " as built %.1f %%", 100 * r.visemes[1].model_open);
+    else std::snprintf(buf, sizeof buf, " | %.0f mm: %.1f %%", within, 100 * r.visemes[1].model_open);
+    out += buf;
+  }
+  std::printf("  /%s/ opening with the model's vertices within X of the rim put at their true places:%s\n",
+              s.build.visemes[closed].label.c_str(), out.c_str());
 }
 
 }  // namespace dh::test

@@ -158,14 +158,14 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
   print_rim_ladder(s, truth, rim, m);
   // The front view of the model rebuilt at /m/ shows none of the /a/ opening; the rim is where it should be.
   CHECK(r.m_open <= 0.01);
-  CHECK(r.rim.within_2mm >= 0.95);
-  // Target 2x the floor; reached on the unseen-lips variant (test_lip_closure.cpp), not quite on this
-  // sample, whose floor is lower (0.38 mm: its β are better). Measured 0.79 mm, 2.06x, 100 % within 2 mm.
-  // Before (over 83 "rim" vertices, 9 of them a scan hole's border next to the lips, the rim snapping onto
-  // either lip, unsmoothed, under the skin's prior weight): 1.23 mm, 3.3x, 87 %; before the rim followed
-  // the scans' boundary: 2.84 mm on the 74 vertices of the ICT opening. What is left (the printed ladder):
-  // the transferred rim entries' own error (0.64 mm at /m/, most of it along the rim).
-  CHECK(r.rim.error_rms_mm <= 2.3 * r.rim.floor_rms_mm);
+  CHECK(r.rim.within_2mm >= 0.98);
+  // Target 2x the floor (0.38 mm: this sample's β are better than the variant's). Measured 0.65 mm, 1.69x,
+  // 100 % within 2 mm. With the rim's entries judged by the outlier tests (9 of 74 good ones dropped at /m/):
+  // 0.79 mm, 2.06x. Before that (over 83 "rim" vertices, 9 of them a scan hole's border next to the lips, the
+  // rim snapping onto either lip, unsmoothed, under the skin's prior weight): 1.23 mm, 3.3x, 87 %; before
+  // the rim followed the scans' boundary: 2.84 mm on the 74 vertices of the ICT opening. What is left (the
+  // printed ladder): the transferred rim entries' own error (0.64 mm at /m/, most of it along the rim).
+  CHECK(r.rim.error_rms_mm <= 2.0 * r.rim.floor_rms_mm);
   // The open visemes keep openings close to their scans'.
   CHECK(r.worst_open_difference <= 0.12);
 }

@@ -51,6 +51,8 @@ void check_lips_close(const BuiltSample& s, const char* name) {
   const LipClosureReport r = report_lip_closure(s, truth, rim, a, m, name);
   print_rim_entries(s, truth, rim, m);
   print_rim_ladder(s, truth, rim, m);
+  print_floor_openings(s, truth);
+  print_opening_with_true_band(s, truth, m);
   int snapped = 0, hidden = 0;
   for (size_t i = 0; i < s.build.matched.rim_snapped.size(); ++i)
     snapped += s.build.matched.rim_snapped[i], hidden += s.build.matched.rim_hidden[i];
@@ -58,11 +60,14 @@ void check_lips_close(const BuiltSample& s, const char* name) {
               hidden);
   // Before the fix (the rim following the affine facet like any vertex), measured on this variant: rim error
   // at /m/ 4.73 mm RMS (5.2x the floor), 30 % within 2 mm; with the lip-spanning triangles kept 6.28 mm,
-  // 14 %, and /m/ 5 % open, neutral 11 %. Now (74 rim vertices, no longer a scan hole's 9 with them):
-  // 1.06 mm (1.17x), 97 %; with the spanning triangles kept 1.06 mm (1.17x), 95 %.
+  // 14 %, and /m/ 5 % open, neutral 11 %. With the rim entries judged by the outlier tests like any other
+  // (74 rim vertices): 1.06 mm (1.17x), 97 %; with the spanning triangles kept 1.06 mm (1.17x), 95 %. Now
+  // (not judged, DensifyOptions::test_rim_entries): 1.01 mm (1.12x), 100 %; kept 0.90 mm (0.99x), 100 %.
+  // /m/ still shows 2 % of the /a/ opening (4 % with the triangles kept), where the floor model shows none:
+  // the printed swaps put it in the vertices 0-6 mm from the rim (the inner lip, outside the sparse coverage).
   CHECK(r.m_open <= 0.05);
-  CHECK(r.rim.error_rms_mm <= 2.0 * r.rim.floor_rms_mm);
-  CHECK(r.rim.within_2mm >= 0.93);
+  CHECK(r.rim.error_rms_mm <= 1.4 * r.rim.floor_rms_mm);
+  CHECK(r.rim.within_2mm >= 0.98);
   CHECK(r.worst_open_difference <= 0.12);
 }
 
