@@ -30,6 +30,14 @@ inline int viseme_index(const BuiltSample& s, const std::string& label) {
   return -1;
 }
 
+// The visemes' fitted α, d × q.
+inline Eigen::MatrixXd visemes_alpha(const BuiltSample& s) {
+  const int d = static_cast<int>(s.build.visemes.size());
+  Eigen::MatrixXd alpha(d, s.build.visemes[0].fit.alpha.size());
+  for (int i = 0; i < d; ++i) alpha.row(i) = s.build.visemes[i].fit.alpha.transpose();
+  return alpha;
+}
+
 // The model vertices on the mouth rim: the reference's opening inside the sparse coverage, as the transfer
 // found it (MatchedVisemes::on_rim).
 inline std::vector<int> mouth_rim_vertices(const BuiltSample& s) {
@@ -169,24 +177,27 @@ inline void print_rim_entries(const BuiltSample& s, const std::vector<Eigen::Mat
               rms_over(model, truth[closed], solved), filled.size(), rms_over(model, truth[closed], filled));
 }
 
+// The densification of the built sample again, handed better data: the true places at the transferred
+// entries, every entry present, no mode prior (all three: the floor).
+inline DensifyResult densify_with(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth, bool true_points,
+                                  bool all_present, bool prior) {
+  MatchedVisemes mv = s.build.matched;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    if (true_points) mv.positions[i] = truth[i];
+    if (all_present) mv.present[i].assign(mv.present[i].size(), 1);
+  }
+  DensifyOptions o = s.build.densify_options;
+  if (!prior) o.prior_modes.resize(0, 0);
+  return densify(mv, visemes_alpha(s), s.build.reference_head, s.build.model.mean.triangles, o);
+}
+
 // Rim error at the closed viseme when the densification is handed better data: where the remaining error
 // comes from (printed; the first row is the model as built).
 inline void print_rim_ladder(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth,
                              const std::vector<int>& rim, int closed) {
-  const int d = static_cast<int>(truth.size());
-  const int q = static_cast<int>(s.build.visemes[0].fit.alpha.size());
-  Eigen::MatrixXd alpha(d, q);
-  for (int i = 0; i < d; ++i) alpha.row(i) = s.build.visemes[i].fit.alpha.transpose();
+  const Eigen::VectorXd alpha = s.build.visemes[closed].fit.alpha;
   auto rung = [&](bool true_points, bool all_present, bool prior) {
-    MatchedVisemes mv = s.build.matched;
-    for (int i = 0; i < d; ++i) {
-      if (true_points) mv.positions[i] = truth[i];
-      if (all_present) mv.present[i].assign(mv.present[i].size(), 1);
-    }
-    DensifyOptions o = s.build.densify_options;
-    if (!prior) o.prior_modes.resize(0, 0);
-    const DensifyResult r = densify(mv, alpha, s.build.reference_head, s.build.model.mean.triangles, o);
-    return rms_over(dense_shape(r, alpha.row(closed).transpose()), truth[closed], rim);
+    return rms_over(dense_shape(densify_with(s, truth, true_points, all_present, prior), alpha), truth[closed], rim);
   };
   std::printf("  rim ladder (RMS at /%s/, mm): ours %.2f | true points at the transferred entries %.2f | every entry "
               "present %.2f | and no mode prior (the floor) %.2f\n",

@@ -20,6 +20,7 @@
 #include "common/dense_decompositions.h"
 #include "dense/build_model.h"
 #include "dense/closest_point.h"
+#include "dense/correspondence_measures.h"
 #include "dense/densify.h"
 #include "dense/built_sample.h"
 #include "dense/lip_closure_measures.h"
@@ -168,6 +169,18 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
   CHECK(r.rim.error_rms_mm <= 2.0 * r.rim.floor_rms_mm);
   // The open visemes keep openings close to their scans'.
   CHECK(r.worst_open_difference <= 0.12);
+}
+
+TEST_CASE("sample dataset: dense error at the same physical points over the moving region, against the floor") {
+  const Sample& s = sample();
+  const CorrespondenceMeasures c = report_correspondence(s, true_viseme_locations(s), "sample");
+  // Issue 13's target is 2x the floor; not reached. Measured: 1.841 mm RMS over 3606 moving vertices
+  // (0.802 along the normal, 1.658 sliding), floor 0.389 mm, 4.74x. The printed ladder: with true points at
+  // the transferred entries 1.343, every entry present 1.057, and no mode prior 0.390 (the floor). So the
+  // transferred entries (1.69 mm from their true places, 85 % present) and the prior that fills what they
+  // leave undetermined each take about half; the bound guards what is reached.
+  CHECK(c.moving > 1000);
+  CHECK(c.ratio() <= 5.0);
 }
 
 TEST_CASE("sample dataset: leave-one-viseme-out errors") {

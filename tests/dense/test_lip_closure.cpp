@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "dense/correspondence_measures.h"
 #include "dense/lip_closure_measures.h"
 
 using namespace dh;
@@ -101,4 +102,13 @@ TEST_CASE("unseen-lips variant with the lip-spanning triangles kept: /m/ closes 
   const BuiltSample& s = variant_with_lip_spanning_triangles();
   REQUIRE(s.build.triangulation.mouth_edges.empty());
   check_lips_close(s, "unseen-lips variant, lip-spanning triangles kept");
+}
+
+TEST_CASE("unseen-lips variant: dense error at the same physical points over the moving region, against the floor") {
+  const CorrespondenceMeasures c = report_correspondence(variant(), true_viseme_locations(variant()), "unseen-lips variant");
+  // Issue 13's target is 2x the floor; not reached. Measured: 2.580 mm RMS (1.594 along the normal, 2.029
+  // sliding), floor 0.519 mm, 4.97x; ladder: true points 2.048, every entry present 1.803, no prior 0.523;
+  // the transferred entries 1.89 mm from their true places, 72 % present.
+  CHECK(c.moving > 1000);
+  CHECK(c.ratio() <= 5.3);
 }

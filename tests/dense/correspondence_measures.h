@@ -1,0 +1,112 @@
+// Dense error at the same physical points (issue 13): every viseme rebuilt through the model with its own
+// coefficients, against the truth at the reference vertices' true places (correspondence, not
+// point-to-surface), over the region that moves (vertices whose true positions differ by more than 2 mm
+// between some two visemes), split along the true surface's normal and across it (sliding), against the
+// floor (eq. 3 solved from perfectly matched points, same β); and a ladder of better-informed
+// densifications that says where the gap to the floor comes from.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "common/mesh_normals.h"
+#include "dense/lip_closure_measures.h"
+
+namespace dh::test {
+
+// Vertices whose true positions over the visemes span more than `mm` (the moving region).
+inline std::vector<int> moving_vertices(const std::vector<Eigen::MatrixX3d>& truth, double mm = 2.0) {
+  std::vector<int> out;
+  for (Eigen::Index v = 0; v < truth[0].rows(); ++v) {
+    double span = 0;
+    for (size_t i = 0; i < truth.size(); ++i)
+      for (size_t j = i + 1; j < truth.size(); ++j) span = std::max(span, (truth[i].row(v) - truth[j].row(v)).norm());
+    if (span > mm) out.push_back(static_cast<int>(v));
+  }
+  return out;
+}
+
+struct CorrespondenceMeasures {
+  int moving = 0;
+  double rms_mm = 0, p95_mm = 0;         // over every viseme and moving vertex
+  double normal_mm = 0, tangential_mm = 0;  // the RMS split along / across the true surface normal
+  double floor_rms_mm = 0;
+  double worst_viseme_rms_mm = 0;
+  std::string worst_viseme;
+  double ratio() const { return rms_mm / floor_rms_mm; }
+};
+
+inline CorrespondenceMeasures correspondence_measures(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth) {
+  CorrespondenceMeasures c;
+  const std::vector<int> moving = moving_vertices(truth);
+  c.moving = static_cast<int>(moving.size());
+  std::vector<double> errors;
+  double sum = 0, normal = 0, floor_sum = 0;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    const Eigen::MatrixX3d model = dense_shape(s.build.dense, s.build.visemes[i].fit.alpha);
+    const Eigen::MatrixX3d floor = floor_shape(s, truth, static_cast<int>(i));
+    const Eigen::MatrixX3d n = vertex_normals(truth[i], s.build.model.mean.triangles);
+    double viseme_sum = 0;
+    for (int v : moving) {
+      const Eigen::RowVector3d e = model.row(v) - truth[i].row(v);
+      errors.push_back(e.norm());
+      viseme_sum += e.squaredNorm();
+      normal += std::pow(e.dot(n.row(v)), 2);
+      floor_sum += (floor.row(v) - truth[i].row(v)).squaredNorm();
+    }
+    sum += viseme_sum;
+    const double viseme_rms = std::sqrt(viseme_sum / std::max<size_t>(1, moving.size()));
+    if (viseme_rms > c.worst_viseme_rms_mm) c.worst_viseme_rms_mm = viseme_rms, c.worst_viseme = s.build.visemes[i].label;
+  }
+  const double n_entries = std::max<double>(1, static_cast<double>(errors.size()));
+  c.rms_mm = std::sqrt(sum / n_entries);
+  c.normal_mm = std::sqrt(normal / n_entries);
+  c.tangential_mm = std::sqrt(std::max(0.0, sum - normal) / n_entries);
+  c.floor_rms_mm = std::sqrt(floor_sum / n_entries);
+  std::sort(errors.begin(), errors.end());
+  c.p95_mm = errors.empty() ? 0 : errors[static_cast<size_t>(0.95 * static_cast<double>(errors.size() - 1))];
+  return c;
+}
+
+// The moving region's RMS when the densification is handed better data (the first rung is the model as
+// built), and the transferred entries' own error there.
+inline void print_correspondence_ladder(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth) {
+  const std::vector<int> moving = moving_vertices(truth);
+  const int d = static_cast<int>(truth.size());
+  auto rung = [&](bool true_points, bool all_present, bool prior) {
+    const DensifyResult r = densify_with(s, truth, true_points, all_present, prior);
+    double sum = 0;
+    for (int i = 0; i < d; ++i) sum += std::pow(rms_over(dense_shape(r, s.build.visemes[i].fit.alpha), truth[i], moving), 2);
+    return std::sqrt(sum / d);
+  };
+  double sum = 0;
+  long present = 0, total = 0;
+  for (int i = 0; i < d; ++i)
+    for (int v : moving) {
+      ++total;
+      if (!s.build.matched.present[i][v]) continue;
+      sum += (s.build.matched.positions[i].row(v) - truth[i].row(v)).squaredNorm();
+      ++present;
+    }
+  std::printf("  correspondence ladder (moving RMS, mm): ours %.3f | true points at the transferred entries %.3f | "
+              "every entry present %.3f | and no mode prior (the floor) %.3f; the transferred entries there: %.0f %% "
+              "present, %.3f mm RMS from their true places\n",
+              rung(false, false, true), rung(true, false, true), rung(true, true, true), rung(true, true, false),
+              100.0 * static_cast<double>(present) / static_cast<double>(std::max(1L, total)),
+              present ? std::sqrt(sum / static_cast<double>(present)) : 0.0);
+}
+
+inline CorrespondenceMeasures report_correspondence(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth,
+                                                    const char* name) {
+  const CorrespondenceMeasures c = correspondence_measures(s, truth);
+  std::printf("correspondence (%s): moving region %d vertices, RMS %.3f mm (along the normal %.3f, sliding %.3f), "
+              "p95 %.3f mm, floor %.3f mm (%.2fx), worst viseme /%s/ %.3f mm\n",
+              name, c.moving, c.rms_mm, c.normal_mm, c.tangential_mm, c.p95_mm, c.floor_rms_mm, c.ratio(),
+              c.worst_viseme.c_str(), c.worst_viseme_rms_mm);
+  print_correspondence_ladder(s, truth);
+  return c;
+}
+
+}  // namespace dh::test
