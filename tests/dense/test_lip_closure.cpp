@@ -65,7 +65,8 @@ void check_lips_close(const BuiltSample& s, const char* name) {
   // (74 rim vertices): 1.06 mm (1.17x), 97 %; with the spanning triangles kept 1.06 mm (1.17x), 95 %. Now
   // (not judged, DensifyOptions::test_rim_entries): 1.01 mm (1.12x), 100 %; kept 0.90 mm (0.99x), 100 %.
   // /m/ still shows 2 % of the /a/ opening (4 % with the triangles kept), where the floor model shows none:
-  // the printed swaps put it in the vertices 0-6 mm from the rim (the inner lip, outside the sparse coverage).
+  // the printed swaps put it in the vertices 0-6 mm from the rim (the inner lip; about half of it outside the
+  // sparse coverage, so filled from the fall-off).
   CHECK(r.m_open <= 0.05);
   CHECK(r.rim.error_rms_mm <= 1.4 * r.rim.floor_rms_mm);
   CHECK(r.rim.within_2mm >= 0.98);
