@@ -5,7 +5,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdlib>
+#include <limits>
 #include <memory>
+#include <queue>
 #include <nanoflann.hpp>
 
 #include "common/error.h"
@@ -240,6 +243,10 @@ struct MouthRim {
   std::vector<std::uint8_t> on_rim;    // V
   std::vector<int> previous, next;     // V: loop neighbours of a rim vertex (−1 elsewhere)
   std::vector<std::vector<int>> loops;  // the rim's loop, vertices in the order its edges run
+  // The lip band (NormalTransferOptions::lip_band_mm): surface distance from the rim (mm, +inf beyond the
+  // band; empty when the band is off) and the reference mesh's neighbours of every band vertex.
+  std::vector<double> band_distance;
+  std::vector<std::vector<int>> neighbours;
 };
 
 MouthRim mouth_rim(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles,
@@ -274,6 +281,38 @@ MouthRim mouth_rim(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles,
     rim.next[loop[k]] = loop[(k + 1) % n];
   }
   return rim;
+}
+
+// Fills rim.band_distance (Dijkstra along the reference's edges from the rim, up to `width` mm) and the
+// neighbours of the vertices within it.
+void lip_band(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles, double width, MouthRim* rim) {
+  const Eigen::Index V = vertices.rows();
+  std::vector<std::vector<std::pair<int, double>>> edges(V);
+  for (Eigen::Index f = 0; f < triangles.rows(); ++f)
+    for (int e = 0; e < 3; ++e) {
+      const int a = triangles(f, e), b = triangles(f, (e + 1) % 3);
+      const double len = (vertices.row(a) - vertices.row(b)).cast<double>().norm();
+      edges[a].emplace_back(b, len), edges[b].emplace_back(a, len);
+    }
+  rim->band_distance.assign(V, std::numeric_limits<double>::infinity());
+  rim->neighbours.assign(V, {});
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
+  for (Eigen::Index v = 0; v < V; ++v)
+    if (rim->on_rim[v]) rim->band_distance[v] = 0, heap.emplace(0.0, static_cast<int>(v));
+  while (!heap.empty()) {
+    const auto [dv, v] = heap.top();
+    heap.pop();
+    if (dv > rim->band_distance[v]) continue;
+    for (const auto& [u, len] : edges[v])
+      if (dv + len < rim->band_distance[u] && dv + len <= width) rim->band_distance[u] = dv + len, heap.emplace(dv + len, u);
+  }
+  for (Eigen::Index v = 0; v < V; ++v) {
+    if (!std::isfinite(rim->band_distance[v])) continue;
+    for (const auto& edge : edges[v]) rim->neighbours[v].push_back(edge.first);
+    std::sort(rim->neighbours[v].begin(), rim->neighbours[v].end());
+    rim->neighbours[v].erase(std::unique(rim->neighbours[v].begin(), rim->neighbours[v].end()), rim->neighbours[v].end());
+  }
 }
 
 // A viseme scan's boundary as closed polylines (head frame), each in the order its edges run, with the arc
@@ -409,6 +448,100 @@ bool predicted_line(const FacetCoordinates& c, const Eigen::MatrixX3d& sparse, c
   return true;
 }
 
+// The search line of every covered reference vertex in one viseme (predicted_line); invalid elsewhere.
+struct PredictedLine {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero(), direction = Eigen::Vector3d::Zero();
+  bool valid = false;
+};
+
+std::vector<PredictedLine> predicted_lines(const std::vector<FacetCoordinates>& coordinates,
+                                           const Eigen::MatrixX3d& sparse, const Eigen::MatrixX3d& normals,
+                                           const SparseTriangles& tris, const NormalTransferOptions& opt) {
+  std::vector<PredictedLine> lines(coordinates.size());
+  for (size_t v = 0; v < coordinates.size(); ++v)
+    lines[v].valid = coordinates[v].facet >= 0 &&
+                     predicted_line(coordinates[v], sparse, normals, tris, opt, &lines[v].origin, &lines[v].direction);
+  return lines;
+}
+
+Eigen::MatrixX3d lip_band_shift(const MouthRim& rim, const std::vector<PredictedLine>& lines,
+                                const Eigen::MatrixX3d& pos, const std::vector<std::uint8_t>& present, int iterations) {
+  const Eigen::Index V = static_cast<Eigen::Index>(rim.band_distance.size());
+  Eigen::MatrixX3d shift = Eigen::MatrixX3d::Zero(V, 3);
+  std::vector<int> free;
+  for (Eigen::Index v = 0; v < V; ++v) {
+    if (!std::isfinite(rim.band_distance[v])) continue;
+    if (rim.on_rim[v] && present[v] && lines[v].valid) shift.row(v) = pos.row(v) - lines[v].origin.transpose();
+    else free.push_back(static_cast<int>(v));
+  }
+  for (int it = 0; it < iterations; ++it) {
+    Eigen::MatrixX3d next = shift;
+    for (int v : free) {
+      if (rim.neighbours[v].empty()) continue;
+      Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
+      for (int u : rim.neighbours[v]) sum += shift.row(u);  // beyond the band: 0, the outer edge
+      next.row(v) = sum / static_cast<double>(rim.neighbours[v].size());
+    }
+    shift.swap(next);
+  }
+  return shift;
+}
+
+// The rim's entries of one viseme: each rim vertex snapped onto the viseme's boundary (none near: the
+// lips are closed there and the entry stays missing), then smoothed along it. Returns the hits.
+int snap_rim(const MouthRim& rim, const RowMatrixX3f& reference, const std::vector<PredictedLine>& lines,
+             const ScanBoundary& boundary, const NormalTransferOptions& opt, Eigen::MatrixX3d* pos,
+             std::vector<std::uint8_t>* present, int* snapped_count, int* hidden_count) {
+  const Eigen::Index V = reference.rows();
+  std::vector<BoundaryPlace> snapped(V);
+  // The rim's predicted tangent at vertex v, in loop order: from its loop neighbours' predicted points.
+  auto rim_direction = [&](Eigen::Index v) {
+    Eigen::Vector3d ends[2];
+    const int around[2] = {rim.previous[v], rim.next[v]};
+    for (int e = 0; e < 2; ++e)  // a neighbour not transferred: its own place
+      ends[e] = lines[around[e]].valid ? lines[around[e]].origin : Eigen::Vector3d(reference.row(around[e]).cast<double>());
+    return Eigen::Vector3d(ends[1] - ends[0]);
+  };
+  int hits = 0;
+  for (Eigen::Index v = 0; v < V; ++v) {
+    if (!rim.on_rim[v] || !lines[v].valid) continue;
+    snapped[v] = nearest_boundary_point(lines[v].origin, lines[v].direction, rim_direction(v), boundary, opt);
+    if (snapped[v].loop < 0) {
+      ++*hidden_count;
+      continue;
+    }
+    pos->row(v) = snapped[v].point.transpose();
+    (*present)[v] = 1;
+    ++hits;
+    ++*snapped_count;
+  }
+  if (opt.rim_smoothing_window > 0) smooth_rim_along_boundary(rim, reference, boundary, opt.rim_smoothing_window, &snapped, pos);
+  return hits;
+}
+
+// Every other covered vertex: its line cast into the scan, from its origin moved by `shift` (V × 3, or empty),
+// the hit nearest to the origin within max_hit_distance either way. Returns the hits.
+int cast_lines(const RayCaster& caster, const std::vector<PredictedLine>& lines, const std::vector<std::uint8_t>& on_rim,
+               const Eigen::MatrixX3d& shift, const NormalTransferOptions& opt, Eigen::MatrixX3d* pos,
+               std::vector<std::uint8_t>* present) {
+  const float max_t = static_cast<float>(opt.max_hit_distance);
+  int hits = 0;
+  for (Eigen::Index v = 0; v < static_cast<Eigen::Index>(lines.size()); ++v) {
+    if (!lines[v].valid || on_rim[v]) continue;
+    const Eigen::Vector3d P = shift.size() ? Eigen::Vector3d(lines[v].origin + shift.row(v).transpose()) : lines[v].origin;
+    const Eigen::Vector3d& N = lines[v].direction;
+    const Eigen::Vector3f o = P.cast<float>(), dir = N.cast<float>();
+    const float tp = caster.intersect(o, dir, max_t);
+    const float tn = caster.intersect(o, -dir, max_t);
+    if (!std::isfinite(tp) && !std::isfinite(tn)) continue;
+    const double s = tp <= tn ? static_cast<double>(tp) : -static_cast<double>(tn);
+    pos->row(v) = (P + s * N).transpose();
+    (*present)[v] = 1;
+    ++hits;
+  }
+  return hits;
+}
+
 // Viseme j's matched points (the reference's own vertices for the reference), its hit rate and rim counts.
 // rim: the reference's mouth rim, or null when the rim is not followed.
 void match_viseme(const std::vector<TransferViseme>& visemes, int j, int reference, const SparseTriangles& tris,
@@ -430,49 +563,16 @@ void match_viseme(const std::vector<TransferViseme>& visemes, int j, int referen
       }
   } else {
     const TransferViseme& vis = visemes[j];
-    const Eigen::MatrixX3d normals = sparse_vertex_normals(vis.sparse, tris);
-    const RayCaster caster = scan_ray_caster(vis, j);
-    const float max_t = static_cast<float>(opt.max_hit_distance);
-    const ScanBoundary boundary = rim ? scan_boundary(*vis.positions, *vis.triangles) : ScanBoundary{};
-    std::vector<BoundaryPlace> snapped(rim ? V : 0);
-    // The rim's predicted tangent at vertex v, in loop order: from its loop neighbours' predicted points.
-    auto rim_direction = [&](Eigen::Index v) {
-      Eigen::Vector3d ends[2], unused;
-      const int around[2] = {rim->previous[v], rim->next[v]};
-      for (int e = 0; e < 2; ++e)
-        if (out.coordinates[around[e]].facet < 0 ||
-            !predicted_line(out.coordinates[around[e]], vis.sparse, normals, tris, opt, &ends[e], &unused))
-          ends[e] = refv.row(around[e]).cast<double>().transpose();  // a neighbour not transferred: its place
-      return Eigen::Vector3d(ends[1] - ends[0]);
-    };
-    for (Eigen::Index v = 0; v < V; ++v) {
-      const FacetCoordinates& c = out.coordinates[v];
-      Eigen::Vector3d P, N;
-      if (c.facet < 0 || !predicted_line(c, vis.sparse, normals, tris, opt, &P, &N)) continue;
-      if (out.on_rim[v]) {
-        // The rim follows the viseme's boundary; none near means closed lips (see the options).
-        snapped[v] = nearest_boundary_point(P, N, rim_direction(v), boundary, opt);
-        if (snapped[v].loop < 0) {
-          ++out.rim_hidden[j];
-          continue;
-        }
-        pos.row(v) = snapped[v].point.transpose();
-        present[v] = 1;
-        ++hits;
-        ++out.rim_snapped[j];
-        continue;
-      }
-      const Eigen::Vector3f o = P.cast<float>(), dir = N.cast<float>();
-      const float tp = caster.intersect(o, dir, max_t);
-      const float tn = caster.intersect(o, -dir, max_t);
-      if (!std::isfinite(tp) && !std::isfinite(tn)) continue;
-      const double s = tp <= tn ? static_cast<double>(tp) : -static_cast<double>(tn);
-      pos.row(v) = (P + s * N).transpose();
-      present[v] = 1;
-      ++hits;
+    const RayCaster caster = scan_ray_caster(vis, j);  // first: it refuses a scan that is no mesh
+    const std::vector<PredictedLine> lines =
+        predicted_lines(out.coordinates, vis.sparse, sparse_vertex_normals(vis.sparse, tris), tris, opt);
+    Eigen::MatrixX3d shift;  // the lip band's correction (empty: none)
+    if (rim) {
+      const ScanBoundary boundary = scan_boundary(*vis.positions, *vis.triangles);
+      hits += snap_rim(*rim, refv, lines, boundary, opt, &pos, &present, &out.rim_snapped[j], &out.rim_hidden[j]);
+      if (!rim->band_distance.empty()) shift = lip_band_shift(*rim, lines, pos, present, opt.lip_band_iterations);
     }
-    if (rim && opt.rim_smoothing_window > 0)
-      smooth_rim_along_boundary(*rim, refv, boundary, opt.rim_smoothing_window, &snapped, &pos);
+    hits += cast_lines(caster, lines, out.on_rim, shift, opt, &pos, &present);
   }
   out.hit_rate[j] = out.covered > 0 ? static_cast<double>(hits) / out.covered : 0.0;
 }
@@ -489,14 +589,16 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
   const Eigen::MatrixX3d ref_normals = sparse_vertex_normals(ref.sparse, tris);
   out.coordinates = attach_to_sparse_mesh(refv, ref.sparse, ref_normals, tris, opt, threads);
   const bool follow_rim = opt.follow_rim && ref.triangles;  // the rim is where the reference's surface ends
-  const MouthRim rim = follow_rim ? mouth_rim(refv, *ref.triangles, out.coordinates, opt.min_opening_mm) : MouthRim{};
+  MouthRim rim = follow_rim ? mouth_rim(refv, *ref.triangles, out.coordinates, opt.min_opening_mm) : MouthRim{};
+  if (follow_rim && opt.lip_band_mm > 0 && !rim.loops.empty()) lip_band(refv, *ref.triangles, opt.lip_band_mm, &rim);
   out.on_rim = follow_rim ? rim.on_rim : std::vector<std::uint8_t>(V, 0);
   if (follow_rim) {
     // Rim vertices beyond the innermost markers: again, allowed to extrapolate (only they, so the whole
     // mesh is not attached twice: a row subset).
     std::vector<int> uncovered;
     for (Eigen::Index v = 0; v < V; ++v)
-      if (out.on_rim[v] && out.coordinates[v].facet < 0) uncovered.push_back(static_cast<int>(v));
+      if (out.coordinates[v].facet < 0 && (out.on_rim[v] || (!rim.band_distance.empty() && std::isfinite(rim.band_distance[v]))))
+        uncovered.push_back(static_cast<int>(v));
     RowMatrixX3f subset(static_cast<Eigen::Index>(uncovered.size()), 3);
     for (size_t i = 0; i < uncovered.size(); ++i) subset.row(static_cast<Eigen::Index>(i)) = refv.row(uncovered[i]);
     const std::vector<std::uint8_t> all(uncovered.size(), 1);

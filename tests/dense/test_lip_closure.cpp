@@ -64,9 +64,9 @@ void check_lips_close(const BuiltSample& s, const char* name) {
   // 14 %, and /m/ 5 % open, neutral 11 %. With the rim entries judged by the outlier tests like any other
   // (74 rim vertices): 1.06 mm (1.17x), 97 %; with the spanning triangles kept 1.06 mm (1.17x), 95 %. Now
   // (not judged, DensifyOptions::test_rim_entries): 1.01 mm (1.12x), 100 %; kept 0.90 mm (0.99x), 100 %.
-  // /m/ still shows 2 % of the /a/ opening (4 % with the triangles kept), where the floor model shows none:
-  // the printed swaps put it in the vertices 0-6 mm from the rim (the inner lip; about half of it outside the
-  // sparse coverage, so filled from the fall-off).
+  // /m/ still shows a slit where the floor model shows none: 1.8 % of the /a/ opening (3.6 % with the
+  // triangles kept) before the lip band (normal_transfer.h), 1.4 % (2.3 %) with it. The printed swaps put
+  // it in the vertices 0-4 mm from the rim: the inner lip.
   CHECK(r.m_open <= 0.05);
   CHECK(r.rim.error_rms_mm <= 1.4 * r.rim.floor_rms_mm);
   CHECK(r.rim.within_2mm >= 0.98);
@@ -107,9 +107,10 @@ TEST_CASE("unseen-lips variant with the lip-spanning triangles kept: /m/ closes 
 
 TEST_CASE("unseen-lips variant: dense error at the same physical points over the moving region, against the floor") {
   const CorrespondenceMeasures c = report_correspondence(variant(), true_viseme_locations(variant()), "unseen-lips variant");
-  // Issue 13's target is 2x the floor; not reached. Measured: 2.580 mm RMS (1.594 along the normal, 2.029
-  // sliding), floor 0.519 mm, 4.97x; ladder: true points 2.048, every entry present 1.803, no prior 0.523;
-  // the transferred entries 1.89 mm from their true places, 72 % present.
+  // Issue 13's target is 2x the floor; not reached. Measured: 1.920 mm RMS (0.898 along the normal, 1.697
+  // sliding), floor 0.519 mm, 3.70x; ladder: true points 1.221, every entry present 1.051, no prior 0.523;
+  // the transferred entries 1.83 mm from their true places, 83 % present. Before the lip band: 2.580 mm,
+  // 4.97x (entries 72 % present).
   CHECK(c.moving > 1000);
-  CHECK(c.ratio() <= 5.3);
+  CHECK(c.ratio() <= 4.0);
 }
