@@ -108,6 +108,7 @@ dh::BuildOptions build_options(const Args& args, const Inputs& in,
     options.mouth_opening_images |= std::filesystem::path(r).extension() == ".html";
   options.sparse.modes = args.modes;
   options.sparse.rigid_pattern = args.rigid;
+  options.sparse.compensate_head_motion = args.rigid != "none";
   if (in.sparse) {  // the sparse stage is not run again: its result, with its own q
     options.sparse.reuse = in.sparse;
     options.sparse.modes = in.sparse->model.mode_count();
@@ -167,7 +168,9 @@ std::function<int()> setup(CLI::App& app) {
   app.add_option("--triangulation", args->triangulation,
                  "Sparse triangulation file (3 marker labels or 0-based indices per line) instead of Delaunay");
   app.add_flag("--scale", args->scale, "Also fit a uniform scale per scan (scanner units other than mm)");
-  app.add_option("--rigid-markers", args->rigid, "Regular expression for the rigid head markers")
+  app.add_option("--rigid-markers", args->rigid,
+                 "Regular expression for the rigid head markers; none = a stabilised capture (no head-motion\n"
+                 "compensation)")
       ->capture_default_str()
       ->excludes(sparse);
   app.add_option("--threads", args->threads,

@@ -60,6 +60,7 @@ dh::SparseModesOptions sparse_options(const Args& args,
                                       const std::function<void(const std::string&)>& progress) {
   dh::SparseModesOptions options;
   options.rigid_pattern = args.rigid;
+  options.compensate_head_motion = args.rigid != "none";
   options.modes = args.modes;
   options.variance = args.variance;
   options.tolerance = args.tolerance;
@@ -83,15 +84,19 @@ void print_summary(const Args& args, const dh::SparseModesResult& result, double
         " (%zu with fewer than 3 rigid markers visible, %d with nothing observed, %d with only rigid "
         "markers)",
         result.head.excluded_frames.size(), result.frames_without_markers, result.frames_only_rigid);
-  std::printf("\n  head: %zu rigid markers matching '%s'; rigid-fit residual median %.3f mm, max %.3f mm\n",
-              result.head.rigid_markers.size(), args.rigid.c_str(), result.head.residual_median_mm,
-              result.head.residual_max_mm);
-  if (result.head.pose_smoothing > 0)
+  const bool compensated = args.rigid != "none";
+  if (!compensated)
+    std::printf("\n  head: motion not compensated (--rigid-markers none: the capture is taken as stabilised)\n");
+  else
+    std::printf("\n  head: %zu rigid markers matching '%s'; rigid-fit residual median %.3f mm, max %.3f mm\n",
+                result.head.rigid_markers.size(), args.rigid.c_str(), result.head.residual_median_mm,
+                result.head.residual_max_mm);
+  if (compensated && result.head.pose_smoothing > 0)
     std::printf(
         "        poses smoothed over ±%d frames%s: rotation changed by median %.4f deg, max %.4f deg\n",
         result.head.pose_smoothing, args.pose_smoothing == "auto" ? " (auto)" : "",
         result.head.smoothing_change_median_deg, result.head.smoothing_change_max_deg);
-  else
+  else if (compensated)
     std::printf("        poses not smoothed (--pose-smoothing 0)\n");
   if (!result.dropped_markers.empty()) {
     std::printf("  dropped (never observed):");
@@ -139,7 +144,9 @@ std::function<int()> setup(CLI::App& app) {
                  "Instead of --modes: the smallest q whose modes explain this fraction of the variance")
       ->check(CLI::Range(0.0, 1.0))
       ->excludes(modes);
-  app.add_option("--rigid-markers", args->rigid, "Regular expression (ECMAScript) for the rigid head markers")
+  app.add_option("--rigid-markers", args->rigid,
+                 "Regular expression (ECMAScript) for the rigid head markers; none = the capture is already\n"
+                 "stabilised (in the head frame): no head-motion compensation, every marker a face marker")
       ->capture_default_str();
   app.add_option("--pose-smoothing", args->pose_smoothing,
                  "Temporal smoothing of the head poses: FRAMES = local quartic fit over ±FRAMES frames, 0 = off\n"

@@ -307,6 +307,23 @@ HeadAlignmentResult estimate_head_motion(const MarkerSequence& markers, const st
   return result;
 }
 
+HeadAlignmentResult identity_head_motion(const MarkerSequence& markers) {
+  HeadAlignmentResult head;
+  head.reference.resize(0, 3);
+  for (int t = 0; t < markers.frame_count(); ++t) {
+    if (markers.observed.row(t).any()) {
+      head.aligned_frames.push_back(t);
+      head.rotation.push_back(Eigen::Matrix3d::Identity());
+      head.translation.push_back(Eigen::Vector3d::Zero());
+    } else {
+      head.excluded_frames.push_back(t);
+      ++head.frames_without_markers;
+    }
+  }
+  head.residual_rms = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(head.aligned_frames.size()));
+  return head;
+}
+
 MarkerSequence apply_head_motion(const MarkerSequence& markers, const HeadAlignmentResult& head,
                                  const std::vector<int>& keep, int threads) {
   std::vector<std::string> labels;

@@ -65,6 +65,12 @@ std::vector<int> match_rigid_markers(const std::vector<std::string>& labels, con
 HeadAlignmentResult estimate_head_motion(const MarkerSequence& markers, const std::vector<int>& rigid,
                                       const HeadAlignmentOptions& options = {});
 
+// A capture already in the head frame (stabilised by whoever recorded it): every frame that shows a marker,
+// "aligned" by the identity, and no rigid markers (rigid_markers and reference empty). What the sparse
+// stage and the tracker use when head motion is not to be compensated: fitting poses to markers that do
+// not move would only add the fit's noise.
+HeadAlignmentResult identity_head_motion(const MarkerSequence& markers);
+
 // The aligned frames only (head.aligned_frames, in order), markers `keep` only (indices, in order), every
 // observed position mapped into the head frame; missing positions stay 0. The one copy of the T × 3N data
 // the sparse stage makes.

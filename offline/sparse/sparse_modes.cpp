@@ -71,7 +71,12 @@ HeadAlignmentResult frames_to_use(const MarkerSequence& markers, const std::vect
         (options.head.pose_smoothing < 0 ? " (chosen by cross-validation)" : "") +
         ": rotations moved by median " + std::to_string(out.head.smoothing_change_median_deg) + " deg, max " +
         std::to_string(out.head.smoothing_change_max_deg) + " deg");
-  if (not_alignable > 0) {
+  if (not_alignable > 0 && rigid.empty()) {  // not compensated: only frames that show nothing are left out
+    const std::string w = "excluded " + std::to_string(not_alignable) + " of " + std::to_string(T) +
+                          " frames with no marker observed";
+    out.warnings.push_back(w);
+    say(w);
+  } else if (not_alignable > 0) {
     std::string w = "excluded " + std::to_string(not_alignable) + " of " + std::to_string(T) +
                     " frames with fewer than 3 of the " + std::to_string(out.head.rigid_markers.size()) +
                     " rigid markers visible (they cannot be aligned)";
@@ -156,13 +161,20 @@ SparseModesResult compute_sparse_modes(const MarkerSequence& markers, const Spar
                 std::to_string(markers.observed.cols()));
   if (T == 0) throw Error("the marker sequence has no frames");
 
-  // ---- Head motion.
-  const std::vector<int> rigid = rigid_markers_of(markers, options);
-  say(options, std::to_string(T) + " frames, " + std::to_string(N) + " markers; " +
-                   std::to_string(rigid.size()) + " rigid markers match '" + options.rigid_pattern + "'");
-  HeadAlignmentOptions head_options = options.head;
-  head_options.threads = options.threads;
-  out.head = estimate_head_motion(markers, rigid, head_options);
+  // ---- Head motion (or none: a stabilised capture).
+  std::vector<int> rigid;
+  if (options.compensate_head_motion) {
+    rigid = rigid_markers_of(markers, options);
+    say(options, std::to_string(T) + " frames, " + std::to_string(N) + " markers; " +
+                     std::to_string(rigid.size()) + " rigid markers match '" + options.rigid_pattern + "'");
+    HeadAlignmentOptions head_options = options.head;
+    head_options.threads = options.threads;
+    out.head = estimate_head_motion(markers, rigid, head_options);
+  } else {
+    say(options, std::to_string(T) + " frames, " + std::to_string(N) +
+                     " markers; head motion not compensated (the capture is taken as stabilised)");
+    out.head = identity_head_motion(markers);
+  }
   for (const auto& w : out.head.warnings) out.warnings.push_back(w);
   out.timings.head_s = seconds_since(start);
 

@@ -1,7 +1,8 @@
 // The whole sparse stage (paper §3): head-motion compensation, then PCA with missing data, giving the
 // canonical SparseModel. This is what `densehead sparse` runs and what `densehead build` starts with.
 //
-//   markers ─ match rigid_pattern ─▶ estimate_head_motion (head_motion.h) ─▶ exclude frames that cannot
+//   markers ─ match rigid_pattern ─▶ estimate_head_motion (head_motion.h; for a stabilised capture,
+//   compensate_head_motion = false, identity_head_motion instead) ─▶ exclude frames that cannot
 //   be aligned (fewer than 3 visible rigid markers) or show no face marker ─▶ drop markers never observed in
 //   the aligned frames (warning) ─▶ apply_head_motion (the one copy of the data) ─▶ pca_with_missing
 //   (pca_missing.h) ─▶ SparseModel (every field but `triangles`).
@@ -25,6 +26,9 @@ struct SparseModesResult;
 
 struct SparseModesOptions : PcaMissingOptions {
   std::string rigid_pattern = "^HEAD";  // ECMAScript regex on labels: the markers that move with the skull
+  // false: the capture is already in the head frame (stabilised); no poses are fitted, every marker is a
+  // face marker and the model has no rigid markers (rigid_pattern is not used).
+  bool compensate_head_motion = true;
   HeadAlignmentOptions head;            // reference building (threads taken from above)
   // A sparse stage already run (`densehead build --sparse`: read back from sparse.json,
   // sparse_model_file.h): compute_sparse_modes returns it as it is and does not look at the markers.

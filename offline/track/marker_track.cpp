@@ -64,14 +64,23 @@ MarkerTrackResult track_from_markers(const MarkerSequence& markers, const Sparse
     is_rigid[size_t(i)] = 1;
     if (capture_of_model[size_t(i)] >= 0) rigid.push_back(capture_of_model[size_t(i)]);
   }
-  if (rigid.size() < 3)
-    throw Error("the capture has " + std::to_string(rigid.size()) + " of the model's " +
-                std::to_string(model.rigid_markers.size()) +
-                " rigid markers; expected at least 3 (matched by label)");
-  r.head = estimate_head_motion(markers, rigid, options.head);
-  r.excluded_frames = r.head.excluded_frames;
-  if (r.head.aligned_frames.empty()) throw Error("no frame shows 3 rigid markers; nothing to track");
-  const Eigen::Matrix4d G = capture_to_model(r.head, model, capture_of_model, r.rigid_fit_rms_mm);
+  Eigen::Matrix4d G = Eigen::Matrix4d::Identity();
+  if (model.rigid_markers.empty()) {
+    // A model built from a stabilised capture: the capture to track is taken as stabilised in the same head
+    // frame (sparse_modes.h, compensate_head_motion).
+    r.head = identity_head_motion(markers);
+    r.excluded_frames = r.head.excluded_frames;
+    if (r.head.aligned_frames.empty()) throw Error("no frame shows a marker; nothing to track");
+  } else {
+    if (rigid.size() < 3)
+      throw Error("the capture has " + std::to_string(rigid.size()) + " of the model's " +
+                  std::to_string(model.rigid_markers.size()) +
+                  " rigid markers; expected at least 3 (matched by label)");
+    r.head = estimate_head_motion(markers, rigid, options.head);
+    r.excluded_frames = r.head.excluded_frames;
+    if (r.head.aligned_frames.empty()) throw Error("no frame shows 3 rigid markers; nothing to track");
+    G = capture_to_model(r.head, model, capture_of_model, r.rigid_fit_rms_mm);
+  }
 
   // Per-marker normal-equation terms.
   std::vector<Eigen::MatrixXd> gram(static_cast<size_t>(N));

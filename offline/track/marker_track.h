@@ -40,7 +40,8 @@ struct MarkerTrackResult {
 };
 
 // Throws dh::Error when fewer than 3 of the model's rigid markers are in the capture, or no frame can be
-// aligned. Markers of the capture that the model does not know are ignored.
+// aligned. Markers of the capture that the model does not know are ignored. A model without rigid markers
+// (built from a stabilised capture, sparse_modes.h) takes the capture as stabilised in its head frame too.
 MarkerTrackResult track_from_markers(const MarkerSequence& markers, const SparseModel& model,
                                      const MarkerTrackOptions& options = {});
 

@@ -11,6 +11,7 @@
 #include <cstdlib>
 
 #include "common/dense_decompositions.h"
+#include "sparse/oracle_pca.h"
 #include "sparse/sparse_modes.h"
 #include "sparse/synthetic_capture.h"
 #include "synth/face_basis.h"
@@ -18,26 +19,8 @@
 
 using namespace dh;
 
-namespace {
-
-struct Model {
-  Eigen::VectorXd mean;   // 3N
-  Eigen::MatrixXd modes;  // 3N × q
-};
-
-// Classical PCA of a complete T × 3N matrix (double), q leading modes.
-Model classical_pca(const Eigen::MatrixXd& X, int q) {
-  Model m;
-  m.mean = X.colwise().mean().transpose();
-  const Eigen::MatrixXd centred = X.rowwise() - m.mean.transpose();
-  // Covariance, lower triangle only (what the solver reads): half the products of centredᵀ·centred.
-  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(X.cols(), X.cols());
-  C.selfadjointView<Eigen::Lower>().rankUpdate(centred.transpose(), 1.0 / static_cast<double>(X.rows()));
-  m.modes = symmetric_eigen(C).vectors.rightCols(q).rowwise().reverse();
-  return m;
-}
-
-}  // namespace
+using dh::test::classical_pca;
+using Model = dh::test::LinearModel;
 
 // Fairness: the three models are scored identically — the same frames, the same remaining (noisy, aligned
 // with our estimated poses) observations to find α by least squares, the same held-out targets (noise-free

@@ -4,6 +4,8 @@
 // and then no output file).
 #include <doctest/doctest.h>
 
+#include <Eigen/QR>
+#include <Eigen/SVD>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -225,6 +227,33 @@ TEST_CASE("densehead sparse: inputs that cannot be used are errors naming the pr
     CHECK(r.exit_code == 1);
     CHECK(has(r, "no_such_capture.c3d"));
   }
+}
+
+TEST_CASE("densehead sparse --rigid-markers none: a stabilised capture, no head-motion compensation") {
+  SyntheticCaptureOptions o;
+  o.frames = 300;
+  o.markers = 60;
+  o.head_motion = false;  // already in the head frame
+  const dh::test::SyntheticCapture s = dh::test::make_synthetic_capture(o);
+  const SparseRun r = run_sparse("stabilised", s.markers, "--rigid-markers none --modes 7");
+  CHECK(r.run.exit_code == 0);
+  CHECK(has(r.run, "head motion not compensated"));
+  REQUIRE(std::filesystem::exists(r.json));
+  std::ifstream in(r.json);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  CHECK(j["rigid_markers"].empty());
+  CHECK(j["rigid_reference"].empty());
+  CHECK(j["labels"].size() == 60);  // the HEAD markers are face markers now: nothing pins them
+  // The modes span the true basis (3N × 7, orthonormal): the principal angles' cosines are near 1.
+  REQUIRE(j["modes"].size() == 7);
+  Eigen::MatrixXd modes(180, 7);
+  for (int k = 0; k < 7; ++k)
+    for (int i = 0; i < 60; ++i)
+      for (int c = 0; c < 3; ++c) modes(3 * i + c, k) = j["modes"][k][i][c].get<double>();
+  const Eigen::MatrixXd q = Eigen::HouseholderQR<Eigen::MatrixXd>(modes).householderQ() * Eigen::MatrixXd::Identity(180, 7);
+  const Eigen::VectorXd cosines = Eigen::JacobiSVD<Eigen::MatrixXd>(q.transpose() * s.basis).singularValues();
+  INFO("smallest cosine " << cosines.minCoeff());
+  CHECK(cosines.minCoeff() > 0.99);
 }
 
 TEST_CASE("densehead sparse --help documents the options") {
