@@ -592,13 +592,16 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
   MouthRim rim = follow_rim ? mouth_rim(refv, *ref.triangles, out.coordinates, opt.min_opening_mm) : MouthRim{};
   if (follow_rim && opt.lip_band_mm > 0 && !rim.loops.empty()) lip_band(refv, *ref.triangles, opt.lip_band_mm, &rim);
   out.on_rim = follow_rim ? rim.on_rim : std::vector<std::uint8_t>(V, 0);
-  if (follow_rim) {
-    // Rim vertices beyond the innermost markers: again, allowed to extrapolate (only they, so the whole
-    // mesh is not attached twice: a row subset).
+  {
+    // Vertices beyond the sparse coverage's edge: attached again, allowed to extrapolate the nearest facet
+    // (the rim and the lip band always, the rest with extrapolate_uncovered; a row subset, so the covered
+    // vertices are not attached twice).
     std::vector<int> uncovered;
-    for (Eigen::Index v = 0; v < V; ++v)
-      if (out.coordinates[v].facet < 0 && (out.on_rim[v] || (!rim.band_distance.empty() && std::isfinite(rim.band_distance[v]))))
+    for (Eigen::Index v = 0; v < V; ++v) {
+      const bool in_band = !rim.band_distance.empty() && std::isfinite(rim.band_distance[v]);
+      if (out.coordinates[v].facet < 0 && (opt.extrapolate_uncovered || out.on_rim[v] || in_band))
         uncovered.push_back(static_cast<int>(v));
+    }
     RowMatrixX3f subset(static_cast<Eigen::Index>(uncovered.size()), 3);
     for (size_t i = 0; i < uncovered.size(); ++i) subset.row(static_cast<Eigen::Index>(i)) = refv.row(uncovered[i]);
     const std::vector<std::uint8_t> all(uncovered.size(), 1);

@@ -43,8 +43,13 @@ struct NormalTransferOptions {
   // but the nearest crossing is then the sheet of skin the reference point lay on.
   bool search_from_prediction = true;
   // A vertex outside every facet may follow the nearest one extrapolated (α, β outside it), when its
-  // point H is at most this far from the facet in its plane; only the mouth rim does (below).
+  // point H is at most this far from the facet in its plane: the mouth rim and the lip band (below) always,
+  // every other vertex with extrapolate_uncovered. Measured (issue 13): of the vertices that truly move more
+  // than 1 mm, 31 % on the sample and 27 % on the unseen-lips variant were outside the solved region (their
+  // error 1.4-1.8 mm RMS where the floor is 0.05-0.35 mm); extrapolating, 18 % and 14 %, and the moving
+  // region's correspondence error 1.82 -> 1.71 mm (sample), 1.92 -> 1.86 mm (variant).
   double max_extrapolation_mm = 6.0;
+  bool extrapolate_uncovered = true;
   // The mouth rim: a reference vertex on an opening of its surface inside the sparse coverage (a boundary
   // loop other than the border, at least `min_opening_mm` across, mostly covered, the largest such: the mouth) is where skin
   // ends, and in every other viseme it is where that viseme's skin ends too. The affine transfer is wrong

@@ -98,6 +98,32 @@ inline void print_correspondence_ladder(const BuiltSample& s, const std::vector<
               present ? std::sqrt(sum / static_cast<double>(present)) : 0.0);
 }
 
+// Coverage (issue 13): the truly moving vertices (more than 1 mm between some two visemes) that the
+// densification did not solve (outside the sparse coverage or seen in too few visemes: the fall-off band or
+// beyond), and their error against the floor's there.
+inline void print_coverage(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth) {
+  const std::vector<int> moving = moving_vertices(truth, 1.0);
+  std::vector<int> band, beyond;
+  for (int v : moving) {
+    if (s.build.dense.weight[v] >= 1) continue;
+    (s.build.dense.weight[v] > 0 ? band : beyond).push_back(v);
+  }
+  auto rms = [&](const std::vector<int>& rows, bool floor) {
+    double sum = 0;
+    for (size_t i = 0; i < truth.size(); ++i) {
+      const Eigen::MatrixX3d shape = floor ? floor_shape(s, truth, static_cast<int>(i))
+                                           : dense_shape(s.build.dense, s.build.visemes[i].fit.alpha);
+      sum += std::pow(rms_over(shape, truth[i], rows), 2);
+    }
+    return std::sqrt(sum / static_cast<double>(truth.size()));
+  };
+  std::printf("  coverage: %zu vertices move more than 1 mm; %zu (%.1f %%) are not solved: %zu in the fall-off band "
+              "(RMS %.3f mm, floor %.3f), %zu beyond it (RMS %.3f mm, floor %.3f)\n",
+              moving.size(), band.size() + beyond.size(),
+              100.0 * static_cast<double>(band.size() + beyond.size()) / static_cast<double>(std::max<size_t>(1, moving.size())),
+              band.size(), rms(band, false), rms(band, true), beyond.size(), rms(beyond, false), rms(beyond, true));
+}
+
 inline CorrespondenceMeasures report_correspondence(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth,
                                                     const char* name) {
   const CorrespondenceMeasures c = correspondence_measures(s, truth);
@@ -106,6 +132,7 @@ inline CorrespondenceMeasures report_correspondence(const BuiltSample& s, const 
               name, c.moving, c.rms_mm, c.normal_mm, c.tangential_mm, c.p95_mm, c.floor_rms_mm, c.ratio(),
               c.worst_viseme.c_str(), c.worst_viseme_rms_mm);
   print_correspondence_ladder(s, truth);
+  print_coverage(s, truth);
   return c;
 }
 

@@ -107,7 +107,7 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
     for (size_t v = 0; v < m.coordinates.size(); ++v) {
       // The mouth rim follows the scans' boundary, or is left missing where the lips close (issue 17, its own
       // case below): this case measures the ray transfer.
-      // The lip band's vertices beyond every facet follow one extrapolated (normal_transfer.h): not counted.
+      // Vertices beyond every facet that follow one extrapolated (normal_transfer.h): not counted.
       if (m.coordinates[v].facet < 0 || m.on_rim[v] || m.coordinates[v].extrapolated) continue;
       ++covered;
       if (m.present[j][v]) {
@@ -178,13 +178,14 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
 TEST_CASE("sample dataset: dense error at the same physical points over the moving region, against the floor") {
   const Sample& s = sample();
   const CorrespondenceMeasures c = report_correspondence(s, true_viseme_locations(s), "sample");
-  // Issue 13's target is 2x the floor; not reached. Measured: 1.817 mm RMS over 3606 moving vertices
-  // (0.786 along the normal, 1.638 sliding), floor 0.389 mm, 4.67x (4.74x before the lip band). The printed
-  // ladder: with true points at the transferred entries 1.344, every entry present 1.012, and no mode prior
-  // 0.390 (the floor). So the transferred entries (1.66 mm from their true places, 86 % present) and the
-  // prior that fills what they leave undetermined each take about half; the bound guards what is reached.
+  // Issue 13's target is 2x the floor; not reached. Measured: 1.713 mm RMS over 3606 moving vertices
+  // (0.739 along the normal, 1.546 sliding), floor 0.389 mm, 4.41x (4.74x before the lip band and the
+  // extrapolated coverage edge). The printed ladder: with true points at the transferred entries 1.196,
+  // every entry present 0.999, and no mode prior 0.390 (the floor). So the transferred entries (1.63 mm
+  // from their true places, 90 % present) and the prior that fills what they leave undetermined each take
+  // about half; the bound guards what is reached.
   CHECK(c.moving > 1000);
-  CHECK(c.ratio() <= 4.9);
+  CHECK(c.ratio() <= 4.7);
 }
 
 TEST_CASE("sample dataset: leave-one-viseme-out errors") {

@@ -107,10 +107,10 @@ TEST_CASE("unseen-lips variant with the lip-spanning triangles kept: /m/ closes 
 
 TEST_CASE("unseen-lips variant: dense error at the same physical points over the moving region, against the floor") {
   const CorrespondenceMeasures c = report_correspondence(variant(), true_viseme_locations(variant()), "unseen-lips variant");
-  // Issue 13's target is 2x the floor; not reached. Measured: 1.920 mm RMS (0.898 along the normal, 1.697
-  // sliding), floor 0.519 mm, 3.70x; ladder: true points 1.221, every entry present 1.051, no prior 0.523;
-  // the transferred entries 1.83 mm from their true places, 83 % present. Before the lip band: 2.580 mm,
-  // 4.97x (entries 72 % present).
+  // Issue 13's target is 2x the floor; not reached. Measured: 1.855 mm RMS (0.813 along the normal, 1.668
+  // sliding), floor 0.519 mm, 3.57x; ladder: true points 1.000, every entry present 0.801, no prior 0.523;
+  // the transferred entries 1.89 mm from their true places, 89 % present. Before the lip band and the
+  // extrapolated coverage edge: 2.580 mm, 4.97x (entries 72 % present).
   CHECK(c.moving > 1000);
-  CHECK(c.ratio() <= 4.0);
+  CHECK(c.ratio() <= 3.9);
 }
