@@ -2,6 +2,7 @@
 #include "dense/normal_transfer.h"
 
 #include <Eigen/Geometry>
+#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -156,6 +157,14 @@ std::vector<FacetCoordinates> attach_to_sparse_mesh(const RowMatrixX3f& vertices
   KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(8));
   tree.buildIndex();
   const size_t k = std::min<size_t>(opt.candidate_facets, nf);
+  // No facet can take a vertex farther than this from every centroid: |HM| ≤ max_attach_distance, and H
+  // lies in the facet (or, extrapolated, within max_extrapolation_mm of it), whose corners lie within
+  // `reach` of its centroid. Far vertices (the back of the head, the neck) skip the Newton solves.
+  double reach = 0;
+  for (int f = 0; f < nf; ++f)
+    for (int j = 0; j < 3; ++j) reach = std::max(reach, (sparse.row(tris(f, j)).transpose() - cloud.pts[f]).norm());
+  const double extra = extrapolate ? opt.max_extrapolation_mm : 0.0;
+  const double farthest = opt.max_attach_distance + extra + reach + 1.0;  // + 1 mm: the inside tolerance
   // Every vertex is independent: a fixed split into chunks, so the result does not depend on the threads.
   constexpr int kChunks = 16;
   const int n = static_cast<int>(vertices.rows());
@@ -166,6 +175,7 @@ std::vector<FacetCoordinates> attach_to_sparse_mesh(const RowMatrixX3f& vertices
     for (int v = begin; v < end; ++v) {
       const Eigen::Vector3d M = vertices.row(v).cast<double>().transpose();
       const size_t found = tree.knnSearch(M.data(), k, idx.data(), d2.data());
+      if (found == 0 || d2[0] > farthest * farthest) continue;
       const bool may_extrapolate = extrapolate && (*extrapolate)[v];
       // Best facet inside (smallest |HM|); for a vertex that may extrapolate, also the facet whose plane point
       // H is nearest to it (used when no facet contains the vertex).
@@ -464,26 +474,42 @@ std::vector<PredictedLine> predicted_lines(const std::vector<FacetCoordinates>& 
   return lines;
 }
 
+// The lip band's shift of the search lines in one viseme (NormalTransferOptions::lip_band_mm): at each
+// snapped rim vertex, its snapped point minus its line's origin; zero beyond the band; harmonic in between
+// (a hidden rim vertex is free like the band): the graph Laplacian's equations deg(v)·s_v − Σ_u s_u = 0 over
+// the free vertices, one sparse Cholesky solve (the same at any mesh density, unlike a fixed number of
+// smoothing sweeps). V × 3.
 Eigen::MatrixX3d lip_band_shift(const MouthRim& rim, const std::vector<PredictedLine>& lines,
-                                const Eigen::MatrixX3d& pos, const std::vector<std::uint8_t>& present, int iterations) {
+                                const Eigen::MatrixX3d& pos, const std::vector<std::uint8_t>& present) {
   const Eigen::Index V = static_cast<Eigen::Index>(rim.band_distance.size());
   Eigen::MatrixX3d shift = Eigen::MatrixX3d::Zero(V, 3);
-  std::vector<int> free;
+  std::vector<int> unknown(V, -1), free;
   for (Eigen::Index v = 0; v < V; ++v) {
     if (!std::isfinite(rim.band_distance[v])) continue;
-    if (rim.on_rim[v] && present[v] && lines[v].valid) shift.row(v) = pos.row(v) - lines[v].origin.transpose();
-    else free.push_back(static_cast<int>(v));
-  }
-  for (int it = 0; it < iterations; ++it) {
-    Eigen::MatrixX3d next = shift;
-    for (int v : free) {
-      if (rim.neighbours[v].empty()) continue;
-      Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
-      for (int u : rim.neighbours[v]) sum += shift.row(u);  // beyond the band: 0, the outer edge
-      next.row(v) = sum / static_cast<double>(rim.neighbours[v].size());
+    if (rim.on_rim[v] && present[v] && lines[v].valid) {
+      shift.row(v) = pos.row(v) - lines[v].origin.transpose();
+    } else {
+      unknown[v] = static_cast<int>(free.size());
+      free.push_back(static_cast<int>(v));
     }
-    shift.swap(next);
   }
+  if (free.empty()) return shift;
+  std::vector<Eigen::Triplet<double>> entries;
+  Eigen::MatrixX3d rhs = Eigen::MatrixX3d::Zero(static_cast<Eigen::Index>(free.size()), 3);
+  for (size_t i = 0; i < free.size(); ++i) {
+    const int v = free[i];
+    entries.emplace_back(static_cast<int>(i), static_cast<int>(i), static_cast<double>(std::max<size_t>(1, rim.neighbours[v].size())));
+    for (int u : rim.neighbours[v]) {
+      if (unknown[u] >= 0) entries.emplace_back(static_cast<int>(i), unknown[u], -1.0);
+      else rhs.row(static_cast<Eigen::Index>(i)) += shift.row(u);  // a snapped rim vertex; beyond the band: 0
+    }
+  }
+  Eigen::SparseMatrix<double> laplacian(static_cast<Eigen::Index>(free.size()), static_cast<Eigen::Index>(free.size()));
+  laplacian.setFromTriplets(entries.begin(), entries.end());
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(laplacian);
+  if (solver.info() != Eigen::Success) return Eigen::MatrixX3d::Zero(V, 3);  // (cannot happen: the band has an edge)
+  const Eigen::MatrixX3d solved = solver.solve(rhs);
+  for (size_t i = 0; i < free.size(); ++i) shift.row(free[i]) = solved.row(static_cast<Eigen::Index>(i));
   return shift;
 }
 
@@ -570,7 +596,7 @@ void match_viseme(const std::vector<TransferViseme>& visemes, int j, int referen
     if (rim) {
       const ScanBoundary boundary = scan_boundary(*vis.positions, *vis.triangles);
       hits += snap_rim(*rim, refv, lines, boundary, opt, &pos, &present, &out.rim_snapped[j], &out.rim_hidden[j]);
-      if (!rim->band_distance.empty()) shift = lip_band_shift(*rim, lines, pos, present, opt.lip_band_iterations);
+      if (!rim->band_distance.empty()) shift = lip_band_shift(*rim, lines, pos, present);
     }
     hits += cast_lines(caster, lines, out.on_rim, shift, opt, &pos, &present);
   }

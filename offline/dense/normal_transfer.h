@@ -77,13 +77,11 @@ struct NormalTransferOptions {
   // fall-off), and where covered its rays hit 3-5 mm from the true point (unseen-lips variant at /m/). So a
   // band vertex outside every facet follows the nearest one extrapolated, like the rim; and in each viseme
   // its search line starts where the rim says the lips went: moved by the rim's own correction (snapped
-  // point minus predicted point), spread harmonically over the band (lip_band_iterations Jacobi sweeps) and
-  // zero at its outer edge. Measured, moving-region RMS at the same physical points / /m/ opening (band 0 →
-  // 10 mm): unseen-lips variant 2.58 → 1.92 mm, 1.8 → 1.4 %; with the lip-spanning triangles kept 2.77 →
+  // point minus predicted point), spread harmonically over the band and zero beyond it. Measured,
+  // moving-region RMS at the same physical points / /m/ opening (band 0 → 10 mm): unseen-lips variant 2.58 → 1.92 mm, 1.8 → 1.4 %; with the lip-spanning triangles kept 2.77 →
   // 2.21 mm, 3.6 → 2.3 %; sample 1.84 → 1.82 mm, 0 %, whole-sequence RMS 1.093 → 1.062 mm, lip error
   // 5.47 → 5.53 mm, ray misses 2312 → 2098 (more at O 9 S, fewer elsewhere). A 5 mm band: variant /m/ 3.5 %.
   double lip_band_mm = 10.0;
-  int lip_band_iterations = 200;
 };
 
 // Solves M = H(α,β) + t·N(α,β) for one facet. Returns false when no start converges.
