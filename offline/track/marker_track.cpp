@@ -51,6 +51,27 @@ std::vector<int> match_labels(const MarkerSequence& markers, const SparseModel& 
   return capture_of_model;
 }
 
+// The capture's head motion (r->head, r->excluded_frames) and the rigid transform from its head frame into
+// the model's (r->rigid_fit_rms_mm). A model built from a stabilised capture (no rigid markers,
+// sparse_modes.h compensate_head_motion) takes this capture as stabilised in the same head frame: identity.
+Eigen::Matrix4d align_capture(const MarkerSequence& markers, const SparseModel& model,
+                              const std::vector<int>& capture_of_model, const std::vector<int>& rigid,
+                              const MarkerTrackOptions& options, MarkerTrackResult* r) {
+  if (model.rigid_markers.empty()) {
+    r->head = identity_head_motion(markers);
+    r->excluded_frames = r->head.excluded_frames;
+    if (r->head.aligned_frames.empty()) throw Error("no frame shows a marker; nothing to track");
+    return Eigen::Matrix4d::Identity();
+  }
+  if (rigid.size() < 3)
+    throw Error("the capture has " + std::to_string(rigid.size()) + " of the model's " +
+                std::to_string(model.rigid_markers.size()) + " rigid markers; expected at least 3 (matched by label)");
+  r->head = estimate_head_motion(markers, rigid, options.head);
+  r->excluded_frames = r->head.excluded_frames;
+  if (r->head.aligned_frames.empty()) throw Error("no frame shows 3 rigid markers; nothing to track");
+  return capture_to_model(r->head, model, capture_of_model, r->rigid_fit_rms_mm);
+}
+
 }  // namespace
 
 MarkerTrackResult track_from_markers(const MarkerSequence& markers, const SparseModel& model,
@@ -64,23 +85,7 @@ MarkerTrackResult track_from_markers(const MarkerSequence& markers, const Sparse
     is_rigid[size_t(i)] = 1;
     if (capture_of_model[size_t(i)] >= 0) rigid.push_back(capture_of_model[size_t(i)]);
   }
-  Eigen::Matrix4d G = Eigen::Matrix4d::Identity();
-  if (model.rigid_markers.empty()) {
-    // A model built from a stabilised capture: the capture to track is taken as stabilised in the same head
-    // frame (sparse_modes.h, compensate_head_motion).
-    r.head = identity_head_motion(markers);
-    r.excluded_frames = r.head.excluded_frames;
-    if (r.head.aligned_frames.empty()) throw Error("no frame shows a marker; nothing to track");
-  } else {
-    if (rigid.size() < 3)
-      throw Error("the capture has " + std::to_string(rigid.size()) + " of the model's " +
-                  std::to_string(model.rigid_markers.size()) +
-                  " rigid markers; expected at least 3 (matched by label)");
-    r.head = estimate_head_motion(markers, rigid, options.head);
-    r.excluded_frames = r.head.excluded_frames;
-    if (r.head.aligned_frames.empty()) throw Error("no frame shows 3 rigid markers; nothing to track");
-    G = capture_to_model(r.head, model, capture_of_model, r.rigid_fit_rms_mm);
-  }
+  const Eigen::Matrix4d G = align_capture(markers, model, capture_of_model, rigid, options, &r);
 
   // Per-marker normal-equation terms.
   std::vector<Eigen::MatrixXd> gram(static_cast<size_t>(N));
