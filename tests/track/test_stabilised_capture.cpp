@@ -1,4 +1,4 @@
-// ctest: one-process, release-only
+// ctest: one-process
 // A capture that is already stabilised (in the head frame) and issue 13's hard set-up: 5 rigid markers on the
 // forehead only. The sparse stage with head-motion compensation off (SparseModesOptions::
 // compensate_head_motion = false, `--rigid-markers none`) against the same stage with it on, both against
