@@ -8,12 +8,12 @@
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <queue>
 #include <nanoflann.hpp>
 
 #include "common/error.h"
 #include "common/mesh_boundary.h"
 #include "common/parallel_for.h"
+#include "common/surface_distance.h"
 #include "dense/closest_point.h"
 #include "dense/ray_caster.h"
 
@@ -292,35 +292,24 @@ MouthRim mouth_rim(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles,
   return rim;
 }
 
-// Fills rim.band_distance (Dijkstra along the reference's edges from the rim, up to `width` mm) and the
-// neighbours of the vertices within it.
+// Fills rim.band_distance (surface distance from the rim, up to `width` mm) and the neighbours of the
+// vertices within it.
 void lip_band(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles, double width, MouthRim* rim) {
   const Eigen::Index V = vertices.rows();
-  std::vector<std::vector<std::pair<int, double>>> edges(V);
+  std::vector<int> rim_vertices;
+  for (Eigen::Index v = 0; v < V; ++v)
+    if (rim->on_rim[v]) rim_vertices.push_back(static_cast<int>(v));
+  rim->band_distance = surface_distance(vertices, triangles, rim_vertices, width);
+  rim->neighbours.assign(V, {});
   for (Eigen::Index f = 0; f < triangles.rows(); ++f)
     for (int e = 0; e < 3; ++e) {
       const int a = triangles(f, e), b = triangles(f, (e + 1) % 3);
-      const double len = (vertices.row(a) - vertices.row(b)).cast<double>().norm();
-      edges[a].emplace_back(b, len), edges[b].emplace_back(a, len);
+      if (std::isfinite(rim->band_distance[a])) rim->neighbours[a].push_back(b);
+      if (std::isfinite(rim->band_distance[b])) rim->neighbours[b].push_back(a);
     }
-  rim->band_distance.assign(V, std::numeric_limits<double>::infinity());
-  rim->neighbours.assign(V, {});
-  using Item = std::pair<double, int>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
-  for (Eigen::Index v = 0; v < V; ++v)
-    if (rim->on_rim[v]) rim->band_distance[v] = 0, heap.emplace(0.0, static_cast<int>(v));
-  while (!heap.empty()) {
-    const auto [dv, v] = heap.top();
-    heap.pop();
-    if (dv > rim->band_distance[v]) continue;
-    for (const auto& [u, len] : edges[v])
-      if (dv + len < rim->band_distance[u] && dv + len <= width) rim->band_distance[u] = dv + len, heap.emplace(dv + len, u);
-  }
-  for (Eigen::Index v = 0; v < V; ++v) {
-    if (!std::isfinite(rim->band_distance[v])) continue;
-    for (const auto& edge : edges[v]) rim->neighbours[v].push_back(edge.first);
-    std::sort(rim->neighbours[v].begin(), rim->neighbours[v].end());
-    rim->neighbours[v].erase(std::unique(rim->neighbours[v].begin(), rim->neighbours[v].end()), rim->neighbours[v].end());
+  for (std::vector<int>& around : rim->neighbours) {
+    std::sort(around.begin(), around.end());
+    around.erase(std::unique(around.begin(), around.end()), around.end());
   }
 }
 

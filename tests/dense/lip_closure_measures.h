@@ -8,11 +8,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <queue>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "common/mesh_boundary.h"
+#include "common/surface_distance.h"
 #include "dense/built_sample.h"
 #include "dense/mouth_opening.h"
 
@@ -238,27 +239,8 @@ inline void print_floor_openings(const BuiltSample& s, const std::vector<Eigen::
 
 // Surface distance (mm, along the reference's edges) from the mouth rim to every model vertex.
 inline std::vector<double> distance_from_rim(const BuiltSample& s) {
-  const RowMatrixX3f& x = s.build.reference_head;
-  const RowMatrixX3i& t = s.build.model.mean.triangles;
-  std::vector<std::vector<std::pair<int, double>>> edges(x.rows());
-  for (Eigen::Index f = 0; f < t.rows(); ++f)
-    for (int e = 0; e < 3; ++e) {
-      const int a = t(f, e), b = t(f, (e + 1) % 3);
-      const double len = (x.row(a) - x.row(b)).cast<double>().norm();
-      edges[a].emplace_back(b, len), edges[b].emplace_back(a, len);
-    }
-  std::vector<double> dist(x.rows(), 1e30);
-  using Item = std::pair<double, int>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
-  for (int v : mouth_rim_vertices(s)) dist[v] = 0, heap.emplace(0.0, v);
-  while (!heap.empty()) {
-    const auto [dv, v] = heap.top();
-    heap.pop();
-    if (dv > dist[v]) continue;
-    for (const auto& [u, len] : edges[v])
-      if (dv + len < dist[u]) dist[u] = dv + len, heap.emplace(dist[u], u);
-  }
-  return dist;
+  return surface_distance(s.build.reference_head, s.build.model.mean.triangles, mouth_rim_vertices(s),
+                          std::numeric_limits<double>::infinity());
 }
 
 // Where an opening left at the closed viseme comes from: the model's opening there with its vertices
