@@ -17,13 +17,13 @@ uint32_t groups(int n, int size) { return static_cast<uint32_t>((n + size - 1) /
 constexpr VkBufferUsageFlags kStorage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
 }  // namespace
 
-BlendGeometry blend_geometry(const DenseModel& model) {
+BlendGeometry blend_geometry(const ModelGeometry& model) {
   BlendGeometry g;
-  g.vertex_count = model.vertex_count();
-  g.mode_count = model.mode_count();
-  g.mean = {model.mean.positions.data(), static_cast<size_t>(model.mean.positions.size())};
-  g.modes = {model.position_modes.data(), static_cast<size_t>(model.position_modes.size())};
-  g.triangles = {model.mean.triangles.data(), static_cast<size_t>(model.mean.triangles.size())};
+  g.vertex_count = model.vertex_count;
+  g.mode_count = model.mode_count;
+  g.mean = model.mean;
+  g.modes = model.modes;
+  g.triangles = model.triangles;
   return g;
 }
 

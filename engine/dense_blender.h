@@ -14,6 +14,7 @@
 
 #include "common/dense_model.h"
 #include "gpu_resources.h"
+#include "model_geometry.h"
 #include "screen_bounds.h"
 
 namespace dh {
@@ -32,7 +33,7 @@ struct BlendGeometry {
   float synthetic_mode_value = 0.01f;
 };
 
-BlendGeometry blend_geometry(const DenseModel& model);  // views into `model`
+BlendGeometry blend_geometry(const ModelGeometry& geometry);  // views into `geometry` (face and parts)
 
 // CSR vertex -> incident faces: faces of vertex v are faces[offsets[v] .. offsets[v+1]).
 struct VertexFaceAdjacency {

@@ -16,14 +16,13 @@ namespace dh {
 
 namespace {
 
-// RGBA8 copy of the texture (any channel count), or a 1×1 skin tone when the mesh has none.
-Image rgba_texture(const Mesh& mesh) {
+// RGBA8 copy of the texture (any channel count), or a 1×1 skin tone when there is none.
+Image rgba_texture(const Image& in) {
   Image out;
-  if (mesh.texture.empty() || mesh.texture.channels < 1) {
+  if (in.empty() || in.channels < 1) {
     out = {1, 1, 4, {200, 160, 140, 255}};
     return out;
   }
-  const Image& in = mesh.texture;
   out.width = in.width;
   out.height = in.height;
   out.channels = 4;
@@ -43,11 +42,11 @@ Image rgba_texture(const Mesh& mesh) {
 
 }  // namespace
 
-FaceRenderer::FaceRenderer(const GpuContext& ctx, const RenderTarget& target, const Mesh& mesh,
-                           const FaceRendererOptions& options)
+FaceRenderer::FaceRenderer(const GpuContext& ctx, const RenderTarget& target, const ModelGeometry& geometry,
+                           const Image& texture, const FaceRendererOptions& options)
     : ctx_(ctx), clip_to_bounds_(options.clip_to_bounds) {
   try {
-    upload_surface(mesh);
+    upload_surface(geometry, texture);
     create_descriptor_set();
     // Pipelines for the target's formats (dynamic rendering: no render pass objects).
     VkPhysicalDeviceFeatures features;
@@ -61,19 +60,16 @@ FaceRenderer::FaceRenderer(const GpuContext& ctx, const RenderTarget& target, co
   }
 }
 
-// UVs, the texture and the per-frame buffers.
-void FaceRenderer::upload_surface(const Mesh& mesh) {
-  // UVs: per vertex, or zeros (the 1×1 texture then gives a flat skin tone).
-  std::vector<float> uvs(2 * size_t(mesh.vertex_count()), 0.0f);
-  if (mesh.uvs.rows() == mesh.vertex_count()) std::memcpy(uvs.data(), mesh.uvs.data(), uvs.size() * sizeof(float));
-  uvs_ = upload_buffer(ctx_, std::span<const float>(uvs), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+// The surface attributes (UVs and albedo per vertex), the texture and the per-frame buffers.
+void FaceRenderer::upload_surface(const ModelGeometry& geometry, const Image& texture) {
+  surface_ = upload_buffer(ctx_, std::span<const float>(geometry.surface), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
   frame_ubo_ = GpuBuffer(ctx_, sizeof(gpu::FrameUniforms),
                          VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
   markers_ = GpuBuffer(ctx_, kMaxMarkers * 3 * sizeof(float),
                        VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
 
   // Texture: staging copy into an sRGB image (sampling returns linear values).
-  const Image tex = rgba_texture(mesh);
+  const Image tex = rgba_texture(texture);
   texture_ = GpuImage(ctx_, {uint32_t(tex.width), uint32_t(tex.height), VK_FORMAT_R8G8B8A8_SRGB,
                             VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT});
   {
@@ -172,19 +168,22 @@ VkPipeline FaceRenderer::create_pipeline(PipelineKind kind, const RenderTarget& 
   stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
   stages[1].module = shader.frag;
 
-  // Positions, normals, UVs and the heat map's difference; the markers: positions only.
-  const VkVertexInputBindingDescription vbind[] = {{0, 12, VK_VERTEX_INPUT_RATE_VERTEX},
-                                                   {1, 12, VK_VERTEX_INPUT_RATE_VERTEX},
-                                                   {2, 8, VK_VERTEX_INPUT_RATE_VERTEX},
-                                                   {3, 12, VK_VERTEX_INPUT_RATE_VERTEX}};
+  // Positions, normals, the surface attributes (UV + albedo, ModelGeometry::surface) and the heat map's
+  // difference; the markers: positions only.
+  const VkVertexInputBindingDescription vbind[] = {
+      {0, 12, VK_VERTEX_INPUT_RATE_VERTEX},
+      {1, 12, VK_VERTEX_INPUT_RATE_VERTEX},
+      {2, ModelGeometry::kSurfaceFloats * sizeof(float), VK_VERTEX_INPUT_RATE_VERTEX},
+      {3, 12, VK_VERTEX_INPUT_RATE_VERTEX}};
   const VkVertexInputAttributeDescription vattr[] = {{DH_LOC_POSITION, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
                                                      {DH_LOC_NORMAL, 1, VK_FORMAT_R32G32B32_SFLOAT, 0},
                                                      {DH_LOC_UV, 2, VK_FORMAT_R32G32_SFLOAT, 0},
-                                                     {DH_LOC_DIFFERENCE, 3, VK_FORMAT_R32G32B32_SFLOAT, 0}};
+                                                     {DH_LOC_DIFFERENCE, 3, VK_FORMAT_R32G32B32_SFLOAT, 0},
+                                                     {DH_LOC_ALBEDO, 2, VK_FORMAT_R32G32B32A32_SFLOAT, 8}};
   auto vertex_input = vk_info<VkPipelineVertexInputStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO);
   vertex_input.vertexBindingDescriptionCount = marker ? 1 : 4;
   vertex_input.pVertexBindingDescriptions = vbind;
-  vertex_input.vertexAttributeDescriptionCount = marker ? 1 : 4;
+  vertex_input.vertexAttributeDescriptionCount = marker ? 1 : 5;
   vertex_input.pVertexAttributeDescriptions = vattr;
   auto assembly = vk_info<VkPipelineInputAssemblyStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO);
   assembly.topology = marker ? VK_PRIMITIVE_TOPOLOGY_POINT_LIST : VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
@@ -343,7 +342,7 @@ void FaceRenderer::record(VkCommandBuffer cmd, RenderTarget& target, const Dense
   vkCmdSetViewport(cmd, 0, 1, &viewport);
   vkCmdSetScissor(cmd, 0, 1, &area);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set_, 0, nullptr);
-  const VkBuffer vertex_buffers[] = {blender.positions().buffer(), blender.normals().buffer(), uvs_.buffer(),
+  const VkBuffer vertex_buffers[] = {blender.positions().buffer(), blender.normals().buffer(), surface_.buffer(),
                                      blender.difference().buffer()};
   const VkDeviceSize offsets[] = {0, 0, 0, 0};
   vkCmdBindVertexBuffers(cmd, 0, 4, vertex_buffers, offsets);

@@ -9,6 +9,7 @@
 
 #include "common/mesh.h"
 #include "gpu_resources.h"
+#include "model_geometry.h"
 #include "render_target.h"
 #include "screen_bounds.h"
 #include "shared_layout.h"
@@ -55,8 +56,9 @@ class FaceRenderer {
  public:
   static constexpr int kMaxMarkers = 4096;  // vkCmdUpdateBuffer carries ≤ 64 KiB
 
-  // `mesh` provides UVs and the texture (positions and normals come from the blender every frame).
-  FaceRenderer(const GpuContext& ctx, const RenderTarget& target, const Mesh& mesh,
+  // `geometry` provides the surface attributes (UVs, albedo) and `texture` the skin's colour map, or a
+  // plain skin tone when empty (positions and normals come from the blender every frame).
+  FaceRenderer(const GpuContext& ctx, const RenderTarget& target, const ModelGeometry& geometry, const Image& texture,
                const FaceRendererOptions& options = {});
   ~FaceRenderer();
   FaceRenderer(const FaceRenderer&) = delete;
@@ -76,13 +78,13 @@ class FaceRenderer {
 
  private:
   enum class PipelineKind { face, wire, marker };
-  void upload_surface(const Mesh& mesh);
+  void upload_surface(const ModelGeometry& geometry, const Image& texture);
   void create_descriptor_set();
   VkPipeline create_pipeline(PipelineKind kind, const RenderTarget& target, bool flat_fragment) const;
   void destroy();
   const GpuContext& ctx_;
   bool clip_to_bounds_ = true;
-  GpuBuffer uvs_, frame_ubo_, markers_;
+  GpuBuffer surface_, frame_ubo_, markers_;
   GpuImage texture_;
   VkSampler sampler_ = VK_NULL_HANDLE;
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;

@@ -16,8 +16,9 @@ constexpr uint32_t kStamps = 4;
 FrameLoop::FrameLoop(GpuContext& context, const DenseModel& model, const RenderTarget& target,
                      const FrameLoopOptions& options)
     : context_(context) {
-  blender_ = std::make_unique<DenseBlender>(context, blend_geometry(model));
-  renderer_ = std::make_unique<FaceRenderer>(context, target, model.mean, options.face);
+  const ModelGeometry geometry = model_geometry(model);  // face and parts, uploaded here, not kept
+  blender_ = std::make_unique<DenseBlender>(context, blend_geometry(geometry));
+  renderer_ = std::make_unique<FaceRenderer>(context, target, geometry, model.mean.texture, options.face);
   if (model.sparse && model.sparse->mode_count() == model.mode_count()) sparse_ = model.sparse;
   try {
     create_slots(options.profile);

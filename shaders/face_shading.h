@@ -10,6 +10,7 @@ layout(location = 0) in vec3 v_camera_position;
 layout(location = 1) in vec3 v_camera_normal;
 layout(location = 2) in vec2 v_uv;
 layout(location = 3) in float v_difference_mm;
+layout(location = 4) in vec4 v_albedo;  // a head part's albedo (mouth, teeth, eyes), or w = 1: the skin
 
 layout(std140, set = 0, binding = DH_BIND_FRAME) uniform Frame { FrameUniforms frame; };
 layout(set = 0, binding = DH_BIND_TEXTURE) uniform sampler2D albedo_map;
@@ -46,7 +47,8 @@ void main() {
   vec3 n = normalize(v_camera_normal);
   if (!gl_FrontFacing) n = -n;  // open mesh: the inside of the lips / mouth is seen from the back
   vec3 view = normalize(-v_camera_position);
-  vec3 albedo = mix(kPlainSkin, texture(albedo_map, v_uv).rgb, frame.surface.x);
+  vec3 skin = mix(kPlainSkin, texture(albedo_map, v_uv).rgb, frame.surface.x);
+  vec3 albedo = v_albedo.w > 0.5 ? skin : v_albedo.rgb;
   if (frame.surface.y > 0.0) albedo = heat_color(v_difference_mm / frame.surface.z);
   vec3 radiance = albedo * frame.shading.x + light(n, view, frame.key_light, albedo) +
                   light(n, view, frame.fill_light, albedo);

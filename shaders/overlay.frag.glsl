@@ -9,6 +9,7 @@ layout(location = 0) in vec3 v_camera_position;
 layout(location = 1) in vec3 v_camera_normal;
 layout(location = 2) in vec2 v_uv;
 layout(location = 3) in float v_difference_mm;
+layout(location = 4) in vec4 v_albedo;
 
 layout(location = DH_OUT_COLOR) out vec4 out_color;
 

@@ -56,6 +56,7 @@ using mat4 = glm::mat4;
 #define DH_LOC_NORMAL 1
 #define DH_LOC_UV 2
 #define DH_LOC_DIFFERENCE 3  // DenseBlender::difference(), the heat map's displacement
+#define DH_LOC_ALBEDO 4      // linear RGB albedo, w: 1 = use the texture at the UV instead (ModelGeometry)
 
 // Fragment outputs (colour attachments of the face pass, in this order).
 #define DH_OUT_COLOR 0     // RGBA16F, linear radiance, alpha = coverage

@@ -99,6 +99,7 @@ dh_test_area(dense offline_dense offline_synth)
 dh_test_area(track offline_track offline_synth offline_dense test_synthetic_capture)
 dh_test_area(player offline player_playback)
 dh_test_area(engine engine offline_formats)
+dh_test_area(head engine offline_dense offline_synth offline_formats)
 
 add_subdirectory(fuzz)
 

@@ -1,6 +1,9 @@
 #include "common/mesh_normals.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
+
+#include "common/parallel_for.h"
 
 namespace dh {
 
@@ -52,6 +55,26 @@ Eigen::MatrixX3d vertex_normals(const Eigen::MatrixX3d& positions, const RowMatr
     if (length > 0) normals.row(v) /= length;
   }
   return normals;
+}
+
+Eigen::MatrixXf secant_normal_modes(const RowMatrixX3f& mean, const RowMatrixX3i& triangles,
+                                    const Eigen::MatrixXf& modes, const Eigen::VectorXd& sigma, int threads) {
+  const Eigen::Index V = mean.rows();
+  const int q = static_cast<int>(modes.cols());
+  Eigen::MatrixXf normal_modes(3 * V, q);
+  parallel_for(q, threads, [&](int k) {
+    const float s = static_cast<float>(std::max(1e-6, sigma[k]));
+    RowMatrixX3f plus = mean, minus = mean;
+    for (Eigen::Index v = 0; v < V; ++v) {
+      const Eigen::RowVector3f delta = s * modes.block<3, 1>(3 * v, k).transpose();
+      plus.row(v) += delta;
+      minus.row(v) -= delta;
+    }
+    const RowMatrixX3f np = vertex_normals(plus, triangles), nm = vertex_normals(minus, triangles);
+    for (Eigen::Index v = 0; v < V; ++v)
+      normal_modes.block<3, 1>(3 * v, k) = ((np.row(v) - nm.row(v)) / (2 * s)).transpose();
+  });
+  return normal_modes;
 }
 
 }  // namespace dh

@@ -234,21 +234,7 @@ DenseModel assemble_dense_model(const BuildResult& r, const Mesh& ref, int threa
   dm.mean.texture_name = ref.texture_name;
   dm.mean.normals = vertex_normals(dm.mean.positions, dm.mean.triangles);
   dm.position_modes = r.dense.modes.cast<float>();
-  dm.normal_modes.resize(dm.position_modes.rows(), q);
-  parallel_for(q, threads, [&](int k) {
-    // glTF blends NORMAL deltas linearly in the weight (α_k): the delta per unit α, taken as the change
-    // of the normals over ±1σ (a secant, so it stays a good fit across the range the face moves in).
-    const double s = std::max(1e-6, model.sigma[k]);
-    RowMatrixX3f plus = dm.mean.positions, minus = dm.mean.positions;
-    for (Eigen::Index v = 0; v < plus.rows(); ++v) {
-      const Eigen::RowVector3f delta = (s * r.dense.modes.block<3, 1>(3 * v, k)).cast<float>().transpose();
-      plus.row(v) += delta;
-      minus.row(v) -= delta;
-    }
-    const RowMatrixX3f np = vertex_normals(plus, dm.mean.triangles), nm = vertex_normals(minus, dm.mean.triangles);
-    for (Eigen::Index v = 0; v < plus.rows(); ++v)
-      dm.normal_modes.block<3, 1>(3 * v, k) = ((np.row(v) - nm.row(v)) / static_cast<float>(2 * s)).transpose();
-  });
+  dm.normal_modes = secant_normal_modes(dm.mean.positions, dm.mean.triangles, dm.position_modes, model.sigma, threads);
   for (int k = 0; k < q; ++k) dm.mode_names.push_back("mode" + std::to_string(k + 1));
   dm.sigma = model.sigma;
   dm.explained_variance = model.explained_variance;
@@ -406,11 +392,16 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   // 7. The DenseModel.
   t0 = std::chrono::steady_clock::now();
   r.model = assemble_dense_model(r, scans[r.reference].mesh, opt.threads);
+  if (opt.head_parts) {  // the mouth interior, the eyes, the hole patches (issue 14)
+    r.parts = add_head_parts(r.model, front_view_frame(r), opt.parts);
+    for (const std::string& line : r.parts.messages) log.say(line);
+    r.warnings.insert(r.warnings.end(), r.parts.warnings.begin(), r.parts.warnings.end());
+  }
   log.say("model: " + std::to_string(r.model.vertex_count()) + " vertices, " +
-          std::to_string(r.model.mean.triangle_count()) + " triangles, " + std::to_string(q) + " morph targets" +
-          log.done("model", t0));
+          std::to_string(r.model.mean.triangle_count()) + " triangles, " + std::to_string(q) + " morph targets, " +
+          std::to_string(r.model.parts.size()) + " head parts" + log.done("model", t0));
 
-  // 8. The mouth openings, model vs scan.
+  // 8. The mouth openings, model vs scan (the face alone: the parts behind it are not the scan's).
   if (opt.mouth_openings) {
     t0 = std::chrono::steady_clock::now();
     r.openings = mouth_openings(r, alpha, registered, scans, opt);

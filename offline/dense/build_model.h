@@ -20,6 +20,7 @@
 #include "common/marker_sequence.h"
 #include "common/mesh.h"
 #include "dense/densify.h"
+#include "dense/head_parts.h"
 #include "dense/mouth_opening.h"
 #include "dense/normal_transfer.h"
 #include "dense/sparse_scan_fit.h"
@@ -39,6 +40,8 @@ struct BuildOptions {
   DensifyOptions densify;
   bool weight_visemes_by_fit = true;         // densify weights (median ICP RMS / RMS_i)², capped at 1
   bool leave_one_out = true;                 // leave-one-viseme-out errors (report)
+  bool head_parts = true;                    // mouth cavity, teeth, eyeballs, hole patches (head_parts.h)
+  HeadPartsOptions parts;
   bool mouth_openings = true;                // every viseme rebuilt and its scan seen from the front (report)
   bool mouth_opening_images = false;         // … and their pictures kept (report.html)
   int threads = 2;                           // every stage's workers, the sparse stage's too (sparse.threads is
@@ -70,6 +73,7 @@ struct BuildResult {
   DensifyResult dense;
   DensifyOptions densify_options;  // as used: the options' with the viseme weights and the mode prior filled in
   DenseModel model;
+  HeadPartsResult parts;        // what add_head_parts found and built (the parts are in model.parts)
   MouthOpeningResult openings;  // every viseme rebuilt through the model vs its scan, seen from the front
   std::vector<StageTime> timings;
   std::vector<std::string> warnings;

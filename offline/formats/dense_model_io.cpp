@@ -95,7 +95,7 @@ struct AccessorBuilder {
 };
 
 // The animation block (see dense_model_io.h); its data appended to `bin`, its accessors to `accessors`.
-json weight_animation(const WeightAnimation& animation, int q, BinBuilder& bin, json& accessors,
+json weight_animation(const WeightAnimation& animation, int q, int nodes, BinBuilder& bin, json& accessors,
                       const std::string& file) {
   const std::size_t K = animation.times.size();
   if (K == 0 || animation.weights.size() != K * std::size_t(q))
@@ -120,9 +120,11 @@ json weight_animation(const WeightAnimation& animation, int q, BinBuilder& bin, 
        {"componentType", kFloat},
        {"count", animation.weights.size()},
        {"type", "SCALAR"}});
+  json channels = json::array();  // the head's node and every part's: they share the face's α
+  for (int node = 0; node < nodes; ++node) channels.push_back({{"sampler", 0}, {"target", {{"node", node}, {"path", "weights"}}}});
   return {{"name", animation.name},
           {"samplers", json::array({{{"input", input}, {"output", input + 1}, {"interpolation", "LINEAR"}}})},
-          {"channels", json::array({{{"sampler", 0}, {"target", {{"node", 0}, {"path", "weights"}}}}})}};
+          {"channels", std::move(channels)}};
 }
 
 void write_glb(const std::filesystem::path& path, const DenseModel& model, const WeightAnimation* animation);
@@ -173,6 +175,23 @@ void check_writable(const DenseModel& model, const std::string& file) {
   require_finite(model.normal_modes.cast<double>(), file, "normal_modes");
   require_finite(model.sigma, file, "sigma");
   require_finite(model.explained_variance, file, "explained_variance");
+  for (const ModelPart& part : model.parts) {
+    const int n = part.vertex_count();
+    const std::string what = "part '" + part.name + "'";
+    if (n == 0 || part.mesh.triangle_count() == 0) throw fail(what + " has no vertices or no triangles");
+    if (part.mesh.triangles.minCoeff() < 0 || part.mesh.triangles.maxCoeff() >= n) throw fail(what + ": a triangle index is out of range");
+    if (part.position_modes.rows() != 3 * n || part.position_modes.cols() != q)
+      throw fail(what + ": position_modes is not 3V × q (" + std::to_string(3 * n) + " × " + std::to_string(q) + ")");
+    if (part.normal_modes.cols() != 0 && (part.normal_modes.rows() != 3 * n || part.normal_modes.cols() != q))
+      throw fail(what + ": normal_modes is not 3V × q or empty");
+    if (part.mesh.uvs.rows() != n && part.albedo.rows() != n) throw fail(what + " has neither UVs nor a colour per vertex");
+    if (!part.face_vertex.empty() && static_cast<int>(part.face_vertex.size()) != n)
+      throw fail(what + ": face_vertex has " + std::to_string(part.face_vertex.size()) + " entries, expected " + std::to_string(n));
+    for (int f : part.face_vertex)
+      if (f < -1 || f >= V) throw fail(what + ": face_vertex " + std::to_string(f) + " is not a face vertex");
+    require_finite(part.mesh.positions.cast<double>(), file, (what + "'s positions").c_str());
+    require_finite(part.position_modes.cast<double>(), file, (what + "'s modes").c_str());
+  }
   for (const auto& [label, alpha] : model.visemes) {
     if (alpha.size() != q)
       throw fail("viseme '" + label + "' has " + std::to_string(alpha.size()) + " coefficients, expected " +
@@ -254,6 +273,49 @@ void write_glb_file(const std::filesystem::path& path, const json& doc, const st
   write_file_atomic(path, out);
 }
 
+// The head parts (DenseModel::parts): one mesh and node each after the head's, their morph targets the
+// head's modes (same weights); a textured part (a hole patch) uses the skin material, the others their
+// vertex colours (COLOR_0) on a double-sided material (the cavity is seen from inside).
+void add_parts(const DenseModel& model, AccessorBuilder& acc, json& doc) {
+  if (model.parts.empty()) return;
+  const int q = model.mode_count();
+  const int colour_material = static_cast<int>(doc["materials"].size());
+  doc["materials"].push_back({{"name", "head_parts"},
+                              {"doubleSided", true},
+                              {"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 0.45}}}});
+  for (const ModelPart& part : model.parts) {
+    const int V = part.vertex_count(), F = part.mesh.triangle_count();
+    const RowMatrixX3f normals = unit_vertex_normals(part.mesh.positions, part.mesh.triangles);
+    json attributes = {{"POSITION", acc.add_floats(part.mesh.positions.data(), V, 3, true)},
+                       {"NORMAL", acc.add_floats(normals.data(), V, 3, false)}};
+    const bool textured = part.mesh.uvs.rows() == V;
+    if (textured) attributes["TEXCOORD_0"] = acc.add_floats(part.mesh.uvs.data(), V, 2, false);
+    else attributes["COLOR_0"] = acc.add_floats(part.albedo.data(), V, 3, false);
+    const int view = acc.bin.add(part.mesh.triangles.data(), std::size_t(F) * 3 * sizeof(std::int32_t), kElementArrayBuffer);
+    acc.accessors.push_back({{"bufferView", view}, {"componentType", kUnsignedInt}, {"count", 3 * F}, {"type", "SCALAR"}});
+    const int indices = static_cast<int>(acc.accessors.size()) - 1;
+    json targets = json::array();
+    for (int k = 0; k < q; ++k) {
+      const Eigen::VectorXf dp = part.position_modes.col(k);
+      const Eigen::VectorXf dn = part.normal_modes.cols() == q ? Eigen::VectorXf(part.normal_modes.col(k))
+                                                               : Eigen::VectorXf::Zero(3 * V);
+      targets.push_back({{"POSITION", acc.add_floats(dp.data(), V, 3, true)},
+                         {"NORMAL", acc.add_floats(dn.data(), V, 3, false)}});
+    }
+    json extras = {{"densehead_part", part.name}, {"targetNames", doc["meshes"][0]["extras"]["targetNames"]}};
+    if (!part.face_vertex.empty()) extras["face_vertex"] = part.face_vertex;
+    json primitive = {{"attributes", attributes}, {"indices", indices}, {"mode", 4}, {"targets", targets},
+                      {"material", textured ? 0 : colour_material}};
+    doc["meshes"].push_back({{"name", part.name},
+                             {"primitives", json::array({primitive})},
+                             {"weights", std::vector<double>(q, 0.0)},
+                             {"extras", extras}});
+    const int mesh = static_cast<int>(doc["meshes"].size()) - 1;
+    doc["nodes"].push_back({{"mesh", mesh}, {"name", part.name}});
+    doc["scenes"][0]["nodes"].push_back(static_cast<int>(doc["nodes"].size()) - 1);
+  }
+}
+
 void write_glb(const std::filesystem::path& path, const DenseModel& model, const WeightAnimation* animation) {
   const std::string file = path.string();
   check_writable(model, file);
@@ -311,7 +373,9 @@ void write_glb(const std::filesystem::path& path, const DenseModel& model, const
                                 {"primitives", json::array({primitive})},
                                 {"weights", std::vector<double>(q, 0.0)},
                                 {"extras", {{"targetNames", names}}}}});
-  if (animation) doc["animations"] = json::array({weight_animation(*animation, q, bin, acc.accessors, file)});
+  add_parts(model, acc, doc);
+  const int nodes = static_cast<int>(doc["nodes"].size());
+  if (animation) doc["animations"] = json::array({weight_animation(*animation, q, nodes, bin, acc.accessors, file)});
   doc["accessors"] = std::move(acc.accessors);
   while (bin.bytes.size() % 4) bin.bytes += '\0';
   doc["bufferViews"] = std::move(bin.views);
@@ -364,19 +428,18 @@ struct JsonReader {
 
 namespace {
 
-// The morph targets: POSITION deltas into position_modes, NORMAL deltas (when every target has them) into
-// normal_modes.
+// The morph targets of a primitive of V vertices: POSITION deltas into `positions` (3V × targets), NORMAL
+// deltas (when every target has them) into `normals`. `where` names the mesh in messages.
 void read_targets(const tinygltf::Model& model, const tinygltf::Primitive& primitive, const std::string& file,
-                  DenseModel& out) {
-  const int V = out.mean.vertex_count();
+                  const std::string& where, int V, Eigen::MatrixXf& positions, Eigen::MatrixXf& normals) {
   const int q = static_cast<int>(primitive.targets.size());
-  out.position_modes.resize(3 * V, q);
+  positions.resize(3 * V, q);
   bool all_normals = true;
   for (int k = 0; k < q; ++k) all_normals = all_normals && primitive.targets[k].count("NORMAL");
-  if (all_normals) out.normal_modes.resize(3 * V, q);
+  if (all_normals) normals.resize(3 * V, q);
   for (int k = 0; k < q; ++k) {
     const auto& target = primitive.targets[k];
-    const std::string what = "morph target " + std::to_string(k);
+    const std::string what = where + "morph target " + std::to_string(k);
     const auto it = target.find("POSITION");
     if (it == target.end()) throw file_error(file, what, "no POSITION delta");
     const gltf::RowMatrixXf dp = gltf::read_floats(model, it->second, 3, file, what + " POSITION");
@@ -384,15 +447,56 @@ void read_targets(const tinygltf::Model& model, const tinygltf::Primitive& primi
       throw file_error(
           file, what + " POSITION",
           std::to_string(dp.rows()) + " elements, expected " + std::to_string(V) + " (the POSITION count)");
-    out.position_modes.col(k) = Eigen::Map<const Eigen::VectorXf>(dp.data(), 3 * V);
+    positions.col(k) = Eigen::Map<const Eigen::VectorXf>(dp.data(), 3 * V);
     if (all_normals) {
       const gltf::RowMatrixXf dn = gltf::read_floats(model, target.at("NORMAL"), 3, file, what + " NORMAL");
       if (dn.rows() != V)
         throw file_error(
             file, what + " NORMAL",
             std::to_string(dn.rows()) + " elements, expected " + std::to_string(V) + " (the POSITION count)");
-      out.normal_modes.col(k) = Eigen::Map<const Eigen::VectorXf>(dn.data(), 3 * V);
+      normals.col(k) = Eigen::Map<const Eigen::VectorXf>(dn.data(), 3 * V);
     }
+  }
+}
+
+// The head parts: every mesh after the head's whose extras name a densehead_part (see add_parts).
+void read_parts(const tinygltf::Model& model, const json& doc, const JsonReader& r, const std::string& file, DenseModel& out) {
+  const int q = out.mode_count(), V = out.vertex_count();
+  for (std::size_t m = 1; m < model.meshes.size(); ++m) {
+    const std::string key = "meshes[" + std::to_string(m) + "]";
+    const json& mesh_json = doc["meshes"][m];
+    if (!mesh_json.contains("extras") || !mesh_json["extras"].contains("densehead_part")) continue;
+    const json& extras = mesh_json["extras"];
+    if (!extras["densehead_part"].is_string()) r.fail(key + ".extras.densehead_part", "a string");
+    if (model.meshes[m].primitives.size() != 1) r.fail(key + ".primitives", "one primitive");
+    const tinygltf::Primitive& primitive = model.meshes[m].primitives[0];
+    ModelPart part;
+    part.name = extras["densehead_part"].get<std::string>();
+    part.mesh = gltf::read_primitive(model, primitive, file);
+    part.mesh.texture = {};  // a textured part uses the head's texture, not a copy
+    part.mesh.texture_name.clear();
+    const int n = part.vertex_count();
+    if (static_cast<int>(primitive.targets.size()) != q)
+      r.fail(key + ".primitives[0].targets", std::to_string(q) + " morph targets (the head's), found " +
+                                                 std::to_string(primitive.targets.size()));
+    read_targets(model, primitive, file, key + " ", n, part.position_modes, part.normal_modes);
+    const auto colour = primitive.attributes.find("COLOR_0");
+    if (colour != primitive.attributes.end()) {
+      const gltf::RowMatrixXf c = gltf::read_floats(model, colour->second, 3, file, key + " COLOR_0");
+      if (c.rows() != n) r.fail(key + " COLOR_0", std::to_string(n) + " colours (the POSITION count)");
+      part.albedo = c;
+    } else if (part.mesh.uvs.rows() != n) {
+      r.fail(key + ".primitives[0].attributes", "COLOR_0 or TEXCOORD_0");
+    }
+    if (extras.contains("face_vertex")) {
+      const Eigen::VectorXd f = r.vector(extras["face_vertex"], key + ".extras.face_vertex", n);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        if (f[i] != std::floor(f[i]) || f[i] < -1 || f[i] >= V)
+          r.fail(key + ".extras.face_vertex[" + std::to_string(i) + "]", "-1 or a head vertex index below " + std::to_string(V));
+        part.face_vertex.push_back(static_cast<int>(f[i]));
+      }
+    }
+    out.parts.push_back(std::move(part));
   }
 }
 
@@ -450,7 +554,7 @@ DenseModel read_dense_model_glb(const std::filesystem::path& path) {
   if (q == 0)
     throw file_error(file, "meshes[0].primitives[0]",
                      "no morph targets, expected one per dense mode (is this a densehead model.glb?)");
-  read_targets(model, primitive, file, out);
+  read_targets(model, primitive, file, "", out.vertex_count(), out.position_modes, out.normal_modes);
 
   const JsonReader r{file};
   const json& mesh_json = doc["meshes"][0];
@@ -465,6 +569,7 @@ DenseModel read_dense_model_glb(const std::filesystem::path& path) {
   if (mesh_json.contains("weights")) r.vector(mesh_json["weights"], "meshes[0].weights", q);
 
   read_extras(doc, r, file, out);
+  read_parts(model, doc, r, file, out);
   return out;
 }
 

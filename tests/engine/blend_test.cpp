@@ -67,7 +67,8 @@ TEST_CASE("GPU blend equals the CPU reference and GPU normals equal CPU normals"
     const float extent = extent_of(model);
     GpuContext ctx(test::test_gpu_options());
     CHECK(ctx.validation_enabled());
-    const BlendGeometry geometry = blend_geometry(model);
+    const ModelGeometry combined = model_geometry(model);
+    const BlendGeometry geometry = blend_geometry(combined);
     DenseBlender blender(ctx, geometry);
     for (int trial = 0; trial < 3; ++trial) {
       std::vector<float> alpha(8);
@@ -95,7 +96,8 @@ TEST_CASE("GPU blend equals the CPU reference and GPU normals equal CPU normals"
 
 TEST_CASE("vertex->face adjacency lists every incident face once") {
   const DenseModel model = test::make_test_face(4, 3);
-  const BlendGeometry g = blend_geometry(model);
+  const ModelGeometry combined = model_geometry(model);
+  const BlendGeometry g = blend_geometry(combined);
   const VertexFaceAdjacency adj = vertex_face_adjacency(g.vertex_count, g.triangles);
   REQUIRE(adj.offsets.size() == size_t(g.vertex_count + 1));
   CHECK(adj.offsets.back() == g.triangles.size());
@@ -138,7 +140,8 @@ TEST_CASE("a coefficient vector of the wrong length is refused") {
   {
     const DenseModel model = test::make_test_face(8, 8);
     GpuContext ctx(test::test_gpu_options());
-    DenseBlender blender(ctx, blend_geometry(model));
+    const ModelGeometry combined = model_geometry(model);
+    DenseBlender blender(ctx, blend_geometry(combined));
     const std::vector<float> alpha(2, 0.0f);
     CHECK_THROWS_WITH_AS(ctx.submit_and_wait([&](VkCommandBuffer cmd) { record(blender, cmd, alpha); }),
                          doctest::Contains("2 coefficients for a model with 3 modes"), dh::Error);

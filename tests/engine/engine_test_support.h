@@ -4,12 +4,16 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <vector>
 
 #include "common/dense_model.h"
 #include "gpu_context.h"
+#include "formats/mesh_io.h"
 #include "headless_renderer.h"
 
 namespace dh::test {
@@ -101,5 +105,41 @@ class ValidationGuard {
  private:
   ValidationCounts start_;
 };
+
+// Compares `actual` (8-bit RGB) with the golden image at `golden`; DENSEHEAD_UPDATE_GOLDEN=1 rewrites it
+// (on purpose: review the new image). On a mismatch writes NAME_actual.png and NAME_diff.png (|Δ| × 8)
+// into `output_dir`. Tolerance: rasterisation and float differences between Vulkan implementations move
+// edge pixels by a little; a wrong UV, light, normal, camera or part changes many pixels by a lot.
+inline void check_golden(const Image& actual, const std::filesystem::path& golden, const std::filesystem::path& output_dir,
+                         const std::string& name) {
+  if (std::getenv("DENSEHEAD_UPDATE_GOLDEN")) {
+    write_png(golden, actual);
+    MESSAGE("golden image rewritten: " << golden);
+  }
+  REQUIRE_MESSAGE(std::filesystem::exists(golden), "missing " << golden << " (run with DENSEHEAD_UPDATE_GOLDEN=1)");
+  const Image expected = read_image(golden);
+  REQUIRE(expected.width == actual.width);
+  REQUIRE(expected.height == actual.height);
+  REQUIRE(expected.channels == 3);
+  Image diff = actual;
+  double sum = 0;
+  size_t large = 0;
+  const size_t n = size_t(actual.width) * actual.height;
+  for (size_t i = 0; i < n * 3; ++i) {
+    const int d = std::abs(int(actual.pixels[i]) - int(expected.pixels[i]));
+    diff.pixels[i] = static_cast<uint8_t>(std::min(255, d * 8));
+    sum += d;
+    large += d > 24;
+  }
+  const double mean = sum / double(n * 3);
+  INFO(name, ": mean |diff| = ", mean, "/255, channels off by > 24: ", large);
+  const bool ok = mean < 1.0 && large < n * 3 / 200;
+  if (!ok) {
+    write_png(output_dir / (name + "_actual.png"), actual);
+    write_png(output_dir / (name + "_diff.png"), diff);
+    MESSAGE("wrote " << name << "_actual.png and " << name << "_diff.png into " << output_dir);
+  }
+  CHECK(ok);
+}
 
 }  // namespace dh::test

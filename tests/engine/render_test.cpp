@@ -69,36 +69,7 @@ TEST_CASE("golden image of a fixed frame") {
     const DenseModel model = test::make_test_face();
     HeadlessRenderer renderer(model, test::test_render_options(256, 256));
     const Image actual = srgb8_image(renderer.render(kGoldenAlpha), false);
-    if (std::getenv("DENSEHEAD_UPDATE_GOLDEN")) {
-      write_png(kGolden, actual);
-      MESSAGE("golden image rewritten: " << kGolden);
-    }
-    REQUIRE_MESSAGE(fs::exists(kGolden), "missing " << kGolden << " (run with DENSEHEAD_UPDATE_GOLDEN=1)");
-    const Image expected = read_image(kGolden);
-    REQUIRE(expected.width == actual.width);
-    REQUIRE(expected.height == actual.height);
-    REQUIRE(expected.channels == 3);
-    // Tolerance: rasterisation and float differences between Vulkan implementations move edge pixels by a
-    // little; a wrong UV, light, normal or camera changes many pixels by a lot.
-    Image diff = actual;
-    double sum = 0;
-    size_t large = 0;
-    const size_t n = size_t(actual.width) * actual.height;
-    for (size_t i = 0; i < n * 3; ++i) {
-      const int d = std::abs(int(actual.pixels[i]) - int(expected.pixels[i]));
-      diff.pixels[i] = static_cast<uint8_t>(std::min(255, d * 8));
-      sum += d;
-      large += d > 24;
-    }
-    const double mean = sum / double(n * 3);
-    INFO("mean |diff| = ", mean, "/255, channels off by > 24: ", large);
-    const bool ok = mean < 1.0 && large < n * 3 / 200;
-    if (!ok) {
-      write_png(output_dir() / "golden_actual.png", actual);
-      write_png(output_dir() / "golden_diff.png", diff);
-      MESSAGE("wrote golden_actual.png and golden_diff.png into " << output_dir());
-    }
-    CHECK(ok);
+    test::check_golden(actual, kGolden, output_dir(), "golden");
   }
   guard.check();
 }

@@ -103,7 +103,64 @@ dh::DenseModel random_model(unsigned seed, bool with_normal_modes = true) {
   return m;
 }
 
+// Two head parts on a model (DenseModel::parts): a closed tetrahedron with vertex colours that moves with
+// the modes (like the lower teeth), and a textured fan whose rim is three face vertices (like a hole patch).
+void add_random_parts(dh::DenseModel& m, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  const int q = m.mode_count();
+  dh::ModelPart teeth;
+  teeth.name = "lower_teeth";
+  teeth.mesh.positions = dh::RowMatrixX3f::NullaryExpr(4, 3, [&] { return g(rng); });
+  teeth.mesh.triangles.resize(4, 3);
+  teeth.mesh.triangles << 0, 2, 1, 0, 1, 3, 1, 2, 3, 0, 3, 2;
+  teeth.albedo = dh::RowMatrixX3f::NullaryExpr(4, 3, [&] { return std::abs(g(rng)) / 4; });
+  teeth.position_modes = Eigen::MatrixXf::NullaryExpr(12, q, [&] { return g(rng); });
+  teeth.normal_modes = Eigen::MatrixXf::NullaryExpr(12, q, [&] { return 0.1f * g(rng); });
+  m.parts.push_back(teeth);
+  dh::ModelPart patch;
+  patch.name = "hole_patches";
+  const int rim[3] = {8, 9, 16};
+  patch.mesh.positions.resize(4, 3);
+  patch.mesh.uvs.resize(4, 2);
+  patch.position_modes.resize(12, q);
+  for (int i = 0; i < 3; ++i) {
+    patch.mesh.positions.row(i) = m.mean.positions.row(rim[i]);
+    patch.mesh.uvs.row(i) = m.mean.uvs.row(rim[i]);
+    patch.position_modes.middleRows(3 * i, 3) = m.position_modes.middleRows(3 * rim[i], 3);
+    patch.face_vertex.push_back(rim[i]);
+  }
+  patch.mesh.positions.row(3) = patch.mesh.positions.topRows(3).colwise().mean();
+  patch.mesh.uvs.row(3) = patch.mesh.uvs.topRows(3).colwise().mean();
+  patch.position_modes.middleRows(9, 3) = Eigen::MatrixXf::NullaryExpr(3, q, [&] { return g(rng); });
+  patch.face_vertex.push_back(-1);
+  patch.mesh.triangles.resize(3, 3);
+  patch.mesh.triangles << 1, 0, 3, 2, 1, 3, 0, 2, 3;
+  patch.albedo = dh::RowMatrixX3f::Constant(4, 3, 0.5f);
+  patch.normal_modes = Eigen::MatrixXf::Zero(12, q);
+  m.parts.push_back(patch);
+}
+
+void check_same_parts(const dh::DenseModel& a, const dh::DenseModel& b) {
+  REQUIRE(a.parts.size() == b.parts.size());
+  for (std::size_t i = 0; i < a.parts.size(); ++i) {
+    const dh::ModelPart& p = a.parts[i];
+    const dh::ModelPart& r = b.parts[i];
+    CAPTURE(p.name);
+    CHECK(p.name == r.name);
+    CHECK(p.mesh.positions == r.mesh.positions);
+    CHECK(p.mesh.triangles == r.mesh.triangles);
+    CHECK(p.mesh.uvs == r.mesh.uvs);
+    CHECK(p.position_modes == r.position_modes);
+    CHECK(p.normal_modes == r.normal_modes);
+    CHECK(p.face_vertex == r.face_vertex);
+    if (p.mesh.uvs.rows() == 0) CHECK(p.albedo == r.albedo);  // a textured part has no COLOR_0
+    CHECK(r.mesh.texture.empty());
+  }
+}
+
 void check_same(const dh::DenseModel& a, const dh::DenseModel& b) {
+  check_same_parts(a, b);
   CHECK(a.mean.positions == b.mean.positions);
   CHECK(a.mean.normals == b.mean.normals);
   CHECK(a.mean.uvs == b.mean.uvs);
@@ -197,6 +254,56 @@ TEST_CASE("model.glb: a random model with texture and sparse model round-trips e
   dh::write_dense_model_glb(dir / "plain.glb", plain);
   check_same(plain, dh::read_dense_model_glb(dir / "plain.glb"));
   CHECK_FALSE(glb_json(dh::read_file_bytes(dir / "plain.glb")).contains("images"));
+}
+
+TEST_CASE("model.glb: head parts round-trip exactly, one node each with the head's morph targets") {
+  const auto dir = mesh_test_dir("glb_parts");
+  dh::DenseModel model = random_model(12);
+  add_random_parts(model, 5);
+  dh::write_dense_model_glb(dir / "parts.glb", model);
+  const dh::DenseModel back = dh::read_dense_model_glb(dir / "parts.glb");
+  check_same(model, back);
+  const json doc = glb_json(dh::read_file_bytes(dir / "parts.glb"));
+  REQUIRE(doc["meshes"].size() == 3);
+  CHECK(doc["nodes"][1]["name"] == "lower_teeth");
+  CHECK(doc["scenes"][0]["nodes"] == json({0, 1, 2}));
+  CHECK(doc["meshes"][1]["primitives"][0]["targets"].size() == 3);
+  CHECK(doc["meshes"][1]["primitives"][0]["attributes"].contains("COLOR_0"));
+  CHECK(doc["meshes"][2]["primitives"][0]["material"] == 0);  // the textured patch: the skin's material
+  CHECK(doc["meshes"][2]["extras"]["face_vertex"] == json({8, 9, 16, -1}));
+  // An animation drives every node's weights.
+  dh::WeightAnimation animation;
+  animation.times = {0.0f, 1.0f};
+  animation.weights = {0, 0, 0, 1, 2, 3};
+  dh::write_dense_model_glb(dir / "animated.glb", model, animation);
+  const json animated = glb_json(dh::read_file_bytes(dir / "animated.glb"));
+  REQUIRE(animated["animations"][0]["channels"].size() == 3);
+  CHECK(animated["animations"][0]["channels"][2]["target"]["node"] == 2);
+  check_same(model, dh::read_dense_model_glb(dir / "animated.glb"));
+}
+
+TEST_CASE("model.glb: a part that does not fit its model is refused, naming the part") {
+  const auto dir = mesh_test_dir("glb_parts_bad");
+  dh::DenseModel model = random_model(13);
+  add_random_parts(model, 6);
+  dh::DenseModel bad = model;
+  bad.parts[1].face_vertex[0] = model.vertex_count();
+  CHECK_THROWS_WITH_AS(dh::write_dense_model_glb(dir / "bad.glb", bad),
+                       doctest::Contains("part 'hole_patches': face_vertex 35 is not a face vertex"), dh::Error);
+  bad = model;
+  bad.parts[0].position_modes.conservativeResize(Eigen::NoChange, 2);
+  CHECK_THROWS_WITH_AS(dh::write_dense_model_glb(dir / "bad.glb", bad),
+                       doctest::Contains("part 'lower_teeth': position_modes is not 3V × q"), dh::Error);
+  CHECK_FALSE(std::filesystem::exists(dir / "bad.glb"));
+  // A file whose part has the wrong number of targets: the reader names the mesh.
+  dh::write_dense_model_glb(dir / "parts.glb", model);
+  const std::string glb = dh::read_file_bytes(dir / "parts.glb");
+  json doc = glb_json(glb);
+  doc["meshes"][1]["primitives"][0]["targets"].erase(2);
+  write_bytes(dir / "few_targets.glb", with_json(glb, doc));
+  CHECK_THROWS_WITH_AS(dh::read_dense_model_glb(dir / "few_targets.glb"),
+                       doctest::Contains("meshes[1].primitives[0].targets: expected 3 morph targets (the head's), found 2"),
+                       dh::Error);
 }
 
 TEST_CASE("model.glb: NORMAL targets by finite difference when the model has none") {
@@ -374,6 +481,9 @@ TEST_CASE("model.glb: the Khronos validator finds no errors and three.js loads o
   no_texture.sparse.reset();
   cases.push_back({"no_texture.glb", no_texture});
   cases.push_back({"ict.glb", ict_model()});
+  dh::DenseModel with_parts = random_model(23);
+  add_random_parts(with_parts, 7);
+  cases.push_back({"parts.glb", with_parts});
   std::string files;
   for (const Case& c : cases) {
     dh::write_dense_model_glb(dir / c.name, c.model);

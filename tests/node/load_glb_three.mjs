@@ -1,10 +1,12 @@
 // Loads a .glb with three.js's GLTFLoader under node (no browser) and checks its morph targets.
 // Usage: node load_glb_three.mjs FILE.glb EXPECTED_MORPH_TARGET_COUNT [T1,T2,…]
-// Prints the mesh's vertex count, morph target count and names (mesh.extras.targetNames ->
-// morphTargetDictionary) and the base colour texture's size; exits 1 when loading fails or the count
-// differs from the expected one, 2 on bad usage. With times: plays animations[0] with an AnimationMixer and
-// prints `load_glb_three: weights at T: w1 w2 …` (morphTargetInfluences) for each time (exit 1 when the file
-// has no animation).
+// Prints the head mesh's vertex count, morph target count and names (mesh.extras.targetNames ->
+// morphTargetDictionary) and the base colour texture's size, then the head parts (mouth, teeth, eyes, hole
+// patches: one mesh each, node names = part names) with theirs; exits 1 when loading fails or a count
+// differs from the expected one (every part has the head's morph targets), 2 on bad usage. With times:
+// plays animations[0] with an AnimationMixer and prints `load_glb_three: weights at T: w1 w2 …` (the head's
+// morphTargetInfluences) for each time, and fails when a part's influences differ from the head's (exit 1
+// also when the file has no animation).
 //
 // Shims, because node has no DOM: `self` (GLTFLoader reads self.URL), and ImageLoader.load, which in a
 // browser makes an <img>. Ours reads the blob URL that GLTFLoader creates for the embedded image, checks
@@ -49,11 +51,12 @@ try {
 
 const meshes = [];
 gltf.scene.traverse((o) => { if (o.isMesh) meshes.push(o); });
-if (meshes.length !== 1) {
-  console.error(`load_glb_three: ${file}: ${meshes.length} meshes, expected 1`);
+const mesh = meshes.find((m) => m.name === 'head') ?? (meshes.length === 1 ? meshes[0] : undefined);
+if (!mesh) {
+  console.error(`load_glb_three: ${file}: ${meshes.length} meshes and none named 'head'`);
   process.exit(1);
 }
-const mesh = meshes[0];
+const parts = meshes.filter((m) => m !== mesh);
 const geometry = mesh.geometry;
 const vertices = geometry.attributes.position.count;
 const morphs = geometry.morphAttributes.position ?? [];
@@ -67,6 +70,17 @@ console.log(`load_glb_three: morph target names: ${names.join(' ')}`);
 console.log(`load_glb_three: base colour texture: ${texture ? `${texture.image.width}x${texture.image.height} PNG` : 'none'}`);
 let ok = morphs.length === expected && names.length === expected;
 for (const m of morphs) ok = ok && m.count === vertices;
+for (const part of parts) {
+  const partMorphs = part.geometry.morphAttributes.position ?? [];
+  const colours = part.geometry.attributes.color ? 'vertex colours' : part.material.map ? 'the skin texture' : 'no colour';
+  console.log(`load_glb_three: part ${part.name}: ${part.geometry.attributes.position.count} vertices, ` +
+              `${partMorphs.length} morph targets, ${colours}`);
+  if (partMorphs.length !== expected) {
+    console.error(`load_glb_three: ${file}: part ${part.name} has ${partMorphs.length} morph targets, expected ${expected}`);
+    ok = false;
+  }
+}
+console.log(`load_glb_three: ${parts.length} head part(s)`);
 if (!ok) {
   console.error(`load_glb_three: ${file}: ${morphs.length} morph targets (${names.length} names), expected ${expected}`);
   process.exit(1);
@@ -84,5 +98,11 @@ if (timesText) {
   for (const t of timesText.split(',').map(Number)) {
     mixer.setTime(t);
     console.log(`load_glb_three: weights at ${t}: ${mesh.morphTargetInfluences.map((w) => w.toPrecision(9)).join(' ')}`);
+    for (const part of parts) {
+      if (part.morphTargetInfluences.some((w, k) => w !== mesh.morphTargetInfluences[k])) {
+        console.error(`load_glb_three: ${file}: part ${part.name}'s weights at ${t} differ from the head's`);
+        process.exit(1);
+      }
+    }
   }
 }
