@@ -30,7 +30,7 @@ struct Args {
   std::string markers, sparse, scans, out, reference = "a", triangulation, rigid = "^HEAD";
   std::vector<std::string> reports;
   int modes = 7, threads = 2;
-  bool scale = false, quiet = false, no_loo = false;
+  bool scale = false, quiet = false, no_loo = false, no_head_parts = false;
 };
 
 // Refuses what would fail at the end before doing the work: report names, output folders where no file can
@@ -117,6 +117,7 @@ dh::BuildOptions build_options(const Args& args, const Inputs& in,
   options.triangulation_file = args.triangulation;
   options.fit.estimate_scale = args.scale;
   options.leave_one_out = !args.no_loo;
+  options.head_parts = !args.no_head_parts;
   options.threads = args.threads;
   options.progress = progress;
   return options;
@@ -178,6 +179,8 @@ std::function<int()> setup(CLI::App& app) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_flag("--no-leave-one-out", args->no_loo, "Skip the leave-one-viseme-out errors");
+  app.add_flag("--no-head-parts", args->no_head_parts,
+               "The scanned face alone: no mouth cavity, teeth, eyeballs or hole patches (extra meshes of MODEL.glb)");
   app.add_flag("-q,--quiet", args->quiet, "No progress on stderr");
   return [args]() {
     const auto start = std::chrono::steady_clock::now();
@@ -196,9 +199,11 @@ std::function<int()> setup(CLI::App& app) {
     result.timings.insert(result.timings.begin(), {"read inputs", in.read_s});
     write_outputs(*args, result, start);
     progress("wrote " + args->out + (args->reports.empty() ? "" : " and the report(s)"));
-    std::printf("wrote %s: %d vertices, %d triangles, %d morph targets (%.2f s)\n", args->out.c_str(),
+    std::string parts;
+    for (const dh::ModelPart& part : result.model.parts) parts += (parts.empty() ? "" : ", ") + part.name;
+    std::printf("wrote %s: %d vertices, %d triangles, %d morph targets%s (%.2f s)\n", args->out.c_str(),
                 result.model.vertex_count(), result.model.mean.triangle_count(), result.model.mode_count(),
-                dh::seconds_since(start));
+                parts.empty() ? "" : (" + head parts: " + parts).c_str(), dh::seconds_since(start));
     std::fputs(dh::build_summary(result).c_str(), stdout);
     for (const auto& w : result.warnings) std::fprintf(stderr, "build: warning: %s\n", w.c_str());
     return 0;

@@ -392,14 +392,19 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   // 7. The DenseModel.
   t0 = std::chrono::steady_clock::now();
   r.model = assemble_dense_model(r, scans[r.reference].mesh, opt.threads);
+  log.say("model: " + std::to_string(r.model.vertex_count()) + " vertices, " +
+          std::to_string(r.model.mean.triangle_count()) + " triangles, " + std::to_string(q) + " morph targets" +
+          log.done("model", t0));
   if (opt.head_parts) {  // the mouth interior, the eyes, the hole patches (issue 14)
-    r.parts = add_head_parts(r.model, front_view_frame(r), opt.parts);
+    t0 = std::chrono::steady_clock::now();
+    // In the model's own frame (y up, looking along +z: what the engine's cameras assume), not the sparse
+    // mesh's frontal axis, which leans with the markers' spread (13° on the sample): teeth and eyes are
+    // placed against the head's vertical.
+    r.parts = add_head_parts(r.model, FrontViewFrame{}, opt.parts);
     for (const std::string& line : r.parts.messages) log.say(line);
     r.warnings.insert(r.warnings.end(), r.parts.warnings.begin(), r.parts.warnings.end());
+    log.say(std::to_string(r.model.parts.size()) + " head parts" + log.done("head parts", t0));
   }
-  log.say("model: " + std::to_string(r.model.vertex_count()) + " vertices, " +
-          std::to_string(r.model.mean.triangle_count()) + " triangles, " + std::to_string(q) + " morph targets, " +
-          std::to_string(r.model.parts.size()) + " head parts" + log.done("model", t0));
 
   // 8. The mouth openings, model vs scan (the face alone: the parts behind it are not the scan's).
   if (opt.mouth_openings) {

@@ -275,6 +275,31 @@ json mouth_openings_json(const BuildResult& r) {
   return op;
 }
 
+// What add_head_parts found and built: the openings, the jaw's rigidity, the teeth's placement, the eyes.
+json head_parts_json(const BuildResult& r) {
+  const HeadPartsResult& p = r.parts;
+  json j;
+  j["parts"] = json::array();
+  for (const ModelPart& part : r.model.parts)
+    j["parts"].push_back({{"name", part.name}, {"vertices", part.vertex_count()}, {"triangles", part.mesh.triangle_count()}});
+  j["openings"] = {{"mouth", p.openings.mouth >= 0}, {"eyes", p.openings.eyes.size()}, {"holes", p.openings.holes.size()},
+                   {"left_open", p.openings.left_open.size()}};
+  if (p.jaw) {
+    j["jaw"] = {{"chin_vertices", p.jaw->chin_vertices.size()},
+                {"rigid_share_per_mode", std::vector<double>(p.jaw->rigid_share.data(), p.jaw->rigid_share.data() + p.jaw->rigid_share.size())}};
+  }
+  if (p.interior)
+    j["teeth"] = {{"opening_width_mm", p.interior->opening_width_mm},
+                  {"upper_front_mm", p.interior->upper_front_mm},
+                  {"lower_front_mm", p.interior->lower_front_mm},
+                  {"lip_vertices_kept_clear", p.interior->lip_vertices}};
+  j["eye_centres_mm"] = json::array();
+  for (const Eigen::Vector3d& c : p.eye_centres) j["eye_centres_mm"].push_back({c.x(), c.y(), c.z()});
+  j["holes_closed"] = p.holes_closed;
+  j["messages"] = p.messages;
+  return j;
+}
+
 }  // namespace
 
 json build_report_json(const BuildResult& r) {
@@ -287,6 +312,7 @@ json build_report_json(const BuildResult& r) {
   j["reference"] = r.visemes.empty() ? "" : r.visemes[r.reference].label;
   j["dense"] = dense_json(r);
   if (!r.openings.visemes.empty()) j["mouth_openings"] = mouth_openings_json(r);
+  if (!r.model.parts.empty()) j["head_parts"] = head_parts_json(r);
   j["warnings"] = r.warnings;
   return j;
 }

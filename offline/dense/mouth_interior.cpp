@@ -2,6 +2,7 @@
 #include "dense/mouth_interior.h"
 
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -36,6 +37,7 @@ MouthFrame mouth_frame(const RowMatrixX3f& mean, const std::vector<int>& loop, c
 // (rim vertices within 15 % of the width of x = 0, above / below the centroid).
 struct RimShape {
   double width = 0, x_min = 0, x_max = 0, upper_y = 0, lower_y = 0;
+  int upper_middle = -1, lower_middle = -1;  // the face vertices at upper_y and lower_y
 };
 
 RimShape rim_shape(const RowMatrixX3f& mean, const std::vector<int>& loop, const MouthFrame& f) {
@@ -56,9 +58,15 @@ RimShape rim_shape(const RowMatrixX3f& mean, const std::vector<int>& loop, const
   r.lower_y = std::isfinite(lower) ? lower : 0.0;
   // The innermost edges count: the lowest point of the upper lip's edge near the middle, and the highest of
   // the lower's (a smile's raised middle would otherwise hide the teeth).
-  for (const Eigen::Vector3d& l : local) {
+  for (size_t i = 0; i < local.size(); ++i) {
+    const Eigen::Vector3d& l = local[i];
     if (std::abs(l.x()) > 0.15 * r.width) continue;
-    if (l.y() >= 0) r.upper_y = std::min(r.upper_y, l.y()); else r.lower_y = std::max(r.lower_y, l.y());
+    if (l.y() >= 0) {
+      if (l.y() <= r.upper_y) r.upper_y = l.y(), r.upper_middle = loop[i];
+    } else if (l.y() >= r.lower_y) {
+      r.lower_y = l.y();
+      r.lower_middle = loop[i];
+    }
   }
   return r;
 }
@@ -141,6 +149,21 @@ void add_tooth_row(PartBuilder& b, const ToothRow& row, const MouthFrame& f) {
   }
 }
 
+// Mode 1's coefficient that opens the mouth by `sigmas` σ: the sign that drops the jaw at `vertex`.
+double opening_alpha(const DenseModel& face, int vertex, const MouthFrame& f, const JawMotion& jaw, double sigmas) {
+  const Eigen::Vector3d p = face.mean.positions.row(vertex).transpose().cast<double>();
+  return (f.basis.col(1).dot(jaw.point_modes(p).col(0)) > 0 ? -1.0 : 1.0) * sigmas * face.sigma[0];
+}
+
+// The height of a lip's edge (face vertex `vertex`) in the mouth frame at α = alpha1 on mode 1, relative
+// to the head (jaw = nullptr: where the upper teeth are) or to the jaw (the lower teeth).
+double lip_edge_height(const DenseModel& face, int vertex, const MouthFrame& f, const JawMotion* jaw, double alpha1) {
+  const Eigen::Vector3d p = face.mean.positions.row(vertex).transpose().cast<double>();
+  Eigen::Vector3d motion = face.position_modes.block<3, 1>(3 * static_cast<Eigen::Index>(vertex), 0).cast<double>();
+  if (jaw) motion -= jaw->point_modes(p).col(0);
+  return f.local(p).y() + alpha1 * f.basis.col(1).dot(motion);
+}
+
 // The lip vertices: the face within `band` mm of the rim (surface distance).
 std::vector<int> lip_vertices(const DenseModel& face, const std::vector<int>& loop, double band) {
   const std::vector<double> d = surface_distance(face.mean.positions, face.mean.triangles, loop, band);
@@ -150,29 +173,60 @@ std::vector<int> lip_vertices(const DenseModel& face, const std::vector<int>& lo
   return lips;
 }
 
-// The arch's front z0 that keeps every lip vertex `clearance` in front of it over the σ ellipsoid: per lip
-// vertex, its local position at the mean and its reach along each axis, radius · ‖(σ_k d_k)_k‖, with d_k its
-// displacement per unit α_k relative to the teeth (the head's for the upper row, the jaw's for the lower).
-// A vertex counts when its reach overlaps the row's height range.
+// The smallest depth of a lip vertex in front of the arch surface z = −κx², g = z + κx², over the
+// ellipsoid ‖β‖ ≤ r (β = α/σ) where the vertex is level with the row (y in [y_lo, y_hi]); +inf when it
+// never is. `l`: the vertex at the mean (mouth frame), `d`: its motion per unit β (3 × q). Only the 3-D
+// image γ = Vᵀβ of the SVD d = U S Vᵀ moves the vertex (‖γ‖ ≤ r), and g is convex in γ with linear
+// constraints: a grid over the 3-D ball, refined around its best point, is exact to a few microns
+// (the build's whole check: ~0.1 s for the sample's 1150 lip vertices).
+double lowest_level_depth(const Eigen::Vector3d& l, const Eigen::Matrix<double, 3, Eigen::Dynamic>& d, double kappa,
+                          double r, double y_lo, double y_hi) {
+  const Eigen::JacobiSVD<Eigen::Matrix<double, 3, Eigen::Dynamic>> svd(d, Eigen::ComputeThinU);
+  Eigen::Matrix3d US = Eigen::Matrix3d::Zero();
+  US.leftCols(svd.singularValues().size()) = svd.matrixU() * svd.singularValues().asDiagonal();
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  // A 17³ grid over the ball, then four 9³ grids around the best point, each a third of the last's step.
+  int half = 8;
+  double step = r / 8;
+  for (int round = 0; round < 5; ++round, half = 4, step /= 3) {
+    Eigen::Vector3d best_at = centre;
+    for (int i = -half; i <= half; ++i)
+      for (int j = -half; j <= half; ++j)
+        for (int k = -half; k <= half; ++k) {
+          const Eigen::Vector3d g = centre + step * Eigen::Vector3d(i, j, k);
+          if (g.squaredNorm() > r * r) continue;
+          const Eigen::Vector3d p = l + US * g;
+          if (p.y() < y_lo || p.y() > y_hi) continue;
+          const double depth = p.z() + kappa * p.x() * p.x();
+          if (depth < best) best = depth, best_at = g;
+        }
+    if (!std::isfinite(best)) return best;
+    centre = best_at;
+  }
+  return best;
+}
+
+// The arch's front z0 that keeps every lip vertex `clearance` in front of it (z ≥ z0 − κx² + clearance)
+// for every α in the σ ellipsoid of radius `radius` at which the vertex is level with the row (within 1 mm
+// of its height range; lowest_level_depth); the lip's motion is taken relative to the teeth (the head for
+// the upper row, the jaw for the lower).
 double arch_front(const DenseModel& face, const std::vector<int>& lips, const MouthFrame& f, const ToothRow& row,
-                  const JawMotion* jaw, double x_end, double radius, double clearance) {
-  const int q = face.mode_count();
+                  const JawMotion* jaw, double x_end, double radius, double clearance, double z_guess) {
   const double y_lo = row.upper ? row.y_tip : row.y_tip - row.height;
   const double y_hi = row.upper ? row.y_tip + row.height : row.y_tip;
   double z0 = std::numeric_limits<double>::infinity();
   for (int v : lips) {
     const Eigen::Vector3d p = face.mean.positions.row(v).transpose().cast<double>();
-    const Eigen::Vector3d l = f.local(p);
     Eigen::Matrix<double, 3, Eigen::Dynamic> d = face.position_modes.middleRows(3 * static_cast<Eigen::Index>(v), 3).cast<double>();
-    if (jaw) d -= jaw->point_modes(p);
-    d = f.basis.transpose() * d;
-    Eigen::Vector3d reach = Eigen::Vector3d::Zero();
-    for (int k = 0; k < q; ++k) reach += (face.sigma[k] * d.col(k)).cwiseAbs2();
-    reach = radius * reach.cwiseSqrt();
-    if (l.y() + reach.y() < y_lo - 1 || l.y() - reach.y() > y_hi + 1) continue;
-    const double x_near = std::max(0.0, std::abs(l.x()) - reach.x());
-    if (x_near > x_end + 1) continue;
-    z0 = std::min(z0, l.z() - reach.z() + row.arch.kappa * x_near * x_near - clearance);
+    const Eigen::Vector3d l = f.local(p);
+    // Relative to the tooth in front of which the vertex is (on the arch at its height and across, at
+    // the guessed depth): the jaw's rotation moves that point, not the lip's own, with the teeth.
+    if (jaw) d -= jaw->point_modes(f.world(Eigen::Vector3d(l.x(), l.y(), z_guess - row.arch.kappa * l.x() * l.x())));
+    d = (f.basis.transpose() * d) * face.sigma.asDiagonal();  // per unit β, mouth frame
+    if (std::abs(l.x()) - radius * d.row(0).norm() > x_end + 1) continue;  // never beside the row
+    const double lowest = lowest_level_depth(l, d, row.arch.kappa, radius, y_lo - 1, y_hi + 1);
+    z0 = std::min(z0, lowest - clearance);
   }
   return z0;
 }
@@ -297,14 +351,24 @@ MouthInterior build_mouth_interior(const DenseModel& face, const std::vector<int
   ToothRow upper, lower;
   upper.upper = true;
   upper.arch.kappa = opt.arch_depth_mm / (opt.arch_half_width_mm * opt.arch_half_width_mm * s);
+  // The upper edge: under the upper lip at the mean, and still showing under it with the mouth wide open
+  // (mode 1 at 2σ: the upper lip stretches down over the teeth as the jaw drops).
+  const double open = rim.lower_middle >= 0 ? opening_alpha(face, rim.lower_middle, f, jaw, 2.0) : 0.0;
   upper.y_tip = rim.upper_y - 2.0 * s;
+  if (rim.upper_middle >= 0)
+    upper.y_tip = std::min(upper.y_tip, lip_edge_height(face, rim.upper_middle, f, nullptr, open) - 1.5 * s);
   upper.height = opt.upper_height_mm * s;
   upper.tip_thickness = 1.4 * s, upper.root_thickness = 6.5 * s, upper.bulge = 0.6 * s, upper.gap = 0.12 * s;
   upper.widths = {8.5 * s, 6.6 * s, 7.6 * s, 7.0 * s, 6.6 * s};
   lower = upper;
   lower.upper = false;
   lower.arch.kappa = upper.arch.kappa * 1.1;
+  // The lower edge: above the lower lip at the mean, and showing over it when the mouth is wide open, but
+  // no higher than a third of the way up the upper incisors (it closes behind them).
   lower.y_tip = std::max(rim.lower_y + 1.5 * s, upper.y_tip - 2.5 * s);
+  if (rim.lower_middle >= 0)
+    lower.y_tip = std::max(lower.y_tip, lip_edge_height(face, rim.lower_middle, f, &jaw, open) + 1.0 * s);
+  lower.y_tip = std::min(lower.y_tip, upper.y_tip + upper.height / 3);
   lower.height = opt.lower_height_mm * s;
   lower.tip_thickness = 1.2 * s, lower.root_thickness = 5.5 * s;
   lower.widths = {5.4 * s, 5.9 * s, 6.9 * s, 7.0 * s, 7.1 * s};
@@ -316,11 +380,15 @@ MouthInterior build_mouth_interior(const DenseModel& face, const std::vector<int
 
   const std::vector<int> lips = lip_vertices(face, loop, opt.lip_band_mm);
   r.lip_vertices = static_cast<int>(lips.size());
-  upper.arch.z0 = arch_front(face, lips, f, upper, nullptr, row_end(upper), opt.sigma_radius, opt.clearance_mm);
+  upper.arch.z0 = arch_front(face, lips, f, upper, nullptr, row_end(upper), opt.sigma_radius, opt.clearance_mm, 0.0);
   if (!std::isfinite(upper.arch.z0)) upper.arch.z0 = -3 * s;  // no lip in front of the row: just behind the rim
   // The lower incisors close behind the upper ones (an overjet of the upper edge's thickness).
-  lower.arch.z0 = std::min(arch_front(face, lips, f, lower, &jaw, row_end(lower), opt.sigma_radius, opt.clearance_mm),
-                           upper.arch.z0 - upper.tip_thickness - 1.6 * s);
+  // The lower row's constraint depends (through the jaw's rotation) on where the row is: twice, from a guess.
+  lower.arch.z0 = -5 * s;
+  for (int pass = 0; pass < 2; ++pass)
+    lower.arch.z0 = std::min(arch_front(face, lips, f, lower, &jaw, row_end(lower), opt.sigma_radius, opt.clearance_mm,
+                                        lower.arch.z0),
+                             upper.arch.z0 - upper.tip_thickness - 1.6 * s);
   r.upper_front_mm = upper.arch.z0, r.lower_front_mm = lower.arch.z0;
 
   PartBuilder ub, lb;
@@ -343,9 +411,10 @@ MouthInterior build_mouth_interior(const DenseModel& face, const std::vector<int
 
   char line[240];
   std::snprintf(line, sizeof line,
-                "mouth interior: opening %.1f mm wide; teeth %.1f / %.1f mm behind the rim's centre (upper / lower), "
-                "clear of %d lip vertices by %.1f mm for every α within %.0fσ",
-                rim.width, -upper.arch.z0, -lower.arch.z0, r.lip_vertices, opt.clearance_mm, opt.sigma_radius);
+                "mouth interior: opening %.1f mm wide; teeth %.1f / %.1f mm behind the rim's centre and their edges "
+                "%.1f / %.1f mm above it (upper / lower), clear of %d lip vertices by %.1f mm for every α within %.0fσ",
+                rim.width, -upper.arch.z0, -lower.arch.z0, upper.y_tip, lower.y_tip, r.lip_vertices, opt.clearance_mm,
+                opt.sigma_radius);
   r.message = line;
   return r;
 }

@@ -20,8 +20,11 @@ namespace dh {
 
 struct MouthInteriorOptions {
   // The teeth stay at least `clearance_mm` behind every lip vertex (the face within `lip_band_mm` of the
-  // rim) for every α with Σ (α_k/σ_k)² ≤ sigma_radius²: the worst case of a linear shape over that
-  // ellipsoid is closed form (mean − radius·‖σ ∘ Δ‖ per coordinate), so the bound is exact, not sampled.
+  // rim) for every α in the σ ellipsoid of radius `sigma_radius` (Σ (α_k/σ_k)² ≤ r²) that brings the
+  // vertex level with a row: the depth of a lip vertex in front of the dental arch is convex in α and
+  // only a 3-D image of α moves a vertex, so its lowest value is a small search per vertex (a bound per
+  // coordinate instead put the teeth 6 mm further back than any α needs; sampled shapes let random α
+  // through).
   double sigma_radius = 3;
   double clearance_mm = 0.8;
   double lip_band_mm = 15;

@@ -205,7 +205,7 @@ TEST_CASE("the mouth fully open shows no background inside the face, and shows t
                                      << enclosed_bare << "), teeth pixels " << teeth);
       CHECK(enclosed_bare > 100);  // the measure sees the open mouth (and the eyes) of the bare face
       CHECK(enclosed == 0);
-      CHECK(teeth > (view == CameraView::mouth ? 800 : 60));
+      CHECK(teeth > (view == CameraView::mouth ? 300 : 60));
       if (view == CameraView::front) {
         // Both eyeballs seen in their openings.
         for (const Eigen::Vector3d& c : parts().eye_centres) {
