@@ -283,7 +283,7 @@ TEST_CASE("the lips never pass through the teeth for coefficients within 3 sigma
   }
 }
 
-TEST_CASE("the lower teeth follow the chin across the visemes; the upper teeth stay with the head") {
+TEST_CASE("the lower teeth follow the chin across the visemes, the upper teeth stay with the head") {
   const DenseModel& m = model();
   const JawMotion& jaw = *parts().jaw;
   const ModelPart& lower = part(m, "lower_teeth");
