@@ -289,11 +289,11 @@ std::string densify_line(const DensifyResult& dense) {
   for (int c : dense.rejected_residual) b += c;
   char buf[320];
   std::snprintf(buf, sizeof buf,
-                "densify: %d vertices solved, %ld + %ld transferred points rejected as outliers (neighbourhood > "
-                "%.2f mm, deleted residual > %.2f mm), fit residual %.3f mm, %d vertices ill-determined by the "
-                "visemes alone (prior)",
-                dense.solved_count, a, b, dense.neighbour_threshold_mm, dense.residual_threshold_mm,
-                dense.residual_history.back(), dense.ill_conditioned);
+                "densify: %d vertices solved (%d of the inner lip filled between the rim and the band), %ld + %ld "
+                "transferred points rejected as outliers (neighbourhood > %.2f mm, deleted residual > %.2f mm), fit "
+                "residual %.3f mm, %d vertices ill-determined by the visemes alone (prior)",
+                dense.solved_count, dense.inner_lip_filled, a, b, dense.neighbour_threshold_mm,
+                dense.residual_threshold_mm, dense.residual_history.back(), dense.ill_conditioned);
   return buf;
 }
 

@@ -3,6 +3,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
+#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -414,6 +415,54 @@ void fade_outside_solved(const RowMatrixX3f& reference, const MeshAdjacency& mes
   }
 }
 
+// The inner lip (MatchedVisemes::inner_lip, normal_transfer.h) has no entries but the reference's, so eq. 3
+// is not solved there: its displacement from the reference (mean − reference, and every mode) is the
+// harmonic interpolation between its solved neighbours (the rim and the band beyond it). The graph
+// Laplacian's equations deg(v)·x_v − Σ x_u = 0 over the inner lip, with the solved neighbours' values
+// fixed and the others left out (no flux), one sparse Cholesky solve for all 3 + 3q columns. The vertices
+// count as solved afterwards.
+void fill_inner_lip(const MatchedVisemes& m, const RowMatrixX3f& reference, const MeshAdjacency& mesh, DensifyResult* r) {
+  const Eigen::Index V = reference.rows();
+  const int q = static_cast<int>(r->modes.cols()), cols = 3 + 3 * q;
+  std::vector<int> unknown(V, -1), free;
+  for (Eigen::Index v = 0; v < V; ++v)
+    if (static_cast<size_t>(v) < m.inner_lip.size() && m.inner_lip[v] && !r->solved[v])
+      unknown[v] = static_cast<int>(free.size()), free.push_back(static_cast<int>(v));
+  if (free.empty()) return;
+  auto displacement = [&](int v) {
+    Eigen::RowVectorXd x(cols);
+    x.head<3>() = r->mean.row(v) - reference.row(v).cast<double>();
+    for (int k = 0; k < q; ++k) x.segment<3>(3 + 3 * k) = r->modes.block<3, 1>(3 * v, k).transpose();
+    return x;
+  };
+  std::vector<Eigen::Triplet<double>> entries;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(free.size()), cols);
+  for (size_t i = 0; i < free.size(); ++i) {
+    double degree = 1e-9;  // a piece with no solved neighbour gets zero, not a singular system
+    for (int u : mesh.neighbours[free[i]]) {
+      if (unknown[u] >= 0) {
+        entries.emplace_back(static_cast<int>(i), unknown[u], -1.0), degree += 1;
+      } else if (r->solved[u]) {
+        rhs.row(static_cast<Eigen::Index>(i)) += displacement(u), degree += 1;
+      }
+    }
+    entries.emplace_back(static_cast<int>(i), static_cast<int>(i), degree);
+  }
+  Eigen::SparseMatrix<double> laplacian(static_cast<Eigen::Index>(free.size()), static_cast<Eigen::Index>(free.size()));
+  laplacian.setFromTriplets(entries.begin(), entries.end());
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(laplacian);
+  if (solver.info() != Eigen::Success) throw Error("densify: the inner lip's Laplacian did not factorise");
+  const Eigen::MatrixXd x = solver.solve(rhs);
+  for (size_t i = 0; i < free.size(); ++i) {
+    const int v = free[i];
+    r->mean.row(v) = reference.row(v).cast<double>() + x.block<1, 3>(static_cast<Eigen::Index>(i), 0);
+    for (int k = 0; k < q; ++k) r->modes.block<3, 1>(3 * v, k) = x.block<1, 3>(static_cast<Eigen::Index>(i), 3 + 3 * k).transpose();
+    r->solved[v] = 1;
+  }
+  r->solved_count += static_cast<int>(free.size());
+  r->inner_lip_filled = static_cast<int>(free.size());
+}
+
 }  // namespace
 
 DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, const RowMatrixX3f& reference,
@@ -428,7 +477,8 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
   const int min_visemes = opt.min_visemes > 0 ? opt.min_visemes : std::min(d, q + 2);
   DensifyResult r;
   // (A plain solve needs no mesh: the leave-one-out models skip it.)
-  const bool need_mesh = opt.reject_outliers || opt.diagnostics || opt.falloff_width > 0;
+  const bool need_mesh = opt.reject_outliers || opt.diagnostics || opt.falloff_width > 0 ||
+                         std::find(m.inner_lip.begin(), m.inner_lip.end(), 1) != m.inner_lip.end();
   const MeshAdjacency mesh = need_mesh ? mesh_adjacency(reference, triangles) : MeshAdjacency{};
 
   // The entries: the transfer's, less the outliers. Without a prior, dropping entries can leave a vertex's
@@ -457,6 +507,7 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
     refine_beta(m, present, r.solved, r.mean, r.modes, &r.beta);
     r.residual_history.push_back(solve_vertices(m, present, r.beta, opt, r.solved, &r.mean, &r.modes));
   }
+  fill_inner_lip(m, reference, mesh, &r);
   r.mode_roughness_mm = opt.diagnostics ? mode_roughness(r, mesh.neighbours) : std::vector<double>(q, 0.0);
 
   if (opt.falloff_width > 0) {

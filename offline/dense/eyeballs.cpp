@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "common/mesh_normals.h"
+#include "dense/face_depth.h"
 #include "dense/part_builder.h"
 
 namespace dh {
@@ -77,10 +78,42 @@ void add_eyeball(PartBuilder& b, const Eigen::Vector3d& centre, double radius, c
   b.orient_outward(first);
 }
 
+// The socket behind an eyeball: the back of a larger concentric sphere (polar angles 70°–180° from the
+// gaze), dark, so that an oblique view past the eyeball into the opening's corners sees a socket, not the
+// inside of the head. Every vertex is kept behind the face (FaceDepth) wherever the face covers it.
+void add_socket(PartBuilder& b, const Eigen::Vector3d& centre, double radius, const Eigen::Vector3d& gaze,
+                const Eigen::Vector3d& up, const FaceDepth& face_depth, double margin) {
+  const Eigen::Vector3d right = up.cross(gaze).normalized(), top = gaze.cross(right);
+  const Eigen::Vector3f rim_colour(0.42f, 0.19f, 0.16f), deep(0.10f, 0.035f, 0.03f);  // the lids' inner skin
+  const double polar_deg[] = {70, 90, 115, 140, 165};
+  constexpr int segments = 40;
+  std::vector<std::vector<int>> rings;
+  for (size_t r = 0; r < std::size(polar_deg); ++r) {
+    const double polar = polar_deg[r] * std::numbers::pi / 180;
+    const Eigen::Vector3f colour = rim_colour + (deep - rim_colour) * float(r) / float(std::size(polar_deg) - 1);
+    std::vector<int> ring;
+    for (int k = 0; k < segments; ++k) {
+      const double az = 2 * std::numbers::pi * k / segments;
+      const Eigen::Vector3d dir = std::cos(polar) * gaze + std::sin(polar) * (std::cos(az) * right + std::sin(az) * top);
+      ring.push_back(b.add(face_depth.behind(centre + radius * dir, margin), colour));
+    }
+    rings.push_back(ring);
+  }
+  const int back = b.add(face_depth.behind(centre - radius * gaze, margin), deep);
+  for (size_t r = 0; r + 1 < rings.size(); ++r)
+    for (int k = 0; k < segments; ++k) {
+      const int k1 = (k + 1) % segments;
+      b.quad(rings[r][k], rings[r][k1], rings[r + 1][k1], rings[r + 1][k]);  // facing the centre
+    }
+  for (int k = 0; k < segments; ++k) b.triangle(rings.back()[k], rings.back()[(k + 1) % segments], back);
+}
+
 }  // namespace
 
-Eyeballs build_eyeballs(const RowMatrixX3f& mean, const std::vector<std::vector<int>>& loops, const FrontViewFrame& frame,
-                        int q, const EyeballOptions& o) {
+Eyeballs build_eyeballs(const DenseModel& face, const std::vector<std::vector<int>>& loops, const FrontViewFrame& frame,
+                        const EyeballOptions& o) {
+  const RowMatrixX3f& mean = face.mean.positions;
+  const int q = face.mode_count();
   Eyeballs r;
   PartBuilder b;
   const Eigen::Vector3d gaze = frame.axis.normalized();
@@ -98,6 +131,11 @@ Eyeballs build_eyeballs(const RowMatrixX3f& mean, const std::vector<std::vector<
     const double radius = std::max(o.min_radius_mm, half_width + o.cover_margin_mm);
     const Eigen::Vector3d centre = c - retreat(rim, c, gaze, radius + o.lid_gap_mm) * gaze;
     add_eyeball(b, centre, radius, gaze, up, o);
+    ViewBox around;  // the eye and the skin around it
+    const Eigen::Vector2d at = frame.project(centre);
+    const double reach = 2 * (radius + o.socket_gap_mm);
+    around.x_min = at.x() - reach, around.x_max = at.x() + reach, around.y_min = at.y() - reach, around.y_max = at.y() + reach;
+    add_socket(b, centre, radius + o.socket_gap_mm, gaze, up, FaceDepth(face, frame, around, 3.0), o.socket_margin_mm);
     r.centres.push_back(centre);
     r.radii.push_back(radius);
   }

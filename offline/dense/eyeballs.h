@@ -1,7 +1,8 @@
 // Eyeballs for a face scanned with open eyes (issue 14): one sphere behind each eye opening, sized to cover
 // the opening seen from the front and pushed back until every rim vertex lies on or outside it (the lids
 // rest on the eyeball and nothing pokes through them). Looking straight ahead (the view axis), with a
-// procedural sclera, iris and pupil in its vertex colours. Fixed to the head (no modes move the eyes).
+// procedural sclera, iris and pupil in its vertex colours, and a dark socket behind it. Fixed to the head
+// (no modes move the eyes).
 #pragma once
 
 #include <Eigen/Core>
@@ -18,6 +19,9 @@ struct EyeballOptions {
   double cover_margin_mm = 1.5;     // the sphere's silhouette reaches this far beyond the opening's corners
   double lid_gap_mm = 0.2;          // every rim vertex at least this far outside the sphere
   double iris_radius_mm = 5.9, pupil_radius_mm = 2.0;
+  // The socket behind each eyeball (seen past it from the side): a concentric sphere this much larger,
+  // kept this far behind the face.
+  double socket_gap_mm = 2.5, socket_margin_mm = 1.5;
   Eigen::Vector3f iris_colour{0.16f, 0.09f, 0.045f};  // linear RGB, a brown iris
 };
 
@@ -28,8 +32,9 @@ struct Eyeballs {
   std::string message;
 };
 
-// `loops`: the eye openings (face vertex indices), e.g. FaceOpenings::eyes; q: the model's mode count.
-Eyeballs build_eyeballs(const RowMatrixX3f& mean, const std::vector<std::vector<int>>& loops, const FrontViewFrame& frame,
-                        int q, const EyeballOptions& options = {});
+// `loops`: the eye openings of `face` (face vertex indices), e.g. FaceOpenings::eyes. The part has the face's
+// q modes, all zero.
+Eyeballs build_eyeballs(const DenseModel& face, const std::vector<std::vector<int>>& loops, const FrontViewFrame& frame,
+                        const EyeballOptions& options = {});
 
 }  // namespace dh

@@ -30,9 +30,10 @@ HeadPartsResult add_head_parts(DenseModel& model, const FrontViewFrame& frame, c
   if (opt.eyes && !o.eyes.empty()) {
     std::vector<std::vector<int>> loops;
     for (int l : o.eyes) loops.push_back(o.loops[l].vertices);
-    Eyeballs eyes = build_eyeballs(model.mean.positions, loops, frame, model.mode_count(), opt.eyeballs);
+    Eyeballs eyes = build_eyeballs(model, loops, frame, opt.eyeballs);
     r.messages.push_back(eyes.message);
     r.eye_centres = eyes.centres;
+    r.eye_radii = eyes.radii;
     model.parts.push_back(std::move(eyes.part));
   } else if (opt.eyes) {
     r.messages.push_back("eyes: no eye openings in the reference (closed eyes, or outside the scan): no eyeballs");

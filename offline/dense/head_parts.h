@@ -28,7 +28,8 @@ struct HeadPartsResult {
   FaceOpenings openings;
   std::optional<JawMotion> jaw;           // when the face has a mouth opening
   std::optional<MouthInterior> interior;  // its diagnostics (the parts themselves moved into the model)
-  std::vector<Eigen::Vector3d> eye_centres;
+  std::vector<Eigen::Vector3d> eye_centres;  // per eyeball (mm)
+  std::vector<double> eye_radii;
   int holes_closed = 0;
   std::vector<std::string> messages;      // one line per part, for the build log
   std::vector<std::string> warnings;      // e.g. a face with no mouth opening: no teeth

@@ -11,6 +11,7 @@
 #include "common/error.h"
 #include "common/mesh_normals.h"
 #include "common/surface_distance.h"
+#include "dense/face_depth.h"
 #include "dense/part_builder.h"
 
 namespace dh {
@@ -230,44 +231,6 @@ double arch_front(const DenseModel& face, const std::vector<int>& lips, const Mo
   }
   return z0;
 }
-
-// The face's hindmost surface seen from the front over the shapes the modes reach (the mean and ±radius σ
-// along each mode), around the mouth: where the face covers a pixel in any of them, a part's vertex less
-// than `margin` behind that surface is pushed back, so that no part shows through the cheeks or lips.
-class FaceDepth {
- public:
-  FaceDepth(const DenseModel& face, const FrontViewFrame& view, const ViewBox& box, double radius) : view_(view) {
-    const Eigen::MatrixX3d mean = face.mean.positions.cast<double>();
-    for (int k = -1; k < face.mode_count(); ++k)
-      for (int sign : {-1, 1}) {
-        if (k < 0 && sign > 0) continue;
-        Eigen::MatrixX3d shape = mean;
-        if (k >= 0)
-          for (Eigen::Index v = 0; v < shape.rows(); ++v)
-            shape.row(v) += sign * radius * face.sigma[k] * face.position_modes.block<3, 1>(3 * v, k).cast<double>().transpose();
-        const FrontView fv = render_front_view(shape, face.mean.triangles, view, box, kPixelMm);
-        if (hindmost_.depth.empty()) hindmost_ = fv;
-        for (size_t i = 0; i < fv.depth.size(); ++i)
-          if (fv.depth[i] > -1e30f && (hindmost_.depth[i] <= -1e30f || fv.depth[i] < hindmost_.depth[i])) hindmost_.depth[i] = fv.depth[i];
-      }
-  }
-  // p moved back along the view axis until it is `margin` behind the face (unchanged where nothing covers it).
-  Eigen::Vector3d behind(const Eigen::Vector3d& p, double margin) const {
-    const Eigen::Vector2d xy = view_.project(p);
-    const int x = static_cast<int>(std::floor((xy.x() - hindmost_.box.x_min) / kPixelMm));
-    const int y = static_cast<int>(std::floor((hindmost_.box.y_max - xy.y()) / kPixelMm));
-    if (x < 0 || y < 0 || x >= hindmost_.width || y >= hindmost_.height) return p;
-    const float d = hindmost_.depth[static_cast<size_t>(y) * hindmost_.width + x];
-    const Eigen::Vector3d axis = view_.axis.normalized();
-    const double excess = axis.dot(p) - (d - margin);
-    return d > -1e30f && excess > 0 ? Eigen::Vector3d(p - excess * axis) : p;
-  }
-
- private:
-  static constexpr double kPixelMm = 0.5;
-  FrontViewFrame view_;
-  FrontView hindmost_;
-};
 
 // The cavity: rings from the rim (ring 0, the rim itself) back into the head, through an ellipse that holds
 // the teeth, closed at the back. Ring 0 copies the rim's mean and modes; deeper rings move like the head

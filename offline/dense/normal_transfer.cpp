@@ -253,9 +253,8 @@ struct MouthRim {
   std::vector<int> previous, next;     // V: loop neighbours of a rim vertex (−1 elsewhere)
   std::vector<std::vector<int>> loops;  // the rim's loop, vertices in the order its edges run
   // The lip band (NormalTransferOptions::lip_band_mm): surface distance from the rim (mm, +inf beyond the
-  // band; empty when the band is off) and the reference mesh's neighbours of every band vertex.
+  // band; empty when the band is off).
   std::vector<double> band_distance;
-  std::vector<std::vector<int>> neighbours;
 };
 
 MouthRim mouth_rim(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles,
@@ -292,25 +291,12 @@ MouthRim mouth_rim(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles,
   return rim;
 }
 
-// Fills rim.band_distance (surface distance from the rim, up to `width` mm) and the neighbours of the
-// vertices within it.
+// Fills rim.band_distance: the surface distance from the rim, up to `width` mm.
 void lip_band(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles, double width, MouthRim* rim) {
-  const Eigen::Index V = vertices.rows();
   std::vector<int> rim_vertices;
-  for (Eigen::Index v = 0; v < V; ++v)
+  for (Eigen::Index v = 0; v < vertices.rows(); ++v)
     if (rim->on_rim[v]) rim_vertices.push_back(static_cast<int>(v));
   rim->band_distance = surface_distance(vertices, triangles, rim_vertices, width);
-  rim->neighbours.assign(V, {});
-  for (Eigen::Index f = 0; f < triangles.rows(); ++f)
-    for (int e = 0; e < 3; ++e) {
-      const int a = triangles(f, e), b = triangles(f, (e + 1) % 3);
-      if (std::isfinite(rim->band_distance[a])) rim->neighbours[a].push_back(b);
-      if (std::isfinite(rim->band_distance[b])) rim->neighbours[b].push_back(a);
-    }
-  for (std::vector<int>& around : rim->neighbours) {
-    std::sort(around.begin(), around.end());
-    around.erase(std::unique(around.begin(), around.end()), around.end());
-  }
 }
 
 // A viseme scan's boundary as closed polylines (head frame), each in the order its edges run, with the arc
@@ -462,45 +448,6 @@ std::vector<PredictedLine> predicted_lines(const std::vector<FacetCoordinates>& 
   return lines;
 }
 
-// The lip band's shift of the search lines in one viseme (NormalTransferOptions::lip_band_mm): at each
-// snapped rim vertex, its snapped point minus its line's origin; zero beyond the band; harmonic in between
-// (a hidden rim vertex is free like the band): the graph Laplacian's equations deg(v)·s_v − Σ_u s_u = 0 over
-// the free vertices, one sparse Cholesky solve (the same at any mesh density, unlike a fixed number of
-// smoothing sweeps). V × 3.
-Eigen::MatrixX3d lip_band_shift(const MouthRim& rim, const std::vector<PredictedLine>& lines,
-                                const Eigen::MatrixX3d& pos, const std::vector<std::uint8_t>& present) {
-  const Eigen::Index V = static_cast<Eigen::Index>(rim.band_distance.size());
-  Eigen::MatrixX3d shift = Eigen::MatrixX3d::Zero(V, 3);
-  std::vector<int> unknown(V, -1), free;
-  for (Eigen::Index v = 0; v < V; ++v) {
-    if (!std::isfinite(rim.band_distance[v])) continue;
-    if (rim.on_rim[v] && present[v] && lines[v].valid) {
-      shift.row(v) = pos.row(v) - lines[v].origin.transpose();
-    } else {
-      unknown[v] = static_cast<int>(free.size());
-      free.push_back(static_cast<int>(v));
-    }
-  }
-  if (free.empty()) return shift;
-  std::vector<Eigen::Triplet<double>> entries;
-  Eigen::MatrixX3d rhs = Eigen::MatrixX3d::Zero(static_cast<Eigen::Index>(free.size()), 3);
-  for (size_t i = 0; i < free.size(); ++i) {
-    const int v = free[i];
-    entries.emplace_back(static_cast<int>(i), static_cast<int>(i), static_cast<double>(std::max<size_t>(1, rim.neighbours[v].size())));
-    for (int u : rim.neighbours[v]) {
-      if (unknown[u] >= 0) entries.emplace_back(static_cast<int>(i), unknown[u], -1.0);
-      else rhs.row(static_cast<Eigen::Index>(i)) += shift.row(u);  // a snapped rim vertex; beyond the band: 0
-    }
-  }
-  Eigen::SparseMatrix<double> laplacian(static_cast<Eigen::Index>(free.size()), static_cast<Eigen::Index>(free.size()));
-  laplacian.setFromTriplets(entries.begin(), entries.end());
-  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(laplacian);
-  if (solver.info() != Eigen::Success) return Eigen::MatrixX3d::Zero(V, 3);  // (cannot happen: the band has an edge)
-  const Eigen::MatrixX3d solved = solver.solve(rhs);
-  for (size_t i = 0; i < free.size(); ++i) shift.row(free[i]) = solved.row(static_cast<Eigen::Index>(i));
-  return shift;
-}
-
 // The rim's entries of one viseme: each rim vertex snapped onto the viseme's boundary (none near: the
 // lips are closed there and the entry stays missing), then smoothed along it. Returns the hits.
 int snap_rim(const MouthRim& rim, const RowMatrixX3f& reference, const std::vector<PredictedLine>& lines,
@@ -533,16 +480,15 @@ int snap_rim(const MouthRim& rim, const RowMatrixX3f& reference, const std::vect
   return hits;
 }
 
-// Every other covered vertex: its line cast into the scan, from its origin moved by `shift` (V × 3, or empty),
-// the hit nearest to the origin within max_hit_distance either way. Returns the hits.
-int cast_lines(const RayCaster& caster, const std::vector<PredictedLine>& lines, const std::vector<std::uint8_t>& on_rim,
-               const Eigen::MatrixX3d& shift, const NormalTransferOptions& opt, Eigen::MatrixX3d* pos,
-               std::vector<std::uint8_t>* present) {
+// Every other covered vertex (not `skip`: the rim and the lip band): its line cast into the scan, the hit
+// nearest to the origin within max_hit_distance either way. Returns the hits.
+int cast_lines(const RayCaster& caster, const std::vector<PredictedLine>& lines, const std::vector<std::uint8_t>& skip,
+               const NormalTransferOptions& opt, Eigen::MatrixX3d* pos, std::vector<std::uint8_t>* present) {
   const float max_t = static_cast<float>(opt.max_hit_distance);
   int hits = 0;
   for (Eigen::Index v = 0; v < static_cast<Eigen::Index>(lines.size()); ++v) {
-    if (!lines[v].valid || on_rim[v]) continue;
-    const Eigen::Vector3d P = shift.size() ? Eigen::Vector3d(lines[v].origin + shift.row(v).transpose()) : lines[v].origin;
+    if (!lines[v].valid || skip[v]) continue;
+    const Eigen::Vector3d& P = lines[v].origin;
     const Eigen::Vector3d& N = lines[v].direction;
     const Eigen::Vector3f o = P.cast<float>(), dir = N.cast<float>();
     const float tp = caster.intersect(o, dir, max_t);
@@ -573,22 +519,23 @@ void match_viseme(const std::vector<TransferViseme>& visemes, int j, int referen
       if (out.coordinates[v].facet >= 0) {
         pos.row(v) = refv.row(v).cast<double>();
         present[v] = 1;
-        ++hits;
+        hits += !out.inner_lip[v];
       }
   } else {
     const TransferViseme& vis = visemes[j];
     const RayCaster caster = scan_ray_caster(vis, j);  // first: it refuses a scan that is no mesh
     const std::vector<PredictedLine> lines =
         predicted_lines(out.coordinates, vis.sparse, sparse_vertex_normals(vis.sparse, tris), tris, opt);
-    Eigen::MatrixX3d shift;  // the lip band's correction (empty: none)
     if (rim) {
       const ScanBoundary boundary = scan_boundary(*vis.positions, *vis.triangles);
       hits += snap_rim(*rim, refv, lines, boundary, opt, &pos, &present, &out.rim_snapped[j], &out.rim_hidden[j]);
-      if (!rim->band_distance.empty()) shift = lip_band_shift(*rim, lines, pos, present);
     }
-    hits += cast_lines(caster, lines, out.on_rim, shift, opt, &pos, &present);
+    std::vector<std::uint8_t> skip = out.on_rim;
+    for (Eigen::Index v = 0; v < V; ++v) skip[v] = skip[v] || out.inner_lip[v];
+    hits += cast_lines(caster, lines, skip, opt, &pos, &present);
   }
-  out.hit_rate[j] = out.covered > 0 ? static_cast<double>(hits) / out.covered : 0.0;
+  const int counted = out.covered - out.inner_lip_count;
+  out.hit_rate[j] = counted > 0 ? static_cast<double>(hits) / counted : 0.0;
 }
 
 }  // namespace
@@ -623,6 +570,11 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
     for (size_t i = 0; i < uncovered.size(); ++i) out.coordinates[uncovered[i]] = extra[i];
   }
   for (const auto& c : out.coordinates) out.covered += c.facet >= 0, out.extrapolated += c.extrapolated;
+  out.inner_lip.assign(V, 0);
+  if (!rim.band_distance.empty())
+    for (Eigen::Index v = 0; v < V; ++v)
+      if (!out.on_rim[v] && out.coordinates[v].facet >= 0 && std::isfinite(rim.band_distance[v]))
+        out.inner_lip[v] = 1, ++out.inner_lip_count;
   out.rim_snapped.assign(d, 0);
   out.rim_hidden.assign(d, 0);
   out.positions.resize(d);

@@ -71,16 +71,19 @@ struct NormalTransferOptions {
   double min_opening_mm = 15.0;
   double rim_snap_mm = 3.0;
   int rim_smoothing_window = 5;
-  // The lip band: the reference vertices within this surface distance (mm) of the rim (0 = off). On the
-  // inner lip the affine transfer is as wrong as on the rim, and more: the band lies beyond the innermost
-  // lip markers, so much of it was outside the sparse coverage (no entry in any viseme: filled from the
-  // fall-off), and where covered its rays hit 3-5 mm from the true point (unseen-lips variant at /m/). So a
-  // band vertex outside every facet follows the nearest one extrapolated, like the rim; and in each viseme
-  // its search line starts where the rim says the lips went: moved by the rim's own correction (snapped
-  // point minus predicted point), spread harmonically over the band and zero beyond it. Measured,
-  // moving-region RMS at the same physical points / /m/ opening (band 0 → 10 mm): unseen-lips variant 2.58 → 1.92 mm, 1.8 → 1.4 %; with the lip-spanning triangles kept 2.77 →
-  // 2.21 mm, 3.6 → 2.3 %; sample 1.84 → 1.82 mm, 0 %, whole-sequence RMS 1.093 → 1.062 mm, lip error
-  // 5.47 → 5.53 mm, ray misses 2312 → 2098 (more at O 9 S, fewer elsewhere). A 5 mm band: variant /m/ 3.5 %.
+  // The lip band (the inner lip): the reference vertices within this surface distance (mm) of the rim,
+  // the rim itself excepted (0 = off). They take no entry in any viseme but the reference: the
+  // densification fills them harmonically between the rim and the skin beyond the band (densify.h,
+  // MatchedVisemes::inner_lip). On the inner lip the affine transfer is as wrong as on the rim, and more:
+  // at /m/ on the unseen-lips variant its rays land 1.9-2.8 mm from the true points where the rim's snapped
+  // entries are 0.7 mm off, and least squares over the visemes carries that error into every shape.
+  // Measured against session 8's band (rays started where the rim says the lips went, band vertices outside
+  // every facet extrapolating the nearest one): /m/ opening (share of /a/'s) on the variant 1.4 → 0.2 %,
+  // with the lip-spanning triangles kept 2.3 → 1.0 %; moving-region RMS at the same physical points,
+  // sample 1.714 → 1.588 mm, variant 1.852 → 1.725 mm; whole-sequence RMS 1.076 → 1.005 mm. The open
+  // rounded visemes open a little more than their scans (sample /o/ 41 → 46 %, scan 36 %). Filling within
+  // 3 / 6 / 8 mm of the rim instead: variant /m/ 1.4 / 0.8 / 0.4 %; a 14 mm band opens the open visemes
+  // further from their scans (sample /i/ 23 %, scan 9 %).
   double lip_band_mm = 10.0;
 };
 
@@ -111,10 +114,13 @@ struct MatchedVisemes {
   std::vector<FacetCoordinates> coordinates;            // V (reference vertices)
   std::vector<Eigen::MatrixX3d> positions;              // d × (V × 3), head frame; rows valid where present
   std::vector<std::vector<std::uint8_t>> present;       // d × V
-  std::vector<double> hit_rate;                         // d: hits / covered reference vertices
+  std::vector<double> hit_rate;                         // d: hits / covered reference vertices (inner lip aside)
   int covered = 0;                                      // reference vertices with a facet
   int extrapolated = 0;                                 // of them, rim vertices following a facet extrapolated
   std::vector<std::uint8_t> on_rim;                     // V: reference vertex on the mouth rim (follow_rim)
+  std::vector<std::uint8_t> inner_lip;                  // V: the lip band (lip_band_mm): no entries but
+                                                        //    the reference's; not counted in hit_rate
+  int inner_lip_count = 0;
   std::vector<int> rim_snapped, rim_hidden;             // d: rim entries taken from the viseme's boundary,
                                                         //    and left missing (no boundary near: closed)
 };

@@ -108,7 +108,8 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
       // The mouth rim follows the scans' boundary, or is left missing where the lips close (issue 17, its own
       // case below): this case measures the ray transfer.
       // Vertices beyond every facet that follow one extrapolated (normal_transfer.h): not counted.
-      if (m.coordinates[v].facet < 0 || m.on_rim[v] || m.coordinates[v].extrapolated) continue;
+      // Nor the inner lip, which takes no transferred entry (it follows the rim, normal_transfer.h).
+      if (m.coordinates[v].facet < 0 || m.on_rim[v] || m.coordinates[v].extrapolated || m.inner_lip[v]) continue;
       ++covered;
       if (m.present[j][v]) {
         const Eigen::Vector3d truth = model_frame_location(s, s.data.face, X, static_cast<int>(v));
@@ -143,13 +144,14 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
       "transfer (sample): %d of %zu visemes with hit rate >= 98 %% and median <= 1 mm; of %d misses %d "
       "within 10 mm of a lip marker, %d with the true point not on the scan (holes, scan border)\n",
       good, s.data.scans.size() - 1, misses, misses_at_lips, misses_off_scan);
-  // 6 before the lip band's rays started where the rim says the lips went (normal_transfer.h): since then
-  // e E i o u y miss less and O 9 S more (O 98.07 -> 97.36 %, 9 98.41 -> 97.81 %), 2312 -> 2098 misses in all.
-  CHECK(good >= 4);
-  CHECK(misses <= 2200);
-  // The diagnosis above holds: most misses are at the lips, few because the scan lacks the point.
-  CHECK(misses_at_lips > misses / 2);
-  CHECK(misses_off_scan < misses / 5);
+  // 4 (2098 misses, 1300 of them within 10 mm of a lip marker) while the lip band cast rays; since it
+  // follows the rim instead (normal_transfer.h) 9 of 14 (985 misses, 45 at the lips): the lips, where most
+  // misses were, cast no rays but the rim's snap. The misses left are spread over the face; a fifth are
+  // points the scan lacks (its holes and border).
+  CHECK(good >= 8);
+  CHECK(misses <= 1100);
+  CHECK(misses_at_lips < misses / 10);
+  CHECK(misses_off_scan < misses / 3);
 }
 
 TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its true place (issue 17)") {
@@ -178,14 +180,14 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
 TEST_CASE("sample dataset: dense error at the same physical points over the moving region, against the floor") {
   const Sample& s = sample();
   const CorrespondenceMeasures c = report_correspondence(s, true_viseme_locations(s), "sample");
-  // Issue 13's target is 2x the floor; not reached. Measured: 1.713 mm RMS over 3606 moving vertices
-  // (0.739 along the normal, 1.546 sliding), floor 0.389 mm, 4.41x (4.74x before the lip band and the
-  // extrapolated coverage edge). The printed ladder: with true points at the transferred entries 1.196,
-  // every entry present 0.999, and no mode prior 0.390 (the floor). So the transferred entries (1.63 mm
-  // from their true places, 90 % present) and the prior that fills what they leave undetermined each take
-  // about half; the bound guards what is reached.
+  // Issue 13's target is 2x the floor; not reached. Measured: 1.588 mm RMS over 3606 moving vertices
+  // (0.745 along the normal, 1.403 sliding), floor 0.389 mm, 4.08x (4.41x while the lip band cast rays,
+  // 4.74x before the band and the extrapolated coverage edge). The printed ladder: with true points at the
+  // transferred entries 1.181, every entry present 0.999, and no mode prior 0.390 (the floor). So the
+  // transferred entries (1.38 mm from their true places, 72 % present: the lip band has none) and the
+  // prior that fills what they leave undetermined each take about half; the bound guards what is reached.
   CHECK(c.moving > 1000);
-  CHECK(c.ratio() <= 4.7);
+  CHECK(c.ratio() <= 4.2);  // 4.08x (4.41x while the lip band cast rays, 4.74x before the band)
 }
 
 TEST_CASE("sample dataset: leave-one-viseme-out errors") {
@@ -466,7 +468,9 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   // visemes' true marker positions does not remove it (tried: 1.04-1.28 mm).
   CHECK(rms < 1.6);
   CHECK(ratio < 170);
-  CHECK(lip_max_sum / F < 8.0);
+  // Issue 13's target, the lip error at least halved (5.6 mm when it was filed, 5.53 before the lip band
+  // followed the rim): 2.77 mm.
+  CHECK(lip_max_sum / F <= 2.8);
 }
 
 // The coverage border (densify.h): outside the solved vertices the displacement fades to zero over the

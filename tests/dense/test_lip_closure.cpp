@@ -64,10 +64,11 @@ void check_lips_close(const BuiltSample& s, const char* name) {
   // 14 %, and /m/ 5 % open, neutral 11 %. With the rim entries judged by the outlier tests like any other
   // (74 rim vertices): 1.06 mm (1.17x), 97 %; with the spanning triangles kept 1.06 mm (1.17x), 95 %. Now
   // (not judged, DensifyOptions::test_rim_entries): 1.01 mm (1.12x), 100 %; kept 0.90 mm (0.99x), 100 %.
-  // /m/ still shows a slit where the floor model shows none: 1.8 % of the /a/ opening (3.6 % with the
-  // triangles kept) before the lip band (normal_transfer.h), 1.4 % (2.3 %) with it. The printed swaps put
-  // it in the vertices 0-4 mm from the rim: the inner lip.
-  CHECK(r.m_open <= 0.05);
+  // /m/ showed a slit where the floor model shows none: 1.8 % of the /a/ opening (3.6 % with the triangles
+  // kept) before the lip band (normal_transfer.h), 1.4 % (2.3 %) while the band cast rays from where the rim
+  // said the lips went; the printed swaps put it in the vertices 0-4 mm from the rim, the inner lip. Now the
+  // band takes no transferred entry and is filled between the rim and the skin beyond it: 0.2 % (1.0 %).
+  CHECK(r.m_open <= 0.015);  // 0.2 % (1.0 % with the lip-spanning triangles kept); 1.4 % (2.3 %) while the lip band cast rays
   CHECK(r.rim.error_rms_mm <= 1.4 * r.rim.floor_rms_mm);
   CHECK(r.rim.within_2mm >= 0.98);
   CHECK(r.worst_open_difference <= 0.12);
@@ -107,10 +108,11 @@ TEST_CASE("unseen-lips variant with the lip-spanning triangles kept: /m/ closes 
 
 TEST_CASE("unseen-lips variant: dense error at the same physical points over the moving region, against the floor") {
   const CorrespondenceMeasures c = report_correspondence(variant(), true_viseme_locations(variant()), "unseen-lips variant");
-  // Issue 13's target is 2x the floor; not reached. Measured: 1.855 mm RMS (0.813 along the normal, 1.668
-  // sliding), floor 0.519 mm, 3.57x; ladder: true points 1.000, every entry present 0.801, no prior 0.523;
-  // the transferred entries 1.89 mm from their true places, 89 % present. Before the lip band and the
-  // extrapolated coverage edge: 2.580 mm, 4.97x (entries 72 % present).
+  // Issue 13's target is 2x the floor; not reached. Measured: 1.725 mm RMS (0.834 along the normal, 1.510
+  // sliding), floor 0.519 mm, 3.32x; ladder: true points at the transferred entries 1.072, every entry
+  // present 0.801, no prior 0.523; the transferred entries 1.46 mm from their true places, 71 % present
+  // (the lip band has none). 1.852 mm, 3.57x while the band cast rays; before the band and the
+  // extrapolated coverage edge: 2.580 mm, 4.97x.
   CHECK(c.moving > 1000);
-  CHECK(c.ratio() <= 3.9);
+  CHECK(c.ratio() <= 3.4);  // 3.32x (3.57x while the lip band cast rays, 4.97x before the band)
 }

@@ -316,16 +316,18 @@ TEST_CASE("the lower teeth follow the chin across the visemes, the upper teeth s
 }
 
 TEST_CASE("the eyeballs sit behind the lids: every eye-rim vertex on or outside its sphere") {
+  // (The part also holds each eye's socket, a larger sphere's back kept behind the face.)
   const DenseModel& m = model();
   const HeadPartsResult& r = parts();
   REQUIRE(r.eye_centres.size() == 2);
   const ModelPart& eyes = part(m, "eyes");
   for (size_t e = 0; e < 2; ++e) {
     const Eigen::Vector3d c = r.eye_centres[e];
-    double radius = 0;  // the sphere's radius from its own vertices (the eye's half of the part)
+    const double radius = r.eye_radii[e];
+    int on_sphere = 0;  // the eyeball's vertices (the socket's lie further out)
     for (Eigen::Index v = 0; v < eyes.vertex_count(); ++v)
-      if ((eyes.mesh.positions.row(v).transpose().cast<double>() - c).norm() < 20)
-        radius = std::max(radius, (eyes.mesh.positions.row(v).transpose().cast<double>() - c).norm());
+      on_sphere += std::abs((eyes.mesh.positions.row(v).transpose().cast<double>() - c).norm() - radius) < 1e-3;
+    CHECK(on_sphere > 300);
     double nearest = 1e9;
     for (int v : r.openings.loops[r.openings.eyes[e]].vertices)
       nearest = std::min(nearest, (m.mean.positions.row(v).transpose().cast<double>() - c).norm());
