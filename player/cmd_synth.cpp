@@ -18,6 +18,7 @@ std::function<int()> setup(CLI::App& app) {
     std::string lip_markers = "contour", head_placement = "spread";
     int head_markers = 12;
     double weld_lips = 0;
+    double head_motion_speed = 1, head_motion_scale = 1, face_scale = 1;
   };
   auto args = std::make_shared<Args>();
   app.description(
@@ -57,6 +58,17 @@ std::function<int()> setup(CLI::App& app) {
                  "never)")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
+  app.add_option("--head-motion-speed", args->head_motion_speed,
+                 "The synthesized head motion's frequencies x this (e.g. 4: a fast-moving head)")
+      ->check(CLI::Range(0.1, 20.0))
+      ->capture_default_str();
+  app.add_option("--head-motion-scale", args->head_motion_scale,
+                 "The head motion's angles and translation x this (0: a still head)")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  app.add_option("--face-scale", args->face_scale, "The face scaled by this about the head frame's origin (e.g. 0.8, 1.2)")
+      ->check(CLI::Range(0.5, 2.0))
+      ->capture_default_str();
   app.add_option("--assets", args->assets, "Assets folder (default: $DENSEHEAD_ASSETS or the source tree's assets/)");
   app.add_flag("-q,--quiet", args->quiet, "No progress on stderr");
   return [args]() {
@@ -74,6 +86,9 @@ std::function<int()> setup(CLI::App& app) {
     options.layout.head_placement =
         args->head_placement == "forehead" ? dh::HeadPlacement::Forehead : dh::HeadPlacement::Spread;
     options.weld_lips_mm = args->weld_lips;
+    options.head_motion_speed = args->head_motion_speed;
+    options.head_motion_scale = args->head_motion_scale;
+    options.face_scale = args->face_scale;
     if (!args->quiet) options.progress = [](std::string_view line) {
       std::fprintf(stderr, "synth: %.*s\n", static_cast<int>(line.size()), line.data());
     };

@@ -306,7 +306,7 @@ HeadMotion synthesize_head_motion(const CaptureTrack& track, const HeadMotionOpt
     constexpr int kTerms = 4;
     double f[kTerms], phase[kTerms], a[kTerms], power = 0;
     for (int i = 0; i < kTerms; ++i) {
-      f[i] = rng.uniform(0.03, 0.4);
+      f[i] = options.speed * rng.uniform(0.03, 0.4);
       phase[i] = rng.uniform(0, 2 * std::numbers::pi);
       a[i] = rng.uniform(0.5, 1.0);
       power += a[i] * a[i] / 2;

@@ -72,6 +72,7 @@ struct HeadMotionOptions {
   // of smooth random motion (a few sinusoids per axis, 0.03–0.4 Hz) plus a small nod with the jaw.
   double yaw_rms_deg = 4.0, pitch_rms_deg = 2.5, roll_rms_deg = 1.5;
   Eigen::Vector3d translation_rms_mm{5.0, 3.0, 4.0};
+  double speed = 1.0;  // the sinusoids' frequencies × this (a faster-moving head)
   // When the capture has head angles (any |value| > 1e-4), they are used (radians, as Live Link stores
   // them), scaled down if needed so no angle exceeds this.
   double max_capture_angle_deg = 20.0;

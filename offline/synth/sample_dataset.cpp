@@ -105,7 +105,14 @@ SampleDataset synthesize_sample(const SynthOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return format("%.2f s", seconds_since(start)); };
 
+  if (!(options.face_scale > 0) || !(options.head_motion_speed > 0) || !(options.head_motion_scale >= 0))
+    throw Error("face scale and head motion speed must be > 0, head motion scale >= 0");
   d.face = load_face_basis(options.assets_dir / "ict-face" / "ict_face_basis.bin");
+  if (options.face_scale != 1.0) {
+    const float s = static_cast<float>(options.face_scale);
+    d.face.neutral *= s;
+    for (RowMatrixX3f& delta : d.face.deltas) delta *= s;
+  }
   d.layout = make_marker_layout(d.face, options.layout);
   say(options, "face: " + std::to_string(d.face.vertex_count()) + " vertices, " +
                    std::to_string(d.face.shape_count()) + " shapes; " + std::to_string(d.layout.marker_count()) +
@@ -118,6 +125,11 @@ SampleDataset synthesize_sample(const SynthOptions& options) {
   d.track = resample_capture(capture, {options.rate_hz, options.repeat, options.frames});
   HeadMotionOptions head_options;
   head_options.seed = options.seed;
+  head_options.speed = options.head_motion_speed;
+  head_options.yaw_rms_deg *= options.head_motion_scale;
+  head_options.pitch_rms_deg *= options.head_motion_scale;
+  head_options.roll_rms_deg *= options.head_motion_scale;
+  head_options.translation_rms_mm *= options.head_motion_scale;
   d.head = synthesize_head_motion(d.track, head_options);
   const int T = d.track.frame_count(), N = d.layout.marker_count();
   say(options,
@@ -295,7 +307,13 @@ std::string sample_readme(const SampleDataset& d) {
     << " mouth shapes, MIT, USC ICT) driven by a real Live Link\n"
        "Face capture (MIT, A. Donciu-Julin), resampled from ~30 fps to the marker rate by a cubic Hermite\n"
        "(Catmull-Rom) spline per weight, bridging the capture's empty rows. Units: mm everywhere\n"
-       "(ICT cm x 10). Head frame = ICT coordinates (x: ICT's left/right, y up, z out of the face).\n\n"
+       "(ICT cm x 10). Head frame = ICT coordinates (x: ICT's left/right, y up, z out of the face).\n"
+    << (d.options.face_scale != 1.0 ? "The face is scaled by " + format("%g", d.options.face_scale) + " about the head frame's origin.\n" : std::string())
+    << (d.options.head_motion_speed != 1.0 || d.options.head_motion_scale != 1.0
+            ? "Head motion: frequencies x " + format("%g", d.options.head_motion_speed) + ", amplitude x " +
+                  format("%g", d.options.head_motion_scale) + ".\n"
+            : std::string())
+    << "\n"
        "Files\n"
        "-----\n"
        "markers.c3d   "

@@ -38,6 +38,10 @@ struct SynthOptions {
   bool scans = true;  // false: markers and truth only (faster, for tests that need no scans)
   MarkerLayoutOptions layout;     // where the markers are painted (lip and rigid-marker placement, counts)
   double weld_lips_mm = 0.0;      // scans: touching lips welded into one surface (ScanOptions::weld_lips_mm)
+  // Harder set-ups (issue 13): the synthesized head motion's frequencies and its amplitude (angles and
+  // translation) × these, and the face scaled about the head frame's origin (another head size).
+  double head_motion_speed = 1.0, head_motion_scale = 1.0;
+  double face_scale = 1.0;
   std::function<void(std::string_view)> progress;  // called with a line per step, when set
 };
 

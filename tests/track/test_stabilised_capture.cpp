@@ -24,16 +24,6 @@ namespace {
 
 constexpr int kModes = 7;
 
-// The variance of the truth's frames (T × 3N, already in the model's head frame) that the model's modes do
-// not explain: Σ_t ‖(x_t − μ) − P(x_t − μ)‖² / T, P the orthogonal projector onto the modes' span.
-double unexplained_variance(const Eigen::MatrixXd& truth, const Eigen::VectorXd& mean, const Eigen::MatrixXd& modes) {
-  const Eigen::MatrixXd basis = Eigen::HouseholderQR<Eigen::MatrixXd>(modes).householderQ() *
-                                Eigen::MatrixXd::Identity(modes.rows(), modes.cols());
-  const Eigen::MatrixXd centred = truth.rowwise() - mean.transpose();
-  const Eigen::MatrixXd residual = centred - (centred * basis) * basis.transpose();
-  return residual.squaredNorm() / static_cast<double>(truth.rows());
-}
-
 // The capture as a stabilised one: every observed position taken back into the head frame (the noise stays).
 MarkerSequence stabilised(const SampleDataset& ds) {
   MarkerSequence out = ds.markers;
@@ -45,35 +35,6 @@ MarkerSequence stabilised(const SampleDataset& ds) {
           (ds.head.rotation[t].transpose() * (p - ds.head.translation[t])).transpose().cast<float>();
     }
   return out;
-}
-
-// The truth's frames in a sparse result's head frame: when the head motion was compensated, that frame is
-// the rigid markers' reference (found by Procrustes of their true head-frame positions onto it).
-Eigen::MatrixXd truth_in_model_frame(const SampleDataset& ds, const SparseModesResult& r) {
-  Eigen::Matrix4d G = Eigen::Matrix4d::Identity();
-  const auto& rigid = r.head.rigid_markers;
-  if (!rigid.empty()) {
-    Eigen::Matrix3Xd src(3, rigid.size()), dst(3, rigid.size());
-    for (size_t k = 0; k < rigid.size(); ++k) {
-      src.col(k) = ds.markers_head.middleCols<3>(3 * rigid[k]).cast<double>().colwise().mean().transpose();
-      dst.col(k) = r.head.reference.row(k).transpose();
-    }
-    G = rigid_procrustes(src, dst);
-  }
-  const Eigen::Index T = ds.markers_head.rows(), N = ds.markers_head.cols() / 3;
-  Eigen::MatrixXd X(T, 3 * N);
-  for (Eigen::Index t = 0; t < T; ++t)
-    for (Eigen::Index i = 0; i < N; ++i)
-      X.block<1, 3>(t, 3 * i) = (G.topLeftCorner<3, 3>() * ds.markers_head.block<1, 3>(t, 3 * i).transpose().cast<double>() +
-                                 G.topRightCorner<3, 1>()).transpose();
-  return X;
-}
-
-double ratio_to_oracle(const SampleDataset& ds, const SparseModesResult& r) {
-  REQUIRE(r.model.marker_count() == ds.markers.marker_count());  // nothing dropped: indices are the input's
-  const Eigen::MatrixXd X = truth_in_model_frame(ds, r);
-  const test::LinearModel oracle = test::classical_pca(X, kModes);
-  return unexplained_variance(X, r.model.mean, r.model.modes) / unexplained_variance(X, oracle.mean, oracle.modes);
 }
 
 }  // namespace
@@ -97,7 +58,7 @@ TEST_CASE("stabilised capture, 5 forehead markers: the sparse stage with head-mo
   options.compensate_head_motion = true;  // the same stabilised capture, its 5 noisy forehead markers fitted
   const SparseModesResult on = compute_sparse_modes(capture, options);
 
-  const double ratio_off = ratio_to_oracle(ds, off), ratio_on = ratio_to_oracle(ds, on);
+  const double ratio_off = test::ratio_to_oracle(ds, off, kModes), ratio_on = test::ratio_to_oracle(ds, on, kModes);
   std::printf("stabilised capture (5 forehead markers, %d frames, q = %d): unexplained variance of the true motion "
               "against the oracle's: compensation off %.2fx, on %.2fx (pose smoothing ±%d frames)\n",
               capture.frame_count(), kModes, ratio_off, ratio_on, on.head.pose_smoothing);

@@ -1,0 +1,67 @@
+// ctest: one-process, release-only
+// Issue 13's harder set-ups, each through the whole pipeline (synth → build) and measured against its own
+// truth, so nothing is tuned to the bundled sample's: a fast-moving head (the synthesized head motion 4x
+// faster and twice as large), and the face scaled by 0.8 and by 1.1 (another head size: every threshold in
+// mm meets other distances). Per set-up: the sparse modes' unexplained variance of the true marker motion
+// against the oracle's (PCA of the noise-free truth, same q), the transfer's hit rates, the lips at /m/
+// (the /a/ opening left, the rim against its floor) and the dense error at the same physical points over
+// the moving region, against its floor.
+#include <doctest/doctest.h>
+
+#include <cstdio>
+#include <string>
+
+#include "dense/correspondence_measures.h"
+#include "dense/lip_closure_measures.h"
+#include "sparse/oracle_pca.h"
+
+using namespace dh;
+using namespace dh::test;
+
+namespace {
+
+struct Variant {
+  const char* name;
+  double head_speed = 1, head_scale = 1, face_scale = 1;
+};
+
+void check_variant(const Variant& v) {
+  SynthOptions o = sample_synth_options("apfel", true, 2400);
+  o.head_motion_speed = v.head_speed;
+  o.head_motion_scale = v.head_scale;
+  o.face_scale = v.face_scale;
+  const BuiltSample s = build_sample(o);
+  const double sparse_ratio = ratio_to_oracle(s.data, s.build.sparse, s.build.sparse.model.mode_count());
+  double lowest_hit_rate = 1;
+  for (size_t j = 0; j < s.build.visemes.size(); ++j) lowest_hit_rate = std::min(lowest_hit_rate, s.build.visemes[j].hit_rate);
+  const auto truth = true_viseme_locations(s);
+  const std::vector<int> rim = mouth_rim_vertices(s);
+  const int m = viseme_index(s, "m");
+  REQUIRE(m >= 0);
+  const LipClosureReport lips = report_lip_closure(s, truth, rim, s.build.reference, m, v.name);
+  const CorrespondenceMeasures c = report_correspondence(s, truth, v.name);
+  std::printf("%s: head motion up to %.1f deg / %.1f mm; sparse unexplained variance %.2fx the oracle's; lowest hit "
+              "rate %.1f %%; /m/ open %.1f %%; rim at /m/ %.2f mm (%.2fx the floor); moving region %.3f mm (%.2fx "
+              "the floor)\n",
+              v.name, s.data.head.max_angle_deg, s.data.head.max_translation_mm, sparse_ratio, 100 * lowest_hit_rate,
+              100 * lips.m_open, lips.rim.error_rms_mm, lips.rim.error_rms_mm / lips.rim.floor_rms_mm, c.rms_mm, c.ratio());
+  // Bounds reached (figures in the printed line; the bundled sample: 4.08x, /m/ 0 %, rim 1.69x).
+  CHECK(lowest_hit_rate >= 0.9);
+  CHECK(lips.m_open <= 0.01);
+  CHECK(lips.rim.within_2mm >= 0.98);
+  CHECK(lips.rim.error_rms_mm <= 2.0 * lips.rim.floor_rms_mm);
+  CHECK(c.ratio() <= 4.5);
+  CHECK(sparse_ratio <= 6.0);
+}
+
+}  // namespace
+
+TEST_CASE("fast head motion (4x faster, twice as large): the whole pipeline against its truth") {
+  check_variant({"fast head motion", 4.0, 2.0, 1.0});
+}
+
+TEST_CASE("a smaller face (x 0.8): the whole pipeline against its truth") { check_variant({"face x 0.8", 1, 1, 0.8}); }
+
+// x 1.2 is not here: the build refuses it (one scan, /2/, is not fitted: inlier RMS 2.6-2.8 mm against the
+// 1 mm limit, on seeds 1-3; `densehead build` stops with that message and writes nothing). Issue 13's note.
+TEST_CASE("a larger face (x 1.1): the whole pipeline against its truth") { check_variant({"face x 1.1", 1, 1, 1.1}); }
