@@ -2,12 +2,12 @@
 #include "dense/mouth_interior.h"
 
 #include <Eigen/Geometry>
-#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 
+#include "common/dense_decompositions.h"
 #include "common/error.h"
 #include "common/mesh_normals.h"
 #include "common/surface_distance.h"
@@ -182,9 +182,9 @@ std::vector<int> lip_vertices(const DenseModel& face, const std::vector<int>& lo
 // (the build's whole check: ~0.1 s for the sample's 1150 lip vertices).
 double lowest_level_depth(const Eigen::Vector3d& l, const Eigen::Matrix<double, 3, Eigen::Dynamic>& d, double kappa,
                           double r, double y_lo, double y_hi) {
-  const Eigen::JacobiSVD<Eigen::Matrix<double, 3, Eigen::Dynamic>> svd(d, Eigen::ComputeThinU);
-  Eigen::Matrix3d US = Eigen::Matrix3d::Zero();
-  US.leftCols(svd.singularValues().size()) = svd.matrixU() * svd.singularValues().asDiagonal();
+  // U S from the eigen-decomposition of d dᵀ = U S² Uᵀ (3 × 3): the ball's image under d is the same.
+  const SymmetricEigen e = symmetric_eigen(Eigen::MatrixXd(d * d.transpose()));
+  const Eigen::Matrix3d US = e.vectors * e.values.cwiseMax(0.0).cwiseSqrt().asDiagonal();
   double best = std::numeric_limits<double>::infinity();
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   // A 17³ grid over the ball, then four 9³ grids around the best point, each a third of the last's step.
