@@ -9,6 +9,8 @@
 
 namespace {
 
+// Over 80 lines: one declaration per command-line option (its help, range and default), then the options
+// filled from them; splitting the list would only scatter it.
 std::function<int()> setup(CLI::App& app) {
   struct Args {
     std::string out, capture = "apfel", assets;

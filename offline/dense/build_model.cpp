@@ -316,9 +316,20 @@ std::string openings_line(const MouthOpeningResult& openings, const std::string&
   return line;
 }
 
+// Stage 7b: the mouth interior, the eyes, the hole patches (issue 14), in the model's own frame (y up,
+// looking along +z: what the engine's cameras assume), not the sparse mesh's frontal axis, which leans with
+// the markers' spread (13° on the sample): teeth and eyes are placed against the head's vertical.
+void head_parts_stage(const BuildOptions& opt, const StageLog& log, BuildResult* r) {
+  const auto t0 = std::chrono::steady_clock::now();
+  r->parts = add_head_parts(r->model, FrontViewFrame{}, opt.parts);
+  for (const std::string& line : r->parts.messages) log.say(line);
+  r->warnings.insert(r->warnings.end(), r->parts.warnings.begin(), r->parts.warnings.end());
+  log.say(std::to_string(r->model.parts.size()) + " head parts" + log.done("head parts", t0));
+}
+
 }  // namespace
 
-// The method's eight stages in order, each a call and its progress line (~80 lines: kept in one piece so
+// The method's eight stages in order, each a call and its progress line (~85 lines: kept in one piece so
 // the stages read as the paper's sequence).
 BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<LabelledScan>& scans,
                               const BuildOptions& opt) {
@@ -395,16 +406,7 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   log.say("model: " + std::to_string(r.model.vertex_count()) + " vertices, " +
           std::to_string(r.model.mean.triangle_count()) + " triangles, " + std::to_string(q) + " morph targets" +
           log.done("model", t0));
-  if (opt.head_parts) {  // the mouth interior, the eyes, the hole patches (issue 14)
-    t0 = std::chrono::steady_clock::now();
-    // In the model's own frame (y up, looking along +z: what the engine's cameras assume), not the sparse
-    // mesh's frontal axis, which leans with the markers' spread (13° on the sample): teeth and eyes are
-    // placed against the head's vertical.
-    r.parts = add_head_parts(r.model, FrontViewFrame{}, opt.parts);
-    for (const std::string& line : r.parts.messages) log.say(line);
-    r.warnings.insert(r.warnings.end(), r.parts.warnings.begin(), r.parts.warnings.end());
-    log.say(std::to_string(r.model.parts.size()) + " head parts" + log.done("head parts", t0));
-  }
+  if (opt.head_parts) head_parts_stage(opt, log, &r);
 
   // 8. The mouth openings, model vs scan (the face alone: the parts behind it are not the scan's).
   if (opt.mouth_openings) {
