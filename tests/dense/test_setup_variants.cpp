@@ -63,5 +63,6 @@ TEST_CASE("fast head motion (4x faster, twice as large): the whole pipeline agai
 TEST_CASE("a smaller face (x 0.8): the whole pipeline against its truth") { check_variant({"face x 0.8", 1, 1, 0.8}); }
 
 // x 1.2 is not here: the build refuses it (one scan, /2/, is not fitted: inlier RMS 2.6-2.8 mm against the
-// 1 mm limit, on seeds 1-3; `densehead build` stops with that message and writes nothing). Issue 13's note.
+// 1 mm limit, on seeds 1-3; `densehead build` stops with that message and writes nothing). x 1.15 refuses
+// /S/ the same way, x 1.3 and x 0.7 build: the scan fit now and then settles in a wrong basin. Issue 13's note.
 TEST_CASE("a larger face (x 1.1): the whole pipeline against its truth") { check_variant({"face x 1.1", 1, 1, 1.1}); }
