@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include "common/error.h"
@@ -124,64 +125,92 @@ Image FrontView::to_image() const {
   return image;
 }
 
-// Flood fill of the background from the window's border (4-connected); what background is left is enclosed
-// by the face. Of its 4-connected components, the one with a pixel nearest to `near` wins.
-ViewBox enclosed_background_box(const FrontView& view, const Eigen::Vector2d& near) {
+namespace {
+
+// The background's 4-connected components: per pixel its component (-1 for face pixels), per component
+// whether it reaches the window's border (the outside of the face; the rest is enclosed by it).
+struct BackgroundComponents {
+  std::vector<int> label;
+  std::vector<std::uint8_t> reaches_border;
+};
+
+BackgroundComponents background_components(const FrontView& view) {
   const int W = view.width, H = view.height;
-  std::vector<int> label(static_cast<size_t>(W) * H, -1);  // -1 unvisited background or face, 0 outside, k ≥ 1
-  auto fill = [&](int sx, int sy, int id, ViewBox* bounds) {
+  BackgroundComponents c;
+  c.label.assign(static_cast<size_t>(W) * H, -1);
+  auto fill = [&](int sx, int sy, int id) {
     std::vector<std::pair<int, int>> stack{{sx, sy}};
-    label[static_cast<size_t>(sy) * W + sx] = id;
+    c.label[static_cast<size_t>(sy) * W + sx] = id;
     while (!stack.empty()) {
       const auto [x, y] = stack.back();
       stack.pop_back();
-      if (bounds) {
-        const double vx = view.box.x_min + (x + 0.5) * view.pixel_mm, vy = view.box.y_max - (y + 0.5) * view.pixel_mm;
-        bounds->x_min = std::min(bounds->x_min, vx - 0.5 * view.pixel_mm);
-        bounds->x_max = std::max(bounds->x_max, vx + 0.5 * view.pixel_mm);
-        bounds->y_min = std::min(bounds->y_min, vy - 0.5 * view.pixel_mm);
-        bounds->y_max = std::max(bounds->y_max, vy + 0.5 * view.pixel_mm);
-      }
+      if (x == 0 || y == 0 || x == W - 1 || y == H - 1) c.reaches_border[id] = 1;
       const int nx[4] = {x + 1, x - 1, x, x}, ny[4] = {y, y, y + 1, y - 1};
       for (int k = 0; k < 4; ++k) {
         if (nx[k] < 0 || ny[k] < 0 || nx[k] >= W || ny[k] >= H) continue;
         const size_t i = static_cast<size_t>(ny[k]) * W + nx[k];
-        if (label[i] == -1 && !view.covered(nx[k], ny[k])) label[i] = id, stack.emplace_back(nx[k], ny[k]);
+        if (c.label[i] == -1 && !view.covered(nx[k], ny[k])) c.label[i] = id, stack.emplace_back(nx[k], ny[k]);
       }
     }
   };
-  for (int x = 0; x < W; ++x)
-    for (int y : {0, H - 1})
-      if (label[static_cast<size_t>(y) * W + x] == -1 && !view.covered(x, y)) fill(x, y, 0, nullptr);
   for (int y = 0; y < H; ++y)
-    for (int x : {0, W - 1})
-      if (label[static_cast<size_t>(y) * W + x] == -1 && !view.covered(x, y)) fill(x, y, 0, nullptr);
-  ViewBox best;
-  double best_distance = std::numeric_limits<double>::infinity();
-  int next = 1;
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x) {
-      if (label[static_cast<size_t>(y) * W + x] != -1 || view.covered(x, y)) continue;
-      ViewBox bounds{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
-                     std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
-      fill(x, y, next++, &bounds);
-      // Distance from `near` to the component's box (0 inside): a cheap stand-in for its nearest pixel.
-      const double dx = std::max({bounds.x_min - near.x(), 0.0, near.x() - bounds.x_max});
-      const double dy = std::max({bounds.y_min - near.y(), 0.0, near.y() - bounds.y_max});
-      const double d = std::hypot(dx, dy);
-      if (d < best_distance) best_distance = d, best = bounds;
+    for (int x = 0; x < W; ++x)
+      if (c.label[static_cast<size_t>(y) * W + x] == -1 && !view.covered(x, y)) {
+        c.reaches_border.push_back(0);
+        fill(x, y, static_cast<int>(c.reaches_border.size()) - 1);
+      }
+  return c;
+}
+
+Eigen::Vector2d pixel_centre(const FrontView& view, int x, int y) {
+  return {view.box.x_min + (x + 0.5) * view.pixel_mm, view.box.y_max - (y + 0.5) * view.pixel_mm};
+}
+
+bool inside(const ViewBox& box, const Eigen::Vector2d& p) {
+  return p.x() >= box.x_min && p.x() <= box.x_max && p.y() >= box.y_min && p.y() <= box.y_max;
+}
+
+}  // namespace
+
+// Of the enclosed components, the one with a pixel nearest to `near` wins.
+ViewBox enclosed_background_box(const FrontView& view, const Eigen::Vector2d& near) {
+  const double inf = std::numeric_limits<double>::infinity(), half = 0.5 * view.pixel_mm;
+  const BackgroundComponents c = background_components(view);
+  std::vector<ViewBox> bounds(c.reaches_border.size(), ViewBox{inf, -inf, inf, -inf});
+  for (int y = 0; y < view.height; ++y)
+    for (int x = 0; x < view.width; ++x) {
+      const int id = c.label[static_cast<size_t>(y) * view.width + x];
+      if (id < 0 || c.reaches_border[id]) continue;
+      ViewBox& b = bounds[id];
+      const Eigen::Vector2d p = pixel_centre(view, x, y);
+      b.x_min = std::min(b.x_min, p.x() - half), b.x_max = std::max(b.x_max, p.x() + half);
+      b.y_min = std::min(b.y_min, p.y() - half), b.y_max = std::max(b.y_max, p.y() + half);
     }
+  ViewBox best;
+  double best_distance = inf;
+  for (size_t id = 0; id < bounds.size(); ++id) {
+    if (c.reaches_border[id]) continue;
+    const ViewBox& b = bounds[id];
+    // Distance from `near` to the component's box (0 inside): a cheap stand-in for its nearest pixel.
+    const double dx = std::max({b.x_min - near.x(), 0.0, near.x() - b.x_max});
+    const double dy = std::max({b.y_min - near.y(), 0.0, near.y() - b.y_max});
+    const double d = std::hypot(dx, dy);
+    if (d < best_distance) best_distance = d, best = b;
+  }
   return best;
 }
 
-double background_area(const FrontView& view, const ViewBox& box) {
-  long count = 0;
+double background_area_near(const FrontView& view, const ViewBox& box) {
+  const BackgroundComponents c = background_components(view);
+  std::vector<std::uint8_t> counts(c.reaches_border.size(), 0);
+  for (size_t id = 0; id < counts.size(); ++id) counts[id] = !c.reaches_border[id];
   for (int y = 0; y < view.height; ++y)
     for (int x = 0; x < view.width; ++x) {
-      const double vx = view.box.x_min + (x + 0.5) * view.pixel_mm, vy = view.box.y_max - (y + 0.5) * view.pixel_mm;
-      if (vx < box.x_min || vx > box.x_max || vy < box.y_min || vy > box.y_max) continue;
-      count += !view.covered(x, y);
+      const int id = c.label[static_cast<size_t>(y) * view.width + x];
+      if (id >= 0 && inside(box, pixel_centre(view, x, y))) counts[id] = 1;
     }
+  long count = 0;
+  for (int id : c.label) count += id >= 0 && counts[id];
   return static_cast<double>(count) * view.pixel_mm * view.pixel_mm;
 }
 

@@ -1,6 +1,6 @@
 // A front view of a face mesh on the CPU: orthographic projection along the face's frontal axis, z-buffer,
 // flat two-sided shading. What the build report shows (every viseme rebuilt through the model beside its
-// scan), what measures whether the lips close (the background pixels inside the /a/ mouth opening's box),
+// scan), what measures whether the lips close (the background left around the /a/ mouth opening's box),
 // and what the synthetic scanner cannot see (the lips' inner surfaces behind closed lips).
 // No GPU: the offline stage and its tests run without one; the engine renders what the user watches.
 #pragma once
@@ -50,7 +50,8 @@ ViewBox view_bounds(const Eigen::MatrixX3d& positions, const FrontViewFrame& fra
 // view has no enclosed background.
 ViewBox enclosed_background_box(const FrontView& view, const Eigen::Vector2d& near);
 
-// Background pixels of `view` inside `box` (pixel centres), as an area in mm².
-double background_area(const FrontView& view, const ViewBox& box);
+// The background of `view` that is enclosed by the face (not connected to the window's border) or connected
+// to a pixel inside `box`, as an area in mm²: an opening at `box` with whatever of it spills out of the box.
+double background_area_near(const FrontView& view, const ViewBox& box);
 
 }  // namespace dh

@@ -6,6 +6,7 @@
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <queue>
@@ -415,13 +416,45 @@ void fade_outside_solved(const RowMatrixX3f& reference, const MeshAdjacency& mes
   }
 }
 
+// The inner lip's fill (below) as a linear system over its free vertices: the graph Laplacian L restricted
+// to the free and solved vertices (the others left out: no flux across them), (Lx)_w = deg(w)·x_w − Σ x_u.
+// Rows: one per vertex w that is free or solved and is a free vertex or its neighbour; the free columns go
+// into `A` (rows × free), the solved values (the rows' known part, moved to the right) into `b`.
+struct LaplacianRows {
+  Eigen::SparseMatrix<double> A;
+  Eigen::MatrixXd b;
+};
+
+LaplacianRows laplacian_rows(const std::vector<int>& rows, const std::vector<int>& unknown,
+                             const std::vector<std::uint8_t>& solved, const MeshAdjacency& mesh, int free_count,
+                             const std::function<Eigen::RowVectorXd(int)>& value, int cols) {
+  std::vector<Eigen::Triplet<double>> entries;
+  LaplacianRows out;
+  out.b = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(rows.size()), cols);
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const int w = rows[i], row = static_cast<int>(i);
+    double degree = 0;
+    for (int u : mesh.neighbours[w]) {
+      if (unknown[u] >= 0) entries.emplace_back(row, unknown[u], -1.0), degree += 1;
+      else if (solved[u]) out.b.row(row) += value(u), degree += 1;
+    }
+    if (unknown[w] >= 0) entries.emplace_back(row, unknown[w], degree);
+    else out.b.row(row) -= degree * value(w);
+  }
+  out.A.resize(static_cast<Eigen::Index>(rows.size()), free_count);
+  out.A.setFromTriplets(entries.begin(), entries.end());
+  return out;
+}
+
 // The inner lip (MatchedVisemes::inner_lip, normal_transfer.h) has no entries but the reference's, so eq. 3
-// is not solved there: its displacement from the reference (mean − reference, and every mode) is the
-// harmonic interpolation between its solved neighbours (the rim and the band beyond it). The graph
-// Laplacian's equations deg(v)·x_v − Σ x_u = 0 over the inner lip, with the solved neighbours' values
-// fixed and the others left out (no flux), one sparse Cholesky solve for all 3 + 3q columns. The vertices
-// count as solved afterwards.
-void fill_inner_lip(const MatchedVisemes& m, const RowMatrixX3f& reference, const MeshAdjacency& mesh, DensifyResult* r) {
+// is not solved there: its displacement from the reference (mean − reference, and every mode) is filled in
+// between its solved neighbours (the rim and the skin beyond the band) by the smoothest surface through
+// them: minimise ‖L x‖² (thin plate: it carries the skin's slope on into the band, as the lip's curl does)
+// + λ·xᵀL x (membrane: it keeps the fill from overshooting where the two sides disagree), λ =
+// DensifyOptions::inner_lip_membrane_weight. Normal equations (LᵀL + λ L_ff) x = Lᵀb + λ b_ff, one sparse
+// Cholesky solve for all 3 + 3q columns. The vertices count as solved afterwards.
+void fill_inner_lip(const MatchedVisemes& m, const RowMatrixX3f& reference, const MeshAdjacency& mesh,
+                    double membrane_weight, DensifyResult* r) {
   const Eigen::Index V = reference.rows();
   const int q = static_cast<int>(r->modes.cols()), cols = 3 + 3 * q;
   std::vector<int> unknown(V, -1), free;
@@ -429,38 +462,38 @@ void fill_inner_lip(const MatchedVisemes& m, const RowMatrixX3f& reference, cons
     if (static_cast<size_t>(v) < m.inner_lip.size() && m.inner_lip[v] && !r->solved[v])
       unknown[v] = static_cast<int>(free.size()), free.push_back(static_cast<int>(v));
   if (free.empty()) return;
-  auto displacement = [&](int v) {
+  const auto displacement = [&](int v) {
     Eigen::RowVectorXd x(cols);
     x.head<3>() = r->mean.row(v) - reference.row(v).cast<double>();
     for (int k = 0; k < q; ++k) x.segment<3>(3 + 3 * k) = r->modes.block<3, 1>(3 * v, k).transpose();
     return x;
   };
-  std::vector<Eigen::Triplet<double>> entries;
-  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(free.size()), cols);
-  for (size_t i = 0; i < free.size(); ++i) {
-    double degree = 1e-9;  // a piece with no solved neighbour gets zero, not a singular system
-    for (int u : mesh.neighbours[free[i]]) {
-      if (unknown[u] >= 0) {
-        entries.emplace_back(static_cast<int>(i), unknown[u], -1.0), degree += 1;
-      } else if (r->solved[u]) {
-        rhs.row(static_cast<Eigen::Index>(i)) += displacement(u), degree += 1;
-      }
-    }
-    entries.emplace_back(static_cast<int>(i), static_cast<int>(i), degree);
+  std::vector<int> rows;  // the free vertices and their free or solved neighbours
+  std::vector<std::uint8_t> listed(V, 0);
+  for (int v : free) {
+    listed[v] = 1, rows.push_back(v);
+    for (int u : mesh.neighbours[v])
+      if (!listed[u] && (unknown[u] >= 0 || r->solved[u])) listed[u] = 1, rows.push_back(u);
   }
-  Eigen::SparseMatrix<double> laplacian(static_cast<Eigen::Index>(free.size()), static_cast<Eigen::Index>(free.size()));
-  laplacian.setFromTriplets(entries.begin(), entries.end());
-  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(laplacian);
-  if (solver.info() != Eigen::Success) throw Error("densify: the inner lip's Laplacian did not factorise");
-  const Eigen::MatrixXd x = solver.solve(rhs);
-  for (size_t i = 0; i < free.size(); ++i) {
+  const int n = static_cast<int>(free.size());
+  const LaplacianRows thin_plate = laplacian_rows(rows, unknown, r->solved, mesh, n, displacement, cols);
+  const LaplacianRows membrane = laplacian_rows(free, unknown, r->solved, mesh, n, displacement, cols);
+  Eigen::SparseMatrix<double> normal = thin_plate.A.transpose() * thin_plate.A;
+  normal += membrane_weight * membrane.A;
+  Eigen::SparseMatrix<double> guard(n, n);  // a piece with no solved neighbour gets zero, not a singular system
+  guard.setIdentity();
+  normal += 1e-9 * guard;
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normal);
+  if (solver.info() != Eigen::Success) throw Error("densify: the inner lip's fill did not factorise");
+  const Eigen::MatrixXd x = solver.solve(thin_plate.A.transpose() * thin_plate.b + membrane_weight * membrane.b);
+  for (int i = 0; i < n; ++i) {
     const int v = free[i];
-    r->mean.row(v) = reference.row(v).cast<double>() + x.block<1, 3>(static_cast<Eigen::Index>(i), 0);
-    for (int k = 0; k < q; ++k) r->modes.block<3, 1>(3 * v, k) = x.block<1, 3>(static_cast<Eigen::Index>(i), 3 + 3 * k).transpose();
+    r->mean.row(v) = reference.row(v).cast<double>() + x.block<1, 3>(i, 0);
+    for (int k = 0; k < q; ++k) r->modes.block<3, 1>(3 * v, k) = x.block<1, 3>(i, 3 + 3 * k).transpose();
     r->solved[v] = 1;
   }
-  r->solved_count += static_cast<int>(free.size());
-  r->inner_lip_filled = static_cast<int>(free.size());
+  r->solved_count += n;
+  r->inner_lip_filled = n;
 }
 
 }  // namespace
@@ -507,7 +540,7 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
     refine_beta(m, present, r.solved, r.mean, r.modes, &r.beta);
     r.residual_history.push_back(solve_vertices(m, present, r.beta, opt, r.solved, &r.mean, &r.modes));
   }
-  fill_inner_lip(m, reference, mesh, &r);
+  fill_inner_lip(m, reference, mesh, opt.inner_lip_membrane_weight, &r);
   r.mode_roughness_mm = opt.diagnostics ? mode_roughness(r, mesh.neighbours) : std::vector<double>(q, 0.0);
 
   if (opt.falloff_width > 0) {

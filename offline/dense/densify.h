@@ -69,6 +69,11 @@ struct DensifyOptions {
   // 0.3-0.8 mm from its true place; the model then put those vertices up to 3 mm off, mostly in front of
   // the closed lips. Rim error at /m/, judged / not judged: sample 0.79 / 0.65 mm, variant 1.06 / 1.01 mm.
   bool test_rim_entries = false;
+  // The inner lip's fill (MatchedVisemes::inner_lip): the weight of its membrane term beside the thin plate.
+  // Measured (lip band 10 mm), membrane alone / thin plate alone / both at weight 1: unseen-lips variant /m/
+  // 0.5 / 0.1 / 0.2 % of the /a/ opening left; sample /u/ 30 / 25 / 29 % open (scan 9 %); sample
+  // whole-sequence lip error 2.77 / 2.97 / 2.73 mm; sample moving-region RMS 1.588 / 1.579 / 1.580 mm.
+  double inner_lip_membrane_weight = 1.0;
   double neighbour_factor = 5.0, neighbour_floor_mm = 1.5;  // test 1 threshold
   double residual_factor = 5.0, residual_floor_mm = 2.0;    // test 2 threshold
 };

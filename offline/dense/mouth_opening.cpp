@@ -40,10 +40,14 @@ MouthOpeningResult measure_mouth_openings(const std::vector<OpeningViseme>& vise
   const FrontView ref_view = render_front_view(ref.model_shape, model_triangles, frame, face_box, opt.search_pixel_mm);
   r.opening_box = enclosed_background_box(ref_view, frame.project(mouth_centre));
   if (r.opening_box.empty()) return r;
-  const ViewBox window{r.opening_box.x_min - 1, r.opening_box.x_max + 1, r.opening_box.y_min - 1,
-                       r.opening_box.y_max + 1};
+  // Measured in the opening's box grown by a margin: where closed lips meet is near the top of /a/'s
+  // opening, and a slit left there may lie partly above it (measured on the unseen-lips variant: a slit along
+  // the whole lip line 0.5–2 mm above the box, 1.2 mm² of it inside the box and 7.7 mm² in all).
+  const double g = opt.margin_mm;
+  const ViewBox window{r.opening_box.x_min - g, r.opening_box.x_max + g, r.opening_box.y_min - g,
+                       r.opening_box.y_max + g};
   auto open_area = [&](const Eigen::MatrixX3d& x, const RowMatrixX3i& t) {
-    return background_area(render_front_view(x, t, frame, window, opt.pixel_mm), r.opening_box);
+    return background_area_near(render_front_view(x, t, frame, window, opt.pixel_mm), r.opening_box);
   };
   r.reference_area_mm2 = open_area(ref.model_shape, model_triangles);
   r.reference_scan_area_mm2 = open_area(to_double(*ref.scan_positions), *ref.scan_triangles);

@@ -1,7 +1,7 @@
 // Does the model close the lips? Every viseme rebuilt through the dense model (mean + modes · α_i) and its
-// registered scan, each seen from the front (front_view.h); the measure is how much of the reference's mouth
-// opening (the background the face encloses around the mouth at the reference viseme, /a/) is still
-// background: 0 = closed, 1 = as open as /a/. A viewer judges a talking head's /p b m/ by exactly this.
+// registered scan, each seen from the front (front_view.h); the measure is how much background the face
+// encloses around the mouth (in the box of the reference viseme's opening, /a/, grown by a margin), as a
+// share of /a/'s: 0 = closed, 1 = as open as /a/. A viewer judges a talking head's /p b m/ by exactly this.
 #pragma once
 
 #include <Eigen/Core>
@@ -15,6 +15,7 @@ namespace dh {
 
 struct MouthOpeningOptions {
   double pixel_mm = 0.25;         // measurement resolution (in the opening's box)
+  double margin_mm = 4;           // the box grown by this much: the enclosed background there is measured
   double search_pixel_mm = 0.5;   // finding the opening over the whole face
   double image_pixel_mm = 0.5;    // the pictures kept for the report (whole face)
   bool keep_images = true;

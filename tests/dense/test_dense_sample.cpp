@@ -173,21 +173,23 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
   // the rim followed the scans' boundary: 2.84 mm on the 74 vertices of the ICT opening. What is left (the
   // printed ladder): the transferred rim entries' own error (0.64 mm at /m/, most of it along the rim).
   CHECK(r.rim.error_rms_mm <= 2.0 * r.rim.floor_rms_mm);
-  // The open visemes keep openings close to their scans'.
+  // The open visemes (scan ≥ 30 %) keep openings close to their scans' (e 56/46, 9 64/55, S 35/34 %). The
+  // rounded ones under 30 % do not: u 29/9, y 26/12 (measured with what spills out of /a/'s box).
   CHECK(r.worst_open_difference <= 0.12);
 }
 
 TEST_CASE("sample dataset: dense error at the same physical points over the moving region, against the floor") {
   const Sample& s = sample();
   const CorrespondenceMeasures c = report_correspondence(s, true_viseme_locations(s), "sample");
-  // Issue 13's target is 2x the floor; not reached. Measured: 1.588 mm RMS over 3606 moving vertices
-  // (0.745 along the normal, 1.403 sliding), floor 0.389 mm, 4.08x (4.41x while the lip band cast rays,
+  // Issue 13's target is 2x the floor; not reached. Measured: 1.579 mm RMS over 3606 moving vertices
+  // (0.727 along the normal, 1.402 sliding), floor 0.389 mm, 4.06x (membrane fill of the lip band alone:
+  // 1.588 mm, 4.08x; 4.41x while the lip band cast rays,
   // 4.74x before the band and the extrapolated coverage edge). The printed ladder: with true points at the
   // transferred entries 1.181, every entry present 0.999, and no mode prior 0.390 (the floor). So the
   // transferred entries (1.38 mm from their true places, 72 % present: the lip band has none) and the
   // prior that fills what they leave undetermined each take about half; the bound guards what is reached.
   CHECK(c.moving > 1000);
-  CHECK(c.ratio() <= 4.2);  // 4.08x (4.41x while the lip band cast rays, 4.74x before the band)
+  CHECK(c.ratio() <= 4.2);  // 4.06x (4.41x while the lip band cast rays, 4.74x before the band)
 }
 
 TEST_CASE("sample dataset: leave-one-viseme-out errors") {
@@ -469,7 +471,7 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   CHECK(rms < 1.6);
   CHECK(ratio < 170);
   // Issue 13's target, the lip error at least halved (5.6 mm when it was filed, 5.53 before the lip band
-  // followed the rim): 2.77 mm.
+  // followed the rim): 2.72 mm (2.77 with the membrane fill of the band alone, 2.97 with the thin plate alone).
   CHECK(lip_max_sum / F <= 2.8);
 }
 
