@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages densehead needs, skipping apt entirely when they are all present.
-# Usage: tools/install-deps.sh [build|test|fuzz]   (test = build + the checking tools the tests call and
-# the fuzz tree's compiler; fuzz = build + clang with libFuzzer, for tools/fuzz.sh)
+# Usage: tools/install-deps.sh [build|test|fuzz|peer]   (test = build + the checking tools the tests call and
+# the fuzz tree's compiler; fuzz = build + clang with libFuzzer, for tools/fuzz.sh; peer = build + node and
+# Chromium for the three.js peer benchmark, tools/bench_peer.sh)
 set -euo pipefail
 build_packages=(cmake g++ ninja-build pkg-config doctest-dev libeigen3-dev libglm-dev libnanoflann-dev
   libembree-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libtinyobjloader-dev libopenexr-dev
@@ -9,9 +10,11 @@ build_packages=(cmake g++ ninja-build pkg-config doctest-dev libeigen3-dev libgl
   libglfw3-dev libimgui-dev libsdl2-dev fonts-dejavu-core ffmpeg libespeak-ng-dev)
 fuzz_packages=(clang libclang-rt-14-dev)  # libFuzzer and the sanitizer runtimes of Debian 12's clang 14
 test_packages=(xvfb xauth openexr openimageio-tools nodejs npm praat "${fuzz_packages[@]}")
+peer_packages=(nodejs npm chromium)
 packages=("${build_packages[@]}")
 [ "${1:-build}" = test ] && packages+=("${test_packages[@]}")
 [ "${1:-build}" = fuzz ] && packages+=("${fuzz_packages[@]}")
+[ "${1:-build}" = peer ] && packages+=("${peer_packages[@]}")
 
 missing=()
 for p in "${packages[@]}"; do

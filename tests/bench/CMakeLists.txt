@@ -34,3 +34,10 @@ target_compile_definitions(bench_play PRIVATE DENSEHEAD_TEST_DATA_DIR="${PROJECT
                                               DENSEHEAD_BINARY="$<TARGET_FILE:densehead>")
 add_dependencies(bench_play densehead)
 dh_warnings(bench_play)
+
+# Our side of the three.js peer benchmark (tests/bench/peer/run_peer.mjs).
+add_executable(bench_peer_ours peer/bench_peer_ours.cpp)
+target_link_libraries(bench_peer_ours PRIVATE engine offline_formats)
+target_compile_definitions(bench_peer_ours PRIVATE DENSEHEAD_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+target_include_directories(bench_peer_ours PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+dh_warnings(bench_peer_ours)
