@@ -163,6 +163,9 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
   const LipClosureReport r = report_lip_closure(s, truth, rim, a, m, "sample");
   print_rim_entries(s, truth, rim, m);
   print_rim_ladder(s, truth, rim, m);
+  // The rounded visemes open further than their scans (u 29 / 9 %, y 26 / 12 %): the printed ladders put it
+  // in the lip band's fill (u: 26 % with the rim at its true place, 11 % with the whole 10 mm band there).
+  for (const char* l : {"u", "y", "o"}) print_opening_with_true_band(s, truth, viseme_index(s, l));
   // The front view of the model rebuilt at /m/ shows none of the /a/ opening; the rim is where it should be.
   CHECK(r.m_open <= 0.01);
   CHECK(r.rim.within_2mm >= 0.98);
