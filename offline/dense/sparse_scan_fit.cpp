@@ -4,6 +4,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <numbers>
 #include <cmath>
 
 #include "common/linear_shape.h"
@@ -41,6 +42,19 @@ std::vector<Eigen::Matrix3d> axis_rotations() {
       for (int r = 0; r < 3; ++r) m(r, p[r]) = (signs >> r & 1) ? -1 : 1;
       if (m.determinant() > 0) out.push_back(m);
     }
+  return out;
+}
+
+// The wider set a failed fit falls back on: each axis rotation also turned by ±45° about each axis (168),
+// for scans whose principal axes are not the markers' (two spreads nearly equal: the axes turn freely).
+std::vector<Eigen::Matrix3d> fallback_rotations() {
+  std::vector<Eigen::Matrix3d> out;
+  for (const Eigen::Matrix3d& r : axis_rotations()) {
+    out.push_back(r);
+    for (int axis = 0; axis < 3; ++axis)
+      for (double angle : {-0.25 * std::numbers::pi, 0.25 * std::numbers::pi})
+        out.push_back(r * Eigen::AngleAxisd(angle, Eigen::Vector3d::Unit(axis)).toRotationMatrix());
+  }
   return out;
 }
 
@@ -105,22 +119,26 @@ class Fitter {
       all_.rigidity.push_back(anchored_ && tau > 0 ? 1.0 / (1.0 + (m / tau) * (m / tau)) : 1.0);
   }
 
+  // Stages 2 and 3 from the best coarse candidate. When that fit fails (measured on a face scaled 1.2: 5 of
+  // 15 scans, the pose 13–45 mm off on the rigid markers: the scan's principal axes were not the markers'
+  // and no axis rotation started near the right pose), from the 8 best of the wider set
+  // (fallback_rotations) in turn: the first fit that succeeds wins, else the one of lowest energy. Fits
+  // that succeed at once cost nothing more.
   ScanFitResult run() {
-    ScanFitResult res;
-    res.alpha = Eigen::VectorXd::Zero(q_);
-    State st = coarse_alignment(res);
-    res.pose_iterations = fit_pose(st);
-    const std::vector<Eigen::VectorXd> starts = alpha_starts();
-    std::vector<double> history;
-    st = best_start(st, starts, history);
-    std::string reason;
-    all_.reset_hints();
-    res.iterations = fit_shape(st, opt_.max_iterations, &history, &reason) +
-                     (starts.size() > 1 ? opt_.start_iterations : 0);
-    res.rms_history = history;
-    res.stop_reason = reason;
-    finish(st, res);
-    return res;
+    ScanFitResult first;
+    first.alpha = Eigen::VectorXd::Zero(q_);
+    const std::vector<Candidate> axis = coarse_alignment(first, false);
+    ScanFitResult best = fit_candidate(axis.front(), first);
+    if (best.ok) return best;
+    for (const Candidate& c : coarse_alignment(first, true)) {
+      if (c.id == fallback_id(axis.front().id)) continue;  // the fallback set's copy of the rotation that failed
+      ScanFitResult res = fit_candidate(c, first);
+      res.coarse_tries = best.coarse_tries + 1;
+      if ((res.ok && !best.ok) || (res.ok == best.ok && res.energy < best.energy)) best = std::move(res);
+      else best.coarse_tries = res.coarse_tries;
+      if (best.ok) break;
+    }
+    return best;
   }
 
  private:
@@ -306,8 +324,8 @@ class Fitter {
 
   // Stage 1, coarse alignment: centroids and principal axes (scan: area-weighted triangle centroids), the
   // 24 axis rotations (at each coarse scale) refined by a few rigid steps on a subsample of the markers
-  // (every k-th, ~64); the best three again on all markers, the best of those wins. Fixes unit_.
-  State coarse_alignment(ScanFitResult& res) {
+  // (every k-th, ~64); the best three again on all markers, returned best first. Fixes unit_.
+  std::vector<Candidate> coarse_alignment(const ScanFitResult& res, bool fallback = false) {
     const Eigen::Index f = scan_.triangles.rows();
     Eigen::MatrixX3d cent(f, 3);
     Eigen::VectorXd area(f);
@@ -335,7 +353,7 @@ class Fitter {
     const size_t stride = std::max<size_t>(1, all_.markers.size() / 64);
     for (size_t k = 0; k < all_.markers.size(); k += stride)
       sub.markers.push_back(all_.markers[k]), sub.rigidity.push_back(all_.rigidity[k]);
-    const auto rots = axis_rotations();
+    const auto rots = fallback ? fallback_rotations() : axis_rotations();
     std::vector<Candidate> cands;
     int cand = 0;
     for (double s0 : scales)
@@ -350,23 +368,46 @@ class Fitter {
       }
     std::stable_sort(cands.begin(), cands.end(),
                      [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
-    double best = std::numeric_limits<double>::infinity();
-    State best_state;
-    for (size_t c = 0; c < std::min<size_t>(3, cands.size()); ++c) {
-      State st = cands[c].st;
+    cands.resize(std::min<size_t>(fallback ? 8 : 3, cands.size()));
+    for (Candidate& c : cands) {
       all_.reset_hints();
-      const double score = rigid_steps(st, all_);
-      if (score < best) {
-        best = score;
-        best_state = st;
-        res.candidate = cands[c].id;
-      }
+      c.score = rigid_steps(c.st, all_);
     }
-    res.coarse_score = best;
-    return best_state;
+    std::stable_sort(cands.begin(), cands.end(),
+                     [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
+    return cands;
   }
 
   int pose_blocks() const { return kPose | (opt_.estimate_scale ? kScale : 0); }
+
+  // Candidate ids count rotations within each coarse scale: axis rotation a at scale i is fallback rotation 7a.
+  static int fallback_id(int axis_id) {
+    const int per_scale = static_cast<int>(axis_rotations().size());
+    return axis_id / per_scale * 7 * per_scale + 7 * (axis_id % per_scale);
+  }
+
+  ScanFitResult fit_candidate(const Candidate& c, const ScanFitResult& start) {
+    ScanFitResult res = start;
+    res.candidate = c.id;
+    res.coarse_score = c.score;
+    fit_from(c.st, res);
+    return res;
+  }
+
+  // Stages 2 and 3 from a coarse pose, into `res`.
+  void fit_from(State st, ScanFitResult& res) {
+    res.pose_iterations = fit_pose(st);
+    const std::vector<Eigen::VectorXd> starts = alpha_starts();
+    std::vector<double> history;
+    st = best_start(st, starts, history);
+    std::string reason;
+    all_.reset_hints();
+    res.iterations = fit_shape(st, opt_.max_iterations, &history, &reason) +
+                     (starts.size() > 1 ? opt_.start_iterations : 0);
+    res.rms_history = history;
+    res.stop_reason = reason;
+    finish(st, res);
+  }
 
   // Stage 2, the pose from the markers speech moves least (rigidity weights ρ_i): with α = 0 the moving
   // markers — the lips of a rounded vowel sit 10 mm and more off the mean — would drag the pose along.

@@ -13,7 +13,9 @@
 // (weak: scanned visemes lie far out, up to ~12σ_k on the sample).
 // Fully automatic, in three stages:
 //  1. coarse: centroids and principal axes, all 24 axis-aligned rotations (the "candidate flips"), each
-//     refined by a few rigid trimmed ICP steps on a marker subsample; the best three on all markers.
+//     refined by a few rigid trimmed ICP steps on a marker subsample; the best three on all markers. Stages
+//     2–3 run from the best; when that fit fails, from the next (a viseme far from the mean can rank a
+//     wrong pose first at α = 0).
 //  2. pose: rigid trimmed point-to-plane ICP where marker i pulls with its rigidity ρ_i = 1/(1 + (m_i/τ)²),
 //     m_i its RMS motion over the capture (from σ_k, u_k): the HEAD markers and the still parts of the face
 //     fix T. With α = 0 the moving markers would pull the pose along — a rounded vowel's lips sit 10 mm
@@ -71,6 +73,7 @@ struct ScanFitResult {
   int pose_iterations = 0;       // rigid ρ-weighted steps before
   int candidate = -1;            // which coarse rotation won (0..23)
   double coarse_score = 0;       // its trimmed RMS (mm)
+  int coarse_tries = 1;          // coarse candidates fitted from (the next only when a fit fails)
   bool ok = false;               // rms ≤ max_rms and inlier_fraction ≥ min_inlier_fraction
   std::string stop_reason;       // "converged (step below tolerance)", "iteration cap", …
   std::vector<double> rms_history;  // per full-fit iteration

@@ -1,7 +1,7 @@
 // ctest: one-process, release-only
 // Issue 13's harder set-ups, each through the whole pipeline (synth → build) and measured against its own
 // truth, so nothing is tuned to the bundled sample's: a fast-moving head (the synthesized head motion 4x
-// faster and twice as large), and the face scaled by 0.8 and by 1.1 (another head size: every threshold in
+// faster and twice as large), and the face scaled by 0.8, 1.1 and 1.2 (another head size: every threshold in
 // mm meets other distances). Per set-up: the sparse modes' unexplained variance of the true marker motion
 // against the oracle's (PCA of the noise-free truth, same q), the transfer's hit rates, the lips at /m/
 // (the /a/ opening left, the rim against its floor) and the dense error at the same physical points over
@@ -23,6 +23,7 @@ namespace {
 struct Variant {
   const char* name;
   double head_speed = 1, head_scale = 1, face_scale = 1;
+  bool needs_fallback_fits = false;  // some scans fit only from the wider rotation set (sparse_scan_fit.h)
 };
 
 void check_variant(const Variant& v) {
@@ -39,6 +40,15 @@ void check_variant(const Variant& v) {
   const int m = viseme_index(s, "m");
   REQUIRE(m >= 0);
   const LipClosureReport lips = report_lip_closure(s, truth, rim, s.build.reference, m, v.name);
+  int refitted = 0;
+  double worst_fit = 0;
+  for (const auto& viseme : s.build.visemes) {
+    refitted += viseme.fit.coarse_tries > 1;
+    worst_fit = std::max(worst_fit, viseme.fit.rms);
+  }
+  std::printf("%s: %d of %zu scans fitted from a fallback rotation, worst inlier RMS %.3f mm\n", v.name, refitted,
+              s.build.visemes.size(), worst_fit);
+  CHECK((refitted > 0) == v.needs_fallback_fits);
   const CorrespondenceMeasures c = report_correspondence(s, truth, v.name);
   std::printf("%s: head motion up to %.1f deg / %.1f mm; sparse unexplained variance %.2fx the oracle's; lowest hit "
               "rate %.1f %%; /m/ open %.1f %%; rim at /m/ %.2f mm (%.2fx the floor); moving region %.3f mm (%.2fx "
@@ -62,7 +72,11 @@ TEST_CASE("fast head motion (4x faster, twice as large): the whole pipeline agai
 
 TEST_CASE("a smaller face (x 0.8): the whole pipeline against its truth") { check_variant({"face x 0.8", 1, 1, 0.8}); }
 
-// x 1.2 is not here: the build refuses it (one scan, /2/, is not fitted: inlier RMS 2.6-2.8 mm against the
-// 1 mm limit, on seeds 1-3; `densehead build` stops with that message and writes nothing). x 1.15 refuses
-// /S/ the same way, x 1.3 and x 0.7 build: the scan fit now and then settles in a wrong basin. Issue 13's note.
 TEST_CASE("a larger face (x 1.1): the whole pipeline against its truth") { check_variant({"face x 1.1", 1, 1, 1.1}); }
+
+// x 1.2 was refused before the scan fit fell back on the wider rotation set: 5 of 15 scans fitted with the
+// pose 13-45 mm off on the rigid markers (inlier RMS 2.5-3.1 mm against the 1 mm limit, on seeds 1-3), so
+// `densehead build` stopped and wrote nothing; x 1.15 refused /S/ the same way.
+TEST_CASE("a larger face (x 1.2): the whole pipeline against its truth, some scans fitted from a fallback pose") {
+  check_variant({"face x 1.2", 1, 1, 1.2, true});
+}
