@@ -168,7 +168,7 @@ std::function<int()> setup(CLI::App& app) {
   app.add_option("--report", args->reports, "Report file(s): .json (all diagnostics) and/or .html (plots)");
   app.add_option("--triangulation", args->triangulation,
                  "Sparse triangulation file (3 marker labels or 0-based indices per line) instead of Delaunay");
-  app.add_flag("--scale", args->scale, "Also fit a uniform scale per scan (scanner units other than mm)");
+  app.add_flag("--scale", args->scale, "Also fit the scans' scale (scanner units other than mm): one common scale, the median of per-scan fits");
   app.add_option("--rigid-markers", args->rigid,
                  "Regular expression for the rigid head markers; none = a stabilised capture (no head-motion\n"
                  "compensation)")

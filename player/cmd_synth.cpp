@@ -21,6 +21,7 @@ std::function<int()> setup(CLI::App& app) {
     int head_markers = 12;
     double weld_lips = 0;
     double head_motion_speed = 1, head_motion_scale = 1, face_scale = 1;
+    std::string scan_units = "mm";
   };
   auto args = std::make_shared<Args>();
   app.description(
@@ -71,6 +72,9 @@ std::function<int()> setup(CLI::App& app) {
   app.add_option("--face-scale", args->face_scale, "The face scaled by this about the head frame's origin (e.g. 0.8, 1.2)")
       ->check(CLI::Range(0.5, 2.0))
       ->capture_default_str();
+  app.add_option("--scan-units", args->scan_units, "The scans' length unit (m: written in metres; build them with --scale)")
+      ->check(CLI::IsMember({"mm", "m"}))
+      ->capture_default_str();
   app.add_option("--assets", args->assets, "Assets folder (default: $DENSEHEAD_ASSETS or the source tree's assets/)");
   app.add_flag("-q,--quiet", args->quiet, "No progress on stderr");
   return [args]() {
@@ -91,6 +95,7 @@ std::function<int()> setup(CLI::App& app) {
     options.head_motion_speed = args->head_motion_speed;
     options.head_motion_scale = args->head_motion_scale;
     options.face_scale = args->face_scale;
+    options.scan_units_per_mm = args->scan_units == "m" ? 0.001 : 1.0;
     if (!args->quiet) options.progress = [](std::string_view line) {
       std::fprintf(stderr, "synth: %.*s\n", static_cast<int>(line.size()), line.data());
     };

@@ -115,6 +115,31 @@ SparseTriangulationResult sparse_triangulation(const SparseModel& model, const B
 
 // Stage 3 (§4.2): the sparse model fitted to each scan (rigid transform + α by ICP), scans in parallel;
 // a scan the model does not fit is an error naming it. Fills r.visemes; returns the scans' surfaces.
+// With the scale free (scanner units other than mm), every scan is fitted again at one common scale, the
+// median of the per-scan fits' (the scans come from one scanner): a scale fitted per scan trades against α
+// (measured with the sample's scans in metres: per-scan scales up to 1.5 % off, the moving region's error
+// 4.76x its floor against 4.06x for the same scans in mm). The refit runs in mm (positions ÷ the scale), and
+// the common scale goes back into each fit's transform (y = s R x + t).
+void refit_at_common_scale(const SparseModel& model, const std::vector<LabelledScan>& scans, const BuildOptions& opt,
+                           BuildResult* r) {
+  std::vector<double> scales;
+  for (const auto& v : r->visemes)
+    if (v.fit.ok) scales.push_back(v.fit.scale);
+  if (scales.empty()) return;
+  std::nth_element(scales.begin(), scales.begin() + static_cast<std::ptrdiff_t>(scales.size() / 2), scales.end());
+  const double s = scales[scales.size() / 2];
+  ScanFitOptions fixed = opt.fit;
+  fixed.estimate_scale = false;
+  parallel_for(static_cast<int>(scans.size()), opt.threads, [&](int i) {
+    const RowMatrixX3f in_mm = scans[i].mesh.positions / static_cast<float>(s);
+    const MeshSurface surface(in_mm, scans[i].mesh.triangles);
+    ScanFitResult fit = fit_sparse_model_to_scan(model, surface, fixed);
+    fit.translation *= s;
+    fit.scale = s;
+    r->visemes[i].fit = std::move(fit);
+  });
+}
+
 std::vector<std::unique_ptr<MeshSurface>> fit_scans(const SparseModel& model, const std::vector<LabelledScan>& scans,
                                                     const BuildOptions& opt, BuildResult* r) {
   const int d = static_cast<int>(scans.size());
@@ -129,6 +154,7 @@ std::vector<std::unique_ptr<MeshSurface>> fit_scans(const SparseModel& model, co
     v.triangles = scans[i].mesh.triangle_count();
     v.fit = fit_sparse_model_to_scan(model, *surfaces[i], opt.fit);
   });
+  if (opt.fit.estimate_scale) refit_at_common_scale(model, scans, opt, r);
   for (const auto& v : r->visemes)
     if (!v.fit.ok) {
       char buf[256];

@@ -81,6 +81,7 @@ std::string synthesize_scans(const SynthOptions& options, SampleDataset& d) {
   scan_options.seed = options.seed;
   scan_options.noise_mm = options.scan_noise_mm;
   scan_options.weld_lips_mm = options.weld_lips_mm;
+  scan_options.units_per_mm = options.scan_units_per_mm;
   const auto& visemes = sample_visemes();
   d.scans.resize(visemes.size());
   parallel_for(static_cast<int>(visemes.size()), options.threads, [&](int i) {
@@ -105,8 +106,9 @@ SampleDataset synthesize_sample(const SynthOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return format("%.2f s", seconds_since(start)); };
 
-  if (!(options.face_scale > 0) || !(options.head_motion_speed > 0) || !(options.head_motion_scale >= 0))
-    throw Error("face scale and head motion speed must be > 0, head motion scale >= 0");
+  if (!(options.face_scale > 0) || !(options.head_motion_speed > 0) || !(options.head_motion_scale >= 0) ||
+      !(options.scan_units_per_mm > 0))
+    throw Error("face scale, scan units and head motion speed must be > 0, head motion scale >= 0");
   d.face = load_face_basis(options.assets_dir / "ict-face" / "ict_face_basis.bin");
   if (options.face_scale != 1.0) {
     const float s = static_cast<float>(options.face_scale);
@@ -309,6 +311,7 @@ std::string sample_readme(const SampleDataset& d) {
        "(Catmull-Rom) spline per weight, bridging the capture's empty rows. Units: mm everywhere\n"
        "(ICT cm x 10). Head frame = ICT coordinates (x: ICT's left/right, y up, z out of the face).\n"
     << (d.options.face_scale != 1.0 ? "The face is scaled by " + format("%g", d.options.face_scale) + " about the head frame's origin.\n" : std::string())
+    << (d.options.scan_units_per_mm != 1.0 ? "The scans are written in units of " + format("%g", 1 / d.options.scan_units_per_mm) + " mm (build them with --scale).\n" : std::string())
     << (d.options.head_motion_speed != 1.0 || d.options.head_motion_scale != 1.0
             ? "Head motion: frequencies x " + format("%g", d.options.head_motion_speed) + ", amplitude x " +
                   format("%g", d.options.head_motion_scale) + ".\n"

@@ -42,6 +42,7 @@ struct SynthOptions {
   // translation) × these, and the face scaled about the head frame's origin (another head size).
   double head_motion_speed = 1.0, head_motion_scale = 1.0;
   double face_scale = 1.0;
+  double scan_units_per_mm = 1.0;  // the scans' length unit: 0.001 = written in metres (build --scale)
   std::function<void(std::string_view)> progress;  // called with a line per step, when set
 };
 

@@ -108,6 +108,7 @@ json write_scan_truths(const fs::path& truth, const SampleDataset& d) {
                      {"weights", s.weights},
                      {"rotation", matrix_json(s.rotation)},
                      {"translation", {s.translation.x(), s.translation.y(), s.translation.z()}},
+                     {"units_per_mm", s.units_per_mm},
                      {"vertex_count", V},
                      {"triangle_count", s.mesh.triangle_count()},
                      {"splits", s.splits},
@@ -218,6 +219,7 @@ ScanTruth read_scan_truth(const json& js, const fs::path& dir, const fs::path& t
     for (int c = 0; c < 3; ++c) scan.rotation(r, c) = js.at("rotation").at(r).at(c).get<double>();
     scan.translation[r] = js.at("translation").at(r).get<double>();
   }
+  scan.units_per_mm = js.value("units_per_mm", 1.0);
   const long V = js.at("vertex_count").get<long>();
   const auto& sa = js.at("arrays");
   scan.location_triangles =

@@ -40,8 +40,9 @@ struct ScanTruth {
   std::string label;
   std::filesystem::path file;       // DIR/scans/<label>.ply
   std::vector<float> weights;       // S
-  Eigen::Matrix3d rotation;         // scan = rotation · head + translation
+  Eigen::Matrix3d rotation;         // scan = units_per_mm · (rotation · head + translation)
   Eigen::Vector3d translation;      // mm
+  double units_per_mm = 1.0;        // the scan file's unit (absent from older truth files: 1)
   std::vector<int> location_triangles;  // V
   RowMatrixX3f location_barycentrics;   // V × 3
   RowMatrixX3f true_positions;          // V × 3, head frame, noise-free

@@ -378,6 +378,7 @@ void place_in_scanner(const FaceBasis& face, const RowMatrixX3f& deformed, const
     t = Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
   } while (t.norm() > 1.0);
   scan.translation = t * options.max_translation_mm;
+  scan.units_per_mm = options.units_per_mm;
   const int n = static_cast<int>(kept.vertices.size());
   scan.location_triangles.resize(n);
   scan.location_barycentrics.resize(n, 3);
@@ -395,7 +396,7 @@ void place_in_scanner(const FaceBasis& face, const RowMatrixX3f& deformed, const
     scan.true_positions.row(i) = p.transpose();
     const Eigen::Vector3d noisy =
         p.cast<double>() + options.noise_mm * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
-    mesh.positions.row(i) = (scan.rotation * noisy + scan.translation).cast<float>().transpose();
+    mesh.positions.row(i) = (options.units_per_mm * (scan.rotation * noisy + scan.translation)).cast<float>().transpose();
     const Eigen::Vector2f uv = face.surface_uv(tri, bary);
     mesh.uvs.row(i) << uv.x() * uv_transform[0] + uv_transform[2], uv.y() * uv_transform[1] + uv_transform[3];
   }

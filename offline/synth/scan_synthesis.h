@@ -42,6 +42,7 @@ struct ScanOptions {
   double hole_lip_clearance_mm = 12.0;  // no hole closer than this to a lip marker
   double noise_mm = 0.3;                // Gaussian, σ per axis
   double max_translation_mm = 500.0;    // scanner origin anywhere within this radius
+  double units_per_mm = 1.0;            // the scanner's length unit: 0.001 = metres (scan = s · (R · head + t))
   // Touching lips welded into one surface: where the upper and the lower edge of the mouth opening come
   // within this distance of each other (mm, on the deformed face), the gap is closed by a strip of
   // triangles. 0 = never (the lips stay two sheets, as in the ICT mesh). On the ICT face the opening's edge
@@ -53,9 +54,10 @@ struct ScanOptions {
 struct SynthScan {
   std::string label;
   std::vector<float> weights;         // S shape weights
-  Eigen::Matrix3d rotation;           // scan = rotation · head + translation
+  Eigen::Matrix3d rotation;           // scan = units_per_mm · (rotation · head + translation)
   Eigen::Vector3d translation;        // mm
-  Mesh mesh;                          // scanner coordinates, mm, with normals and UVs (texture set by caller)
+  double units_per_mm = 1.0;          // scanner units per mm (ScanOptions::units_per_mm)
+  Mesh mesh;                          // scanner coordinates (mm unless units_per_mm ≠ 1), normals and UVs (texture set by caller)
   std::vector<int> location_triangles;  // V: true surface location of each vertex on the ICT face
   RowMatrixX3f location_barycentrics;   // V × 3
   RowMatrixX3f true_positions;          // V × 3, noise-free, head frame (= location on the deformed face)

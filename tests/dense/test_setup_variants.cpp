@@ -8,6 +8,8 @@
 // the moving region, against its floor.
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 
@@ -24,6 +26,7 @@ struct Variant {
   const char* name;
   double head_speed = 1, head_scale = 1, face_scale = 1;
   bool needs_fallback_fits = false;  // some scans fit only from the wider rotation set (sparse_scan_fit.h)
+  double scan_units_per_mm = 1;      // 0.001: the scans in metres, built with the scale fitted (build --scale)
 };
 
 void check_variant(const Variant& v) {
@@ -31,7 +34,10 @@ void check_variant(const Variant& v) {
   o.head_motion_speed = v.head_speed;
   o.head_motion_scale = v.head_scale;
   o.face_scale = v.face_scale;
-  const BuiltSample s = build_sample(o);
+  o.scan_units_per_mm = v.scan_units_per_mm;
+  BuildOptions build;
+  build.fit.estimate_scale = v.scan_units_per_mm != 1;
+  const BuiltSample s = build_sample(o, build);
   const double sparse_ratio = ratio_to_oracle(s.data, s.build.sparse, s.build.sparse.model.mode_count());
   double lowest_hit_rate = 1;
   for (size_t j = 0; j < s.build.visemes.size(); ++j) lowest_hit_rate = std::min(lowest_hit_rate, s.build.visemes[j].hit_rate);
@@ -41,14 +47,16 @@ void check_variant(const Variant& v) {
   REQUIRE(m >= 0);
   const LipClosureReport lips = report_lip_closure(s, truth, rim, s.build.reference, m, v.name);
   int refitted = 0;
-  double worst_fit = 0;
+  double worst_fit = 0, worst_scale = 0;  // the fitted scale's relative error
   for (const auto& viseme : s.build.visemes) {
     refitted += viseme.fit.coarse_tries > 1;
     worst_fit = std::max(worst_fit, viseme.fit.rms);
+    worst_scale = std::max(worst_scale, std::abs(viseme.fit.scale / v.scan_units_per_mm - 1));
   }
-  std::printf("%s: %d of %zu scans fitted from a fallback rotation, worst inlier RMS %.3f mm\n", v.name, refitted,
-              s.build.visemes.size(), worst_fit);
+  std::printf("%s: %d of %zu scans fitted from a fallback rotation, worst inlier RMS %.3f mm, scale within %.2f %%\n",
+              v.name, refitted, s.build.visemes.size(), worst_fit, 100 * worst_scale);
   CHECK((refitted > 0) == v.needs_fallback_fits);
+  CHECK(worst_scale < 0.01);
   const CorrespondenceMeasures c = report_correspondence(s, truth, v.name);
   std::printf("%s: head motion up to %.1f deg / %.1f mm; sparse unexplained variance %.2fx the oracle's; lowest hit "
               "rate %.1f %%; /m/ open %.1f %%; rim at /m/ %.2f mm (%.2fx the floor); moving region %.3f mm (%.2fx "
@@ -79,4 +87,13 @@ TEST_CASE("a larger face (x 1.1): the whole pipeline against its truth") { check
 // `densehead build` stopped and wrote nothing; x 1.15 refused /S/ the same way.
 TEST_CASE("a larger face (x 1.2): the whole pipeline against its truth, some scans fitted from a fallback pose") {
   check_variant({"face x 1.2", 1, 1, 1.2, true});
+}
+
+// The scans written in metres, built with the scale fitted (`build --scale`). Before the fallback rotations
+// this was refused even at the sample's size: with the scale free, the coarse stage ranked scales near 0.62
+// of the true one first, and 8 of 15 first fits failed (inlier RMS 2.8-3.7 mm). With the fallback every scan
+// fitted, but each at its own scale, up to 1.5 % off (moving region 4.76x its floor). Now the scans are
+// fitted again at the median scale (build_model.cpp: refit_at_common_scale), from their first coarse pose.
+TEST_CASE("scans in metres, the scale fitted: the whole pipeline against its truth") {
+  check_variant({"scans in metres", 1, 1, 1, false, 0.001});
 }
