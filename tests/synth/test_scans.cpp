@@ -154,6 +154,28 @@ TEST_CASE("scans: truth locations, rigid transform, noise ~0.3 mm, holes away fr
   CHECK(rms == doctest::Approx(0.3).epsilon(0.05));
 }
 
+TEST_CASE("scans in metres: the same scan, its positions x 0.001, the unit recorded") {
+  const auto& f = fixture();
+  ScanOptions options;
+  options.seed = 1;
+  options.units_per_mm = 0.001;
+  const VisemeSpec* a = nullptr;
+  for (const auto& v : sample_visemes()) if (v.label == "a") a = &v;
+  REQUIRE(a != nullptr);
+  const SynthScan metres = synthesize_scan(f.face, f.layout, *a, options, Eigen::Vector4f(1, 1, 0, 0));
+  const SynthScan& mm = f.scans.front();  // the fixture's /a/, same seed
+  REQUIRE(mm.label == "a");
+  CHECK(metres.units_per_mm == 0.001);
+  CHECK(mm.units_per_mm == 1.0);
+  REQUIRE(metres.mesh.vertex_count() == mm.mesh.vertex_count());
+  CHECK((metres.rotation - mm.rotation).norm() == 0);
+  CHECK((metres.translation - mm.translation).norm() == 0);
+  const double off = (metres.mesh.positions.cast<double>() * 1000.0 - mm.mesh.positions.cast<double>()).cwiseAbs().maxCoeff();
+  CHECK(off < 1e-3);  // mm: float rounding of positions ~0.5 m from the scanner's origin
+  // Normals are computed from the float positions: in metres their rounding shows (measured 4e-4).
+  CHECK((metres.mesh.normals - mm.mesh.normals).cwiseAbs().maxCoeff() < 2e-3f);
+}
+
 TEST_CASE("texture: skin with redder lips and white painted markers at the markers' UVs") {
   const auto& f = fixture();
   SkinTextureOptions options;
