@@ -115,29 +115,59 @@ SparseTriangulationResult sparse_triangulation(const SparseModel& model, const B
 
 // Stage 3 (§4.2): the sparse model fitted to each scan (rigid transform + α by ICP), scans in parallel;
 // a scan the model does not fit is an error naming it. Fills r.visemes; returns the scans' surfaces.
-// With the scale free (scanner units other than mm), every scan is fitted again at one common scale, the
-// median of the per-scan fits' (the scans come from one scanner): a scale fitted per scan trades against α
-// (measured with the sample's scans in metres: per-scan scales up to 1.5 % off, the moving region's error
-// 4.76x its floor against 4.06x for the same scans in mm). The refit runs in mm (positions ÷ the scale), and
-// the common scale goes back into each fit's transform (y = s R x + t).
-void refit_at_common_scale(const SparseModel& model, const std::vector<LabelledScan>& scans, const BuildOptions& opt,
-                           BuildResult* r) {
+double median_scale_of_good_fits(const BuildResult& r) {
   std::vector<double> scales;
-  for (const auto& v : r->visemes)
+  for (const auto& v : r.visemes)
     if (v.fit.ok) scales.push_back(v.fit.scale);
-  if (scales.empty()) return;
+  if (scales.empty()) return 0;
   std::nth_element(scales.begin(), scales.begin() + static_cast<std::ptrdiff_t>(scales.size() / 2), scales.end());
-  const double s = scales[scales.size() / 2];
-  ScanFitOptions fixed = opt.fit;
-  fixed.estimate_scale = false;
-  parallel_for(static_cast<int>(scans.size()), opt.threads, [&](int i) {
-    const RowMatrixX3f in_mm = scans[i].mesh.positions / static_cast<float>(s);
-    const MeshSurface surface(in_mm, scans[i].mesh.triangles);
-    ScanFitResult fit = fit_sparse_model_to_scan(model, surface, fixed);
-    fit.translation *= s;
-    fit.scale = s;
-    r->visemes[i].fit = std::move(fit);
+  return scales[scales.size() / 2];
+}
+
+// The fit of scan i at the fixed scale s: in mm (positions ÷ s), s put back into the transform (y = s R x + t);
+// from `initial` (a pose of that scan at any scale) when given.
+ScanFitResult fit_at_scale(const SparseModel& model, const LabelledScan& scan, double s, ScanFitOptions options,
+                           const ScanFitResult* initial) {
+  const RowMatrixX3f in_mm = scan.mesh.positions / static_cast<float>(s);
+  const MeshSurface surface(in_mm, scan.mesh.triangles);
+  options.estimate_scale = false;
+  if (initial) options.initial = ScanPose{initial->rotation * (initial->scale / s), initial->translation / s, 1.0, initial->alpha};
+  ScanFitResult fit = fit_sparse_model_to_scan(model, surface, options);
+  fit.translation *= s;
+  fit.scale = s;
+  return fit;
+}
+
+// With the scale free (scanner units other than mm), the scans are fitted at one common scale (they come
+// from one scanner): a scale fitted per scan trades against α (measured with the sample's scans in metres:
+// per-scan scales up to 1.5 % off, the moving region's error 4.76x its floor against 4.06x for the same scans
+// in mm). The common scale is the median of the per-scan scales, taken twice: over the first fits that
+// succeeded (some fall into a wrong basin at a wrong scale), then, once every scan is fitted at that scale,
+// over free-scale refits from those poses (all in the right basin now: measured 0.45 % → 0.1 % off). Then
+// every scan is fitted at it from its last pose. Returns false when no first fit succeeded.
+bool refit_at_common_scale(const SparseModel& model, const std::vector<LabelledScan>& scans, const BuildOptions& opt,
+                           BuildResult* r) {
+  const double first = median_scale_of_good_fits(*r);
+  if (!(first > 0)) return false;
+  const int d = static_cast<int>(scans.size());
+  parallel_for(d, opt.threads, [&](int i) { r->visemes[i].fit = fit_at_scale(model, scans[i], first, opt.fit, nullptr); });
+  std::vector<ScanFitResult> free(d);
+  parallel_for(d, opt.threads, [&](int i) {
+    const ScanFitResult& f = r->visemes[i].fit;
+    ScanFitOptions o = opt.fit;
+    o.initial = ScanPose{f.rotation, f.translation, f.scale, f.alpha};
+    const MeshSurface surface(scans[i].mesh.positions, scans[i].mesh.triangles);
+    free[i] = fit_sparse_model_to_scan(model, surface, o);
   });
+  BuildResult scales;
+  for (const ScanFitResult& f : free) scales.visemes.push_back({}), scales.visemes.back().fit = f;
+  const double common = median_scale_of_good_fits(scales);
+  if (!(common > 0)) return true;
+  parallel_for(d, opt.threads, [&](int i) {
+    const ScanFitResult last = r->visemes[i].fit;
+    r->visemes[i].fit = fit_at_scale(model, scans[i], common, opt.fit, &last);
+  });
+  return true;
 }
 
 std::vector<std::unique_ptr<MeshSurface>> fit_scans(const SparseModel& model, const std::vector<LabelledScan>& scans,
@@ -145,6 +175,10 @@ std::vector<std::unique_ptr<MeshSurface>> fit_scans(const SparseModel& model, co
   const int d = static_cast<int>(scans.size());
   std::vector<std::unique_ptr<MeshSurface>> surfaces(d);
   r->visemes.resize(d);
+  // With the scale free, the first fits go without the fallback rotations: over 9 coarse scales they cost
+  // 20x (the sample's scans in metres: 34 s against 1.7 s), and the refit at the common scale has them.
+  ScanFitOptions first = opt.fit;
+  if (opt.fit.estimate_scale) first.fallback_rotations = false;
   parallel_for(d, opt.threads, [&](int i) {
     surfaces[i] = std::make_unique<MeshSurface>(scans[i].mesh.positions, scans[i].mesh.triangles);
     VisemeBuildInfo& v = r->visemes[i];
@@ -152,9 +186,10 @@ std::vector<std::unique_ptr<MeshSurface>> fit_scans(const SparseModel& model, co
     v.file = scans[i].file;
     v.vertices = scans[i].mesh.vertex_count();
     v.triangles = scans[i].mesh.triangle_count();
-    v.fit = fit_sparse_model_to_scan(model, *surfaces[i], opt.fit);
+    v.fit = fit_sparse_model_to_scan(model, *surfaces[i], first);
   });
-  if (opt.fit.estimate_scale) refit_at_common_scale(model, scans, opt, r);
+  if (opt.fit.estimate_scale && !refit_at_common_scale(model, scans, opt, r))
+    parallel_for(d, opt.threads, [&](int i) { r->visemes[i].fit = fit_sparse_model_to_scan(model, *surfaces[i], opt.fit); });
   for (const auto& v : r->visemes)
     if (!v.fit.ok) {
       char buf[256];

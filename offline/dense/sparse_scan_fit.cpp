@@ -127,9 +127,10 @@ class Fitter {
   ScanFitResult run() {
     ScanFitResult first;
     first.alpha = Eigen::VectorXd::Zero(q_);
+    if (opt_.initial) return refit(*opt_.initial, first);
     const std::vector<Candidate> axis = coarse_alignment(first, false);
     ScanFitResult best = fit_candidate(axis.front(), first);
-    if (best.ok) return best;
+    if (best.ok || !opt_.fallback_rotations) return best;
     for (const Candidate& c : coarse_alignment(first, true)) {
       if (c.id == fallback_id(axis.front().id)) continue;  // the fallback set's copy of the rotation that failed
       ScanFitResult res = fit_candidate(c, first);
@@ -384,6 +385,25 @@ class Fitter {
   static int fallback_id(int axis_id) {
     const int per_scale = static_cast<int>(axis_rotations().size());
     return axis_id / per_scale * 7 * per_scale + 7 * (axis_id % per_scale);
+  }
+
+  // Stages 2 and 3 from a given pose and α (ScanFitOptions::initial).
+  ScanFitResult refit(const ScanPose& pose, ScanFitResult res) {
+    State st;
+    st.R = pose.rotation, st.t = pose.translation, st.s = pose.scale;
+    st.alpha = pose.alpha.size() == q_ ? pose.alpha : Eigen::VectorXd::Zero(q_);
+    unit_ = pose.scale;
+    res.candidate = -1;
+    res.coarse_tries = 0;
+    res.pose_iterations = fit_pose(st);
+    std::vector<double> history;
+    std::string reason;
+    all_.reset_hints();
+    res.iterations = fit_shape(st, opt_.max_iterations, &history, &reason);
+    res.rms_history = history;
+    res.stop_reason = reason;
+    finish(st, res);
+    return res;
   }
 
   ScanFitResult fit_candidate(const Candidate& c, const ScanFitResult& start) {

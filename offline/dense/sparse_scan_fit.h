@@ -25,6 +25,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,14 @@
 #include "dense/closest_point.h"
 
 namespace dh {
+
+// A fit's transform and coefficients (head frame → scan: y = s R x + t), to start another fit from.
+struct ScanPose {
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  double scale = 1.0;
+  Eigen::VectorXd alpha;  // q
+};
 
 struct ScanFitOptions {
   bool estimate_scale = false;       // also fit a uniform scale s (scanner units ≠ mm)
@@ -59,6 +68,10 @@ struct ScanFitOptions {
   double energy_cap_mm = 3.0;        // starts are ranked by Σ min(d_i, cap)² + prior (off-surface = cap)
   int start_iterations = 6;          // iterations each start gets before the best is run to the end
   double scale_damping = 1e3;        // mm² per (δ log s)², a trust region on the scale step
+  bool fallback_rotations = true;    // a failed fit starts again from the wider rotation set (stage 1)
+  // Start from this pose instead of stage 1 (and its α instead of the α starts): a refit of a fit that is
+  // already in the right basin. Its scale is the unit distances are measured in.
+  std::optional<ScanPose> initial;
 };
 
 struct ScanFitResult {
