@@ -113,12 +113,10 @@ SparseTriangulationResult sparse_triangulation(const SparseModel& model, const B
   return t;
 }
 
-// Stage 3 (§4.2): the sparse model fitted to each scan (rigid transform + α by ICP), scans in parallel;
-// a scan the model does not fit is an error naming it. Fills r.visemes; returns the scans' surfaces.
-double median_scale_of_good_fits(const BuildResult& r) {
+double median_scale_of_good_fits(const std::vector<ScanFitResult>& fits) {
   std::vector<double> scales;
-  for (const auto& v : r.visemes)
-    if (v.fit.ok) scales.push_back(v.fit.scale);
+  for (const ScanFitResult& f : fits)
+    if (f.ok) scales.push_back(f.scale);
   if (scales.empty()) return 0;
   std::nth_element(scales.begin(), scales.begin() + static_cast<std::ptrdiff_t>(scales.size() / 2), scales.end());
   return scales[scales.size() / 2];
@@ -131,7 +129,7 @@ ScanFitResult fit_at_scale(const SparseModel& model, const LabelledScan& scan, d
   const RowMatrixX3f in_mm = scan.mesh.positions / static_cast<float>(s);
   const MeshSurface surface(in_mm, scan.mesh.triangles);
   options.estimate_scale = false;
-  if (initial) options.initial = ScanPose{initial->rotation * (initial->scale / s), initial->translation / s, 1.0, initial->alpha};
+  if (initial) options.initial = ScanPose{initial->rotation, initial->translation / s, 1.0, initial->alpha};
   ScanFitResult fit = fit_sparse_model_to_scan(model, surface, options);
   fit.translation *= s;
   fit.scale = s;
@@ -147,21 +145,20 @@ ScanFitResult fit_at_scale(const SparseModel& model, const LabelledScan& scan, d
 // every scan is fitted at it from its last pose. Returns false when no first fit succeeded.
 bool refit_at_common_scale(const SparseModel& model, const std::vector<LabelledScan>& scans, const BuildOptions& opt,
                            BuildResult* r) {
-  const double first = median_scale_of_good_fits(*r);
-  if (!(first > 0)) return false;
   const int d = static_cast<int>(scans.size());
+  std::vector<ScanFitResult> fits(d);
+  for (int i = 0; i < d; ++i) fits[i] = r->visemes[i].fit;
+  const double first = median_scale_of_good_fits(fits);
+  if (!(first > 0)) return false;
   parallel_for(d, opt.threads, [&](int i) { r->visemes[i].fit = fit_at_scale(model, scans[i], first, opt.fit, nullptr); });
-  std::vector<ScanFitResult> free(d);
-  parallel_for(d, opt.threads, [&](int i) {
+  parallel_for(d, opt.threads, [&](int i) {  // free scale, from the pose at the first common scale
     const ScanFitResult& f = r->visemes[i].fit;
     ScanFitOptions o = opt.fit;
     o.initial = ScanPose{f.rotation, f.translation, f.scale, f.alpha};
     const MeshSurface surface(scans[i].mesh.positions, scans[i].mesh.triangles);
-    free[i] = fit_sparse_model_to_scan(model, surface, o);
+    fits[i] = fit_sparse_model_to_scan(model, surface, o);
   });
-  BuildResult scales;
-  for (const ScanFitResult& f : free) scales.visemes.push_back({}), scales.visemes.back().fit = f;
-  const double common = median_scale_of_good_fits(scales);
+  const double common = median_scale_of_good_fits(fits);
   if (!(common > 0)) return true;
   parallel_for(d, opt.threads, [&](int i) {
     const ScanFitResult last = r->visemes[i].fit;
@@ -170,6 +167,8 @@ bool refit_at_common_scale(const SparseModel& model, const std::vector<LabelledS
   return true;
 }
 
+// Stage 3 (§4.2): the sparse model fitted to each scan (rigid transform + α by ICP), scans in parallel;
+// a scan the model does not fit is an error naming it. Fills r.visemes; returns the scans' surfaces.
 std::vector<std::unique_ptr<MeshSurface>> fit_scans(const SparseModel& model, const std::vector<LabelledScan>& scans,
                                                     const BuildOptions& opt, BuildResult* r) {
   const int d = static_cast<int>(scans.size());
