@@ -241,8 +241,8 @@ double scan_noise_rms(const SampleDataset& d, std::vector<int>& vertex_counts) {
   for (const auto& scan : d.scans) {
     vertex_counts.push_back(scan.mesh.vertex_count());
     for (int v = 0; v < scan.mesh.vertex_count(); ++v) {
-      const Eigen::Vector3d head =
-          scan.rotation.transpose() * (scan.mesh.positions.row(v).cast<double>().transpose() - scan.translation);
+      const Eigen::Vector3d in_mm = scan.mesh.positions.row(v).cast<double>().transpose() / scan.units_per_mm;
+      const Eigen::Vector3d head = scan.rotation.transpose() * (in_mm - scan.translation);
       se += (head - scan.true_positions.row(v).cast<double>().transpose()).squaredNorm();
       count += 3;
     }
@@ -367,7 +367,8 @@ std::string sample_readme(const SampleDataset& d) {
        "scans/<label>_barycentrics.bin   float32 [V, 3]    ICT triangle + barycentrics\n"
        "scans/<label>_true_positions.bin float32 [V, 3]    noise-free scan vertex, head frame\n"
        "truth.json: labels, marker regions, triangles, barycentrics, occlusion buckets, per scan its\n"
-       "weights, rotation and translation (scan = R * head + t), noise levels, statistics.\n\n"
+       "weights, rotation, translation and units_per_mm (scan = s * (R * head + t); s = 1 unless the\n"
+       "scans are written in other units), noise levels, statistics.\n\n"
        "Ground-truth dense face of frame t (head frame):\n"
        "    X_t = neutral + sum_k weights[t, k] * delta_k\n"
        "a surface location (f, b) on it: sum_j b_j * X_t[triangles[f, j]]; capture frame: R_t X_t + t_t.\n"

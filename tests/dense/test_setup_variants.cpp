@@ -57,6 +57,8 @@ void check_variant(const Variant& v) {
   std::printf("%s: %d of %zu scans fitted from a fallback rotation, worst inlier RMS %.3f mm, scale within %.2f %%\n",
               v.name, refitted, s.build.visemes.size(), worst_fit, 100 * worst_scale);
   CHECK((refitted > 0) == v.needs_fallback_fits);
+  // The scans' noise measured in the head frame through their true transform (and unit): what synth set.
+  CHECK(measure_statistics(s.data).scan_noise_rms_mm == doctest::Approx(o.scan_noise_mm).epsilon(0.05));
   CHECK(worst_scale < 0.002);
   const CorrespondenceMeasures c = report_correspondence(s, truth, v.name);
   std::printf("%s: head motion up to %.1f deg / %.1f mm; sparse unexplained variance %.2fx the oracle's; lowest hit "
