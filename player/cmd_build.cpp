@@ -28,6 +28,7 @@ namespace {
 
 struct Args {
   std::string markers, sparse, scans, out, reference = "a", triangulation, rigid = "^HEAD";
+  int pose_passes = 0;
   std::vector<std::string> reports;
   int modes = 7, threads = 2;
   bool scale = false, quiet = false, no_loo = false, no_head_parts = false;
@@ -109,6 +110,7 @@ dh::BuildOptions build_options(const Args& args, const Inputs& in,
   options.sparse.modes = args.modes;
   options.sparse.rigid_pattern = args.rigid;
   options.sparse.compensate_head_motion = args.rigid != "none";
+  options.sparse.model_pose_passes = args.pose_passes;
   if (in.sparse) {  // the sparse stage is not run again: its result, with its own q
     options.sparse.reuse = in.sparse;
     options.sparse.modes = in.sparse->model.mode_count();
@@ -169,6 +171,11 @@ std::function<int()> setup(CLI::App& app) {
   app.add_option("--triangulation", args->triangulation,
                  "Sparse triangulation file (3 marker labels or 0-based indices per line) instead of Delaunay");
   app.add_flag("--scale", args->scale, "Also fit the scans' scale (scanner units other than mm): one common scale, the median of per-scan fits");
+  app.add_option("--pose-from-all-markers", args->pose_passes,
+                 "Head poses fitted again to every marker, the modes as the deformation, this many passes\n"
+                 "(as in `sparse`; 0 = the rigid markers' fits only)")
+      ->check(CLI::Range(0, 10))
+      ->capture_default_str();
   app.add_option("--rigid-markers", args->rigid,
                  "Regular expression for the rigid head markers; none = a stabilised capture (no head-motion\n"
                  "compensation)")

@@ -32,7 +32,7 @@ void write_coefficient_track(const std::string& path, const dh::SparseModesResul
 
 struct Args {
   std::string markers, out, coefficients, rigid = "^HEAD", pose_smoothing = "auto";
-  int modes = 7, max_iterations = 200, threads = 0;
+  int modes = 7, max_iterations = 200, threads = 0, pose_passes = 0;
   double variance = 0, tolerance = 1e-6;
   bool quiet = false;
 };
@@ -68,6 +68,7 @@ dh::SparseModesOptions sparse_options(const Args& args,
   options.threads = args.threads;
   options.progress = progress;
   set_pose_smoothing(args.pose_smoothing, options.head);
+  options.model_pose_passes = args.pose_passes;
   return options;
 }
 
@@ -153,6 +154,12 @@ std::function<int()> setup(CLI::App& app) {
                  "(per-frame rigid fits as they are), auto = the window (4-64 frames) with the smallest\n"
                  "leave-one-out error of the rotation fit. Per-frame fits of a few noisy head markers jitter;\n"
                  "unsmoothed, the jitter is learned as extra modes")
+      ->capture_default_str();
+  app.add_option("--pose-from-all-markers", args->pose_passes,
+                 "After the first modes, fit each frame's head pose again to every marker, the modes as the\n"
+                 "face's deformation, then the PCA again; this many passes (0 = the rigid markers' fits only).\n"
+                 "For a capture with few rigid markers: 5 on the forehead, 3 passes: 2.79x -> 1.63x the oracle")
+      ->check(CLI::Range(0, 10))
       ->capture_default_str();
   app.add_option("--tolerance", args->tolerance, "EM stops when the relative decrease is below this")
       ->check(CLI::NonNegativeNumber)

@@ -1,10 +1,12 @@
 // The sparse stage pipeline: see sparse_modes.h.
 #include "sparse/sparse_modes.h"
 
+
 #include <chrono>
 
 #include "common/error.h"
 #include "common/timing.h"
+#include "sparse/model_head_motion.h"
 
 namespace dh {
 
@@ -180,9 +182,9 @@ SparseModesResult compute_sparse_modes(const MarkerSequence& markers, const Spar
 
   // ---- Frames and markers to use, then the one aligned copy of the data.
   const auto align_start = std::chrono::steady_clock::now();
-  const HeadAlignmentResult used_head = frames_to_use(markers, rigid, options, out);
+  HeadAlignmentResult used_head = frames_to_use(markers, rigid, options, out);
   drop_unseen_markers(markers, options, out);
-  const MarkerSequence aligned = apply_head_motion(markers, used_head, out.kept_markers, options.threads);
+  MarkerSequence aligned = apply_head_motion(markers, used_head, out.kept_markers, options.threads);
   out.timings.align_s = seconds_since(align_start);
 
   // ---- PCA with missing data.
@@ -190,8 +192,24 @@ SparseModesResult compute_sparse_modes(const MarkerSequence& markers, const Spar
   PcaMissingOptions pca_options = options;
   pca_options.labels = aligned.labels;
   out.pca = pca_with_missing(aligned.positions, aligned.observed, pca_options);
-  for (const auto& w : out.pca.warnings) out.warnings.push_back(w);
   out.timings.pca_s = seconds_since(pca_start);
+
+  // ---- Head poses again from every marker, the modes as the face's deformation (model_head_motion.h).
+  const int passes = options.model_pose_passes;
+  for (int pass = 0; pass < passes && options.compensate_head_motion; ++pass) {
+    ModelHeadMotionOptions model_options = options.model_pose;
+    model_options.threads = options.threads;
+    const ModelHeadMotionResult refined =
+        refine_head_motion_with_model(markers, used_head.aligned_frames, used_head.rotation, used_head.translation,
+                                      out.kept_markers, out.pca.mean, out.pca.modes, out.pca.sigma, model_options);
+    say(options, "head poses refined from every marker (pass " + std::to_string(pass + 1) + "): moved by median " +
+                     std::to_string(refined.change_median_deg) + " deg, max " + std::to_string(refined.change_max_deg) + " deg");
+    used_head.rotation = refined.rotation;
+    used_head.translation = refined.translation;
+    aligned = apply_head_motion(markers, used_head, out.kept_markers, options.threads);
+    out.pca = pca_with_missing(aligned.positions, aligned.observed, pca_options);
+  }
+  for (const auto& w : out.pca.warnings) out.warnings.push_back(w);
 
   fill_model(markers, aligned, out);
   out.timings.total_s = seconds_since(start);

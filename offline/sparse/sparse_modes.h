@@ -16,6 +16,7 @@
 #include "common/marker_sequence.h"
 #include "common/sparse_model.h"
 #include "sparse/head_motion.h"
+#include "sparse/model_head_motion.h"
 #include "sparse/pca_missing.h"
 
 namespace dh {
@@ -30,6 +31,10 @@ struct SparseModesOptions : PcaMissingOptions {
   // face marker and the model has no rigid markers (rigid_pattern is not used).
   bool compensate_head_motion = true;
   HeadAlignmentOptions head;            // reference building (threads taken from above)
+  // After the first model: the head poses re-estimated from every marker with the modes as the face's
+  // deformation (model_head_motion.h), then the PCA again; this many times (0 = the rigid fits only).
+  int model_pose_passes = 0;
+  ModelHeadMotionOptions model_pose;
   // A sparse stage already run (`densehead build --sparse`: read back from sparse.json,
   // sparse_model_file.h): compute_sparse_modes returns it as it is and does not look at the markers.
   std::shared_ptr<const SparseModesResult> reuse;

@@ -174,3 +174,40 @@ TEST_CASE("Sample dataset: held-out 5 % of observed entries, ours vs oracle vs m
   CHECK(e_ours <= 1.05 * e_oracle);  // issue 3: within 5 % of the oracle (reached: 1.027x)
   CHECK(e_imputed >= 4.0 * e_ours);  // clearly better than mean imputation (reached: 8.8x)
 }
+
+// Head poses re-estimated from every marker with the modes as the deformation model (issue 13,
+// sparse/model_head_motion.h) on a capture with 5 rigid markers on the forehead only: the modes' unexplained
+// variance of the true motion against the oracle's (PCA of the noise-free, stabilised truth, same q).
+namespace {
+
+
+SampleDataset forehead_capture(int head_markers) {
+  SynthOptions o;
+  o.assets_dir = default_assets_dir(DENSEHEAD_SOURCE_DIR "/assets");
+  o.scans = false;
+  o.threads = 2;
+  o.layout.head = head_markers;
+  o.layout.head_placement = HeadPlacement::Forehead;
+  o.layout.lip_placement = LipPlacement::Spread;
+  return synthesize_sample(o);
+}
+
+}  // namespace
+
+TEST_CASE("5 rigid markers on the forehead: head poses from every marker bring the modes near the oracle") {
+  const SampleDataset ds = forehead_capture(5);
+  SparseModesOptions options;
+  options.modes = 7;
+  options.threads = 2;
+  const double rigid_only = dh::test::ratio_to_oracle(ds, compute_sparse_modes(ds.markers, options), 7);
+  options.model_pose_passes = 3;
+  const double refined = dh::test::ratio_to_oracle(ds, compute_sparse_modes(ds.markers, options), 7);
+  std::printf("5 forehead markers: unexplained variance of the true motion against the oracle's: rigid fits %.2fx, "
+              "poses from every marker (3 passes) %.2fx\n", rigid_only, refined);
+  // Measured 2.79x and 1.63x (issue 13's target 1.5x: not reached). Passes 1 / 2 / 3 / 4: 1.86 (λ = 0.3) /
+  // 1.85 / 1.63 / 1.63x; a stronger prior on α lets the pose take the face's deformation and drifts (λ = 1:
+  // 1.89 / 1.80 / 2.14 / 2.97x at passes 1 / 2 / 3 / 5; λ = 10: 10x), a weaker one converges slowly
+  // (λ = 1e-4: 2.19x after 8 passes).
+  CHECK(rigid_only > 2.5);  // the set-up is as hard as it says
+  CHECK(refined <= 1.75);
+}

@@ -1,0 +1,47 @@
+// Head poses re-estimated from every marker, with the sparse modes as the face's deformation model (issue
+// 13: a few rigid markers, e.g. 5 on the forehead, give poses whose noise the PCA learns as modes).
+//
+// Per frame, with the capture positions y_j of its observed markers j, minimise over the pose (R, t) and
+// the mode coefficients α
+//     Σ_j w_j ‖R y_j + t − (x̄_j + U_j α)‖² + λ Σ_k α_k² / σ_k²,
+// alternating: α by weighted least squares given the pose, then the pose by weighted Procrustes of the
+// y_j onto the model's prediction x̄_j + U_j α. The weights say how well the model explains a marker:
+// w_j = 1 / (r_j² + floor²), r_j² its mean squared residual over the frames under the first model, so the
+// skull and the face's stiff parts carry the pose and the lips hardly count. The refined poses are then
+// smoothed over time as the rigid fits are (pose_smoothing.h).
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "common/marker_sequence.h"
+#include "sparse/pose_smoothing.h"
+
+namespace dh {
+
+struct ModelHeadMotionOptions {
+  int iterations = 3;              // pose / α alternations per frame
+  double coefficient_prior = 0.3;  // λ above (units: one marker of weight 1 per σ_k)
+  double weight_floor_mm = 0.1;    // floor of a marker's residual in its weight
+  PoseSmoothingOptions smoothing;  // half_window 0 = the refined poses as they are
+  int threads = 0;
+};
+
+struct ModelHeadMotionResult {
+  std::vector<Eigen::Matrix3d> rotation;  // per frame of the input (same order): head = R · capture + t
+  std::vector<Eigen::Vector3d> translation;
+  Eigen::VectorXd marker_weight;          // per model marker: w_j
+  double change_median_deg = 0, change_max_deg = 0;  // refined pose against the input pose
+};
+
+// frames: the input frame of each pose; rotation/translation: their current poses (capture → head);
+// keep: the input marker of each model marker; mean (3M), modes (3M × q), sigma (q): the sparse model in
+// that head frame.
+ModelHeadMotionResult refine_head_motion_with_model(const MarkerSequence& markers, const std::vector<int>& frames,
+                                                    const std::vector<Eigen::Matrix3d>& rotation,
+                                                    const std::vector<Eigen::Vector3d>& translation,
+                                                    const std::vector<int>& keep, const Eigen::VectorXd& mean,
+                                                    const Eigen::MatrixXd& modes, const Eigen::VectorXd& sigma,
+                                                    const ModelHeadMotionOptions& options = {});
+
+}  // namespace dh
