@@ -95,8 +95,11 @@ ModelHeadMotionResult refine_head_motion_with_model(const MarkerSequence& marker
   }
   ModelHeadMotionResult out;
   out.marker_weight = Eigen::VectorXd::Zero(M);
-  for (int j = 0; j < M; ++j)
-    if (count[j] > 0) out.marker_weight[j] = 1.0 / (sum[j] / count[j] + options.weight_floor_mm * options.weight_floor_mm);
+  for (int j = 0; j < M; ++j) {
+    if (count[j] == 0) continue;
+    const double motion = (modes.middleRows(3 * j, 3) * sigma.asDiagonal()).squaredNorm();  // Σ_k σ_k² ‖U_jk‖²
+    out.marker_weight[j] = 1.0 / (sum[j] / count[j] + options.motion_weight * motion + options.weight_floor_mm * options.weight_floor_mm);
+  }
   {
     std::vector<double> w(out.marker_weight.data(), out.marker_weight.data() + M);
     std::nth_element(w.begin(), w.begin() + M / 2, w.end());

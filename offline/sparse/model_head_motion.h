@@ -5,10 +5,18 @@
 // the mode coefficients α
 //     Σ_j w_j ‖R y_j + t − (x̄_j + U_j α)‖² + λ Σ_k α_k² / σ_k²,
 // alternating: α by weighted least squares given the pose, then the pose by weighted Procrustes of the
-// y_j onto the model's prediction x̄_j + U_j α. The weights say how well the model explains a marker:
-// w_j = 1 / (r_j² + floor²), r_j² its mean squared residual over the frames under the first model, so the
-// skull and the face's stiff parts carry the pose and the lips hardly count. The refined poses are then
+// y_j onto the model's prediction x̄_j + U_j α. The weights say how far the model's prediction of a marker
+// can be trusted to pin the pose: w_j = 1 / (r_j² + μ m_j² + floor²), r_j² its mean squared residual over
+// the frames under the first model, m_j² = Σ_k σ_k² ‖U_jk‖² the variance of its modelled motion: the skull
+// and the face's stiff parts carry the pose, the lips and the jaw little. The refined poses are then
 // smoothed over time as the rigid fits are (pose_smoothing.h).
+//
+// Measured on the sample's face with 5 rigid markers on the forehead (tests/sparse/test_sample_holdout.cpp),
+// the modes' unexplained variance of the true motion against the oracle's after 3 passes: μ = 0 / 0.01 /
+// 0.04 / 0.1 / 1: 1.63 / 1.55 / 1.52 / 1.70 / 2.03x (rigid fits alone 2.79x). The prior λ on α: λ = 1 lets
+// the pose take some of the face's deformation, and repeated passes drift (passes 1 / 2 / 3 / 5, μ = 0:
+// 1.89 / 1.80 / 2.14 / 2.97x; λ = 10: 10x); λ = 1e-4 converges slowly (2.19x after 8 passes); λ = 0.2 / 0.3
+// with μ = 0.04: 1.73 / 1.52x after 3 passes, 1.50 / 1.54x after 5.
 #pragma once
 
 #include <Eigen/Core>
@@ -23,6 +31,7 @@ struct ModelHeadMotionOptions {
   int iterations = 3;              // pose / α alternations per frame
   double coefficient_prior = 0.3;  // λ above (units: one marker of weight 1 per σ_k)
   double weight_floor_mm = 0.1;    // floor of a marker's residual in its weight
+  double motion_weight = 0.04;     // μ above
   PoseSmoothingOptions smoothing;  // half_window 0 = the refined poses as they are
   int threads = 0;
 };

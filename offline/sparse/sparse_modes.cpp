@@ -2,6 +2,7 @@
 #include "sparse/sparse_modes.h"
 
 
+#include <algorithm>
 #include <chrono>
 
 #include "common/error.h"
@@ -147,6 +148,18 @@ void fill_model(const MarkerSequence& markers, const MarkerSequence& aligned, Sp
   model.observation_rate = out.pca.observation_rate;
 }
 
+// After the poses were refitted to every marker, the head frame is the model's: the rigid markers'
+// reference configuration becomes where the model's mean puts them (the tracker and the tests align to it).
+void rigid_reference_from_mean(SparseModesResult& out) {
+  std::vector<int> model_index(out.kept_markers.empty() ? 0 : *std::max_element(out.kept_markers.begin(), out.kept_markers.end()) + 1, -1);
+  for (size_t k = 0; k < out.kept_markers.size(); ++k) model_index[out.kept_markers[k]] = static_cast<int>(k);
+  for (size_t k = 0; k < out.head.rigid_markers.size(); ++k) {
+    const int m = out.head.rigid_markers[k];
+    if (m < static_cast<int>(model_index.size()) && model_index[m] >= 0)
+      out.head.reference.row(static_cast<Eigen::Index>(k)) = out.pca.mean.segment<3>(3 * model_index[m]).transpose();
+  }
+}
+
 }  // namespace
 
 SparseModesResult compute_sparse_modes(const MarkerSequence& markers, const SparseModesOptions& options) {
@@ -209,6 +222,8 @@ SparseModesResult compute_sparse_modes(const MarkerSequence& markers, const Spar
     aligned = apply_head_motion(markers, used_head, out.kept_markers, options.threads);
     out.pca = pca_with_missing(aligned.positions, aligned.observed, pca_options);
   }
+  if (passes > 0 && options.compensate_head_motion)
+    rigid_reference_from_mean(out);
   for (const auto& w : out.pca.warnings) out.warnings.push_back(w);
 
   fill_model(markers, aligned, out);

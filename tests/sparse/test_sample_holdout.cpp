@@ -204,10 +204,8 @@ TEST_CASE("5 rigid markers on the forehead: head poses from every marker bring t
   const double refined = dh::test::ratio_to_oracle(ds, compute_sparse_modes(ds.markers, options), 7);
   std::printf("5 forehead markers: unexplained variance of the true motion against the oracle's: rigid fits %.2fx, "
               "poses from every marker (3 passes) %.2fx\n", rigid_only, refined);
-  // Measured 2.79x and 1.63x (issue 13's target 1.5x: not reached). Passes 1 / 2 / 3 / 4: 1.86 (λ = 0.3) /
-  // 1.85 / 1.63 / 1.63x; a stronger prior on α lets the pose take the face's deformation and drifts (λ = 1:
-  // 1.89 / 1.80 / 2.14 / 2.97x at passes 1 / 2 / 3 / 5; λ = 10: 10x), a weaker one converges slowly
-  // (λ = 1e-4: 2.19x after 8 passes).
+  // Measured 2.79x and 1.52x (issue 13's target 1.5x: not quite reached; before the motion term in the
+  // markers' weights 1.63x). The sweeps over the weights, the prior and the passes: model_head_motion.h.
   CHECK(rigid_only > 2.5);  // the set-up is as hard as it says
-  CHECK(refined <= 1.75);
+  CHECK(refined <= 1.6);
 }
