@@ -219,6 +219,12 @@ TEST_CASE("densehead sparse: inputs that cannot be used are errors naming the pr
     CHECK(has(r.run, "--pose-smoothing: expected 'auto' or a number of frames >= 0, got 'often'"));
     CHECK(!std::filesystem::exists(r.json));
   }
+  SUBCASE("a bad --pose-from-all-markers") {
+    const SparseRun r = run_sparse("bad_passes", s.markers, "--pose-from-all-markers 11");
+    CHECK(r.run.exit_code != 0);
+    CHECK(has(r.run, "--pose-from-all-markers"));
+    CHECK(!std::filesystem::exists(r.json));
+  }
   SUBCASE("an input file that does not exist") {
     const std::string missing = (cli_dir() / "no_such_capture.c3d").string();
     const CommandResult r =
@@ -256,10 +262,41 @@ TEST_CASE("densehead sparse --rigid-markers none: a stabilised capture, no head-
   CHECK(cosines.minCoeff() > 0.99);
 }
 
+TEST_CASE("densehead sparse --pose-from-all-markers: the poses refitted to every marker, said and kept") {
+  SyntheticCaptureOptions o;
+  o.frames = 300;
+  o.markers = 60;
+  o.rigid = 3;  // few rigid markers: what the refit is for
+  const dh::test::SyntheticCapture s = dh::test::make_synthetic_capture(o);
+  const SparseRun plain = run_sparse("few_rigid", s.markers, "--modes 7");
+  const SparseRun refit = run_sparse("few_rigid_refit", s.markers, "--modes 7 --pose-from-all-markers 2");
+  CHECK(plain.run.exit_code == 0);
+  CHECK(refit.run.exit_code == 0);
+  CHECK(has(refit.run, "head poses refined from every marker (pass 2)"));
+  REQUIRE(std::filesystem::exists(plain.json));
+  REQUIRE(std::filesystem::exists(refit.json));
+  // The modes span the true basis at least as closely as with the rigid fits alone.
+  const auto smallest_cosine = [&](const std::filesystem::path& path) {
+    const nlohmann::json j = read_json(path);
+    Eigen::MatrixXd modes(180, 7);
+    for (int k = 0; k < 7; ++k)
+      for (int i = 0; i < 60; ++i)
+        for (int c = 0; c < 3; ++c) modes(3 * i + c, k) = j["modes"][k][i][c].get<double>();
+    const Eigen::MatrixXd q = Eigen::HouseholderQR<Eigen::MatrixXd>(modes).householderQ() * Eigen::MatrixXd::Identity(180, 7);
+    return Eigen::JacobiSVD<Eigen::MatrixXd>(q.transpose() * s.basis).singularValues().minCoeff();
+  };
+  const double before = smallest_cosine(plain.json), after = smallest_cosine(refit.json);
+  std::printf("sparse --pose-from-all-markers 2 (3 rigid markers): smallest cosine to the true modes %.5f -> %.5f\n",
+              before, after);
+  CHECK(after >= before - 1e-4);
+  CHECK(after > 0.98);  // measured 0.98396 -> 0.98445 (the sample-level effect: test_sample_holdout.cpp)
+}
+
 TEST_CASE("densehead sparse --help documents the options") {
   const CommandResult r = dh::test::run_command(std::string(DENSEHEAD_BINARY) + " sparse --help");
   CHECK(r.exit_code == 0);
   for (const char* option : {"--markers", "--out", "--modes", "--variance", "--rigid-markers",
-                             "--pose-smoothing", "--tolerance", "--max-iterations", "--coefficients"})
+                             "--pose-smoothing", "--pose-from-all-markers", "--tolerance", "--max-iterations",
+                             "--coefficients"})
     CHECK(has(r, option));
 }
