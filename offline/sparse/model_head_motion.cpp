@@ -58,6 +58,61 @@ void weighted_procrustes(const Eigen::Matrix3Xd& src, const Eigen::Matrix3Xd& ds
   *t = cd - *R * cs;
 }
 
+// The markers' weights w_j = 1 / (r_j² + μ m_j² + floor²) (header), scaled so that the median marker weighs 1
+// (the prior on α is counted in such markers). r_j² under the current poses, α fitted to every marker alike.
+Eigen::VectorXd marker_weights(const MarkerSequence& markers, const std::vector<int>& frames,
+                               const std::vector<Eigen::Matrix3d>& rotation, const std::vector<Eigen::Vector3d>& translation,
+                               const std::vector<int>& keep, const Eigen::VectorXd& mean, const Eigen::MatrixXd& modes,
+                               const Eigen::VectorXd& sigma, const Eigen::VectorXd& prior,
+                               const ModelHeadMotionOptions& options) {
+  const int F = static_cast<int>(frames.size()), M = static_cast<int>(keep.size());
+  std::vector<Eigen::VectorXd> sums(F), counts(F);
+  const Eigen::VectorXd ones = Eigen::VectorXd::Ones(M);
+  parallel_for(F, options.threads, [&](int i) {
+    const FrameMarkers f = frame_markers(markers, frames[i], keep);
+    sums[i] = Eigen::VectorXd::Zero(M), counts[i] = Eigen::VectorXd::Zero(M);
+    if (f.index.empty()) return;
+    const Eigen::Matrix3Xd head = (rotation[i] * f.capture).colwise() + translation[i];
+    const Eigen::VectorXd alpha = fit_coefficients(f, head, mean, modes, ones, prior);
+    for (size_t k = 0; k < f.index.size(); ++k) {
+      const int j = f.index[k];
+      sums[i][j] += (head.col(static_cast<Eigen::Index>(k)) - mean.segment<3>(3 * j) - modes.middleRows(3 * j, 3) * alpha).squaredNorm();
+      counts[i][j] += 1;
+    }
+  });
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(M), count = Eigen::VectorXd::Zero(M);
+  for (int i = 0; i < F; ++i) sum += sums[i], count += counts[i];
+  Eigen::VectorXd weight = Eigen::VectorXd::Zero(M);
+  const double floor2 = options.weight_floor_mm * options.weight_floor_mm;
+  for (int j = 0; j < M; ++j) {
+    if (count[j] == 0) continue;
+    const double motion = (modes.middleRows(3 * j, 3) * sigma.asDiagonal()).squaredNorm();  // Σ_k σ_k² ‖U_jk‖²
+    weight[j] = 1.0 / (sum[j] / count[j] + options.motion_weight * motion + floor2);
+  }
+  std::vector<double> w(weight.data(), weight.data() + M);
+  std::nth_element(w.begin(), w.begin() + M / 2, w.end());
+  if (w[M / 2] > 0) weight /= w[M / 2];
+  return weight;
+}
+
+// One frame's pose: α given the pose, the pose given α, `iterations` times. A frame with fewer than 3
+// markers keeps its pose.
+void refit_frame(const FrameMarkers& f, const Eigen::VectorXd& mean, const Eigen::MatrixXd& modes,
+                 const Eigen::VectorXd& weight, const Eigen::VectorXd& prior, int iterations, Eigen::Matrix3d* R,
+                 Eigen::Vector3d* t) {
+  if (f.index.size() < 3) return;
+  Eigen::VectorXd w(static_cast<Eigen::Index>(f.index.size()));
+  for (size_t k = 0; k < f.index.size(); ++k) w[static_cast<Eigen::Index>(k)] = weight[f.index[k]];
+  for (int it = 0; it < iterations; ++it) {
+    const Eigen::Matrix3Xd head = (*R * f.capture).colwise() + *t;
+    const Eigen::VectorXd alpha = fit_coefficients(f, head, mean, modes, weight, prior);
+    Eigen::Matrix3Xd predicted(3, head.cols());
+    for (size_t k = 0; k < f.index.size(); ++k)
+      predicted.col(static_cast<Eigen::Index>(k)) = mean.segment<3>(3 * f.index[k]) + modes.middleRows(3 * f.index[k], 3) * alpha;
+    weighted_procrustes(f.capture, predicted, w, R, t);
+  }
+}
+
 }  // namespace
 
 ModelHeadMotionResult refine_head_motion_with_model(const MarkerSequence& markers, const std::vector<int>& frames,
@@ -74,54 +129,12 @@ ModelHeadMotionResult refine_head_motion_with_model(const MarkerSequence& marker
   Eigen::VectorXd prior = Eigen::VectorXd::Zero(modes.cols());
   for (Eigen::Index k = 0; k < sigma.size(); ++k) prior[k] = options.coefficient_prior / std::max(1e-12, sigma[k] * sigma[k]);
 
-  // The markers' weights: their mean squared residual under the model with the current poses.
-  Eigen::VectorXd sum = Eigen::VectorXd::Zero(M), count = Eigen::VectorXd::Zero(M);
-  {
-    std::vector<Eigen::VectorXd> sums(F), counts(F);
-    const Eigen::VectorXd ones = Eigen::VectorXd::Ones(M);
-    parallel_for(F, options.threads, [&](int i) {
-      const FrameMarkers f = frame_markers(markers, frames[i], keep);
-      sums[i] = Eigen::VectorXd::Zero(M), counts[i] = Eigen::VectorXd::Zero(M);
-      if (f.index.empty()) return;
-      const Eigen::Matrix3Xd head = (rotation[i] * f.capture).colwise() + translation[i];
-      const Eigen::VectorXd alpha = fit_coefficients(f, head, mean, modes, ones, prior);
-      for (size_t k = 0; k < f.index.size(); ++k) {
-        const int j = f.index[k];
-        sums[i][j] += (head.col(static_cast<Eigen::Index>(k)) - mean.segment<3>(3 * j) - modes.middleRows(3 * j, 3) * alpha).squaredNorm();
-        counts[i][j] += 1;
-      }
-    });
-    for (int i = 0; i < F; ++i) sum += sums[i], count += counts[i];
-  }
   ModelHeadMotionResult out;
-  out.marker_weight = Eigen::VectorXd::Zero(M);
-  for (int j = 0; j < M; ++j) {
-    if (count[j] == 0) continue;
-    const double motion = (modes.middleRows(3 * j, 3) * sigma.asDiagonal()).squaredNorm();  // Σ_k σ_k² ‖U_jk‖²
-    out.marker_weight[j] = 1.0 / (sum[j] / count[j] + options.motion_weight * motion + options.weight_floor_mm * options.weight_floor_mm);
-  }
-  {
-    std::vector<double> w(out.marker_weight.data(), out.marker_weight.data() + M);
-    std::nth_element(w.begin(), w.begin() + M / 2, w.end());
-    if (w[M / 2] > 0) out.marker_weight /= w[M / 2];  // a typical marker weighs 1, as the prior is counted
-  }
-
-  // Per frame: α given the pose, the pose given α.
+  out.marker_weight = marker_weights(markers, frames, rotation, translation, keep, mean, modes, sigma, prior, options);
   std::vector<Eigen::Matrix3d> R = rotation;
   std::vector<Eigen::Vector3d> t = translation;
   parallel_for(F, options.threads, [&](int i) {
-    const FrameMarkers f = frame_markers(markers, frames[i], keep);
-    if (f.index.size() < 3) return;
-    Eigen::VectorXd w(static_cast<Eigen::Index>(f.index.size()));
-    for (size_t k = 0; k < f.index.size(); ++k) w[static_cast<Eigen::Index>(k)] = out.marker_weight[f.index[k]];
-    for (int it = 0; it < options.iterations; ++it) {
-      const Eigen::Matrix3Xd head = (R[i] * f.capture).colwise() + t[i];
-      const Eigen::VectorXd alpha = fit_coefficients(f, head, mean, modes, out.marker_weight, prior);
-      Eigen::Matrix3Xd predicted(3, head.cols());
-      for (size_t k = 0; k < f.index.size(); ++k)
-        predicted.col(static_cast<Eigen::Index>(k)) = mean.segment<3>(3 * f.index[k]) + modes.middleRows(3 * f.index[k], 3) * alpha;
-      weighted_procrustes(f.capture, predicted, w, &R[i], &t[i]);
-    }
+    refit_frame(frame_markers(markers, frames[i], keep), mean, modes, out.marker_weight, prior, options.iterations, &R[i], &t[i]);
   });
 
   if (options.smoothing.half_window != 0) {
