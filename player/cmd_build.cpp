@@ -28,9 +28,8 @@ namespace {
 
 struct Args {
   std::string markers, sparse, scans, out, reference = "a", triangulation, rigid = "^HEAD";
-  int pose_passes = 0;
   std::vector<std::string> reports;
-  int modes = 7, threads = 2;
+  int modes = 7, threads = 2, pose_passes = 0;
   bool scale = false, quiet = false, no_loo = false, no_head_parts = false;
 };
 

@@ -1,7 +1,6 @@
 // The sparse stage pipeline: see sparse_modes.h.
 #include "sparse/sparse_modes.h"
 
-
 #include <algorithm>
 #include <chrono>
 

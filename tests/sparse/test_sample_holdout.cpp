@@ -180,7 +180,6 @@ TEST_CASE("Sample dataset: held-out 5 % of observed entries, ours vs oracle vs m
 // variance of the true motion against the oracle's (PCA of the noise-free, stabilised truth, same q).
 namespace {
 
-
 SampleDataset forehead_capture(int head_markers) {
   SynthOptions o;
   o.assets_dir = default_assets_dir(DENSEHEAD_SOURCE_DIR "/assets");
