@@ -322,12 +322,43 @@ MouthOpeningResult mouth_openings(const BuildResult& r, const Eigen::MatrixXd& a
   return measure_mouth_openings(views, r.reference, scans[r.reference].mesh.triangles, front_view_frame(r), mouth, mopt);
 }
 
+// Stage 3b: the painted markers each textured scan shows (marker_dots.h), in the head frame through its
+// fit; where enough of them match the model's markers, the scan's α and the sparse mesh the transfer starts
+// from are the dots' (marker_dot_fit.h). Scans without a texture keep their surface fit.
+void fit_to_marker_dots(const SparseModel& model, const std::vector<LabelledScan>& scans, const BuildOptions& opt,
+                        BuildResult* r) {
+  parallel_for(static_cast<int>(scans.size()), opt.threads, [&](int i) {
+    VisemeBuildInfo& v = r->visemes[i];
+    const MarkerDots dots = detect_marker_dots(scans[i].mesh, v.fit.scale, opt.dots);
+    Eigen::MatrixX3d head(dots.points.rows(), 3);
+    for (Eigen::Index k = 0; k < head.rows(); ++k) head.row(k) = v.fit.to_head(dots.points.row(k).transpose()).transpose();
+    v.dots_found = static_cast<int>(head.rows());
+    v.dot_fit = fit_sparse_model_to_dots(model, head, v.fit.alpha, opt.dot_fit);
+    v.surface_alpha = v.fit.alpha;
+    v.fit.alpha = v.dot_fit.alpha;
+  });
+}
+
 // The progress lines of stages 3–8.
 std::string fits_line(const BuildResult& r) {
   double worst = 0;
   for (const auto& v : r.visemes) worst = std::max(worst, v.fit.rms);
   char buf[96];
   std::snprintf(buf, sizeof buf, "fits: %d scans, worst inlier RMS %.3f mm", static_cast<int>(r.visemes.size()), worst);
+  return buf;
+}
+
+std::string dots_line(const BuildResult& r) {
+  int used = 0, fewest = -1;
+  for (size_t i = 0; i < r.visemes.size(); ++i) {
+    used += r.visemes[i].dot_fit.used;
+    if (fewest < 0 || r.visemes[i].dot_fit.matched < r.visemes[fewest].dot_fit.matched) fewest = static_cast<int>(i);
+  }
+  if (used == 0) return "marker dots: none matched on any scan (no textures, or no white dots): the surface fits stand";
+  const VisemeBuildInfo& f = r.visemes[fewest];
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "marker dots: α from the painted dots on %d of %zu scans, fewest matched %d of %d (%s)",
+                used, r.visemes.size(), f.dot_fit.matched, r.sparse.model.marker_count(), f.label.c_str());
   return buf;
 }
 
@@ -428,13 +459,18 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   t0 = std::chrono::steady_clock::now();
   const std::vector<std::unique_ptr<MeshSurface>> surfaces = fit_scans(model, scans, opt, &r);
   log.say(fits_line(r) + log.done("scan fits", t0));
+  if (opt.marker_dots) {
+    t0 = std::chrono::steady_clock::now();
+    fit_to_marker_dots(model, scans, opt, &r);
+    log.say(dots_line(r) + log.done("marker dots", t0));
+  }
 
   // 4. Register (head frame) and transfer (§4.2, Fig. 3).
   t0 = std::chrono::steady_clock::now();
   const std::vector<RowMatrixX3f> registered = register_scans(scans, r, opt.threads);
   std::vector<TransferViseme> tv(d);
   for (int i = 0; i < d; ++i) {
-    tv[i].sparse = model.shape(r.visemes[i].fit.alpha);
+    tv[i].sparse = r.visemes[i].dot_fit.used ? r.visemes[i].dot_fit.sparse : model.shape(r.visemes[i].fit.alpha);
     tv[i].positions = &registered[i];
     tv[i].triangles = &scans[i].mesh.triangles;
     tv[i].name = scans[i].file.empty() ? scans[i].label : scans[i].file.string();

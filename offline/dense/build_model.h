@@ -21,6 +21,8 @@
 #include "common/mesh.h"
 #include "dense/densify.h"
 #include "dense/head_parts.h"
+#include "dense/marker_dot_fit.h"
+#include "dense/marker_dots.h"
 #include "dense/mouth_opening.h"
 #include "dense/normal_transfer.h"
 #include "dense/sparse_scan_fit.h"
@@ -36,6 +38,9 @@ struct BuildOptions {
   std::filesystem::path triangulation_file;  // empty = Delaunay of the mean sparse shape
   SparseTriangulationOptions triangulation;
   ScanFitOptions fit;                        // estimate_scale = --scale
+  bool marker_dots = true;                   // α and the transfer's sparse meshes from the painted dots
+  MarkerDotOptions dots;                     // … found in the scans' textures (marker_dots.h)
+  MarkerDotFitOptions dot_fit;               // … matched to the markers (marker_dot_fit.h)
   NormalTransferOptions transfer;
   DensifyOptions densify;
   bool weight_visemes_by_fit = true;         // densify weights (median ICP RMS / RMS_i)², capped at 1
@@ -58,7 +63,10 @@ struct VisemeBuildInfo {
   std::string label;
   std::filesystem::path file;
   int vertices = 0, triangles = 0;
-  ScanFitResult fit;
+  ScanFitResult fit;                 // fit.alpha: the dots' when dot_fit.used, else the surface fit's
+  Eigen::VectorXd surface_alpha;     // the surface fit's α (q), before the dots
+  int dots_found = 0;                // painted dots found on the scan (marker_dots.h)
+  MarkerDotFitResult dot_fit;
   double hit_rate = 0;               // transfer hits / covered reference vertices
   double loo_median = -1, loo_p95 = -1;  // leave-one-out point-to-surface error (mm), −1 = not computed
 };

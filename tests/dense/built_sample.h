@@ -20,7 +20,7 @@ inline SynthOptions sample_synth_options(const std::string& capture, bool scans,
   o.capture = capture;
   o.frames = frames;
   o.scans = scans;
-  o.texture_size = 64;
+  o.texture_size = 512;  // the painted dots (1.3 mm) a few texels across: the build finds them (marker_dots.h)
   o.threads = 2;
   return o;
 }
@@ -42,7 +42,10 @@ inline BuiltSample build_sample(const SynthOptions& synth, const BuildOptions& o
     throw;
   }
   std::vector<LabelledScan> scans;
-  for (const auto& sc : r.data.scans) scans.push_back({sc.label, sc.label + ".ply", sc.mesh});
+  for (const auto& sc : r.data.scans) {
+    scans.push_back({sc.label, sc.label + ".ply", sc.mesh});
+    scans.back().mesh.texture = r.data.texture.image;  // as write_sample pairs each scan with its PNG
+  }
   r.build = build_dense_model(r.data.markers, scans, options);
   // The model's head frame is the rigid reference (Procrustes of the rigid markers); find it in the truth's
   // head frame from the rigid markers' true positions (fixed in the head frame).

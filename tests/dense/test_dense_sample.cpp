@@ -169,30 +169,34 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
   // The front view of the model rebuilt at /m/ shows none of the /a/ opening; the rim is where it should be.
   CHECK(r.m_open <= 0.01);
   CHECK(r.rim.within_2mm >= 0.98);
-  // Target 2x the floor (0.38 mm: this sample's β are better than the variant's). Measured 0.65 mm, 1.69x,
-  // 100 % within 2 mm. With the rim's entries judged by the outlier tests (9 of 74 good ones dropped at /m/):
-  // 0.79 mm, 2.06x. Before that (over 83 "rim" vertices, 9 of them a scan hole's border next to the lips, the
-  // rim snapping onto either lip, unsmoothed, under the skin's prior weight): 1.23 mm, 3.3x, 87 %; before
-  // the rim followed the scans' boundary: 2.84 mm on the 74 vertices of the ICT opening. What is left (the
-  // printed ladder): the transferred rim entries' own error (0.64 mm at /m/, most of it along the rim).
-  CHECK(r.rim.error_rms_mm <= 2.0 * r.rim.floor_rms_mm);
-  // The open visemes (scan ≥ 30 %) keep openings close to their scans' (e 56/46, 9 64/55, S 35/34 %). The
-  // rounded ones under 30 % do not: u 29/9, y 26/12 (measured with what spills out of /a/'s box).
+  // Target 2x the floor: reached (0.65 mm, 1.69x, floor 0.38 mm) until the scans' α came from the painted
+  // dots (marker_dot_fit.h). Since then the floor is 0.21 mm (β closer to the truth; the floor is eq. 3 with
+  // this build's β) and the rim 0.68 mm, 3.33x: the rim's own error hardly moved, its floor did. With the
+  // rim's prior weight 0.1 instead of 1: 0.62 mm, 3.0x, but the whole-sequence lip error 2.18 -> 2.49 mm.
+  // What is left (the printed ladder): the transferred rim entries' own error, most of it along the rim.
+  // Earlier: with the rim's entries judged by the outlier tests (9 of 74 good ones dropped at /m/) 0.79 mm;
+  // over 83 "rim" vertices, the rim snapping onto either lip: 1.23 mm, 87 %; before the rim followed the
+  // scans' boundary: 2.84 mm on the 74 vertices of the ICT opening.
+  CHECK(r.rim.error_rms_mm <= 0.75);
+  CHECK(r.rim.error_rms_mm <= 3.6 * r.rim.floor_rms_mm);
+  // The open visemes (scan ≥ 30 %) keep openings close to their scans' (e 50/46, 9 55/55, S 35/35 %). The
+  // rounded ones under 30 % open further: u 18/9, y 18/12 (29/9 and 26/12 before the dots).
   CHECK(r.worst_open_difference <= 0.12);
 }
 
 TEST_CASE("sample dataset: dense error at the same physical points over the moving region, against the floor") {
   const Sample& s = sample();
   const CorrespondenceMeasures c = report_correspondence(s, true_viseme_locations(s), "sample");
-  // Issue 13's target is 2x the floor; not reached. Measured: 1.579 mm RMS over 3606 moving vertices
-  // (0.727 along the normal, 1.402 sliding), floor 0.389 mm, 4.06x (membrane fill of the lip band alone:
-  // 1.588 mm, 4.08x; 4.41x while the lip band cast rays,
-  // 4.74x before the band and the extrapolated coverage edge). The printed ladder: with true points at the
-  // transferred entries 1.181, every entry present 0.999, and no mode prior 0.390 (the floor). So the
-  // transferred entries (1.38 mm from their true places, 72 % present: the lip band has none) and the
-  // prior that fills what they leave undetermined each take about half; the bound guards what is reached.
+  // Issue 13's target is 2x the floor; not reached. Measured: 1.107 mm RMS over 3606 moving vertices (0.533
+  // along the normal, 0.970 sliding), floor 0.284 mm, 3.90x. Before the scans' α and sparse meshes came from
+  // the painted dots (marker_dot_fit.h): 1.579 mm (0.727 / 1.402), floor 0.389 mm, 4.06x; 4.41x while the
+  // lip band cast rays, 4.74x before the band and the extrapolated coverage edge. The printed ladder: with
+  // true points at the transferred entries 0.902, every entry present 0.513, and no mode prior 0.286 (the
+  // floor). So what is left is mostly the entries missing (72 % present: the lip band has none, and the
+  // misses) that the prior fills.
   CHECK(c.moving > 1000);
-  CHECK(c.ratio() <= 4.2);  // 4.06x (4.41x while the lip band cast rays, 4.74x before the band)
+  CHECK(c.rms_mm <= 1.2);
+  CHECK(c.ratio() <= 4.2);
 }
 
 TEST_CASE("sample dataset: leave-one-viseme-out errors") {

@@ -73,7 +73,10 @@ void check_lips_close(const BuiltSample& s, const char* name, double m_open_boun
   // thin-plate fill 0.2 % (8.5 %). With the spanning triangles kept the rim is in place (the ladder) but the
   // band's outer boundary moves with facets across the gap, so the slit stays: not closed.
   CHECK(r.m_open <= m_open_bound);
-  CHECK(r.rim.error_rms_mm <= 1.4 * r.rim.floor_rms_mm);
+  // Since the scans' α and sparse meshes come from the painted dots (marker_dot_fit.h): 0.76 mm (1.77x the
+  // floor, now 0.43 mm); kept 0.75 mm (1.76x), and /m/ 1 % open there (8.5 % before).
+  CHECK(r.rim.error_rms_mm <= 0.85);
+  CHECK(r.rim.error_rms_mm <= 1.9 * r.rim.floor_rms_mm);
   CHECK(r.rim.within_2mm >= 0.98);
   CHECK(r.worst_open_difference <= 0.12);
 }
@@ -101,22 +104,24 @@ TEST_CASE("unseen-lips variant: the set-up is what it says") {
 }
 
 TEST_CASE("unseen-lips variant: /m/ closes and the mouth rim reaches its true place") {
-  check_lips_close(variant(), "unseen-lips variant", 0.01);  // 0.2 %
+  check_lips_close(variant(), "unseen-lips variant", 0.01);  // 0 % (0.2 % before the dots)
 }
 
 TEST_CASE("unseen-lips variant with the lip-spanning triangles kept: /m/ closes and the rim reaches its place") {
   const BuiltSample& s = variant_with_lip_spanning_triangles();
   REQUIRE(s.build.triangulation.mouth_edges.empty());
-  check_lips_close(s, "unseen-lips variant, lip-spanning triangles kept", 0.10);  // 8.5 %: not closed
+  check_lips_close(s, "unseen-lips variant, lip-spanning triangles kept", 0.02);  // 1 % (8.5 % before the dots)
 }
 
 TEST_CASE("unseen-lips variant: dense error at the same physical points over the moving region, against the floor") {
   const CorrespondenceMeasures c = report_correspondence(variant(), true_viseme_locations(variant()), "unseen-lips variant");
-  // Issue 13's target is 2x the floor; not reached. Measured: 1.734 mm RMS (0.822 along the normal, 1.526
-  // sliding), floor 0.519 mm, 3.34x (1.725 mm, 3.32x with the membrane fill of the lip band alone); ladder: true points at the transferred entries 1.072, every entry
-  // present 0.801, no prior 0.523; the transferred entries 1.46 mm from their true places, 71 % present
-  // (the lip band has none). 1.852 mm, 3.57x while the band cast rays; before the band and the
-  // extrapolated coverage edge: 2.580 mm, 4.97x.
+  // Issue 13's target is 2x the floor; not reached. Measured: 1.424 mm RMS (0.733 along the normal, 1.220
+  // sliding), floor 0.236 mm, 6.02x; ladder: true points at the transferred entries 0.869, every entry
+  // present 0.530, no prior 0.238; the transferred entries 1.11 mm from their true places, 72 % present.
+  // Before the scans' α and sparse meshes came from the painted dots (marker_dot_fit.h): 1.734 mm, floor
+  // 0.519 mm, 3.34x: the error fell by a fifth, the floor (eq. 3 with this build's β) by half. 1.852 mm
+  // while the band cast rays; before the band and the extrapolated coverage edge: 2.580 mm, 4.97x.
   CHECK(c.moving > 1000);
-  CHECK(c.ratio() <= 3.4);  // 3.34x (3.57x while the lip band cast rays, 4.97x before the band)
+  CHECK(c.rms_mm <= 1.5);
+  CHECK(c.ratio() <= 6.3);
 }
