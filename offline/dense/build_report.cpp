@@ -230,6 +230,13 @@ json visemes_json(const BuildResult& r) {
                    {"iterations", f.iterations},
                    {"stop_reason", f.stop_reason},
                    {"coarse_candidate", f.candidate},
+                   {"marker_dots", {{"found", v.dots_found},
+                                    {"matched", v.dot_fit.matched},
+                                    {"used", v.dot_fit.used},
+                                    {"rms_mm", v.dot_fit.rms_mm},
+                                    {"passes", v.dot_fit.passes},
+                                    {"stop_reason", v.dot_fit.stop_reason},
+                                    {"surface_fit_alpha", vec(v.surface_alpha)}}},
                    {"transfer_hit_rate", v.hit_rate},
                    {"leave_one_out_median_mm", v.loo_median},
                    {"leave_one_out_p95_mm", v.loo_p95}});
@@ -325,11 +332,12 @@ std::string build_summary(const BuildResult& r) {
   for (int k = 0; k < m.mode_count(); ++k) cum += m.explained_variance[k];
   s << format(" %.1f %%", 100 * cum) << ", EM " << r.sparse.pca.iterations << " iterations ("
     << to_string(r.sparse.pca.stop_reason) << ")\n";
-  s << "viseme  vertices  ICP rms  inliers  iters  hit rate  LOO median / p95 (mm)\n";
+  s << "viseme  vertices  ICP rms  inliers  iters  dots matched  hit rate  LOO median / p95 (mm)\n";
   for (const auto& v : r.visemes) {
-    char buf[200];
-    std::snprintf(buf, sizeof buf, "%-7s %8d  %7.3f  %6.1f%%  %5d  %7.2f%%  %6.3f / %.3f%s\n", v.label.c_str(), v.vertices,
-                  v.fit.rms, 100 * v.fit.inlier_fraction, v.fit.iterations, 100 * v.hit_rate, v.loo_median, v.loo_p95,
+    char buf[240];
+    std::snprintf(buf, sizeof buf, "%-7s %8d  %7.3f  %6.1f%%  %5d  %5d%s  %7.2f%%  %6.3f / %.3f%s\n", v.label.c_str(),
+                  v.vertices, v.fit.rms, 100 * v.fit.inlier_fraction, v.fit.iterations, v.dot_fit.matched,
+                  v.dot_fit.used ? "      " : " (off)", 100 * v.hit_rate, v.loo_median, v.loo_p95,
                   &v == &r.visemes[r.reference] ? "  (reference)" : "");
     s << buf;
   }
@@ -390,10 +398,11 @@ std::string build_report_html(const BuildResult& r) {
   }
   h << mouth_openings_section(r);
   h << "<h2>Visemes</h2><table><tr><th>label</th><th>vertices</th><th>ICP RMS (mm)</th><th>inliers</th>"
-       "<th>iterations</th><th>hit rate</th><th>LOO median (mm)</th><th>LOO p95 (mm)</th></tr>";
+       "<th>iterations</th><th>dots matched (used)</th><th>hit rate</th><th>LOO median (mm)</th><th>LOO p95 (mm)</th></tr>";
   for (const auto& v : r.visemes)
     h << "<tr><td>" << escape(v.label) << "</td><td>" << v.vertices << "</td><td>" << format("%.3f", v.fit.rms) << "</td><td>"
       << format("%.1f %%", 100 * v.fit.inlier_fraction) << "</td><td>" << v.fit.iterations << "</td><td>"
+      << v.dot_fit.matched << " of " << v.dots_found << (v.dot_fit.used ? "" : " (not used)") << "</td><td>"
       << format("%.2f %%", 100 * v.hit_rate) << "</td><td>" << format("%.3f", v.loo_median) << "</td><td>"
       << format("%.3f", v.loo_p95) << "</td></tr>";
   h << "</table><h2>Summary</h2><pre>" << escape(build_summary(r)) << "</pre></body></html>\n";

@@ -187,8 +187,10 @@ MarkerDots detect_marker_dots(const Mesh& scan, double units_per_mm, const Marke
       ++dots.wrong_size;
       continue;
     }
-    const Eigen::Vector3f origin = (b.centroid + 1.0 * units_per_mm * b.normal).cast<float>();
-    if (std::isfinite(rays.intersect(origin, b.normal.cast<float>(), static_cast<float>(options.hidden_mm * units_per_mm)))) {
+    // Looking out along the dot's normal from 1 mm above it (the scan's noise stays below).
+    const Eigen::Vector3f origin = (b.centroid + units_per_mm * b.normal).cast<float>();
+    const float reach = static_cast<float>(std::max(0.0, options.hidden_mm - 1.0) * units_per_mm);
+    if (reach > 0 && std::isfinite(rays.intersect(origin, b.normal.cast<float>(), reach))) {
       ++dots.hidden;
       continue;
     }

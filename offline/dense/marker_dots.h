@@ -24,7 +24,8 @@ struct MarkerDotOptions {
   double max_area_mm2 = 30.0;  // … larger is not a dot
   double min_mapped = 0.8;     // share of a blob's texels that must lie on the scan (else cut by its border)
   double merge_mm = 2.0;       // blobs closer than this are one dot split by a UV seam
-  double hidden_mm = 4.0;      // a dot with the scan within this in front of it (along its normal) is hidden
+  double hidden_mm = 4.0;      // a dot with the scan 1 mm to this far in front of it (along its normal) is hidden
+                               // (the first mm is the scan's own noise: 0.3 mm on the sample)
 };
 
 struct MarkerDots {

@@ -6,7 +6,8 @@
 // transfer, densify, leave-one-out, model, write model, end to end). Target (issue 4): <= 3 s at paper
 // scale on the 2-core machine. The machine is shared: read the medians, not single runs.
 //   cmake -S . -B build-bench -G Ninja -DCMAKE_BUILD_TYPE=Release -DDENSEHEAD_BENCHMARKS=ON
-//   cmake --build build-bench --target bench_build densehead && build-bench/tests/bench/bench_build [runs=5]
+//   cmake --build build-bench --target bench_build densehead && build-bench/tests/bench/bench_build [runs=5] [build flags…]
+// (the build flags are appended to every `densehead build`, e.g. --no-marker-dots).
 // Inputs are written once to $TMPDIR/densehead_bench_build (kept, reused when present: delete to redo).
 #include <algorithm>
 #include <chrono>
@@ -111,7 +112,8 @@ Inputs make_inputs(const fs::path& dir) {
   in.markers = dir / "markers.c3d";
   in.scans13k = dir / "scans13k";
   in.scans100k = dir / "scans100k";
-  if (!fs::exists(dir / "done")) {
+  // Inputs written before the scans carried their textures are written again.
+  if (!fs::exists(dir / "done") || !fs::exists(in.scans13k / "a.png")) {
     std::printf("writing the inputs to %s (once) ...\n", dir.string().c_str());
     std::fflush(stdout);
     fs::remove_all(dir);
@@ -125,6 +127,7 @@ Inputs make_inputs(const fs::path& dir) {
     dh::write_c3d(in.markers, d.markers);
     for (const auto& s : d.scans) {
       dh::Mesh m = s.mesh;
+      m.texture = d.texture.image;  // the painted dots: the build's marker-dot stage finds them
       m.texture_name = s.label;
       dh::write_ply(in.scans13k / (s.label + ".ply"), m);
       dh::write_ply(in.scans100k / (s.label + ".ply"), refine_to(m, 100000));
@@ -139,13 +142,14 @@ struct Timings {
   std::vector<double> wall;
 };
 
-void run(const std::string& name, const Inputs& in, const fs::path& scans, const fs::path& out, int runs) {
+void run(const std::string& name, const Inputs& in, const fs::path& scans, const fs::path& out, int runs,
+         const std::string& extra_flags) {
   Timings t;
   int vertices = 0;
   for (int r = 0; r < runs; ++r) {
     const std::string cmd = std::string(DENSEHEAD_BINARY) + " build -q --markers " + in.markers.string() +
                             " --scans " + scans.string() + " --out " + (out / "model.glb").string() +
-                            " --report " + (out / "report.json").string();
+                            " --report " + (out / "report.json").string() + extra_flags;
     const auto start = std::chrono::steady_clock::now();
     const dh::test::CommandResult res = dh::test::run_command(cmd);
     t.wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
@@ -160,7 +164,7 @@ void run(const std::string& name, const Inputs& in, const fs::path& scans, const
   }
   std::printf("%s (%d model vertices), %d runs, medians: process wall %.3f s\n", name.c_str(), vertices, runs,
               median(t.wall));
-  for (const char* stage : {"read inputs", "sparse modes", "sparse triangulation", "scan fits", "transfer",
+  for (const char* stage : {"read inputs", "sparse modes", "sparse triangulation", "scan fits", "marker dots", "transfer",
                             "densify", "leave-one-out", "model", "write model", "end to end"})
     if (t.stage.count(stage)) std::printf("  %-22s %8.3f s\n", stage, median(t.stage[stage]));
   std::fflush(stdout);
@@ -170,11 +174,13 @@ void run(const std::string& name, const Inputs& in, const fs::path& scans, const
 
 int main(int argc, char** argv) {
   const int runs = argc > 1 ? std::max(1, std::atoi(argv[1])) : 5;
+  std::string extra_flags;  // e.g. --no-marker-dots, to compare a stage on and off side by side
+  for (int i = 2; i < argc; ++i) extra_flags += std::string(" ") + argv[i];
   const char* tmp = std::getenv("TMPDIR");
   const fs::path dir = fs::path(tmp ? tmp : "/tmp") / "densehead_bench_build";
   const Inputs in = make_inputs(dir);
   fs::create_directories(dir / "out");
-  run("paper scale: T = 39000, 15 scans ~13 k vertices", in, in.scans13k, dir / "out", runs);
-  run("T = 39000, 15 scans ~100 k vertices", in, in.scans100k, dir / "out", std::max(1, runs / 2));
+  run("paper scale: T = 39000, 15 scans ~13 k vertices", in, in.scans13k, dir / "out", runs, extra_flags);
+  run("T = 39000, 15 scans ~100 k vertices", in, in.scans100k, dir / "out", std::max(1, runs / 2), extra_flags);
   return 0;
 }
