@@ -33,9 +33,10 @@ cmake --build build/sanitize -j "$jobs"
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=1:strict_string_checks=1"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 export LSAN_OPTIONS="suppressions=$PWD/tools/lsan.supp:print_suppressions=0"
-# The two longest numerical validations (lip closure on the unseen set-up, the sample hold-out: 180 and
-# 110 s CPU here) run in the Release pass only; the code they exercise runs here through the dense sample,
-# dense synthetic and sparse tests.
+# The longest numerical validations run in the Release pass only (`// ctest: one-process, release-only`: the
+# lip closure on the unseen set-up, the set-up variants, the sample hold-out, the teeth clearance, and the
+# dense sample's figures, 192 s here); the code they exercise runs here through the head-parts build of the
+# sample (every build stage, the painted dots included), the CLI, dense synthetic and sparse tests.
 ctest --test-dir build/sanitize --output-on-failure -j "$jobs" -LE release_only
 
 if [ "${DENSEHEAD_TEST_FUZZ_SECONDS:-0}" -gt 0 ]; then

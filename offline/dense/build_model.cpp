@@ -334,7 +334,6 @@ void fit_to_marker_dots(const SparseModel& model, const std::vector<LabelledScan
     for (Eigen::Index k = 0; k < head.rows(); ++k) head.row(k) = v.fit.to_head(dots.points.row(k).transpose()).transpose();
     v.dots_found = static_cast<int>(head.rows());
     v.dot_fit = fit_sparse_model_to_dots(model, head, v.fit.alpha, opt.dot_fit);
-    v.surface_alpha = v.fit.alpha;
     v.fit.alpha = v.dot_fit.alpha;
   });
 }
@@ -459,6 +458,7 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   t0 = std::chrono::steady_clock::now();
   const std::vector<std::unique_ptr<MeshSurface>> surfaces = fit_scans(model, scans, opt, &r);
   log.say(fits_line(r) + log.done("scan fits", t0));
+  for (VisemeBuildInfo& v : r.visemes) v.surface_alpha = v.fit.alpha;
   if (opt.marker_dots) {
     t0 = std::chrono::steady_clock::now();
     fit_to_marker_dots(model, scans, opt, &r);

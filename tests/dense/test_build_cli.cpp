@@ -15,6 +15,7 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,7 @@ const fs::path& root() {
 struct Inputs {
   fs::path markers;
   std::vector<std::pair<std::string, Mesh>> scans;  // label -> scan (scanner coordinates)
+  Image texture;  // the scans' colour map, with the painted dots (written only where a case asks for it)
 };
 
 const Inputs& inputs() {
@@ -46,7 +48,7 @@ const Inputs& inputs() {
     o.assets_dir = default_assets_dir(fs::path(DENSEHEAD_SOURCE_DIR) / "assets");
     o.capture = "apfel";
     o.frames = 1200;  // long enough for a 2-mode model that fits /a/ /i/ /u/ within the 1 mm limit
-    o.texture_size = 16;
+    o.texture_size = 512;  // the painted dots a few texels across
     o.threads = 2;
     const SampleDataset data = synthesize_sample(o);
     Inputs r;
@@ -56,20 +58,25 @@ const Inputs& inputs() {
     write_trc(r.markers, data.markers);
     for (const auto& s : data.scans)
       if (s.label == "a" || s.label == "i" || s.label == "u" || s.label == "m") r.scans.emplace_back(s.label, s.mesh);
+    r.texture = data.texture.image;
     return r;
   }();
   return in;
 }
 
-// A fresh folder with the named scans (and nothing else).
-fs::path scan_folder(const std::string& name, const std::vector<std::string>& labels) {
+// A fresh folder with the named scans (and nothing else); textured: each with its PNG, as synth writes them.
+fs::path scan_folder(const std::string& name, const std::vector<std::string>& labels, bool textured = false) {
   const Inputs& in = inputs();  // first: it (re)creates root()
   const fs::path dir = root() / name / "scans";
   fs::remove_all(root() / name);
   fs::create_directories(dir);
   for (const auto& [label, mesh] : in.scans)
     for (const auto& l : labels)
-      if (l == label) write_ply(dir / (label + ".ply"), mesh);
+      if (l == label) {
+        Mesh m = mesh;
+        if (textured) m.texture = in.texture, m.texture_name = label + ".png";
+        write_ply(dir / (label + ".ply"), m);
+      }
   return dir;
 }
 
@@ -268,4 +275,40 @@ TEST_CASE("build --sparse: the model built from sparse.json is the model of the 
                         (dir / "neither.glb").string());
   CHECK(neither.exit_code == 1);
   CHECK(contains(neither.output, "--markers (a capture) or --sparse"));
+}
+
+TEST_CASE("build: the painted dots in the scans' textures give their coefficients, and --no-marker-dots ignores them") {
+  const fs::path scans = scan_folder("marker_dots", {"a", "i", "u", "m"}, true);
+  const fs::path dir = root() / "marker_dots";
+  auto build_with = [&](const std::string& name, const std::string& extra) {
+    const std::string command = std::string(DENSEHEAD_BINARY) + " build --no-leave-one-out --no-head-parts --modes 2 --markers " +
+                                inputs().markers.string() + " --scans " + scans.string() + " --out " +
+                                (dir / (name + ".glb")).string() + " --report " + (dir / (name + ".json")).string() + extra;
+    const test::CommandResult r = test::run_command(command);
+    INFO("command: " << command);
+    INFO("output: " << r.output);
+    CHECK(r.exit_code == 0);
+    std::ifstream f(dir / (name + ".json"));
+    return std::make_pair(r.output, nlohmann::json::parse(f));
+  };
+  const auto [with_output, with] = build_with("dots", "");
+  const auto [without_output, without] = build_with("no_dots", " --no-marker-dots");
+  CHECK(contains(with_output, "marker dots: α from the painted dots on 4 of 4 scans"));
+  CHECK_FALSE(contains(without_output, "marker dots:"));
+  double largest_change = 0;
+  for (size_t i = 0; i < with["visemes"].size(); ++i) {
+    const auto& v = with["visemes"][i];
+    INFO("viseme " << v["label"].get<std::string>());
+    CHECK(v["marker_dots"]["used"].get<bool>());
+    // Of 209: 124-200 with these 2 modes (a rounded /u/ is 3 mm and more from them at many markers; the
+    // sample's 7 modes match 185-197), their dots 0.3-1.5 mm from the modes' best fit.
+    CHECK(v["marker_dots"]["matched"].get<int>() >= 110);
+    CHECK(v["marker_dots"]["rms_mm"].get<double>() < 1.8);
+    const auto& w = without["visemes"][i];
+    CHECK_FALSE(w["marker_dots"]["used"].get<bool>());
+    CHECK(w["alpha"] == w["marker_dots"]["surface_fit_alpha"]);
+    for (size_t k = 0; k < v["alpha"].size(); ++k)
+      largest_change = std::max(largest_change, std::abs(v["alpha"][k].get<double>() - w["alpha"][k].get<double>()));
+  }
+  CHECK(largest_change > 0.1);  // mm of mode coefficient: the dots moved some viseme's α
 }

@@ -1,4 +1,4 @@
-// ctest: one-process
+// ctest: one-process, release-only
 // Issue 4 validation on the sample dataset (offline/synth): the whole build on a short capture, checked
 // against the ground truth: ICP poses, transfer hit rate and accuracy, leave-one-viseme-out errors, a
 // whole sequence synthesized from the other capture (`facial`) against an oracle dense PCA, and the
