@@ -336,6 +336,26 @@ void fit_to_marker_dots(const SparseModel& model, const std::vector<LabelledScan
     v.dot_fit = fit_sparse_model_to_dots(model, head, v.fit.alpha, opt.dot_fit);
     v.fit.alpha = v.dot_fit.alpha;
   });
+  // Dots that parse but do not fit: a texture of another capture, or one shifted against its geometry.
+  const int N = model.marker_count();
+  for (size_t i = 0; i < scans.size(); ++i) {
+    const VisemeBuildInfo& v = r->visemes[i];
+    const std::string name = scans[i].file.empty() ? scans[i].label : scans[i].file.string();
+    char buf[320];
+    if (!v.dot_fit.used && v.dots_found >= opt.dot_fit.min_matched_fraction * N) {
+      std::snprintf(buf, sizeof buf,
+                    "%s: %d painted dots found in its texture, but only %d lie within %.1f mm of the markers the "
+                    "model predicts there; its surface fit is kept (is the texture this scan's, and registered to it?)",
+                    name.c_str(), v.dots_found, v.dot_fit.matched, opt.dot_fit.match_radius_mm);
+      r->warnings.push_back(buf);
+    } else if (v.dot_fit.used && v.dot_fit.rms_mm > opt.dot_fit.warn_rms_mm) {
+      std::snprintf(buf, sizeof buf,
+                    "%s: its painted dots lie %.2f mm RMS from the model's best fit to them (more than %.1f mm): "
+                    "is the texture registered to the scan?",
+                    name.c_str(), v.dot_fit.rms_mm, opt.dot_fit.warn_rms_mm);
+      r->warnings.push_back(buf);
+    }
+  }
 }
 
 // The progress lines of stages 3–8.
@@ -353,7 +373,14 @@ std::string dots_line(const BuildResult& r) {
     used += r.visemes[i].dot_fit.used;
     if (fewest < 0 || r.visemes[i].dot_fit.matched < r.visemes[fewest].dot_fit.matched) fewest = static_cast<int>(i);
   }
-  if (used == 0) return "marker dots: none matched on any scan (no textures, or no white dots): the surface fits stand";
+  if (used == 0) {
+    int found = 0;
+    for (const VisemeBuildInfo& v : r.visemes) found += v.dots_found > 0;
+    return found == 0 ? "marker dots: none used, no scan's texture shows white dots (or no scan has a texture): the "
+                        "surface fits stand"
+                      : "marker dots: none used, the dots found on " + std::to_string(found) +
+                            " scans do not match the markers (warnings below): the surface fits stand";
+  }
   const VisemeBuildInfo& f = r.visemes[fewest];
   char buf[200];
   std::snprintf(buf, sizeof buf, "marker dots: α from the painted dots on %d of %zu scans, fewest matched %d of %d (%s)",

@@ -24,6 +24,8 @@ struct MarkerDotFitOptions {
   int passes = 4;                      // match, solve; repeated
   double prior_weight = 0.01;          // λ (mm²), as the surface fit's
   double min_matched_fraction = 0.5;   // fewer matched markers: the dots are not used (the fit stays as it is)
+  double warn_rms_mm = 2.0;            // build warns when the used dots lie farther than this from the fit
+                                       // (sample, 7 modes: 0.45-0.94 mm RMS)
 };
 
 struct MarkerDotFitResult {

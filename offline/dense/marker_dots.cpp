@@ -18,7 +18,7 @@ class UvLocator {
   UvLocator(const Mesh& scan, int width, int height) : scan_(scan), cells_(kGrid * kGrid) {
     const int F = scan.triangle_count();
     uv_.resize(F);
-    mm_per_texel_.assign(F, 0);
+    area_per_texel_.assign(F, 0);
     std::vector<double> ratio;
     for (int f = 0; f < F; ++f) {
       for (int j = 0; j < 3; ++j) {
@@ -29,13 +29,13 @@ class UvLocator {
       const double uv_area = std::abs(cross(uv_[f][1] - uv_[f][0], uv_[f][2] - uv_[f][0])) / 2;
       const Eigen::Vector3d a = corner(f, 0), b = corner(f, 1), c = corner(f, 2);
       const double area = (b - a).cross(c - a).norm() / 2;
-      if (uv_area > 1e-12 && area > 0) mm_per_texel_[f] = area / uv_area, ratio.push_back(area / uv_area);
+      if (uv_area > 1e-12 && area > 0) area_per_texel_[f] = area / uv_area, ratio.push_back(area / uv_area);
     }
     if (ratio.empty()) return;
     std::nth_element(ratio.begin(), ratio.begin() + ratio.size() / 2, ratio.end());
     const double typical = ratio[ratio.size() / 2];
     for (int f = 0; f < F; ++f) {
-      if (mm_per_texel_[f] < 0.02 * typical) continue;  // stretched across a seam (or degenerate)
+      if (area_per_texel_[f] < 0.02 * typical) continue;  // stretched across a seam (or degenerate)
       Eigen::Vector2d lo = uv_[f][0].cwiseMin(uv_[f][1]).cwiseMin(uv_[f][2]);
       Eigen::Vector2d hi = uv_[f][0].cwiseMax(uv_[f][1]).cwiseMax(uv_[f][2]);
       const int x0 = cell(lo.x(), width), x1 = cell(hi.x(), width), y0 = cell(lo.y(), height), y1 = cell(hi.y(), height);
@@ -56,7 +56,7 @@ class UvLocator {
       const double s = cross(q - t[0], t[2] - t[0]) / area, r = cross(t[1] - t[0], q - t[0]) / area;
       if (s < -1e-9 || r < -1e-9 || s + r > 1 + 1e-9) continue;
       *point = (1 - s - r) * corner(f, 0) + s * corner(f, 1) + r * corner(f, 2);
-      *texel_area = mm_per_texel_[f];
+      *texel_area = area_per_texel_[f];
       *triangle = f;
       return true;
     }
@@ -74,7 +74,7 @@ class UvLocator {
 
   const Mesh& scan_;
   std::vector<std::array<Eigen::Vector2d, 3>> uv_;  // per triangle, its corners in texels
-  std::vector<double> mm_per_texel_;                // per triangle: surface area / texture area
+  std::vector<double> area_per_texel_;              // per triangle: its surface area per texel (scan units²)
   std::vector<std::vector<int>> cells_;
   int width_ = 0, height_ = 0;
 };

@@ -64,8 +64,10 @@ const Inputs& inputs() {
   return in;
 }
 
-// A fresh folder with the named scans (and nothing else); textured: each with its PNG, as synth writes them.
-fs::path scan_folder(const std::string& name, const std::vector<std::string>& labels, bool textured = false) {
+// A fresh folder with the named scans (and nothing else); textured: each with its PNG, as synth writes them,
+// its rows moved down by `texture_shift` texels (a texture out of register with its geometry).
+fs::path scan_folder(const std::string& name, const std::vector<std::string>& labels, bool textured = false,
+                     int texture_shift = 0) {
   const Inputs& in = inputs();  // first: it (re)creates root()
   const fs::path dir = root() / name / "scans";
   fs::remove_all(root() / name);
@@ -75,6 +77,10 @@ fs::path scan_folder(const std::string& name, const std::vector<std::string>& la
       if (l == label) {
         Mesh m = mesh;
         if (textured) m.texture = in.texture, m.texture_name = label + ".png";
+        if (texture_shift > 0) {
+          const std::size_t row = static_cast<std::size_t>(m.texture.width) * m.texture.channels;
+          std::rotate(m.texture.pixels.rbegin(), m.texture.pixels.rbegin() + texture_shift * row, m.texture.pixels.rend());
+        }
         write_ply(dir / (label + ".ply"), m);
       }
   return dir;
@@ -311,4 +317,20 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
       largest_change = std::max(largest_change, std::abs(v["alpha"][k].get<double>() - w["alpha"][k].get<double>()));
   }
   CHECK(largest_change > 0.1);  // mm of mode coefficient: the dots moved some viseme's α
+}
+
+TEST_CASE("build: painted dots out of register with their scan are not used, and the build says so") {
+  // The texture 12 texels (~6 mm on this 512² map) out of register: the dots are found, but not where the
+  // markers are.
+  const fs::path scans = scan_folder("shifted_dots", {"a", "i", "u", "m"}, true, 12);
+  const fs::path out = root() / "shifted_dots" / "model.glb";
+  const test::CommandResult r = test::run_command(std::string(DENSEHEAD_BINARY) +
+                                                  " build --no-leave-one-out --no-head-parts --modes 2 --markers " +
+                                                  inputs().markers.string() + " --scans " + scans.string() +
+                                                  " --out " + out.string());
+  INFO("output: " << r.output);
+  CHECK(r.exit_code == 0);
+  CHECK(contains(r.output, "marker dots: none used, the dots found on 4 scans do not match the markers"));
+  CHECK(contains(r.output, "build: warning: " + (scans / "a.ply").string() + ": "));
+  CHECK(contains(r.output, "painted dots found in its texture, but only"));
 }
