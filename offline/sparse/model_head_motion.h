@@ -16,7 +16,9 @@
 // 0.04 / 0.1 / 1: 1.63 / 1.55 / 1.52 / 1.70 / 2.03x (rigid fits alone 2.79x). The prior λ on α: λ = 1 lets
 // the pose take some of the face's deformation, and repeated passes drift (passes 1 / 2 / 3 / 5, μ = 0:
 // 1.89 / 1.80 / 2.14 / 2.97x; λ = 10: 10x); λ = 1e-4 converges slowly (2.19x after 8 passes); λ = 0.2 / 0.3
-// with μ = 0.04: 1.73 / 1.52x after 3 passes, 1.50 / 1.54x after 5.
+// with μ = 0.04: 1.73 / 1.52x after 3 passes, 1.50 / 1.54x after 5. (These with the refined poses'
+// smoothing window cross-validated on them; compute_sparse_modes now smooths them over the rigid fits'
+// window instead: 1.44x at μ = 0.04, λ = 0.3, 3 passes.)
 #pragma once
 
 #include <Eigen/Core>

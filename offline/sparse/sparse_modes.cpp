@@ -211,6 +211,13 @@ SparseModesResult compute_sparse_modes(const MarkerSequence& markers, const Spar
   for (int pass = 0; pass < passes && options.compensate_head_motion; ++pass) {
     ModelHeadMotionOptions model_options = options.model_pose;
     model_options.threads = options.threads;
+    // Automatic smoothing of the refined poses = the window the rigid fits' poses were smoothed over (their
+    // cross-validation's choice, or the user's). Cross-validated on the refined poses themselves it comes out
+    // shorter (their errors are the model's, which change slowly with the face, not white fit noise) and the
+    // modes worse: 5 forehead markers, 1.52x the oracle against 1.44x with the rigid fits' 64 frames; on the
+    // 12-marker set-ups within 4 % either way (fast head motion 2.12 / 2.08x, face x 0.8 2.59 / 2.47x, x 1.1
+    // 2.00 / 2.08x, x 1.2 1.89 / 1.97x, metres 2.13 / 2.18x).
+    if (model_options.smoothing.half_window < 0) model_options.smoothing.half_window = out.head.pose_smoothing;
     const ModelHeadMotionResult refined =
         refine_head_motion_with_model(markers, used_head.aligned_frames, used_head.rotation, used_head.translation,
                                       out.kept_markers, out.pca.mean, out.pca.modes, out.pca.sigma, model_options);
