@@ -30,7 +30,8 @@ struct Args {
   std::string markers, sparse, scans, out, reference = "a", triangulation, rigid = "^HEAD";
   std::vector<std::string> reports;
   int modes = 7, threads = 2, pose_passes = 0;
-  bool scale = false, quiet = false, no_loo = false, no_head_parts = false, no_marker_dots = false;
+  bool scale = false, quiet = false, no_loo = false, no_head_parts = false, no_marker_dots = false,
+       keep_marker_paint = false;
 };
 
 // Refuses what would fail at the end before doing the work: report names, output folders where no file can
@@ -119,6 +120,7 @@ dh::BuildOptions build_options(const Args& args, const Inputs& in,
   options.fit.estimate_scale = args.scale;
   options.leave_one_out = !args.no_loo;
   options.marker_dots = !args.no_marker_dots;
+  options.remove_marker_paint = !args.keep_marker_paint;
   options.head_parts = !args.no_head_parts;
   options.threads = args.threads;
   options.progress = progress;
@@ -188,6 +190,8 @@ std::function<int()> setup(CLI::App& app) {
   app.add_flag("--no-marker-dots", args->no_marker_dots,
                "Ignore the painted markers' white dots in the scans' textures: each scan's coefficients from\n"
                "its surface fit alone (the dots are used where at least half the markers find theirs)");
+  app.add_flag("--keep-marker-paint", args->keep_marker_paint,
+               "Keep the painted dots in the model's texture (by default they are filled with the skin around them)");
   app.add_flag("--no-leave-one-out", args->no_loo, "Skip the leave-one-viseme-out errors");
   app.add_flag("--no-head-parts", args->no_head_parts,
                "The scanned face alone: no mouth cavity, teeth, eyeballs or hole patches (extra meshes of MODEL.glb)");

@@ -433,6 +433,17 @@ std::string openings_line(const MouthOpeningResult& openings, const std::string&
   return line;
 }
 
+// Stage 7a: the painted dots filled with skin in the model's texture (marker_paint_removal.h).
+void marker_paint_stage(const BuildOptions& opt, const StageLog& log, BuildResult* r) {
+  const auto t0 = std::chrono::steady_clock::now();
+  r->paint_removal = remove_marker_paint(&r->model.mean.texture, opt.paint_removal);
+  const PaintRemovalResult& p = r->paint_removal;
+  log.say("texture: " + std::to_string(p.blobs) + " painted dots filled with the skin around them (" +
+          std::to_string(p.texels) + " texels)" +
+          (p.kept_blobs ? ", " + std::to_string(p.kept_blobs) + " larger white areas kept" : "") +
+          log.done("marker paint", t0));
+}
+
 // Stage 7b: the mouth interior, the eyes, the hole patches (issue 14), in the model's own frame (y up,
 // looking along +z: what the engine's cameras assume), not the sparse mesh's frontal axis, which leans with
 // the markers' spread (13° on the sample): teeth and eyes are placed against the head's vertical.
@@ -446,7 +457,7 @@ void head_parts_stage(const BuildOptions& opt, const StageLog& log, BuildResult*
 
 }  // namespace
 
-// The method's eight stages in order, each a call and its progress line (~85 lines: kept in one piece so
+// The method's eight stages in order, each a call and its progress line (~95 lines: kept in one piece so
 // the stages read as the paper's sequence).
 BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<LabelledScan>& scans,
                               const BuildOptions& opt) {
@@ -486,7 +497,7 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   const std::vector<std::unique_ptr<MeshSurface>> surfaces = fit_scans(model, scans, opt, &r);
   log.say(fits_line(r) + log.done("scan fits", t0));
   for (VisemeBuildInfo& v : r.visemes) v.surface_alpha = v.fit.alpha;
-  if (opt.marker_dots) {
+  if (opt.marker_dots) {  // 3b. The painted dots.
     t0 = std::chrono::steady_clock::now();
     fit_to_marker_dots(model, scans, opt, &r);
     log.say(dots_line(r) + log.done("marker dots", t0));
@@ -529,6 +540,7 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   log.say("model: " + std::to_string(r.model.vertex_count()) + " vertices, " +
           std::to_string(r.model.mean.triangle_count()) + " triangles, " + std::to_string(q) + " morph targets" +
           log.done("model", t0));
+  if (opt.remove_marker_paint && !r.model.mean.texture.empty()) marker_paint_stage(opt, log, &r);
   if (opt.head_parts) head_parts_stage(opt, log, &r);
 
   // 8. The mouth openings, model vs scan (the face alone: the parts behind it are not the scan's).

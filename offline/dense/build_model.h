@@ -24,6 +24,7 @@
 #include "dense/head_parts.h"
 #include "dense/marker_dot_fit.h"
 #include "dense/marker_dots.h"
+#include "dense/marker_paint_removal.h"
 #include "dense/mouth_opening.h"
 #include "dense/normal_transfer.h"
 #include "dense/sparse_scan_fit.h"
@@ -46,6 +47,8 @@ struct BuildOptions {
   DensifyOptions densify;
   bool weight_visemes_by_fit = true;         // densify weights (median ICP RMS / RMS_i)², capped at 1
   bool leave_one_out = true;                 // leave-one-viseme-out errors (report)
+  bool remove_marker_paint = true;           // the painted dots filled with skin in the model's texture
+  PaintRemovalOptions paint_removal;         // … (marker_paint_removal.h)
   bool head_parts = true;                    // mouth cavity, teeth, eyeballs, hole patches (head_parts.h)
   HeadPartsOptions parts;
   bool mouth_openings = true;                // every viseme rebuilt and its scan seen from the front (report)
@@ -82,6 +85,7 @@ struct BuildResult {
   DensifyResult dense;
   DensifyOptions densify_options;  // as used: the options' with the viseme weights and the mode prior filled in
   DenseModel model;
+  PaintRemovalResult paint_removal;  // the painted dots taken out of the model's texture
   HeadPartsResult parts;        // what add_head_parts found and built (the parts are in model.parts)
   MouthOpeningResult openings;  // every viseme rebuilt through the model vs its scan, seen from the front
   std::vector<StageTime> timings;

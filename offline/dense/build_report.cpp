@@ -320,6 +320,10 @@ json build_report_json(const BuildResult& r) {
   j["dense"] = dense_json(r);
   if (!r.openings.visemes.empty()) j["mouth_openings"] = mouth_openings_json(r);
   if (!r.model.parts.empty()) j["head_parts"] = head_parts_json(r);
+  j["marker_paint_removal"] = {{"dots", r.paint_removal.blobs},
+                               {"larger_white_areas_kept", r.paint_removal.kept_blobs},
+                               {"texels", r.paint_removal.texels},
+                               {"sweeps", r.paint_removal.sweeps}};
   j["warnings"] = r.warnings;
   return j;
 }

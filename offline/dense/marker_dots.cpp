@@ -10,6 +10,19 @@
 namespace dh {
 namespace {
 
+// The texels that pass the colour test (W × H, 1 = paint).
+std::vector<std::uint8_t> paint_mask(const Image& image, const MarkerDotOptions& options) {
+  const int W = image.width, H = image.height, C = image.channels;
+  std::vector<std::uint8_t> paint(static_cast<std::size_t>(W) * H, 0);
+  if (C < 3) return paint;
+  for (int i = 0; i < W * H; ++i) {
+    const std::uint8_t* p = &image.pixels[static_cast<std::size_t>(i) * C];
+    const int lo = std::min({p[0], p[1], p[2]}), hi = std::max({p[0], p[1], p[2]});
+    paint[i] = lo >= options.min_channel && hi - lo <= options.max_spread;
+  }
+  return paint;
+}
+
 // Where texture-space points lie on the scan: a uniform grid over the texture of the triangles' UV boxes.
 // Triangles that span a UV seam (per-vertex UVs interpolated across an island border) cover far more of
 // the texture than their size on the surface says, and are left out.
@@ -79,38 +92,6 @@ class UvLocator {
   int width_ = 0, height_ = 0;
 };
 
-// The white texels' 4-connected components, each a list of texel indices (y · W + x).
-std::vector<std::vector<int>> paint_blobs(const Image& image, const MarkerDotOptions& options) {
-  const int W = image.width, H = image.height, C = image.channels;
-  std::vector<std::uint8_t> paint(static_cast<std::size_t>(W) * H, 0);
-  for (int i = 0; i < W * H; ++i) {
-    const std::uint8_t* p = &image.pixels[static_cast<std::size_t>(i) * C];
-    const int lo = std::min({p[0], p[1], p[2]}), hi = std::max({p[0], p[1], p[2]});
-    paint[i] = lo >= options.min_channel && hi - lo <= options.max_spread;
-  }
-  std::vector<std::vector<int>> blobs;
-  std::vector<int> stack;
-  for (int start = 0; start < W * H; ++start) {
-    if (!paint[start]) continue;
-    std::vector<int>& blob = blobs.emplace_back();
-    paint[start] = 0;
-    stack.assign(1, start);
-    while (!stack.empty()) {
-      const int i = stack.back();
-      stack.pop_back();
-      blob.push_back(i);
-      const int x = i % W, y = i / W;
-      const int next[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
-      for (const auto& n : next)
-        if (n[0] >= 0 && n[0] < W && n[1] >= 0 && n[1] < H && paint[n[1] * W + n[0]]) {
-          paint[n[1] * W + n[0]] = 0;
-          stack.push_back(n[1] * W + n[0]);
-        }
-    }
-  }
-  return blobs;
-}
-
 // A blob on the surface: its area-weighted centroid and normal, its area (scan units²) and the share of its
 // texels that landed on the scan.
 struct SurfaceBlob {
@@ -156,6 +137,32 @@ std::vector<SurfaceBlob> merge_split_blobs(std::vector<SurfaceBlob> blobs, doubl
 }
 
 }  // namespace
+
+std::vector<std::vector<int>> paint_blobs(const Image& image, const MarkerDotOptions& options) {
+  const int W = image.width, H = image.height;
+  std::vector<std::uint8_t> paint = paint_mask(image, options);
+  std::vector<std::vector<int>> blobs;
+  std::vector<int> stack;
+  for (int start = 0; start < W * H; ++start) {
+    if (!paint[start]) continue;
+    std::vector<int>& blob = blobs.emplace_back();
+    paint[start] = 0;
+    stack.assign(1, start);
+    while (!stack.empty()) {
+      const int i = stack.back();
+      stack.pop_back();
+      blob.push_back(i);
+      const int x = i % W, y = i / W;
+      const int next[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
+      for (const auto& n : next)
+        if (n[0] >= 0 && n[0] < W && n[1] >= 0 && n[1] < H && paint[n[1] * W + n[0]]) {
+          paint[n[1] * W + n[0]] = 0;
+          stack.push_back(n[1] * W + n[0]);
+        }
+    }
+  }
+  return blobs;
+}
 
 MarkerDots detect_marker_dots(const Mesh& scan, double units_per_mm, const MarkerDotOptions& options) {
   MarkerDots dots;

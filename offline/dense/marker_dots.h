@@ -36,6 +36,10 @@ struct MarkerDots {
   int blobs = 0, wrong_size = 0, off_surface = 0, merged = 0, hidden = 0;
 };
 
+// The paint texels of `image` (RGB or RGBA; the options' colour test) as 4-connected blobs, each a list of
+// texel indices (y · width + x).
+std::vector<std::vector<int>> paint_blobs(const Image& image, const MarkerDotOptions& options = {});
+
 // scan: positions, triangles, UVs (per vertex or per corner) and texture (RGB or RGBA). units_per_mm: the
 // scan's units per mm (areas and distances above are in mm). Returns no dots when the scan has no texture or
 // no UVs.

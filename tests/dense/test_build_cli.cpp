@@ -283,7 +283,7 @@ TEST_CASE("build --sparse: the model built from sparse.json is the model of the 
   CHECK(contains(neither.output, "--markers (a capture) or --sparse"));
 }
 
-TEST_CASE("build: the painted dots in the scans' textures give their coefficients, and --no-marker-dots ignores them") {
+TEST_CASE("build: the painted dots in the scans' textures give their coefficients and leave the model's texture, --no-marker-dots and --keep-marker-paint keep them") {
   const fs::path scans = scan_folder("marker_dots", {"a", "i", "u", "m"}, true);
   const fs::path dir = root() / "marker_dots";
   auto build_with = [&](const std::string& name, const std::string& extra) {
@@ -298,9 +298,13 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
     return std::make_pair(r.output, nlohmann::json::parse(f));
   };
   const auto [with_output, with] = build_with("dots", "");
-  const auto [without_output, without] = build_with("no_dots", " --no-marker-dots");
+  const auto [without_output, without] = build_with("no_dots", " --no-marker-dots --keep-marker-paint");
   CHECK(contains(with_output, "marker dots: α from the painted dots on 4 of 4 scans"));
   CHECK_FALSE(contains(without_output, "marker dots:"));
+  // The model's texture: the dots filled with skin, or kept.
+  CHECK(with["marker_paint_removal"]["dots"].get<int>() >= 200);
+  CHECK(contains(with_output, "painted dots filled with the skin around them"));
+  CHECK(without["marker_paint_removal"]["dots"].get<int>() == 0);
   double largest_change = 0;
   for (size_t i = 0; i < with["visemes"].size(); ++i) {
     const auto& v = with["visemes"][i];

@@ -142,3 +142,52 @@ TEST_CASE("marker dots: a scan without a texture has none, and a texture without
 
 }  // namespace
 }  // namespace dh
+
+#include "dense/marker_paint_removal.h"
+#include "synth/skin_texture.h"
+
+namespace dh {
+namespace {
+
+TEST_CASE("marker paint removal: the dots filled from the skin around them come close to the skin without paint") {
+  const SampleDataset d = textured_sample(512);
+  SkinTextureOptions clean_options;
+  clean_options.size = 512;
+  clean_options.seed = d.options.seed;
+  clean_options.marker_radius_mm = 0;  // the same skin, never painted
+  const Image clean = make_skin_texture(d.face, d.layout, clean_options).image;
+  const Image& painted = d.texture.image;
+  Image filled = painted;
+  const PaintRemovalResult r = remove_marker_paint(&filled);
+  double painted_error = 0, filled_error = 0;
+  long footprint = 0, changed_outside = 0;
+  for (std::size_t t = 0; t < painted.pixels.size() / 3; ++t) {
+    const std::uint8_t* p = &painted.pixels[3 * t];
+    const std::uint8_t* c = &clean.pixels[3 * t];
+    const std::uint8_t* f = &filled.pixels[3 * t];
+    const bool paint = p[0] != c[0] || p[1] != c[1] || p[2] != c[2];
+    if (!paint) {
+      // Outside the dots only their grown edge may change.
+      changed_outside += (f[0] != p[0] || f[1] != p[1] || f[2] != p[2]);
+      continue;
+    }
+    ++footprint;
+    for (int k = 0; k < 3; ++k) painted_error += std::abs(p[k] - c[k]), filled_error += std::abs(f[k] - c[k]);
+  }
+  painted_error /= 3.0 * static_cast<double>(footprint);
+  filled_error /= 3.0 * static_cast<double>(footprint);
+  std::printf("marker paint removal (512²): %d dots, %d texels filled in %d sweeps; over the %ld painted texels the "
+              "mean |error| against the unpainted skin is %.1f/255 painted, %.1f/255 filled; %ld texels changed "
+              "outside them (the grown edge)\n",
+              r.blobs, r.texels, r.sweeps, footprint, painted_error, filled_error, changed_outside);
+  // Measured: 212 dots, 7692 texels; 57.5/255 painted, 2.4/255 filled.
+  CHECK(r.blobs >= d.layout.marker_count() - 5);  // a dot split by a UV seam counts twice, one cut by the box less
+  CHECK(r.kept_blobs == 0);
+  CHECK(painted_error > 30);
+  CHECK(filled_error < 0.15 * painted_error);
+  CHECK(changed_outside < r.texels);
+  for (const std::vector<int>& blob : paint_blobs(filled)) CHECK(static_cast<int>(blob.size()) > 4000);  // none left
+}
+
+}  // namespace
+}  // namespace dh
