@@ -12,6 +12,7 @@
 
 #include "common/error.h"
 #include "common/mesh_boundary.h"
+#include "common/mesh_normals.h"
 #include "common/parallel_for.h"
 #include "common/surface_distance.h"
 #include "dense/closest_point.h"
@@ -341,23 +342,30 @@ Eigen::Vector3d point_along(const ScanBoundary& b, int l, double arc) {
   return p[i] + u * (p[(i + 1) % p.size()] - p[i]);
 }
 
-// The point of the scan's boundary nearest to the line P + s·N, |s| ≤ max_hit_distance, when it lies
-// within rim_snap_mm of the line, on a segment that runs the way the rim runs there (`direction`, the
+// The point of the scan's boundary nearest to P, among the segments that pass within rim_snap_mm of the line
+// P + s·N (|s| ≤ max_hit_distance) and run the way the rim runs there (`direction`, the
 // rim's predicted tangent in loop order): across the mouth, the other lip's boundary runs the opposite way,
 // so where the lips nearly touch the rim cannot snap onto the other lip (measured on the sample at /m/: 6 of
-// 74 rim entries 6-8 mm off, on the other lip, before this test). loop = -1: none.
+// 74 rim entries 6-8 mm off, on the other lip, before this test). Nearest to P, not to the line: the line
+// leans along the rim where the lip curls, and the crossing nearest to it slides with the lean (sample at
+// /m/: entries 0.62 → 0.58 mm RMS, along the rim 0.48 → 0.43 mm). loop = -1: none.
 BoundaryPlace nearest_boundary_point(const Eigen::Vector3d& P, const Eigen::Vector3d& N, const Eigen::Vector3d& direction,
                                      const ScanBoundary& boundary, const NormalTransferOptions& opt) {
   const Eigen::Vector3d a0 = P - opt.max_hit_distance * N, a1 = P + opt.max_hit_distance * N;
-  double best = opt.rim_snap_mm * opt.rim_snap_mm;
+  double best = std::numeric_limits<double>::infinity();
   BoundaryPlace place;
   for (size_t l = 0; l < boundary.points.size(); ++l) {
     const std::vector<Eigen::Vector3d>& p = boundary.points[l];
     for (size_t i = 0; i < p.size(); ++i) {
       const Eigen::Vector3d &q0 = p[i], &q1 = p[(i + 1) % p.size()];
       if ((q1 - q0).dot(direction) <= 0) continue;
-      double d2 = 0;
-      const Eigen::Vector3d cq = closest_on_second_segment(a0, a1, q0, q1, &d2);
+      double to_line = 0;
+      closest_on_second_segment(a0, a1, q0, q1, &to_line);
+      if (to_line > opt.rim_snap_mm * opt.rim_snap_mm) continue;
+      const Eigen::Vector3d e = q1 - q0;
+      const double u = std::clamp((P - q0).dot(e) / std::max(1e-12, e.squaredNorm()), 0.0, 1.0);
+      const Eigen::Vector3d cq = q0 + u * e;
+      const double d2 = (cq - P).squaredNorm();
       if (d2 > best) continue;
       best = d2;
       place.loop = static_cast<int>(l);
@@ -480,22 +488,45 @@ int snap_rim(const MouthRim& rim, const RowMatrixX3f& reference, const std::vect
   return hits;
 }
 
+// The scan's smooth normal at point x on its triangle f (its vertex normals blended by x's barycentric
+// weights; zero for f < 0 or a degenerate triangle).
+Eigen::Vector3d scan_normal_at(const TransferViseme& vis, const RowMatrixX3f& normals, int f, const Eigen::Vector3d& x) {
+  if (f < 0 || f >= vis.triangles->rows()) return Eigen::Vector3d::Zero();
+  const auto corner = [&](int c) { return vis.positions->row((*vis.triangles)(f, c)).transpose().cast<float>(); };
+  Eigen::Vector3f w;
+  closest_point_on_triangle(x.cast<float>(), corner(0), corner(1), corner(2), &w);
+  Eigen::Vector3d n = Eigen::Vector3d::Zero();
+  for (int c = 0; c < 3; ++c) n += w[c] * normals.row((*vis.triangles)(f, c)).transpose().cast<double>();
+  const double length = n.norm();
+  return length > 0 ? Eigen::Vector3d(n / length) : Eigen::Vector3d::Zero();
+}
+
 // Every other covered vertex (not `skip`: the rim and the lip band): its line cast into the scan, the hit
-// nearest to the origin within max_hit_distance either way. Returns the hits.
-int cast_lines(const RayCaster& caster, const std::vector<PredictedLine>& lines, const std::vector<std::uint8_t>& skip,
-               const NormalTransferOptions& opt, Eigen::MatrixX3d* pos, std::vector<std::uint8_t>* present) {
+// nearest to the origin within max_hit_distance either way; with onto_hit_plane, P′ moved onto the scan's
+// tangent plane at the hit. Returns the hits.
+int cast_lines(const RayCaster& caster, const TransferViseme& vis, const std::vector<PredictedLine>& lines,
+               const std::vector<std::uint8_t>& skip, const NormalTransferOptions& opt, Eigen::MatrixX3d* pos,
+               std::vector<std::uint8_t>* present) {
   const float max_t = static_cast<float>(opt.max_hit_distance);
+  const RowMatrixX3f normals = opt.onto_hit_plane ? vertex_normals(*vis.positions, *vis.triangles) : RowMatrixX3f();
   int hits = 0;
   for (Eigen::Index v = 0; v < static_cast<Eigen::Index>(lines.size()); ++v) {
     if (!lines[v].valid || skip[v]) continue;
     const Eigen::Vector3d& P = lines[v].origin;
     const Eigen::Vector3d& N = lines[v].direction;
     const Eigen::Vector3f o = P.cast<float>(), dir = N.cast<float>();
-    const float tp = caster.intersect(o, dir, max_t);
-    const float tn = caster.intersect(o, -dir, max_t);
+    int forward = -1, backward = -1;
+    const float tp = caster.intersect(o, dir, max_t, &forward);
+    const float tn = caster.intersect(o, -dir, max_t, &backward);
     if (!std::isfinite(tp) && !std::isfinite(tn)) continue;
     const double s = tp <= tn ? static_cast<double>(tp) : -static_cast<double>(tn);
-    pos->row(v) = (P + s * N).transpose();
+    const Eigen::Vector3d hit = P + s * N;
+    Eigen::Vector3d at = hit;
+    if (opt.onto_hit_plane) {
+      const Eigen::Vector3d n = scan_normal_at(vis, normals, tp <= tn ? forward : backward, hit);
+      if (n.squaredNorm() > 0) at = P - (P - hit).dot(n) * n;  // P′ onto the tangent plane at the hit
+    }
+    pos->row(v) = at.transpose();
     (*present)[v] = 1;
     ++hits;
   }
@@ -532,7 +563,7 @@ void match_viseme(const std::vector<TransferViseme>& visemes, int j, int referen
     }
     std::vector<std::uint8_t> skip = out.on_rim;
     for (Eigen::Index v = 0; v < V; ++v) skip[v] = skip[v] || out.inner_lip[v];
-    hits += cast_lines(caster, lines, skip, opt, &pos, &present);
+    hits += cast_lines(caster, vis, lines, skip, opt, &pos, &present);
   }
   const int counted = out.covered - out.inner_lip_count;
   out.hit_rate[j] = counted > 0 ? static_cast<double>(hits) / counted : 0.0;

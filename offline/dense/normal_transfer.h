@@ -42,6 +42,16 @@ struct NormalTransferOptions {
   // Search along the line from P′ = H′ + t·N′ (t the reference offset) rather than from H′: the same line,
   // but the nearest crossing is then the sheet of skin the reference point lay on.
   bool search_from_prediction = true;
+  // The matched point is P′ moved onto the plane of the scan triangle the line hit, not the hit itself: the
+  // line runs along the interpolated sparse normal, which leans against the scan's, so the hit lies off P′
+  // along the skin by (P′'s distance to the skin) × tan(the lean). The line still chooses the sheet of
+  // skin; the plane (the scan's smooth normal at the hit) keeps P′'s place on it. Measured on the moving
+  // region, entries against their true points (issue 13): on the sample they slid 0.98 mm RMS along the
+  // skin at the hits, where P′ itself is 0.77 mm off along it; the entries' error 1.03 → 0.87 mm (unseen-lips
+  // variant 1.14 → 1.03); the models' moving-region error 1.107 → 1.082 mm and 1.423 → 1.358 mm. Without
+  // the painted dots (untextured scans, the sparse meshes from the surface fit) 1.578 → 1.595 mm and
+  // 1.708 → 1.609 mm. The face normal of the hit triangle instead of the smooth one: 0.91 mm.
+  bool onto_hit_plane = true;
   // A vertex outside every facet may follow the nearest one extrapolated (α, β outside it), when its
   // point H is at most this far from the facet in its plane: the mouth rim and the lip band (below) always,
   // every other vertex with extrapolate_uncovered. Measured (issue 13): of the vertices that truly move more
@@ -56,10 +66,10 @@ struct NormalTransferOptions {
   // there (measured on the sample: rays from the rim hit the viseme's skin 1.5-7 mm from the true point,
   // most on rounded lips, the funnel rolls the rim outward). A rim vertex beyond the innermost markers
   // follows the nearest facet extrapolated (above), and in each viseme it takes the point of the
-  // viseme's boundary nearest to its line H′ + s·N′ (|s| ≤ max_hit_distance) when one lies within
-  // `rim_snap_mm` of it, on a boundary segment that runs the way the rim runs there (the other lip's
-  // boundary runs the opposite way: so the upper rim never snaps onto the lower lip). None there: the lips are closed at that point (touching, or welded into one surface
-  // by the scanner) and the rim is hidden between them, where no ray can see it; the ray's hit would be the
+  // viseme's boundary nearest to P′, on the boundary segments that pass within `rim_snap_mm` of its line
+  // H′ + s·N′ (|s| ≤ max_hit_distance) and run the way the rim runs there (the other lip's boundary runs
+  // the opposite way: so the upper rim never snaps onto the lower lip). None there: the lips are closed at
+  // that point (touching, or welded into one surface by the scanner) and the rim is hidden between them, where no ray can see it; the ray's hit would be the
   // visible skin in front, so the entry is left missing and the densification fills it from the visemes
   // that see it (issue 17).
   // The snapped places are then smoothed along the rim: each one's arc length along the scan's boundary

@@ -187,16 +187,17 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
 TEST_CASE("sample dataset: dense error at the same physical points over the moving region, against the floor") {
   const Sample& s = sample();
   const CorrespondenceMeasures c = report_correspondence(s, true_viseme_locations(s), "sample");
-  // Issue 13's target is 2x the floor; not reached. Measured: 1.107 mm RMS over 3606 moving vertices (0.533
-  // along the normal, 0.970 sliding), floor 0.284 mm, 3.90x. Before the scans' α and sparse meshes came from
+  // Issue 13's target is 2x the floor; not reached. Measured: 1.083 mm RMS over 3606 moving vertices (0.534
+  // along the normal, 0.943 sliding), floor 0.284 mm, 3.81x; 1.107 mm (0.970 sliding), 3.90x, before the
+  // matched points went onto the scans' tangent planes (normal_transfer.h: onto_hit_plane). Before the scans' α and sparse meshes came from
   // the painted dots (marker_dot_fit.h): 1.579 mm (0.727 / 1.402), floor 0.389 mm, 4.06x; 4.41x while the
   // lip band cast rays, 4.74x before the band and the extrapolated coverage edge. The printed ladder: with
   // true points at the transferred entries 0.902, every entry present 0.513, and no mode prior 0.286 (the
   // floor). So what is left is mostly the entries missing (72 % present: the lip band has none, and the
   // misses) that the prior fills.
   CHECK(c.moving > 1000);
-  CHECK(c.rms_mm <= 1.2);
-  CHECK(c.ratio() <= 4.2);
+  CHECK(c.rms_mm <= 1.14);
+  CHECK(c.ratio() <= 4.0);
 }
 
 TEST_CASE("sample dataset: leave-one-viseme-out errors") {
@@ -475,11 +476,14 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   // errors (median 0.6-1.0 mm) take it to 1.15 mm. Random scan noise explains about a quarter of that last
   // step (0.3 mm added to the true points gives 0.84 mm); the rest is systematic, and transferring from the
   // visemes' true marker positions does not remove it (tried: 1.04-1.28 mm).
-  CHECK(rms < 1.6);
-  CHECK(ratio < 170);
+  // Today: RMS 0.748 mm (0.873 before the matched points went onto the scans' tangent planes, 1.006 before
+  // the painted dots), ratio 85.
+  CHECK(rms < 0.85);
+  CHECK(ratio < 100);
   // Issue 13's target, the lip error at least halved (5.6 mm when it was filed, 5.53 before the lip band
-  // followed the rim): 2.72 mm (2.77 with the membrane fill of the band alone, 2.97 with the thin plate alone).
-  CHECK(lip_max_sum / F <= 2.8);
+  // followed the rim): 2.12 mm (2.18 before the tangent planes, 2.72 before the painted dots; 2.77 with the
+  // membrane fill of the band alone, 2.97 with the thin plate alone).
+  CHECK(lip_max_sum / F <= 2.4);
 }
 
 // The coverage border (densify.h): outside the solved vertices the displacement fades to zero over the

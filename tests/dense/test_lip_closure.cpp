@@ -115,13 +115,15 @@ TEST_CASE("unseen-lips variant with the lip-spanning triangles kept: /m/ closes 
 
 TEST_CASE("unseen-lips variant: dense error at the same physical points over the moving region, against the floor") {
   const CorrespondenceMeasures c = report_correspondence(variant(), true_viseme_locations(variant()), "unseen-lips variant");
-  // Issue 13's target is 2x the floor; not reached. Measured: 1.424 mm RMS (0.733 along the normal, 1.220
-  // sliding), floor 0.236 mm, 6.02x; ladder: true points at the transferred entries 0.869, every entry
-  // present 0.530, no prior 0.238; the transferred entries 1.11 mm from their true places, 72 % present.
+  // Issue 13's target is 2x the floor; not reached. Measured: 1.324 mm RMS (0.718 along the normal, 1.112
+  // sliding), floor 0.236 mm, 5.60x; ladder: true points at the transferred entries 0.871, every entry
+  // present 0.536, no prior 0.238; the transferred entries 1.00 mm from their true places, 72 % present.
+  // Before the matched points went onto the scans' tangent planes and the rim snapped to its predicted point
+  // (normal_transfer.h): 1.424 mm (1.220 sliding), 6.02x, the entries 1.11 mm off.
   // Before the scans' α and sparse meshes came from the painted dots (marker_dot_fit.h): 1.734 mm, floor
   // 0.519 mm, 3.34x: the error fell by a fifth, the floor (eq. 3 with this build's β) by half. 1.852 mm
   // while the band cast rays; before the band and the extrapolated coverage edge: 2.580 mm, 4.97x.
   CHECK(c.moving > 1000);
-  CHECK(c.rms_mm <= 1.5);
-  CHECK(c.ratio() <= 6.3);
+  CHECK(c.rms_mm <= 1.4);
+  CHECK(c.ratio() <= 5.9);
 }

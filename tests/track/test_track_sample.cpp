@@ -47,6 +47,9 @@ struct Fixture {
   fs::path model_file;
   int upper = -1, lower = -1;        // inner-lip midpoints (model vertices)
   int corner_l = -1, corner_r = -1;  // inner mouth corners
+  // How far apart the pair truly is in the /m/ scan (mm): closed lips still leave the two points apart,
+  // as the lips meet a little in front of them.
+  double true_closed_distance = 0;
 };
 
 int nearest_vertex(const SynthScan& reference, const FaceBasis& face, int ict_vertex) {
@@ -71,11 +74,14 @@ const Fixture& fixture() {
     o.assets_dir = default_assets_dir(assets());
     o.capture = "apfel";
     o.frames = 1200;
-    o.texture_size = 16;
+    o.texture_size = 512;  // the painted dots show (the build fits each scan to them, as on the sample)
     o.threads = 2;
     const SampleDataset data = synthesize_sample(o);
     std::vector<LabelledScan> scans;
-    for (const auto& s : data.scans) scans.push_back({s.label, s.label + ".ply", s.mesh});
+    for (const auto& s : data.scans) {
+      scans.push_back({s.label, s.label + ".ply", s.mesh});
+      scans.back().mesh.texture = data.texture.image;  // as write_sample pairs each scan with its PNG
+    }
     BuildOptions b;
     b.leave_one_out = false;
     const BuildResult build = build_dense_model(data.markers, scans, b);
@@ -87,6 +93,16 @@ const Fixture& fixture() {
     r.lower = nearest_vertex(reference, data.face, lm.inner_lower_mid);
     r.corner_l = nearest_vertex(reference, data.face, lm.inner_corner_left);
     r.corner_r = nearest_vertex(reference, data.face, lm.inner_corner_right);
+    for (const SynthScan& scan : data.scans) {
+      if (scan.label != "m") continue;
+      const RowMatrixX3f x = data.face.deformed(scan.weights);
+      const auto at = [&](int v) {
+        return data.face.surface_point(x, reference.location_triangles[size_t(v)],
+                                       reference.location_barycentrics.row(v).transpose());
+      };
+      r.true_closed_distance = (at(r.upper) - at(r.lower)).norm();
+    }
+    std::printf("  the pair in the /m/ scan (truth): %.3f mm apart\n", r.true_closed_distance);
     fs::remove_all(root());
     fs::create_directories(root());
     r.model_file = root() / "model.glb";
@@ -181,7 +197,9 @@ TEST_CASE("track (sample model): bilabials close the lips, vowels open them") {
     if (p == "a") open = std::max(open, d);
   }
   std::printf("bilabials: largest lip distance inside /p b m/ %.3f mm; widest /a/ %.2f mm\n", worst, open);
-  CHECK(worst < 1.0);
+  // Closed as far as the truth is (a model built before the dots gave 0.75 mm, closer than the scan itself).
+  REQUIRE(f.true_closed_distance > 0);
+  CHECK(worst < f.true_closed_distance + 0.3);
   CHECK(open > 5.0);  // the test would pass trivially if nothing opened
 }
 
@@ -503,7 +521,7 @@ TEST_CASE("densehead say: French and English through espeak-ng, the track as lon
     for (int i = 0; i < track.frame_count(); ++i) {
       const std::string& p = track.phonemes[size_t(i)];
       if (p == "b" || p == "p" || p == "m")
-        CHECK(lip_distance(f, track.coefficients.row(i).transpose()) < 1.0);
+        CHECK(lip_distance(f, track.coefficients.row(i).transpose()) < f.true_closed_distance + 0.3);
     }
     if (std::system("command -v praat_nogui > /dev/null 2>&1") == 0) {  // it opens in Praat
       const fs::path script = fs::path(DENSEHEAD_SOURCE_DIR) / "tests/formats/praat/intervals.praat";
