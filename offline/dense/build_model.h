@@ -4,7 +4,7 @@
 //   scans ─ fit_sparse_model_to_scan (per scan, in parallel) ─▶ T, α per viseme ─ the painted dots in
 //   the scans' textures (detect_marker_dots, fit_sparse_model_to_dots) ─▶ α, sparse mesh ─ register (T⁻¹) ─▶
 //   transfer_visemes (reference = --reference) ─▶ matched visemes ─ densify (β = α) ─▶ dense mean + modes
-//   ─▶ DenseModel (reference topology, UVs, texture; normal deltas per mode) + leave-one-viseme-out errors
+//   ─ the lip band's entries from that model (lip_band_entries), densify again ─▶ DenseModel (reference topology, UVs, texture; normal deltas per mode) + leave-one-viseme-out errors
 //   + the mouth opening of every viseme rebuilt through the model beside its scan's (mouth_opening.h).
 //
 // Nothing is read or written here: `densehead build` (player/cmd_build.cpp) reads the files (the scans with
@@ -22,6 +22,7 @@
 #include "common/mesh.h"
 #include "dense/densify.h"
 #include "dense/head_parts.h"
+#include "dense/lip_band_refit.h"
 #include "dense/marker_dot_fit.h"
 #include "dense/marker_dots.h"
 #include "dense/marker_paint_removal.h"
@@ -45,6 +46,8 @@ struct BuildOptions {
   MarkerDotFitOptions dot_fit;               // … matched to the markers (marker_dot_fit.h)
   NormalTransferOptions transfer;
   DensifyOptions densify;
+  bool refit_lip_band = true;                // the lip band's entries from the first model (lip_band_refit.h)
+  LipBandRefitOptions lip_band_refit;
   bool weight_visemes_by_fit = true;         // densify weights (median ICP RMS / RMS_i)², capped at 1
   bool leave_one_out = true;                 // leave-one-viseme-out errors (report)
   bool remove_marker_paint = true;           // the painted dots filled with skin in the model's texture
@@ -83,6 +86,7 @@ struct BuildResult {
   RowMatrixX3f reference_head;               // reference scan in the head frame
   MatchedVisemes matched;
   DensifyResult dense;
+  long lip_band_entries = 0, lip_band_candidates = 0;  // the band's entries from the first model, of those sought
   DensifyOptions densify_options;  // as used: the options' with the viseme weights and the mode prior filled in
   DenseModel model;
   PaintRemovalResult paint_removal;  // the painted dots taken out of the model's texture

@@ -265,6 +265,12 @@ json dense_json(const BuildResult& r) {
   dn["neighbour_threshold_mm"] = r.dense.neighbour_threshold_mm;
   dn["residual_threshold_mm"] = r.dense.residual_threshold_mm;
   dn["mode_roughness_mm"] = r.dense.mode_roughness_mm;
+  // The inner lip: its vertices, those filled between the rim and the skin beyond, and its entries found from
+  // the first model (lip_band_refit.h; 0 of 0 when that pass was off).
+  dn["lip_band"] = {{"vertices", r.matched.inner_lip_count},
+                    {"filled", r.dense.inner_lip_filled},
+                    {"entries_from_first_model", r.lip_band_entries},
+                    {"entries_sought", r.lip_band_candidates}};
   return dn;
 }
 

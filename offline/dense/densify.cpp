@@ -105,21 +105,24 @@ class PatternSolver {
 };
 
 // The pattern solvers of the final solve: the prior at its full weight on the skin, at `rim_prior_weight`
-// on the mouth rim (DensifyOptions).
+// on the mouth rim, at `inner_lip_prior_weight` on the inner lip where it has entries (DensifyOptions).
 class VertexSolvers {
  public:
   VertexSolvers(const MatchedVisemes& m, const Eigen::MatrixXd& beta, const DensifyOptions& opt)
-      : on_rim_(m.on_rim),
+      : on_rim_(m.on_rim), inner_lip_(m.inner_lip),
         skin_(beta, opt.viseme_weights, opt.ridge, &opt.prior_modes, opt.prior_weight),
-        rim_(beta, opt.viseme_weights, opt.ridge, &opt.prior_modes, opt.rim_prior_weight) {}
+        rim_(beta, opt.viseme_weights, opt.ridge, &opt.prior_modes, opt.rim_prior_weight),
+        lip_(beta, opt.viseme_weights, opt.ridge, &opt.prior_modes, opt.inner_lip_prior_weight) {}
   const Eigen::MatrixXd& design() const { return skin_.design(); }
   PatternSolver& of(Eigen::Index v) {
+    if (static_cast<size_t>(v) < inner_lip_.size() && inner_lip_[v]) return lip_;
     return static_cast<size_t>(v) < on_rim_.size() && on_rim_[v] ? rim_ : skin_;
   }
 
  private:
   const std::vector<std::uint8_t>& on_rim_;
-  PatternSolver skin_, rim_;
+  const std::vector<std::uint8_t>& inner_lip_;
+  PatternSolver skin_, rim_, lip_;
 };
 
 // Per-vertex least squares for mean + modes given β over the entries in `present`; fills mean/modes for

@@ -60,6 +60,13 @@ struct DensifyOptions {
   // the rim's fit ill-determined: 7.7 mm). The rest of the face keeps prior_weight (its reason: the spikes),
   // and so does the outlier test everywhere (see reject_by_residual).
   double rim_prior_weight = 1.0;
+  // The prior's weight on the inner lip (MatchedVisemes::inner_lip) where it has entries of its own (the
+  // build's second pass, lip_band_refit.h; its prior there is the first pass's fill). Its entries come from
+  // a model's prediction, so they are held closer to it than the skin's. Measured on the sample, weight 5 /
+  // 20 / 50: moving-region error 1.066 / 1.066 / 1.067 mm, whole-sequence lip error 2.18 / 2.14 / 2.12 mm
+  // (2.12 before the second pass); unseen-lips variant 1.261 / 1.266 / 1.273 mm, /o/ open 45 / 47 / 48 %
+  // (its scan 40 %), /u/ 14 / 15 / 16 % (8 %).
+  double inner_lip_prior_weight = 20.0;
   bool diagnostics = true;  // mode_roughness_mm and ill_conditioned (the leave-one-out models skip them)
   // Whether the two tests judge the mouth rim's entries too. They do not by default. A rim entry is the
   // viseme's own boundary, snapped onto a segment that runs the rim's way (normal_transfer.h), so it cannot

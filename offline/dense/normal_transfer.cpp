@@ -488,19 +488,6 @@ int snap_rim(const MouthRim& rim, const RowMatrixX3f& reference, const std::vect
   return hits;
 }
 
-// The scan's smooth normal at point x on its triangle f (its vertex normals blended by x's barycentric
-// weights; zero for f < 0 or a degenerate triangle).
-Eigen::Vector3d scan_normal_at(const TransferViseme& vis, const RowMatrixX3f& normals, int f, const Eigen::Vector3d& x) {
-  if (f < 0 || f >= vis.triangles->rows()) return Eigen::Vector3d::Zero();
-  const auto corner = [&](int c) { return vis.positions->row((*vis.triangles)(f, c)).transpose().cast<float>(); };
-  Eigen::Vector3f w;
-  closest_point_on_triangle(x.cast<float>(), corner(0), corner(1), corner(2), &w);
-  Eigen::Vector3d n = Eigen::Vector3d::Zero();
-  for (int c = 0; c < 3; ++c) n += w[c] * normals.row((*vis.triangles)(f, c)).transpose().cast<double>();
-  const double length = n.norm();
-  return length > 0 ? Eigen::Vector3d(n / length) : Eigen::Vector3d::Zero();
-}
-
 // Every other covered vertex (not `skip`: the rim and the lip band): its line cast into the scan, the hit
 // nearest to the origin within max_hit_distance either way; with onto_hit_plane, P′ moved onto the scan's
 // tangent plane at the hit. Returns the hits.
@@ -514,19 +501,12 @@ int cast_lines(const RayCaster& caster, const TransferViseme& vis, const std::ve
     if (!lines[v].valid || skip[v]) continue;
     const Eigen::Vector3d& P = lines[v].origin;
     const Eigen::Vector3d& N = lines[v].direction;
-    const Eigen::Vector3f o = P.cast<float>(), dir = N.cast<float>();
-    int forward = -1, backward = -1;
-    const float tp = caster.intersect(o, dir, max_t, &forward);
-    const float tn = caster.intersect(o, -dir, max_t, &backward);
-    if (!std::isfinite(tp) && !std::isfinite(tn)) continue;
-    const double s = tp <= tn ? static_cast<double>(tp) : -static_cast<double>(tn);
-    const Eigen::Vector3d hit = P + s * N;
-    Eigen::Vector3d at = hit;
-    if (opt.onto_hit_plane) {
-      const Eigen::Vector3d n = scan_normal_at(vis, normals, tp <= tn ? forward : backward, hit);
-      if (n.squaredNorm() > 0) at = P - (P - hit).dot(n) * n;  // P′ onto the tangent plane at the hit
-    }
-    pos->row(v) = at.transpose();
+    int triangle = -1;
+    const float s = caster.nearest_crossing(P.cast<float>(), N.cast<float>(), max_t, &triangle);
+    if (std::isnan(s)) continue;
+    const Eigen::Vector3d hit = P + static_cast<double>(s) * N;
+    pos->row(v) = (opt.onto_hit_plane ? onto_tangent_plane(P, hit, triangle, *vis.positions, *vis.triangles, normals)
+                                      : hit).transpose();
     (*present)[v] = 1;
     ++hits;
   }
@@ -570,6 +550,20 @@ void match_viseme(const std::vector<TransferViseme>& visemes, int j, int referen
 }
 
 }  // namespace
+
+Eigen::Vector3d onto_tangent_plane(const Eigen::Vector3d& p, const Eigen::Vector3d& hit, int f,
+                                   const RowMatrixX3f& positions, const RowMatrixX3i& triangles,
+                                   const RowMatrixX3f& normals) {
+  if (f < 0 || f >= triangles.rows()) return p;
+  const auto corner = [&](int c) { return Eigen::Vector3f(positions.row(triangles(f, c)).transpose()); };
+  Eigen::Vector3f w;
+  closest_point_on_triangle(hit.cast<float>(), corner(0), corner(1), corner(2), &w);
+  Eigen::Vector3d n = Eigen::Vector3d::Zero();
+  for (int c = 0; c < 3; ++c) n += w[c] * normals.row(triangles(f, c)).transpose().cast<double>();
+  if (n.norm() == 0) return p;
+  n.normalize();
+  return p - (p - hit).dot(n) * n;
+}
 
 MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int reference,
                                 const SparseTriangles& tris, const NormalTransferOptions& opt, int threads) {

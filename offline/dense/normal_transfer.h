@@ -112,6 +112,13 @@ std::vector<FacetCoordinates> attach_to_sparse_mesh(const RowMatrixX3f& vertices
                                                     const NormalTransferOptions& options = {}, int threads = 2,
                                                     const std::vector<std::uint8_t>* extrapolate = nullptr);
 
+// Point p moved onto the scan's tangent plane at `hit`, a point of its triangle f (the smooth normal there:
+// the scan's vertex `normals` blended by the hit's barycentric weights); p itself where that normal vanishes
+// or f < 0. The matched point of a line through p that crossed the scan at `hit` (onto_hit_plane above).
+Eigen::Vector3d onto_tangent_plane(const Eigen::Vector3d& p, const Eigen::Vector3d& hit, int f,
+                                   const RowMatrixX3f& positions, const RowMatrixX3i& triangles,
+                                   const RowMatrixX3f& normals);
+
 // One viseme as seen by the transfer: its fitted sparse shape and its scan, both in the head frame.
 struct TransferViseme {
   Eigen::MatrixX3d sparse;  // N × 3, fitted sparse mesh X̄ + U α

@@ -3,7 +3,10 @@
 
 #include <embree3/rtcore.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
+#include <limits>
 #include <string>
 
 #include "common/error.h"
@@ -68,6 +71,17 @@ float RayCaster::intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, f
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::numeric_limits<float>::infinity();
   if (triangle) *triangle = static_cast<int>(rh.hit.primID);
   return rh.ray.tfar;
+}
+
+float RayCaster::nearest_crossing(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float max_t, int* triangle) const {
+  // Each way from a little behind the origin, so that an origin on the surface itself crosses it (t = 0).
+  const float back = 1e-4f * std::max(1.0f, max_t);
+  int forward = -1, backward = -1;
+  const float tp = intersect(o - back * d, d, max_t + back, &forward) - back;
+  const float tn = intersect(o + back * d, -d, max_t + back, &backward) - back;
+  if (!std::isfinite(tp) && !std::isfinite(tn)) return std::numeric_limits<float>::quiet_NaN();
+  if (triangle) *triangle = tp <= tn ? forward : backward;
+  return tp <= tn ? tp : -tn;
 }
 
 }  // namespace dh

@@ -24,6 +24,11 @@ class RayCaster {
   // units). Returns t, or +inf when nothing is hit. `triangle` gets the triangle id when given.
   float intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, float max_t,
                   int* triangle = nullptr) const;
+  // The crossing of the line origin + t·direction nearest to the origin, either way, |t| ≤ max_t: signed t,
+  // or NaN when the line meets nothing there (an origin on the surface crosses it at t = 0). `triangle`
+  // gets the crossed triangle when given.
+  float nearest_crossing(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, float max_t,
+                         int* triangle = nullptr) const;
 
  private:
   RTCDeviceTy* device_ = nullptr;

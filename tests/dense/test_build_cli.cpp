@@ -283,7 +283,7 @@ TEST_CASE("build --sparse: the model built from sparse.json is the model of the 
   CHECK(contains(neither.output, "--markers (a capture) or --sparse"));
 }
 
-TEST_CASE("build: the painted dots in the scans' textures give their coefficients and leave the model's texture, --no-marker-dots and --keep-marker-paint keep them") {
+TEST_CASE("build: the painted dots in the scans' textures give their coefficients and leave the model's texture, the lip band is looked for from the first model, and --no-marker-dots, --keep-marker-paint, --no-lip-band-refit turn each off") {
   const fs::path scans = scan_folder("marker_dots", {"a", "i", "u", "m"}, true);
   const fs::path dir = root() / "marker_dots";
   auto build_with = [&](const std::string& name, const std::string& extra) {
@@ -298,9 +298,23 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
     return std::make_pair(r.output, nlohmann::json::parse(f));
   };
   const auto [with_output, with] = build_with("dots", "");
-  const auto [without_output, without] = build_with("no_dots", " --no-marker-dots --keep-marker-paint");
+  const auto [without_output, without] =
+      build_with("no_dots", " --no-marker-dots --keep-marker-paint --no-lip-band-refit");
   CHECK(contains(with_output, "marker dots: α from the painted dots on 4 of 4 scans"));
   CHECK_FALSE(contains(without_output, "marker dots:"));
+  // The lip band's second pass (lip_band_refit.h): its vertices look for their skin in the 3 other scans.
+  // Here 1271 of 2340 are found: with 2 modes from 4 scans the first model lies further from the rounded
+  // /u/ than the 4 mm it looks (the sample's 7 modes from 15 scans: 93 %).
+  const auto& band = with["dense"]["lip_band"];
+  INFO("lip band: " << band.dump());
+  CHECK(band["vertices"].get<int>() > 100);
+  CHECK(band["entries_sought"].get<long>() >= 3L * 100);
+  CHECK(band["entries_from_first_model"].get<long>() > band["entries_sought"].get<long>() / 3);
+  CHECK(band["entries_from_first_model"].get<long>() <= band["entries_sought"].get<long>());
+  CHECK(contains(with_output, "lip band: "));
+  CHECK(without["dense"]["lip_band"]["entries_sought"].get<long>() == 0);
+  CHECK(without["dense"]["lip_band"]["entries_from_first_model"].get<long>() == 0);
+  CHECK_FALSE(contains(without_output, "lip band: "));
   // The model's texture: the dots filled with skin, or kept.
   CHECK(with["marker_paint_removal"]["dots"].get<int>() >= 200);
   CHECK(contains(with_output, "painted dots filled with the skin around them"));

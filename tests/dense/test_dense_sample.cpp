@@ -163,6 +163,11 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
   const LipClosureReport r = report_lip_closure(s, truth, rim, a, m, "sample");
   print_rim_entries(s, truth, rim, m);
   print_rim_ladder(s, truth, rim, m);
+  // The lip band's second pass (lip_band_refit.h) finds most of its skin from the first model.
+  std::printf("  lip band: %ld of %ld entries found from the first model, %d of %d vertices left to the fill\n",
+              s.build.lip_band_entries, s.build.lip_band_candidates, s.build.dense.inner_lip_filled,
+              s.build.matched.inner_lip_count);
+  CHECK(s.build.lip_band_entries >= 0.9 * static_cast<double>(s.build.lip_band_candidates));
   // The rounded visemes open further than their scans (u 29 / 9 %, y 26 / 12 %): the printed ladders put it
   // in the lip band's fill (u: 26 % with the rim at its true place, 11 % with the whole 10 mm band there).
   for (const char* l : {"u", "y", "o"}) print_opening_with_true_band(s, truth, viseme_index(s, l));
@@ -173,31 +178,35 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
   // dots (marker_dot_fit.h). Since then the floor is 0.21 mm (β closer to the truth; the floor is eq. 3 with
   // this build's β) and the rim 0.68 mm, 3.33x: the rim's own error hardly moved, its floor did. With the
   // rim's prior weight 0.1 instead of 1: 0.62 mm, 3.0x, but the whole-sequence lip error 2.18 -> 2.49 mm.
-  // What is left (the printed ladder): the transferred rim entries' own error, most of it along the rim.
+  // Now 0.67 mm, 3.26x (the rim snapping to the boundary point nearest its prediction). What is left (the
+  // printed ladder): the rim entries' own error, most of it along the rim, and the prior: with every rim
+  // entry at its true place the rim at /m/ is 0.54 mm at prior weight 1, 0.43 at 0.3, 0.32 at 0.1 and 0.17
+  // without; with the entries as they are, 0.67 / 0.63 / 0.59 / 0.59 mm. So 2x (0.42 mm) needs both.
   // Earlier: with the rim's entries judged by the outlier tests (9 of 74 good ones dropped at /m/) 0.79 mm;
   // over 83 "rim" vertices, the rim snapping onto either lip: 1.23 mm, 87 %; before the rim followed the
   // scans' boundary: 2.84 mm on the 74 vertices of the ICT opening.
-  CHECK(r.rim.error_rms_mm <= 0.75);
-  CHECK(r.rim.error_rms_mm <= 3.6 * r.rim.floor_rms_mm);
-  // The open visemes (scan ≥ 30 %) keep openings close to their scans' (e 50/46, 9 55/55, S 35/35 %). The
-  // rounded ones under 30 % open further: u 18/9, y 18/12 (29/9 and 26/12 before the dots).
+  CHECK(r.rim.error_rms_mm <= 0.72);
+  CHECK(r.rim.error_rms_mm <= 3.45 * r.rim.floor_rms_mm);
+  // The open visemes (scan ≥ 30 %) keep openings close to their scans' (e 50/46, 9 55/55, S 34/35 %). The
+  // rounded ones under 30 % open further: u 17/9, y 17/12 (29/9 and 26/12 before the dots).
   CHECK(r.worst_open_difference <= 0.12);
 }
 
 TEST_CASE("sample dataset: dense error at the same physical points over the moving region, against the floor") {
   const Sample& s = sample();
   const CorrespondenceMeasures c = report_correspondence(s, true_viseme_locations(s), "sample");
-  // Issue 13's target is 2x the floor; not reached. Measured: 1.083 mm RMS over 3606 moving vertices (0.534
-  // along the normal, 0.943 sliding), floor 0.284 mm, 3.81x; 1.107 mm (0.970 sliding), 3.90x, before the
-  // matched points went onto the scans' tangent planes (normal_transfer.h: onto_hit_plane). Before the scans' α and sparse meshes came from
+  // Issue 13's target is 2x the floor; not reached. Measured: 1.066 mm RMS over 3606 moving vertices (0.495
+  // along the normal, 0.944 sliding), floor 0.284 mm, 3.75x; 1.083 mm before the lip band's second pass
+  // (lip_band_refit.h); 1.107 mm (0.970 sliding), 3.90x, before the matched points went onto the scans'
+  // tangent planes (normal_transfer.h: onto_hit_plane). Before the scans' α and sparse meshes came from
   // the painted dots (marker_dot_fit.h): 1.579 mm (0.727 / 1.402), floor 0.389 mm, 4.06x; 4.41x while the
   // lip band cast rays, 4.74x before the band and the extrapolated coverage edge. The printed ladder: with
   // true points at the transferred entries 0.902, every entry present 0.513, and no mode prior 0.286 (the
   // floor). So what is left is mostly the entries missing (72 % present: the lip band has none, and the
   // misses) that the prior fills.
   CHECK(c.moving > 1000);
-  CHECK(c.rms_mm <= 1.14);
-  CHECK(c.ratio() <= 4.0);
+  CHECK(c.rms_mm <= 1.12);
+  CHECK(c.ratio() <= 3.95);
 }
 
 TEST_CASE("sample dataset: leave-one-viseme-out errors") {
@@ -476,13 +485,13 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   // errors (median 0.6-1.0 mm) take it to 1.15 mm. Random scan noise explains about a quarter of that last
   // step (0.3 mm added to the true points gives 0.84 mm); the rest is systematic, and transferring from the
   // visemes' true marker positions does not remove it (tried: 1.04-1.28 mm).
-  // Today: RMS 0.748 mm (0.873 before the matched points went onto the scans' tangent planes, 1.006 before
-  // the painted dots), ratio 85.
+  // Today: RMS 0.738 mm (0.748 before the lip band's second pass, 0.873 before the matched points went onto
+  // the scans' tangent planes, 1.006 before the painted dots), ratio 83.
   CHECK(rms < 0.85);
   CHECK(ratio < 100);
   // Issue 13's target, the lip error at least halved (5.6 mm when it was filed, 5.53 before the lip band
-  // followed the rim): 2.12 mm (2.18 before the tangent planes, 2.72 before the painted dots; 2.77 with the
-  // membrane fill of the band alone, 2.97 with the thin plate alone).
+  // followed the rim): 2.14 mm (2.12 before the lip band's second pass, 2.18 before the tangent planes, 2.72
+  // before the painted dots; 2.77 with the membrane fill of the band alone, 2.97 with the thin plate alone).
   CHECK(lip_max_sum / F <= 2.4);
 }
 

@@ -74,7 +74,8 @@ void check_lips_close(const BuiltSample& s, const char* name, double m_open_boun
   // band's outer boundary moves with facets across the gap, so the slit stays: not closed.
   CHECK(r.m_open <= m_open_bound);
   // Since the scans' α and sparse meshes come from the painted dots (marker_dot_fit.h): 0.76 mm (1.77x the
-  // floor, now 0.43 mm); kept 0.75 mm (1.76x), and /m/ 1 % open there (8.5 % before).
+  // floor, now 0.43 mm); kept 0.75 mm (1.76x), and /m/ 1 % open there (8.5 % before). Now 0.78 mm (1.84x),
+  // kept 0.74 mm (1.75x), /m/ still 1 % open there.
   CHECK(r.rim.error_rms_mm <= 0.85);
   CHECK(r.rim.error_rms_mm <= 1.9 * r.rim.floor_rms_mm);
   CHECK(r.rim.within_2mm >= 0.98);
@@ -115,15 +116,16 @@ TEST_CASE("unseen-lips variant with the lip-spanning triangles kept: /m/ closes 
 
 TEST_CASE("unseen-lips variant: dense error at the same physical points over the moving region, against the floor") {
   const CorrespondenceMeasures c = report_correspondence(variant(), true_viseme_locations(variant()), "unseen-lips variant");
-  // Issue 13's target is 2x the floor; not reached. Measured: 1.324 mm RMS (0.718 along the normal, 1.112
-  // sliding), floor 0.236 mm, 5.60x; ladder: true points at the transferred entries 0.871, every entry
-  // present 0.536, no prior 0.238; the transferred entries 1.00 mm from their true places, 72 % present.
+  // Issue 13's target is 2x the floor; not reached. Measured: 1.266 mm RMS (0.553 along the normal, 1.139
+  // sliding), floor 0.236 mm, 5.36x; ladder: true points at the transferred entries 0.789, every entry
+  // present 0.529, no prior 0.238; the entries 1.13 mm from their true places, 90 % present (the lip band's
+  // from the first model included, lip_band_refit.h). Before that second pass: 1.324 mm, 5.60x.
   // Before the matched points went onto the scans' tangent planes and the rim snapped to its predicted point
   // (normal_transfer.h): 1.424 mm (1.220 sliding), 6.02x, the entries 1.11 mm off.
   // Before the scans' α and sparse meshes came from the painted dots (marker_dot_fit.h): 1.734 mm, floor
   // 0.519 mm, 3.34x: the error fell by a fifth, the floor (eq. 3 with this build's β) by half. 1.852 mm
   // while the band cast rays; before the band and the extrapolated coverage edge: 2.580 mm, 4.97x.
   CHECK(c.moving > 1000);
-  CHECK(c.rms_mm <= 1.4);
-  CHECK(c.ratio() <= 5.9);
+  CHECK(c.rms_mm <= 1.33);
+  CHECK(c.ratio() <= 5.6);
 }

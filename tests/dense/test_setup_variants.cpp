@@ -67,7 +67,7 @@ void check_variant(const Variant& v) {
               "the floor)\n",
               v.name, s.data.head.max_angle_deg, s.data.head.max_translation_mm, sparse_ratio, 100 * lowest_hit_rate,
               100 * lips.m_open, lips.rim.error_rms_mm, lips.rim.error_rms_mm / lips.rim.floor_rms_mm, c.rms_mm, c.ratio());
-  // Bounds reached (figures in the printed line; the bundled sample: 1.083 mm, 3.81x, /m/ 0 %, rim 0.67 mm).
+  // Bounds reached (figures in the printed line; the bundled sample: 1.066 mm, 3.75x, /m/ 0 %, rim 0.67 mm).
   // The rim at /m/ is bounded in mm: its floor (eq. 3 with the build's β, from true points) ranges from 0.04
   // mm (x 1.2) to 0.25 mm since the scans' α come from the painted dots, so its ratio says more about the
   // floor than about the rim (2.5x-18x; 0.9x-2.3x before, with floors of 0.28-0.45 mm).
@@ -86,7 +86,9 @@ void check_variant(const Variant& v) {
 // fast 1.570 / 1.114 mm (4.41x / 4.20x), x 0.8 1.136 / 0.842 mm (2.93x / 4.08x), x 1.1 1.744 / 1.191 mm
 // (3.69x / 4.23x), x 1.2 1.907 / 1.543 mm (3.82x / 7.50x), metres 1.575 / 1.079 mm (4.43x / 4.23x). Since the
 // matched points go onto the scans' tangent planes (NormalTransferOptions::onto_hit_plane): fast 1.090 mm
-// (4.11x), x 0.8 0.834 (4.04x), x 1.1 1.138 (4.04x), x 1.2 1.467 (7.13x), metres 1.061 (4.16x).
+// (4.11x), x 0.8 0.834 (4.04x), x 1.1 1.138 (4.04x), x 1.2 1.467 (7.13x), metres 1.061 (4.16x); and with the
+// lip band's second pass (lip_band_refit.h): 1.073 (4.04x), 0.809 (3.92x), 1.122 (3.98x), 1.458 (7.08x),
+// 1.044 mm (4.09x).
 TEST_CASE("fast head motion (4x faster, twice as large): the whole pipeline against its truth") {
   check_variant({"fast head motion", 4.0, 2.0, 1.0});
 }
