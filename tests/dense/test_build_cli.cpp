@@ -304,7 +304,7 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
   CHECK_FALSE(contains(without_output, "marker dots:"));
   // The lip band's second pass (lip_band_refit.h): its vertices look for their skin in the 3 other scans.
   // Here 1271 of 2340 are found: with 2 modes from 4 scans the first model lies further from the rounded
-  // /u/ than the 4 mm it looks (the sample's 7 modes from 15 scans: 93 %).
+  // /u/ than the 4 mm it looks (the sample's 7 modes from 15 scans: 94 %).
   const auto& band = with["dense"]["lip_band"];
   INFO("lip band: " << band.dump());
   CHECK(band["vertices"].get<int>() > 100);
