@@ -32,9 +32,10 @@ long band_entries_of_viseme(const DensifyResult& first, const Eigen::VectorXd& b
   long found = 0;
   for (int v : candidates) {
     const Eigen::Vector3f P = shape.row(v).transpose(), N = model_normals.row(v).transpose();
+    if (N.squaredNorm() == 0) continue;  // a vertex in no triangle: no direction to look along
     int triangle = -1;
     const float t = caster.nearest_crossing(P, N, static_cast<float>(reach_mm), &triangle);
-    if (std::isnan(t) || N.squaredNorm() == 0) continue;
+    if (std::isnan(t)) continue;
     const Eigen::Vector3d hit = (P + t * N).cast<double>();
     positions->row(v) =
         onto_tangent_plane(P.cast<double>(), hit, triangle, *viseme.positions, *viseme.triangles, scan_normals)
