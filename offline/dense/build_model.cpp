@@ -249,8 +249,7 @@ void leave_one_viseme_out(const Eigen::MatrixXd& alpha, const RowMatrixX3i& ref_
                           const std::vector<std::unique_ptr<MeshSurface>>& surfaces, int threads, BuildResult* r) {
   const int d = static_cast<int>(alpha.rows()), q = static_cast<int>(alpha.cols());
   DensifyOptions lo = r->densify_options;
-  lo.falloff_width = 0;  // the solved vertices are what is measured
-  lo.smoothing_iterations = 0;
+  lo.extension_length_mm = 0;  // the solved vertices are what is measured
   // The outliers were found with every viseme; the held-out models reuse that cleaned presence (a
   // held-out viseme is not scored against entries the full build already discarded as mis-transfers).
   lo.reject_outliers = false;

@@ -7,18 +7,19 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
-#include <limits>
 #include <map>
-#include <queue>
 
 #include "common/dense_decompositions.h"
 #include "common/linear_shape.h"
 #include "common/error.h"
+#include "common/harmonic_extension.h"
+#include "common/mesh_adjacency.h"
 
 namespace dh {
 namespace {
 
 using Presence = std::vector<std::vector<std::uint8_t>>;  // d × V
+using Neighbours = std::vector<std::vector<int>>;  // V: the reference mesh's edge graph (mesh_adjacency.h)
 
 std::uint64_t mask_of(const Presence& present, Eigen::Index v) {
   std::uint64_t mask = 0;
@@ -269,34 +270,6 @@ void refine_beta(const MatchedVisemes& m, const Presence& present, const std::ve
   }
 }
 
-// The reference mesh's adjacency: per vertex its edges with their lengths (the fall-off's surface
-// distance) and its neighbours without repeats (test 1, the roughness measure).
-struct MeshAdjacency {
-  std::vector<std::vector<std::pair<int, double>>> edges;  // V: (neighbour, edge length mm)
-  std::vector<std::vector<int>> neighbours;                // V: sorted, unique
-};
-
-MeshAdjacency mesh_adjacency(const RowMatrixX3f& reference, const RowMatrixX3i& triangles) {
-  const Eigen::Index V = reference.rows();
-  MeshAdjacency mesh;
-  mesh.edges.resize(V);
-  mesh.neighbours.resize(V);
-  for (Eigen::Index f = 0; f < triangles.rows(); ++f)
-    for (int e = 0; e < 3; ++e) {
-      const int a = triangles(f, e), b = triangles(f, (e + 1) % 3);
-      const double len = (reference.row(a) - reference.row(b)).cast<double>().norm();
-      mesh.edges[a].emplace_back(b, len);
-      mesh.edges[b].emplace_back(a, len);
-    }
-  for (Eigen::Index v = 0; v < V; ++v) {
-    std::vector<int>& nb = mesh.neighbours[v];
-    for (const auto& edge : mesh.edges[v]) nb.push_back(edge.first);
-    std::sort(nb.begin(), nb.end());
-    nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
-  }
-  return mesh;
-}
-
 // Which vertices eq. 3 is solved for: present in at least min_visemes visemes, and (with min_rcond) a
 // normal matrix conditioned well enough. Counts the solved and the ill-conditioned ones into r.
 void mark_solved(const Eigen::MatrixXd& alpha, const Presence& present, const std::vector<int>& count,
@@ -339,83 +312,30 @@ std::vector<double> mode_roughness(const DensifyResult& r, const std::vector<std
   return roughness;
 }
 
-// Surface distance (Dijkstra along edges, up to `width` mm) from every vertex to the nearest solved one,
-// and which solved vertex that is (−1 beyond the width).
-void distance_to_solved(const MeshAdjacency& mesh, const std::vector<std::uint8_t>& solved, double width,
-                        std::vector<double>* dist, std::vector<int>* source) {
-  const size_t V = solved.size();
-  dist->assign(V, std::numeric_limits<double>::infinity());
-  source->assign(V, -1);
-  using Item = std::pair<double, int>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
-  for (size_t v = 0; v < V; ++v)
-    if (solved[v]) (*dist)[v] = 0, (*source)[v] = static_cast<int>(v), heap.emplace(0.0, static_cast<int>(v));
-  while (!heap.empty()) {
-    const auto [dv, v] = heap.top();
-    heap.pop();
-    if (dv > (*dist)[v] || dv > width) continue;
-    for (const auto& [u, len] : mesh.edges[v])
-      if (dv + len < (*dist)[u] || (dv + len == (*dist)[u] && (*source)[v] < (*source)[u])) {
-        (*dist)[u] = dv + len;
-        (*source)[u] = (*source)[v];
-        heap.emplace((*dist)[u], u);
-      }
-  }
-}
-
-// The fall-off outside the solved region (densify.h): each band vertex takes the displacement (mean −
-// reference, and the modes) of its nearest solved vertex, smoothed over the band, scaled by a smoothstep of
-// its surface distance; beyond the band the reference with zero modes. Fills r.weight.
-void fade_outside_solved(const RowMatrixX3f& reference, const MeshAdjacency& mesh, const DensifyOptions& opt,
-                         DensifyResult* r) {
+// Past the solved region (densify.h): the solved displacement (mean − reference, and the modes) extended
+// over every other vertex by the screened Laplace equation (harmonic_extension.h), decaying over
+// opt.extension_length_mm; r.weight is the same extension of the solved vertices' 1. Measured (issue 13):
+// of the sample's 3606 moving vertices 263 lie outside the solved region, most of them on the jaw line
+// below the ear beyond any marker; the 10 mm smoothstep fall-off this replaces left them 2.31 mm RMS from
+// their true places (1.98 mm sliding), the extension 0.83 mm.
+void extend_beyond_solved(const RowMatrixX3f& reference, const RowMatrixX3i& triangles, const DensifyOptions& opt,
+                          DensifyResult* r) {
   const Eigen::Index V = reference.rows();
   const int q = static_cast<int>(r->modes.cols());
-  std::vector<double> dist;
-  std::vector<int> source;
-  distance_to_solved(mesh, r->solved, opt.falloff_width, &dist, &source);
-  const int cols = 3 + 3 * q;  // displacement of the mean + the mode vectors, per vertex
-  Eigen::MatrixXd disp = Eigen::MatrixXd::Zero(V, cols);
-  auto pack = [&](Eigen::Index v) {
-    Eigen::VectorXd x(cols);
-    x.head<3>() = (r->mean.row(v) - reference.row(v).cast<double>()).transpose();
-    for (int k = 0; k < q; ++k) x.segment<3>(3 + 3 * k) = r->modes.block<3, 1>(3 * v, k);
-    return x;
-  };
-  std::vector<std::uint8_t> band(V, 0);
+  const int cols = 1 + 3 + 3 * q;  // the weight, the displacement of the mean, the mode vectors
+  Eigen::MatrixXd x = Eigen::MatrixXd::Zero(V, cols);
   for (Eigen::Index v = 0; v < V; ++v) {
-    if (r->solved[v]) {
-      disp.row(v) = pack(v).transpose();
-    } else if (source[v] >= 0 && dist[v] < opt.falloff_width) {
-      disp.row(v) = pack(source[v]).transpose();
-      band[v] = 1;
-    }
+    if (!r->solved[v]) continue;
+    x(v, 0) = 1;
+    x.block<1, 3>(v, 1) = r->mean.row(v) - reference.row(v).cast<double>();
+    for (int k = 0; k < q; ++k) x.block<1, 3>(v, 4 + 3 * k) = r->modes.block<3, 1>(3 * v, k).transpose();
   }
-  for (int it = 0; it < opt.smoothing_iterations; ++it) {
-    Eigen::MatrixXd next = disp;
-    for (Eigen::Index v = 0; v < V; ++v) {
-      if (!band[v] || mesh.edges[v].empty()) continue;
-      Eigen::RowVectorXd acc = Eigen::RowVectorXd::Zero(cols);
-      for (const auto& edge : mesh.edges[v]) acc += disp.row(edge.first);
-      next.row(v) = acc / static_cast<double>(mesh.edges[v].size());
-    }
-    disp.swap(next);
-  }
-  r->weight = Eigen::VectorXd::Zero(V);
+  extend_harmonically(triangles, r->solved, &reference, {.decay_length_mm = opt.extension_length_mm}, &x);
+  r->weight = x.col(0);
   for (Eigen::Index v = 0; v < V; ++v) {
-    if (r->solved[v]) {
-      r->weight[v] = 1;
-      continue;
-    }
-    if (!band[v]) {
-      r->mean.row(v) = reference.row(v).cast<double>();
-      r->modes.middleRows(3 * v, 3).setZero();
-      continue;
-    }
-    const double s = std::clamp(1 - dist[v] / opt.falloff_width, 0.0, 1.0);
-    const double w = s * s * (3 - 2 * s);  // smoothstep: zero slope at both ends of the band
-    r->weight[v] = w;
-    r->mean.row(v) = reference.row(v).cast<double>() + w * disp.block<1, 3>(v, 0);
-    for (int k = 0; k < q; ++k) r->modes.block<3, 1>(3 * v, k) = w * disp.block<1, 3>(v, 3 + 3 * k).transpose();
+    if (r->solved[v]) continue;
+    r->mean.row(v) = reference.row(v).cast<double>() + x.block<1, 3>(v, 1);
+    for (int k = 0; k < q; ++k) r->modes.block<3, 1>(3 * v, k) = x.block<1, 3>(v, 4 + 3 * k).transpose();
   }
 }
 
@@ -429,7 +349,7 @@ struct LaplacianRows {
 };
 
 LaplacianRows laplacian_rows(const std::vector<int>& rows, const std::vector<int>& unknown,
-                             const std::vector<std::uint8_t>& solved, const MeshAdjacency& mesh, int free_count,
+                             const std::vector<std::uint8_t>& solved, const Neighbours& neighbours, int free_count,
                              const std::function<Eigen::RowVectorXd(int)>& value, int cols) {
   std::vector<Eigen::Triplet<double>> entries;
   LaplacianRows out;
@@ -437,7 +357,7 @@ LaplacianRows laplacian_rows(const std::vector<int>& rows, const std::vector<int
   for (size_t i = 0; i < rows.size(); ++i) {
     const int w = rows[i], row = static_cast<int>(i);
     double degree = 0;
-    for (int u : mesh.neighbours[w]) {
+    for (int u : neighbours[w]) {
       if (unknown[u] >= 0) entries.emplace_back(row, unknown[u], -1.0), degree += 1;
       else if (solved[u]) out.b.row(row) += value(u), degree += 1;
     }
@@ -456,7 +376,7 @@ LaplacianRows laplacian_rows(const std::vector<int>& rows, const std::vector<int
 // + λ·xᵀL x (membrane: it keeps the fill from overshooting where the two sides disagree), λ =
 // DensifyOptions::inner_lip_membrane_weight. Normal equations (LᵀL + λ L_ff) x = Lᵀb + λ b_ff, one sparse
 // Cholesky solve for all 3 + 3q columns. The vertices count as solved afterwards.
-void fill_inner_lip(const MatchedVisemes& m, const RowMatrixX3f& reference, const MeshAdjacency& mesh,
+void fill_inner_lip(const MatchedVisemes& m, const RowMatrixX3f& reference, const Neighbours& neighbours,
                     double membrane_weight, DensifyResult* r) {
   const Eigen::Index V = reference.rows();
   const int q = static_cast<int>(r->modes.cols()), cols = 3 + 3 * q;
@@ -475,12 +395,12 @@ void fill_inner_lip(const MatchedVisemes& m, const RowMatrixX3f& reference, cons
   std::vector<std::uint8_t> listed(V, 0);
   for (int v : free) {
     listed[v] = 1, rows.push_back(v);
-    for (int u : mesh.neighbours[v])
+    for (int u : neighbours[v])
       if (!listed[u] && (unknown[u] >= 0 || r->solved[u])) listed[u] = 1, rows.push_back(u);
   }
   const int n = static_cast<int>(free.size());
-  const LaplacianRows thin_plate = laplacian_rows(rows, unknown, r->solved, mesh, n, displacement, cols);
-  const LaplacianRows membrane = laplacian_rows(free, unknown, r->solved, mesh, n, displacement, cols);
+  const LaplacianRows thin_plate = laplacian_rows(rows, unknown, r->solved, neighbours, n, displacement, cols);
+  const LaplacianRows membrane = laplacian_rows(free, unknown, r->solved, neighbours, n, displacement, cols);
   Eigen::SparseMatrix<double> normal = thin_plate.A.transpose() * thin_plate.A;
   normal += membrane_weight * membrane.A;
   Eigen::SparseMatrix<double> guard(n, n);  // a piece with no solved neighbour gets zero, not a singular system
@@ -513,9 +433,9 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
   const int min_visemes = opt.min_visemes > 0 ? opt.min_visemes : std::min(d, q + 2);
   DensifyResult r;
   // (A plain solve needs no mesh: the leave-one-out models skip it.)
-  const bool need_mesh = opt.reject_outliers || opt.diagnostics || opt.falloff_width > 0 ||
+  const bool need_mesh = opt.reject_outliers || opt.diagnostics ||
                          std::find(m.inner_lip.begin(), m.inner_lip.end(), 1) != m.inner_lip.end();
-  const MeshAdjacency mesh = need_mesh ? mesh_adjacency(reference, triangles) : MeshAdjacency{};
+  const Neighbours neighbours = need_mesh ? vertex_neighbours(triangles, V) : Neighbours{};
 
   // The entries: the transfer's, less the outliers. Without a prior, dropping entries can leave a vertex's
   // fit ill-determined (worse than the outlier it removes: the synthetic test's inner-lip RMS doubles), so
@@ -527,7 +447,7 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
   r.rejected_neighbour.assign(d, 0);
   r.rejected_residual.assign(d, 0);
   if (opt.reject_outliers && opt.prior_modes.size() > 0) {
-    reject_by_neighbours(m, reference, mesh.neighbours, opt, min_visemes, &present, &count, &r);
+    reject_by_neighbours(m, reference, neighbours, opt, min_visemes, &present, &count, &r);
     reject_by_residual(m, alpha, opt, min_visemes, &present, &count, &r);
   }
   r.viseme_count = count;
@@ -543,12 +463,12 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
     refine_beta(m, present, r.solved, r.mean, r.modes, &r.beta);
     r.residual_history.push_back(solve_vertices(m, present, r.beta, opt, r.solved, &r.mean, &r.modes));
   }
-  fill_inner_lip(m, reference, mesh, opt.inner_lip_membrane_weight, &r);
-  r.mode_roughness_mm = opt.diagnostics ? mode_roughness(r, mesh.neighbours) : std::vector<double>(q, 0.0);
+  fill_inner_lip(m, reference, neighbours, opt.inner_lip_membrane_weight, &r);
+  r.mode_roughness_mm = opt.diagnostics ? mode_roughness(r, neighbours) : std::vector<double>(q, 0.0);
 
-  if (opt.falloff_width > 0) {
-    fade_outside_solved(reference, mesh, opt, &r);
-  } else {  // no band: unsolved vertices keep the reference and zero modes
+  if (opt.extension_length_mm > 0) {
+    extend_beyond_solved(reference, triangles, opt, &r);
+  } else {  // no extension: unsolved vertices keep the reference and zero modes
     r.weight = Eigen::VectorXd::Zero(V);
     for (Eigen::Index v = 0; v < V; ++v) r.weight[v] = r.solved[v] ? 1.0 : 0.0;
   }

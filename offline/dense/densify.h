@@ -5,9 +5,11 @@
 // with β_i = α_i, the viseme's sparse coefficients from its fit (eq. 4; the paper's "fair least-squares
 // solution"). Per dense vertex the unknowns are its mean and its q mode vectors: a (q+1)-column least
 // squares over the visemes where the transfer found the vertex (3 right-hand sides). A vertex seen in
-// fewer than `min_visemes` visemes, or outside the sparse coverage, is not solved: it keeps the reference
-// position with zero modes, and the solved displacement (mean − reference, modes) fades to zero across
-// the border over `falloff_width` mm of surface distance, so a deformed face has no seam or tear.
+// fewer than `min_visemes` visemes, or outside the sparse coverage, is not solved: the solved displacement
+// (mean − reference, and the modes) is extended over it by the screened Laplace equation on the reference
+// mesh (harmonic_extension.h), decaying to zero over `extension_length_mm` of surface distance, so a
+// deformed face has no seam or tear and the skin just past the markers (the jaw line below the ear) still
+// moves with the skin beside it.
 //
 // Robustness: a transfer that hits the wrong sheet of skin (a lip across the mouth opening, the other
 // side of a fold) gives one viseme a point far from where the vertex really went; least squares then
@@ -32,9 +34,11 @@ namespace dh {
 
 struct DensifyOptions {
   int min_visemes = 0;             // 0 = q + 2 (one more than the unknowns, so a residual exists)
-  double falloff_width = 10.0;     // mm of surface distance from the solved region to zero displacement
-  int smoothing_iterations = 100;  // smoothing of the extended displacement across the border band (the
-                                   // sample's largest jaw-mode gradient there: 18.8 mm/mm at 10, 8.8 at 100)
+  // The decay length ℓ of the extension past the solved region (mm; 0 = none: the reference with zero
+  // modes). Measured on the sample (moving region, correspondence RMS; the 263 moving vertices outside the
+  // solved region), ℓ = 17 / 35 / 69 mm: 0.905 / 0.894 / 0.895 mm (0.97 / 0.83 / 0.85 mm); the 10 mm
+  // smoothstep fall-off before: 1.066 mm (2.31 mm).
+  double extension_length_mm = 35.0;
   int refinement_iterations = 0;   // alternate β (per viseme) and dense modes this many times (0 = β = α)
   double ridge = 1e-8;             // relative Tikhonov term on the modes (keeps a rank-poor vertex finite)
   bool reject_outliers = true;     // the two tests above (only with prior_modes, see below)
@@ -90,7 +94,8 @@ struct DensifyResult {
   Eigen::MatrixXd modes;                 // 3V × q: rows 3v..3v+2 = vertex v, mm per unit of α_k
   std::vector<int> viseme_count;         // V: visemes where the vertex was present
   std::vector<std::uint8_t> solved;      // V: least squares solved (≥ min_visemes)
-  Eigen::VectorXd weight;                // V: 1 solved, fall-off in (0,1) across the border band, 0 beyond
+  Eigen::VectorXd weight;                // V: 1 solved; elsewhere the share of the solved displacement the
+                                         // extension carries there, in [0, 1) (0 without one)
   Eigen::MatrixXd beta;                  // d × q: coefficients used (α, or refined)
   std::vector<double> residual_history;  // RMS fit residual over present entries (mm), per pass
   int solved_count = 0;

@@ -1,12 +1,11 @@
 // Hole patches (see hole_patches.h).
 #include "dense/hole_patches.h"
 
-#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-#include "common/error.h"
+#include "common/harmonic_extension.h"
 #include "common/mesh_normals.h"
 
 namespace dh {
@@ -47,37 +46,15 @@ Patch patch_topology(const std::vector<int>& loop, int rings) {
   return p;
 }
 
-// Laplace's equation on the patch's graph: each new vertex the mean of its neighbours; `values` (one row
-// per patch vertex) holds the rim's rows on entry and every row on return.
+// Laplace's equation on the patch's graph (every edge weight 1: the new vertices have no place yet): each
+// new vertex the mean of its neighbours; `values` (one row per patch vertex) holds the rim's rows on entry and
+// every row on return.
 void harmonic_fill(const Patch& p, Eigen::MatrixXd& values) {
-  const int V = static_cast<int>(p.face_vertex.size());
-  std::vector<int> unknown(V, -1);
-  int u = 0;
-  for (int v = 0; v < V; ++v)
-    if (p.face_vertex[v] < 0) unknown[v] = u++;
-  std::vector<std::vector<int>> neighbours(V);
-  for (const Eigen::Vector3i& t : p.triangles)
-    for (int e = 0; e < 3; ++e) neighbours[t[e]].push_back(t[(e + 1) % 3]), neighbours[t[(e + 1) % 3]].push_back(t[e]);
-  std::vector<Eigen::Triplet<double>> entries;
-  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(u, values.cols());
-  for (int v = 0; v < V; ++v) {
-    if (unknown[v] < 0) continue;
-    std::vector<int>& nb = neighbours[v];
-    std::sort(nb.begin(), nb.end());
-    nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
-    entries.emplace_back(unknown[v], unknown[v], static_cast<double>(nb.size()));
-    for (int w : nb) {
-      if (unknown[w] >= 0) entries.emplace_back(unknown[v], unknown[w], -1.0);
-      else rhs.row(unknown[v]) += values.row(w);
-    }
-  }
-  Eigen::SparseMatrix<double> L(u, u);
-  L.setFromTriplets(entries.begin(), entries.end());
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(L);
-  if (solver.info() != Eigen::Success) throw Error("hole patches: the patch's Laplacian did not factorise");
-  const Eigen::MatrixXd x = solver.solve(rhs);
-  for (int v = 0; v < V; ++v)
-    if (unknown[v] >= 0) values.row(v) = x.row(unknown[v]);
+  RowMatrixX3i triangles(static_cast<Eigen::Index>(p.triangles.size()), 3);
+  for (size_t f = 0; f < p.triangles.size(); ++f) triangles.row(static_cast<Eigen::Index>(f)) = p.triangles[f].transpose();
+  std::vector<std::uint8_t> known(p.face_vertex.size());
+  for (size_t v = 0; v < known.size(); ++v) known[v] = p.face_vertex[v] >= 0;
+  extend_harmonically(triangles, known, nullptr, {}, &values);
 }
 
 }  // namespace

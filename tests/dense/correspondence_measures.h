@@ -99,14 +99,15 @@ inline void print_correspondence_ladder(const BuiltSample& s, const std::vector<
 }
 
 // Coverage (issue 13): the truly moving vertices (more than 1 mm between some two visemes) that the
-// densification did not solve (outside the sparse coverage or seen in too few visemes: the fall-off band or
-// beyond), and their error against the floor's there.
+// densification did not solve (outside the sparse coverage or seen in too few visemes), carried there by the
+// extension past the solved region (densify.h), split by how much of the solved motion reaches them (its
+// weight at least 1/2, or less), and their error against the floor's there.
 inline void print_coverage(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth) {
   const std::vector<int> moving = moving_vertices(truth, 1.0);
-  std::vector<int> band, beyond;
+  std::vector<int> near, far;
   for (int v : moving) {
-    if (s.build.dense.weight[v] >= 1) continue;
-    (s.build.dense.weight[v] > 0 ? band : beyond).push_back(v);
+    if (s.build.dense.solved[v]) continue;
+    (s.build.dense.weight[v] >= 0.5 ? near : far).push_back(v);
   }
   auto rms = [&](const std::vector<int>& rows, bool floor) {
     double sum = 0;
@@ -117,11 +118,11 @@ inline void print_coverage(const BuiltSample& s, const std::vector<Eigen::Matrix
     }
     return std::sqrt(sum / static_cast<double>(truth.size()));
   };
-  std::printf("  coverage: %zu vertices move more than 1 mm; %zu (%.1f %%) are not solved: %zu in the fall-off band "
-              "(RMS %.3f mm, floor %.3f), %zu beyond it (RMS %.3f mm, floor %.3f)\n",
-              moving.size(), band.size() + beyond.size(),
-              100.0 * static_cast<double>(band.size() + beyond.size()) / static_cast<double>(std::max<size_t>(1, moving.size())),
-              band.size(), rms(band, false), rms(band, true), beyond.size(), rms(beyond, false), rms(beyond, true));
+  std::printf("  coverage: %zu vertices move more than 1 mm; %zu (%.1f %%) are not solved: %zu carried at weight >= "
+              "1/2 (RMS %.3f mm, floor %.3f), %zu below (RMS %.3f mm, floor %.3f)\n",
+              moving.size(), near.size() + far.size(),
+              100.0 * static_cast<double>(near.size() + far.size()) / static_cast<double>(std::max<size_t>(1, moving.size())),
+              near.size(), rms(near, false), rms(near, true), far.size(), rms(far, false), rms(far, true));
 }
 
 inline CorrespondenceMeasures report_correspondence(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth,

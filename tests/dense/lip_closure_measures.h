@@ -146,8 +146,8 @@ inline LipClosureReport report_lip_closure(const BuiltSample& s, const std::vect
 
 // The transfer's rim entries at the closed viseme against the truth: how many are present, their error
 // (and its part along the true rim: sliding), how many the densification dropped; and the model's rim
-// error split into the vertices it solved and those it filled from the fall-off (present in too few
-// visemes: the mouth corners).
+// error split into the vertices it solved and those the extension past the solved region carried (present
+// in too few visemes: the mouth corners).
 inline void print_rim_entries(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth,
                               const std::vector<int>& rim, int closed) {
   const MatchedVisemes& m = s.build.matched;
@@ -172,7 +172,7 @@ inline void print_rim_entries(const BuiltSample& s, const std::vector<Eigen::Mat
   for (int v : rim) (s.build.dense.solved[v] ? solved : filled).push_back(v);
   const char* label = s.build.visemes[closed].label.c_str();
   std::printf("  rim entries at /%s/: %d of %zu present (error RMS %.2f mm, along the rim %.2f mm), %d dropped by the "
-              "outlier tests; model at /%s/: %zu solved rim vertices %.2f mm RMS, %zu filled from the fall-off %.2f mm\n",
+              "outlier tests; model at /%s/: %zu solved rim vertices %.2f mm RMS, %zu carried by the extension %.2f mm\n",
               label, present, rim.size(), present ? std::sqrt(sum / present) : 0.0,
               present ? std::sqrt(along / present) : 0.0, rejected, label, solved.size(),
               rms_over(model, truth[closed], solved), filled.size(), rms_over(model, truth[closed], filled));

@@ -18,6 +18,7 @@
 #include <span>
 
 #include "common/dense_decompositions.h"
+#include "common/surface_distance.h"
 #include "dense/build_model.h"
 #include "dense/closest_point.h"
 #include "dense/correspondence_measures.h"
@@ -195,18 +196,20 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
 TEST_CASE("sample dataset: dense error at the same physical points over the moving region, against the floor") {
   const Sample& s = sample();
   const CorrespondenceMeasures c = report_correspondence(s, true_viseme_locations(s), "sample");
-  // Issue 13's target is 2x the floor; not reached. Measured: 1.066 mm RMS over 3606 moving vertices (0.495
-  // along the normal, 0.944 sliding), floor 0.284 mm, 3.75x; 1.083 mm before the lip band's second pass
+  // Issue 13's target is 2x the floor; not reached. Measured: 0.894 mm RMS over 3606 moving vertices (0.413
+  // along the normal, 0.793 sliding), floor 0.284 mm, 3.15x; 1.066 mm (0.495 / 0.944), 3.75x, before the
+  // extension past the solved region (densify.h: the 263 moving vertices outside it, most on the jaw line
+  // below the ear, were 2.31 mm off, now 0.83 mm); 1.083 mm before the lip band's second pass
   // (lip_band_refit.h); 1.107 mm (0.970 sliding), 3.90x, before the matched points went onto the scans'
   // tangent planes (normal_transfer.h: onto_hit_plane). Before the scans' α and sparse meshes came from
   // the painted dots (marker_dot_fit.h): 1.579 mm (0.727 / 1.402), floor 0.389 mm, 4.06x; 4.41x while the
-  // lip band cast rays, 4.74x before the band and the extrapolated coverage edge. The printed ladder: with
-  // true points at the transferred entries 0.902, every entry present 0.513, and no mode prior 0.286 (the
-  // floor). So what is left is mostly the entries missing (72 % present: the lip band has none, and the
-  // misses) that the prior fills.
+  // lip band cast rays, 4.74x before the band and the extrapolated coverage edge. The printed ladder now: with
+  // true points at the transferred entries 0.563, every entry present 0.518, and no mode prior 0.286 (the
+  // floor). So what is left is mostly the entries' own error (0.91 mm from their true places, 91 %
+  // present); before the extension the entries missing weighed as much (0.812 → 0.518 mm).
   CHECK(c.moving > 1000);
-  CHECK(c.rms_mm <= 1.12);
-  CHECK(c.ratio() <= 3.95);
+  CHECK(c.rms_mm <= 0.93);
+  CHECK(c.ratio() <= 3.3);
 }
 
 TEST_CASE("sample dataset: leave-one-viseme-out errors") {
@@ -495,25 +498,52 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   CHECK(lip_max_sum / F <= 2.4);
 }
 
-// The coverage border (densify.h): outside the solved vertices the displacement fades to zero over the
-// fall-off band. A seam or tear shows as a jump of the displacement between the two ends of an edge, i.e. a
-// large displacement gradient (jump / edge length, mm per mm). Each mode at 3σ: the largest gradient over
-// edges touching the band should stay within the largest over the solved face's own edges (where the
-// motion is what the data say), and edges beyond the band must not move at all.
-TEST_CASE("sample dataset: the dense modes fade out smoothly across the coverage border") {
+// The coverage border (densify.h): past the solved vertices the displacement is extended by the screened
+// Laplace equation, decaying over DensifyOptions::extension_length_mm. A seam or tear shows as a jump of the
+// displacement between the two ends of an edge, i.e. a large displacement gradient (jump / edge length, mm
+// per mm). Each mode at 3σ: the largest gradient over edges that touch an unsolved vertex should stay well
+// within the largest over the solved face's own edges (where the motion is what the data say). Every
+// unsolved vertex obeys the maximum principle (|mode| ≤ weight × the largest over the solved vertices,
+// coordinate by coordinate), and the weight decays with the surface distance from the solved region.
+TEST_CASE("sample dataset: the dense modes carry on smoothly past the solved region and decay away from it") {
   const Sample& s = sample();
   const DensifyResult& dense = s.build.dense;
   const RowMatrixX3i& tris = s.build.model.mean.triangles;
   const SparseModel& m = s.build.sparse.model;
   const int q = m.mode_count();
-  int band = 0;
-  for (Eigen::Index v = 0; v < dense.weight.size(); ++v) band += dense.weight[v] > 0 && dense.weight[v] < 1;
-  std::printf("coverage border: %d solved vertices, %d in the fall-off band, %ld outside\n", dense.solved_count, band,
-              static_cast<long>(dense.weight.size()) - dense.solved_count - band);
-  CHECK(band > 0);
-  for (int k = 0; k < q; ++k)
+  const Eigen::Index V = dense.weight.size();
+  std::vector<int> solved;
+  for (Eigen::Index v = 0; v < V; ++v)
+    if (dense.solved[v]) solved.push_back(static_cast<int>(v));
+  const double l = s.build.densify_options.extension_length_mm;
+  const std::vector<double> distance = surface_distance(s.build.reference_head, tris, solved, 10 * l);
+  // The weight against the surface distance: the largest in each band of one decay length. It decays a little
+  // slower than e^(−s/ℓ) (a strip's: harmonic_extension.h): the edges' path is longer than the surface's,
+  // and the unsolved skin lies in strips beside the mesh's border.
+  std::vector<double> largest(4, 0.0);
+  std::vector<int> count(4, 0);
+  for (Eigen::Index v = 0; v < V; ++v) {
+    if (dense.solved[v]) continue;
+    const int band = std::min(3, static_cast<int>(distance[v] / l));
+    largest[band] = std::max(largest[band], dense.weight[v]);
+    ++count[band];
+  }
+  std::printf("past the solved region (%d solved vertices, %ld not; decay length %.0f mm): largest weight at a "
+              "surface distance of 0-1, 1-2, 2-3, 3+ decay lengths: %.3f %.3f %.3f %.3f (%d, %d, %d, %d vertices)\n",
+              dense.solved_count, static_cast<long>(V) - dense.solved_count, l, largest[0], largest[1], largest[2],
+              largest[3], count[0], count[1], count[2], count[3]);
+  CHECK(count[2] + count[3] > 100);
+  for (int band = 1; band < 4; ++band) CHECK(largest[band] <= 3 * std::exp(-band));
+  for (int k = 0; k < q; ++k) {
+    Eigen::Vector3d bound = Eigen::Vector3d::Zero();  // the largest |mode| over the solved vertices, per axis
+    for (int v : solved) bound = bound.cwiseMax(dense.modes.block<3, 1>(3 * v, k).cwiseAbs());
+    double worst = 0;  // the largest excess over the maximum principle's bound, mm per unit α
+    for (Eigen::Index v = 0; v < V; ++v)
+      if (!dense.solved[v])
+        worst = std::max(worst, (dense.modes.block<3, 1>(3 * v, k).cwiseAbs() - dense.weight[v] * bound).maxCoeff());
+    CHECK(worst <= 1e-9 * bound.maxCoeff());
     for (double sign : {-3.0, 3.0}) {
-      double inside = 0, across = 0, beyond = 0;
+      double inside = 0, across = 0;
       for (Eigen::Index f = 0; f < tris.rows(); ++f)
         for (int e = 0; e < 3; ++e) {
           const int p = tris(f, e), r = tris(f, (e + 1) % 3);
@@ -522,17 +552,15 @@ TEST_CASE("sample dataset: the dense modes fade out smoothly across the coverage
           const double jump =
               sign * m.sigma[k] * (dense.modes.block<3, 1>(3 * p, k) - dense.modes.block<3, 1>(3 * r, k)).norm() /
               length;
-          const double wp = dense.weight[p], wr = dense.weight[r];
-          if (wp == 1 && wr == 1) inside = std::max(inside, std::abs(jump));
-          else if (wp == 0 && wr == 0) beyond = std::max(beyond, std::abs(jump));
-          else across = std::max(across, std::abs(jump));
+          double& largest_here = dense.solved[p] && dense.solved[r] ? inside : across;
+          largest_here = std::max(largest_here, std::abs(jump));
         }
       if (sign > 0)
-        std::printf("  mode %d at 3 sigma: largest displacement gradient along an edge: inside %.3f, touching the "
-                    "band %.3f, beyond %.2g (mm/mm)\n", k + 1, inside, across, beyond);
-      // Reached today: up to 1.55x (mode 1, the jaw, whose chin motion fades over the 10 mm band) and 1.19x
-      // (mode 6); every other mode within 1x. The goal (within 1x) is not met for those two.
-      CHECK(across <= 1.6 * inside);
-      CHECK(beyond < 1e-9);
+        std::printf("  mode %d at 3 sigma: largest displacement gradient along an edge: inside %.3f, touching an "
+                    "unsolved vertex %.3f (mm/mm)\n", k + 1, inside, across);
+      // Reached: 0.07x-0.20x (mode 1, the jaw: 1.27 against 7.25 mm/mm). The 10 mm smoothstep fall-off this
+      // extension replaced reached 1.55x there (its chin motion faded over the band).
+      CHECK(across <= 0.4 * inside);
     }
+  }
 }

@@ -27,8 +27,8 @@ struct Variant {
   double head_speed = 1, head_scale = 1, face_scale = 1;
   bool needs_fallback_fits = false;  // some scans fit only from the wider rotation set (sparse_scan_fit.h)
   double scan_units_per_mm = 1;      // 0.001: the scans in metres, built with the scale fitted (build --scale)
-  double moving_rms_mm = 1.15;       // bounds reached on the moving region (mm RMS) …
-  double moving_ratio = 4.5;         // … and over its floor
+  double moving_rms_mm = 0.95;       // bounds reached on the moving region (mm RMS) …
+  double moving_ratio = 3.6;         // … and over its floor
 };
 
 void check_variant(const Variant& v) {
@@ -67,7 +67,7 @@ void check_variant(const Variant& v) {
               "the floor)\n",
               v.name, s.data.head.max_angle_deg, s.data.head.max_translation_mm, sparse_ratio, 100 * lowest_hit_rate,
               100 * lips.m_open, lips.rim.error_rms_mm, lips.rim.error_rms_mm / lips.rim.floor_rms_mm, c.rms_mm, c.ratio());
-  // Bounds reached (figures in the printed line; the bundled sample: 1.066 mm, 3.75x, /m/ 0 %, rim 0.67 mm).
+  // Bounds reached (figures in the printed line; the bundled sample: 0.894 mm, 3.15x, /m/ 0 %, rim 0.67 mm).
   // The rim at /m/ is bounded in mm: its floor (eq. 3 with the build's β, from true points) ranges from 0.04
   // mm (x 1.2) to 0.25 mm since the scans' α come from the painted dots, so its ratio says more about the
   // floor than about the rim (2.5x-18x; 0.9x-2.3x before, with floors of 0.28-0.45 mm).
@@ -88,25 +88,26 @@ void check_variant(const Variant& v) {
 // matched points go onto the scans' tangent planes (NormalTransferOptions::onto_hit_plane): fast 1.090 mm
 // (4.11x), x 0.8 0.834 (4.04x), x 1.1 1.138 (4.04x), x 1.2 1.467 (7.13x), metres 1.061 (4.16x); and with the
 // lip band's second pass (lip_band_refit.h): 1.073 (4.04x), 0.809 (3.92x), 1.122 (3.98x), 1.458 (7.08x),
-// 1.044 mm (4.09x).
+// 1.044 mm (4.09x). Since the solved displacement is extended past the solved region rather than faded out
+// over 10 mm (densify.h): 0.903 (3.40x), 0.732 (3.54x), 0.933 (3.31x), 1.258 (6.12x), 0.855 mm (3.35x).
 TEST_CASE("fast head motion (4x faster, twice as large): the whole pipeline against its truth") {
   check_variant({"fast head motion", 4.0, 2.0, 1.0});
 }
 
 TEST_CASE("a smaller face (x 0.8): the whole pipeline against its truth") {
-  check_variant({"face x 0.8", 1, 1, 0.8, false, 1, 0.9});
+  check_variant({"face x 0.8", 1, 1, 0.8, false, 1, 0.78, 3.75});
 }
 
 TEST_CASE("a larger face (x 1.1): the whole pipeline against its truth") {
-  check_variant({"face x 1.1", 1, 1, 1.1, false, 1, 1.2});
+  check_variant({"face x 1.1", 1, 1, 1.1, false, 1, 0.98});
 }
 
 // x 1.2 was refused before the scan fit fell back on the wider rotation set: 5 of 15 scans fitted with the
 // pose 13-45 mm off on the rigid markers (inlier RMS 2.5-3.1 mm against the 1 mm limit, on seeds 1-3), so
 // `densehead build` stopped and wrote nothing; x 1.15 refused /S/ the same way.
 TEST_CASE("a larger face (x 1.2): the whole pipeline against its truth, some scans fitted from a fallback pose") {
-  // Its floor is low (0.206 mm: these β nearly span the truth's motion), hence 7.1x.
-  check_variant({"face x 1.2", 1, 1, 1.2, true, 1, 1.55, 7.5});
+  // Its floor is low (0.206 mm: these β nearly span the truth's motion), hence 6.1x.
+  check_variant({"face x 1.2", 1, 1, 1.2, true, 1, 1.32, 6.5});
 }
 
 // The scans written in metres, built with the scale fitted (`build --scale`). Before the fallback rotations
