@@ -31,7 +31,7 @@ struct Args {
   std::vector<std::string> reports;
   int modes = 7, threads = 2, pose_passes = 0;
   bool scale = false, quiet = false, no_loo = false, no_head_parts = false, no_marker_dots = false,
-       keep_marker_paint = false, no_lip_band_refit = false;
+       keep_marker_paint = false, no_second_pass = false;
 };
 
 // Refuses what would fail at the end before doing the work: report names, output folders where no file can
@@ -121,7 +121,7 @@ dh::BuildOptions build_options(const Args& args, const Inputs& in,
   options.leave_one_out = !args.no_loo;
   options.marker_dots = !args.no_marker_dots;
   options.remove_marker_paint = !args.keep_marker_paint;
-  options.refit_lip_band = !args.no_lip_band_refit;
+  options.second_pass = !args.no_second_pass;
   options.head_parts = !args.no_head_parts;
   options.threads = args.threads;
   options.progress = progress;
@@ -193,9 +193,10 @@ std::function<int()> setup(CLI::App& app) {
                "its surface fit alone (the dots are used where at least half the markers find theirs)");
   app.add_flag("--keep-marker-paint", args->keep_marker_paint,
                "Keep the painted dots in the model's texture (by default they are filled with the skin around them)");
-  app.add_flag("--no-lip-band-refit", args->no_lip_band_refit,
-               "The inner lip (within 10 mm of the mouth rim) filled between the rim and the skin beyond it only:\n"
-               "no second pass that looks for its skin in each scan from the first model");
+  app.add_flag("--no-second-pass", args->no_second_pass,
+               "No second pass: the inner lip (within 10 mm of the mouth rim) stays filled between the rim and the\n"
+               "skin beyond it, and the skin past the markers stays carried by the extension, instead of each\n"
+               "looking for its skin in every scan from the first model");
   app.add_flag("--no-leave-one-out", args->no_loo, "Skip the leave-one-viseme-out errors");
   app.add_flag("--no-head-parts", args->no_head_parts,
                "The scanned face alone: no mouth cavity, teeth, eyeballs or hole patches (extra meshes of MODEL.glb)");

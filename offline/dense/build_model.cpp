@@ -432,22 +432,27 @@ std::string openings_line(const MouthOpeningResult& openings, const std::string&
   return line;
 }
 
-// Stage 5b: the lip band's entries from the first model, and eq. 3 again with them (lip_band_refit.h).
-void lip_band_refit_stage(const Eigen::MatrixXd& alpha, const std::vector<TransferViseme>& visemes,
-                          const RowMatrixX3i& ref_tris, const BuildOptions& opt, const StageLog& log, BuildResult* r) {
+// Stage 5b: the lip band's and the uncovered skin's entries from the first model, and eq. 3 again with them
+// (first_model_entries.h).
+void second_pass_stage(const Eigen::MatrixXd& alpha, const std::vector<TransferViseme>& visemes,
+                       const RowMatrixX3i& ref_tris, const BuildOptions& opt, const StageLog& log, BuildResult* r) {
   const auto t0 = std::chrono::steady_clock::now();
-  LipBandRefitResult refit = lip_band_entries(r->dense, alpha, r->matched, visemes, r->reference, ref_tris,
-                                              r->densify_options.prior_modes, opt.lip_band_refit, opt.threads);
-  r->matched = std::move(refit.matched);
-  r->densify_options.prior_modes = std::move(refit.prior_modes);
+  FirstModelEntries found = first_model_entries(r->dense, alpha, r->matched, visemes, r->reference, ref_tris,
+                                                r->densify_options.prior_modes, opt.first_model_entries, opt.threads);
+  r->matched = std::move(found.matched);
+  r->densify_options.prior_modes = std::move(found.prior_modes);
   r->dense = densify(r->matched, alpha, r->reference_head, ref_tris, r->densify_options);
-  r->lip_band_entries = refit.entries;
-  r->lip_band_candidates = refit.candidates;
-  char buf[200];
-  std::snprintf(buf, sizeof buf, "lip band: %ld of %ld entries found from the first model (%.1f %%, %d vertices); ",
-                refit.entries, refit.candidates, 100.0 * static_cast<double>(refit.entries) /
-                static_cast<double>(std::max(1L, refit.candidates)), refit.band_vertices);
-  log.say(buf + densify_line(r->dense) + log.done("lip band refit", t0));
+  r->second_pass_band = found.band;
+  r->second_pass_skin = found.past_solved;
+  auto counted = [](const char* what, const FirstModelEntryCount& c) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%s %ld of %ld entries (%.1f %%, %d vertices)", what, c.entries, c.sought,
+                  100.0 * static_cast<double>(c.entries) / static_cast<double>(std::max(1L, c.sought)), c.vertices);
+    return std::string(buf);
+  };
+  log.say("second pass from the first model: " + counted("lip band", found.band) + ", " +
+          counted("past the solved region", found.past_solved) + "; " + densify_line(r->dense) +
+          log.done("second pass", t0));
 }
 
 // Stage 7a: the painted dots filled with skin in the model's texture (marker_paint_removal.h).
@@ -531,6 +536,7 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
     tv[i].name = scans[i].file.empty() ? scans[i].label : scans[i].file.string();
   }
   r.matched = transfer_visemes(tv, r.reference, model.triangles, opt.transfer, opt.threads);
+  r.transferred = r.matched.present;
   for (int i = 0; i < d; ++i) r.visemes[i].hit_rate = r.matched.hit_rate[i];
   r.reference_head = registered[r.reference];
   log.say(transfer_line(r) + log.done("transfer", t0));
@@ -543,7 +549,8 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   r.densify_options = densify_options(r, opt);  // kept in the result as used
   r.dense = densify(r.matched, alpha, r.reference_head, ref_tris, r.densify_options);
   log.say(densify_line(r.dense) + log.done("densify", t0));
-  if (opt.refit_lip_band && r.matched.inner_lip_count > 0) lip_band_refit_stage(alpha, tv, ref_tris, opt, log, &r);
+  if (opt.second_pass && (r.matched.inner_lip_count > 0 || opt.first_model_entries.past_solved))
+    second_pass_stage(alpha, tv, ref_tris, opt, log, &r);
 
   // 6. Leave-one-viseme-out.
   if (opt.leave_one_out) {

@@ -4,7 +4,8 @@
 //   scans ─ fit_sparse_model_to_scan (per scan, in parallel) ─▶ T, α per viseme ─ the painted dots in
 //   the scans' textures (detect_marker_dots, fit_sparse_model_to_dots) ─▶ α, sparse mesh ─ register (T⁻¹) ─▶
 //   transfer_visemes (reference = --reference) ─▶ matched visemes ─ densify (β = α) ─▶ dense mean + modes
-//   ─ the lip band's entries from that model (lip_band_entries), densify again ─▶ DenseModel (reference topology, UVs, texture; normal deltas per mode) + leave-one-viseme-out errors
+//   ─ the lip band's and the uncovered skin's entries from that model (first_model_entries), densify again
+//   ─▶ DenseModel (reference topology, UVs, texture; normal deltas per mode) + leave-one-viseme-out errors
 //   + the mouth opening of every viseme rebuilt through the model beside its scan's (mouth_opening.h).
 //
 // Nothing is read or written here: `densehead build` (player/cmd_build.cpp) reads the files (the scans with
@@ -12,6 +13,7 @@
 // writes model.glb and the reports atomically, so a failure leaves no partial output.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -21,8 +23,8 @@
 #include "common/marker_sequence.h"
 #include "common/mesh.h"
 #include "dense/densify.h"
+#include "dense/first_model_entries.h"
 #include "dense/head_parts.h"
-#include "dense/lip_band_refit.h"
 #include "dense/marker_dot_fit.h"
 #include "dense/marker_dots.h"
 #include "dense/marker_paint_removal.h"
@@ -46,8 +48,8 @@ struct BuildOptions {
   MarkerDotFitOptions dot_fit;               // … matched to the markers (marker_dot_fit.h)
   NormalTransferOptions transfer;
   DensifyOptions densify;
-  bool refit_lip_band = true;                // the lip band's entries from the first model (lip_band_refit.h)
-  LipBandRefitOptions lip_band_refit;
+  bool second_pass = true;                   // entries from the first model, eq. 3 again (first_model_entries.h)
+  FirstModelEntryOptions first_model_entries;
   bool weight_visemes_by_fit = true;         // densify weights (median ICP RMS / RMS_i)², capped at 1
   bool leave_one_out = true;                 // leave-one-viseme-out errors (report)
   bool remove_marker_paint = true;           // the painted dots filled with skin in the model's texture
@@ -84,9 +86,11 @@ struct BuildResult {
   std::vector<VisemeBuildInfo> visemes;     // in scan order
   int reference = 0;                         // index into visemes
   RowMatrixX3f reference_head;               // reference scan in the head frame
-  MatchedVisemes matched;
+  MatchedVisemes matched;                   // the entries of the final densification (the second pass's included)
+  std::vector<std::vector<std::uint8_t>> transferred;  // d × V: which of them the transfer found (its own)
   DensifyResult dense;
-  long lip_band_entries = 0, lip_band_candidates = 0;  // the band's entries from the first model, of those sought
+  // The second pass's entries from the first model, of those sought: the lip band's, the uncovered skin's.
+  FirstModelEntryCount second_pass_band, second_pass_skin;
   DensifyOptions densify_options;  // as used: the options' with the viseme weights and the mode prior filled in
   DenseModel model;
   PaintRemovalResult paint_removal;  // the painted dots taken out of the model's texture

@@ -266,11 +266,15 @@ json dense_json(const BuildResult& r) {
   dn["residual_threshold_mm"] = r.dense.residual_threshold_mm;
   dn["mode_roughness_mm"] = r.dense.mode_roughness_mm;
   // The inner lip: its vertices, those filled between the rim and the skin beyond, and its entries found from
-  // the first model (lip_band_refit.h; 0 of 0 when that pass was off).
+  // the first model; the skin past the first model's solved region and its entries (first_model_entries.h;
+  // 0 of 0 when the second pass was off).
   dn["lip_band"] = {{"vertices", r.matched.inner_lip_count},
                     {"filled", r.dense.inner_lip_filled},
-                    {"entries_from_first_model", r.lip_band_entries},
-                    {"entries_sought", r.lip_band_candidates}};
+                    {"entries_from_first_model", r.second_pass_band.entries},
+                    {"entries_sought", r.second_pass_band.sought}};
+  dn["past_solved"] = {{"vertices", r.second_pass_skin.vertices},
+                       {"entries_from_first_model", r.second_pass_skin.entries},
+                       {"entries_sought", r.second_pass_skin.sought}};
   return dn;
 }
 

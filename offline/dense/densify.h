@@ -65,7 +65,7 @@ struct DensifyOptions {
   // and so does the outlier test everywhere (see reject_by_residual).
   double rim_prior_weight = 1.0;
   // The prior's weight on the inner lip (MatchedVisemes::inner_lip) where it has entries of its own (the
-  // build's second pass, lip_band_refit.h; its prior there is the first pass's fill). Its entries come from
+  // build's second pass, first_model_entries.h; its prior there is the first pass's fill). Its entries come from
   // a model's prediction, so they are held closer to it than the skin's. Measured on the sample, weight 5 /
   // 20 / 50: moving-region error 1.066 / 1.066 / 1.067 mm, whole-sequence lip error 2.18 / 2.14 / 2.12 mm
   // (2.12 before the second pass); unseen-lips variant 1.261 / 1.266 / 1.273 mm, /o/ open 45 / 47 / 48 %

@@ -283,7 +283,7 @@ TEST_CASE("build --sparse: the model built from sparse.json is the model of the 
   CHECK(contains(neither.output, "--markers (a capture) or --sparse"));
 }
 
-TEST_CASE("build: the painted dots in the scans' textures give their coefficients and leave the model's texture, the lip band is looked for from the first model, and --no-marker-dots, --keep-marker-paint, --no-lip-band-refit turn each off") {
+TEST_CASE("build: the painted dots in the scans' textures give their coefficients and leave the model's texture, the lip band and the skin past the solved region are looked for from the first model, and --no-marker-dots, --keep-marker-paint, --no-second-pass turn each off") {
   const fs::path scans = scan_folder("marker_dots", {"a", "i", "u", "m"}, true);
   const fs::path dir = root() / "marker_dots";
   auto build_with = [&](const std::string& name, const std::string& extra) {
@@ -299,10 +299,10 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
   };
   const auto [with_output, with] = build_with("dots", "");
   const auto [without_output, without] =
-      build_with("no_dots", " --no-marker-dots --keep-marker-paint --no-lip-band-refit");
+      build_with("no_dots", " --no-marker-dots --keep-marker-paint --no-second-pass");
   CHECK(contains(with_output, "marker dots: α from the painted dots on 4 of 4 scans"));
   CHECK_FALSE(contains(without_output, "marker dots:"));
-  // The lip band's second pass (lip_band_refit.h): its vertices look for their skin in the 3 other scans.
+  // The second pass (first_model_entries.h): the lip band's vertices look for their skin in the 3 other scans.
   // Here 1271 of 2340 are found: with 2 modes from 4 scans the first model lies further from the rounded
   // /u/ than the 4 mm it looks (the sample's 7 modes from 15 scans: 94 %).
   const auto& band = with["dense"]["lip_band"];
@@ -311,10 +311,20 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
   CHECK(band["entries_sought"].get<long>() >= 3L * 100);
   CHECK(band["entries_from_first_model"].get<long>() > band["entries_sought"].get<long>() / 3);
   CHECK(band["entries_from_first_model"].get<long>() <= band["entries_sought"].get<long>());
-  CHECK(contains(with_output, "lip band: "));
-  CHECK(without["dense"]["lip_band"]["entries_sought"].get<long>() == 0);
-  CHECK(without["dense"]["lip_band"]["entries_from_first_model"].get<long>() == 0);
-  CHECK_FALSE(contains(without_output, "lip band: "));
+  // … and so does the skin past the first model's solved region, its reach 2 mm.
+  const auto& skin = with["dense"]["past_solved"];
+  INFO("past the solved region: " << skin.dump());
+  CHECK(skin["vertices"].get<int>() > 100);
+  CHECK(skin["entries_sought"].get<long>() == 3L * skin["vertices"].get<long>());
+  CHECK(skin["entries_from_first_model"].get<long>() > skin["entries_sought"].get<long>() / 3);
+  CHECK(skin["entries_from_first_model"].get<long>() <= skin["entries_sought"].get<long>());
+  CHECK(contains(with_output, "second pass from the first model: lip band "));
+  CHECK(contains(with_output, ", past the solved region "));
+  for (const char* set : {"lip_band", "past_solved"}) {
+    CHECK(without["dense"][set]["entries_sought"].get<long>() == 0);
+    CHECK(without["dense"][set]["entries_from_first_model"].get<long>() == 0);
+  }
+  CHECK_FALSE(contains(without_output, "second pass"));
   // The model's texture: the dots filled with skin, or kept.
   CHECK(with["marker_paint_removal"]["dots"].get<int>() >= 200);
   CHECK(contains(with_output, "painted dots filled with the skin around them"));

@@ -54,6 +54,41 @@ Eigen::Vector3d location(const FaceBasis& face, const RowMatrixX3f& x, int tri, 
   return surface_location(face, x, tri, b);
 }
 
+// Past the solved region of `dense` (its extension, densify.h), each mode at 3σ: the maximum principle
+// (|mode| ≤ weight × the largest over the solved vertices, per axis), and the largest displacement gradient
+// along an edge that touches an unsolved vertex well within the largest over the solved face's own edges.
+void check_smooth_past_solved(const Sample& s, const DensifyResult& dense, const char* name) {
+  const RowMatrixX3i& tris = s.build.model.mean.triangles;
+  const SparseModel& m = s.build.sparse.model;
+  const Eigen::Index V = dense.weight.size();
+  for (int k = 0; k < m.mode_count(); ++k) {
+    Eigen::Vector3d bound = Eigen::Vector3d::Zero();  // the largest |mode| over the solved vertices, per axis
+    for (Eigen::Index v = 0; v < V; ++v)
+      if (dense.solved[v]) bound = bound.cwiseMax(dense.modes.block<3, 1>(3 * v, k).cwiseAbs());
+    double worst = 0;  // the largest excess over the maximum principle's bound, mm per unit α
+    for (Eigen::Index v = 0; v < V; ++v)
+      if (!dense.solved[v])
+        worst = std::max(worst, (dense.modes.block<3, 1>(3 * v, k).cwiseAbs() - dense.weight[v] * bound).maxCoeff());
+    CHECK(worst <= 1e-9 * bound.maxCoeff());
+    double inside = 0, across = 0;
+    for (Eigen::Index f = 0; f < tris.rows(); ++f)
+      for (int e = 0; e < 3; ++e) {
+        const int p = tris(f, e), r = tris(f, (e + 1) % 3);
+        const double length = (dense.mean.row(p) - dense.mean.row(r)).norm();
+        if (length < 1e-6) continue;
+        const double jump =
+            3 * m.sigma[k] * (dense.modes.block<3, 1>(3 * p, k) - dense.modes.block<3, 1>(3 * r, k)).norm() / length;
+        double& largest = dense.solved[p] && dense.solved[r] ? inside : across;
+        largest = std::max(largest, jump);
+      }
+    std::printf("  %s, mode %d at 3 sigma: largest displacement gradient along an edge: inside %.3f, touching an "
+                "unsolved vertex %.3f (mm/mm)\n", name, k + 1, inside, across);
+    // Reached: 0.06x-0.28x (mode 1, the jaw: 1.27 and 2.00 against 7.25 mm/mm). The 10 mm smoothstep fall-off
+    // the extension replaced reached 1.55x there (its chin motion faded over the band).
+    CHECK(across <= 0.4 * inside);
+  }
+}
+
 }  // namespace
 
 TEST_CASE("sample dataset: ICP recovers every scan's rigid transform") {
@@ -112,7 +147,7 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
       // Nor the inner lip, which takes no transferred entry (it follows the rim, normal_transfer.h).
       if (m.coordinates[v].facet < 0 || m.on_rim[v] || m.coordinates[v].extrapolated || m.inner_lip[v]) continue;
       ++covered;
-      if (m.present[j][v]) {
+      if (s.build.transferred[j][v]) {  // the transfer's own entries (not the second pass's)
         const Eigen::Vector3d truth = model_frame_location(s, s.data.face, X, static_cast<int>(v));
         err.push_back((m.positions[j].row(v).transpose() - truth).norm());
         continue;
@@ -164,11 +199,16 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
   const LipClosureReport r = report_lip_closure(s, truth, rim, a, m, "sample");
   print_rim_entries(s, truth, rim, m);
   print_rim_ladder(s, truth, rim, m);
-  // The lip band's second pass (lip_band_refit.h) finds most of its skin from the first model.
-  std::printf("  lip band: %ld of %ld entries found from the first model, %d of %d vertices left to the fill\n",
-              s.build.lip_band_entries, s.build.lip_band_candidates, s.build.dense.inner_lip_filled,
-              s.build.matched.inner_lip_count);
-  CHECK(s.build.lip_band_entries >= 0.9 * static_cast<double>(s.build.lip_band_candidates));
+  // The second pass (first_model_entries.h) finds most of the lip band's skin from the first model, and
+  // most of the skin's past the solved region.
+  const FirstModelEntryCount& band = s.build.second_pass_band;
+  const FirstModelEntryCount& skin = s.build.second_pass_skin;
+  std::printf("  second pass: lip band %ld of %ld entries found from the first model, %d of %d vertices left to the "
+              "fill; past the solved region %ld of %ld (%d vertices)\n",
+              band.entries, band.sought, s.build.dense.inner_lip_filled, s.build.matched.inner_lip_count,
+              skin.entries, skin.sought, skin.vertices);
+  CHECK(band.entries >= 0.9 * static_cast<double>(band.sought));
+  CHECK(skin.entries >= 0.8 * static_cast<double>(skin.sought));
   // The rounded visemes open further than their scans (u 29 / 9 %, y 26 / 12 %): the printed ladders put it
   // in the lip band's fill (u: 26 % with the rim at its true place, 11 % with the whole 10 mm band there).
   for (const char* l : {"u", "y", "o"}) print_opening_with_true_band(s, truth, viseme_index(s, l));
@@ -196,17 +236,19 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
 TEST_CASE("sample dataset: dense error at the same physical points over the moving region, against the floor") {
   const Sample& s = sample();
   const CorrespondenceMeasures c = report_correspondence(s, true_viseme_locations(s), "sample");
-  // Issue 13's target is 2x the floor; not reached. Measured: 0.894 mm RMS over 3606 moving vertices (0.413
-  // along the normal, 0.793 sliding), floor 0.284 mm, 3.15x; 1.066 mm (0.495 / 0.944), 3.75x, before the
-  // extension past the solved region (densify.h: the 263 moving vertices outside it, most on the jaw line
-  // below the ear, were 2.31 mm off, now 0.83 mm); 1.083 mm before the lip band's second pass
-  // (lip_band_refit.h); 1.107 mm (0.970 sliding), 3.90x, before the matched points went onto the scans'
+  // Issue 13's target is 2x the floor; not reached. Measured: 0.880 mm RMS over 3606 moving vertices (0.382
+  // along the normal, 0.793 sliding), floor 0.284 mm, 3.10x; 0.894 mm (0.413 / 0.793) before the second
+  // pass looked for the skin past the solved region (first_model_entries.h); 1.066 mm (0.495 / 0.944),
+  // 3.75x, before the extension past the solved region (densify.h: the 263 moving vertices outside it, most
+  // on the jaw line below the ear, were 2.31 mm off, then 0.83 mm, now 0.59 mm); 1.083 mm before the lip
+  // band's second pass
+  // (first_model_entries.h); 1.107 mm (0.970 sliding), 3.90x, before the matched points went onto the scans'
   // tangent planes (normal_transfer.h: onto_hit_plane). Before the scans' α and sparse meshes came from
   // the painted dots (marker_dot_fit.h): 1.579 mm (0.727 / 1.402), floor 0.389 mm, 4.06x; 4.41x while the
   // lip band cast rays, 4.74x before the band and the extrapolated coverage edge. The printed ladder now: with
-  // true points at the transferred entries 0.563, every entry present 0.518, and no mode prior 0.286 (the
-  // floor). So what is left is mostly the entries' own error (0.91 mm from their true places, 91 %
-  // present); before the extension the entries missing weighed as much (0.812 → 0.518 mm).
+  // true points at the entries 0.521, every entry present 0.511, and no mode prior 0.286 (the floor). So
+  // what is left is the entries' own error (0.89 mm from their true places, 99 % present); before the
+  // extension and the second pass the entries missing weighed as much (0.812 → 0.518 mm).
   CHECK(c.moving > 1000);
   CHECK(c.rms_mm <= 0.93);
   CHECK(c.ratio() <= 3.3);
@@ -504,13 +546,19 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
 // per mm). Each mode at 3σ: the largest gradient over edges that touch an unsolved vertex should stay well
 // within the largest over the solved face's own edges (where the motion is what the data say). Every
 // unsolved vertex obeys the maximum principle (|mode| ≤ weight × the largest over the solved vertices,
-// coordinate by coordinate), and the weight decays with the surface distance from the solved region.
+// coordinate by coordinate), and the weight decays with the surface distance from the solved region. Checked
+// on the first densification (the transfer's entries alone), whose extension reaches far: the second pass
+// (first_model_entries.h) solves all but a few of those vertices from the scans.
 TEST_CASE("sample dataset: the dense modes carry on smoothly past the solved region and decay away from it") {
   const Sample& s = sample();
-  const DensifyResult& dense = s.build.dense;
+  MatchedVisemes transferred = s.build.matched;
+  transferred.present = s.build.transferred;
+  const DensifyResult dense = densify(transferred, visemes_alpha(s), s.build.reference_head,
+                                      s.build.model.mean.triangles, s.build.densify_options);
+  std::printf("the final model: %d solved vertices, %ld not\n", s.build.dense.solved_count,
+              static_cast<long>(s.build.dense.weight.size()) - s.build.dense.solved_count);
+  CHECK(s.build.dense.solved_count > dense.solved_count);
   const RowMatrixX3i& tris = s.build.model.mean.triangles;
-  const SparseModel& m = s.build.sparse.model;
-  const int q = m.mode_count();
   const Eigen::Index V = dense.weight.size();
   std::vector<int> solved;
   for (Eigen::Index v = 0; v < V; ++v)
@@ -534,33 +582,6 @@ TEST_CASE("sample dataset: the dense modes carry on smoothly past the solved reg
               largest[3], count[0], count[1], count[2], count[3]);
   CHECK(count[2] + count[3] > 100);
   for (int band = 1; band < 4; ++band) CHECK(largest[band] <= 3 * std::exp(-band));
-  for (int k = 0; k < q; ++k) {
-    Eigen::Vector3d bound = Eigen::Vector3d::Zero();  // the largest |mode| over the solved vertices, per axis
-    for (int v : solved) bound = bound.cwiseMax(dense.modes.block<3, 1>(3 * v, k).cwiseAbs());
-    double worst = 0;  // the largest excess over the maximum principle's bound, mm per unit α
-    for (Eigen::Index v = 0; v < V; ++v)
-      if (!dense.solved[v])
-        worst = std::max(worst, (dense.modes.block<3, 1>(3 * v, k).cwiseAbs() - dense.weight[v] * bound).maxCoeff());
-    CHECK(worst <= 1e-9 * bound.maxCoeff());
-    for (double sign : {-3.0, 3.0}) {
-      double inside = 0, across = 0;
-      for (Eigen::Index f = 0; f < tris.rows(); ++f)
-        for (int e = 0; e < 3; ++e) {
-          const int p = tris(f, e), r = tris(f, (e + 1) % 3);
-          const double length = (dense.mean.row(p) - dense.mean.row(r)).norm();
-          if (length < 1e-6) continue;
-          const double jump =
-              sign * m.sigma[k] * (dense.modes.block<3, 1>(3 * p, k) - dense.modes.block<3, 1>(3 * r, k)).norm() /
-              length;
-          double& largest_here = dense.solved[p] && dense.solved[r] ? inside : across;
-          largest_here = std::max(largest_here, std::abs(jump));
-        }
-      if (sign > 0)
-        std::printf("  mode %d at 3 sigma: largest displacement gradient along an edge: inside %.3f, touching an "
-                    "unsolved vertex %.3f (mm/mm)\n", k + 1, inside, across);
-      // Reached: 0.07x-0.20x (mode 1, the jaw: 1.27 against 7.25 mm/mm). The 10 mm smoothstep fall-off this
-      // extension replaced reached 1.55x there (its chin motion faded over the band).
-      CHECK(across <= 0.4 * inside);
-    }
-  }
+  check_smooth_past_solved(s, dense, "first model");
+  check_smooth_past_solved(s, s.build.dense, "final model");
 }

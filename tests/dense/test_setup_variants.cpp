@@ -67,7 +67,7 @@ void check_variant(const Variant& v) {
               "the floor)\n",
               v.name, s.data.head.max_angle_deg, s.data.head.max_translation_mm, sparse_ratio, 100 * lowest_hit_rate,
               100 * lips.m_open, lips.rim.error_rms_mm, lips.rim.error_rms_mm / lips.rim.floor_rms_mm, c.rms_mm, c.ratio());
-  // Bounds reached (figures in the printed line; the bundled sample: 0.894 mm, 3.15x, /m/ 0 %, rim 0.67 mm).
+  // Bounds reached (figures in the printed line; the bundled sample: 0.880 mm, 3.10x, /m/ 0 %, rim 0.67 mm).
   // The rim at /m/ is bounded in mm: its floor (eq. 3 with the build's β, from true points) ranges from 0.04
   // mm (x 1.2) to 0.25 mm since the scans' α come from the painted dots, so its ratio says more about the
   // floor than about the rim (2.5x-18x; 0.9x-2.3x before, with floors of 0.28-0.45 mm).
@@ -87,9 +87,11 @@ void check_variant(const Variant& v) {
 // (3.69x / 4.23x), x 1.2 1.907 / 1.543 mm (3.82x / 7.50x), metres 1.575 / 1.079 mm (4.43x / 4.23x). Since the
 // matched points go onto the scans' tangent planes (NormalTransferOptions::onto_hit_plane): fast 1.090 mm
 // (4.11x), x 0.8 0.834 (4.04x), x 1.1 1.138 (4.04x), x 1.2 1.467 (7.13x), metres 1.061 (4.16x); and with the
-// lip band's second pass (lip_band_refit.h): 1.073 (4.04x), 0.809 (3.92x), 1.122 (3.98x), 1.458 (7.08x),
+// lip band's second pass (first_model_entries.h): 1.073 (4.04x), 0.809 (3.92x), 1.122 (3.98x), 1.458 (7.08x),
 // 1.044 mm (4.09x). Since the solved displacement is extended past the solved region rather than faded out
-// over 10 mm (densify.h): 0.903 (3.40x), 0.732 (3.54x), 0.933 (3.31x), 1.258 (6.12x), 0.855 mm (3.35x).
+// over 10 mm (densify.h): 0.903 (3.40x), 0.732 (3.54x), 0.933 (3.31x), 1.258 (6.12x), 0.855 mm (3.35x); and
+// with the second pass's entries for the skin past the solved region (first_model_entries.h): 0.889 (3.35x),
+// 0.725 (3.51x), 0.914 (3.24x), 1.219 (5.92x), 0.840 mm (3.29x).
 TEST_CASE("fast head motion (4x faster, twice as large): the whole pipeline against its truth") {
   check_variant({"fast head motion", 4.0, 2.0, 1.0});
 }
@@ -106,7 +108,7 @@ TEST_CASE("a larger face (x 1.1): the whole pipeline against its truth") {
 // pose 13-45 mm off on the rigid markers (inlier RMS 2.5-3.1 mm against the 1 mm limit, on seeds 1-3), so
 // `densehead build` stopped and wrote nothing; x 1.15 refused /S/ the same way.
 TEST_CASE("a larger face (x 1.2): the whole pipeline against its truth, some scans fitted from a fallback pose") {
-  // Its floor is low (0.206 mm: these β nearly span the truth's motion), hence 6.1x.
+  // Its floor is low (0.206 mm: these β nearly span the truth's motion), hence 5.9x.
   check_variant({"face x 1.2", 1, 1, 1.2, true, 1, 1.32, 6.5});
 }
 

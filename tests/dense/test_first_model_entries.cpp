@@ -1,6 +1,7 @@
-// The lip band's entries from a first model (dense/lip_band_refit.h), on planes whose answer is known: a
-// grid reference whose middle is the band, a first model that puts the band 0.5 mm above it, and viseme
-// scans that are planes, level or tilted, near or beyond the reach.
+// The second pass's entries from a first model (dense/first_model_entries.h), on planes whose answer is
+// known: a grid reference whose middle is the lip band and whose second column the first model did not solve
+// (outside the sparse coverage), a first model that puts the band 0.5 mm above it and leaves the column in
+// place, and viseme scans that are planes, level or tilted, near or beyond the reach.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -8,7 +9,7 @@
 #include <vector>
 
 #include "common/error.h"
-#include "dense/lip_band_refit.h"
+#include "dense/first_model_entries.h"
 
 using namespace dh;
 
@@ -47,8 +48,11 @@ struct Setup {
 };
 
 // Visemes: 0 = the reference itself; 1 = the plane z = 1.5; 2 = z = 0.5 + 0.5 x (tilted); 3 = z = 6 (beyond
-// the 4 mm reach from the first model's 0.5 mm). The band: |x|, |y| ≤ 4; everything else is skin. (Filled in
-// place: the visemes point into the set-up.)
+// the 4 mm reach from the first model's 0.5 mm). The band: |x|, |y| ≤ 4; everything else is skin, and its
+// column x = −9, y = −9..9 (inside the scans: a line through their border may miss) is past the first model's solved
+// region, with no entries from the transfer: there viseme 1 lies 1.5 mm from the first model (within the
+// skin's 2 mm reach), visemes 2 and 3 4 and 6 mm.
+// (Filled in place: the visemes point into the set-up.)
 void make_planes(Setup* out) {
   Setup& s = *out;
   grid([](float, float) { return 0.0f; }, &s.reference, &s.triangles);
@@ -75,23 +79,29 @@ void make_planes(Setup* out) {
   for (int v = 0; v < V; ++v)
     if (s.matched.inner_lip[v]) s.first.modes(3 * v + 2, 0) = 0.5;
   s.first.solved.assign(V, 1);
+  for (int y = 1; y + 1 < kSide; ++y) {
+    s.first.solved[vertex_at(1, y)] = 0;
+    s.matched.present[0][vertex_at(1, y)] = 0;  // uncovered: the transfer gave not even the reference's own
+    s.matched.positions[0].row(vertex_at(1, y)).setZero();
+  }
   s.beta = Eigen::MatrixXd::Ones(d, 1);
   s.prior = Eigen::MatrixXd::Constant(3 * V, 1, 7.0);
 }
 
 }  // namespace
 
-TEST_CASE("lip band refit: each band vertex takes the scan's point nearest the first model's, none beyond reach") {
+TEST_CASE("first model's entries: each band vertex takes the scan's point nearest the first model's, none beyond reach") {
   Setup s;
   make_planes(&s);
-  const LipBandRefitResult r = lip_band_entries(s.first, s.beta, s.matched, s.visemes, 0, s.triangles, s.prior);
+  const FirstModelEntries r = first_model_entries(s.first, s.beta, s.matched, s.visemes, 0, s.triangles, s.prior);
   const int V = kSide * kSide, band = 81;
-  CHECK(r.band_vertices == band);
-  CHECK(r.candidates == 3L * band);
-  CHECK(r.entries == 2L * band);  // visemes 1 and 2; viseme 3 lies 5.5 mm from the first model
+  CHECK(r.band.vertices == band);
+  CHECK(r.band.sought == 3L * band);
+  CHECK(r.band.entries == 2L * band);  // visemes 1 and 2; viseme 3 lies 5.5 mm from the first model
   const Eigen::Vector3d tilted_normal = Eigen::Vector3d(-0.5, 0, 1).normalized();
   for (int v = 0; v < V; ++v) {
     const Eigen::Vector3d predicted = s.reference.row(v).cast<double>().transpose() + Eigen::Vector3d(0, 0, 0.5);
+    if (!s.first.solved[v]) continue;  // the next case
     if (!s.matched.inner_lip[v]) {
       for (int i = 1; i < 4; ++i) CHECK_FALSE(r.matched.present[i][v]);  // the skin is left as the transfer had it
       CHECK(r.prior_modes(3 * v + 2, 0) == 7.0);
@@ -113,15 +123,48 @@ TEST_CASE("lip band refit: each band vertex takes the scan's point nearest the f
   }
 }
 
-TEST_CASE("lip band refit: the same for any thread count, and inputs that disagree are refused") {
+TEST_CASE("first model's entries: the skin past the solved region takes the scan's point within its reach, and the reference's own") {
   Setup s;
   make_planes(&s);
-  const LipBandRefitResult one = lip_band_entries(s.first, s.beta, s.matched, s.visemes, 0, s.triangles, s.prior, {}, 1);
-  const LipBandRefitResult all = lip_band_entries(s.first, s.beta, s.matched, s.visemes, 0, s.triangles, s.prior, {}, 0);
+  const FirstModelEntries r = first_model_entries(s.first, s.beta, s.matched, s.visemes, 0, s.triangles, s.prior);
+  const int column = kSide - 2;
+  CHECK(r.past_solved.vertices == column);
+  CHECK(r.past_solved.sought == 3L * column);
+  CHECK(r.past_solved.entries == column);  // viseme 1 only: 2 and 3 lie 4 and 6 mm away
+  for (int y = 1; y + 1 < kSide; ++y) {
+    const int v = vertex_at(1, y);
+    CAPTURE(y);
+    REQUIRE(r.matched.present[0][v]);
+    CHECK(r.matched.positions[0].row(v) == s.reference.row(v).cast<double>());
+    REQUIRE(r.matched.present[1][v]);
+    const Eigen::RowVector3d on_plane(s.reference(v, 0), s.reference(v, 1), 1.5);
+    CHECK((r.matched.positions[1].row(v) - on_plane).norm() < 1e-5);
+    CHECK_FALSE(r.matched.present[2][v]);
+    CHECK_FALSE(r.matched.present[3][v]);
+    CHECK(r.prior_modes.middleRows(3 * v, 3).isZero());  // the first model's modes there, not the given 7
+  }
+  // Off: the column is left as the transfer had it.
+  const FirstModelEntries off =
+      first_model_entries(s.first, s.beta, s.matched, s.visemes, 0, s.triangles, s.prior, {.past_solved = false});
+  CHECK(off.past_solved.vertices == 0);
+  CHECK(off.past_solved.sought == 0);
+  CHECK(off.band.entries == r.band.entries);
+  for (int y = 1; y + 1 < kSide; ++y) {
+    for (int i = 0; i < 4; ++i) CHECK_FALSE(off.matched.present[i][vertex_at(1, y)]);
+    CHECK(off.prior_modes(3 * vertex_at(1, y) + 2, 0) == 7.0);
+  }
+}
+
+TEST_CASE("first model's entries: the same for any thread count, and inputs that disagree are refused") {
+  Setup s;
+  make_planes(&s);
+  const FirstModelEntries one = first_model_entries(s.first, s.beta, s.matched, s.visemes, 0, s.triangles, s.prior, {}, 1);
+  const FirstModelEntries all = first_model_entries(s.first, s.beta, s.matched, s.visemes, 0, s.triangles, s.prior, {}, 0);
   for (size_t i = 0; i < one.matched.positions.size(); ++i) {
     CHECK(one.matched.present[i] == all.matched.present[i]);
     CHECK(one.matched.positions[i] == all.matched.positions[i]);
   }
   s.beta = Eigen::MatrixXd::Ones(3, 1);
-  CHECK_THROWS_AS(lip_band_entries(s.first, s.beta, s.matched, s.visemes, 0, s.triangles, s.prior), Error);
+  CHECK_THROWS_WITH_AS(first_model_entries(s.first, s.beta, s.matched, s.visemes, 0, s.triangles, s.prior),
+                       doctest::Contains("4 visemes, but 3 rows of coefficients"), Error);
 }
