@@ -243,6 +243,18 @@ DensifyOptions densify_options(const BuildResult& r, const BuildOptions& opt) {
   return dopt;
 }
 
+// Viseme j's entries for the held-out models: those the final densification used (outliers dropped), less
+// the second pass's entries for the skin past the first model's solved region (first_model_entries.h):
+// they came from a model that had seen every viseme, the held-out one too, and they would double the
+// vertices solved here (on the sample 5713 → 10 379, the stage's time 0.24 → 0.45 s). The lip band's
+// second-pass entries stay (the band's only entries; the caveat is in the closing notes of issue 17).
+std::vector<std::uint8_t> held_out_presence(const BuildResult& r, int j) {
+  std::vector<std::uint8_t> present = r.dense.present[j];
+  for (size_t v = 0; v < present.size(); ++v)
+    present[v] = present[v] && (r.transferred[j][v] || r.matched.inner_lip[v]);
+  return present;
+}
+
 // Stage 6: each viseme predicted from its own sparse fit through dense modes built without it (eq. 3 over
 // the other d − 1), scored point-to-surface against its scan. Fills loo_median / loo_p95 of r.visemes.
 void leave_one_viseme_out(const Eigen::MatrixXd& alpha, const RowMatrixX3i& ref_tris,
@@ -265,7 +277,7 @@ void leave_one_viseme_out(const Eigen::MatrixXd& alpha, const RowMatrixX3i& ref_
     for (int j = 0, k = 0; j < d; ++j) {
       if (j == i) continue;
       m.positions.push_back(r->matched.positions[j]);
-      m.present.push_back(r->dense.present[j]);
+      m.present.push_back(held_out_presence(*r, j));
       a.row(k++) = alpha.row(j);
     }
     const DensifyResult held = densify(m, a, r->reference_head, ref_tris, held_opt);
