@@ -147,6 +147,7 @@ void write_outputs(const Args& args, dh::BuildResult& result, std::chrono::stead
   for (auto& f : files) f->commit();
 }
 
+// The subcommand's options, one statement each in the order --help lists them (~80 lines: a list, not steps).
 std::function<int()> setup(CLI::App& app) {
   auto args = std::make_shared<Args>();
   app.description(

@@ -491,7 +491,7 @@ void head_parts_stage(const BuildOptions& opt, const StageLog& log, BuildResult*
 
 }  // namespace
 
-// The method's eight stages in order, each a call and its progress line (~95 lines: kept in one piece so
+// The method's eight stages in order, each a call and its progress line (~100 lines: kept in one piece so
 // the stages read as the paper's sequence).
 BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<LabelledScan>& scans,
                               const BuildOptions& opt) {
