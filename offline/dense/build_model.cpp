@@ -247,7 +247,8 @@ DensifyOptions densify_options(const BuildResult& r, const BuildOptions& opt) {
 // the second pass's entries for the skin past the first model's solved region (first_model_entries.h):
 // they came from a model that had seen every viseme, the held-out one too, and they would double the
 // vertices solved here (on the sample 5713 → 10 379, the stage's time 0.24 → 0.45 s). The lip band's
-// second-pass entries stay (the band's only entries; the caveat is in the closing notes of issue 17).
+// second-pass entries stay: they are the band's only entries besides the reference's, so the band would
+// not be held out at all without them (with them it is not strictly held out either).
 std::vector<std::uint8_t> held_out_presence(const BuildResult& r, int j) {
   std::vector<std::uint8_t> present = r.dense.present[j];
   for (size_t v = 0; v < present.size(); ++v)

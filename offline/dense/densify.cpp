@@ -289,8 +289,8 @@ void mark_solved(const Eigen::MatrixXd& alpha, const Presence& present, const st
   }
 }
 
-// Spike measure per mode (DensifyResult::mode_roughness_mm), before the fall-off: at one standard
-// deviation of β_k over the visemes.
+// Spike measure per mode (DensifyResult::mode_roughness_mm), before the extension past the solved region:
+// at one standard deviation of β_k over the visemes.
 std::vector<double> mode_roughness(const DensifyResult& r, const std::vector<std::vector<int>>& neighbours) {
   const int d = static_cast<int>(r.beta.rows()), q = static_cast<int>(r.beta.cols());
   std::vector<double> roughness(q, 0.0);

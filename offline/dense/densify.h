@@ -47,7 +47,7 @@ struct DensifyOptions {
   std::vector<double> viseme_weights;
   // A vertex whose present visemes leave the (q+1)-parameter fit ill-determined (reciprocal condition
   // number of its normal matrix, β in units of one std per mode, below this) is not solved: its modes
-  // would be noise amplified (spikes); it joins the fall-off band instead.
+  // would be noise amplified (spikes); the extension past the solved region carries it instead.
   double min_rcond = 0;
   // Prior on the dense modes: with d visemes whose α are correlated, the (q+1)-parameter fit of a vertex is
   // ill-determined in some directions of β (rcond ~1e-4 on the sample), and least squares alone fills them

@@ -2,7 +2,8 @@
 // Issue 4 validation on the sample dataset (offline/synth): the whole build on a short capture, checked
 // against the ground truth: ICP poses, transfer hit rate and accuracy, leave-one-viseme-out errors, a
 // whole sequence synthesized from the other capture (`facial`) against an oracle dense PCA, and the
-// fall-off across the coverage border. All cases share one synthesized sample and one build (one process).
+// extension past the solved region (the coverage border). All cases share one synthesized sample and one
+// build (one process).
 // KNOWN GAPS against issue 4's targets: every scan's pose is within 0.5 deg / 1 mm, but the transfer of the
 // rounded visemes (u y 2) stays below 98 % hits (misses at the mouth opening, see that case); the
 // whole-sequence RMS is far from 2x the (noise-free) oracle (its case prints a ladder of better-informed

@@ -119,9 +119,10 @@ TEST_CASE("unseen-lips variant: dense error at the same physical points over the
   // Issue 13's target is 2x the floor; not reached. Measured: 1.137 mm RMS (0.460 along the normal, 1.040
   // sliding), floor 0.236 mm, 4.81x; the entries 1.12 mm from their true places, 98 % present. 1.148 mm
   // before the second pass looked for the skin past the solved region (first_model_entries.h). Before the
-  // extension past the solved region (densify.h; the 10 mm fall-off): 1.266 mm (0.553 / 1.139), 5.36x; ladder then: true points at the transferred entries 0.789,
-  // every entry present 0.529, no prior 0.238; the entries 1.13 mm from their true places, 90 % present (the
-  // lip band's from the first model included, first_model_entries.h). Before that second pass: 1.324 mm, 5.60x.
+  // extension past the solved region (densify.h; the 10 mm fall-off): 1.266 mm (0.553 / 1.139), 5.36x;
+  // ladder then: true points at the transferred entries 0.789, every entry present 0.529, no prior 0.238;
+  // the entries 1.13 mm from their true places, 90 % present (the lip band's from the first model included,
+  // first_model_entries.h). Before that second pass: 1.324 mm, 5.60x.
   // Before the matched points went onto the scans' tangent planes and the rim snapped to its predicted point
   // (normal_transfer.h): 1.424 mm (1.220 sliding), 6.02x, the entries 1.11 mm off.
   // Before the scans' α and sparse meshes came from the painted dots (marker_dot_fit.h): 1.734 mm, floor
