@@ -18,7 +18,7 @@ dh_offline_component(common)
 dh_offline_component(formats offline_common nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF OpenEXR::OpenEXR
                      tinyobjloader::tinyobjloader PkgConfig::stb)
 dh_offline_component(sparse offline_common offline_formats nlohmann_json::nlohmann_json)
-dh_offline_component(synth offline_formats)
+dh_offline_component(synth offline_formats offline_dense)
 dh_offline_component(dense offline_sparse offline_formats nanoflann::nanoflann embree)
 dh_offline_component(track offline_formats offline_sparse)
 dh_offline_component(speech offline_formats PkgConfig::espeak)

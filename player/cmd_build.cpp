@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,11 +24,13 @@
 #include "formats/marker_io.h"
 #include "formats/scan_folder.h"
 #include "sparse/sparse_model_file.h"
+#include "synth/build_truth.h"
+#include "synth/sample_truth.h"
 
 namespace {
 
 struct Args {
-  std::string markers, sparse, scans, out, reference = "a", triangulation, rigid = "^HEAD";
+  std::string markers, sparse, scans, out, reference = "a", triangulation, rigid = "^HEAD", truth;
   std::vector<std::string> reports;
   int modes = 7, threads = 2, pose_passes = 0;
   bool scale = false, quiet = false, no_loo = false, no_head_parts = false, no_marker_dots = false,
@@ -76,8 +79,17 @@ struct Inputs {
   dh::MarkerSequence markers;                           // empty with --sparse
   std::shared_ptr<const dh::SparseModesResult> sparse;  // with --sparse
   std::vector<dh::LabelledScan> scans;
+  std::optional<dh::SampleTruth> truth;  // with --truth
   double read_s = 0;
 };
+
+// --truth names the dataset's folder (`densehead synth --out DIR`) or the truth/ inside it.
+std::filesystem::path dataset_folder(const std::string& truth) {
+  const std::filesystem::path p(truth);
+  if (!std::filesystem::exists(p / "truth" / "truth.json") && std::filesystem::exists(p / "truth.json"))
+    return std::filesystem::absolute(p).parent_path();
+  return p;
+}
 
 Inputs read_inputs(const Args& args, const std::function<void(const std::string&)>& progress) {
   Inputs in;
@@ -96,6 +108,11 @@ Inputs read_inputs(const Args& args, const std::function<void(const std::string&
   }
   progress("reading scans in " + args.scans);
   in.scans = dh::read_scan_folder(args.scans);
+  if (!args.truth.empty()) {
+    progress("reading the truth in " + args.truth);
+    in.truth = dh::load_sample_truth(dataset_folder(args.truth));
+    dh::check_scans_match_truth(in.scans, *in.truth);
+  }
   in.read_s = dh::seconds_since(t0);
   progress(dh::format("read %s and %zu scans (%.3f s)", what.c_str(), in.scans.size(), in.read_s));
   return in;
@@ -128,9 +145,29 @@ dh::BuildOptions build_options(const Args& args, const Inputs& in,
   return options;
 }
 
+// The model against the dataset's truth at the same physical points (--truth; truth_comparison.h).
+dh::TruthReport compare_with_truth(const Args& args, const Inputs& in, const dh::BuildResult& result,
+                                   const std::function<void(const std::string&)>& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const dh::BuildTruth truth = dh::build_truth(result, in.scans, *in.truth);
+  Eigen::MatrixXd alpha(static_cast<Eigen::Index>(result.visemes.size()), result.sparse.model.mode_count());
+  for (size_t i = 0; i < result.visemes.size(); ++i) alpha.row(static_cast<Eigen::Index>(i)) = result.visemes[i].fit.alpha.transpose();
+  dh::TruthReport report;
+  report.source = args.truth;
+  report.correspondence =
+      dh::compare_with_truth(result.dense, alpha, truth.visemes, result.model.mean.triangles, result.held_out);
+  report.off_the_scans = truth.off_the_scans;
+  report.frame_fit_rms_mm = truth.frame_fit_rms_mm;
+  progress(dh::format("measured against the truth: moving region %.3f mm RMS, %.2fx the perfect-transfer floor "
+                      "(%.3f s)", report.correspondence.moving.rms_mm, report.correspondence.transfer_floor_ratio(),
+                      dh::seconds_since(t0)));
+  return report;
+}
+
 // Every output goes to a temporary beside its final name and is renamed only once all are complete, so a
 // failure anywhere (the model, a report) leaves none of them behind.
-void write_outputs(const Args& args, dh::BuildResult& result, std::chrono::steady_clock::time_point start) {
+void write_outputs(const Args& args, dh::BuildResult& result, const dh::TruthReport* truth,
+                   std::chrono::steady_clock::time_point start) {
   std::vector<std::unique_ptr<dh::AtomicFile>> files;
   const auto t0 = std::chrono::steady_clock::now();
   files.push_back(std::make_unique<dh::AtomicFile>(args.out));
@@ -140,14 +177,44 @@ void write_outputs(const Args& args, dh::BuildResult& result, std::chrono::stead
   for (const auto& r : args.reports) {
     files.push_back(std::make_unique<dh::AtomicFile>(r));
     if (std::filesystem::path(r).extension() == ".json")
-      dh::write_file_atomic(files.back()->temp_path(), dh::build_report_json(result).dump(1) + "\n");
+      dh::write_file_atomic(files.back()->temp_path(), dh::build_report_json(result, truth).dump(1) + "\n");
     else
-      dh::write_file_atomic(files.back()->temp_path(), dh::build_report_html(result));
+      dh::write_file_atomic(files.back()->temp_path(), dh::build_report_html(result, truth));
   }
   for (auto& f : files) f->commit();
 }
 
-// The subcommand's options, one statement each in the order --help lists them (~80 lines: a list, not steps).
+// The build as the command runs it: inputs read and checked, the build, the truth comparison, the outputs.
+int run(const Args& args) {
+  const auto start = std::chrono::steady_clock::now();
+  auto progress = [&args](const std::string& line) {
+    if (!args.quiet) std::fprintf(stderr, "build: %s\n", line.c_str());
+  };
+  if (args.markers.empty() == args.sparse.empty())
+    throw dh::Error("--markers (a capture) or --sparse (its sparse.json) is needed, one of them");
+  check_outputs(args);
+  const Inputs in = read_inputs(args, progress);
+  check_reference(args.reference, in.scans);
+  const dh::BuildOptions options = build_options(args, in, progress);
+  dh::BuildResult result =
+      dh::naming_flags({{"rigid_pattern", "--rigid-markers"}, {"modes", "--modes"}, {"reference", "--reference"}},
+                       [&] { return dh::build_dense_model(in.markers, in.scans, options); });
+  result.timings.insert(result.timings.begin(), {"read inputs", in.read_s});
+  const std::optional<dh::TruthReport> truth =
+      in.truth ? std::optional<dh::TruthReport>(compare_with_truth(args, in, result, progress)) : std::nullopt;
+  write_outputs(args, result, truth ? &*truth : nullptr, start);
+  progress("wrote " + args.out + (args.reports.empty() ? "" : " and the report(s)"));
+  std::string parts;
+  for (const dh::ModelPart& part : result.model.parts) parts += (parts.empty() ? "" : ", ") + part.name;
+  std::printf("wrote %s: %d vertices, %d triangles, %d morph targets%s (%.2f s)\n", args.out.c_str(),
+              result.model.vertex_count(), result.model.mean.triangle_count(), result.model.mode_count(),
+              parts.empty() ? "" : (" + head parts: " + parts).c_str(), dh::seconds_since(start));
+  std::fputs(dh::build_summary(result, truth ? &*truth : nullptr).c_str(), stdout);
+  for (const auto& w : result.warnings) std::fprintf(stderr, "build: warning: %s\n", w.c_str());
+  return 0;
+}
+
+// The subcommand's options, one statement each in the order --help lists them.
 std::function<int()> setup(CLI::App& app) {
   auto args = std::make_shared<Args>();
   app.description(
@@ -201,33 +268,11 @@ std::function<int()> setup(CLI::App& app) {
   app.add_flag("--no-leave-one-out", args->no_loo, "Skip the leave-one-viseme-out errors");
   app.add_flag("--no-head-parts", args->no_head_parts,
                "The scanned face alone: no mouth cavity, teeth, eyeballs or hole patches (extra meshes of MODEL.glb)");
+  app.add_option("--truth", args->truth,
+                 "A sample dataset's folder (`densehead synth`; or its truth/): the model measured against its\n"
+                 "truth at the same physical points (report.json `truth`, report.html, the summary)");
   app.add_flag("-q,--quiet", args->quiet, "No progress on stderr");
-  return [args]() {
-    const auto start = std::chrono::steady_clock::now();
-    auto progress = [args](const std::string& line) {
-      if (!args->quiet) std::fprintf(stderr, "build: %s\n", line.c_str());
-    };
-    if (args->markers.empty() == args->sparse.empty())
-      throw dh::Error("--markers (a capture) or --sparse (its sparse.json) is needed, one of them");
-    check_outputs(*args);
-    const Inputs in = read_inputs(*args, progress);
-    check_reference(args->reference, in.scans);
-    const dh::BuildOptions options = build_options(*args, in, progress);
-    dh::BuildResult result =
-        dh::naming_flags({{"rigid_pattern", "--rigid-markers"}, {"modes", "--modes"}, {"reference", "--reference"}},
-                         [&] { return dh::build_dense_model(in.markers, in.scans, options); });
-    result.timings.insert(result.timings.begin(), {"read inputs", in.read_s});
-    write_outputs(*args, result, start);
-    progress("wrote " + args->out + (args->reports.empty() ? "" : " and the report(s)"));
-    std::string parts;
-    for (const dh::ModelPart& part : result.model.parts) parts += (parts.empty() ? "" : ", ") + part.name;
-    std::printf("wrote %s: %d vertices, %d triangles, %d morph targets%s (%.2f s)\n", args->out.c_str(),
-                result.model.vertex_count(), result.model.mean.triangle_count(), result.model.mode_count(),
-                parts.empty() ? "" : (" + head parts: " + parts).c_str(), dh::seconds_since(start));
-    std::fputs(dh::build_summary(result).c_str(), stdout);
-    for (const auto& w : result.warnings) std::fprintf(stderr, "build: warning: %s\n", w.c_str());
-    return 0;
-  };
+  return [args]() { return run(*args); };
 }
 
 const dh::CommandRegistration registration{

@@ -85,8 +85,9 @@ int run_demo(const DemoOptions& options) {
     skipped.push_back("sparse");
   }
   if (has_command("build")) {
+    // The sample's truth is known: the reports measure the model against it (report.json `truth`).
     run_step({"build", "--markers", markers, "--scans", sample + "/scans", "--out", model, "--report",
-              (out / "report.json").string(), "--report", (out / "report.html").string()});
+              (out / "report.json").string(), "--report", (out / "report.html").string(), "--truth", sample});
   } else {
     skipped.push_back("build");
   }

@@ -257,7 +257,8 @@ std::vector<std::uint8_t> held_out_presence(const BuildResult& r, int j) {
 }
 
 // Stage 6: each viseme predicted from its own sparse fit through dense modes built without it (eq. 3 over
-// the other d − 1), scored point-to-surface against its scan. Fills loo_median / loo_p95 of r.visemes.
+// the other d − 1), scored point-to-surface against its scan. Fills loo_median / loo_p95 of r.visemes, and
+// r.held_out with the predictions (what a truth comparison measures, truth_comparison.h).
 void leave_one_viseme_out(const Eigen::MatrixXd& alpha, const RowMatrixX3i& ref_tris,
                           const std::vector<std::unique_ptr<MeshSurface>>& surfaces, int threads, BuildResult* r) {
   const int d = static_cast<int>(alpha.rows()), q = static_cast<int>(alpha.cols());
@@ -268,6 +269,7 @@ void leave_one_viseme_out(const Eigen::MatrixXd& alpha, const RowMatrixX3i& ref_
   lo.reject_outliers = false;
   lo.diagnostics = false;
   if (d - 1 < q + 1) return;
+  r->held_out.assign(static_cast<size_t>(d), HeldOutShape{});
   parallel_for(d, threads, [&](int i) {
     MatchedVisemes m;
     Eigen::MatrixXd a(d - 1, q);
@@ -289,6 +291,7 @@ void leave_one_viseme_out(const Eigen::MatrixXd& alpha, const RowMatrixX3i& ref_
     const std::vector<double> dist = distances_to_scan(pts, *surfaces[i], r->visemes[i].fit);
     r->visemes[i].loo_median = percentile(dist, 0.5);
     r->visemes[i].loo_p95 = percentile(dist, 0.95);
+    r->held_out[static_cast<size_t>(i)] = {pred, held.solved};
   });
 }
 

@@ -32,6 +32,7 @@
 #include "dense/normal_transfer.h"
 #include "dense/sparse_scan_fit.h"
 #include "dense/sparse_triangulation.h"
+#include "dense/truth_comparison.h"
 #include "formats/scan_folder.h"
 #include "sparse/sparse_modes.h"
 
@@ -96,6 +97,7 @@ struct BuildResult {
   PaintRemovalResult paint_removal;  // the painted dots taken out of the model's texture
   HeadPartsResult parts;        // what add_head_parts found and built (the parts are in model.parts)
   MouthOpeningResult openings;  // every viseme rebuilt through the model vs its scan, seen from the front
+  std::vector<HeldOutShape> held_out;  // d: each viseme rebuilt by the leave-one-out model without it (or empty)
   std::vector<StageTime> timings;
   std::vector<std::string> warnings;
 };

@@ -317,9 +317,78 @@ json head_parts_json(const BuildResult& r) {
   return j;
 }
 
+json error_summary_json(const ErrorSummary& e) {
+  return {{"entries", e.entries}, {"rms_mm", e.rms_mm}, {"p95_mm", e.p95_mm}, {"along_normal_mm", e.normal_mm},
+          {"sliding_mm", e.sliding_mm}};
+}
+
+json truth_json(const TruthReport& t) {
+  const CorrespondenceReport& c = t.correspondence;
+  json j = {{"source", t.source},
+            {"vertices", c.vertices},
+            {"moving_vertices", c.moving_vertices},
+            {"all", error_summary_json(c.all)},
+            {"moving", error_summary_json(c.moving)},
+            {"perfect_transfer_floor_mm", c.transfer_floor_mm},
+            {"ratio_to_perfect_transfer_floor", c.transfer_floor_ratio()},
+            {"floor_from_true_places_mm", c.floor_mm},
+            {"ratio_to_floor_from_true_places", c.floor_ratio()},
+            {"worst_viseme", c.worst_viseme},
+            {"perfect_transfer_points_off_the_scans", t.off_the_scans},
+            {"frame_fit_rms_mm", t.frame_fit_rms_mm}};
+  if (c.held_out_moving.entries > 0) j["held_out_moving"] = error_summary_json(c.held_out_moving);
+  j["visemes"] = json::array();
+  for (const VisemeCorrespondence& v : c.visemes) {
+    json e = {{"label", v.label},
+              {"all", error_summary_json(v.all)},
+              {"moving", error_summary_json(v.moving)},
+              {"perfect_transfer_floor_mm", v.transfer_floor_mm},
+              {"floor_from_true_places_mm", v.floor_mm}};
+    if (v.held_out_moving.entries > 0) e["held_out_moving"] = error_summary_json(v.held_out_moving);
+    j["visemes"].push_back(std::move(e));
+  }
+  return j;
+}
+
+// The truth's lines of the summary: the moving region over every viseme, its floors, the held-out models.
+std::string truth_summary(const TruthReport& t) {
+  const CorrespondenceReport& c = t.correspondence;
+  std::string s = format("truth (%s): moving region %d of %d vertices, %.3f mm RMS at the same physical points "
+                         "(along the normal %.3f, sliding %.3f, p95 %.3f), %.2fx the perfect-transfer floor (%.3f mm), "
+                         "%.2fx the floor from the true places (%.3f mm); worst viseme /%s/\n",
+                         t.source.c_str(), c.moving_vertices, c.vertices, c.moving.rms_mm, c.moving.normal_mm,
+                         c.moving.sliding_mm, c.moving.p95_mm, c.transfer_floor_ratio(), c.transfer_floor_mm,
+                         c.floor_ratio(), c.floor_mm, c.worst_viseme.c_str());
+  if (c.held_out_moving.entries > 0)
+    s += format("truth, each viseme left out of its model: %.3f mm RMS over the moving vertices those models solved "
+                "(p95 %.3f)\n", c.held_out_moving.rms_mm, c.held_out_moving.p95_mm);
+  return s;
+}
+
+std::string truth_section(const TruthReport& t) {
+  const CorrespondenceReport& c = t.correspondence;
+  std::ostringstream h;
+  h << "<h2>Against the truth</h2><p>" << escape(t.source) << ": every viseme rebuilt through the model against "
+    << "the true places of its vertices (the same physical points), over the " << c.moving_vertices << " of "
+    << c.vertices << " vertices that move more than 2 mm. Floors: eq. 3 from a perfect transfer's points on the "
+    << "scans as they are, and from the true places (scans without noise).</p><table><tr><th>viseme</th>"
+    << "<th>RMS (mm)</th><th>p95</th><th>along the normal</th><th>sliding</th><th>perfect-transfer floor</th>"
+    << "<th>floor from the true places</th><th>left out of the model</th></tr>";
+  auto row = [&](const std::string& label, const ErrorSummary& e, double tf, double f, const ErrorSummary& held) {
+    h << "<tr><td>" << escape(label) << "</td><td>" << format("%.3f", e.rms_mm) << "</td><td>"
+      << format("%.3f", e.p95_mm) << "</td><td>" << format("%.3f", e.normal_mm) << "</td><td>"
+      << format("%.3f", e.sliding_mm) << "</td><td>" << format("%.3f", tf) << "</td><td>" << format("%.3f", f)
+      << "</td><td>" << (held.entries > 0 ? format("%.3f", held.rms_mm) : std::string("-")) << "</td></tr>";
+  };
+  for (const VisemeCorrespondence& v : c.visemes) row(v.label, v.moving, v.transfer_floor_mm, v.floor_mm, v.held_out_moving);
+  row("all", c.moving, c.transfer_floor_mm, c.floor_mm, c.held_out_moving);
+  h << "</table>";
+  return h.str();
+}
+
 }  // namespace
 
-json build_report_json(const BuildResult& r) {
+json build_report_json(const BuildResult& r, const TruthReport* truth) {
   json j;
   j["timings_s"] = json::object();
   for (const auto& t : r.timings) j["timings_s"][t.stage] = t.seconds;
@@ -334,11 +403,12 @@ json build_report_json(const BuildResult& r) {
                                {"larger_white_areas_kept", r.paint_removal.kept_blobs},
                                {"texels", r.paint_removal.texels},
                                {"sweeps", r.paint_removal.sweeps}};
+  if (truth) j["truth"] = truth_json(*truth);
   j["warnings"] = r.warnings;
   return j;
 }
 
-std::string build_summary(const BuildResult& r) {
+std::string build_summary(const BuildResult& r, const TruthReport* truth) {
   std::ostringstream s;
   const SparseModel& m = r.sparse.model;
   s << "sparse: " << m.marker_count() << " markers, " << m.mode_count() << " modes, explained";
@@ -372,13 +442,14 @@ std::string build_summary(const BuildResult& r) {
         << format(", median p95 %.3f mm", p95[p95.size() / 2]) << format(", worst p95 %.3f mm\n", p95.back());
     }
   }
+  if (truth) s << truth_summary(*truth);
   s << "time:";
   for (const auto& t : r.timings) s << format(" %.3f s", t.seconds).insert(0, " " + t.stage);
   s << "\n";
   return s.str();
 }
 
-std::string build_report_html(const BuildResult& r) {
+std::string build_report_html(const BuildResult& r, const TruthReport* truth) {
   const SparseModel& m = r.sparse.model;
   std::ostringstream h;
   h << "<!DOCTYPE html><html><head><meta charset='utf-8'><title>densehead build report</title><style>"
@@ -419,7 +490,9 @@ std::string build_report_html(const BuildResult& r) {
       << v.dot_fit.matched << " of " << v.dots_found << (v.dot_fit.used ? "" : " (not used)") << "</td><td>"
       << format("%.2f %%", 100 * v.hit_rate) << "</td><td>" << format("%.3f", v.loo_median) << "</td><td>"
       << format("%.3f", v.loo_p95) << "</td></tr>";
-  h << "</table><h2>Summary</h2><pre>" << escape(build_summary(r)) << "</pre></body></html>\n";
+  h << "</table>";
+  if (truth) h << truth_section(*truth);
+  h << "<h2>Summary</h2><pre>" << escape(build_summary(r, truth)) << "</pre></body></html>\n";
   return h.str();
 }
 

@@ -11,8 +11,17 @@
 
 namespace dh {
 
-nlohmann::json build_report_json(const BuildResult& result);
-std::string build_report_html(const BuildResult& result);
-std::string build_summary(const BuildResult& result);
+// The model measured against a known truth (`build --truth`, truth_comparison.h), for the reports.
+struct TruthReport {
+  std::string source;                    // the dataset's folder
+  CorrespondenceReport correspondence;
+  long off_the_scans = 0;                // perfect-transfer points where a scan has no skin
+  double frame_fit_rms_mm = 0;           // the truth's head frame fitted onto the build's (markers' RMS)
+};
+
+// truth: optional; when given, report.json's "truth", a section of report.html and lines of the summary.
+nlohmann::json build_report_json(const BuildResult& result, const TruthReport* truth = nullptr);
+std::string build_report_html(const BuildResult& result, const TruthReport* truth = nullptr);
+std::string build_summary(const BuildResult& result, const TruthReport* truth = nullptr);
 
 }  // namespace dh

@@ -10,6 +10,7 @@
 
 #include "common/dense_decompositions.h"
 #include "dense/build_model.h"
+#include "dense/truth_comparison.h"
 #include "synth/sample_dataset.h"
 
 namespace dh::test {
@@ -72,6 +73,38 @@ inline Eigen::Vector3d model_frame_location(const BuiltSample& s, const FaceBasi
   const auto& rscan = s.data.scans[s.build.reference];
   return s.G_R * surface_location(face, x, rscan.location_triangles[v], rscan.location_barycentrics.row(v).transpose()) +
          s.G_t;
+}
+
+// Where a perfect transfer would have matched each model vertex in every viseme (d matrices, V × 3, model
+// frame): its true place (`truth`, true_viseme_locations) on that viseme's scan as it is
+// (truth_comparison.h: points_on_scan); the reference's own vertices for the reference (the transfer leaves
+// them as they are). `missing`, if given, counts the places where a scan has no skin (the true place stands
+// in there).
+inline std::vector<Eigen::MatrixX3d> perfect_transfer_points(const BuiltSample& s,
+                                                             const std::vector<Eigen::MatrixX3d>& truth,
+                                                             long* missing = nullptr) {
+  std::vector<Eigen::MatrixX3d> out;
+  if (missing) *missing = 0;
+  for (size_t j = 0; j < s.data.scans.size(); ++j) {
+    if (static_cast<int>(j) == s.build.reference) {
+      out.push_back(s.build.reference_head.cast<double>());
+      continue;
+    }
+    const SynthScan& scan = s.data.scans[j];
+    // The true places and the scan's vertices in the truth's head frame: x = R^T (scan / units − t).
+    const Eigen::MatrixX3d places = ((truth[j].rowwise() - s.G_t.transpose()) * s.G_R);
+    RowMatrixX3f noisy(scan.mesh.positions.rows(), 3);
+    for (Eigen::Index v = 0; v < noisy.rows(); ++v)
+      noisy.row(v) = (scan.rotation.transpose() *
+                      (scan.mesh.positions.row(v).cast<double>().transpose() / scan.units_per_mm - scan.translation))
+                         .cast<float>()
+                         .transpose();
+    long off = 0;
+    const Eigen::MatrixX3d on_scan = points_on_scan(places, scan.true_positions, scan.mesh.triangles, noisy, 0.5, &off);
+    if (missing) *missing += off;
+    out.push_back((on_scan * s.G_R.transpose()).rowwise() + s.G_t.transpose());
+  }
+  return out;
 }
 
 }  // namespace dh::test

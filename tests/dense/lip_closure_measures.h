@@ -1,7 +1,8 @@
 // Lip-closure measures of a built sample against its truth (issue 17), shared by the default-sample and the
 // hard-variant tests: the reference's mouth-rim vertices (its boundary loop between the lips), how far they
-// move from the reference viseme to another in the model and in truth, the model's error there, and the
-// floor: eq. 3 solved from perfectly matched points (every viseme's true locations) with the same β.
+// move from the reference viseme to another in the model and in truth, the model's error there, and two
+// floors with the same β: eq. 3 solved from every viseme's true places (as if the scans had no noise), and
+// from the points a perfect transfer would match on the scans as they are (perfect_transfer_points).
 #pragma once
 
 #include <Eigen/Cholesky>
@@ -89,12 +90,14 @@ inline double rms_over(const Eigen::MatrixX3d& a, const Eigen::MatrixX3d& b, con
 struct RimMeasures {
   int rim_vertices = 0;
   double model_motion_mm = 0, true_motion_mm = 0;  // median |x(to) − x(from)| over the rim
-  double error_rms_mm = 0, floor_rms_mm = 0;       // at `to`, over the rim
+  double error_rms_mm = 0, floor_rms_mm = 0;       // at `to`, over the rim; the floor from the true places
+  double transfer_floor_rms_mm = 0;                // … from a perfect transfer's points on the scans
   double within_2mm = 0;                           // share of rim vertices within 2 mm of their true place
 };
 
 inline RimMeasures rim_measures(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth,
-                                const std::vector<int>& rim, int from, int to) {
+                                const std::vector<Eigen::MatrixX3d>& perfect, const std::vector<int>& rim, int from,
+                                int to) {
   RimMeasures m;
   m.rim_vertices = static_cast<int>(rim.size());
   const Eigen::MatrixX3d model_from = dense_shape(s.build.dense, s.build.visemes[from].fit.alpha);
@@ -110,6 +113,7 @@ inline RimMeasures rim_measures(const BuiltSample& s, const std::vector<Eigen::M
   m.true_motion_mm = median_of(true_motion);
   m.error_rms_mm = rms_over(model_to, truth[to], rim);
   m.floor_rms_mm = rms_over(floor_shape(s, truth, to), truth[to], rim);
+  m.transfer_floor_rms_mm = rms_over(floor_shape(s, perfect, to), truth[to], rim);
   m.within_2mm = rim.empty() ? 0 : static_cast<double>(close) / static_cast<double>(rim.size());
   return m;
 }
@@ -125,7 +129,7 @@ struct LipClosureReport {
 inline LipClosureReport report_lip_closure(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth,
                                            const std::vector<int>& rim, int reference, int closed, const char* name) {
   LipClosureReport r;
-  r.rim = rim_measures(s, truth, rim, reference, closed);
+  r.rim = rim_measures(s, truth, perfect_transfer_points(s, truth), rim, reference, closed);
   std::string openings;
   for (const auto& v : s.build.openings.visemes) {
     char buf[48];
@@ -137,10 +141,12 @@ inline LipClosureReport report_lip_closure(const BuiltSample& s, const std::vect
   std::printf("lip closure (%s): mouth openings in %% of /%s/'s, model/scan:%s\n", name,
               s.build.visemes[reference].label.c_str(), openings.c_str());
   std::printf("  rim: %d vertices; /%s/ -> /%s/ median motion model %.2f mm, truth %.2f mm; error at /%s/ %.2f mm RMS, "
-              "floor %.2f mm (%.2fx), %.0f %% within 2 mm of their true place\n",
+              "perfect-transfer floor %.2f mm (%.2fx), floor from the true places %.2f mm (%.2fx), %.0f %% within 2 mm "
+              "of their true place\n",
               r.rim.rim_vertices, s.build.visemes[reference].label.c_str(), s.build.visemes[closed].label.c_str(),
               r.rim.model_motion_mm, r.rim.true_motion_mm, s.build.visemes[closed].label.c_str(), r.rim.error_rms_mm,
-              r.rim.floor_rms_mm, r.rim.error_rms_mm / r.rim.floor_rms_mm, 100 * r.rim.within_2mm);
+              r.rim.transfer_floor_rms_mm, r.rim.error_rms_mm / r.rim.transfer_floor_rms_mm, r.rim.floor_rms_mm,
+              r.rim.error_rms_mm / r.rim.floor_rms_mm, 100 * r.rim.within_2mm);
   return r;
 }
 
@@ -178,13 +184,14 @@ inline void print_rim_entries(const BuiltSample& s, const std::vector<Eigen::Mat
               rms_over(model, truth[closed], solved), filled.size(), rms_over(model, truth[closed], filled));
 }
 
-// The densification of the built sample again, handed better data: the true places at the transferred
-// entries, every entry present, no mode prior (all three: the floor).
-inline DensifyResult densify_with(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth, bool true_points,
-                                  bool all_present, bool prior) {
+// The densification of the built sample again, handed better data: other points at the transferred entries
+// (`points`, d × V × 3: a perfect transfer's, or the true places; null: the transfer's own), every entry
+// present, no mode prior (the true places, every entry and no prior: the floor).
+inline DensifyResult densify_with(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>* points, bool all_present,
+                                  bool prior) {
   MatchedVisemes mv = s.build.matched;
-  for (size_t i = 0; i < truth.size(); ++i) {
-    if (true_points) mv.positions[i] = truth[i];
+  for (size_t i = 0; i < mv.positions.size(); ++i) {
+    if (points) mv.positions[i] = (*points)[i];
     if (all_present) mv.present[i].assign(mv.present[i].size(), 1);
   }
   DensifyOptions o = s.build.densify_options;
@@ -197,13 +204,15 @@ inline DensifyResult densify_with(const BuiltSample& s, const std::vector<Eigen:
 inline void print_rim_ladder(const BuiltSample& s, const std::vector<Eigen::MatrixX3d>& truth,
                              const std::vector<int>& rim, int closed) {
   const Eigen::VectorXd alpha = s.build.visemes[closed].fit.alpha;
-  auto rung = [&](bool true_points, bool all_present, bool prior) {
-    return rms_over(dense_shape(densify_with(s, truth, true_points, all_present, prior), alpha), truth[closed], rim);
+  const std::vector<Eigen::MatrixX3d> perfect = perfect_transfer_points(s, truth);
+  auto rung = [&](const std::vector<Eigen::MatrixX3d>* points, bool all_present, bool prior) {
+    return rms_over(dense_shape(densify_with(s, points, all_present, prior), alpha), truth[closed], rim);
   };
-  std::printf("  rim ladder (RMS at /%s/, mm): ours %.2f | true points at the transferred entries %.2f | every entry "
-              "present %.2f | and no mode prior (the floor) %.2f\n",
-              s.build.visemes[closed].label.c_str(), rung(false, false, true), rung(true, false, true),
-              rung(true, true, true), rung(true, true, false));
+  std::printf("  rim ladder (RMS at /%s/, mm): ours %.2f | a perfect transfer's points at the transferred entries %.2f "
+              "| the true places there %.2f | every entry present %.2f | and no mode prior (the floor from the true "
+              "places) %.2f\n",
+              s.build.visemes[closed].label.c_str(), rung(nullptr, false, true), rung(&perfect, false, true),
+              rung(&truth, false, true), rung(&truth, true, true), rung(&truth, true, false));
 }
 
 }  // namespace dh::test

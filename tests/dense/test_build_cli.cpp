@@ -24,6 +24,7 @@
 #include "formats/marker_io.h"
 #include "formats/mesh_io.h"
 #include "synth/sample_dataset.h"
+#include "synth/sample_truth.h"
 
 namespace fs = std::filesystem;
 using namespace dh;
@@ -40,6 +41,7 @@ struct Inputs {
   fs::path markers;
   std::vector<std::pair<std::string, Mesh>> scans;  // label -> scan (scanner coordinates)
   Image texture;  // the scans' colour map, with the painted dots (written only where a case asks for it)
+  fs::path dataset;  // the dataset's truth/ (sample_truth.h) is in this folder
 };
 
 const Inputs& inputs() {
@@ -59,6 +61,8 @@ const Inputs& inputs() {
     for (const auto& s : data.scans)
       if (s.label == "a" || s.label == "i" || s.label == "u" || s.label == "m") r.scans.emplace_back(s.label, s.mesh);
     r.texture = data.texture.image;
+    r.dataset = root() / "dataset";
+    write_sample_truth(r.dataset, data);
     return r;
   }();
   return in;
@@ -361,4 +365,68 @@ TEST_CASE("build: painted dots out of register with their scan are not used, and
   CHECK(contains(r.output, "marker dots: none used, the dots found on 4 scans do not match the markers"));
   CHECK(contains(r.output, "build: warning: " + (scans / "a.ply").string() + ": "));
   CHECK(contains(r.output, "painted dots found in its texture, but only"));
+}
+
+TEST_CASE("build --truth: the model measured against the dataset's truth at the same physical points, and a truth that is not the scans' refused before any work") {
+  const fs::path scans = scan_folder("truth", {"a", "i", "u", "m"});
+  const fs::path dir = root() / "truth";
+  const std::string command = std::string(DENSEHEAD_BINARY) + " build --no-head-parts --modes 2 --markers " +
+                              inputs().markers.string() + " --scans " + scans.string() + " --out " +
+                              (dir / "model.glb").string() + " --report " + (dir / "report.json").string() +
+                              " --report " + (dir / "report.html").string() + " --truth " +
+                              (inputs().dataset / "truth").string();
+  const test::CommandResult r = test::run_command(command);
+  INFO("command: " << command);
+  INFO("output: " << r.output);
+  REQUIRE(r.exit_code == 0);
+  std::ifstream f(dir / "report.json");
+  const nlohmann::json truth = nlohmann::json::parse(f)["truth"];
+  INFO("truth: " << truth.dump());
+  REQUIRE(truth["visemes"].size() == 4);
+  std::vector<std::string> labels;
+  for (const auto& v : truth["visemes"]) labels.push_back(v["label"].get<std::string>());
+  CHECK(labels == std::vector<std::string>{"a", "i", "m", "u"});
+  const int vertices = truth["vertices"].get<int>(), moving = truth["moving_vertices"].get<int>();
+  CHECK(vertices > 5000);
+  CHECK(moving > 500);
+  CHECK(moving < vertices);
+  const auto& m = truth["moving"];
+  CHECK(m["entries"].get<long>() == 4L * moving);
+  // 2 modes do not span these 4 visemes (both floors 4.4 mm): the moving region is 5.0 mm off (the sample's
+  // 7 modes from 15 scans: 0.84 mm, 2.2x its perfect-transfer floor).
+  const double rms = m["rms_mm"].get<double>();
+  CHECK(rms > 0.3);
+  CHECK(rms < 8.0);
+  CHECK(m["p95_mm"].get<double>() > rms);
+  CHECK(std::hypot(m["along_normal_mm"].get<double>(), m["sliding_mm"].get<double>()) == doctest::Approx(rms));
+  // The floors: a perfect transfer's points keep the scans' noise, the true places have none.
+  const double transfer_floor = truth["perfect_transfer_floor_mm"].get<double>();
+  CHECK(transfer_floor > 0.05);
+  CHECK(transfer_floor < rms);
+  CHECK(truth["floor_from_true_places_mm"].get<double>() < transfer_floor);
+  CHECK(truth["ratio_to_perfect_transfer_floor"].get<double>() == doctest::Approx(rms / transfer_floor));
+  CHECK(truth["frame_fit_rms_mm"].get<double>() < 0.5);  // the rigid markers' fit: their noise
+  // Each viseme left out of a model of the 3 others (3 coefficients from 3 visemes) is worse than in it.
+  CHECK(truth["held_out_moving"]["rms_mm"].get<double>() > rms);
+  CHECK(contains(r.output, "truth ("));
+  CHECK(contains(r.output, "perfect-transfer floor"));
+  std::ifstream html(dir / "report.html");
+  CHECK(contains(std::string(std::istreambuf_iterator<char>(html), {}), "Against the truth"));
+
+  // No truth there: the message names the folder, and nothing is written.
+  const Outcome none = build("truth_none", scans, "--truth " + (root() / "nowhere").string());
+  CHECK(contains(none.run.output, (root() / "nowhere").string()));
+  // A scan moved in its scanner's frame is no longer the truth's scan: refused, naming the file, before the build.
+  std::vector<std::pair<std::string, Mesh>> moved = inputs().scans;
+  const fs::path moved_scans = root() / "truth_moved" / "scans";
+  fs::remove_all(root() / "truth_moved");
+  fs::create_directories(moved_scans);
+  for (auto& [label, mesh] : moved) {
+    if (label == "i") mesh.positions.col(0).array() += 20.0f;
+    write_ply(moved_scans / (label + ".ply"), mesh);
+  }
+  const Outcome other = build("truth_moved", moved_scans, "--truth " + inputs().dataset.string());
+  CHECK(contains(other.run.output, "i.ply"));
+  CHECK(contains(other.run.output, "not this dataset's scan"));
+  CHECK_FALSE(contains(other.run.output, "scan fits"));
 }

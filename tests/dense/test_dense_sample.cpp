@@ -19,6 +19,7 @@
 #include <span>
 
 #include "common/dense_decompositions.h"
+#include "common/error.h"
 #include "common/surface_distance.h"
 #include "dense/build_model.h"
 #include "dense/closest_point.h"
@@ -27,7 +28,9 @@
 #include "dense/built_sample.h"
 #include "dense/lip_closure_measures.h"
 #include "dense/synthetic_face.h"
+#include "synth/build_truth.h"
 #include "synth/sample_dataset.h"
+#include "synth/sample_truth.h"
 
 using namespace dh;
 using namespace dh::test;
@@ -227,7 +230,12 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
   // Earlier: with the rim's entries judged by the outlier tests (9 of 74 good ones dropped at /m/) 0.79 mm;
   // over 83 "rim" vertices, the rim snapping onto either lip: 1.23 mm, 87 %; before the rim followed the
   // scans' boundary: 2.84 mm on the 74 vertices of the ICT opening.
+  // Issue 17's target: within 2x the perfect-transfer floor (eq. 3 from the points a perfect transfer would
+  // match on the scans as they are, the reference's own vertices included: perfect_transfer_points). It is
+  // 0.44 mm: 0.67 mm is 1.51x. The floor from the true places (0.21 mm) assumes scans without noise; the
+  // reference's own rim vertices, the /a/ entries, are 0.5 mm RMS from their true places.
   CHECK(r.rim.error_rms_mm <= 0.72);
+  CHECK(r.rim.error_rms_mm <= 2.0 * r.rim.transfer_floor_rms_mm);
   CHECK(r.rim.error_rms_mm <= 3.45 * r.rim.floor_rms_mm);
   // The open visemes (scan ≥ 30 %) keep openings close to their scans' (e 50/46, 9 55/55, S 34/35 %). The
   // rounded ones under 30 % open further: u 17/9, y 17/12 (29/9 and 26/12 before the dots).
@@ -238,7 +246,9 @@ TEST_CASE("sample dataset: dense error at the same physical points over the movi
   const Sample& s = sample();
   const CorrespondenceMeasures c = report_correspondence(s, true_viseme_locations(s), "sample");
   // Issue 13's target is 2x the floor; not reached. Measured: 0.880 mm RMS over 3606 moving vertices (0.382
-  // along the normal, 0.793 sliding), floor 0.284 mm, 3.10x; 0.894 mm (0.413 / 0.793) before the second
+  // along the normal, 0.793 sliding); the perfect-transfer floor (perfect_transfer_points: the scans as they
+  // are) 0.416 mm, 2.12x; the floor from the true places (scans without noise) 0.284 mm, 3.10x. Our
+  // densification handed a perfect transfer's points reaches 0.553 mm (the ladder). 0.894 mm (0.413 / 0.793) before the second
   // pass looked for the skin past the solved region (first_model_entries.h); 1.066 mm (0.495 / 0.944),
   // 3.75x, before the extension past the solved region (densify.h: the 263 moving vertices outside it, most
   // on the jaw line below the ear, were 2.31 mm off, then 0.83 mm, now 0.59 mm); 1.083 mm before the lip
@@ -252,7 +262,49 @@ TEST_CASE("sample dataset: dense error at the same physical points over the movi
   // extension and the second pass the entries missing weighed as much (0.812 → 0.518 mm).
   CHECK(c.moving > 1000);
   CHECK(c.rms_mm <= 0.93);
+  CHECK(c.transfer_ratio() <= 2.25);
   CHECK(c.ratio() <= 3.3);
+  // Leave-one-viseme-out (issue 13's held-out form): 0.947 mm over the 92 % of the moving entries that the
+  // held-out models solved (they carry nothing past their solved region).
+  CHECK(c.held_out_rms_mm >= c.rms_mm);
+  CHECK(c.held_out_rms_mm <= 1.0);
+  CHECK(c.held_out_entries >= 0.85 * c.moving * static_cast<double>(s.build.visemes.size()));
+}
+
+// `build --truth` reads the truth from the dataset's files (synth/build_truth.h) and finds its own frame; the
+// tests take it from the dataset in memory. Both must give the same places and perfect-transfer points.
+TEST_CASE("sample dataset: the truth that build --truth reads from the written dataset is the tests' own") {
+  const Sample& s = sample();
+  const std::filesystem::path dir = std::filesystem::path(DENSEHEAD_TEST_OUTPUT_DIR) / "sample_truth";
+  std::filesystem::remove_all(dir);
+  write_sample_truth(dir, s.data);
+  std::vector<LabelledScan> scans;
+  for (const auto& sc : s.data.scans) scans.push_back({sc.label, sc.label + ".ply", sc.mesh});
+  const BuildTruth read = build_truth(s.build, scans, load_sample_truth(dir));
+  const auto places = true_viseme_locations(s);
+  long missing = 0;
+  const auto perfect = perfect_transfer_points(s, places, &missing);
+  REQUIRE(read.visemes.size() == places.size());
+  double worst_place = 0, worst_point = 0;
+  for (size_t i = 0; i < places.size(); ++i) {
+    CHECK(read.visemes[i].label == s.build.visemes[i].label);
+    worst_place = std::max(worst_place, (read.visemes[i].places - places[i]).rowwise().norm().maxCoeff());
+    worst_point = std::max(worst_point, (read.visemes[i].scan_points - perfect[i]).rowwise().norm().maxCoeff());
+  }
+  std::printf("truth read back: places within %.2g mm, perfect-transfer points within %.2g mm of the tests' own; "
+              "%ld off the scans (%ld); frame fit %.3f mm RMS\n", worst_place, worst_point, read.off_the_scans, missing,
+              read.frame_fit_rms_mm);
+  CHECK(worst_place < 1e-3);
+  CHECK(worst_point < 1e-3);
+  CHECK(read.off_the_scans == missing);
+  CHECK(read.frame_fit_rms_mm < 0.1);
+  // Another dataset's truth (another seed: other scans) is refused.
+  SynthOptions other = synth_options("apfel", true, 240);
+  other.seed = 2;
+  const std::filesystem::path other_dir = dir / "other";
+  write_sample_truth(other_dir, synthesize_sample(other));
+  CHECK_THROWS_WITH_AS(build_truth(s.build, scans, load_sample_truth(other_dir)), doctest::Contains("not this dataset"),
+                       Error);
 }
 
 TEST_CASE("sample dataset: leave-one-viseme-out errors") {

@@ -75,8 +75,10 @@ void check_lips_close(const BuiltSample& s, const char* name, double m_open_boun
   CHECK(r.m_open <= m_open_bound);
   // Since the scans' α and sparse meshes come from the painted dots (marker_dot_fit.h): 0.76 mm (1.77x the
   // floor, now 0.43 mm); kept 0.75 mm (1.76x), and /m/ 1 % open there (8.5 % before). Now 0.78 mm (1.84x),
-  // kept 0.74 mm (1.75x), /m/ still 1 % open there.
+  // kept 0.74 mm (1.75x), /m/ still 1 % open there. Issue 17's target, 2x the perfect-transfer floor (the
+  // scans as they are, perfect_transfer_points): 0.79 mm is 1.42x its 0.56 mm; kept 0.74 mm, 1.34x.
   CHECK(r.rim.error_rms_mm <= 0.85);
+  CHECK(r.rim.error_rms_mm <= 2.0 * r.rim.transfer_floor_rms_mm);
   CHECK(r.rim.error_rms_mm <= 1.9 * r.rim.floor_rms_mm);
   CHECK(r.rim.within_2mm >= 0.98);
   CHECK(r.worst_open_difference <= 0.12);
@@ -117,7 +119,8 @@ TEST_CASE("unseen-lips variant with the lip-spanning triangles kept: /m/ closes 
 TEST_CASE("unseen-lips variant: dense error at the same physical points over the moving region, against the floor") {
   const CorrespondenceMeasures c = report_correspondence(variant(), true_viseme_locations(variant()), "unseen-lips variant");
   // Issue 13's target is 2x the floor; not reached. Measured: 1.137 mm RMS (0.460 along the normal, 1.040
-  // sliding), floor 0.236 mm, 4.81x; the entries 1.12 mm from their true places, 98 % present. 1.148 mm
+  // sliding), the perfect-transfer floor (the scans as they are) 0.384 mm, 2.96x; the floor from the true
+  // places 0.236 mm, 4.81x; our densification handed a perfect transfer's points 0.556 mm; the entries 1.12 mm from their true places, 98 % present. 1.148 mm
   // before the second pass looked for the skin past the solved region (first_model_entries.h). Before the
   // extension past the solved region (densify.h; the 10 mm fall-off): 1.266 mm (0.553 / 1.139), 5.36x;
   // ladder then: true points at the transferred entries 0.789, every entry present 0.529, no prior 0.238;
@@ -130,5 +133,9 @@ TEST_CASE("unseen-lips variant: dense error at the same physical points over the
   // while the band cast rays; before the band and the extrapolated coverage edge: 2.580 mm, 4.97x.
   CHECK(c.moving > 1000);
   CHECK(c.rms_mm <= 1.2);
+  CHECK(c.transfer_ratio() <= 3.1);
   CHECK(c.ratio() <= 5.1);
+  // Leave-one-viseme-out: 1.170 mm over the 91 % of the moving entries the held-out models solved.
+  CHECK(c.held_out_rms_mm >= c.rms_mm);
+  CHECK(c.held_out_rms_mm <= 1.25);
 }

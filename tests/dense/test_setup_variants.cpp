@@ -4,8 +4,10 @@
 // faster and twice as large), and the face scaled by 0.8, 1.1 and 1.2 (another head size: every threshold in
 // mm meets other distances). Per set-up: the sparse modes' unexplained variance of the true marker motion
 // against the oracle's (PCA of the noise-free truth, same q), the transfer's hit rates, the lips at /m/
-// (the /a/ opening left, the rim against its floor) and the dense error at the same physical points over
-// the moving region, against its floor.
+// (the /a/ opening left, the rim against its floors) and the dense error at the same physical points over
+// the moving region, against its floors: the perfect-transfer floor (eq. 3 from the points a perfect
+// transfer would match on the scans as they are) and the floor from the true places (as if the scans had
+// no noise; perfect_transfer_points in built_sample.h says why both).
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -28,7 +30,8 @@ struct Variant {
   bool needs_fallback_fits = false;  // some scans fit only from the wider rotation set (sparse_scan_fit.h)
   double scan_units_per_mm = 1;      // 0.001: the scans in metres, built with the scale fitted (build --scale)
   double moving_rms_mm = 0.95;       // bounds reached on the moving region (mm RMS) …
-  double moving_ratio = 3.6;         // … and over its floor
+  double moving_ratio = 3.6;         // … and over its floor from the true places
+  double moving_transfer_ratio = 2.3;  // … and over its perfect-transfer floor
 };
 
 void check_variant(const Variant& v) {
@@ -63,10 +66,11 @@ void check_variant(const Variant& v) {
   CHECK(worst_scale < 0.002);
   const CorrespondenceMeasures c = report_correspondence(s, truth, v.name);
   std::printf("%s: head motion up to %.1f deg / %.1f mm; sparse unexplained variance %.2fx the oracle's; lowest hit "
-              "rate %.1f %%; /m/ open %.1f %%; rim at /m/ %.2f mm (%.2fx the floor); moving region %.3f mm (%.2fx "
-              "the floor)\n",
+              "rate %.1f %%; /m/ open %.1f %%; rim at /m/ %.2f mm (%.2fx the perfect-transfer floor, %.2fx the floor "
+              "from the true places); moving region %.3f mm (%.2fx, %.2fx)\n",
               v.name, s.data.head.max_angle_deg, s.data.head.max_translation_mm, sparse_ratio, 100 * lowest_hit_rate,
-              100 * lips.m_open, lips.rim.error_rms_mm, lips.rim.error_rms_mm / lips.rim.floor_rms_mm, c.rms_mm, c.ratio());
+              100 * lips.m_open, lips.rim.error_rms_mm, lips.rim.error_rms_mm / lips.rim.transfer_floor_rms_mm,
+              lips.rim.error_rms_mm / lips.rim.floor_rms_mm, c.rms_mm, c.transfer_ratio(), c.ratio());
   // Bounds reached (figures in the printed line; the bundled sample: 0.880 mm, 3.10x, /m/ 0 %, rim 0.67 mm).
   // The rim at /m/ is bounded in mm: its floor (eq. 3 with the build's β, from true points) ranges from 0.04
   // mm (x 1.2) to 0.25 mm since the scans' α come from the painted dots, so its ratio says more about the
@@ -75,7 +79,9 @@ void check_variant(const Variant& v) {
   CHECK(lips.m_open <= 0.01);
   CHECK(lips.rim.within_2mm >= 0.98);
   CHECK(lips.rim.error_rms_mm <= 0.85);
+  CHECK(lips.rim.error_rms_mm <= 2.0 * lips.rim.transfer_floor_rms_mm);  // issue 17's target: 1.26x-1.54x
   CHECK(c.rms_mm <= v.moving_rms_mm);
+  CHECK(c.transfer_ratio() <= v.moving_transfer_ratio);
   CHECK(c.ratio() <= v.moving_ratio);
   CHECK(sparse_ratio <= 6.0);
 }
@@ -91,13 +97,15 @@ void check_variant(const Variant& v) {
 // 1.044 mm (4.09x). Since the solved displacement is extended past the solved region rather than faded out
 // over 10 mm (densify.h): 0.903 (3.40x), 0.732 (3.54x), 0.933 (3.31x), 1.258 (6.12x), 0.855 mm (3.35x); and
 // with the second pass's entries for the skin past the solved region (first_model_entries.h): 0.889 (3.35x),
-// 0.725 (3.51x), 0.914 (3.24x), 1.219 (5.92x), 0.840 mm (3.29x).
+// 0.725 (3.51x), 0.914 (3.24x), 1.219 (5.92x), 0.840 mm (3.29x). Against the perfect-transfer floor (the
+// scans as they are): 2.20x, 1.98x, 2.21x, 3.25x, 2.12x; the rim at /m/ 1.32x, 1.26x, 1.33x, 1.54x, 1.46x
+// (against the floor from the true places 2.47x, 2.47x, 3.76x, 17.5x, 4.05x: at x 1.2 that floor is 0.04 mm).
 TEST_CASE("fast head motion (4x faster, twice as large): the whole pipeline against its truth") {
   check_variant({"fast head motion", 4.0, 2.0, 1.0});
 }
 
 TEST_CASE("a smaller face (x 0.8): the whole pipeline against its truth") {
-  check_variant({"face x 0.8", 1, 1, 0.8, false, 1, 0.78, 3.75});
+  check_variant({"face x 0.8", 1, 1, 0.8, false, 1, 0.78, 3.75, 2.1});
 }
 
 TEST_CASE("a larger face (x 1.1): the whole pipeline against its truth") {
@@ -108,8 +116,9 @@ TEST_CASE("a larger face (x 1.1): the whole pipeline against its truth") {
 // pose 13-45 mm off on the rigid markers (inlier RMS 2.5-3.1 mm against the 1 mm limit, on seeds 1-3), so
 // `densehead build` stopped and wrote nothing; x 1.15 refused /S/ the same way.
 TEST_CASE("a larger face (x 1.2): the whole pipeline against its truth, some scans fitted from a fallback pose") {
-  // Its floor is low (0.206 mm: these β nearly span the truth's motion), hence 5.9x.
-  check_variant({"face x 1.2", 1, 1, 1.2, true, 1, 1.32, 6.5});
+  // Its floor from the true places is low (0.206 mm: these β nearly span the truth's motion), hence 5.9x;
+  // 3.25x its perfect-transfer floor (0.375 mm).
+  check_variant({"face x 1.2", 1, 1, 1.2, true, 1, 1.32, 6.5, 3.4});
 }
 
 // The scans written in metres, built with the scale fitted (`build --scale`). Before the fallback rotations
