@@ -407,11 +407,12 @@ std::string transfer_line(const BuildResult& r) {
   double worst = 1;
   for (size_t i = 0; i < r.matched.hit_rate.size(); ++i)
     if (static_cast<int>(i) != r.reference) worst = std::min(worst, r.matched.hit_rate[i]);
-  char buf[128];
+  char buf[256];
   std::snprintf(buf, sizeof buf,
                 "transfer: %d of %d reference vertices covered (%d on the mouth rim by an extrapolated facet), "
-                "lowest hit rate %.1f %%",
-                r.matched.covered, static_cast<int>(r.reference_head.rows()), r.matched.extrapolated, 100 * worst);
+                "lowest hit rate %.1f %%; the lip band %.1f mm wide (the mouth %.1f mm)",
+                r.matched.covered, static_cast<int>(r.reference_head.rows()), r.matched.extrapolated, 100 * worst,
+                r.matched.lip_band_mm, r.matched.mouth_width_mm);
   return buf;
 }
 

@@ -269,6 +269,8 @@ json dense_json(const BuildResult& r) {
   // the first model; the skin past the first model's solved region and its entries (first_model_entries.h;
   // 0 of 0 when the second pass was off).
   dn["lip_band"] = {{"vertices", r.matched.inner_lip_count},
+                    {"width_mm", r.matched.lip_band_mm},
+                    {"mouth_width_mm", r.matched.mouth_width_mm},
                     {"filled", r.dense.inner_lip_filled},
                     {"entries_from_first_model", r.second_pass_band.entries},
                     {"entries_sought", r.second_pass_band.sought}};

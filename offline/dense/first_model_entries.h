@@ -5,8 +5,9 @@
 // nearest to the predicted point within reach either way, moved onto the scan's tangent plane there (as the
 // transfer's onto_hit_plane). Two sets of vertices look for their skin this way:
 //
-// 1. The lip band (NormalTransferOptions::lip_band_mm: the reference vertices near the mouth rim). It takes
-//    no ray of the affine transfer: cast along the sparse mesh's normals, which lean badly over the lips, its
+// 1. The lip band (NormalTransferOptions::lip_band_of_mouth_width: the reference vertices near the mouth
+//    rim). It takes no ray of the affine transfer: cast along the sparse mesh's normals, which lean badly
+//    over the lips, its
 //    rays landed 1.9-2.8 mm from the true points at /m/ on the unseen-lips variant, and least squares carried
 //    that into every shape. So the first densification fills the band between the rim and the skin beyond it
 //    (densify.h), and that fill is close enough to look from. The band's mode prior becomes the fill's modes

@@ -253,8 +253,8 @@ struct MouthRim {
   std::vector<std::uint8_t> on_rim;    // V
   std::vector<int> previous, next;     // V: loop neighbours of a rim vertex (−1 elsewhere)
   std::vector<std::vector<int>> loops;  // the rim's loop, vertices in the order its edges run
-  // The lip band (NormalTransferOptions::lip_band_mm): surface distance from the rim (mm, +inf beyond the
-  // band; empty when the band is off).
+  // The lip band (NormalTransferOptions::lip_band_of_mouth_width): surface distance from the rim (mm, +inf
+  // beyond the band; empty when the band is off).
   std::vector<double> band_distance;
 };
 
@@ -290,6 +290,15 @@ MouthRim mouth_rim(const RowMatrixX3f& vertices, const RowMatrixX3i& triangles,
     rim.next[loop[k]] = loop[(k + 1) % n];
   }
   return rim;
+}
+
+// The largest distance between two of the loop's vertices (mm): the mouth's width, corner to corner.
+double widest_span(const RowMatrixX3f& vertices, const std::vector<int>& loop) {
+  double widest = 0;
+  for (size_t i = 0; i < loop.size(); ++i)
+    for (size_t j = i + 1; j < loop.size(); ++j)
+      widest = std::max(widest, static_cast<double>((vertices.row(loop[i]) - vertices.row(loop[j])).norm()));
+  return widest;
 }
 
 // Fills rim.band_distance: the surface distance from the rim, up to `width` mm.
@@ -576,7 +585,11 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
   out.coordinates = attach_to_sparse_mesh(refv, ref.sparse, ref_normals, tris, opt, threads);
   const bool follow_rim = opt.follow_rim && ref.triangles;  // the rim is where the reference's surface ends
   MouthRim rim = follow_rim ? mouth_rim(refv, *ref.triangles, out.coordinates, opt.min_opening_mm) : MouthRim{};
-  if (follow_rim && opt.lip_band_mm > 0 && !rim.loops.empty()) lip_band(refv, *ref.triangles, opt.lip_band_mm, &rim);
+  if (!rim.loops.empty()) {
+    out.mouth_width_mm = widest_span(refv, rim.loops.front());
+    out.lip_band_mm = opt.lip_band_of_mouth_width * out.mouth_width_mm;
+    if (out.lip_band_mm > 0) lip_band(refv, *ref.triangles, out.lip_band_mm, &rim);
+  }
   out.on_rim = follow_rim ? rim.on_rim : std::vector<std::uint8_t>(V, 0);
   {
     // Vertices beyond the sparse coverage's edge: attached again, allowed to extrapolate the nearest facet

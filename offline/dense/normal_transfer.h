@@ -81,8 +81,9 @@ struct NormalTransferOptions {
   double min_opening_mm = 15.0;
   double rim_snap_mm = 3.0;
   int rim_smoothing_window = 5;
-  // The lip band (the inner lip): the reference vertices within this surface distance (mm) of the rim,
-  // the rim itself excepted (0 = off). They take no entry in any viseme but the reference: the
+  // The lip band (the inner lip): the reference vertices within a surface distance of the rim, the rim
+  // itself excepted, that distance this share of the mouth's width (the rim's widest span on the reference;
+  // 0 = off). They take no entry in any viseme but the reference: the
   // densification fills them harmonically between the rim and the skin beyond the band (densify.h,
   // MatchedVisemes::inner_lip). On the inner lip the affine transfer is as wrong as on the rim, and more:
   // at /m/ on the unseen-lips variant its rays land 1.9-2.8 mm from the true points where the rim's snapped
@@ -94,7 +95,17 @@ struct NormalTransferOptions {
   // rounded visemes open a little more than their scans (sample /o/ 41 → 46 %, scan 36 %). Filling within
   // 3 / 6 / 8 mm of the rim instead: variant /m/ 1.4 / 0.8 / 0.4 %; a 14 mm band opens the open visemes
   // further from their scans (sample /i/ 23 %, scan 9 %).
-  double lip_band_mm = 10.0;
+  // Since the second pass looks for the band's skin from the first model (first_model_entries.h), a wider
+  // band does better where the markers are spread (moving region, correspondence RMS, mm, by band width;
+  // sample / unseen-lips variant / face × 1.2 / face × 0.8):
+  //   10 mm: 0.880 / 1.137 / 1.220 / 0.725;  11: 0.859 / 1.109 / 1.212 / 0.733;  12: 0.858 / 1.081 / 1.208
+  //   / 0.732;  13: 0.867 / 1.054 / 1.200 / 0.746;  14: 0.887 / 1.043 / 1.195;  16: 0.933 / 1.043 / 1.209;
+  //   18: 0.999 / 1.049;  22: 1.138 / 1.145;  30: 1.541 / 1.520 mm (/m/ 7 % open on the sample).
+  // On the variant the skin 5-10 mm from the rim was the worst (1.95 mm, 31 % of the squared error): the
+  // transfer's entries beyond the band were 1.53 mm off there, the rim's 0.93 mm, and the fill between them
+  // took after the worse. The best width follows the face's size (× 1.2 best near 14 mm, × 0.8 near 10), so
+  // it is a share of the mouth's width: 0.26 of the sample's 45.4 mm is 11.8 mm.
+  double lip_band_of_mouth_width = 0.26;
 };
 
 // Solves M = H(α,β) + t·N(α,β) for one facet. Returns false when no start converges.
@@ -135,9 +146,10 @@ struct MatchedVisemes {
   int covered = 0;                                      // reference vertices with a facet
   int extrapolated = 0;                                 // of them, rim vertices following a facet extrapolated
   std::vector<std::uint8_t> on_rim;                     // V: reference vertex on the mouth rim (follow_rim)
-  std::vector<std::uint8_t> inner_lip;                  // V: the lip band (lip_band_mm): no entries but
-                                                        //    the reference's; not counted in hit_rate
+  std::vector<std::uint8_t> inner_lip;                  // V: the lip band (lip_band_of_mouth_width): no
+                                                        //    entries but the reference's; not in hit_rate
   int inner_lip_count = 0;
+  double mouth_width_mm = 0, lip_band_mm = 0;           // the rim's widest span, and the band's width
   std::vector<int> rim_snapped, rim_hidden;             // d: rim entries taken from the viseme's boundary,
                                                         //    and left missing (no boundary near: closed)
 };

@@ -245,10 +245,11 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
 TEST_CASE("sample dataset: dense error at the same physical points over the moving region, against the floor") {
   const Sample& s = sample();
   const CorrespondenceMeasures c = report_correspondence(s, true_viseme_locations(s), "sample");
-  // Issue 13's target is 2x the floor; not reached. Measured: 0.880 mm RMS over 3606 moving vertices (0.382
-  // along the normal, 0.793 sliding); the perfect-transfer floor (perfect_transfer_points: the scans as they
-  // are) 0.416 mm, 2.12x; the floor from the true places (scans without noise) 0.284 mm, 3.10x. Our
-  // densification handed a perfect transfer's points reaches 0.553 mm (the ladder). 0.894 mm (0.413 / 0.793) before the second
+  // Issue 13's target is 2x the floor; not reached. Measured: 0.858 mm RMS over 3606 moving vertices (0.378
+  // along the normal, 0.771 sliding); the perfect-transfer floor (perfect_transfer_points: the scans as they
+  // are) 0.416 mm, 2.06x; the floor from the true places (scans without noise) 0.284 mm, 3.02x. Our
+  // densification handed a perfect transfer's points reaches 0.55 mm (the ladder). 0.880 mm (2.12x) with
+  // the lip band 10 mm wide instead of 0.26 of the mouth's width (NormalTransferOptions); 0.894 mm (0.413 / 0.793) before the second
   // pass looked for the skin past the solved region (first_model_entries.h); 1.066 mm (0.495 / 0.944),
   // 3.75x, before the extension past the solved region (densify.h: the 263 moving vertices outside it, most
   // on the jaw line below the ear, were 2.31 mm off, then 0.83 mm, now 0.59 mm); 1.083 mm before the lip
@@ -261,13 +262,13 @@ TEST_CASE("sample dataset: dense error at the same physical points over the movi
   // what is left is the entries' own error (0.89 mm from their true places, 99 % present); before the
   // extension and the second pass the entries missing weighed as much (0.812 → 0.518 mm).
   CHECK(c.moving > 1000);
-  CHECK(c.rms_mm <= 0.93);
-  CHECK(c.transfer_ratio() <= 2.25);
-  CHECK(c.ratio() <= 3.3);
-  // Leave-one-viseme-out (issue 13's held-out form): 0.947 mm over the 92 % of the moving entries that the
-  // held-out models solved (they carry nothing past their solved region).
+  CHECK(c.rms_mm <= 0.90);
+  CHECK(c.transfer_ratio() <= 2.15);
+  CHECK(c.ratio() <= 3.2);
+  // Leave-one-viseme-out (issue 13's held-out form): 0.921 mm over the 92 % of the moving entries that the
+  // held-out models solved (they carry nothing past their solved region; 0.947 with the 10 mm band).
   CHECK(c.held_out_rms_mm >= c.rms_mm);
-  CHECK(c.held_out_rms_mm <= 1.0);
+  CHECK(c.held_out_rms_mm <= 0.97);
   CHECK(c.held_out_entries >= 0.85 * c.moving * static_cast<double>(s.build.visemes.size()));
 }
 
@@ -583,14 +584,16 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   // errors (median 0.6-1.0 mm) take it to 1.15 mm. Random scan noise explains about a quarter of that last
   // step (0.3 mm added to the true points gives 0.84 mm); the rest is systematic, and transferring from the
   // visemes' true marker positions does not remove it (tried: 1.04-1.28 mm).
-  // Today: RMS 0.738 mm (0.748 before the lip band's second pass, 0.873 before the matched points went onto
-  // the scans' tangent planes, 1.006 before the painted dots), ratio 83.
+  // Today: RMS 0.644 mm over 10379 covered vertices (0.640 with the 10 mm lip band; 0.738 over 5713 before
+  // the second pass solved the skin past the markers, 0.748 before the lip band's second pass, 0.873 before
+  // the matched points went onto the scans' tangent planes, 1.006 before the painted dots), ratio 97.
   CHECK(rms < 0.85);
-  CHECK(ratio < 100);
+  CHECK(ratio < 110);
   // Issue 13's target, the lip error at least halved (5.6 mm when it was filed, 5.53 before the lip band
-  // followed the rim): 2.14 mm (2.12 before the lip band's second pass, 2.18 before the tangent planes, 2.72
-  // before the painted dots; 2.77 with the membrane fill of the band alone, 2.97 with the thin plate alone).
-  CHECK(lip_max_sum / F <= 2.4);
+  // followed the rim): 2.04 mm since the band is 0.26 of the mouth's width (11.8 mm; 2.14 at 10 mm, 2.12
+  // before the lip band's second pass, 2.18 before the tangent planes, 2.72 before the painted dots; 2.77
+  // with the membrane fill of the band alone, 2.97 with the thin plate alone).
+  CHECK(lip_max_sum / F <= 2.2);
 }
 
 // The coverage border (densify.h): past the solved vertices the displacement is extended by the screened

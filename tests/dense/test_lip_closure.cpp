@@ -76,7 +76,7 @@ void check_lips_close(const BuiltSample& s, const char* name, double m_open_boun
   // Since the scans' α and sparse meshes come from the painted dots (marker_dot_fit.h): 0.76 mm (1.77x the
   // floor, now 0.43 mm); kept 0.75 mm (1.76x), and /m/ 1 % open there (8.5 % before). Now 0.78 mm (1.84x),
   // kept 0.74 mm (1.75x), /m/ still 1 % open there. Issue 17's target, 2x the perfect-transfer floor (the
-  // scans as they are, perfect_transfer_points): 0.79 mm is 1.42x its 0.56 mm; kept 0.74 mm, 1.34x.
+  // scans as they are, perfect_transfer_points): 0.78 mm is 1.39x its 0.56 mm; kept 0.74 mm, 1.34x.
   CHECK(r.rim.error_rms_mm <= 0.85);
   CHECK(r.rim.error_rms_mm <= 2.0 * r.rim.transfer_floor_rms_mm);
   CHECK(r.rim.error_rms_mm <= 1.9 * r.rim.floor_rms_mm);
@@ -118,9 +118,12 @@ TEST_CASE("unseen-lips variant with the lip-spanning triangles kept: /m/ closes 
 
 TEST_CASE("unseen-lips variant: dense error at the same physical points over the moving region, against the floor") {
   const CorrespondenceMeasures c = report_correspondence(variant(), true_viseme_locations(variant()), "unseen-lips variant");
-  // Issue 13's target is 2x the floor; not reached. Measured: 1.137 mm RMS (0.460 along the normal, 1.040
-  // sliding), the perfect-transfer floor (the scans as they are) 0.384 mm, 2.96x; the floor from the true
-  // places 0.236 mm, 4.81x; our densification handed a perfect transfer's points 0.556 mm; the entries 1.12 mm from their true places, 98 % present. 1.148 mm
+  // Issue 13's target is 2x the floor; not reached. Measured: 1.081 mm RMS (0.439 along the normal, 0.988
+  // sliding), the perfect-transfer floor (the scans as they are) 0.384 mm, 2.81x; the floor from the true
+  // places 0.236 mm, 4.57x. With the lip band 10 mm wide instead of 0.26 of the mouth's width: 1.137 mm
+  // (0.460 / 1.040), 2.96x, 4.81x (the skin 5-10 mm from the rim 1.95 mm off, now 1.6; the band's fill took
+  // after the transfer's entries beyond it, 1.53 mm off); our densification handed a perfect transfer's
+  // points 0.556 mm; the entries 1.12 mm from their true places, 98 % present. 1.148 mm
   // before the second pass looked for the skin past the solved region (first_model_entries.h). Before the
   // extension past the solved region (densify.h; the 10 mm fall-off): 1.266 mm (0.553 / 1.139), 5.36x;
   // ladder then: true points at the transferred entries 0.789, every entry present 0.529, no prior 0.238;
@@ -132,10 +135,11 @@ TEST_CASE("unseen-lips variant: dense error at the same physical points over the
   // 0.519 mm, 3.34x: the error fell by a fifth, the floor (eq. 3 with this build's β) by half. 1.852 mm
   // while the band cast rays; before the band and the extrapolated coverage edge: 2.580 mm, 4.97x.
   CHECK(c.moving > 1000);
-  CHECK(c.rms_mm <= 1.2);
-  CHECK(c.transfer_ratio() <= 3.1);
-  CHECK(c.ratio() <= 5.1);
-  // Leave-one-viseme-out: 1.170 mm over the 91 % of the moving entries the held-out models solved.
+  CHECK(c.rms_mm <= 1.13);
+  CHECK(c.transfer_ratio() <= 2.95);
+  CHECK(c.ratio() <= 4.8);
+  // Leave-one-viseme-out: 1.121 mm over the 91 % of the moving entries the held-out models solved (1.170
+  // with the 10 mm band).
   CHECK(c.held_out_rms_mm >= c.rms_mm);
-  CHECK(c.held_out_rms_mm <= 1.25);
+  CHECK(c.held_out_rms_mm <= 1.18);
 }

@@ -29,9 +29,9 @@ struct Variant {
   double head_speed = 1, head_scale = 1, face_scale = 1;
   bool needs_fallback_fits = false;  // some scans fit only from the wider rotation set (sparse_scan_fit.h)
   double scan_units_per_mm = 1;      // 0.001: the scans in metres, built with the scale fitted (build --scale)
-  double moving_rms_mm = 0.95;       // bounds reached on the moving region (mm RMS) …
-  double moving_ratio = 3.6;         // … and over its floor from the true places
-  double moving_transfer_ratio = 2.3;  // … and over its perfect-transfer floor
+  double moving_rms_mm = 0.92;       // bounds reached on the moving region (mm RMS) …
+  double moving_ratio = 3.4;         // … and over its floor from the true places
+  double moving_transfer_ratio = 2.25;  // … and over its perfect-transfer floor
 };
 
 void check_variant(const Variant& v) {
@@ -71,7 +71,7 @@ void check_variant(const Variant& v) {
               v.name, s.data.head.max_angle_deg, s.data.head.max_translation_mm, sparse_ratio, 100 * lowest_hit_rate,
               100 * lips.m_open, lips.rim.error_rms_mm, lips.rim.error_rms_mm / lips.rim.transfer_floor_rms_mm,
               lips.rim.error_rms_mm / lips.rim.floor_rms_mm, c.rms_mm, c.transfer_ratio(), c.ratio());
-  // Bounds reached (figures in the printed line; the bundled sample: 0.880 mm, 3.10x, /m/ 0 %, rim 0.67 mm).
+  // Bounds reached (figures in the printed line; the bundled sample: 0.858 mm, 2.06x its perfect-transfer floor, /m/ 0 %, rim 0.67 mm).
   // The rim at /m/ is bounded in mm: its floor (eq. 3 with the build's β, from true points) ranges from 0.04
   // mm (x 1.2) to 0.25 mm since the scans' α come from the painted dots, so its ratio says more about the
   // floor than about the rim (2.5x-18x; 0.9x-2.3x before, with floors of 0.28-0.45 mm).
@@ -97,15 +97,18 @@ void check_variant(const Variant& v) {
 // 1.044 mm (4.09x). Since the solved displacement is extended past the solved region rather than faded out
 // over 10 mm (densify.h): 0.903 (3.40x), 0.732 (3.54x), 0.933 (3.31x), 1.258 (6.12x), 0.855 mm (3.35x); and
 // with the second pass's entries for the skin past the solved region (first_model_entries.h): 0.889 (3.35x),
-// 0.725 (3.51x), 0.914 (3.24x), 1.219 (5.92x), 0.840 mm (3.29x). Against the perfect-transfer floor (the
-// scans as they are): 2.20x, 1.98x, 2.21x, 3.25x, 2.12x; the rim at /m/ 1.32x, 1.26x, 1.33x, 1.54x, 1.46x
-// (against the floor from the true places 2.47x, 2.47x, 3.76x, 17.5x, 4.05x: at x 1.2 that floor is 0.04 mm).
+// 0.725 (3.51x), 0.914 (3.24x), 1.219 (5.92x), 0.840 mm (3.29x); against the perfect-transfer floor (the
+// scans as they are) 2.20x, 1.98x, 2.21x, 3.25x, 2.12x. With the lip band 0.26 of the mouth's width rather
+// than 10 mm (normal_transfer.h): 0.867 (2.15x; 3.27x), 0.721 (1.97x; 3.49x), 0.891 (2.15x; 3.16x), 1.194
+// (3.18x; 5.80x), 0.817 mm (2.07x; 3.20x). The rim at /m/ 1.32x, 1.26x, 1.33x, 1.54x, 1.46x its
+// perfect-transfer floor (against the floor from the true places 2.47x, 2.47x, 3.76x, 17.5x, 4.05x: at x 1.2
+// that floor is 0.04 mm).
 TEST_CASE("fast head motion (4x faster, twice as large): the whole pipeline against its truth") {
   check_variant({"fast head motion", 4.0, 2.0, 1.0});
 }
 
 TEST_CASE("a smaller face (x 0.8): the whole pipeline against its truth") {
-  check_variant({"face x 0.8", 1, 1, 0.8, false, 1, 0.78, 3.75, 2.1});
+  check_variant({"face x 0.8", 1, 1, 0.8, false, 1, 0.76, 3.6, 2.05});
 }
 
 TEST_CASE("a larger face (x 1.1): the whole pipeline against its truth") {
@@ -116,9 +119,9 @@ TEST_CASE("a larger face (x 1.1): the whole pipeline against its truth") {
 // pose 13-45 mm off on the rigid markers (inlier RMS 2.5-3.1 mm against the 1 mm limit, on seeds 1-3), so
 // `densehead build` stopped and wrote nothing; x 1.15 refused /S/ the same way.
 TEST_CASE("a larger face (x 1.2): the whole pipeline against its truth, some scans fitted from a fallback pose") {
-  // Its floor from the true places is low (0.206 mm: these β nearly span the truth's motion), hence 5.9x;
-  // 3.25x its perfect-transfer floor (0.375 mm).
-  check_variant({"face x 1.2", 1, 1, 1.2, true, 1, 1.32, 6.5, 3.4});
+  // Its floor from the true places is low (0.206 mm: these β nearly span the truth's motion), hence 5.8x;
+  // 3.18x its perfect-transfer floor (0.375 mm).
+  check_variant({"face x 1.2", 1, 1, 1.2, true, 1, 1.25, 6.1, 3.3});
 }
 
 // The scans written in metres, built with the scale fitted (`build --scale`). Before the fallback rotations
