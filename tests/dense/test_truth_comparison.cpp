@@ -157,7 +157,7 @@ TEST_CASE("truth comparison: counts that disagree are refused") {
   const DensifyResult model = offset_model(p, Eigen::RowVector3d::Zero());
   std::vector<VisemeTruth> t = truth_of(p, p.places);
   CHECK_THROWS_AS(compare_with_truth(model, p.alpha.topRows(4), t, p.triangles), Error);
-  t[2].scan_points = t[2].scan_points.topRows(10);
+  t[2].scan_points = t[2].scan_points.topRows(10).eval();  // eval: a copy, not a view of what it replaces
   CHECK_THROWS_WITH_AS(compare_with_truth(model, p.alpha, t, p.triangles), doctest::Contains("viseme v2"), Error);
   std::vector<HeldOutShape> held(2);
   CHECK_THROWS_AS(compare_with_truth(model, p.alpha, truth_of(p, p.places), p.triangles, held), Error);
