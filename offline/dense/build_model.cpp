@@ -243,7 +243,8 @@ DensifyOptions densify_options(const BuildResult& r, const BuildOptions& opt) {
   return dopt;
 }
 
-// Viseme j's entries for the held-out models: those the final densification used (outliers dropped), less
+// Viseme j's entries for the held-out models: those the final densification used (outliers dropped, the
+// transfer's refused crossings taken back where a vertex needed them), less
 // the second pass's entries for the skin past the first model's solved region (first_model_entries.h):
 // they came from a model that had seen every viseme, the held-out one too, and they would double the
 // vertices solved here (on the sample 5713 → 10 379, the stage's time 0.24 → 0.45 s). The lip band's
@@ -252,7 +253,7 @@ DensifyOptions densify_options(const BuildResult& r, const BuildOptions& opt) {
 std::vector<std::uint8_t> held_out_presence(const BuildResult& r, int j) {
   std::vector<std::uint8_t> present = r.dense.present[j];
   for (size_t v = 0; v < present.size(); ++v)
-    present[v] = present[v] && (r.transferred[j][v] || r.matched.inner_lip[v]);
+    present[v] = present[v] && (r.transferred[j][v] || r.dense.restored[j][v] || r.matched.inner_lip[v]);
   return present;
 }
 
@@ -403,16 +404,29 @@ std::string dots_line(const BuildResult& r) {
   return buf;
 }
 
+// Each viseme's hit rate and share of refused hits (normal_transfer.h), over the same covered vertices.
+void record_transfer_rates(BuildResult* r) {
+  const int counted = std::max(1, r->matched.covered - r->matched.inner_lip_count);
+  for (size_t i = 0; i < r->visemes.size(); ++i) {
+    const auto& refused = r->matched.refused[i];
+    r->visemes[i].hit_rate = r->matched.hit_rate[i];
+    r->visemes[i].refused = static_cast<double>(std::count(refused.begin(), refused.end(), 1)) / counted;
+  }
+}
+
 std::string transfer_line(const BuildResult& r) {
   double worst = 1;
   for (size_t i = 0; i < r.matched.hit_rate.size(); ++i)
     if (static_cast<int>(i) != r.reference) worst = std::min(worst, r.matched.hit_rate[i]);
-  char buf[256];
+  double most_refused = 0;
+  for (const VisemeBuildInfo& v : r.visemes) most_refused = std::max(most_refused, v.refused);
+  char buf[384];
   std::snprintf(buf, sizeof buf,
                 "transfer: %d of %d reference vertices covered (%d on the mouth rim by an extrapolated facet), "
-                "lowest hit rate %.1f %%; the lip band %.1f mm wide (the mouth %.1f mm)",
+                "lowest hit rate %.1f %%, at most %.1f %% of a viseme's hits refused (the scan's normal "
+                "disagreed); the lip band %.1f mm wide (the mouth %.1f mm)",
                 r.matched.covered, static_cast<int>(r.reference_head.rows()), r.matched.extrapolated, 100 * worst,
-                r.matched.lip_band_mm, r.matched.mouth_width_mm);
+                100 * most_refused, r.matched.lip_band_mm, r.matched.mouth_width_mm);
   return buf;
 }
 
@@ -420,12 +434,13 @@ std::string densify_line(const DensifyResult& dense) {
   long a = 0, b = 0;
   for (int c : dense.rejected_neighbour) a += c;
   for (int c : dense.rejected_residual) b += c;
-  char buf[320];
+  char buf[448];
   std::snprintf(buf, sizeof buf,
-                "densify: %d vertices solved (%d of the inner lip filled between the rim and the band), %ld + %ld "
+                "densify: %d vertices solved (%d of the inner lip filled between the rim and the band), %ld refused "
+                "hits taken back (their vertices had too few entries), %ld + %ld "
                 "transferred points rejected as outliers (neighbourhood > %.2f mm, deleted residual > %.2f mm), fit "
                 "residual %.3f mm, %d vertices ill-determined by the visemes alone (prior)",
-                dense.solved_count, dense.inner_lip_filled, a, b, dense.neighbour_threshold_mm,
+                dense.solved_count, dense.inner_lip_filled, dense.restored_refused, a, b, dense.neighbour_threshold_mm,
                 dense.residual_threshold_mm, dense.residual_history.back(), dense.ill_conditioned);
   return buf;
 }
@@ -554,7 +569,7 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   }
   r.matched = transfer_visemes(tv, r.reference, model.triangles, opt.transfer, opt.threads);
   r.transferred = r.matched.present;
-  for (int i = 0; i < d; ++i) r.visemes[i].hit_rate = r.matched.hit_rate[i];
+  record_transfer_rates(&r);
   r.reference_head = registered[r.reference];
   log.say(transfer_line(r) + log.done("transfer", t0));
 

@@ -78,6 +78,8 @@ struct VisemeBuildInfo {
   int dots_found = 0;                // painted dots found on the scan (marker_dots.h)
   MarkerDotFitResult dot_fit;
   double hit_rate = 0;               // transfer hits / covered reference vertices
+  double refused = 0;                // of the same, the hits refused by the normal agreement test
+                                     // (NormalTransferOptions::normal_agreement_factor)
   double loo_median = -1, loo_p95 = -1;  // leave-one-out point-to-surface error (mm), −1 = not computed
 };
 

@@ -238,6 +238,7 @@ json visemes_json(const BuildResult& r) {
                                     {"stop_reason", v.dot_fit.stop_reason},
                                     {"surface_fit_alpha", vec(v.surface_alpha)}}},
                    {"transfer_hit_rate", v.hit_rate},
+                   {"transfer_refused", v.refused},
                    {"leave_one_out_median_mm", v.loo_median},
                    {"leave_one_out_p95_mm", v.loo_p95}});
   }
@@ -262,6 +263,8 @@ json dense_json(const BuildResult& r) {
     rej[r.visemes[i].label] = {{"neighbour", a}, {"residual", b}};
   }
   dn["rejected"] = rej;
+  // The transfer's hits refused by the normal agreement test and taken back where a vertex needed them.
+  dn["refused_hits_restored"] = r.dense.restored_refused;
   dn["neighbour_threshold_mm"] = r.dense.neighbour_threshold_mm;
   dn["residual_threshold_mm"] = r.dense.residual_threshold_mm;
   dn["mode_roughness_mm"] = r.dense.mode_roughness_mm;
@@ -418,12 +421,13 @@ std::string build_summary(const BuildResult& r, const TruthReport* truth) {
   for (int k = 0; k < m.mode_count(); ++k) cum += m.explained_variance[k];
   s << format(" %.1f %%", 100 * cum) << ", EM " << r.sparse.pca.iterations << " iterations ("
     << to_string(r.sparse.pca.stop_reason) << ")\n";
-  s << "viseme  vertices  ICP rms  inliers  iters  dots matched  hit rate  LOO median / p95 (mm)\n";
+  s << "viseme  vertices  ICP rms  inliers  iters  dots matched  hit rate  refused  LOO median / p95 (mm)\n";
   for (const auto& v : r.visemes) {
     char buf[240];
-    std::snprintf(buf, sizeof buf, "%-7s %8d  %7.3f  %6.1f%%  %5d  %5d%s  %7.2f%%  %6.3f / %.3f%s\n", v.label.c_str(),
-                  v.vertices, v.fit.rms, 100 * v.fit.inlier_fraction, v.fit.iterations, v.dot_fit.matched,
-                  v.dot_fit.used ? "      " : " (off)", 100 * v.hit_rate, v.loo_median, v.loo_p95,
+    std::snprintf(buf, sizeof buf, "%-7s %8d  %7.3f  %6.1f%%  %5d  %5d%s  %7.2f%%  %6.1f%%  %6.3f / %.3f%s\n",
+                  v.label.c_str(), v.vertices, v.fit.rms, 100 * v.fit.inlier_fraction, v.fit.iterations,
+                  v.dot_fit.matched, v.dot_fit.used ? "      " : " (off)", 100 * v.hit_rate, 100 * v.refused,
+                  v.loo_median, v.loo_p95,
                   &v == &r.visemes[r.reference] ? "  (reference)" : "");
     s << buf;
   }
@@ -485,12 +489,14 @@ std::string build_report_html(const BuildResult& r, const TruthReport* truth) {
   }
   h << mouth_openings_section(r);
   h << "<h2>Visemes</h2><table><tr><th>label</th><th>vertices</th><th>ICP RMS (mm)</th><th>inliers</th>"
-       "<th>iterations</th><th>dots matched (used)</th><th>hit rate</th><th>LOO median (mm)</th><th>LOO p95 (mm)</th></tr>";
+       "<th>iterations</th><th>dots matched (used)</th><th>hit rate</th><th>refused</th><th>LOO median (mm)</th>"
+       "<th>LOO p95 (mm)</th></tr>";
   for (const auto& v : r.visemes)
     h << "<tr><td>" << escape(v.label) << "</td><td>" << v.vertices << "</td><td>" << format("%.3f", v.fit.rms) << "</td><td>"
       << format("%.1f %%", 100 * v.fit.inlier_fraction) << "</td><td>" << v.fit.iterations << "</td><td>"
       << v.dot_fit.matched << " of " << v.dots_found << (v.dot_fit.used ? "" : " (not used)") << "</td><td>"
-      << format("%.2f %%", 100 * v.hit_rate) << "</td><td>" << format("%.3f", v.loo_median) << "</td><td>"
+      << format("%.2f %%", 100 * v.hit_rate) << "</td><td>" << format("%.1f %%", 100 * v.refused) << "</td><td>"
+      << format("%.3f", v.loo_median) << "</td><td>"
       << format("%.3f", v.loo_p95) << "</td></tr>";
   h << "</table>";
   if (truth) h << truth_section(*truth);

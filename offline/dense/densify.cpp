@@ -270,6 +270,30 @@ void refine_beta(const MatchedVisemes& m, const Presence& present, const std::ve
   }
 }
 
+// The transfer's refused crossings (MatchedVisemes::refused: the scan's normal disagreed): one comes back
+// at a vertex that would otherwise have fewer than min_visemes entries and so stay unsolved. With few scans
+// one doubtful entry beats none (4 scans and 2 modes need every viseme at every vertex); a vertex refused in
+// several visemes is one the markers place badly (the skin under the nose as the lips round), better
+// carried by the extension and the second pass. Measured (moving region, correspondence RMS; unseen-lips
+// variant; 4 scans and 2 modes, the CLI tests' build): no test 1.080; 5.017 mm; none back 0.931; 5.382 mm
+// (/m/ 1.54 → 4.09 mm); every one a vertex needs 1.067; 5.038 mm; at most one 0.931; 4.915 mm.
+// Returns how many come back.
+long restore_refused_entries(const MatchedVisemes& m, int min_visemes, Presence* present, std::vector<int>* count,
+                             Presence* restored) {
+  restored->assign(present->size(), std::vector<std::uint8_t>(count->size(), 0));
+  if (m.refused.size() != present->size()) return 0;
+  long n = 0;
+  for (size_t v = 0; v < count->size(); ++v) {
+    if ((*count)[v] >= min_visemes) continue;
+    int refused = 0;
+    for (const auto& r : m.refused) refused += r[v];
+    if ((*count)[v] + refused < min_visemes || refused > 1) continue;
+    for (size_t i = 0; i < present->size(); ++i)
+      if (m.refused[i][v] && !(*present)[i][v]) (*present)[i][v] = (*restored)[i][v] = 1, ++(*count)[v], ++n;
+  }
+  return n;
+}
+
 // Which vertices eq. 3 is solved for: present in at least min_visemes visemes, and (with min_rcond) a
 // normal matrix conditioned well enough. Counts the solved and the ill-conditioned ones into r.
 void mark_solved(const Eigen::MatrixXd& alpha, const Presence& present, const std::vector<int>& count,
@@ -444,6 +468,7 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
   std::vector<int> count(V, 0);
   for (Eigen::Index v = 0; v < V; ++v)
     for (int i = 0; i < d; ++i) count[v] += present[i][v];
+  r.restored_refused = restore_refused_entries(m, min_visemes, &present, &count, &r.restored);
   r.rejected_neighbour.assign(d, 0);
   r.rejected_residual.assign(d, 0);
   if (opt.reject_outliers && opt.prior_modes.size() > 0) {

@@ -100,6 +100,9 @@ struct DensifyResult {
   std::vector<double> residual_history;  // RMS fit residual over present entries (mm), per pass
   int solved_count = 0;
   int ill_conditioned = 0;               // solved vertices whose data alone have rcond < 1e-3 (prior needed)
+  long restored_refused = 0;             // the transfer's refused crossings taken back (too few entries
+                                         // without them: MatchedVisemes::refused) …
+  std::vector<std::vector<std::uint8_t>> restored;  // … d × V: which
   int inner_lip_filled = 0;              // of the solved, inner-lip vertices filled between the rim and the
                                          // band beyond (MatchedVisemes::inner_lip), not solved by eq. 3
   std::vector<std::vector<std::uint8_t>> present;  // d × V: the entries used (the transfer's, less rejections)

@@ -25,8 +25,12 @@ struct MouthInteriorOptions {
   // only a 3-D image of α moves a vertex, so its lowest value is a small search per vertex (a bound per
   // coordinate instead put the teeth 6 mm further back than any α needs; sampled shapes let random α
   // through).
+  // The clearance was 0.8 mm until the transfer's normal agreement test (normal_transfer.h) changed the
+  // sample's lower lip: then one lip vertex reached inside a lower tooth at one of the 329 coefficient
+  // vectors tests/head/test_teeth_clearance.cpp tries, so the search's bound is not exact (the jaw's motion is
+  // linearised, and a vertex beside a tooth is not level with its front); 1.0 mm keeps every one out.
   double sigma_radius = 3;
-  double clearance_mm = 0.8;
+  double clearance_mm = 1.0;
   double lip_band_mm = 15;
   // Sizes at a 50 mm wide mouth opening; everything scales with the opening's width.
   double arch_half_width_mm = 18;  // x of the canines

@@ -11,6 +11,7 @@
 #include <nanoflann.hpp>
 
 #include "common/error.h"
+#include "common/mesh_adjacency.h"
 #include "common/mesh_boundary.h"
 #include "common/mesh_normals.h"
 #include "common/parallel_for.h"
@@ -428,40 +429,105 @@ void smooth_rim_along_boundary(const MouthRim& rim, const RowMatrixX3f& referenc
   }
 }
 
-// Where the affine transfer puts a reference vertex with facet coordinates c on a viseme's sparse mesh
-// (`sparse`, its vertex `normals`): the search line's origin P′ = H′ + t·N′ (t from the reference, N′
-// blended like N there) and unit direction N′. False where the blended normal vanishes. Searching from P′
-// rather than H′ is the same line, but where the skin lies off the sparse facet (lips, nose) the nearest
-// crossing to H′ can be another sheet of skin; the one nearest to P′ is the same sheet.
-bool predicted_line(const FacetCoordinates& c, const Eigen::MatrixX3d& sparse, const Eigen::MatrixX3d& normals,
-                    const SparseTriangles& tris, const NormalTransferOptions& opt, Eigen::Vector3d* P,
-                    Eigen::Vector3d* N) {
-  const Eigen::Vector3d w(c.alpha, c.beta, 1 - c.alpha - c.beta);
-  Eigen::Vector3d H = Eigen::Vector3d::Zero();
-  N->setZero();
-  for (int k = 0; k < 3; ++k) {
-    H += w[k] * sparse.row(tris(c.facet, k)).transpose();
-    *N += w[k] * normals.row(tris(c.facet, k)).transpose();
+// Per marker, the deformation gradient from the reference's sparse mesh to a viseme's (3 × 3): the least
+// squares map of its edges e = X_i − X_k onto e′ = X′_i − X′_k, with a ridge of `ridge` × their mean
+// squared length towards the identity (for the normal, which the edges on the skin do not span, and
+// against the dots' noise). A marker with fewer than 2 neighbours keeps the identity.
+std::vector<Eigen::Matrix3d> marker_gradients(const Eigen::MatrixX3d& reference, const Eigen::MatrixX3d& viseme,
+                                              const SparseTriangles& tris, double ridge) {
+  const std::vector<std::vector<int>> neighbours = vertex_neighbours(tris, reference.rows());
+  std::vector<Eigen::Matrix3d> gradients(reference.rows(), Eigen::Matrix3d::Identity());
+  for (Eigen::Index k = 0; k < reference.rows(); ++k) {
+    if (neighbours[k].size() < 2) continue;
+    Eigen::Matrix3d ee = Eigen::Matrix3d::Zero(), fe = Eigen::Matrix3d::Zero();
+    for (int i : neighbours[k]) {
+      const Eigen::Vector3d e = (reference.row(i) - reference.row(k)).transpose();
+      const Eigen::Vector3d f = (viseme.row(i) - viseme.row(k)).transpose();
+      ee += e * e.transpose();
+      fe += f * e.transpose();
+    }
+    const double mu = ridge * ee.trace() / static_cast<double>(neighbours[k].size());
+    gradients[k] = (fe + mu * Eigen::Matrix3d::Identity()) * (ee + mu * Eigen::Matrix3d::Identity()).inverse();
   }
-  if (N->norm() < 1e-12) return false;
-  *P = H + (opt.search_from_prediction ? c.offset : 0.0) * *N;
-  N->normalize();
+  return gradients;
+}
+
+// The reference as every viseme's lines need it: its sparse mesh and that mesh's normals, and its scan's
+// vertex normals smoothed (normal_smoothing_rings; empty without the scan's triangles).
+struct ReferenceFrame {
+  const Eigen::MatrixX3d* sparse = nullptr;
+  Eigen::MatrixX3d sparse_normals;
+  RowMatrixX3f vertex_normals;
+};
+
+ReferenceFrame reference_frame(const TransferViseme& reference, const SparseTriangles& tris,
+                               const NormalTransferOptions& opt) {
+  ReferenceFrame r;
+  r.sparse = &reference.sparse;
+  r.sparse_normals = sparse_vertex_normals(reference.sparse, tris);
+  if (reference.triangles)
+    r.vertex_normals = smoothed_vertex_normals(
+        *reference.triangles, vertex_normals(*reference.positions, *reference.triangles), opt.normal_smoothing_rings);
+  return r;
+}
+
+// One viseme's sparse mesh as the lines see it: its markers and their normals, and (blend_marker_gradients)
+// each marker's gradient from the reference's.
+struct SparseView {
+  const Eigen::MatrixX3d* sparse = nullptr;
+  Eigen::MatrixX3d normals;
+  std::vector<Eigen::Matrix3d> gradients;  // empty = the plain affine transfer
+};
+
+// The search line of a reference vertex in a viseme, and the normal the scan should show where it crosses.
+struct PredictedLine {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero(), direction = Eigen::Vector3d::Zero();
+  Eigen::Vector3d expected_normal = Eigen::Vector3d::Zero();  // zero = unknown (no test)
+  bool valid = false;
+};
+
+// Where the transfer puts reference vertex `vertex`, with facet coordinates c, on a viseme's sparse mesh:
+// the search line's origin P′ = H′ + t·N′ (t from the reference, N′ blended like N there; H′ the affine
+// transfer's point, or with the markers' gradients that point moved by Σ_k w_k G_k (H − A_k)) and unit
+// direction N′. Its expected normal is the reference vertex's, turned as N turns into N′. False where the
+// blended normal vanishes. Searching from P′ rather than H′ is the same line, but where the skin lies off
+// the sparse facet (lips, nose) the nearest crossing to H′ can be another sheet of skin; the one nearest to
+// P′ is the same sheet.
+bool predicted_line(const FacetCoordinates& c, Eigen::Index vertex, const ReferenceFrame& ref, const SparseView& view,
+                    const SparseTriangles& tris, const NormalTransferOptions& opt, PredictedLine* line) {
+  const Eigen::Vector3d w(c.alpha, c.beta, 1 - c.alpha - c.beta);
+  Eigen::Vector3d H = Eigen::Vector3d::Zero(), H_ref = Eigen::Vector3d::Zero(), N = Eigen::Vector3d::Zero(),
+                  N_ref = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 3; ++k) {
+    const int m = tris(c.facet, k);
+    H += w[k] * view.sparse->row(m).transpose();
+    N += w[k] * view.normals.row(m).transpose();
+    H_ref += w[k] * ref.sparse->row(m).transpose();
+    N_ref += w[k] * ref.sparse_normals.row(m).transpose();
+  }
+  if (!view.gradients.empty())
+    for (int k = 0; k < 3; ++k) {
+      const int m = tris(c.facet, k);
+      H += opt.gradient_share * w[k] * (view.gradients[m] * (H_ref - ref.sparse->row(m).transpose()));
+    }
+  if (N.norm() < 1e-12) return false;
+  line->origin = H + (opt.search_from_prediction ? c.offset : 0.0) * N;
+  line->direction = N.normalized();
+  if (ref.vertex_normals.rows() > vertex && N_ref.norm() > 1e-12) {
+    const Eigen::Quaterniond turn = Eigen::Quaterniond::FromTwoVectors(N_ref, N);
+    line->expected_normal = (turn * ref.vertex_normals.row(vertex).cast<double>().transpose()).normalized();
+  }
   return true;
 }
 
 // The search line of every covered reference vertex in one viseme (predicted_line); invalid elsewhere.
-struct PredictedLine {
-  Eigen::Vector3d origin = Eigen::Vector3d::Zero(), direction = Eigen::Vector3d::Zero();
-  bool valid = false;
-};
-
-std::vector<PredictedLine> predicted_lines(const std::vector<FacetCoordinates>& coordinates,
-                                           const Eigen::MatrixX3d& sparse, const Eigen::MatrixX3d& normals,
-                                           const SparseTriangles& tris, const NormalTransferOptions& opt) {
+std::vector<PredictedLine> predicted_lines(const std::vector<FacetCoordinates>& coordinates, const ReferenceFrame& ref,
+                                           const SparseView& view, const SparseTriangles& tris,
+                                           const NormalTransferOptions& opt) {
   std::vector<PredictedLine> lines(coordinates.size());
   for (size_t v = 0; v < coordinates.size(); ++v)
     lines[v].valid = coordinates[v].facet >= 0 &&
-                     predicted_line(coordinates[v], sparse, normals, tris, opt, &lines[v].origin, &lines[v].direction);
+                     predicted_line(coordinates[v], static_cast<Eigen::Index>(v), ref, view, tris, opt, &lines[v]);
   return lines;
 }
 
@@ -497,26 +563,63 @@ int snap_rim(const MouthRim& rim, const RowMatrixX3f& reference, const std::vect
   return hits;
 }
 
+// A line's crossing with the scan, before it becomes an entry: where, on which triangle, and the angle
+// between the scan's normal there and the reference vertex's normal carried over (degrees; 0 when either
+// is unknown).
+struct Crossing {
+  Eigen::Index vertex = -1;
+  Eigen::Vector3d hit = Eigen::Vector3d::Zero();
+  int triangle = -1;
+  double angle_deg = 0;
+};
+
+// The largest angle an entry may make with its expected normal: normal_agreement_factor × the median over
+// the viseme's crossings, so it follows the scans' normal noise, and at least min_normal_angle_deg (clean
+// scans have a median near 0); 180 = every crossing.
+double normal_angle_limit(const std::vector<Crossing>& crossings, const NormalTransferOptions& opt) {
+  if (!(opt.normal_agreement_factor > 0) || crossings.empty()) return 180;
+  std::vector<double> angles;
+  angles.reserve(crossings.size());
+  for (const Crossing& c : crossings) angles.push_back(c.angle_deg);
+  std::nth_element(angles.begin(), angles.begin() + static_cast<std::ptrdiff_t>(angles.size() / 2), angles.end());
+  return std::max(opt.min_normal_angle_deg, opt.normal_agreement_factor * angles[angles.size() / 2]);
+}
+
 // Every other covered vertex (not `skip`: the rim and the lip band): its line cast into the scan, the hit
-// nearest to the origin within max_hit_distance either way; with onto_hit_plane, P′ moved onto the scan's
-// tangent plane at the hit. Returns the hits.
+// nearest to the origin within max_hit_distance either way; refused when the scan's normal there turns
+// further from the expected normal than normal_angle_limit; with onto_hit_plane, P′ moved onto the scan's
+// tangent plane at the hit. Returns the entries; `refused` marks the crossings refused.
 int cast_lines(const RayCaster& caster, const TransferViseme& vis, const std::vector<PredictedLine>& lines,
                const std::vector<std::uint8_t>& skip, const NormalTransferOptions& opt, Eigen::MatrixX3d* pos,
-               std::vector<std::uint8_t>* present) {
+               std::vector<std::uint8_t>* present, std::vector<std::uint8_t>* refused) {
   const float max_t = static_cast<float>(opt.max_hit_distance);
-  const RowMatrixX3f normals = opt.onto_hit_plane ? vertex_normals(*vis.positions, *vis.triangles) : RowMatrixX3f();
-  int hits = 0;
+  const RowMatrixX3f normals = vertex_normals(*vis.positions, *vis.triangles);
+  const RowMatrixX3f smooth = smoothed_vertex_normals(*vis.triangles, normals, opt.normal_smoothing_rings);
+  std::vector<Crossing> crossings;
   for (Eigen::Index v = 0; v < static_cast<Eigen::Index>(lines.size()); ++v) {
     if (!lines[v].valid || skip[v]) continue;
-    const Eigen::Vector3d& P = lines[v].origin;
-    const Eigen::Vector3d& N = lines[v].direction;
-    int triangle = -1;
-    const float s = caster.nearest_crossing(P.cast<float>(), N.cast<float>(), max_t, &triangle);
+    Crossing c;
+    c.vertex = v;
+    const float s = caster.nearest_crossing(lines[v].origin.cast<float>(), lines[v].direction.cast<float>(), max_t, &c.triangle);
     if (std::isnan(s)) continue;
-    const Eigen::Vector3d hit = P + static_cast<double>(s) * N;
-    pos->row(v) = (opt.onto_hit_plane ? onto_tangent_plane(P, hit, triangle, *vis.positions, *vis.triangles, normals)
-                                      : hit).transpose();
-    (*present)[v] = 1;
+    c.hit = lines[v].origin + static_cast<double>(s) * lines[v].direction;
+    const Eigen::Vector3d n = normal_at_hit(c.hit, c.triangle, *vis.positions, *vis.triangles, smooth);
+    if (n.squaredNorm() > 0 && lines[v].expected_normal.squaredNorm() > 0)
+      c.angle_deg = std::acos(std::clamp(n.dot(lines[v].expected_normal), -1.0, 1.0)) * 180 / M_PI;
+    crossings.push_back(c);
+  }
+  const double limit = normal_angle_limit(crossings, opt);
+  int hits = 0;
+  for (const Crossing& c : crossings) {
+    const Eigen::Vector3d& P = lines[c.vertex].origin;
+    pos->row(c.vertex) =
+        (opt.onto_hit_plane ? onto_tangent_plane(P, c.hit, c.triangle, *vis.positions, *vis.triangles, normals) : c.hit)
+            .transpose();
+    if (c.angle_deg > limit) {
+      (*refused)[c.vertex] = 1;  // its place stays written: the densification may take it back
+      continue;
+    }
+    (*present)[c.vertex] = 1;
     ++hits;
   }
   return hits;
@@ -524,8 +627,9 @@ int cast_lines(const RayCaster& caster, const TransferViseme& vis, const std::ve
 
 // Viseme j's matched points (the reference's own vertices for the reference), its hit rate and rim counts.
 // rim: the reference's mouth rim, or null when the rim is not followed.
-void match_viseme(const std::vector<TransferViseme>& visemes, int j, int reference, const SparseTriangles& tris,
-                  const NormalTransferOptions& opt, const MouthRim* rim, MatchedVisemes* matched) {
+void match_viseme(const std::vector<TransferViseme>& visemes, int j, int reference, const ReferenceFrame& ref,
+                  const SparseTriangles& tris, const NormalTransferOptions& opt, const MouthRim* rim,
+                  MatchedVisemes* matched) {
   MatchedVisemes& out = *matched;
   const RowMatrixX3f& refv = *visemes[reference].positions;
   const Eigen::Index V = refv.rows();
@@ -533,6 +637,7 @@ void match_viseme(const std::vector<TransferViseme>& visemes, int j, int referen
   std::vector<std::uint8_t>& present = out.present[j];
   pos = Eigen::MatrixX3d::Zero(V, 3);
   present.assign(V, 0);
+  out.refused[j].assign(V, 0);
   int hits = 0;
   if (j == reference) {
     for (Eigen::Index v = 0; v < V; ++v)
@@ -544,15 +649,19 @@ void match_viseme(const std::vector<TransferViseme>& visemes, int j, int referen
   } else {
     const TransferViseme& vis = visemes[j];
     const RayCaster caster = scan_ray_caster(vis, j);  // first: it refuses a scan that is no mesh
-    const std::vector<PredictedLine> lines =
-        predicted_lines(out.coordinates, vis.sparse, sparse_vertex_normals(vis.sparse, tris), tris, opt);
+    SparseView view;
+    view.sparse = &vis.sparse;
+    view.normals = sparse_vertex_normals(vis.sparse, tris);
+    if (opt.blend_marker_gradients) view.gradients = marker_gradients(*ref.sparse, vis.sparse, tris, opt.gradient_ridge);
+    const std::vector<PredictedLine> lines = predicted_lines(out.coordinates, ref, view, tris, opt);
     if (rim) {
       const ScanBoundary boundary = scan_boundary(*vis.positions, *vis.triangles);
       hits += snap_rim(*rim, refv, lines, boundary, opt, &pos, &present, &out.rim_snapped[j], &out.rim_hidden[j]);
     }
     std::vector<std::uint8_t> skip = out.on_rim;
     for (Eigen::Index v = 0; v < V; ++v) skip[v] = skip[v] || out.inner_lip[v];
-    hits += cast_lines(caster, vis, lines, skip, opt, &pos, &present);
+    hits += cast_lines(caster, vis, lines, skip, opt, &pos, &present, &out.refused[j]);
+    hits += static_cast<int>(std::count(out.refused[j].begin(), out.refused[j].end(), 1));  // they met the scan
   }
   const int counted = out.covered - out.inner_lip_count;
   out.hit_rate[j] = counted > 0 ? static_cast<double>(hits) / counted : 0.0;
@@ -560,18 +669,41 @@ void match_viseme(const std::vector<TransferViseme>& visemes, int j, int referen
 
 }  // namespace
 
-Eigen::Vector3d onto_tangent_plane(const Eigen::Vector3d& p, const Eigen::Vector3d& hit, int f,
-                                   const RowMatrixX3f& positions, const RowMatrixX3i& triangles,
-                                   const RowMatrixX3f& normals) {
-  if (f < 0 || f >= triangles.rows()) return p;
+Eigen::Vector3d normal_at_hit(const Eigen::Vector3d& hit, int f, const RowMatrixX3f& positions,
+                              const RowMatrixX3i& triangles, const RowMatrixX3f& normals) {
+  if (f < 0 || f >= triangles.rows()) return Eigen::Vector3d::Zero();
   const auto corner = [&](int c) { return Eigen::Vector3f(positions.row(triangles(f, c)).transpose()); };
   Eigen::Vector3f w;
   closest_point_on_triangle(hit.cast<float>(), corner(0), corner(1), corner(2), &w);
   Eigen::Vector3d n = Eigen::Vector3d::Zero();
   for (int c = 0; c < 3; ++c) n += w[c] * normals.row(triangles(f, c)).transpose().cast<double>();
-  if (n.norm() == 0) return p;
-  n.normalize();
+  return n.norm() > 0 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d::Zero();
+}
+
+Eigen::Vector3d onto_tangent_plane(const Eigen::Vector3d& p, const Eigen::Vector3d& hit, int f,
+                                   const RowMatrixX3f& positions, const RowMatrixX3i& triangles,
+                                   const RowMatrixX3f& normals) {
+  const Eigen::Vector3d n = normal_at_hit(hit, f, positions, triangles, normals);
+  if (n.squaredNorm() == 0) return p;
   return p - (p - hit).dot(n) * n;
+}
+
+RowMatrixX3f smoothed_vertex_normals(const RowMatrixX3i& triangles, const RowMatrixX3f& normals, int rings) {
+  RowMatrixX3f n = normals;
+  for (int round = 0; round < rings; ++round) {
+    // Each vertex's normal plus its triangles' other corners' (an interior edge counts twice, from both
+    // of its triangles): no neighbour lists to build, which on a 100 k-vertex scan cost more than the sums.
+    RowMatrixX3f next = n;
+    for (Eigen::Index f = 0; f < triangles.rows(); ++f)
+      for (int c = 0; c < 3; ++c)
+        next.row(triangles(f, c)) += n.row(triangles(f, (c + 1) % 3)) + n.row(triangles(f, (c + 2) % 3));
+    for (Eigen::Index v = 0; v < next.rows(); ++v) {
+      const float length = next.row(v).norm();
+      if (length > 0) next.row(v) /= length;
+    }
+    n = std::move(next);
+  }
+  return n;
 }
 
 MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int reference,
@@ -615,12 +747,15 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
         out.inner_lip[v] = 1, ++out.inner_lip_count;
   out.rim_snapped.assign(d, 0);
   out.rim_hidden.assign(d, 0);
+  out.refused.resize(d);
   out.positions.resize(d);
   out.present.resize(d);
   out.hit_rate.assign(d, 0.0);
   // Visemes are independent (each writes only its own outputs), so the result does not depend on timing; an
   // error in one (a scan the ray caster refuses) reaches the caller as itself.
-  parallel_for(d, threads, [&](int j) { match_viseme(visemes, j, reference, tris, opt, follow_rim ? &rim : nullptr, &out); });
+  const ReferenceFrame frame = reference_frame(ref, tris, opt);
+  parallel_for(d, threads,
+               [&](int j) { match_viseme(visemes, j, reference, frame, tris, opt, follow_rim ? &rim : nullptr, &out); });
   return out;
 }
 

@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -106,6 +107,38 @@ struct NormalTransferOptions {
   // took after the worse. The best width follows the face's size (× 1.2 best near 14 mm, × 0.8 near 10), so
   // it is a share of the mouth's width: 0.26 of the sample's 45.4 mm is 11.8 mm.
   double lip_band_of_mouth_width = 0.26;
+  // The line's origin from the markers' gradients (issue 13): H′ = Σ_k w_k (A′_k + ½ G_k (H − A_k)) over the
+  // facet's corners k with weights w = (α, β, γ), G_k the least-squares map of marker k's edges from the
+  // reference's sparse mesh onto the viseme's, with a ridge of `gradient_ridge` × their mean squared length
+  // towards the identity (it settles the normal, which the edges on the skin do not span, and damps the
+  // dots' noise). Why ½: for a motion f with Hessian D the affine transfer Σ_k w_k f(A_k) is off by
+  // +½ Σ_k w_k (A_k − H)ᵀ D (A_k − H), and the blend of the corners' linear extrapolations Σ_k w_k (f(A_k) +
+  // ∇f(A_k)(H − A_k)) by −½ the same; their mean is exact to second order (the flat sheet's bending in
+  // tests/dense/test_transfer_lines.cpp: 0.1525 → 0.0019 mm). On an affine motion all three agree. Measured
+  // (moving region, correspondence RMS, with the normal test below; sample / unseen-lips variant / face ×
+  // 1.2 / × 0.8): no gradients 0.861 / 0.938 / 1.097 mm; share ½ 0.850 / 0.932 / 1.087 / 0.706; share 1 (the
+  // extrapolations alone) 0.847 / 0.928 / 1.085 / 0.704. The interpolated markers' error there is not the
+  // facets' curvature but the skin's motion between the markers at a finer scale, which no marker sees.
+  bool blend_marker_gradients = true;
+  double gradient_ridge = 0.05;
+  double gradient_share = 0.5;
+  // Normal agreement (issue 13): a crossing is refused when the scan's normal there turns from the
+  // reference vertex's normal, carried over by the turn of the blended sparse normal (N → N′), by more than
+  // this factor × the median of that angle over the viseme's crossings (0 = no test). Both normals are
+  // vertex normals averaged over `normal_smoothing_rings` rings of neighbours: the scans' noise tilts a
+  // one-ring normal by several degrees. Where the interpolated markers misplace the line (the skin under the
+  // nose, far off its facets, as the lips round: 1.2 % of the sample's entries lie over 3 mm from their
+  // true points, 2.5 % at face × 1.2, and carry 50-75 % of the rounded visemes' squared error there), the
+  // line meets the scan where it faces another way. The median is 3-4° on the samples, so the limit ~10°,
+  // and 10-20 % of the crossings are refused; the densification fills those entries from the other visemes
+  // and the second pass (first_model_entries.h). Measured (as above, with the gradients):
+  //   no test 0.844 / 1.080 / 1.179 / 0.708;  a fixed 30°, one ring: 0.842 / 1.042 / 1.142 / 0.707;
+  //   10°, one ring: 0.895 / 0.952 / 1.096 / —;  10°, 3 rings: 0.841 / 0.925 / 1.073 / 0.704;
+  //   7°, 3 rings: 0.964 / 0.924 / 1.044 / 0.820 (too many refused: vertices fall out of the solved region);
+  //   the defaults (3 × the median, at least 10°; gradients at share ½): 0.850 / 0.932 / 1.087 / 0.706 mm.
+  double normal_agreement_factor = std::getenv("NOANG") ? 0.0 : 3.0;
+  double min_normal_angle_deg = 10.0;
+  int normal_smoothing_rings = 3;
 };
 
 // Solves M = H(α,β) + t·N(α,β) for one facet. Returns false when no start converges.
@@ -122,6 +155,15 @@ std::vector<FacetCoordinates> attach_to_sparse_mesh(const RowMatrixX3f& vertices
                                                     const SparseTriangles& triangles,
                                                     const NormalTransferOptions& options = {}, int threads = 2,
                                                     const std::vector<std::uint8_t>* extrapolate = nullptr);
+
+// The scan's smooth unit normal at `hit`, a point of its triangle f: its vertex `normals` blended by the
+// hit's barycentric weights; zero where that vanishes or f < 0.
+Eigen::Vector3d normal_at_hit(const Eigen::Vector3d& hit, int f, const RowMatrixX3f& positions,
+                              const RowMatrixX3i& triangles, const RowMatrixX3f& normals);
+
+// Unit vertex normals (V × 3) averaged `rings` times with their triangles' other corners' (0 = `normals`
+// as given; an interior edge's neighbour counts twice).
+RowMatrixX3f smoothed_vertex_normals(const RowMatrixX3i& triangles, const RowMatrixX3f& normals, int rings);
 
 // Point p moved onto the scan's tangent plane at `hit`, a point of its triangle f (the smooth normal there:
 // the scan's vertex `normals` blended by the hit's barycentric weights); p itself where that normal vanishes
@@ -142,7 +184,8 @@ struct MatchedVisemes {
   std::vector<FacetCoordinates> coordinates;            // V (reference vertices)
   std::vector<Eigen::MatrixX3d> positions;              // d × (V × 3), head frame; rows valid where present
   std::vector<std::vector<std::uint8_t>> present;       // d × V
-  std::vector<double> hit_rate;                         // d: hits / covered reference vertices (inner lip aside)
+  std::vector<double> hit_rate;                         // d: lines that met the scan (refused ones too) /
+                                                        //    covered reference vertices (inner lip aside)
   int covered = 0;                                      // reference vertices with a facet
   int extrapolated = 0;                                 // of them, rim vertices following a facet extrapolated
   std::vector<std::uint8_t> on_rim;                     // V: reference vertex on the mouth rim (follow_rim)
@@ -152,6 +195,10 @@ struct MatchedVisemes {
   double mouth_width_mm = 0, lip_band_mm = 0;           // the rim's widest span, and the band's width
   std::vector<int> rim_snapped, rim_hidden;             // d: rim entries taken from the viseme's boundary,
                                                         //    and left missing (no boundary near: closed)
+  std::vector<std::vector<std::uint8_t>> refused;       // d × V: lines that met the scan where its normal
+                                                        //    disagreed (normal_agreement_factor): not
+                                                        //    present, their places in positions (densify.h
+                                                        //    takes them back where a vertex has too few)
 };
 
 // reference: index into visemes; reference_vertices: its scan vertices (head frame). Visemes are processed

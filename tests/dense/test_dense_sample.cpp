@@ -136,14 +136,15 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
           to_lips[v], (s.data.markers_head.block<1, 3>(0, 3 * l).cast<double>().transpose() - p).norm());
   }
   int good = 0;  // issue target for every viseme: hit rate >= 98 % and median <= 1 mm
+  std::vector<double> refused_all, kept_all;
   int misses = 0, misses_at_lips = 0, misses_off_scan = 0;
   for (size_t j = 0; j < s.data.scans.size(); ++j) {
     if (static_cast<int>(j) == ref) continue;
     const auto& scan = s.data.scans[j];
     const RowMatrixX3f X = s.data.face.deformed(scan.weights);
     const MeshSurface surface(scan.mesh.positions, scan.mesh.triangles);  // scanner coordinates
-    std::vector<double> err;
-    int miss = 0, at_lips = 0, off_scan = 0, covered = 0;
+    std::vector<double> err, refused_err;
+    int miss = 0, at_lips = 0, off_scan = 0, covered = 0, refused = 0;
     for (size_t v = 0; v < m.coordinates.size(); ++v) {
       // The mouth rim follows the scans' boundary, or is left missing where the lips close (issue 17, its own
       // case below): this case measures the ray transfer.
@@ -156,6 +157,16 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
         err.push_back((m.positions[j].row(v).transpose() - truth).norm());
         continue;
       }
+      // Met the scan where its normal disagreed: its place kept, unless the second pass replaced it (the
+      // vertex left unsolved, its entries looked for from the first model).
+      if (s.build.matched.refused[j][v]) {
+        if (!m.present[j][v]) {
+          const Eigen::Vector3d truth = model_frame_location(s, s.data.face, X, static_cast<int>(v));
+          refused_err.push_back((m.positions[j].row(v).transpose() - truth).norm());
+        }
+        ++refused;
+        continue;
+      }
       // A miss: is the point there to be found (not in a hole or past the scanned area), and where is it?
       const Eigen::Vector3d p = location(s.data.face, X, rscan.location_triangles[v],
                                          rscan.location_barycentrics.row(v).transpose());
@@ -165,10 +176,18 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
       at_lips += to_lips[v] < 10.0;
     }
     const double hit_rate = 1.0 - static_cast<double>(miss) / std::max(1, covered);
+    const double refused_share = static_cast<double>(refused) / std::max(1, covered);
     std::printf(
         "  viseme %-7s hit rate %.2f %%, matched-point error median %.3f mm, p95 %.3f mm; %d misses: %d "
-        "within 10 mm of a lip marker, %d whose true point is not on the scan\n",
-        scan.label.c_str(), 100 * hit_rate, pct(err, 0.5), pct(err, 0.95), miss, at_lips, off_scan);
+        "within 10 mm of a lip marker, %d whose true point is not on the scan; %d refused (%.1f %%), the "
+        "points of the %zu not replaced by the second pass off by median %.3f mm, p95 %.3f mm\n",
+        scan.label.c_str(), 100 * hit_rate, pct(err, 0.5), pct(err, 0.95), miss, at_lips, off_scan,
+        refused, 100 * refused_share, refused_err.size(), pct(refused_err, 0.5), pct(refused_err, 0.95));
+    refused_all.insert(refused_all.end(), refused_err.begin(), refused_err.end());
+    kept_all.insert(kept_all.end(), err.begin(), err.end());
+    // The normal agreement test (normal_transfer.h) refuses a share of the crossings, the ones that lie
+    // farther from their true points.
+    CHECK_MESSAGE(refused_share < 0.25, "viseme " << scan.label);
     good += hit_rate >= 0.98 && pct(err, 0.5) <= 1.0;
     misses += miss, misses_at_lips += at_lips, misses_off_scan += off_scan;
     // Bounds reached (target 98 % / 1 mm): the rounded visemes (u y 2) miss around the mouth. Measured
@@ -188,6 +207,11 @@ TEST_CASE("sample dataset: transfer hit rate and matched points on the true surf
   // follows the rim instead (normal_transfer.h) 9 of 14 (985 misses, 45 at the lips): the lips, where most
   // misses were, cast no rays but the rim's snap. The misses left are spread over the face; a fifth are
   // points the scan lacks (its holes and border).
+  std::printf("transfer (sample): refused crossings' error median %.3f mm, p95 %.3f mm; kept %.3f, %.3f mm\n",
+              pct(refused_all, 0.5), pct(refused_all, 0.95), pct(kept_all, 0.5), pct(kept_all, 0.95));
+  // Measured: median 0.786 against 0.557 mm, p95 3.97 against 1.13 mm.
+  CHECK(pct(refused_all, 0.5) > 1.3 * pct(kept_all, 0.5));
+  CHECK(pct(refused_all, 0.95) > 2.5 * pct(kept_all, 0.95));
   CHECK(good >= 8);
   CHECK(misses <= 1100);
   CHECK(misses_at_lips < misses / 10);
@@ -245,10 +269,11 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
 TEST_CASE("sample dataset: dense error at the same physical points over the moving region, against the floor") {
   const Sample& s = sample();
   const CorrespondenceMeasures c = report_correspondence(s, true_viseme_locations(s), "sample");
-  // Issue 13's target is 2x the floor; not reached. Measured: 0.858 mm RMS over 3606 moving vertices (0.378
-  // along the normal, 0.771 sliding); the perfect-transfer floor (perfect_transfer_points: the scans as they
-  // are) 0.416 mm, 2.06x; the floor from the true places (scans without noise) 0.284 mm, 3.02x. Our
-  // densification handed a perfect transfer's points reaches 0.55 mm (the ladder). 0.880 mm (2.12x) with
+  // Issue 13's target is 2x the floor; not reached. Measured: 0.850 mm RMS over 3606 moving vertices (0.390
+  // along the normal, 0.755 sliding); the perfect-transfer floor (perfect_transfer_points: the scans as they
+  // are) 0.416 mm, 2.04x; the floor from the true places (scans without noise) 0.284 mm, 2.99x. Our
+  // densification handed a perfect transfer's points reaches 0.57 mm (the ladder). 0.858 mm (2.06x) before
+  // the lines from the markers' gradients and the normal agreement test (normal_transfer.h); 0.880 mm (2.12x) with
   // the lip band 10 mm wide instead of 0.26 of the mouth's width (NormalTransferOptions); 0.894 mm (0.413 / 0.793) before the second
   // pass looked for the skin past the solved region (first_model_entries.h); 1.066 mm (0.495 / 0.944),
   // 3.75x, before the extension past the solved region (densify.h: the 263 moving vertices outside it, most
@@ -262,14 +287,15 @@ TEST_CASE("sample dataset: dense error at the same physical points over the movi
   // what is left is the entries' own error (0.89 mm from their true places, 99 % present); before the
   // extension and the second pass the entries missing weighed as much (0.812 → 0.518 mm).
   CHECK(c.moving > 1000);
-  CHECK(c.rms_mm <= 0.90);
-  CHECK(c.transfer_ratio() <= 2.15);
-  CHECK(c.ratio() <= 3.2);
-  // Leave-one-viseme-out (issue 13's held-out form): 0.921 mm over the 92 % of the moving entries that the
-  // held-out models solved (they carry nothing past their solved region; 0.947 with the 10 mm band).
+  CHECK(c.rms_mm <= 0.88);
+  CHECK(c.transfer_ratio() <= 2.1);
+  CHECK(c.ratio() <= 3.1);
+  // Leave-one-viseme-out (issue 13's held-out form): 0.903 mm over the 86 % of the moving entries that the
+  // held-out models solved (they carry nothing past their solved region; 0.921 over 92 % before the normal
+  // agreement test, which leaves more vertices to the second pass; 0.947 with the 10 mm band).
   CHECK(c.held_out_rms_mm >= c.rms_mm);
-  CHECK(c.held_out_rms_mm <= 0.97);
-  CHECK(c.held_out_entries >= 0.85 * c.moving * static_cast<double>(s.build.visemes.size()));
+  CHECK(c.held_out_rms_mm <= 0.94);
+  CHECK(c.held_out_entries >= 0.8 * c.moving * static_cast<double>(s.build.visemes.size()));
 }
 
 // `build --truth` reads the truth from the dataset's files (synth/build_truth.h) and finds its own frame; the
@@ -584,16 +610,18 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   // errors (median 0.6-1.0 mm) take it to 1.15 mm. Random scan noise explains about a quarter of that last
   // step (0.3 mm added to the true points gives 0.84 mm); the rest is systematic, and transferring from the
   // visemes' true marker positions does not remove it (tried: 1.04-1.28 mm).
-  // Today: RMS 0.644 mm over 10379 covered vertices (0.640 with the 10 mm lip band; 0.738 over 5713 before
+  // Today: RMS 0.608 mm over 10373 covered vertices, ratio 92 (0.644 over 10379 before the lines from the
+  // markers' gradients and the normal agreement test; 0.640 with the 10 mm lip band; 0.738 over 5713 before
   // the second pass solved the skin past the markers, 0.748 before the lip band's second pass, 0.873 before
-  // the matched points went onto the scans' tangent planes, 1.006 before the painted dots), ratio 97.
-  CHECK(rms < 0.85);
-  CHECK(ratio < 110);
+  // the matched points went onto the scans' tangent planes, 1.006 before the painted dots; the ratio was 97).
+  CHECK(rms < 0.66);
+  CHECK(ratio < 100);
   // Issue 13's target, the lip error at least halved (5.6 mm when it was filed, 5.53 before the lip band
-  // followed the rim): 2.04 mm since the band is 0.26 of the mouth's width (11.8 mm; 2.14 at 10 mm, 2.12
+  // followed the rim): 2.00 mm (2.04 before the normal agreement test; since the band is 0.26 of the
+  // mouth's width, 11.8 mm: 2.14 at 10 mm, 2.12
   // before the lip band's second pass, 2.18 before the tangent planes, 2.72 before the painted dots; 2.77
   // with the membrane fill of the band alone, 2.97 with the thin plate alone).
-  CHECK(lip_max_sum / F <= 2.2);
+  CHECK(lip_max_sum / F <= 2.1);
 }
 
 // The coverage border (densify.h): past the solved vertices the displacement is extended by the screened

@@ -49,8 +49,10 @@ TEST_CASE("densify recovers the dense modes: new faces from their sparse coeffic
   std::printf(
       "densify (synthetic): %d solved vertices; new faces: median vertex error %.3f mm, RMS %.3f mm\n",
       dense.solved_count, med_med, med);
-  CHECK(dense.solved_count > p.matched.covered * 9 / 10);
+  // The transfer's normal agreement test (normal_transfer.h) leaves unsolved the vertices it refuses in
+  // several visemes: 3831 of 4566 covered (4450 without it), the new faces' RMS 0.26 mm (1.01 without).
+  CHECK(dense.solved_count > p.matched.covered * 8 / 10);
   // The RMS is dominated by inner-lip vertices the transfer cannot follow (paper §5 notes the same).
   CHECK(med_med < 0.3);
-  CHECK(med < 1.5);
+  CHECK(med < 0.4);
 }

@@ -34,8 +34,10 @@ TEST_CASE("normal transfer: hit rate and matched points on the true surface loca
     const double med = median(err);
     std::printf("  viseme %zu: hit rate %.2f %%, median error to the true location %.3f mm\n", j,
                 100 * m.hit_rate[j], med);
-    // Misses are mostly lip vertices whose line crosses the mouth opening in the other viseme.
-    CHECK(m.hit_rate[j] >= 0.96);
+    // Misses are mostly lip vertices whose line crosses the mouth opening in the other viseme. (The lines
+    // from the markers' gradients miss a few more than the affine transfer's, 95.9 against 96.0 % at worst,
+    // and their points lie nearer: median 0.130 against 0.140 mm in viseme 5.)
+    CHECK(m.hit_rate[j] >= 0.955);
     CHECK(med < 0.5);
   }
 }

@@ -29,9 +29,9 @@ struct Variant {
   double head_speed = 1, head_scale = 1, face_scale = 1;
   bool needs_fallback_fits = false;  // some scans fit only from the wider rotation set (sparse_scan_fit.h)
   double scan_units_per_mm = 1;      // 0.001: the scans in metres, built with the scale fitted (build --scale)
-  double moving_rms_mm = 0.92;       // bounds reached on the moving region (mm RMS) …
-  double moving_ratio = 3.4;         // … and over its floor from the true places
-  double moving_transfer_ratio = 2.25;  // … and over its perfect-transfer floor
+  double moving_rms_mm = 0.90;       // bounds reached on the moving region (mm RMS) …
+  double moving_ratio = 3.35;        // … and over its floor from the true places
+  double moving_transfer_ratio = 2.2;   // … and over its perfect-transfer floor
 };
 
 void check_variant(const Variant& v) {
@@ -102,26 +102,28 @@ void check_variant(const Variant& v) {
 // than 10 mm (normal_transfer.h): 0.867 (2.15x; 3.27x), 0.721 (1.97x; 3.49x), 0.891 (2.15x; 3.16x), 1.194
 // (3.18x; 5.80x), 0.817 mm (2.07x; 3.20x). The rim at /m/ 1.32x, 1.26x, 1.33x, 1.54x, 1.46x its
 // perfect-transfer floor (against the floor from the true places 2.47x, 2.47x, 3.76x, 17.5x, 4.05x: at x 1.2
-// that floor is 0.04 mm).
+// that floor is 0.04 mm). With the lines from the markers' gradients and the normal agreement test
+// (normal_transfer.h): 0.854 (2.12x; 3.22x), 0.706 (1.93x; 3.42x), 0.870 (2.10x; 3.09x), 1.087 (2.90x;
+// 5.28x), 0.804 mm (2.03x; 3.15x); the rim at /m/ as before.
 TEST_CASE("fast head motion (4x faster, twice as large): the whole pipeline against its truth") {
   check_variant({"fast head motion", 4.0, 2.0, 1.0});
 }
 
 TEST_CASE("a smaller face (x 0.8): the whole pipeline against its truth") {
-  check_variant({"face x 0.8", 1, 1, 0.8, false, 1, 0.76, 3.6, 2.05});
+  check_variant({"face x 0.8", 1, 1, 0.8, false, 1, 0.74, 3.55, 2.0});
 }
 
 TEST_CASE("a larger face (x 1.1): the whole pipeline against its truth") {
-  check_variant({"face x 1.1", 1, 1, 1.1, false, 1, 0.98});
+  check_variant({"face x 1.1", 1, 1, 1.1});
 }
 
 // x 1.2 was refused before the scan fit fell back on the wider rotation set: 5 of 15 scans fitted with the
 // pose 13-45 mm off on the rigid markers (inlier RMS 2.5-3.1 mm against the 1 mm limit, on seeds 1-3), so
 // `densehead build` stopped and wrote nothing; x 1.15 refused /S/ the same way.
 TEST_CASE("a larger face (x 1.2): the whole pipeline against its truth, some scans fitted from a fallback pose") {
-  // Its floor from the true places is low (0.206 mm: these β nearly span the truth's motion), hence 5.8x;
-  // 3.18x its perfect-transfer floor (0.375 mm).
-  check_variant({"face x 1.2", 1, 1, 1.2, true, 1, 1.25, 6.1, 3.3});
+  // Its floor from the true places is low (0.206 mm: these β nearly span the truth's motion), hence 5.28x;
+  // 2.90x its perfect-transfer floor (0.375 mm).
+  check_variant({"face x 1.2", 1, 1, 1.2, true, 1, 1.13, 5.5, 3.0});
 }
 
 // The scans written in metres, built with the scale fitted (`build --scale`). Before the fallback rotations
