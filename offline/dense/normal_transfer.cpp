@@ -488,7 +488,8 @@ struct PredictedLine {
 
 // Where the transfer puts reference vertex `vertex`, with facet coordinates c, on a viseme's sparse mesh:
 // the search line's origin P′ = H′ + t·N′ (t from the reference, N′ blended like N there; H′ the affine
-// transfer's point, or with the markers' gradients that point moved by Σ_k w_k G_k (H − A_k)) and unit
+// transfer's point, or with the markers' gradients that point moved by gradient_share × Σ_k w_k G_k (H −
+// A_k), H and A_k on the reference's sparse mesh) and unit
 // direction N′. Its expected normal is the reference vertex's, turned as N turns into N′. False where the
 // blended normal vanishes. Searching from P′ rather than H′ is the same line, but where the skin lies off
 // the sparse facet (lips, nose) the nearest crossing to H′ can be another sheet of skin; the one nearest to
