@@ -34,7 +34,7 @@ struct Args {
   std::vector<std::string> reports;
   int modes = 7, threads = 2, pose_passes = 0;
   bool scale = false, quiet = false, no_loo = false, no_head_parts = false, no_marker_dots = false,
-       keep_marker_paint = false, no_second_pass = false;
+       keep_marker_paint = false, no_second_pass = false, no_normal_slide = false;
 };
 
 // Refuses what would fail at the end before doing the work: report names, output folders where no file can
@@ -139,6 +139,8 @@ dh::BuildOptions build_options(const Args& args, const Inputs& in,
   options.marker_dots = !args.no_marker_dots;
   options.remove_marker_paint = !args.keep_marker_paint;
   options.second_pass = !args.no_second_pass;
+  if (args.no_normal_slide)
+    options.transfer.slide.angle_deg = options.first_model_entries.skin_slide.angle_deg = 0;
   options.head_parts = !args.no_head_parts;
   options.threads = args.threads;
   options.progress = progress;
@@ -262,9 +264,13 @@ std::function<int()> setup(CLI::App& app) {
   app.add_flag("--keep-marker-paint", args->keep_marker_paint,
                "Keep the painted dots in the model's texture (by default they are filled with the skin around them)");
   app.add_flag("--no-second-pass", args->no_second_pass,
-               "No second pass: the inner lip (within 10 mm of the mouth rim) stays filled between the rim and the\n"
-               "skin beyond it, and the skin past the markers stays carried by the extension, instead of each\n"
-               "looking for its skin in every scan from the first model");
+               "No second pass: the inner lip (within a quarter of the mouth's width of its rim) stays filled\n"
+               "between the rim and the skin beyond it, and the skin past the markers stays carried by the\n"
+               "extension, instead of each looking for its skin in every scan from the first model");
+  app.add_flag(
+      "--no-normal-slide", args->no_normal_slide,
+      "Keep each matched point where its line crosses the scan: no slide along the scan towards where it\n"
+      "faces the way the markers (or, past them, the first model) say it should");
   app.add_flag("--no-leave-one-out", args->no_loo, "Skip the leave-one-viseme-out errors");
   app.add_flag("--no-head-parts", args->no_head_parts,
                "The scanned face alone: no mouth cavity, teeth, eyeballs or hole patches (extra meshes of MODEL.glb)");

@@ -404,13 +404,15 @@ std::string dots_line(const BuildResult& r) {
   return buf;
 }
 
-// Each viseme's hit rate and share of refused hits (normal_transfer.h), over the same covered vertices.
+// Each viseme's hit rate and share of refused hits (normal_transfer.h), over the same covered vertices, and
+// how far its kept hits slid.
 void record_transfer_rates(BuildResult* r) {
   const int counted = std::max(1, r->matched.covered - r->matched.inner_lip_count);
   for (size_t i = 0; i < r->visemes.size(); ++i) {
     const auto& refused = r->matched.refused[i];
     r->visemes[i].hit_rate = r->matched.hit_rate[i];
     r->visemes[i].refused = static_cast<double>(std::count(refused.begin(), refused.end(), 1)) / counted;
+    r->visemes[i].slide_rms_mm = r->matched.slide_rms_mm[i];
   }
 }
 
@@ -434,14 +436,24 @@ std::string densify_line(const DensifyResult& dense) {
   long a = 0, b = 0;
   for (int c : dense.rejected_neighbour) a += c;
   for (int c : dense.rejected_residual) b += c;
+  char rejected[160];
+  if (dense.residual_threshold_mm > 0)
+    std::snprintf(rejected, sizeof rejected,
+                  "%ld + %ld transferred points rejected as outliers (neighbourhood > "
+                  "%.2f mm, deleted residual > %.2f mm)",
+                  a, b, dense.neighbour_threshold_mm, dense.residual_threshold_mm);
+  else
+    std::snprintf(rejected, sizeof rejected,
+                  "%ld transferred points rejected as outliers (neighbourhood > %.2f mm)", a,
+                  dense.neighbour_threshold_mm);
   char buf[448];
-  std::snprintf(buf, sizeof buf,
-                "densify: %d vertices solved (%d of the inner lip filled between the rim and the band), %ld refused "
-                "hits taken back (their vertices had too few entries), %ld + %ld "
-                "transferred points rejected as outliers (neighbourhood > %.2f mm, deleted residual > %.2f mm), fit "
-                "residual %.3f mm, %d vertices ill-determined by the visemes alone (prior)",
-                dense.solved_count, dense.inner_lip_filled, dense.restored_refused, a, b, dense.neighbour_threshold_mm,
-                dense.residual_threshold_mm, dense.residual_history.back(), dense.ill_conditioned);
+  std::snprintf(
+      buf, sizeof buf,
+      "densify: %d vertices solved (%d of the inner lip filled between the rim and the band), %ld refused "
+      "hits taken back (their vertices had too few entries), %s, fit residual %.3f mm, %d vertices "
+      "ill-determined by the visemes alone (prior)",
+      dense.solved_count, dense.inner_lip_filled, dense.restored_refused, rejected,
+      dense.residual_history.back(), dense.ill_conditioned);
   return buf;
 }
 

@@ -80,6 +80,7 @@ struct VisemeBuildInfo {
   double hit_rate = 0;               // transfer hits / covered reference vertices
   double refused = 0;                // of the same, the hits refused by the normal agreement test
                                      // (NormalTransferOptions::normal_agreement_factor)
+  double slide_rms_mm = 0;           // how far the kept hits slid along the scan (RMS, mm; normal_slide.h)
   double loo_median = -1, loo_p95 = -1;  // leave-one-out point-to-surface error (mm), −1 = not computed
 };
 

@@ -239,6 +239,7 @@ json visemes_json(const BuildResult& r) {
                                     {"surface_fit_alpha", vec(v.surface_alpha)}}},
                    {"transfer_hit_rate", v.hit_rate},
                    {"transfer_refused", v.refused},
+                   {"transfer_slide_rms_mm", v.slide_rms_mm},
                    {"leave_one_out_median_mm", v.loo_median},
                    {"leave_one_out_p95_mm", v.loo_p95}});
   }
@@ -266,7 +267,8 @@ json dense_json(const BuildResult& r) {
   // The transfer's hits refused by the normal agreement test and taken back where a vertex needed them.
   dn["refused_hits_restored"] = r.dense.restored_refused;
   dn["neighbour_threshold_mm"] = r.dense.neighbour_threshold_mm;
-  dn["residual_threshold_mm"] = r.dense.residual_threshold_mm;
+  dn["residual_threshold_mm"] = r.dense.residual_threshold_mm > 0 ? json(r.dense.residual_threshold_mm)
+                                                                  : json(nullptr);  // null: not tested
   dn["mode_roughness_mm"] = r.dense.mode_roughness_mm;
   // The inner lip: its vertices, those filled between the rim and the skin beyond, and its entries found from
   // the first model; the skin past the first model's solved region and its entries (first_model_entries.h;

@@ -473,7 +473,7 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
   r.rejected_residual.assign(d, 0);
   if (opt.reject_outliers && opt.prior_modes.size() > 0) {
     reject_by_neighbours(m, reference, neighbours, opt, min_visemes, &present, &count, &r);
-    reject_by_residual(m, alpha, opt, min_visemes, &present, &count, &r);
+    if (opt.residual_test) reject_by_residual(m, alpha, opt, min_visemes, &present, &count, &r);
   }
   r.viseme_count = count;
   r.present = present;

@@ -14,7 +14,7 @@
 // Robustness: a transfer that hits the wrong sheet of skin (a lip across the mouth opening, the other
 // side of a fold) gives one viseme a point far from where the vertex really went; least squares then
 // bends that vertex's modes towards it (a spike in a mode). Two tests drop such entries before the final
-// solve, each keeping at least `min_visemes` per vertex:
+// solve (the second one unless `residual_test` is off), each keeping at least `min_visemes` per vertex:
 //   1. neighbourhood: the entry's displacement from the reference, x_i(v) − ref(v), against the median
 //      displacement of the vertex's mesh neighbours in the same viseme (motion is smooth over the skin);
 //   2. model: the entry's deleted residual (the prediction error of the vertex's fit without that entry,
@@ -41,7 +41,18 @@ struct DensifyOptions {
   double extension_length_mm = 35.0;
   int refinement_iterations = 0;   // alternate β (per viseme) and dense modes this many times (0 = β = α)
   double ridge = 1e-8;             // relative Tikhonov term on the modes (keeps a rank-poor vertex finite)
-  bool reject_outliers = true;     // the two tests above (only with prior_modes, see below)
+  bool reject_outliers = true;     // the tests above (only with prior_modes, see below)
+  // Test 2 as well. Since the transfer refuses the crossings where the scan faces the wrong way
+  // (NormalTransferOptions::normal_agreement_factor), the gross entries it was for are mostly gone, and
+  // what it drops are mostly entries of the visemes least like the others (on the sample 53 at /f/, 41 at
+  // /u/, 19 at /2/, none at /a/), whose deleted residuals are the largest because no other viseme predicts
+  // them, as the rim's at /m/ were (test_rim_entries below). Without it the moving region is better but the
+  // lips' worst vertex worse. Measured (moving region, correspondence RMS; sample / unseen-lips variant /
+  // face × 1.2 / × 0.8; whole-sequence lip error, the mean per-frame largest), with / without it: 0.842 /
+  // 0.914 / 1.053 / 0.695 mm, 1.994 mm against 0.835 / 0.908 / 1.036 / 0.688, 2.130 mm. Kept outside the
+  // lip band only (every slide step crossing the scan again, normal_slide.h), the lip error was 2.079
+  // against 2.015 mm. The lips come first, so it stays on.
+  bool residual_test = true;
   // Per-viseme weights in the least squares (empty = 1): build_model gives (median ICP RMS / RMS_i)²,
   // capped at 1, so a viseme whose scan fit is poor (its registered points are off) counts less.
   std::vector<double> viseme_weights;

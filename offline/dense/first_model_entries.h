@@ -48,6 +48,19 @@ struct FirstModelEntryOptions {
   double band_reach_mm = 4.0;  // how far from the first model's prediction the scan's crossing may lie: band
   double skin_reach_mm = 2.0;  // … and past the solved region
   bool past_solved = true;     // look for the skin past the solved region too (set 2 above)
+  // The skin past the solved region's entries slid towards where the scan faces as the model does there
+  // (normal_slide.h), the scan's normals averaged over `normal_smoothing_rings` rings (as the transfer's).
+  // The model's normal is a fit's, so it is trusted less than the transfer's expected normal (24° against
+  // 12°). The lip band's entries do not slide: there it cost the whole-sequence lip error (the mean
+  // per-frame largest, test_dense_sample.cpp) 2.015 → 2.071 mm for 0.841 → 0.835 mm on the sample's moving
+  // region. Measured (moving region, correspondence RMS; sample / unseen-lips variant / face × 1.2 / × 0.8;
+  // the transfer's slide on): no slide here 0.843 / 0.919 / 1.063 / 0.696 mm; the skin's 0.841 / 0.914 /
+  // 1.048 / 0.695; the band's too 0.835 / 0.900 / 1.043 / 0.697. With the densification's residual test off
+  // (densify.h), the band's and the skin's at 12° / 24° / 36° / 60°: 0.838 / 0.895 / 1.028 / 0.711,
+  // 0.829 / 0.895 / 1.030 / 0.691, 0.830 / 0.901 / 1.037 / 0.686, 0.832 / 0.907 / 1.043 / 0.686. (Every
+  // slide step crossing the scan again; normal_slide.h gives today's figures.)
+  NormalSlideOptions skin_slide{24.0};
+  int normal_smoothing_rings = 3;
 };
 
 // One set's entries: its vertices, and the entries found of those sought (vertices × visemes, reference aside).

@@ -17,6 +17,7 @@
 #include "common/parallel_for.h"
 #include "common/surface_distance.h"
 #include "dense/closest_point.h"
+#include "dense/normal_slide.h"
 #include "dense/ray_caster.h"
 
 namespace dh {
@@ -589,10 +590,11 @@ double normal_angle_limit(const std::vector<Crossing>& crossings, const NormalTr
 // Every other covered vertex (not `skip`: the rim and the lip band): its line cast into the scan, the hit
 // nearest to the origin within max_hit_distance either way; refused when the scan's normal there turns
 // further from the expected normal than normal_angle_limit; with onto_hit_plane, P′ moved onto the scan's
-// tangent plane at the hit. Returns the entries; `refused` marks the crossings refused.
+// tangent plane at the hit; a kept one then slid towards where the scan faces the expected way
+// (normal_slide.h). Returns the entries; `refused` marks the crossings refused.
 int cast_lines(const RayCaster& caster, const TransferViseme& vis, const std::vector<PredictedLine>& lines,
                const std::vector<std::uint8_t>& skip, const NormalTransferOptions& opt, Eigen::MatrixX3d* pos,
-               std::vector<std::uint8_t>* present, std::vector<std::uint8_t>* refused) {
+               std::vector<std::uint8_t>* present, std::vector<std::uint8_t>* refused, double* slide_rms_mm) {
   const float max_t = static_cast<float>(opt.max_hit_distance);
   const RowMatrixX3f normals = vertex_normals(*vis.positions, *vis.triangles);
   const RowMatrixX3f smooth = smoothed_vertex_normals(*vis.triangles, normals, opt.normal_smoothing_rings);
@@ -610,19 +612,28 @@ int cast_lines(const RayCaster& caster, const TransferViseme& vis, const std::ve
     crossings.push_back(c);
   }
   const double limit = normal_angle_limit(crossings, opt);
+  const SlideSurface surface{&caster, vis.positions, vis.triangles, &smooth,
+                             opt.onto_hit_plane ? &normals : nullptr};
   int hits = 0;
+  double slid_sq = 0;
   for (const Crossing& c : crossings) {
     const Eigen::Vector3d& P = lines[c.vertex].origin;
-    pos->row(c.vertex) =
-        (opt.onto_hit_plane ? onto_tangent_plane(P, c.hit, c.triangle, *vis.positions, *vis.triangles, normals) : c.hit)
-            .transpose();
-    if (c.angle_deg > limit) {
+    ScanPoint entry{opt.onto_hit_plane
+                        ? onto_tangent_plane(P, c.hit, c.triangle, *vis.positions, *vis.triangles, normals)
+                        : c.hit,
+                    c.hit, c.triangle};
+    if (c.angle_deg > limit) {  // unslid: its scan faces another way, so the slide has nothing to go by
+      pos->row(c.vertex) = entry.point.transpose();
       (*refused)[c.vertex] = 1;  // its place stays written: the densification may take it back
       continue;
     }
+    const ScanPoint slid = slide_towards_normal(entry, lines[c.vertex].expected_normal, surface, opt.slide);
+    slid_sq += (slid.point - entry.point).squaredNorm();
+    pos->row(c.vertex) = slid.point.transpose();
     (*present)[c.vertex] = 1;
     ++hits;
   }
+  *slide_rms_mm = hits > 0 ? std::sqrt(slid_sq / hits) : 0.0;
   return hits;
 }
 
@@ -661,7 +672,7 @@ void match_viseme(const std::vector<TransferViseme>& visemes, int j, int referen
     }
     std::vector<std::uint8_t> skip = out.on_rim;
     for (Eigen::Index v = 0; v < V; ++v) skip[v] = skip[v] || out.inner_lip[v];
-    hits += cast_lines(caster, vis, lines, skip, opt, &pos, &present, &out.refused[j]);
+    hits += cast_lines(caster, vis, lines, skip, opt, &pos, &present, &out.refused[j], &out.slide_rms_mm[j]);
     hits += static_cast<int>(std::count(out.refused[j].begin(), out.refused[j].end(), 1));  // they met the scan
   }
   const int counted = out.covered - out.inner_lip_count;
@@ -748,6 +759,7 @@ MatchedVisemes transfer_visemes(const std::vector<TransferViseme>& visemes, int 
         out.inner_lip[v] = 1, ++out.inner_lip_count;
   out.rim_snapped.assign(d, 0);
   out.rim_hidden.assign(d, 0);
+  out.slide_rms_mm.assign(d, 0.0);
   out.refused.resize(d);
   out.positions.resize(d);
   out.present.resize(d);

@@ -17,11 +17,11 @@
 
 #include <Eigen/Core>
 #include <cstdint>
-#include <cstdlib>
 #include <string>
 #include <vector>
 
 #include "common/mesh.h"
+#include "dense/normal_slide.h"
 #include "dense/sparse_triangulation.h"
 
 namespace dh {
@@ -136,9 +136,12 @@ struct NormalTransferOptions {
   //   10°, one ring: 0.895 / 0.952 / 1.096 / —;  10°, 3 rings: 0.841 / 0.925 / 1.073 / 0.704;
   //   7°, 3 rings: 0.964 / 0.924 / 1.044 / 0.820 (too many refused: vertices fall out of the solved region);
   //   the defaults (3 × the median, at least 10°; gradients at share ½): 0.850 / 0.932 / 1.087 / 0.706 mm.
-  double normal_agreement_factor = std::getenv("NOANG") ? 0.0 : 3.0;
+  double normal_agreement_factor = 3.0;
   double min_normal_angle_deg = 10.0;
   int normal_smoothing_rings = 3;
+  // Each kept crossing slid along the scan towards where the scan's normal (the same smooth normals) is the
+  // expected one (normal_slide.h).
+  NormalSlideOptions slide;
 };
 
 // Solves M = H(α,β) + t·N(α,β) for one facet. Returns false when no start converges.
@@ -199,6 +202,7 @@ struct MatchedVisemes {
                                                         //    disagreed (normal_agreement_factor): not
                                                         //    present, their places in positions (densify.h
                                                         //    takes them back where a vertex has too few)
+  std::vector<double> slide_rms_mm;                     // d: how far the kept crossings slid (RMS, mm; slide)
 };
 
 // reference: index into visemes; reference_vertices: its scan vertices (head frame). Visemes are processed

@@ -287,7 +287,7 @@ TEST_CASE("build --sparse: the model built from sparse.json is the model of the 
   CHECK(contains(neither.output, "--markers (a capture) or --sparse"));
 }
 
-TEST_CASE("build: the painted dots in the scans' textures give their coefficients and leave the model's texture, the lip band and the skin past the solved region are looked for from the first model, and --no-marker-dots, --keep-marker-paint, --no-second-pass turn each off") {
+TEST_CASE("build: the painted dots in the scans' textures give their coefficients and leave the model's texture, the lip band and the skin past the solved region are looked for from the first model, the matched points slide, and --no-marker-dots, --keep-marker-paint, --no-second-pass, --no-normal-slide turn each off") {
   const fs::path scans = scan_folder("marker_dots", {"a", "i", "u", "m"}, true);
   const fs::path dir = root() / "marker_dots";
   auto build_with = [&](const std::string& name, const std::string& extra) {
@@ -303,7 +303,7 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
   };
   const auto [with_output, with] = build_with("dots", "");
   const auto [without_output, without] =
-      build_with("no_dots", " --no-marker-dots --keep-marker-paint --no-second-pass");
+      build_with("no_dots", " --no-marker-dots --keep-marker-paint --no-second-pass --no-normal-slide");
   CHECK(contains(with_output, "marker dots: α from the painted dots on 4 of 4 scans"));
   CHECK_FALSE(contains(without_output, "marker dots:"));
   // The second pass (first_model_entries.h): the lip band's vertices look for their skin in the 3 other scans.
@@ -343,6 +343,14 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
     CHECK(v["marker_dots"]["matched"].get<int>() >= 110);
     CHECK(v["marker_dots"]["rms_mm"].get<double>() < 1.8);
     const auto& w = without["visemes"][i];
+    // The transfer's matched points slid along the scan towards where it faces the expected way
+    // (normal_slide.h): a fraction of a millimetre, none with the flag (the reference has no hits of its own).
+    const double slid = v["transfer_slide_rms_mm"].get<double>();
+    if (v["label"] != "a") {
+      CHECK(slid > 0.01);
+      CHECK(slid < 1.0);
+    }
+    CHECK(w["transfer_slide_rms_mm"].get<double>() == 0);
     CHECK_FALSE(w["marker_dots"]["used"].get<bool>());
     CHECK(w["alpha"] == w["marker_dots"]["surface_fit_alpha"]);
     for (size_t k = 0; k < v["alpha"].size(); ++k)
