@@ -420,15 +420,19 @@ std::string transfer_line(const BuildResult& r) {
   double worst = 1;
   for (size_t i = 0; i < r.matched.hit_rate.size(); ++i)
     if (static_cast<int>(i) != r.reference) worst = std::min(worst, r.matched.hit_rate[i]);
-  double most_refused = 0;
-  for (const VisemeBuildInfo& v : r.visemes) most_refused = std::max(most_refused, v.refused);
-  char buf[384];
+  double most_refused = 0, farthest_slide = 0;
+  for (const VisemeBuildInfo& v : r.visemes) {
+    most_refused = std::max(most_refused, v.refused);
+    farthest_slide = std::max(farthest_slide, v.slide_rms_mm);
+  }
+  char buf[448];
   std::snprintf(buf, sizeof buf,
                 "transfer: %d of %d reference vertices covered (%d on the mouth rim by an extrapolated facet), "
                 "lowest hit rate %.1f %%, at most %.1f %% of a viseme's hits refused (the scan's normal "
-                "disagreed); the lip band %.1f mm wide (the mouth %.1f mm)",
+                "disagreed), the kept ones slid towards the expected normal by at most %.2f mm RMS a viseme; "
+                "the lip band %.1f mm wide (the mouth %.1f mm)",
                 r.matched.covered, static_cast<int>(r.reference_head.rows()), r.matched.extrapolated, 100 * worst,
-                100 * most_refused, r.matched.lip_band_mm, r.matched.mouth_width_mm);
+                100 * most_refused, farthest_slide, r.matched.lip_band_mm, r.matched.mouth_width_mm);
   return buf;
 }
 

@@ -323,6 +323,8 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
   CHECK(skin["entries_from_first_model"].get<long>() > skin["entries_sought"].get<long>() / 3);
   CHECK(skin["entries_from_first_model"].get<long>() <= skin["entries_sought"].get<long>());
   CHECK(contains(with_output, "second pass from the first model: lip band "));
+  CHECK(contains(with_output, "the kept ones slid towards the expected normal by at most 0."));
+  CHECK(contains(without_output, "slid towards the expected normal by at most 0.00 mm"));
   CHECK(contains(with_output, ", past the solved region "));
   for (const char* set : {"lip_band", "past_solved"}) {
     CHECK(without["dense"][set]["entries_sought"].get<long>() == 0);
