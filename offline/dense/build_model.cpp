@@ -436,6 +436,34 @@ std::string transfer_line(const BuildResult& r) {
   return buf;
 }
 
+std::string texture_slide_line(const BuildResult& r) {
+  const TextureSlideResult& t = r.texture_slide;
+  long kept = 0, entries = 0;
+  double sq = 0, before = 0, after = 0;
+  int textured = 0, untextured = 0;
+  for (size_t j = 0; j < t.kept.size(); ++j) {
+    if (static_cast<int>(j) == r.reference) continue;
+    for (std::uint8_t p : r.matched.present[j]) entries += p;
+    kept += t.kept[j];
+    sq += t.slide_rms_mm[j] * t.slide_rms_mm[j] * static_cast<double>(t.kept[j]);
+    before += t.median_correlation_before[j];
+    after += t.median_correlation_after[j];
+    (t.tried[j] > 0 ? textured : untextured) += 1;
+  }
+  char buf[320];
+  std::snprintf(
+      buf, sizeof buf,
+      "texture slide: %ld of %ld entries (%.0f %%) slid to where the scan's texture matches the reference's, "
+      "by %.2f mm RMS; correlation %.2f -> %.2f (mean of the visemes' medians)",
+      kept, entries, 100.0 * static_cast<double>(kept) / static_cast<double>(std::max(1L, entries)),
+      std::sqrt(sq / static_cast<double>(std::max(1L, kept))), before / std::max(1, textured),
+      after / std::max(1, textured));
+  std::string line = buf;
+  if (untextured > 0)
+    line += "; " + std::to_string(untextured) + " scans with nothing to match (no texture or UVs)";
+  return line;
+}
+
 std::string densify_line(const DensifyResult& dense) {
   long a = 0, b = 0;
   for (int c : dense.rejected_neighbour) a += c;
@@ -483,12 +511,18 @@ std::string openings_line(const MouthOpeningResult& openings, const std::string&
 // Stage 5b: the lip band's and the uncovered skin's entries from the first model, and eq. 3 again with them
 // (first_model_entries.h).
 void second_pass_stage(const Eigen::MatrixXd& alpha, const std::vector<TransferViseme>& visemes,
-                       const RowMatrixX3i& ref_tris, const BuildOptions& opt, const StageLog& log, BuildResult* r) {
+                       const TextureSlider& slider, const RowMatrixX3i& ref_tris, const BuildOptions& opt,
+                       const StageLog& log, BuildResult* r) {
   const auto t0 = std::chrono::steady_clock::now();
   FirstModelEntries found = first_model_entries(r->dense, alpha, r->matched, visemes, r->reference, ref_tris,
                                                 r->densify_options.prior_modes, opt.first_model_entries, opt.threads);
   r->matched = std::move(found.matched);
   r->densify_options.prior_modes = std::move(found.prior_modes);
+  if (slider.usable()) {  // the new entries only: the transfer's slid already
+    std::vector<std::uint8_t> old(r->matched.inner_lip.size());
+    for (size_t v = 0; v < old.size(); ++v) old[v] = !r->matched.inner_lip[v] && r->dense.solved[v];
+    r->second_pass_texture_slide = slider.slide(&r->matched, &old, opt.threads);
+  }
   r->dense = densify(r->matched, alpha, r->reference_head, ref_tris, r->densify_options);
   r->second_pass_band = found.band;
   r->second_pass_skin = found.past_solved;
@@ -589,6 +623,20 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   r.reference_head = registered[r.reference];
   log.say(transfer_line(r) + log.done("transfer", t0));
 
+  // 4b. The matched points slid to where the scans' texture matches the reference's.
+  t0 = std::chrono::steady_clock::now();
+  std::vector<TexturedScan> textured(d);
+  for (int i = 0; i < d; ++i)
+    textured[i] = {&registered[i], &scans[i].mesh.triangles, &scans[i].mesh.uvs, &scans[i].mesh.corner_uvs,
+                   &scans[i].mesh.texture};
+  const TextureSlider slider(textured, r.reference, opt.texture_slide, opt.threads);
+  if (slider.usable()) {
+    r.texture_slide = slider.slide(&r.matched, nullptr, opt.threads);
+    log.say(texture_slide_line(r) + log.done("texture slide", t0));
+  } else if (opt.texture_slide.enabled) {
+    log.say("texture slide: none (the reference scan " + tv[r.reference].name + " has no texture or no UVs)");
+  }
+
   // 5. Densify (§4.1, eq. 3, with β = α: eq. 4).
   t0 = std::chrono::steady_clock::now();
   Eigen::MatrixXd alpha(d, q);
@@ -598,7 +646,7 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   r.dense = densify(r.matched, alpha, r.reference_head, ref_tris, r.densify_options);
   log.say(densify_line(r.dense) + log.done("densify", t0));
   if (opt.second_pass && (r.matched.inner_lip_count > 0 || opt.first_model_entries.past_solved))
-    second_pass_stage(alpha, tv, ref_tris, opt, log, &r);
+    second_pass_stage(alpha, tv, slider, ref_tris, opt, log, &r);
 
   // 6. Leave-one-viseme-out.
   if (opt.leave_one_out) {

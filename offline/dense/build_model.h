@@ -32,6 +32,7 @@
 #include "dense/normal_transfer.h"
 #include "dense/sparse_scan_fit.h"
 #include "dense/sparse_triangulation.h"
+#include "dense/texture_slide.h"
 #include "dense/truth_comparison.h"
 #include "formats/scan_folder.h"
 #include "sparse/sparse_modes.h"
@@ -51,6 +52,7 @@ struct BuildOptions {
   DensifyOptions densify;
   bool second_pass = true;                   // entries from the first model, eq. 3 again (first_model_entries.h)
   FirstModelEntryOptions first_model_entries;
+  TextureSlideOptions texture_slide;  // entries slid to where the scans' texture matches (texture_slide.h)
   bool weight_visemes_by_fit = true;         // densify weights (median ICP RMS / RMS_i)², capped at 1
   bool leave_one_out = true;                 // leave-one-viseme-out errors (report)
   bool remove_marker_paint = true;           // the painted dots filled with skin in the model's texture
@@ -95,6 +97,8 @@ struct BuildResult {
   DensifyResult dense;
   // The second pass's entries from the first model, of those sought: the lip band's, the uncovered skin's.
   FirstModelEntryCount second_pass_band, second_pass_skin;
+  TextureSlideResult texture_slide;              // the transfer's entries slid by texture (texture_slide.h)
+  TextureSlideResult second_pass_texture_slide;  // … and the second pass's
   DensifyOptions densify_options;  // as used: the options' with the viseme weights and the mode prior filled in
   DenseModel model;
   PaintRemovalResult paint_removal;  // the painted dots taken out of the model's texture

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "dense/ray_caster.h"
+#include "dense/uv_locator.h"
 
 namespace dh {
 namespace {
@@ -22,75 +23,6 @@ std::vector<std::uint8_t> paint_mask(const Image& image, const MarkerDotOptions&
   }
   return paint;
 }
-
-// Where texture-space points lie on the scan: a uniform grid over the texture of the triangles' UV boxes.
-// Triangles that span a UV seam (per-vertex UVs interpolated across an island border) cover far more of
-// the texture than their size on the surface says, and are left out.
-class UvLocator {
- public:
-  UvLocator(const Mesh& scan, int width, int height) : scan_(scan), cells_(kGrid * kGrid) {
-    const int F = scan.triangle_count();
-    uv_.resize(F);
-    area_per_texel_.assign(F, 0);
-    std::vector<double> ratio;
-    for (int f = 0; f < F; ++f) {
-      for (int j = 0; j < 3; ++j) {
-        const Eigen::Vector2f uv = scan.corner_uvs.rows() == 3 * F ? Eigen::Vector2f(scan.corner_uvs.row(3 * f + j))
-                                                                   : Eigen::Vector2f(scan.uvs.row(scan.triangles(f, j)));
-        uv_[f][j] = Eigen::Vector2d(uv.x() * width, uv.y() * height);
-      }
-      const double uv_area = std::abs(cross(uv_[f][1] - uv_[f][0], uv_[f][2] - uv_[f][0])) / 2;
-      const Eigen::Vector3d a = corner(f, 0), b = corner(f, 1), c = corner(f, 2);
-      const double area = (b - a).cross(c - a).norm() / 2;
-      if (uv_area > 1e-12 && area > 0) area_per_texel_[f] = area / uv_area, ratio.push_back(area / uv_area);
-    }
-    if (ratio.empty()) return;
-    std::nth_element(ratio.begin(), ratio.begin() + ratio.size() / 2, ratio.end());
-    const double typical = ratio[ratio.size() / 2];
-    for (int f = 0; f < F; ++f) {
-      if (area_per_texel_[f] < 0.02 * typical) continue;  // stretched across a seam (or degenerate)
-      Eigen::Vector2d lo = uv_[f][0].cwiseMin(uv_[f][1]).cwiseMin(uv_[f][2]);
-      Eigen::Vector2d hi = uv_[f][0].cwiseMax(uv_[f][1]).cwiseMax(uv_[f][2]);
-      const int x0 = cell(lo.x(), width), x1 = cell(hi.x(), width), y0 = cell(lo.y(), height), y1 = cell(hi.y(), height);
-      for (int y = y0; y <= y1; ++y)
-        for (int x = x0; x <= x1; ++x) cells_[y * kGrid + x].push_back(f);
-    }
-    width_ = width, height_ = height;
-  }
-
-  // The scan point at texture point q (texels), with the surface area one texel covers there (scan
-  // units²); false when no triangle's UVs hold q.
-  bool locate(const Eigen::Vector2d& q, Eigen::Vector3d* point, double* texel_area, int* triangle) const {
-    if (width_ == 0) return false;
-    for (int f : cells_[cell(q.y(), height_) * kGrid + cell(q.x(), width_)]) {
-      const std::array<Eigen::Vector2d, 3>& t = uv_[f];
-      // q = t0 + s (t1 − t0) + r (t2 − t0).
-      const double area = cross(t[1] - t[0], t[2] - t[0]);
-      const double s = cross(q - t[0], t[2] - t[0]) / area, r = cross(t[1] - t[0], q - t[0]) / area;
-      if (s < -1e-9 || r < -1e-9 || s + r > 1 + 1e-9) continue;
-      *point = (1 - s - r) * corner(f, 0) + s * corner(f, 1) + r * corner(f, 2);
-      *texel_area = area_per_texel_[f];
-      *triangle = f;
-      return true;
-    }
-    return false;
-  }
-
-  Eigen::Vector3d corner(int f, int j) const { return scan_.positions.row(scan_.triangles(f, j)).cast<double>().transpose(); }
-
- private:
-  static constexpr int kGrid = 128;
-  static double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
-  static int cell(double texels, int size) {
-    return std::clamp(static_cast<int>(texels / size * kGrid), 0, kGrid - 1);
-  }
-
-  const Mesh& scan_;
-  std::vector<std::array<Eigen::Vector2d, 3>> uv_;  // per triangle, its corners in texels
-  std::vector<double> area_per_texel_;              // per triangle: its surface area per texel (scan units²)
-  std::vector<std::vector<int>> cells_;
-  int width_ = 0, height_ = 0;
-};
 
 // A blob on the surface: its area-weighted centroid and normal, its area (scan units²) and the share of its
 // texels that landed on the scan.
@@ -172,7 +104,8 @@ MarkerDots detect_marker_dots(const Mesh& scan, double units_per_mm, const Marke
     dots.points.resize(0, 3), dots.normals.resize(0, 3);
     return dots;
   }
-  const UvLocator uv(scan, scan.texture.width, scan.texture.height);
+  const UvLocator uv(scan.positions, scan.triangles, scan.uvs, scan.corner_uvs, scan.texture.width,
+                     scan.texture.height);
   const std::vector<std::vector<int>> blobs = paint_blobs(scan.texture, options);
   dots.blobs = static_cast<int>(blobs.size());
   std::vector<SurfaceBlob> on_surface;

@@ -1,0 +1,592 @@
+// The slide of matched points to where their scans' texture matches the reference's (see texture_slide.h).
+#include "dense/texture_slide.h"
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "common/error.h"
+#include "common/mesh_adjacency.h"
+#include "common/mesh_normals.h"
+#include "common/parallel_for.h"
+#include "dense/closest_point.h"
+#include "dense/uv_locator.h"
+
+namespace dh {
+namespace {
+
+// A reference sample whose texture point lies on no triangle, or on one farther than this (mm) from the grid
+// point, is off the skin (over an opening, past the border, on another island of the atlas): it is left out
+// of the patch. The grid's corners lie off a skin of radius R by r²/2R, 0.6 mm for r = 4.5, R = 17 mm, and
+// the linear UV map strays further on the coarse level's wide grid.
+constexpr double kOffSkinMm = 1.0;
+// A patch with less than this share of its grid on the skin has nothing to match.
+constexpr double kMinPatchShare = 0.35;
+// A UV map that misses the vertices by more than this (mm RMS) spans a seam.
+constexpr double kSeamMm = 2.0;
+// An edge whose UVs are this many times longer than the typical texels per mm say crosses a seam.
+constexpr double kSeamStretch = 5.0;
+// The fewest vertices a UV map is fitted to.
+constexpr size_t kMinUvVertices = 6;
+// Gauss–Newton stops when a step moves the point less than this (mm).
+constexpr double kStillMm = 0.005;
+
+// A grey image in 0..1, texel centres at (i + ½, j + ½).
+struct GreyImage {
+  int width = 0, height = 0;
+  std::vector<float> px;
+
+  float at(int x, int y) const {
+    x = std::clamp(x, 0, width - 1);
+    y = std::clamp(y, 0, height - 1);
+    return px[static_cast<size_t>(y) * width + x];
+  }
+  // Bilinear value at texel coordinates (x, y), and its gradient (per texel).
+  double sample(double x, double y, Eigen::Vector2d* gradient) const {
+    const double fx = x - 0.5, fy = y - 0.5;
+    const double x0 = std::floor(fx), y0 = std::floor(fy);
+    const double ax = fx - x0, ay = fy - y0;
+    const int ix = static_cast<int>(x0), iy = static_cast<int>(y0);
+    const double p00 = at(ix, iy), p10 = at(ix + 1, iy), p01 = at(ix, iy + 1), p11 = at(ix + 1, iy + 1);
+    *gradient = {(1 - ay) * (p10 - p00) + ay * (p11 - p01), (1 - ax) * (p01 - p00) + ax * (p11 - p10)};
+    return (1 - ay) * ((1 - ax) * p00 + ax * p10) + ay * ((1 - ax) * p01 + ax * p11);
+  }
+};
+
+GreyImage grey(const Image& image) {
+  GreyImage g;
+  g.width = image.width;
+  g.height = image.height;
+  g.px.resize(static_cast<size_t>(g.width) * g.height);
+  const int c = image.channels;
+  for (size_t i = 0; i < g.px.size(); ++i) {
+    const std::uint8_t* p = &image.pixels[i * c];
+    g.px[i] = c >= 3 ? static_cast<float>((0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2]) / 255.0)
+                     : static_cast<float>(p[0] / 255.0);
+  }
+  return g;
+}
+
+// The image blurred by a Gaussian of σ texels (separable, clamped at the borders).
+GreyImage blurred(const GreyImage& in, double sigma) {
+  if (sigma < 0.3) return in;
+  const int radius = static_cast<int>(std::ceil(3 * sigma));
+  std::vector<float> kernel(2 * radius + 1);
+  double sum = 0;
+  for (int k = -radius; k <= radius; ++k) sum += kernel[k + radius] = static_cast<float>(std::exp(-0.5 * k * k / (sigma * sigma)));
+  for (float& k : kernel) k = static_cast<float>(k / sum);
+  GreyImage tmp = in, out = in;
+  for (int y = 0; y < in.height; ++y)
+    for (int x = 0; x < in.width; ++x) {
+      double s = 0;
+      for (int k = -radius; k <= radius; ++k) s += kernel[k + radius] * in.at(x + k, y);
+      tmp.px[static_cast<size_t>(y) * in.width + x] = static_cast<float>(s);
+    }
+  for (int y = 0; y < in.height; ++y)
+    for (int x = 0; x < in.width; ++x) {
+      double s = 0;
+      for (int k = -radius; k <= radius; ++k) s += kernel[k + radius] * tmp.at(x, y + k);
+      out.px[static_cast<size_t>(y) * in.width + x] = static_cast<float>(s);
+    }
+  return out;
+}
+
+// One scan ready for the slide: closest points, smooth normals, each triangle's UV corners (texels) and the
+// map from its plane into UV, and the texture blurred for each level.
+struct ScanView {
+  const TexturedScan* scan = nullptr;
+  bool usable = false;
+  std::unique_ptr<TriangleBvh> bvh;
+  RowMatrixX3f normals, smooth_normals;
+  std::unique_ptr<UvLocator> locator;
+  double texels_per_mm = 0;  // the median over the triangles
+  std::vector<GreyImage> levels;
+  std::vector<std::vector<int>> neighbours;         // V: one ring
+  std::vector<Eigen::Vector2d> vertex_uv;           // V, texels (a vertex's first corner's)
+
+  Eigen::Vector2d uv_at(const ClosestPointHit& h) const {
+    const auto& c = locator->uv(h.triangle);
+    return h.barycentric[0] * c[0] + h.barycentric[1] * c[1] + h.barycentric[2] * c[2];
+  }
+  Eigen::Vector3d normal_at(const ClosestPointHit& h) const {
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    for (int c = 0; c < 3; ++c)
+      n += h.barycentric[c] * smooth_normals.row((*scan->triangles)(h.triangle, c)).cast<double>().transpose();
+    return n.squaredNorm() > 0 ? n.normalized() : n;
+  }
+};
+
+bool has_texture(const TexturedScan& s) {
+  if (!s.positions || !s.triangles || !s.texture || s.texture->empty() || s.texture->channels < 1) return false;
+  const Eigen::Index F = s.triangles->rows();
+  return (s.corner_uvs && s.corner_uvs->rows() == 3 * F) || (s.uvs && s.uvs->rows() == s.positions->rows());
+}
+
+// The view of one scan; `blur_mm` converted to texels by the scan's median texel size on the skin.
+ScanView view_of(const TexturedScan& s, const TextureSlideOptions& opt) {
+  ScanView v;
+  v.scan = &s;
+  if (!has_texture(s)) return v;
+  const auto& T = *s.triangles;
+  const auto& X = *s.positions;
+  const Eigen::Index F = T.rows();
+  static const RowMatrixX2f kNone;
+  v.locator = std::make_unique<UvLocator>(X, T, s.uvs ? *s.uvs : kNone, s.corner_uvs ? *s.corner_uvs : kNone,
+                                          s.texture->width, s.texture->height);
+  std::vector<double> mm_per_texel;
+  for (Eigen::Index f = 0; f < F; ++f) {
+    const auto& c = v.locator->uv(static_cast<int>(f));
+    const double uv_area = std::abs((c[1] - c[0]).x() * (c[2] - c[0]).y() - (c[1] - c[0]).y() * (c[2] - c[0]).x()) / 2;
+    const double area = (v.locator->corner(f, 1) - v.locator->corner(f, 0)).cross(v.locator->corner(f, 2) - v.locator->corner(f, 0)).norm() / 2;
+    if (uv_area > 1e-9 && area > 0) mm_per_texel.push_back(std::sqrt(area / uv_area));
+  }
+  if (mm_per_texel.empty()) return v;
+  std::nth_element(mm_per_texel.begin(), mm_per_texel.begin() + mm_per_texel.size() / 2, mm_per_texel.end());
+  const double texel_mm = mm_per_texel[mm_per_texel.size() / 2];
+  v.texels_per_mm = 1 / texel_mm;
+  const GreyImage g = grey(*s.texture);
+  for (const TextureLevel& l : opt.levels) v.levels.push_back(blurred(g, l.blur_mm / texel_mm));
+  v.vertex_uv.assign(X.rows(), Eigen::Vector2d::Zero());
+  for (Eigen::Index f = F - 1; f >= 0; --f)
+    for (int c = 0; c < 3; ++c) v.vertex_uv[T(f, c)] = v.locator->uv(static_cast<int>(f))[c];
+  v.neighbours = vertex_neighbours(T, X.rows());
+  v.bvh = std::make_unique<TriangleBvh>(X, T);
+  v.normals = vertex_normals(X, T);
+  v.smooth_normals = smoothed_vertex_normals(T, v.normals, 3);
+  v.usable = true;
+  return v;
+}
+
+// The scan's UV map around `centre`, affine in the tangent offsets along `basis`: uv ≈ origin + map · y, y =
+// basisᵀ (x − centre), fitted by least squares to the vertices within `radius` of it reached from `seeds`
+// through the mesh. One triangle's own map would do on clean geometry, but the scans' noise moves each vertex
+// with its texture by a few tenths of a millimetre, which tilts a triangle's map by a fifth; over the
+// patch's few dozen vertices it averages out. False where too few vertices or a seam (UVs that the affine
+// map misses by more than a texel RMS).
+struct UvMap {
+  Eigen::Vector2d origin = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d map = Eigen::Matrix2d::Zero();  // texels per mm
+};
+
+bool local_uv_map(const ScanView& scan, const std::vector<int>& seeds, const Eigen::Vector3d& centre,
+                  const Eigen::Matrix<double, 3, 2>& basis, double radius, UvMap* out) {
+  const auto& X = *scan.scan->positions;
+  std::vector<int> found(seeds);
+  std::sort(found.begin(), found.end());
+  found.erase(std::unique(found.begin(), found.end()), found.end());
+  // Where the scan is coarse, the radius grows until the fit has enough vertices.
+  for (int grow = 0; grow < 4 && found.size() < kMinUvVertices; ++grow, radius *= 1.5) {
+    std::vector<int> frontier(found);
+    while (!frontier.empty()) {
+      std::vector<int> next;
+      for (int a : frontier)
+        for (int b : scan.neighbours[a]) {
+          if (std::binary_search(found.begin(), found.end(), b)) continue;
+          if ((X.row(b).cast<double>().transpose() - centre).squaredNorm() > radius * radius) continue;
+          // Not across a seam: an edge whose UVs span far more texture than its length says.
+          const double edge_mm = (X.row(b) - X.row(a)).norm();
+          if ((scan.vertex_uv[b] - scan.vertex_uv[a]).norm() > kSeamStretch * scan.texels_per_mm * edge_mm + 1) continue;
+          found.insert(std::lower_bound(found.begin(), found.end(), b), b);
+          next.push_back(b);
+        }
+      frontier = std::move(next);
+    }
+  }
+  // Where the scan is so coarse that even the grown radius holds few vertices, its triangles are large
+  // against its noise, and the few there are fit the map as they are.
+  if (found.size() < 3) return false;
+  const bool coarse = found.size() < kMinUvVertices;
+  // Least squares, then again without the vertices it misses by more than 3× the median (another island
+  // of the atlas reached through the mesh, a fold of the UVs at the mouth's corners).
+  std::vector<Eigen::Vector3d> design(found.size());
+  for (size_t i = 0; i < found.size(); ++i) {
+    const Eigen::Vector2d y = basis.transpose() * (X.row(found[i]).cast<double>().transpose() - centre);
+    design[i] = {1, y.x(), y.y()};
+  }
+  std::vector<std::uint8_t> use(found.size(), 1);
+  Eigen::Matrix<double, 3, 2> P;
+  std::vector<double> miss(found.size());
+  size_t used = found.size();
+  for (int round = 0; round < 2; ++round) {
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Matrix<double, 3, 2> B = Eigen::Matrix<double, 3, 2>::Zero();
+    for (size_t i = 0; i < found.size(); ++i)
+      if (use[i]) A += design[i] * design[i].transpose(), B += design[i] * scan.vertex_uv[found[i]].transpose();
+    P = A.ldlt().solve(B);  // rows: origin, d/dy1, d/dy2
+    if (!P.allFinite()) return false;
+    for (size_t i = 0; i < found.size(); ++i) miss[i] = (P.transpose() * design[i] - scan.vertex_uv[found[i]]).norm();
+    if (round == 1 || coarse) break;
+    std::vector<double> sorted(miss);
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double limit = std::max(3 * sorted[sorted.size() / 2], 0.5);
+    used = 0;
+    for (size_t i = 0; i < found.size(); ++i) used += use[i] = miss[i] <= limit;
+    if (used < kMinUvVertices || 2 * used < found.size()) return false;
+  }
+  out->origin = P.row(0).transpose();
+  out->map.col(0) = P.row(1).transpose();
+  out->map.col(1) = P.row(2).transpose();
+  const double det = std::abs(out->map.determinant());
+  double sq = 0;
+  for (size_t i = 0; i < found.size(); ++i)
+    if (use[i]) sq += miss[i] * miss[i];
+  // The residual in mm: texels² over the map's area scale (texels² per mm²).
+  return det > 1e-9 && sq / static_cast<double>(used) / det <= kSeamMm * kSeamMm;
+}
+
+// Two unit vectors spanning the plane normal to n.
+Eigen::Matrix<double, 3, 2> tangent_basis(const Eigen::Vector3d& n) {
+  const Eigen::Vector3d a = std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  Eigen::Matrix<double, 3, 2> E;
+  E.col(0) = n.cross(a).normalized();
+  E.col(1) = n.cross(E.col(0));
+  return E;
+}
+
+// The reference's patch around one vertex: the grid offsets on the skin and, per level, their colours
+// normalised to zero mean and unit variance.
+struct ReferencePatch {
+  Eigen::Vector3d point, normal;
+  Eigen::Matrix<double, 3, 2> basis;
+  std::vector<std::vector<Eigen::Vector2d>> offsets;  // level × its grid points on the skin
+  std::vector<std::vector<double>> colour;            // level × offsets
+  bool valid = false;
+  int why = 0;
+};
+
+// Normalises `c` to zero mean, unit variance in place; false where it hardly varies.
+bool normalise(std::vector<double>* c, double min_contrast) {
+  const double n = static_cast<double>(c->size());
+  double mean = 0, sq = 0;
+  for (double x : *c) mean += x;
+  mean /= n;
+  for (double x : *c) sq += (x - mean) * (x - mean);
+  const double sd = std::sqrt(sq / n);
+  if (sd < min_contrast) return false;
+  for (double& x : *c) x = (x - mean) / sd;
+  return true;
+}
+
+ReferencePatch reference_patch(const ScanView& ref, int vertex, const TextureSlideOptions& opt) {
+  ReferencePatch p;
+  p.point = ref.scan->positions->row(vertex).cast<double>().transpose();
+  p.normal = ref.smooth_normals.row(vertex).cast<double>().transpose();
+  if (p.normal.squaredNorm() == 0) return p;
+  p.normal.normalize();
+  p.basis = tangent_basis(p.normal);
+  // The UV map fitted over the finest patch (wider ones span more folds of the atlas), extrapolated over
+  // the coarser ones.
+  UvMap uv;
+  if (!local_uv_map(ref, {vertex}, p.point, p.basis, opt.levels.back().window_mm * std::sqrt(2.0) + 0.5, &uv)) {
+    p.why = 1;
+    return p;
+  }
+  uv.origin = ref.vertex_uv[vertex];  // the vertex's own texture point: exactly where its skin is
+  const int n = std::max(1, opt.samples);
+  std::vector<std::vector<double>> colour(ref.levels.size());
+  p.offsets.resize(ref.levels.size());
+  for (size_t l = 0; l < ref.levels.size(); ++l) {
+    const double w = opt.levels[l].window_mm, step = n > 1 ? 2 * w / (n - 1) : 0;
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        const Eigen::Vector2d g(-w + i * step, -w + j * step);
+        // On the skin where some triangle holds the grid point's texture point near where the grid says.
+        const Eigen::Vector2d u = uv.origin + uv.map * g;
+        Eigen::Vector3d on_skin;
+        double texel_area;
+        int triangle;
+        if (!ref.locator->locate(u, &on_skin, &texel_area, &triangle) ||
+            (on_skin - p.point - p.basis * g).squaredNorm() > kOffSkinMm * kOffSkinMm)
+          continue;
+        Eigen::Vector2d grad;
+        colour[l].push_back(ref.levels[l].sample(u.x(), u.y(), &grad));
+        p.offsets[l].push_back(g);
+      }
+    // A coarser level that sees too little skin (over an opening) or no contrast is left out for this
+    // vertex; the finest must be there.
+    const bool usable = static_cast<double>(p.offsets[l].size()) >= kMinPatchShare * n * n &&
+                        normalise(&colour[l], opt.min_contrast);
+    if (!usable) {
+      if (l + 1 == ref.levels.size()) {
+        p.why = static_cast<double>(p.offsets[l].size()) >= kMinPatchShare * n * n ? 3 : 2;
+        return p;
+      }
+      p.offsets[l].clear();
+    }
+  }
+  p.colour = std::move(colour);
+  p.valid = true;
+  return p;
+}
+
+// The viseme's side of one entry: where the point lies on its scan, the scan's tangent basis there (the
+// reference's turned with the normal), the skin's stretch B and the map of slides into UV.
+struct TargetFrame {
+  Eigen::Vector3d point;
+  ClosestPointHit hit;
+  Eigen::Matrix<double, 3, 2> basis;
+  Eigen::Matrix2d stretch = Eigen::Matrix2d::Identity();
+  Eigen::Matrix2d to_uv;  // texels per mm of slide along `basis`
+  Eigen::Vector2d uv;
+};
+
+// The skin's stretch around the vertex from its neighbours' matched points: B with q_j ≈ B o_j, o_j the
+// neighbours' reference offsets in E, q_j their matched points' offsets in F, ridged towards the identity.
+Eigen::Matrix2d local_stretch(const ReferencePatch& p, const TargetFrame& t, const std::vector<int>& neighbours,
+                              const RowMatrixX3f& ref_positions, const Eigen::MatrixX3d& matched,
+                              const std::vector<std::uint8_t>& present) {
+  Eigen::Matrix2d oo = Eigen::Matrix2d::Zero(), qo = Eigen::Matrix2d::Zero();
+  int count = 0;
+  for (int j : neighbours) {
+    if (!present[j]) continue;
+    const Eigen::Vector2d o = p.basis.transpose() * (ref_positions.row(j).cast<double>().transpose() - p.point);
+    const Eigen::Vector2d q = t.basis.transpose() * (matched.row(j).transpose() - t.point);
+    oo += o * o.transpose();
+    qo += q * o.transpose();
+    ++count;
+  }
+  if (count < 3) return Eigen::Matrix2d::Identity();
+  const double ridge = 0.1 * oo.trace() / 2;
+  const Eigen::Matrix2d B = (qo + ridge * Eigen::Matrix2d::Identity()) * (oo + ridge * Eigen::Matrix2d::Identity()).inverse();
+  return B;
+}
+
+// The patches' normalised correlation at slide t on `level`, and (when J, r given) the Gauss–Newton terms.
+double correlate(const ReferencePatch& p, const TargetFrame& t, const ScanView& scan, size_t level,
+                 const Eigen::Vector2d& slide, const TextureSlideOptions& opt, Eigen::Matrix2d* JtJ,
+                 Eigen::Vector2d* Jtr) {
+  const std::vector<Eigen::Vector2d>& offsets = p.offsets[level];
+  const size_t n = offsets.size();
+  std::vector<double> value(n);
+  std::vector<Eigen::Vector2d> d(n);  // d value / d slide
+  double mean = 0;
+  Eigen::Vector2d dmean = Eigen::Vector2d::Zero();
+  for (size_t k = 0; k < n; ++k) {
+    const Eigen::Vector2d u = t.uv + t.to_uv * (slide + t.stretch * offsets[k]);
+    Eigen::Vector2d grad;
+    value[k] = scan.levels[level].sample(u.x(), u.y(), &grad);
+    d[k] = t.to_uv.transpose() * grad;
+    mean += value[k];
+    dmean += d[k];
+  }
+  mean /= static_cast<double>(n);
+  dmean /= static_cast<double>(n);
+  double sq = 0;
+  for (double v : value) sq += (v - mean) * (v - mean);
+  const double sd = std::sqrt(sq / static_cast<double>(n));
+  if (sd < 0.25 * opt.min_contrast) return -1;
+  double corr = 0;
+  if (JtJ) JtJ->setZero(), Jtr->setZero();
+  for (size_t k = 0; k < n; ++k) {
+    const double v = (value[k] - mean) / sd;
+    corr += v * p.colour[level][k];
+    if (!JtJ) continue;
+    const Eigen::Vector2d J = (d[k] - dmean) / sd;
+    *JtJ += J * J.transpose();
+    *Jtr += J * (v - p.colour[level][k]);
+  }
+  return corr / static_cast<double>(n);
+}
+
+struct Slide {
+  Eigen::Vector2d t = Eigen::Vector2d::Zero();
+  double before = -1, after = -1;
+};
+
+// Gauss–Newton on the slide, coarse to fine (texture_slide.h).
+Slide solve_slide(const ReferencePatch& p, const TargetFrame& t, const ScanView& scan, const TextureSlideOptions& opt) {
+  Slide s;
+  const size_t fine = scan.levels.size() - 1;
+  s.before = correlate(p, t, scan, fine, s.t, opt, nullptr, nullptr);
+  for (size_t level = 0; level < scan.levels.size(); ++level) {
+    if (p.offsets[level].empty()) continue;
+    const double lambda = opt.prior_weight * static_cast<double>(p.offsets[level].size()) / (opt.prior_mm * opt.prior_mm);
+    for (int it = 0; it < opt.iterations; ++it) {
+      Eigen::Matrix2d JtJ;
+      Eigen::Vector2d Jtr;
+      if (correlate(p, t, scan, level, s.t, opt, &JtJ, &Jtr) < -0.5) return s;
+      JtJ += lambda * Eigen::Matrix2d::Identity();
+      Jtr += lambda * s.t;
+      const Eigen::Vector2d step = -JtJ.ldlt().solve(Jtr);
+      s.t += step;
+      if (s.t.norm() > opt.max_slide_mm) s.t *= opt.max_slide_mm / s.t.norm();
+      if (step.norm() < kStillMm) break;
+    }
+  }
+  s.after = correlate(p, t, scan, fine, s.t, opt, nullptr, nullptr);
+  return s;
+}
+
+// The rotation taking unit vector a onto unit vector b about their common normal.
+Eigen::Matrix3d turn(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return Eigen::Quaterniond::FromTwoVectors(a, b).toRotationMatrix();
+}
+
+struct EntrySlide {
+  Eigen::Vector3d point;
+  double slide_mm = 0, before = 0, after = 0;
+  bool tried = false;
+  TextureSlideOutcome outcome = TextureSlideOutcome::NotLooked;
+};
+
+EntrySlide slide_entry(const ReferencePatch& p, const ScanView& scan, int vertex, const std::vector<int>& neighbours,
+                       const RowMatrixX3f& ref_positions, const Eigen::MatrixX3d& matched,
+                       const std::vector<std::uint8_t>& present, const TextureSlideOptions& opt) {
+  EntrySlide e;
+  e.outcome = TextureSlideOutcome::NoFrame;
+  e.point = matched.row(vertex).transpose();
+  TargetFrame t;
+  t.point = e.point;
+  t.hit = scan.bvh->closest(e.point.cast<float>());
+  if (t.hit.triangle < 0) return e;
+  const Eigen::Vector3d n = scan.normal_at(t.hit);
+  if (n.squaredNorm() == 0) return e;
+  t.basis = turn(p.normal, n) * p.basis;
+  UvMap uv;
+  const auto& T = *scan.scan->triangles;
+  if (!local_uv_map(scan, {T(t.hit.triangle, 0), T(t.hit.triangle, 1), T(t.hit.triangle, 2)}, e.point, t.basis,
+                    opt.levels.back().window_mm * std::sqrt(2.0) + 0.5, &uv))
+    return e;
+  t.to_uv = uv.map;
+  t.uv = scan.uv_at(t.hit);  // the texture point under the entry
+  t.stretch = local_stretch(p, t, neighbours, ref_positions, matched, present);
+  e.tried = true;
+  const Slide s = solve_slide(p, t, scan, opt);
+  e.before = s.before;
+  e.after = s.after;
+  e.outcome = s.after < opt.min_correlation ? TextureSlideOutcome::Uncorrelated : TextureSlideOutcome::NotBetter;
+  if (!(s.after >= opt.min_correlation && s.after > s.before)) return e;
+  e.outcome = TextureSlideOutcome::OffTexture;
+  // The matched point is where the scan carries the texture point found.
+  Eigen::Vector3d found;
+  double texel_area;
+  int triangle;
+  if (!scan.locator->locate(t.uv + t.to_uv * s.t, &found, &texel_area, &triangle)) return e;
+  e.point = found;
+  e.slide_mm = (e.point - matched.row(vertex).transpose()).norm();
+  e.outcome = TextureSlideOutcome::Slid;
+  return e;
+}
+
+// The vertices within `rings` rings of each vertex (itself excluded).
+std::vector<std::vector<int>> ring_neighbours(const RowMatrixX3i& triangles, Eigen::Index V, int rings) {
+  const auto one = vertex_neighbours(triangles, V);
+  std::vector<std::vector<int>> out(V);
+  std::vector<int> mark(V, -1);
+  for (Eigen::Index v = 0; v < V; ++v) {
+    std::vector<int> frontier{static_cast<int>(v)};
+    mark[v] = static_cast<int>(v);
+    for (int r = 0; r < rings; ++r) {
+      std::vector<int> next;
+      for (int a : frontier)
+        for (int b : one[a])
+          if (mark[b] != v) mark[b] = static_cast<int>(v), next.push_back(b), out[v].push_back(b);
+      frontier = std::move(next);
+    }
+  }
+  return out;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+struct TextureSlider::Views {
+  std::vector<ScanView> scans;
+  int reference = -1;
+  std::vector<std::vector<int>> neighbours;  // the reference's, within stretch_rings
+};
+
+TextureSlider::TextureSlider(const std::vector<TexturedScan>& scans, int reference, const TextureSlideOptions& options,
+                             int threads)
+    : options_(options), views_(std::make_unique<Views>()) {
+  const int d = static_cast<int>(scans.size());
+  if (!options.enabled || options.levels.empty() || reference < 0 || reference >= d) return;
+  views_->scans.resize(d);
+  parallel_for(d, threads, [&](int j) { views_->scans[j] = view_of(scans[j], options); });
+  if (!views_->scans[reference].usable) return;
+  views_->reference = reference;
+  views_->neighbours = ring_neighbours(*scans[reference].triangles, scans[reference].positions->rows(), options.stretch_rings);
+}
+
+TextureSlider::~TextureSlider() = default;
+
+bool TextureSlider::usable() const { return views_->reference >= 0; }
+
+TextureSlideResult TextureSlider::slide(MatchedVisemes* matched, const std::vector<std::uint8_t>* skip,
+                                        int threads) const {
+  const int d = static_cast<int>(matched->positions.size());
+  const Eigen::Index V = static_cast<Eigen::Index>(matched->coordinates.size());
+  TextureSlideResult result;
+  result.outcome.assign(d, std::vector<TextureSlideOutcome>(V, TextureSlideOutcome::NotLooked));
+  result.correlation.assign(d, std::vector<float>(V, std::numeric_limits<float>::quiet_NaN()));
+  result.tried.assign(d, 0);
+  result.kept.assign(d, 0);
+  result.slide_rms_mm.assign(d, 0);
+  result.median_correlation_before.assign(d, 0);
+  result.median_correlation_after.assign(d, 0);
+  if (!usable()) return result;
+  const int reference = views_->reference;
+  const std::vector<ScanView>& views = views_->scans;
+  if (static_cast<int>(views.size()) != d || views[reference].scan->positions->rows() != V)
+    throw Error("texture slide: the matched visemes (" + std::to_string(d) + " × " + std::to_string(V) +
+                " vertices) are not those of the scans it was given (" + std::to_string(views.size()) + " × " +
+                std::to_string(views[reference].scan->positions->rows()) + ")");
+  const ScanView& ref = views[reference];
+  const RowMatrixX3f& ref_positions = *ref.scan->positions;
+  auto looked_at = [&](int j, Eigen::Index v) { return j != reference && views[j].usable && matched->present[j][v]; };
+
+  std::vector<std::vector<EntrySlide>> slides(d, std::vector<EntrySlide>(V));
+  constexpr int kChunks = 64;  // fixed: the result does not depend on the thread count
+  parallel_for(kChunks, threads, [&](int chunk) {
+    const auto [begin, end] = chunk_range(static_cast<int>(V), kChunks, chunk);
+    for (int v = begin; v < end; ++v) {
+      if ((skip && (*skip)[v]) || (!matched->on_rim.empty() && matched->on_rim[v])) continue;
+      bool any = false;
+      for (int j = 0; j < d; ++j) any |= looked_at(j, v);
+      if (!any) continue;
+      const ReferencePatch p = reference_patch(ref, v, options_);
+      for (int j = 0; j < d; ++j) {
+        if (!looked_at(j, v)) continue;
+        if (!p.valid) {
+          slides[j][v].outcome = TextureSlideOutcome::NoReferencePatch;
+          slides[j][v].before = p.why;
+          continue;
+        }
+        slides[j][v] = slide_entry(p, views[j], v, views_->neighbours[v], ref_positions, matched->positions[j],
+                                   matched->present[j], options_);
+      }
+    }
+  });
+  for (int j = 0; j < d; ++j) {
+    double sq = 0;
+    std::vector<double> before, after;
+    for (Eigen::Index v = 0; v < V; ++v) {
+      const EntrySlide& e = slides[j][v];
+      result.outcome[j][v] = e.outcome;
+      if (e.outcome == TextureSlideOutcome::NoReferencePatch) result.correlation[j][v] = static_cast<float>(e.before);
+      if (e.tried) result.correlation[j][v] = static_cast<float>(e.outcome == TextureSlideOutcome::Slid ? e.after : e.before);
+      result.tried[j] += e.tried;
+      if (e.outcome != TextureSlideOutcome::Slid) continue;
+      ++result.kept[j];
+      sq += e.slide_mm * e.slide_mm;
+      before.push_back(e.before);
+      after.push_back(e.after);
+      matched->positions[j].row(v) = e.point.transpose();
+    }
+    result.slide_rms_mm[j] = result.kept[j] > 0 ? std::sqrt(sq / static_cast<double>(result.kept[j])) : 0;
+    result.median_correlation_before[j] = median(before);
+    result.median_correlation_after[j] = median(after);
+  }
+  return result;
+}
+
+}  // namespace dh

@@ -1,0 +1,106 @@
+// The slide of matched points along their scans to where each scan's colour around the point looks as the
+// reference scan's does around its vertex (issue 13): Lucas–Kanade on the skin's texture.
+//
+// The markers place a matched point along the skin only as finely as they are spaced, and the normals only
+// where the skin curves (normal_slide.h). The skin's own colour (pores, the lips' grain, freckles, the
+// painted dots) moves with it, so a textured scan says where along itself each physical point went. For a
+// reference vertex p with tangent basis E (3 × 2) and a viseme's matched point m with tangent basis F (E
+// turned as the reference's normal turns into the scan's there), the slide t (2-vector, mm, along F)
+// minimises
+//
+//   Σ_g ( Î_d(m + F (t + B g)) − Î_r(p + E g) )²  +  λ |t|² / σ_t²
+//
+// over a square grid of tangent offsets g (mm), Î the colours of the patch normalised to zero mean and unit
+// variance (so a scan lit or exposed differently still matches), B (2 × 2) the skin's local stretch, from
+// the matched points of the vertex's neighbours, and σ_t how far a point may move for it. The scan's colour
+// at a point of its tangent plane comes from its texture through the UV map of the triangle under m,
+// linearised there. Gauss–Newton, coarse to fine over the texture blurred by a few widths. A slide is kept
+// only where the patches then correlate well (ZNCC) and better than before; every other point stays.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "common/mesh.h"
+#include "dense/normal_transfer.h"
+
+namespace dh {
+
+// One level of the coarse-to-fine search: the texture blurred by a Gaussian of `blur_mm` (on the skin), the
+// patch's half-width on the reference's tangent plane (mm).
+struct TextureLevel {
+  double blur_mm = 0.25, window_mm = 1.6;
+};
+
+struct TextureSlideOptions {
+  bool enabled = true;
+  // Coarse to fine: the coarse level reaches a point a millimetre or two off, the fine one places it.
+  std::vector<TextureLevel> levels = {{1.2, 3.2}, {0.6, 1.6}, {0.25, 1.6}};
+  int samples = 9;          // grid points per side (odd)
+  int iterations = 6;       // Gauss–Newton steps per level
+  double max_slide_mm = 2.5;
+  double prior_mm = 2.0;    // σ_t
+  double prior_weight = 0.05;  // λ per grid point
+  double min_correlation = 0.7;  // ZNCC the patches must reach (fine level) for the slide to be kept
+  int stretch_rings = 2;
+  double min_contrast = 0.0005;  // a patch whose colours vary less than this (0..1, RMS) has nothing to match    // B from the matched points of the neighbours within this many rings
+};
+
+// A scan as the slide sees it: positions in the head frame (mm), its triangles, UVs (per vertex, or per
+// corner when `corner_uvs` has 3F rows) and colour map. A scan without texture or UVs is left alone.
+struct TexturedScan {
+  const RowMatrixX3f* positions = nullptr;
+  const RowMatrixX3i* triangles = nullptr;
+  const RowMatrixX2f* uvs = nullptr;
+  const RowMatrixX2f* corner_uvs = nullptr;
+  const Image* texture = nullptr;
+};
+
+// What became of one entry.
+enum class TextureSlideOutcome : std::uint8_t {
+  NotLooked,         // not an entry, the reference's, on the rim or skipped
+  NoReferencePatch,  // the reference's skin around the vertex: too little of it, a UV seam, no contrast
+  NoFrame,           // the viseme's UV map around the entry: too few vertices or a seam
+  Uncorrelated,      // the patches never correlated as well as min_correlation
+  NotBetter,         // the slide did not correlate better than the entry as it was
+  OffTexture,        // the slide led to a texture point no triangle holds
+  Slid,
+};
+
+struct TextureSlideResult {
+  std::vector<std::vector<TextureSlideOutcome>> outcome;  // d × V
+  std::vector<std::vector<float>> correlation;            // d × V: ZNCC where the entry ends (NaN: not looked at)
+  std::vector<long> tried, kept;          // d: entries looked at, and slid
+  std::vector<double> slide_rms_mm;       // d: RMS slide of the kept ones
+  std::vector<double> median_correlation_before, median_correlation_after;  // d: ZNCC of the kept ones
+};
+
+// The scans prepared once (their textures blurred for each level, closest points, UV maps), for one slide
+// or several (the transfer's entries, then the second pass's).
+class TextureSlider {
+ public:
+  // `scans` in viseme order, `reference` their reference; keeps pointers into them. A reference without
+  // texture or UVs, or options.enabled false, makes a slider that slides nothing.
+  TextureSlider(const std::vector<TexturedScan>& scans, int reference, const TextureSlideOptions& options = {},
+                int threads = 2);
+  ~TextureSlider();
+  TextureSlider(const TextureSlider&) = delete;
+  TextureSlider& operator=(const TextureSlider&) = delete;
+
+  bool usable() const;
+  // Slides the present entries of `matched` (d visemes over the reference's V vertices, as the scans) in
+  // every textured viseme but the reference, rim vertices and `skip` (V, optional) aside, and says what it
+  // did. Vertices are processed over `threads` workers (0 = all cores; results do not depend on it). Throws
+  // dh::Error when `matched` does not match the scans.
+  TextureSlideResult slide(MatchedVisemes* matched, const std::vector<std::uint8_t>* skip = nullptr,
+                           int threads = 2) const;
+
+ private:
+  struct Views;
+  TextureSlideOptions options_;
+  std::unique_ptr<Views> views_;
+};
+
+}  // namespace dh
