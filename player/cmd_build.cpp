@@ -34,7 +34,7 @@ struct Args {
   std::vector<std::string> reports;
   int modes = 7, threads = 2, pose_passes = 0;
   bool scale = false, quiet = false, no_loo = false, no_head_parts = false, no_marker_dots = false,
-       keep_marker_paint = false, no_second_pass = false, no_normal_slide = false;
+       keep_marker_paint = false, no_second_pass = false, no_normal_slide = false, no_texture_slide = false;
 };
 
 // Refuses what would fail at the end before doing the work: report names, output folders where no file can
@@ -141,6 +141,7 @@ dh::BuildOptions build_options(const Args& args, const Inputs& in,
   options.second_pass = !args.no_second_pass;
   if (args.no_normal_slide)
     options.transfer.slide.angle_deg = options.first_model_entries.skin_slide.angle_deg = 0;
+  options.texture_slide.enabled = !args.no_texture_slide;
   options.head_parts = !args.no_head_parts;
   options.threads = args.threads;
   options.progress = progress;
@@ -271,6 +272,9 @@ std::function<int()> setup(CLI::App& app) {
       "--no-normal-slide", args->no_normal_slide,
       "Keep each matched point where its line crosses the scan: no slide along the scan towards where it\n"
       "faces the way the markers (or, past them, the first model) say it should");
+  app.add_flag("--no-texture-slide", args->no_texture_slide,
+               "Do not slide the matched points to where each scan's texture (the skin's grain, the lips'\n"
+               "border, the painted dots) matches the reference scan's around the same vertex");
   app.add_flag("--no-leave-one-out", args->no_loo, "Skip the leave-one-viseme-out errors");
   app.add_flag("--no-head-parts", args->no_head_parts,
                "The scanned face alone: no mouth cavity, teeth, eyeballs or hole patches (extra meshes of MODEL.glb)");

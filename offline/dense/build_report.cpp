@@ -210,9 +210,29 @@ json triangulation_json(const BuildResult& r) {
   return tri;
 }
 
+// One viseme's entries slid by their texture (texture_slide.h), the transfer's and the second pass's: how
+// many were looked at and slid, how far, and how well their patches correlated before and after (medians).
+json texture_slide_json(const BuildResult& r, size_t j) {
+  long looked = 0, slid = 0;
+  double sq = 0;
+  for (const TextureSlideResult* t : {&r.texture_slide, &r.second_pass_texture_slide}) {
+    if (j >= t->kept.size()) continue;
+    looked += t->tried[j];
+    slid += t->kept[j];
+    sq += t->slide_rms_mm[j] * t->slide_rms_mm[j] * static_cast<double>(t->kept[j]);
+  }
+  const bool any = j < r.texture_slide.kept.size();
+  return {{"looked_at", looked},
+          {"slid", slid},
+          {"rms_mm", slid > 0 ? std::sqrt(sq / static_cast<double>(slid)) : 0.0},
+          {"correlation_before", any ? r.texture_slide.median_correlation_before[j] : 0.0},
+          {"correlation_after", any ? r.texture_slide.median_correlation_after[j] : 0.0}};
+}
+
 json visemes_json(const BuildResult& r) {
   json vis = json::array();
-  for (const auto& v : r.visemes) {
+  for (size_t j = 0; j < r.visemes.size(); ++j) {
+    const VisemeBuildInfo& v = r.visemes[j];
     const auto& f = v.fit;
     const Eigen::AngleAxisd aa(f.rotation);
     vis.push_back({{"label", v.label},
@@ -220,9 +240,10 @@ json visemes_json(const BuildResult& r) {
                    {"vertices", v.vertices},
                    {"triangles", v.triangles},
                    {"alpha", vec(f.alpha)},
-                   {"rotation", {{f.rotation(0, 0), f.rotation(0, 1), f.rotation(0, 2)},
-                                 {f.rotation(1, 0), f.rotation(1, 1), f.rotation(1, 2)},
-                                 {f.rotation(2, 0), f.rotation(2, 1), f.rotation(2, 2)}}},
+                   {"rotation",
+                    {{f.rotation(0, 0), f.rotation(0, 1), f.rotation(0, 2)},
+                     {f.rotation(1, 0), f.rotation(1, 1), f.rotation(1, 2)},
+                     {f.rotation(2, 0), f.rotation(2, 1), f.rotation(2, 2)}}},
                    {"translation", {f.translation.x(), f.translation.y(), f.translation.z()}},
                    {"scale", f.scale},
                    {"icp_rms_mm", f.rms},
@@ -230,16 +251,18 @@ json visemes_json(const BuildResult& r) {
                    {"iterations", f.iterations},
                    {"stop_reason", f.stop_reason},
                    {"coarse_candidate", f.candidate},
-                   {"marker_dots", {{"found", v.dots_found},
-                                    {"matched", v.dot_fit.matched},
-                                    {"used", v.dot_fit.used},
-                                    {"rms_mm", v.dot_fit.rms_mm},
-                                    {"passes", v.dot_fit.passes},
-                                    {"stop_reason", v.dot_fit.stop_reason},
-                                    {"surface_fit_alpha", vec(v.surface_alpha)}}},
+                   {"marker_dots",
+                    {{"found", v.dots_found},
+                     {"matched", v.dot_fit.matched},
+                     {"used", v.dot_fit.used},
+                     {"rms_mm", v.dot_fit.rms_mm},
+                     {"passes", v.dot_fit.passes},
+                     {"stop_reason", v.dot_fit.stop_reason},
+                     {"surface_fit_alpha", vec(v.surface_alpha)}}},
                    {"transfer_hit_rate", v.hit_rate},
                    {"transfer_refused", v.refused},
                    {"transfer_slide_rms_mm", v.slide_rms_mm},
+                   {"texture_slide", texture_slide_json(r, j)},
                    {"leave_one_out_median_mm", v.loo_median},
                    {"leave_one_out_p95_mm", v.loo_p95}});
   }

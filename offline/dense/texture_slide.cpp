@@ -98,7 +98,7 @@ GreyImage blurred(const GreyImage& in, double sigma) {
 // One scan ready for the slide: closest points, smooth normals, each triangle's UV corners (texels) and the
 // map from its plane into UV, and the texture blurred for each level.
 struct ScanView {
-  const TexturedScan* scan = nullptr;
+  TexturedScan scan;  // a copy of the pointers: the meshes must outlive the slider, the list need not
   bool usable = false;
   std::unique_ptr<TriangleBvh> bvh;
   RowMatrixX3f normals, smooth_normals;
@@ -115,7 +115,7 @@ struct ScanView {
   Eigen::Vector3d normal_at(const ClosestPointHit& h) const {
     Eigen::Vector3d n = Eigen::Vector3d::Zero();
     for (int c = 0; c < 3; ++c)
-      n += h.barycentric[c] * smooth_normals.row((*scan->triangles)(h.triangle, c)).cast<double>().transpose();
+      n += h.barycentric[c] * smooth_normals.row((*scan.triangles)(h.triangle, c)).cast<double>().transpose();
     return n.squaredNorm() > 0 ? n.normalized() : n;
   }
 };
@@ -129,7 +129,7 @@ bool has_texture(const TexturedScan& s) {
 // The view of one scan; `blur_mm` converted to texels by the scan's median texel size on the skin.
 ScanView view_of(const TexturedScan& s, const TextureSlideOptions& opt) {
   ScanView v;
-  v.scan = &s;
+  v.scan = s;
   if (!has_texture(s)) return v;
   const auto& T = *s.triangles;
   const auto& X = *s.positions;
@@ -174,7 +174,7 @@ struct UvMap {
 
 bool local_uv_map(const ScanView& scan, const std::vector<int>& seeds, const Eigen::Vector3d& centre,
                   const Eigen::Matrix<double, 3, 2>& basis, double radius, UvMap* out) {
-  const auto& X = *scan.scan->positions;
+  const auto& X = *scan.scan.positions;
   std::vector<int> found(seeds);
   std::sort(found.begin(), found.end());
   found.erase(std::unique(found.begin(), found.end()), found.end());
@@ -273,7 +273,7 @@ bool normalise(std::vector<double>* c, double min_contrast) {
 
 ReferencePatch reference_patch(const ScanView& ref, int vertex, const TextureSlideOptions& opt) {
   ReferencePatch p;
-  p.point = ref.scan->positions->row(vertex).cast<double>().transpose();
+  p.point = ref.scan.positions->row(vertex).cast<double>().transpose();
   p.normal = ref.smooth_normals.row(vertex).cast<double>().transpose();
   if (p.normal.squaredNorm() == 0) return p;
   p.normal.normalize();
@@ -355,39 +355,55 @@ Eigen::Matrix2d local_stretch(const ReferencePatch& p, const TargetFrame& t, con
   return B;
 }
 
-// The patches' normalised correlation at slide t on `level`, and (when J, r given) the Gauss–Newton terms.
+// The patches' normalised correlation at slide t on `level`, and (when JtJ, Jtr given) the Gauss–Newton
+// terms of Σ (Î_d − Î_r)². Called a few dozen times per entry: its buffers live on the stack.
 double correlate(const ReferencePatch& p, const TargetFrame& t, const ScanView& scan, size_t level,
                  const Eigen::Vector2d& slide, const TextureSlideOptions& opt, Eigen::Matrix2d* JtJ,
                  Eigen::Vector2d* Jtr) {
   const std::vector<Eigen::Vector2d>& offsets = p.offsets[level];
   const size_t n = offsets.size();
-  std::vector<double> value(n);
-  std::vector<Eigen::Vector2d> d(n);  // d value / d slide
+  constexpr size_t kStack = 128;
+  std::array<double, kStack> value_stack;
+  std::array<Eigen::Vector2d, kStack> d_stack;
+  std::vector<double> value_heap;
+  std::vector<Eigen::Vector2d> d_heap;
+  double* value = value_stack.data();
+  Eigen::Vector2d* d = d_stack.data();  // d value / d slide
+  if (n > kStack) {
+    value_heap.resize(n), d_heap.resize(n);
+    value = value_heap.data(), d = d_heap.data();
+  }
+  const GreyImage& image = scan.levels[level];
+  const Eigen::Vector2d centre = t.uv + t.to_uv * slide;
+  const Eigen::Matrix2d to_uv_stretch = t.to_uv * t.stretch;
   double mean = 0;
   Eigen::Vector2d dmean = Eigen::Vector2d::Zero();
   for (size_t k = 0; k < n; ++k) {
-    const Eigen::Vector2d u = t.uv + t.to_uv * (slide + t.stretch * offsets[k]);
+    const Eigen::Vector2d u = centre + to_uv_stretch * offsets[k];
     Eigen::Vector2d grad;
-    value[k] = scan.levels[level].sample(u.x(), u.y(), &grad);
-    d[k] = t.to_uv.transpose() * grad;
+    value[k] = image.sample(u.x(), u.y(), &grad);
     mean += value[k];
-    dmean += d[k];
+    if (JtJ) {
+      d[k] = t.to_uv.transpose() * grad;
+      dmean += d[k];
+    }
   }
   mean /= static_cast<double>(n);
   dmean /= static_cast<double>(n);
   double sq = 0;
-  for (double v : value) sq += (v - mean) * (v - mean);
+  for (size_t k = 0; k < n; ++k) sq += (value[k] - mean) * (value[k] - mean);
   const double sd = std::sqrt(sq / static_cast<double>(n));
   if (sd < 0.25 * opt.min_contrast) return -1;
+  const std::vector<double>& reference = p.colour[level];
   double corr = 0;
   if (JtJ) JtJ->setZero(), Jtr->setZero();
   for (size_t k = 0; k < n; ++k) {
     const double v = (value[k] - mean) / sd;
-    corr += v * p.colour[level][k];
+    corr += v * reference[k];
     if (!JtJ) continue;
     const Eigen::Vector2d J = (d[k] - dmean) / sd;
     *JtJ += J * J.transpose();
-    *Jtr += J * (v - p.colour[level][k]);
+    *Jtr += J * (v - reference[k]);
   }
   return corr / static_cast<double>(n);
 }
@@ -402,13 +418,39 @@ Slide solve_slide(const ReferencePatch& p, const TargetFrame& t, const ScanView&
   Slide s;
   const size_t fine = scan.levels.size() - 1;
   s.before = correlate(p, t, scan, fine, s.t, opt, nullptr, nullptr);
+  bool searched = false;
   for (size_t level = 0; level < scan.levels.size(); ++level) {
     if (p.offsets[level].empty()) continue;
+    if (!searched && opt.search_steps > 0) {
+      // The coarsest level first looks over a grid of slides for the best start: Gauss–Newton alone
+      // follows the nearest slope, which on skin with fine grain need not lead to the match.
+      searched = true;
+      double best = correlate(p, t, scan, level, s.t, opt, nullptr, nullptr);
+      const double h = opt.search_mm / opt.search_steps;
+      Eigen::Vector2d start = s.t;
+      for (int i = -opt.search_steps; i <= opt.search_steps; ++i)
+        for (int j = -opt.search_steps; j <= opt.search_steps; ++j) {
+          if (i == 0 && j == 0) continue;
+          const Eigen::Vector2d c(i * h, j * h);
+          const double corr = correlate(p, t, scan, level, c, opt, nullptr, nullptr);
+          if (corr > best) best = corr, start = c;
+        }
+      s.t = start;
+    }
     const double lambda = opt.prior_weight * static_cast<double>(p.offsets[level].size()) / (opt.prior_mm * opt.prior_mm);
+    double last = -2;
+    Eigen::Vector2d last_t = s.t;
     for (int it = 0; it < opt.iterations; ++it) {
       Eigen::Matrix2d JtJ;
       Eigen::Vector2d Jtr;
-      if (correlate(p, t, scan, level, s.t, opt, &JtJ, &Jtr) < -0.5) return s;
+      const double corr = correlate(p, t, scan, level, s.t, opt, &JtJ, &Jtr);
+      if (corr < -0.5) return s;
+      if (corr < last) {  // the step overshot: back halfway
+        s.t = 0.5 * (s.t + last_t);
+        continue;
+      }
+      last = corr;
+      last_t = s.t;
       JtJ += lambda * Eigen::Matrix2d::Identity();
       Jtr += lambda * s.t;
       const Eigen::Vector2d step = -JtJ.ldlt().solve(Jtr);
@@ -447,7 +489,7 @@ EntrySlide slide_entry(const ReferencePatch& p, const ScanView& scan, int vertex
   if (n.squaredNorm() == 0) return e;
   t.basis = turn(p.normal, n) * p.basis;
   UvMap uv;
-  const auto& T = *scan.scan->triangles;
+  const auto& T = *scan.scan.triangles;
   if (!local_uv_map(scan, {T(t.hit.triangle, 0), T(t.hit.triangle, 1), T(t.hit.triangle, 2)}, e.point, t.basis,
                     opt.levels.back().window_mm * std::sqrt(2.0) + 0.5, &uv))
     return e;
@@ -536,12 +578,12 @@ TextureSlideResult TextureSlider::slide(MatchedVisemes* matched, const std::vect
   if (!usable()) return result;
   const int reference = views_->reference;
   const std::vector<ScanView>& views = views_->scans;
-  if (static_cast<int>(views.size()) != d || views[reference].scan->positions->rows() != V)
+  if (static_cast<int>(views.size()) != d || views[reference].scan.positions->rows() != V)
     throw Error("texture slide: the matched visemes (" + std::to_string(d) + " × " + std::to_string(V) +
-                " vertices) are not those of the scans it was given (" + std::to_string(views.size()) + " × " +
-                std::to_string(views[reference].scan->positions->rows()) + ")");
+                " vertices) are not those of the scans it was given (" + std::to_string(views.size()) +
+                " × " + std::to_string(views[reference].scan.positions->rows()) + ")");
   const ScanView& ref = views[reference];
-  const RowMatrixX3f& ref_positions = *ref.scan->positions;
+  const RowMatrixX3f& ref_positions = *ref.scan.positions;
   auto looked_at = [&](int j, Eigen::Index v) { return j != reference && views[j].usable && matched->present[j][v]; };
 
   std::vector<std::vector<EntrySlide>> slides(d, std::vector<EntrySlide>(V));

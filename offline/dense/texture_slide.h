@@ -40,6 +40,9 @@ struct TextureSlideOptions {
   std::vector<TextureLevel> levels = {{1.2, 3.2}, {0.6, 1.6}, {0.25, 1.6}};
   int samples = 9;          // grid points per side (odd)
   int iterations = 6;       // Gauss–Newton steps per level
+  // The coarsest level's start: the best of a (2·search_steps + 1)² grid of slides within ±search_mm.
+  double search_mm = 1.2;
+  int search_steps = 1;
   double max_slide_mm = 2.5;
   double prior_mm = 2.0;    // σ_t
   double prior_weight = 0.05;  // λ per grid point
@@ -81,7 +84,8 @@ struct TextureSlideResult {
 // or several (the transfer's entries, then the second pass's).
 class TextureSlider {
  public:
-  // `scans` in viseme order, `reference` their reference; keeps pointers into them. A reference without
+  // `scans` in viseme order, `reference` their reference; the meshes and textures they point to must
+  // outlive the slider. A reference without
   // texture or UVs, or options.enabled false, makes a slider that slides nothing.
   TextureSlider(const std::vector<TexturedScan>& scans, int reference, const TextureSlideOptions& options = {},
                 int threads = 2);

@@ -287,7 +287,7 @@ TEST_CASE("build --sparse: the model built from sparse.json is the model of the 
   CHECK(contains(neither.output, "--markers (a capture) or --sparse"));
 }
 
-TEST_CASE("build: the painted dots in the scans' textures give their coefficients and leave the model's texture, the lip band and the skin past the solved region are looked for from the first model, the matched points slide, and --no-marker-dots, --keep-marker-paint, --no-second-pass, --no-normal-slide turn each off") {
+TEST_CASE("build: the painted dots in the scans' textures give their coefficients and leave the model's texture, the lip band and the skin past the solved region are looked for from the first model, the matched points slide, by the normals and by the texture, and --no-marker-dots, --keep-marker-paint, --no-second-pass, --no-normal-slide, --no-texture-slide turn each off") {
   const fs::path scans = scan_folder("marker_dots", {"a", "i", "u", "m"}, true);
   const fs::path dir = root() / "marker_dots";
   auto build_with = [&](const std::string& name, const std::string& extra) {
@@ -303,7 +303,7 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
   };
   const auto [with_output, with] = build_with("dots", "");
   const auto [without_output, without] =
-      build_with("no_dots", " --no-marker-dots --keep-marker-paint --no-second-pass --no-normal-slide");
+      build_with("no_dots", " --no-marker-dots --keep-marker-paint --no-second-pass --no-normal-slide --no-texture-slide");
   CHECK(contains(with_output, "marker dots: α from the painted dots on 4 of 4 scans"));
   CHECK_FALSE(contains(without_output, "marker dots:"));
   // The second pass (first_model_entries.h): the lip band's vertices look for their skin in the 3 other scans.
@@ -326,6 +326,8 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
   CHECK(contains(with_output, "the kept ones slid towards the expected normal by at most 0."));
   CHECK(contains(without_output, "slid towards the expected normal by at most 0.00 mm"));
   CHECK(contains(with_output, ", past the solved region "));
+  CHECK(contains(with_output, "slid to where the scan's texture matches the reference's"));
+  CHECK_FALSE(contains(without_output, "texture slide:"));
   for (const char* set : {"lip_band", "past_solved"}) {
     CHECK(without["dense"][set]["entries_sought"].get<long>() == 0);
     CHECK(without["dense"][set]["entries_from_first_model"].get<long>() == 0);
@@ -353,6 +355,19 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
       CHECK(slid < 1.0);
     }
     CHECK(w["transfer_slide_rms_mm"].get<double>() == 0);
+    // … and to where the scan's texture matches the reference's (texture_slide.h): most entries, by a
+    // fraction of a millimetre to a millimetre, their patches correlating better; none with the flag.
+    const auto& texture = v["texture_slide"];
+    INFO("texture slide: " << texture.dump());
+    if (v["label"] != "a") {
+      CHECK(texture["slid"].get<long>() > texture["looked_at"].get<long>() / 2);
+      CHECK(texture["rms_mm"].get<double>() > 0.05);
+      CHECK(texture["rms_mm"].get<double>() < 1.5);
+      CHECK(texture["correlation_after"].get<double>() > texture["correlation_before"].get<double>());
+    } else {
+      CHECK(texture["looked_at"].get<long>() == 0);
+    }
+    CHECK(w["texture_slide"]["slid"].get<long>() == 0);
     CHECK_FALSE(w["marker_dots"]["used"].get<bool>());
     CHECK(w["alpha"] == w["marker_dots"]["surface_fit_alpha"]);
     for (size_t k = 0; k < v["alpha"].size(); ++k)

@@ -269,10 +269,12 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
 TEST_CASE("sample dataset: dense error at the same physical points over the moving region, against the floor") {
   const Sample& s = sample();
   const CorrespondenceMeasures c = report_correspondence(s, true_viseme_locations(s), "sample");
-  // Issue 13's target is 2x the floor; not reached. Measured: 0.842 mm RMS over 3606 moving vertices (0.387
-  // along the normal, 0.748 sliding); the perfect-transfer floor (perfect_transfer_points: the scans as they
-  // are) 0.416 mm, 2.02x; the floor from the true places (scans without noise) 0.284 mm, 2.97x. Our
-  // densification handed a perfect transfer's points reaches 0.57 mm (the ladder). 0.850 mm (2.04x) before
+  // Issue 13's target is 2x the floor: reached. Measured: 0.646 mm RMS over 3606 moving vertices (0.379
+  // along the normal, 0.523 sliding); the perfect-transfer floor (perfect_transfer_points: the scans as they
+  // are) 0.416 mm, 1.55x; the floor from the true places (scans without noise) 0.284 mm, 2.28x. Our
+  // densification handed a perfect transfer's points reaches 0.57 mm (the ladder). 0.842 mm (0.387 / 0.748),
+  // 2.02x, 2.97x, before the matched points slid to where the scans' texture matches the reference's
+  // (texture_slide.h); 0.850 mm (2.04x) before
   // the matched points slid towards where the scans face the expected way (normal_slide.h); 0.858 mm (2.06x) before
   // the lines from the markers' gradients and the normal agreement test (normal_transfer.h); 0.880 mm (2.12x) with
   // the lip band 10 mm wide instead of 0.26 of the mouth's width (NormalTransferOptions); 0.894 mm (0.413 / 0.793) before the second
@@ -288,14 +290,15 @@ TEST_CASE("sample dataset: dense error at the same physical points over the movi
   // what is left is the entries' own error (0.89 mm from their true places, 99 % present); before the
   // extension and the second pass the entries missing weighed as much (0.812 → 0.518 mm).
   CHECK(c.moving > 1000);
-  CHECK(c.rms_mm <= 0.86);
-  CHECK(c.transfer_ratio() <= 2.07);
-  CHECK(c.ratio() <= 3.03);
-  // Leave-one-viseme-out (issue 13's held-out form): 0.897 mm (0.903 before the slide) over the 86 % of the moving entries that the
+  CHECK(c.rms_mm <= 0.68);
+  CHECK(c.transfer_ratio() <= 1.62);
+  CHECK(c.ratio() <= 2.38);
+  // Leave-one-viseme-out (issue 13's held-out form): 0.742 mm (0.897 before the texture slide, 0.903 before
+  // the normal slide) over the 86 % of the moving entries that the
   // held-out models solved (they carry nothing past their solved region; 0.921 over 92 % before the normal
   // agreement test, which leaves more vertices to the second pass; 0.947 with the 10 mm band).
   CHECK(c.held_out_rms_mm >= c.rms_mm);
-  CHECK(c.held_out_rms_mm <= 0.92);
+  CHECK(c.held_out_rms_mm <= 0.78);
   CHECK(c.held_out_entries >= 0.8 * c.moving * static_cast<double>(s.build.visemes.size()));
 }
 
@@ -611,22 +614,24 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   // errors (median 0.6-1.0 mm) take it to 1.15 mm. Random scan noise explains about a quarter of that last
   // step (0.3 mm added to the true points gives 0.84 mm); the rest is systematic, and transferring from the
   // visemes' true marker positions does not remove it (tried: 1.04-1.28 mm).
-  // Today: RMS 0.606 mm over 10375 covered vertices, ratio 92 (0.608 over 10373 before the slide towards the
+  // Today: RMS 0.454 mm over 10383 covered vertices, ratio 69 (0.606 over 10375 before the texture slide,
+  // texture_slide.h; 0.608 over 10373 before the slide towards the
   // scans' expected normals, 0.644 over 10379 before the lines from the
   // markers' gradients and the normal agreement test; 0.640 with the 10 mm lip band; 0.738 over 5713 before
   // the second pass solved the skin past the markers, 0.748 before the lip band's second pass, 0.873 before
   // the matched points went onto the scans' tangent planes, 1.006 before the painted dots; the ratio was 97).
-  CHECK(rms < 0.63);
-  CHECK(ratio < 100);
+  CHECK(rms < 0.48);
+  CHECK(ratio < 75);
   // Issue 13's target, the lip error at least halved (5.6 mm when it was filed, 5.53 before the lip band
-  // followed the rim): 1.994 mm (2.001 before the slide towards the scans' expected normals; with every
+  // followed the rim): 1.908 mm (1.994 before the texture slide, texture_slide.h; 2.001 before the slide
+  // towards the scans' expected normals; with every
   // slide step crossing the scan again 2.015, 2.07 with the lip band's entries slid too, 2.14 with that and
   // without the densification's residual test; 2.04 before the
   // normal agreement test; since the band is 0.26 of the
   // mouth's width, 11.8 mm: 2.14 at 10 mm, 2.12
   // before the lip band's second pass, 2.18 before the tangent planes, 2.72 before the painted dots; 2.77
   // with the membrane fill of the band alone, 2.97 with the thin plate alone).
-  CHECK(lip_max_sum / F <= 2.04);
+  CHECK(lip_max_sum / F <= 1.96);
 }
 
 // The coverage border (densify.h): past the solved vertices the displacement is extended by the screened
