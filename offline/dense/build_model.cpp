@@ -508,6 +508,40 @@ std::string openings_line(const MouthOpeningResult& openings, const std::string&
   return line;
 }
 
+// The scans as the texture slide sees them: in the head frame, with their UVs and textures.
+std::vector<TexturedScan> textured_scans(const std::vector<LabelledScan>& scans,
+                                         const std::vector<RowMatrixX3f>& registered) {
+  std::vector<TexturedScan> textured(scans.size());
+  for (size_t i = 0; i < scans.size(); ++i)
+    textured[i] = {&registered[i], &scans[i].mesh.triangles, &scans[i].mesh.uvs, &scans[i].mesh.corner_uvs,
+                   &scans[i].mesh.texture};
+  return textured;
+}
+
+// Stage 4b: the transfer's entries slid by the scans' texture (texture_slide.h).
+void texture_slide_stage(const TextureSlider& slider, const std::string& reference_name,
+                         const BuildOptions& opt, const StageLog& log,
+                         std::chrono::steady_clock::time_point t0, BuildResult* r) {
+  if (slider.usable()) {
+    r->texture_slide = slider.slide(&r->matched, nullptr, opt.threads);
+    log.say(texture_slide_line(*r) + log.done("texture slide", t0));
+  } else if (opt.texture_slide.enabled) {
+    log.say("texture slide: none (the reference scan " + reference_name + " has no texture or no UVs)");
+  }
+}
+
+// How far each vertex of the model `dense` moves from `rest` (V × 3) at the largest over the visemes' α (V).
+std::vector<double> farthest_motion(const DensifyResult& dense, const Eigen::MatrixXd& alpha,
+                                    const RowMatrixX3f& rest) {
+  std::vector<double> reach(rest.rows(), 0);
+  for (Eigen::Index j = 0; j < alpha.rows(); ++j) {
+    const Eigen::MatrixX3d shape = dense_shape(dense, alpha.row(j).transpose());
+    for (Eigen::Index v = 0; v < rest.rows(); ++v)
+      reach[v] = std::max(reach[v], (shape.row(v) - rest.row(v).cast<double>()).norm());
+  }
+  return reach;
+}
+
 // Stage 5b: the lip band's and the uncovered skin's entries from the first model, and eq. 3 again with them
 // (first_model_entries.h).
 void second_pass_stage(const Eigen::MatrixXd& alpha, const std::vector<TransferViseme>& visemes,
@@ -518,9 +552,15 @@ void second_pass_stage(const Eigen::MatrixXd& alpha, const std::vector<TransferV
                                                 r->densify_options.prior_modes, opt.first_model_entries, opt.threads);
   r->matched = std::move(found.matched);
   r->densify_options.prior_modes = std::move(found.prior_modes);
-  if (slider.usable()) {  // the new entries only: the transfer's slid already
+  if (slider.usable()) {
+    // The new entries only (the transfer's slid already): the lip band's, and the skin's past the solved
+    // region where the first model moves it (TextureSlideOptions::second_pass_min_motion_mm).
+    const double min_motion = opt.texture_slide.second_pass_min_motion_mm;
+    const std::vector<double> reach =
+        min_motion > 0 ? farthest_motion(r->dense, alpha, r->reference_head) : std::vector<double>();
     std::vector<std::uint8_t> old(r->matched.inner_lip.size());
-    for (size_t v = 0; v < old.size(); ++v) old[v] = !r->matched.inner_lip[v] && r->dense.solved[v];
+    for (size_t v = 0; v < old.size(); ++v)
+      old[v] = !r->matched.inner_lip[v] && (r->dense.solved[v] || (min_motion > 0 && reach[v] < min_motion));
     r->second_pass_texture_slide = slider.slide(&r->matched, &old, opt.threads);
   }
   r->dense = densify(r->matched, alpha, r->reference_head, ref_tris, r->densify_options);
@@ -625,17 +665,8 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
 
   // 4b. The matched points slid to where the scans' texture matches the reference's.
   t0 = std::chrono::steady_clock::now();
-  std::vector<TexturedScan> textured(d);
-  for (int i = 0; i < d; ++i)
-    textured[i] = {&registered[i], &scans[i].mesh.triangles, &scans[i].mesh.uvs, &scans[i].mesh.corner_uvs,
-                   &scans[i].mesh.texture};
-  const TextureSlider slider(textured, r.reference, opt.texture_slide, opt.threads);
-  if (slider.usable()) {
-    r.texture_slide = slider.slide(&r.matched, nullptr, opt.threads);
-    log.say(texture_slide_line(r) + log.done("texture slide", t0));
-  } else if (opt.texture_slide.enabled) {
-    log.say("texture slide: none (the reference scan " + tv[r.reference].name + " has no texture or no UVs)");
-  }
+  const TextureSlider slider(textured_scans(scans, registered), r.reference, opt.texture_slide, opt.threads);
+  texture_slide_stage(slider, tv[r.reference].name, opt, log, t0, &r);
 
   // 5. Densify (§4.1, eq. 3, with β = α: eq. 4).
   t0 = std::chrono::steady_clock::now();

@@ -71,27 +71,59 @@ GreyImage grey(const Image& image) {
   return g;
 }
 
-// The image blurred by a Gaussian of σ texels (separable, clamped at the borders).
+// One box filter of `width` texels (odd) along rows (step 1) or columns (step = width of the image), by a
+// running sum, the borders clamped: its cost does not grow with the width.
+void box_pass(const std::vector<float>& in, std::vector<float>* out, int lines, int length, int line_step,
+              int step, int width) {
+  const int r = width / 2;
+  for (int line = 0; line < lines; ++line) {
+    const size_t base = static_cast<size_t>(line) * line_step;
+    auto at = [&](int i) { return in[base + static_cast<size_t>(std::clamp(i, 0, length - 1)) * step]; };
+    double sum = 0;
+    for (int i = -r; i <= r; ++i) sum += at(i);
+    for (int i = 0; i < length; ++i) {
+      (*out)[base + static_cast<size_t>(i) * step] = static_cast<float>(sum / width);
+      sum += at(i + r + 1) - at(i - r);
+    }
+  }
+}
+
+// The image blurred by (nearly) a Gaussian of σ texels: below 1.2 texels the sampled Gaussian, above it three
+// box filters each way whose widths give that variance (within a few per cent of a Gaussian's shape). The
+// coarse levels' σ is several texels at 1024², where a sampled kernel costs that many times more per texel.
 GreyImage blurred(const GreyImage& in, double sigma) {
   if (sigma < 0.3) return in;
-  const int radius = static_cast<int>(std::ceil(3 * sigma));
-  std::vector<float> kernel(2 * radius + 1);
-  double sum = 0;
-  for (int k = -radius; k <= radius; ++k) sum += kernel[k + radius] = static_cast<float>(std::exp(-0.5 * k * k / (sigma * sigma)));
-  for (float& k : kernel) k = static_cast<float>(k / sum);
-  GreyImage tmp = in, out = in;
-  for (int y = 0; y < in.height; ++y)
-    for (int x = 0; x < in.width; ++x) {
-      double s = 0;
-      for (int k = -radius; k <= radius; ++k) s += kernel[k + radius] * in.at(x + k, y);
-      tmp.px[static_cast<size_t>(y) * in.width + x] = static_cast<float>(s);
-    }
-  for (int y = 0; y < in.height; ++y)
-    for (int x = 0; x < in.width; ++x) {
-      double s = 0;
-      for (int k = -radius; k <= radius; ++k) s += kernel[k + radius] * tmp.at(x, y + k);
-      out.px[static_cast<size_t>(y) * in.width + x] = static_cast<float>(s);
-    }
+  if (sigma < 1.2) {  // about a texel: the sampled Gaussian itself, separable
+    const int radius = static_cast<int>(std::ceil(3 * sigma));
+    std::vector<double> kernel(2 * radius + 1);
+    double sum = 0;
+    for (int k = -radius; k <= radius; ++k)
+      sum += kernel[k + radius] = std::exp(-0.5 * k * k / (sigma * sigma));
+    for (double& k : kernel) k /= sum;
+    GreyImage tmp = in, out = in;
+    for (int y = 0; y < in.height; ++y)
+      for (int x = 0; x < in.width; ++x) {
+        double s = 0;
+        for (int k = -radius; k <= radius; ++k) s += kernel[k + radius] * in.at(x + k, y);
+        tmp.px[static_cast<size_t>(y) * in.width + x] = static_cast<float>(s);
+      }
+    for (int y = 0; y < in.height; ++y)
+      for (int x = 0; x < in.width; ++x) {
+        double s = 0;
+        for (int k = -radius; k <= radius; ++k) s += kernel[k + radius] * tmp.at(x, y + k);
+        out.px[static_cast<size_t>(y) * in.width + x] = static_cast<float>(s);
+      }
+    return out;
+  }
+  // A box of odd width w has variance (w² − 1)/12: three of them make σ² when w² = 4σ² + 1.
+  const int width =
+      std::max(1, 2 * static_cast<int>(std::lround((std::sqrt(4 * sigma * sigma + 1) - 1) / 2)) + 1);
+  GreyImage out = in;
+  std::vector<float> tmp(in.px.size());
+  for (int pass = 0; pass < 3; ++pass) {
+    box_pass(out.px, &tmp, in.height, in.width, in.width, 1, width);
+    box_pass(tmp, &out.px, in.width, in.height, 1, in.width, width);
+  }
   return out;
 }
 

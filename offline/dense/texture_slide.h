@@ -48,6 +48,13 @@ struct TextureSlideOptions {
   double prior_weight = 0.05;  // λ per grid point
   double min_correlation = 0.7;  // ZNCC the patches must reach (fine level) for the slide to be kept
   int stretch_rings = 2;
+  // The build's second pass slides the skin past the solved region only where the first model moves it at
+  // least this far (mm) in some viseme (0 = all of it). Measured on the sample (moving region,
+  // correspondence RMS; the second pass's time): all 0.645 mm, 2.1 s; 0.5 mm 0.645, 1.3 s; 1 mm 0.647, 1.0 s
+  // (but face × 1.2 0.796 → 0.824 mm, and the whole sequence 0.454 → 0.507 mm: the skin that hardly moves
+  // is most of the face, and the slide takes its scans' noise along it out); 2 mm 0.651, 0.6 s; none 0.669
+  // mm, 0.5 s. Fidelity first: all of it.
+  double second_pass_min_motion_mm = 0.0;
   double min_contrast = 0.0005;  // a patch whose colours vary less than this (0..1, RMS) has nothing to match    // B from the matched points of the neighbours within this many rings
 };
 

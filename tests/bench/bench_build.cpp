@@ -164,8 +164,9 @@ void run(const std::string& name, const Inputs& in, const fs::path& scans, const
   }
   std::printf("%s (%d model vertices), %d runs, medians: process wall %.3f s\n", name.c_str(), vertices, runs,
               median(t.wall));
-  for (const char* stage : {"read inputs", "sparse modes", "sparse triangulation", "scan fits", "marker dots", "transfer",
-                            "densify", "second pass", "leave-one-out", "model", "write model", "end to end"})
+  for (const char* stage :
+       {"read inputs", "sparse modes", "sparse triangulation", "scan fits", "marker dots", "transfer",
+        "texture slide", "densify", "second pass", "leave-one-out", "model", "write model", "end to end"})
     if (t.stage.count(stage)) std::printf("  %-22s %8.3f s\n", stage, median(t.stage[stage]));
   std::fflush(stdout);
 }

@@ -269,31 +269,31 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
 TEST_CASE("sample dataset: dense error at the same physical points over the moving region, against the floor") {
   const Sample& s = sample();
   const CorrespondenceMeasures c = report_correspondence(s, true_viseme_locations(s), "sample");
-  // Issue 13's target is 2x the floor: reached. Measured: 0.646 mm RMS over 3606 moving vertices (0.379
-  // along the normal, 0.523 sliding); the perfect-transfer floor (perfect_transfer_points: the scans as they
-  // are) 0.416 mm, 1.55x; the floor from the true places (scans without noise) 0.284 mm, 2.28x. Our
+  // Issue 13's target is 2x the floor: reached. Measured: 0.644 mm RMS over 3606 moving vertices (0.378
+  // along the normal, 0.521 sliding); the perfect-transfer floor (perfect_transfer_points: the scans as they
+  // are) 0.416 mm, 1.55x; the floor from the true places (scans without noise) 0.284 mm, 2.27x. Our
   // densification handed a perfect transfer's points reaches 0.57 mm (the ladder). 0.842 mm (0.387 / 0.748),
   // 2.02x, 2.97x, before the matched points slid to where the scans' texture matches the reference's
   // (texture_slide.h); 0.850 mm (2.04x) before
-  // the matched points slid towards where the scans face the expected way (normal_slide.h); 0.858 mm (2.06x) before
-  // the lines from the markers' gradients and the normal agreement test (normal_transfer.h); 0.880 mm (2.12x) with
-  // the lip band 10 mm wide instead of 0.26 of the mouth's width (NormalTransferOptions); 0.894 mm (0.413 / 0.793) before the second
-  // pass looked for the skin past the solved region (first_model_entries.h); 1.066 mm (0.495 / 0.944),
-  // 3.75x, before the extension past the solved region (densify.h: the 263 moving vertices outside it, most
-  // on the jaw line below the ear, were 2.31 mm off, then 0.83 mm, now 0.59 mm); 1.083 mm before the lip
-  // band's second pass
-  // (first_model_entries.h); 1.107 mm (0.970 sliding), 3.90x, before the matched points went onto the scans'
-  // tangent planes (normal_transfer.h: onto_hit_plane). Before the scans' α and sparse meshes came from
-  // the painted dots (marker_dot_fit.h): 1.579 mm (0.727 / 1.402), floor 0.389 mm, 4.06x; 4.41x while the
-  // lip band cast rays, 4.74x before the band and the extrapolated coverage edge. The printed ladder now: with
-  // true points at the entries 0.521, every entry present 0.511, and no mode prior 0.286 (the floor). So
-  // what is left is the entries' own error (0.89 mm from their true places, 99 % present); before the
-  // extension and the second pass the entries missing weighed as much (0.812 → 0.518 mm).
+  // the matched points slid towards where the scans face the expected way (normal_slide.h); 0.858 mm (2.06x)
+  // before the lines from the markers' gradients and the normal agreement test (normal_transfer.h); 0.880 mm
+  // (2.12x) with the lip band 10 mm wide instead of 0.26 of the mouth's width (NormalTransferOptions); 0.894
+  // mm (0.413 / 0.793) before the second pass looked for the skin past the solved region
+  // (first_model_entries.h); 1.066 mm (0.495 / 0.944), 3.75x, before the extension past the solved region
+  // (densify.h: the 263 moving vertices outside it, most on the jaw line below the ear, were 2.31 mm off,
+  // then 0.83 mm, now 0.59 mm); 1.083 mm before the lip band's second pass (first_model_entries.h); 1.107 mm
+  // (0.970 sliding), 3.90x, before the matched points went onto the scans' tangent planes (normal_transfer.h:
+  // onto_hit_plane). Before the scans' α and sparse meshes came from the painted dots
+  // (marker_dot_fit.h): 1.579 mm (0.727 / 1.402), floor 0.389 mm, 4.06x; 4.41x while the lip band cast
+  // rays, 4.74x before the band and the extrapolated coverage edge. The printed ladder now: with true points
+  // at the entries 0.521, every entry present 0.511, and no mode prior 0.286 (the floor). So what is left is
+  // the entries' own error (0.89 mm from their true places, 99 % present); before the extension and the
+  // second pass the entries missing weighed as much (0.812 → 0.518 mm).
   CHECK(c.moving > 1000);
   CHECK(c.rms_mm <= 0.68);
   CHECK(c.transfer_ratio() <= 1.62);
   CHECK(c.ratio() <= 2.38);
-  // Leave-one-viseme-out (issue 13's held-out form): 0.742 mm (0.897 before the texture slide, 0.903 before
+  // Leave-one-viseme-out (issue 13's held-out form): 0.741 mm (0.897 before the texture slide, 0.903 before
   // the normal slide) over the 86 % of the moving entries that the
   // held-out models solved (they carry nothing past their solved region; 0.921 over 92 % before the normal
   // agreement test, which leaves more vertices to the second pass; 0.947 with the 10 mm band).
@@ -623,7 +623,7 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   CHECK(rms < 0.48);
   CHECK(ratio < 75);
   // Issue 13's target, the lip error at least halved (5.6 mm when it was filed, 5.53 before the lip band
-  // followed the rim): 1.908 mm (1.994 before the texture slide, texture_slide.h; 2.001 before the slide
+  // followed the rim): 1.928 mm (1.994 before the texture slide, texture_slide.h; 2.001 before the slide
   // towards the scans' expected normals; with every
   // slide step crossing the scan again 2.015, 2.07 with the lip band's entries slid too, 2.14 with that and
   // without the densification's residual test; 2.04 before the

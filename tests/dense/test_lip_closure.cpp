@@ -118,13 +118,14 @@ TEST_CASE("unseen-lips variant with the lip-spanning triangles kept: /m/ closes 
 
 TEST_CASE("unseen-lips variant: dense error at the same physical points over the moving region, against the floor") {
   const CorrespondenceMeasures c = report_correspondence(variant(), true_viseme_locations(variant()), "unseen-lips variant");
-  // Issue 13's target is 2x the floor: reached. Measured: 0.670 mm RMS (0.354 along the normal, 0.569
+  // Issue 13's target is 2x the floor: reached. Measured: 0.669 mm RMS (0.354 along the normal, 0.568
   // sliding), the perfect-transfer floor (the scans as they are) 0.384 mm, 1.74x; the floor from the true
   // places 0.236 mm, 2.83x; worst viseme /f/ 1.21 mm. Before the matched points slid to where the scans'
   // texture matches the reference's (texture_slide.h): 0.914 mm (0.369 / 0.836), 2.38x, 3.87x, /u/ 1.37 mm.
   // Before the matched points slid towards where the scans
-  // face the expected way (normal_slide.h): 0.932 mm, 2.42x, 3.95x, /u/ 1.79 mm. Before the lines from the markers' gradients and the normal agreement test
-  // (normal_transfer.h; the test alone did most of it): 1.081 mm, 2.81x, 4.57x. With the lip band 10 mm wide instead of 0.26 of the mouth's width: 1.137 mm
+  // face the expected way (normal_slide.h): 0.932 mm, 2.42x, 3.95x, /u/ 1.79 mm. Before the lines from the
+  // markers' gradients and the normal agreement test (normal_transfer.h; the test alone did most of
+  // it): 1.081 mm, 2.81x, 4.57x. With the lip band 10 mm wide instead of 0.26 of the mouth's width: 1.137 mm
   // (0.460 / 1.040), 2.96x, 4.81x (the skin 5-10 mm from the rim 1.95 mm off, now 1.6; the band's fill took
   // after the transfer's entries beyond it, 1.53 mm off); our densification handed a perfect transfer's
   // points 0.556 mm; the entries 1.12 mm from their true places, 98 % present. 1.148 mm
@@ -142,8 +143,9 @@ TEST_CASE("unseen-lips variant: dense error at the same physical points over the
   CHECK(c.rms_mm <= 0.70);
   CHECK(c.transfer_ratio() <= 1.82);
   CHECK(c.ratio() <= 2.95);
-  // Leave-one-viseme-out: 0.759 mm (0.949 before the texture slide, 0.959 before the normal slide) over the 86 % of the moving entries the held-out models solved (1.121
-  // over 91 % before the normal agreement test, 1.170 with the 10 mm band).
+  // Leave-one-viseme-out: 0.758 mm (0.949 before the texture slide, 0.959 before the normal slide) over the
+  // 86 % of the moving entries the held-out models solved (1.121 over 91 % before the normal agreement
+  // test, 1.170 with the 10 mm band).
   CHECK(c.held_out_rms_mm >= c.rms_mm);
   CHECK(c.held_out_rms_mm <= 0.80);
 }
