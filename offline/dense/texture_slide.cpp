@@ -30,8 +30,10 @@ constexpr double kMinPatchShare = 0.35;
 constexpr double kSeamMm = 2.0;
 // An edge whose UVs are this many times longer than the typical texels per mm say crosses a seam.
 constexpr double kSeamStretch = 5.0;
-// The fewest vertices a UV map is fitted to.
-constexpr size_t kMinUvVertices = 6;
+// The fewest and the most vertices a UV map is fitted to.
+constexpr size_t kMinUvVertices = 6, kMaxUvVertices = 128;
+// A start whose coarsest patches correlate this well needs no search around it.
+constexpr double kNearEnough = 0.9;
 // Gauss–Newton stops when a step moves the point less than this (mm).
 constexpr double kStillMm = 0.005;
 
@@ -127,8 +129,8 @@ GreyImage blurred(const GreyImage& in, double sigma) {
   return out;
 }
 
-// One scan ready for the slide: closest points, smooth normals, each triangle's UV corners (texels) and the
-// map from its plane into UV, and the texture blurred for each level.
+// One scan ready for the slide: closest points, smooth normals, its UV map and its inverse (uv_locator.h),
+// the mesh's one rings (for the local UV maps) and the texture blurred for each level.
 struct ScanView {
   TexturedScan scan;  // a copy of the pointers: the meshes must outlive the slider, the list need not
   bool usable = false;
@@ -137,8 +139,8 @@ struct ScanView {
   std::unique_ptr<UvLocator> locator;
   double texels_per_mm = 0;  // the median over the triangles
   std::vector<GreyImage> levels;
-  std::vector<std::vector<int>> neighbours;         // V: one ring
-  std::vector<Eigen::Vector2d> vertex_uv;           // V, texels (a vertex's first corner's)
+  std::vector<std::vector<int>> neighbours;  // V: one ring
+  std::vector<Eigen::Vector2d> vertex_uv;    // V, texels (a vertex's first corner's)
 
   Eigen::Vector2d uv_at(const ClosestPointHit& h) const {
     const auto& c = locator->uv(h.triangle);
@@ -153,12 +155,13 @@ struct ScanView {
 };
 
 bool has_texture(const TexturedScan& s) {
-  if (!s.positions || !s.triangles || !s.texture || s.texture->empty() || s.texture->channels < 1) return false;
+  if (!s.positions || !s.triangles || !s.texture || s.texture->empty() || s.texture->channels < 1)
+    return false;
   const Eigen::Index F = s.triangles->rows();
   return (s.corner_uvs && s.corner_uvs->rows() == 3 * F) || (s.uvs && s.uvs->rows() == s.positions->rows());
 }
 
-// The view of one scan; `blur_mm` converted to texels by the scan's median texel size on the skin.
+// The view of one scan; each level's blur converted to texels by the scan's median texel size on the skin.
 ScanView view_of(const TexturedScan& s, const TextureSlideOptions& opt) {
   ScanView v;
   v.scan = s;
@@ -172,8 +175,12 @@ ScanView view_of(const TexturedScan& s, const TextureSlideOptions& opt) {
   std::vector<double> mm_per_texel;
   for (Eigen::Index f = 0; f < F; ++f) {
     const auto& c = v.locator->uv(static_cast<int>(f));
-    const double uv_area = std::abs((c[1] - c[0]).x() * (c[2] - c[0]).y() - (c[1] - c[0]).y() * (c[2] - c[0]).x()) / 2;
-    const double area = (v.locator->corner(f, 1) - v.locator->corner(f, 0)).cross(v.locator->corner(f, 2) - v.locator->corner(f, 0)).norm() / 2;
+    const double uv_area =
+        std::abs((c[1] - c[0]).x() * (c[2] - c[0]).y() - (c[1] - c[0]).y() * (c[2] - c[0]).x()) / 2;
+    const double area = (v.locator->corner(f, 1) - v.locator->corner(f, 0))
+                            .cross(v.locator->corner(f, 2) - v.locator->corner(f, 0))
+                            .norm() /
+                        2;
     if (uv_area > 1e-9 && area > 0) mm_per_texel.push_back(std::sqrt(area / uv_area));
   }
   if (mm_per_texel.empty()) return v;
@@ -210,19 +217,23 @@ bool local_uv_map(const ScanView& scan, const std::vector<int>& seeds, const Eig
   std::vector<int> found(seeds);
   std::sort(found.begin(), found.end());
   found.erase(std::unique(found.begin(), found.end()), found.end());
-  // Where the scan is coarse, the radius grows until the fit has enough vertices.
+  auto known = [&](int b) { return std::find(found.begin(), found.end(), b) != found.end(); };
+  // Ring by ring from the seeds, up to kMaxUvVertices (a dense scan's patch holds hundreds, which would cost
+  // more than they add); where the scan is coarse, the radius grows until the fit has enough vertices.
   for (int grow = 0; grow < 4 && found.size() < kMinUvVertices; ++grow, radius *= 1.5) {
     std::vector<int> frontier(found);
-    while (!frontier.empty()) {
+    while (!frontier.empty() && found.size() < kMaxUvVertices) {
       std::vector<int> next;
       for (int a : frontier)
         for (int b : scan.neighbours[a]) {
-          if (std::binary_search(found.begin(), found.end(), b)) continue;
+          if (found.size() >= kMaxUvVertices || known(b)) continue;
           if ((X.row(b).cast<double>().transpose() - centre).squaredNorm() > radius * radius) continue;
           // Not across a seam: an edge whose UVs span far more texture than its length says.
           const double edge_mm = (X.row(b) - X.row(a)).norm();
-          if ((scan.vertex_uv[b] - scan.vertex_uv[a]).norm() > kSeamStretch * scan.texels_per_mm * edge_mm + 1) continue;
-          found.insert(std::lower_bound(found.begin(), found.end(), b), b);
+          if ((scan.vertex_uv[b] - scan.vertex_uv[a]).norm() >
+              kSeamStretch * scan.texels_per_mm * edge_mm + 1)
+            continue;
+          found.push_back(b);
           next.push_back(b);
         }
       frontier = std::move(next);
@@ -247,10 +258,12 @@ bool local_uv_map(const ScanView& scan, const std::vector<int>& seeds, const Eig
     Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
     Eigen::Matrix<double, 3, 2> B = Eigen::Matrix<double, 3, 2>::Zero();
     for (size_t i = 0; i < found.size(); ++i)
-      if (use[i]) A += design[i] * design[i].transpose(), B += design[i] * scan.vertex_uv[found[i]].transpose();
+      if (use[i])
+        A += design[i] * design[i].transpose(), B += design[i] * scan.vertex_uv[found[i]].transpose();
     P = A.ldlt().solve(B);  // rows: origin, d/dy1, d/dy2
     if (!P.allFinite()) return false;
-    for (size_t i = 0; i < found.size(); ++i) miss[i] = (P.transpose() * design[i] - scan.vertex_uv[found[i]]).norm();
+    for (size_t i = 0; i < found.size(); ++i)
+      miss[i] = (P.transpose() * design[i] - scan.vertex_uv[found[i]]).norm();
     if (round == 1 || coarse) break;
     std::vector<double> sorted(miss);
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
@@ -287,7 +300,6 @@ struct ReferencePatch {
   std::vector<std::vector<Eigen::Vector2d>> offsets;  // level × its grid points on the skin
   std::vector<std::vector<double>> colour;            // level × offsets
   bool valid = false;
-  int why = 0;
 };
 
 // Normalises `c` to zero mean, unit variance in place; false where it hardly varies.
@@ -313,10 +325,8 @@ ReferencePatch reference_patch(const ScanView& ref, int vertex, const TextureSli
   // The UV map fitted over the finest patch (wider ones span more folds of the atlas), extrapolated over
   // the coarser ones.
   UvMap uv;
-  if (!local_uv_map(ref, {vertex}, p.point, p.basis, opt.levels.back().window_mm * std::sqrt(2.0) + 0.5, &uv)) {
-    p.why = 1;
+  if (!local_uv_map(ref, {vertex}, p.point, p.basis, opt.levels.back().window_mm * std::sqrt(2.0) + 0.5, &uv))
     return p;
-  }
   uv.origin = ref.vertex_uv[vertex];  // the vertex's own texture point: exactly where its skin is
   const int n = std::max(1, opt.samples);
   std::vector<std::vector<double>> colour(ref.levels.size());
@@ -343,10 +353,7 @@ ReferencePatch reference_patch(const ScanView& ref, int vertex, const TextureSli
     const bool usable = static_cast<double>(p.offsets[l].size()) >= kMinPatchShare * n * n &&
                         normalise(&colour[l], opt.min_contrast);
     if (!usable) {
-      if (l + 1 == ref.levels.size()) {
-        p.why = static_cast<double>(p.offsets[l].size()) >= kMinPatchShare * n * n ? 3 : 2;
-        return p;
-      }
+      if (l + 1 == ref.levels.size()) return p;
       p.offsets[l].clear();
     }
   }
@@ -368,14 +375,15 @@ struct TargetFrame {
 
 // The skin's stretch around the vertex from its neighbours' matched points: B with q_j ≈ B o_j, o_j the
 // neighbours' reference offsets in E, q_j their matched points' offsets in F, ridged towards the identity.
-Eigen::Matrix2d local_stretch(const ReferencePatch& p, const TargetFrame& t, const std::vector<int>& neighbours,
-                              const RowMatrixX3f& ref_positions, const Eigen::MatrixX3d& matched,
-                              const std::vector<std::uint8_t>& present) {
+Eigen::Matrix2d local_stretch(const ReferencePatch& p, const TargetFrame& t,
+                              const std::vector<int>& neighbours, const RowMatrixX3f& ref_positions,
+                              const Eigen::MatrixX3d& matched, const std::vector<std::uint8_t>& present) {
   Eigen::Matrix2d oo = Eigen::Matrix2d::Zero(), qo = Eigen::Matrix2d::Zero();
   int count = 0;
   for (int j : neighbours) {
     if (!present[j]) continue;
-    const Eigen::Vector2d o = p.basis.transpose() * (ref_positions.row(j).cast<double>().transpose() - p.point);
+    const Eigen::Vector2d o =
+        p.basis.transpose() * (ref_positions.row(j).cast<double>().transpose() - p.point);
     const Eigen::Vector2d q = t.basis.transpose() * (matched.row(j).transpose() - t.point);
     oo += o * o.transpose();
     qo += q * o.transpose();
@@ -383,7 +391,8 @@ Eigen::Matrix2d local_stretch(const ReferencePatch& p, const TargetFrame& t, con
   }
   if (count < 3) return Eigen::Matrix2d::Identity();
   const double ridge = 0.1 * oo.trace() / 2;
-  const Eigen::Matrix2d B = (qo + ridge * Eigen::Matrix2d::Identity()) * (oo + ridge * Eigen::Matrix2d::Identity()).inverse();
+  const Eigen::Matrix2d B =
+      (qo + ridge * Eigen::Matrix2d::Identity()) * (oo + ridge * Eigen::Matrix2d::Identity()).inverse();
   return B;
 }
 
@@ -446,21 +455,24 @@ struct Slide {
 };
 
 // Gauss–Newton on the slide, coarse to fine (texture_slide.h).
-Slide solve_slide(const ReferencePatch& p, const TargetFrame& t, const ScanView& scan, const TextureSlideOptions& opt) {
+Slide solve_slide(const ReferencePatch& p, const TargetFrame& t, const ScanView& scan,
+                  const TextureSlideOptions& opt) {
   Slide s;
   const size_t fine = scan.levels.size() - 1;
   s.before = correlate(p, t, scan, fine, s.t, opt, nullptr, nullptr);
-  bool searched = false;
+  bool searched = false, continue_search = true;
   for (size_t level = 0; level < scan.levels.size(); ++level) {
     if (p.offsets[level].empty()) continue;
     if (!searched && opt.search_steps > 0) {
       // The coarsest level first looks over a grid of slides for the best start: Gauss–Newton alone
-      // follows the nearest slope, which on skin with fine grain need not lead to the match.
+      // follows the nearest slope, which on skin with fine grain need not lead to the match. Where the
+      // patches already correlate well there, the start is near enough.
       searched = true;
       double best = correlate(p, t, scan, level, s.t, opt, nullptr, nullptr);
+      if (best >= kNearEnough) continue_search = false;
       const double h = opt.search_mm / opt.search_steps;
       Eigen::Vector2d start = s.t;
-      for (int i = -opt.search_steps; i <= opt.search_steps; ++i)
+      for (int i = -opt.search_steps; i <= opt.search_steps && continue_search; ++i)
         for (int j = -opt.search_steps; j <= opt.search_steps; ++j) {
           if (i == 0 && j == 0) continue;
           const Eigen::Vector2d c(i * h, j * h);
@@ -469,7 +481,8 @@ Slide solve_slide(const ReferencePatch& p, const TargetFrame& t, const ScanView&
         }
       s.t = start;
     }
-    const double lambda = opt.prior_weight * static_cast<double>(p.offsets[level].size()) / (opt.prior_mm * opt.prior_mm);
+    const double lambda =
+        opt.prior_weight * static_cast<double>(p.offsets[level].size()) / (opt.prior_mm * opt.prior_mm);
     double last = -2;
     Eigen::Vector2d last_t = s.t;
     for (int it = 0; it < opt.iterations; ++it) {
@@ -507,9 +520,10 @@ struct EntrySlide {
   TextureSlideOutcome outcome = TextureSlideOutcome::NotLooked;
 };
 
-EntrySlide slide_entry(const ReferencePatch& p, const ScanView& scan, int vertex, const std::vector<int>& neighbours,
-                       const RowMatrixX3f& ref_positions, const Eigen::MatrixX3d& matched,
-                       const std::vector<std::uint8_t>& present, const TextureSlideOptions& opt) {
+EntrySlide slide_entry(const ReferencePatch& p, const ScanView& scan, int vertex,
+                       const std::vector<int>& neighbours, const RowMatrixX3f& ref_positions,
+                       const Eigen::MatrixX3d& matched, const std::vector<std::uint8_t>& present,
+                       const TextureSlideOptions& opt) {
   EntrySlide e;
   e.outcome = TextureSlideOutcome::NoFrame;
   e.point = matched.row(vertex).transpose();
@@ -522,8 +536,8 @@ EntrySlide slide_entry(const ReferencePatch& p, const ScanView& scan, int vertex
   t.basis = turn(p.normal, n) * p.basis;
   UvMap uv;
   const auto& T = *scan.scan.triangles;
-  if (!local_uv_map(scan, {T(t.hit.triangle, 0), T(t.hit.triangle, 1), T(t.hit.triangle, 2)}, e.point, t.basis,
-                    opt.levels.back().window_mm * std::sqrt(2.0) + 0.5, &uv))
+  if (!local_uv_map(scan, {T(t.hit.triangle, 0), T(t.hit.triangle, 1), T(t.hit.triangle, 2)}, e.point,
+                    t.basis, opt.levels.back().window_mm * std::sqrt(2.0) + 0.5, &uv))
     return e;
   t.to_uv = uv.map;
   t.uv = scan.uv_at(t.hit);  // the texture point under the entry
@@ -532,7 +546,8 @@ EntrySlide slide_entry(const ReferencePatch& p, const ScanView& scan, int vertex
   const Slide s = solve_slide(p, t, scan, opt);
   e.before = s.before;
   e.after = s.after;
-  e.outcome = s.after < opt.min_correlation ? TextureSlideOutcome::Uncorrelated : TextureSlideOutcome::NotBetter;
+  e.outcome =
+      s.after < opt.min_correlation ? TextureSlideOutcome::Uncorrelated : TextureSlideOutcome::NotBetter;
   if (!(s.after >= opt.min_correlation && s.after > s.before)) return e;
   e.outcome = TextureSlideOutcome::OffTexture;
   // The matched point is where the scan carries the texture point found.
@@ -579,8 +594,8 @@ struct TextureSlider::Views {
   std::vector<std::vector<int>> neighbours;  // the reference's, within stretch_rings
 };
 
-TextureSlider::TextureSlider(const std::vector<TexturedScan>& scans, int reference, const TextureSlideOptions& options,
-                             int threads)
+TextureSlider::TextureSlider(const std::vector<TexturedScan>& scans, int reference,
+                             const TextureSlideOptions& options, int threads)
     : options_(options), views_(std::make_unique<Views>()) {
   const int d = static_cast<int>(scans.size());
   if (!options.enabled || options.levels.empty() || reference < 0 || reference >= d) return;
@@ -588,12 +603,15 @@ TextureSlider::TextureSlider(const std::vector<TexturedScan>& scans, int referen
   parallel_for(d, threads, [&](int j) { views_->scans[j] = view_of(scans[j], options); });
   if (!views_->scans[reference].usable) return;
   views_->reference = reference;
-  views_->neighbours = ring_neighbours(*scans[reference].triangles, scans[reference].positions->rows(), options.stretch_rings);
+  views_->neighbours =
+      ring_neighbours(*scans[reference].triangles, scans[reference].positions->rows(), options.stretch_rings);
 }
 
 TextureSlider::~TextureSlider() = default;
 
-bool TextureSlider::usable() const { return views_->reference >= 0; }
+bool TextureSlider::usable() const {
+  return views_->reference >= 0;
+}
 
 TextureSlideResult TextureSlider::slide(MatchedVisemes* matched, const std::vector<std::uint8_t>* skip,
                                         int threads) const {
@@ -616,7 +634,9 @@ TextureSlideResult TextureSlider::slide(MatchedVisemes* matched, const std::vect
                 " × " + std::to_string(views[reference].scan.positions->rows()) + ")");
   const ScanView& ref = views[reference];
   const RowMatrixX3f& ref_positions = *ref.scan.positions;
-  auto looked_at = [&](int j, Eigen::Index v) { return j != reference && views[j].usable && matched->present[j][v]; };
+  auto looked_at = [&](int j, Eigen::Index v) {
+    return j != reference && views[j].usable && matched->present[j][v];
+  };
 
   std::vector<std::vector<EntrySlide>> slides(d, std::vector<EntrySlide>(V));
   constexpr int kChunks = 64;  // fixed: the result does not depend on the thread count
@@ -632,11 +652,10 @@ TextureSlideResult TextureSlider::slide(MatchedVisemes* matched, const std::vect
         if (!looked_at(j, v)) continue;
         if (!p.valid) {
           slides[j][v].outcome = TextureSlideOutcome::NoReferencePatch;
-          slides[j][v].before = p.why;
           continue;
         }
-        slides[j][v] = slide_entry(p, views[j], v, views_->neighbours[v], ref_positions, matched->positions[j],
-                                   matched->present[j], options_);
+        slides[j][v] = slide_entry(p, views[j], v, views_->neighbours[v], ref_positions,
+                                   matched->positions[j], matched->present[j], options_);
       }
     }
   });
@@ -646,8 +665,9 @@ TextureSlideResult TextureSlider::slide(MatchedVisemes* matched, const std::vect
     for (Eigen::Index v = 0; v < V; ++v) {
       const EntrySlide& e = slides[j][v];
       result.outcome[j][v] = e.outcome;
-      if (e.outcome == TextureSlideOutcome::NoReferencePatch) result.correlation[j][v] = static_cast<float>(e.before);
-      if (e.tried) result.correlation[j][v] = static_cast<float>(e.outcome == TextureSlideOutcome::Slid ? e.after : e.before);
+      if (e.tried)
+        result.correlation[j][v] =
+            static_cast<float>(e.outcome == TextureSlideOutcome::Slid ? e.after : e.before);
       result.tried[j] += e.tried;
       if (e.outcome != TextureSlideOutcome::Slid) continue;
       ++result.kept[j];

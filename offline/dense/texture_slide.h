@@ -12,10 +12,23 @@
 //
 // over a square grid of tangent offsets g (mm), Î the colours of the patch normalised to zero mean and unit
 // variance (so a scan lit or exposed differently still matches), B (2 × 2) the skin's local stretch, from
-// the matched points of the vertex's neighbours, and σ_t how far a point may move for it. The scan's colour
-// at a point of its tangent plane comes from its texture through the UV map of the triangle under m,
-// linearised there. Gauss–Newton, coarse to fine over the texture blurred by a few widths. A slide is kept
-// only where the patches then correlate well (ZNCC) and better than before; every other point stays.
+// the matched points of the vertex's neighbours, and σ_t how far a point may move for it. Each scan's colour
+// at a point of its tangent plane comes from its own texture through its own UV map, affine over the patch
+// and fitted to the scan's vertices there; the matched point is then where the scan's UV map carries the
+// texture point found (uv_locator.h). No UV coordinate is compared between scans: each scan's atlas,
+// triangulation and image are its own. Gauss–Newton, coarse to fine over the texture blurred by a few
+// widths, from the best of a few starts. A slide is kept only where the patches then correlate well (ZNCC)
+// and better than before; every other point stays.
+//
+// Measured (issue 13; moving region, correspondence RMS at the same physical points, sample / unseen-lips
+// variant / face × 1.2 / × 0.8, the scans' textures 512²): without the slide 0.842 / 0.914 / 1.053 / 0.695
+// mm; two levels (0.6, 0.25 mm) with each UV map a single triangle's 0.832 mm on the sample (the scans'
+// noise tilts a triangle's map by a fifth); fitted over the patch's vertices, but the patch's texture
+// point and the match taken from the fit 0.823 mm (the entries 0.842 → 0.823 mm from their true places);
+// the reference vertex's own texture point and the match located through the UV map 0.689 / 0.750 / 0.915 /
+// 0.523; a third, coarser level (1.2 mm, ±3.2 mm) and the slide run right after the transfer 0.650 / 0.685 /
+// 0.813; the grid search at the start 0.643 / 0.670 / 0.797 / 0.485 mm. With the sample's 1024² textures
+// (`densehead demo`) 0.582 mm.
 #pragma once
 
 #include <Eigen/Core>
@@ -38,16 +51,16 @@ struct TextureSlideOptions {
   bool enabled = true;
   // Coarse to fine: the coarse level reaches a point a millimetre or two off, the fine one places it.
   std::vector<TextureLevel> levels = {{1.2, 3.2}, {0.6, 1.6}, {0.25, 1.6}};
-  int samples = 9;          // grid points per side (odd)
-  int iterations = 6;       // Gauss–Newton steps per level
+  int samples = 9;     // grid points per side (odd)
+  int iterations = 6;  // Gauss–Newton steps per level
   // The coarsest level's start: the best of a (2·search_steps + 1)² grid of slides within ±search_mm.
   double search_mm = 1.2;
   int search_steps = 1;
   double max_slide_mm = 2.5;
-  double prior_mm = 2.0;    // σ_t
-  double prior_weight = 0.05;  // λ per grid point
+  double prior_mm = 2.0;         // σ_t
+  double prior_weight = 0.05;    // λ per grid point
   double min_correlation = 0.7;  // ZNCC the patches must reach (fine level) for the slide to be kept
-  int stretch_rings = 2;
+  int stretch_rings = 2;         // B from the matched points of the neighbours within this many rings
   // The build's second pass slides the skin past the solved region only where the first model moves it at
   // least this far (mm) in some viseme (0 = all of it). Measured on the sample (moving region,
   // correspondence RMS; the second pass's time): all 0.645 mm, 2.1 s; 0.5 mm 0.645, 1.3 s; 1 mm 0.647, 1.0 s
@@ -55,7 +68,10 @@ struct TextureSlideOptions {
   // is most of the face, and the slide takes its scans' noise along it out); 2 mm 0.651, 0.6 s; none 0.669
   // mm, 0.5 s. Fidelity first: all of it.
   double second_pass_min_motion_mm = 0.0;
-  double min_contrast = 0.0005;  // a patch whose colours vary less than this (0..1, RMS) has nothing to match    // B from the matched points of the neighbours within this many rings
+  // A patch whose colours vary less than this (0..1, RMS) has nothing to match. The sample's skin varies by
+  // a grey level or two over a patch (8-bit): at 0.004 most of it stayed (the moving region's entries 0.842
+  // → 0.823 mm from their true places), at 0.002 0.800, at 0.001 and 0.0005 0.782 mm.
+  double min_contrast = 0.0005;
 };
 
 // A scan as the slide sees it: positions in the head frame (mm), its triangles, UVs (per vertex, or per
@@ -81,9 +97,9 @@ enum class TextureSlideOutcome : std::uint8_t {
 
 struct TextureSlideResult {
   std::vector<std::vector<TextureSlideOutcome>> outcome;  // d × V
-  std::vector<std::vector<float>> correlation;            // d × V: ZNCC where the entry ends (NaN: not looked at)
-  std::vector<long> tried, kept;          // d: entries looked at, and slid
-  std::vector<double> slide_rms_mm;       // d: RMS slide of the kept ones
+  std::vector<std::vector<float>> correlation;  // d × V: ZNCC where the entry ends (NaN: not looked at)
+  std::vector<long> tried, kept;                // d: entries looked at, and slid
+  std::vector<double> slide_rms_mm;             // d: RMS slide of the kept ones
   std::vector<double> median_correlation_before, median_correlation_after;  // d: ZNCC of the kept ones
 };
 
@@ -94,8 +110,8 @@ class TextureSlider {
   // `scans` in viseme order, `reference` their reference; the meshes and textures they point to must
   // outlive the slider. A reference without
   // texture or UVs, or options.enabled false, makes a slider that slides nothing.
-  TextureSlider(const std::vector<TexturedScan>& scans, int reference, const TextureSlideOptions& options = {},
-                int threads = 2);
+  TextureSlider(const std::vector<TexturedScan>& scans, int reference,
+                const TextureSlideOptions& options = {}, int threads = 2);
   ~TextureSlider();
   TextureSlider(const TextureSlider&) = delete;
   TextureSlider& operator=(const TextureSlider&) = delete;

@@ -3,20 +3,27 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 
 namespace dh {
 namespace {
 
-double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
 
 }  // namespace
 
-int UvLocator::cell(double texels, int size) { return std::clamp(static_cast<int>(texels / size * kGrid), 0, kGrid - 1); }
+int UvLocator::cell(double texels, int size) const {
+  return std::clamp(static_cast<int>(texels / size * grid_), 0, grid_ - 1);
+}
 
 UvLocator::UvLocator(const RowMatrixX3f& positions, const RowMatrixX3i& triangles, const RowMatrixX2f& uvs,
                      const RowMatrixX2f& corner_uvs, int width, int height)
-    : positions_(positions), triangles_(triangles), cells_(kGrid * kGrid) {
+    : positions_(positions), triangles_(triangles) {
   const int F = static_cast<int>(triangles.rows());
+  grid_ = std::clamp(static_cast<int>(std::sqrt(static_cast<double>(F))), 128, 1024);
+  cells_.resize(static_cast<size_t>(grid_) * grid_);
   const bool per_corner = corner_uvs.rows() == 3 * F;
   if (!per_corner && uvs.rows() != positions.rows()) return;
   uv_.resize(F);
@@ -24,7 +31,8 @@ UvLocator::UvLocator(const RowMatrixX3f& positions, const RowMatrixX3i& triangle
   std::vector<double> ratio;
   for (int f = 0; f < F; ++f) {
     for (int j = 0; j < 3; ++j) {
-      const Eigen::Vector2f uv = per_corner ? Eigen::Vector2f(corner_uvs.row(3 * f + j)) : Eigen::Vector2f(uvs.row(triangles(f, j)));
+      const Eigen::Vector2f uv =
+          per_corner ? Eigen::Vector2f(corner_uvs.row(3 * f + j)) : Eigen::Vector2f(uvs.row(triangles(f, j)));
       uv_[f][j] = Eigen::Vector2d(uv.x() * width, uv.y() * height);
     }
     const double uv_area = std::abs(cross(uv_[f][1] - uv_[f][0], uv_[f][2] - uv_[f][0])) / 2;
@@ -39,9 +47,10 @@ UvLocator::UvLocator(const RowMatrixX3f& positions, const RowMatrixX3i& triangle
     if (area_per_texel_[f] < 0.02 * typical) continue;  // stretched across a seam (or degenerate)
     Eigen::Vector2d lo = uv_[f][0].cwiseMin(uv_[f][1]).cwiseMin(uv_[f][2]);
     Eigen::Vector2d hi = uv_[f][0].cwiseMax(uv_[f][1]).cwiseMax(uv_[f][2]);
-    const int x0 = cell(lo.x(), width), x1 = cell(hi.x(), width), y0 = cell(lo.y(), height), y1 = cell(hi.y(), height);
+    const int x0 = cell(lo.x(), width), x1 = cell(hi.x(), width), y0 = cell(lo.y(), height),
+              y1 = cell(hi.y(), height);
     for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) cells_[y * kGrid + x].push_back(f);
+      for (int x = x0; x <= x1; ++x) cells_[static_cast<size_t>(y) * grid_ + x].push_back(f);
   }
   width_ = width, height_ = height;
 }
@@ -49,7 +58,7 @@ UvLocator::UvLocator(const RowMatrixX3f& positions, const RowMatrixX3i& triangle
 bool UvLocator::locate(const Eigen::Vector2d& q, Eigen::Vector3d* point, double* texel_area, int* triangle,
                        Eigen::Vector3d* barycentric) const {
   if (width_ == 0) return false;
-  for (int f : cells_[cell(q.y(), height_) * kGrid + cell(q.x(), width_)]) {
+  for (int f : cells_[static_cast<size_t>(cell(q.y(), height_)) * grid_ + cell(q.x(), width_)]) {
     const std::array<Eigen::Vector2d, 3>& t = uv_[f];
     // q = t0 + s (t1 − t0) + r (t2 − t0).
     const double area = cross(t[1] - t[0], t[2] - t[0]);

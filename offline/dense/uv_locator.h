@@ -26,18 +26,20 @@ class UvLocator {
   bool locate(const Eigen::Vector2d& q, Eigen::Vector3d* point, double* texel_area, int* triangle,
               Eigen::Vector3d* barycentric = nullptr) const;
 
-  Eigen::Vector3d corner(int f, int j) const { return positions_.row(triangles_(f, j)).cast<double>().transpose(); }
+  Eigen::Vector3d corner(int f, int j) const {
+    return positions_.row(triangles_(f, j)).cast<double>().transpose();
+  }
   // Triangle f's corners in texels.
   const std::array<Eigen::Vector2d, 3>& uv(int f) const { return uv_[f]; }
 
  private:
-  static constexpr int kGrid = 128;
-  static int cell(double texels, int size);
+  int cell(double texels, int size) const;
 
   const RowMatrixX3f& positions_;
   const RowMatrixX3i& triangles_;
   std::vector<std::array<Eigen::Vector2d, 3>> uv_;  // per triangle, its corners in texels
   std::vector<double> area_per_texel_;              // per triangle: its surface area per texel (scan units²)
+  int grid_ = 128;  // cells per side: more for a finer mesh, so a cell holds a few triangles
   std::vector<std::vector<int>> cells_;
   int width_ = 0, height_ = 0;
 };

@@ -118,7 +118,7 @@ TEST_CASE("unseen-lips variant with the lip-spanning triangles kept: /m/ closes 
 
 TEST_CASE("unseen-lips variant: dense error at the same physical points over the moving region, against the floor") {
   const CorrespondenceMeasures c = report_correspondence(variant(), true_viseme_locations(variant()), "unseen-lips variant");
-  // Issue 13's target is 2x the floor: reached. Measured: 0.669 mm RMS (0.354 along the normal, 0.568
+  // Issue 13's target is 2x the floor: reached. Measured: 0.670 mm RMS (0.353 along the normal, 0.569
   // sliding), the perfect-transfer floor (the scans as they are) 0.384 mm, 1.74x; the floor from the true
   // places 0.236 mm, 2.83x; worst viseme /f/ 1.21 mm. Before the matched points slid to where the scans'
   // texture matches the reference's (texture_slide.h): 0.914 mm (0.369 / 0.836), 2.38x, 3.87x, /u/ 1.37 mm.

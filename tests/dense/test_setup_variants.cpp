@@ -71,7 +71,7 @@ void check_variant(const Variant& v) {
               v.name, s.data.head.max_angle_deg, s.data.head.max_translation_mm, sparse_ratio, 100 * lowest_hit_rate,
               100 * lips.m_open, lips.rim.error_rms_mm, lips.rim.error_rms_mm / lips.rim.transfer_floor_rms_mm,
               lips.rim.error_rms_mm / lips.rim.floor_rms_mm, c.rms_mm, c.transfer_ratio(), c.ratio());
-  // Bounds reached (figures in the printed line; the bundled sample: 0.644 mm, 1.55x its perfect-transfer
+  // Bounds reached (figures in the printed line; the bundled sample: 0.643 mm, 1.54x its perfect-transfer
   // floor, /m/ 0 %, rim 0.68 mm). The rim at /m/ is bounded in mm: its floor (eq. 3 with the build's β, from
   // true points) ranges from 0.04 mm (x 1.2) to 0.25 mm since the scans' α come from the painted dots, so its
   // ratio says more about the floor than about the rim (2.5x-18x; 0.9x-2.3x before, with floors of 0.28-0.45
@@ -108,8 +108,8 @@ void check_variant(const Variant& v) {
 // 5.28x), 0.804 mm (2.03x; 3.15x); the rim at /m/ as before. With the matched points slid towards where the
 // scans face the expected way (normal_slide.h): 0.846 (2.10x; 3.19x), 0.695 (1.90x; 3.37x), 0.852 (2.06x;
 // 3.03x), 1.053 (2.81x; 5.12x), 0.795 mm (2.01x; 3.12x); the rim at /m/ as before. With the matched points
-// slid to where the scans' texture matches the reference's (texture_slide.h): 0.647 (1.61x; 2.44x), 0.488
-// (1.33x; 2.36x), 0.622 (1.50x; 2.21x), 0.798 (2.13x; 3.88x), 0.571 mm (1.45x; 2.24x); the rim at /m/ as
+// slid to where the scans' texture matches the reference's (texture_slide.h): 0.647 (1.60x; 2.44x), 0.485
+// (1.33x; 2.35x), 0.621 (1.50x; 2.20x), 0.797 (2.12x; 3.87x), 0.572 mm (1.45x; 2.24x); the rim at /m/ as
 // before (the slide leaves the rim's entries alone).
 TEST_CASE("fast head motion (4x faster, twice as large): the whole pipeline against its truth") {
   check_variant({"fast head motion", 4.0, 2.0, 1.0});
@@ -127,8 +127,8 @@ TEST_CASE("a larger face (x 1.1): the whole pipeline against its truth") {
 // pose 13-45 mm off on the rigid markers (inlier RMS 2.5-3.1 mm against the 1 mm limit, on seeds 1-3), so
 // `densehead build` stopped and wrote nothing; x 1.15 refused /S/ the same way.
 TEST_CASE("a larger face (x 1.2): the whole pipeline against its truth, some scans fitted from a fallback pose") {
-  // Its floor from the true places is low (0.206 mm: these β nearly span the truth's motion), hence 3.88x;
-  // 2.13x its perfect-transfer floor (0.375 mm). KNOWN GAP: issue 13's 2x is not reached here (2.81x before
+  // Its floor from the true places is low (0.206 mm: these β nearly span the truth's motion), hence 3.87x;
+  // 2.12x its perfect-transfer floor (0.375 mm). KNOWN GAP: issue 13's 2x is not reached here (2.81x before
   // the texture slide). 807 of its moving vertices lie past every marker, where neither the markers nor
   // the scans' shapes say how far the skin went along itself, and the slide leaves a tenth of the moving
   // entries where they were (no patch that correlates: the inner lip's faint grain, the mouth's corners).

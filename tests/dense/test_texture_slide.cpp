@@ -1,8 +1,8 @@
 // The texture slide (offline/dense/texture_slide.h) on a sheet of skin seen by two scans that share nothing
 // but the skin: each has its own triangulation, its own UV atlas (the viewer's is turned and scaled against
 // the reference's) and its own texture image painted from the same albedo of the skin's material points, and
-// the viewer's sheet is stretched, sheared and moved. Entries put a known distance off their true places along
-// the skin must come back to them; a skin without colour, or a scan without texture, leaves them alone.
+// the viewer's sheet is stretched, sheared and moved. Entries put a known distance off their true places
+// along the skin must come back to them; a skin without colour, or a scan without texture, leaves them alone.
 #include <doctest/doctest.h>
 
 #include <Eigen/Dense>
@@ -43,8 +43,8 @@ struct SheetScan {
 };
 
 template <class Place>
-SheetScan sheet_scan(double spacing, double offset, const Eigen::Matrix2d& uv_map, const Eigen::Vector2d& uv_offset,
-                     int size, Place place, bool coloured = true) {
+SheetScan sheet_scan(double spacing, double offset, const Eigen::Matrix2d& uv_map,
+                     const Eigen::Vector2d& uv_offset, int size, Place place, bool coloured = true) {
   SheetScan s;
   const int n = static_cast<int>(std::floor(28.0 / spacing)) + 1;
   s.positions.resize(n * n, 3);
@@ -71,7 +71,8 @@ SheetScan sheet_scan(double spacing, double offset, const Eigen::Matrix2d& uv_ma
       const Eigen::Vector2d uv((x + 0.5) / size, (y + 0.5) / size);
       const double c = coloured ? albedo(to_material * (uv - uv_offset)) : 0.5;
       for (int k = 0; k < 3; ++k)
-        s.texture.pixels[(static_cast<size_t>(y) * size + x) * 3 + k] = static_cast<std::uint8_t>(std::lround(255 * c));
+        s.texture.pixels[(static_cast<size_t>(y) * size + x) * 3 + k] =
+            static_cast<std::uint8_t>(std::lround(255 * c));
     }
   return s;
 }
@@ -88,7 +89,9 @@ Eigen::Vector3d viewer_place(const Eigen::Vector2d& m) {
   return {p.x(), p.y(), 3 * std::exp(-m.squaredNorm() / 200) + 0.4};
 }
 
-TexturedScan textured(const SheetScan& s) { return {&s.positions, &s.triangles, &s.uvs, &s.corner_uvs, &s.texture}; }
+TexturedScan textured(const SheetScan& s) {
+  return {&s.positions, &s.triangles, &s.uvs, &s.corner_uvs, &s.texture};
+}
 
 struct Trial {
   MatchedVisemes matched;
@@ -148,8 +151,8 @@ Outcome measure(const Trial& t, const TextureSlideResult& r) {
 }
 
 const SheetScan& reference_scan() {
-  static const SheetScan s =
-      sheet_scan(0.7, 0.0, Eigen::Matrix2d::Identity() / 32.0, Eigen::Vector2d(0.5, 0.5), 256, reference_place);
+  static const SheetScan s = sheet_scan(0.7, 0.0, Eigen::Matrix2d::Identity() / 32.0,
+                                        Eigen::Vector2d(0.5, 0.5), 256, reference_place);
   return s;
 }
 
@@ -165,7 +168,8 @@ const SheetScan& viewer_scan() {
 
 }  // namespace
 
-TEST_CASE("texture slide: entries off along the skin come back to their true places, whatever each scan's atlas") {
+TEST_CASE(
+    "texture slide: entries off along the skin come back to their true places, whatever each scan's atlas") {
   const std::vector<TexturedScan> scans{textured(reference_scan()), textured(viewer_scan())};
   const TextureSlider slider(scans, 0, {}, 2);
   REQUIRE(slider.usable());
@@ -173,10 +177,11 @@ TEST_CASE("texture slide: entries off along the skin come back to their true pla
     Trial t = entries_off_by(reference_scan(), viewer_scan(), shift);
     const TextureSlideResult r = slider.slide(&t.matched, nullptr, 2);
     const Outcome o = measure(t, r);
-    std::printf("texture slide, entries %.1f mm off along the skin (%ld): %.3f mm RMS after, %.0f %% slid, "
-                "correlation %.3f -> %.3f, slid %.3f mm RMS\n",
-                shift, o.entries, o.rms_mm, 100 * o.slid_share, r.median_correlation_before[1],
-                r.median_correlation_after[1], r.slide_rms_mm[1]);
+    std::printf(
+        "texture slide, entries %.1f mm off along the skin (%ld): %.3f mm RMS after, %.0f %% slid, "
+        "correlation %.3f -> %.3f, slid %.3f mm RMS\n",
+        shift, o.entries, o.rms_mm, 100 * o.slid_share, r.median_correlation_before[1],
+        r.median_correlation_after[1], r.slide_rms_mm[1]);
     CHECK(t.before_rms_mm == doctest::Approx(shift).epsilon(0.05));
     CHECK(o.slid_share > 0.95);
     CHECK(o.rms_mm < 0.1 * shift + 0.03);
@@ -199,8 +204,8 @@ TEST_CASE("texture slide: the viewer's scan noisy along its normal, the entries 
   Trial t = entries_off_by(reference_scan(), noisy, 0.8);
   const TextureSlideResult r = TextureSlider(scans, 0, {}, 2).slide(&t.matched, nullptr, 2);
   const Outcome o = measure(t, r);
-  std::printf("texture slide, viewer noisy by 0.1 mm: %.3f mm RMS after (%.3f before), %.0f %% slid\n", o.rms_mm,
-              t.before_rms_mm, 100 * o.slid_share);
+  std::printf("texture slide, viewer noisy by 0.1 mm: %.3f mm RMS after (%.3f before), %.0f %% slid\n",
+              o.rms_mm, t.before_rms_mm, 100 * o.slid_share);
   CHECK(o.slid_share > 0.9);
   CHECK(o.rms_mm < 0.2);
 }
@@ -210,9 +215,10 @@ TEST_CASE("texture slide: nothing to match leaves every entry where it was") {
   const MatchedVisemes before = t.matched;
   auto unchanged = [&](const MatchedVisemes& m) { return m.positions[1] == before.positions[1]; };
   SUBCASE("a skin without colour") {
-    const SheetScan plain = sheet_scan(0.7, 0.0, Eigen::Matrix2d::Identity() / 32.0, Eigen::Vector2d(0.5, 0.5), 64,
-                                       reference_place, false);
-    const TextureSlideResult r = TextureSlider({textured(plain), textured(viewer_scan())}, 0, {}, 2).slide(&t.matched);
+    const SheetScan plain = sheet_scan(0.7, 0.0, Eigen::Matrix2d::Identity() / 32.0,
+                                       Eigen::Vector2d(0.5, 0.5), 64, reference_place, false);
+    const TextureSlideResult r =
+        TextureSlider({textured(plain), textured(viewer_scan())}, 0, {}, 2).slide(&t.matched);
     CHECK(unchanged(t.matched));
     CHECK(r.kept[1] == 0);
     long no_patch = 0;
@@ -222,7 +228,8 @@ TEST_CASE("texture slide: nothing to match leaves every entry where it was") {
   SUBCASE("a viewer without texture") {
     SheetScan bare = viewer_scan();
     bare.texture = {};
-    const TextureSlideResult r = TextureSlider({textured(reference_scan()), textured(bare)}, 0, {}, 2).slide(&t.matched);
+    const TextureSlideResult r =
+        TextureSlider({textured(reference_scan()), textured(bare)}, 0, {}, 2).slide(&t.matched);
     CHECK(unchanged(t.matched));
     CHECK(r.tried[1] == 0);
   }
