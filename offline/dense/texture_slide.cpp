@@ -49,6 +49,10 @@ struct GreyImage {
   }
   // Bilinear value at texel coordinates (x, y), and its gradient (per texel).
   double sample(double x, double y, Eigen::Vector2d* gradient) const {
+    // Far outside the image (or not a number) is the border's colour: the clamp below keeps the casts
+    // defined.
+    x = std::isfinite(x) ? std::clamp(x, -1.0, width + 1.0) : 0.0;
+    y = std::isfinite(y) ? std::clamp(y, -1.0, height + 1.0) : 0.0;
     const double fx = x - 0.5, fy = y - 0.5;
     const double x0 = std::floor(fx), y0 = std::floor(fy);
     const double ax = fx - x0, ay = fy - y0;
@@ -389,8 +393,8 @@ Eigen::Matrix2d local_stretch(const ReferencePatch& p, const TargetFrame& t,
     qo += q * o.transpose();
     ++count;
   }
-  if (count < 3) return Eigen::Matrix2d::Identity();
   const double ridge = 0.1 * oo.trace() / 2;
+  if (count < 3 || !(ridge > 1e-12)) return Eigen::Matrix2d::Identity();
   const Eigen::Matrix2d B =
       (qo + ridge * Eigen::Matrix2d::Identity()) * (oo + ridge * Eigen::Matrix2d::Identity()).inverse();
   return B;
