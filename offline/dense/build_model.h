@@ -3,8 +3,9 @@
 //   markers ─ compute_sparse_modes (sparse/) ─▶ SparseModel ─ triangulate (or a file) ─▶ sparse mesh
 //   scans ─ fit_sparse_model_to_scan (per scan, in parallel) ─▶ T, α per viseme ─ the painted dots in
 //   the scans' textures (detect_marker_dots, fit_sparse_model_to_dots) ─▶ α, sparse mesh ─ register (T⁻¹) ─▶
-//   transfer_visemes (reference = --reference) ─▶ matched visemes ─ densify (β = α) ─▶ dense mean + modes
-//   ─ the lip band's and the uncovered skin's entries from that model (first_model_entries), densify again
+//   transfer_visemes (reference = --reference) ─▶ matched visemes ─ slid by the scans' textures
+//   (TextureSlider) ─ densify (β = α) ─▶ dense mean + modes ─ the lip band's and the uncovered skin's
+//   entries from that model (first_model_entries), slid the same way, densify again
 //   ─▶ DenseModel (reference topology, UVs, texture; normal deltas per mode) + leave-one-viseme-out errors
 //   + the mouth opening of every viseme rebuilt through the model beside its scan's (mouth_opening.h).
 //
