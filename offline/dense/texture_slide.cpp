@@ -139,7 +139,7 @@ struct ScanView {
   TexturedScan scan;  // a copy of the pointers: the meshes must outlive the slider, the list need not
   bool usable = false;
   std::unique_ptr<TriangleBvh> bvh;
-  RowMatrixX3f normals, smooth_normals;
+  RowMatrixX3f smooth_normals;  // vertex normals averaged over 3 rings (as the transfer's)
   std::unique_ptr<UvLocator> locator;
   double texels_per_mm = 0;  // the median over the triangles
   std::vector<GreyImage> levels;
@@ -198,8 +198,7 @@ ScanView view_of(const TexturedScan& s, const TextureSlideOptions& opt) {
     for (int c = 0; c < 3; ++c) v.vertex_uv[T(f, c)] = v.locator->uv(static_cast<int>(f))[c];
   v.neighbours = vertex_neighbours(T, X.rows());
   v.bvh = std::make_unique<TriangleBvh>(X, T);
-  v.normals = vertex_normals(X, T);
-  v.smooth_normals = smoothed_vertex_normals(T, v.normals, 3);
+  v.smooth_normals = smoothed_vertex_normals(T, vertex_normals(X, T), 3);
   v.usable = true;
   return v;
 }
