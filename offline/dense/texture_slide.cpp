@@ -47,20 +47,41 @@ struct GreyImage {
     y = std::clamp(y, 0, height - 1);
     return px[static_cast<size_t>(y) * width + x];
   }
+};
+
+// A grey image to sample: its border repeated twice around it, so that the bilinear lookups that the
+// slide makes by the million read it without clamping each texel (the same values as clamping would).
+class SampledImage {
+ public:
+  SampledImage() = default;
+  explicit SampledImage(const GreyImage& g)
+      : width_(g.width), height_(g.height), stride_(g.width + 2 * kBorder) {
+    px_.resize(static_cast<size_t>(stride_) * (height_ + 2 * kBorder));
+    for (int y = -kBorder; y < height_ + kBorder; ++y)
+      for (int x = -kBorder; x < width_ + kBorder; ++x)
+        px_[static_cast<size_t>(y + kBorder) * stride_ + (x + kBorder)] = g.at(x, y);
+  }
   // Bilinear value at texel coordinates (x, y), and its gradient (per texel).
   double sample(double x, double y, Eigen::Vector2d* gradient) const {
-    // Far outside the image (or not a number) is the border's colour: the clamp below keeps the casts
-    // defined.
-    x = std::isfinite(x) ? std::clamp(x, -1.0, width + 1.0) : 0.0;
-    y = std::isfinite(y) ? std::clamp(y, -1.0, height + 1.0) : 0.0;
+    // Far outside the image (or not a number) is the border's colour: the clamp keeps every lookup within
+    // the repeated border.
+    x = std::isfinite(x) ? std::clamp(x, -1.0, width_ + 1.0) : 0.0;
+    y = std::isfinite(y) ? std::clamp(y, -1.0, height_ + 1.0) : 0.0;
     const double fx = x - 0.5, fy = y - 0.5;
     const double x0 = std::floor(fx), y0 = std::floor(fy);
     const double ax = fx - x0, ay = fy - y0;
-    const int ix = static_cast<int>(x0), iy = static_cast<int>(y0);
-    const double p00 = at(ix, iy), p10 = at(ix + 1, iy), p01 = at(ix, iy + 1), p11 = at(ix + 1, iy + 1);
+    // x0 ∈ [−2, width]: with the border, texels x0 and x0 + 1 both lie in the padded row.
+    const float* row = &px_[static_cast<size_t>(static_cast<int>(y0) + kBorder) * stride_ +
+                            (static_cast<int>(x0) + kBorder)];
+    const double p00 = row[0], p10 = row[1], p01 = row[stride_], p11 = row[stride_ + 1];
     *gradient = {(1 - ay) * (p10 - p00) + ay * (p11 - p01), (1 - ax) * (p01 - p00) + ax * (p11 - p10)};
     return (1 - ay) * ((1 - ax) * p00 + ax * p10) + ay * ((1 - ax) * p01 + ax * p11);
   }
+
+ private:
+  static constexpr int kBorder = 2;
+  int width_ = 0, height_ = 0, stride_ = 0;
+  std::vector<float> px_;
 };
 
 GreyImage grey(const Image& image) {
@@ -77,19 +98,39 @@ GreyImage grey(const Image& image) {
   return g;
 }
 
-// One box filter of `width` texels (odd) along rows (step 1) or columns (step = width of the image), by a
-// running sum, the borders clamped: its cost does not grow with the width.
-void box_pass(const std::vector<float>& in, std::vector<float>* out, int lines, int length, int line_step,
-              int step, int width) {
+// One box filter of `width` texels (odd) along each row, by a running sum, the borders clamped: its cost
+// does not grow with the width.
+void box_rows(const std::vector<float>& in, std::vector<float>* out, int rows, int length, int width) {
   const int r = width / 2;
-  for (int line = 0; line < lines; ++line) {
-    const size_t base = static_cast<size_t>(line) * line_step;
-    auto at = [&](int i) { return in[base + static_cast<size_t>(std::clamp(i, 0, length - 1)) * step]; };
+  for (int row = 0; row < rows; ++row) {
+    const float* line = &in[static_cast<size_t>(row) * length];
+    float* to = &(*out)[static_cast<size_t>(row) * length];
+    auto at = [&](int i) { return line[std::clamp(i, 0, length - 1)]; };
     double sum = 0;
     for (int i = -r; i <= r; ++i) sum += at(i);
     for (int i = 0; i < length; ++i) {
-      (*out)[base + static_cast<size_t>(i) * step] = static_cast<float>(sum / width);
+      to[i] = static_cast<float>(sum / width);
       sum += at(i + r + 1) - at(i - r);
+    }
+  }
+}
+
+// The same box filter down each column, every column's running sum carried at once so that the image is
+// read row by row (walking one column at a time misses the cache on every texel of a 1024² image).
+void box_columns(const std::vector<float>& in, std::vector<float>* out, int rows, int length, int width) {
+  const int r = width / 2;
+  auto row_at = [&](int i) { return &in[static_cast<size_t>(std::clamp(i, 0, rows - 1)) * length]; };
+  std::vector<double> sum(length, 0.0);
+  for (int i = -r; i <= r; ++i) {
+    const float* line = row_at(i);
+    for (int x = 0; x < length; ++x) sum[x] += line[x];
+  }
+  for (int y = 0; y < rows; ++y) {
+    float* to = &(*out)[static_cast<size_t>(y) * length];
+    const float *enter = row_at(y + r + 1), *leave = row_at(y - r);
+    for (int x = 0; x < length; ++x) {
+      to[x] = static_cast<float>(sum[x] / width);
+      sum[x] += enter[x] - leave[x];
     }
   }
 }
@@ -127,8 +168,8 @@ GreyImage blurred(const GreyImage& in, double sigma) {
   GreyImage out = in;
   std::vector<float> tmp(in.px.size());
   for (int pass = 0; pass < 3; ++pass) {
-    box_pass(out.px, &tmp, in.height, in.width, in.width, 1, width);
-    box_pass(tmp, &out.px, in.width, in.height, 1, in.width, width);
+    box_rows(out.px, &tmp, in.height, in.width, width);
+    box_columns(tmp, &out.px, in.height, in.width, width);
   }
   return out;
 }
@@ -142,7 +183,7 @@ struct ScanView {
   RowMatrixX3f smooth_normals;  // vertex normals averaged over 3 rings (as the transfer's)
   std::unique_ptr<UvLocator> locator;
   double texels_per_mm = 0;  // the median over the triangles
-  std::vector<GreyImage> levels;
+  std::vector<SampledImage> levels;
   std::vector<std::vector<int>> neighbours;  // V: one ring
   std::vector<Eigen::Vector2d> vertex_uv;    // V, texels (a vertex's first corner's)
 
@@ -192,7 +233,7 @@ ScanView view_of(const TexturedScan& s, const TextureSlideOptions& opt) {
   const double texel_mm = mm_per_texel[mm_per_texel.size() / 2];
   v.texels_per_mm = 1 / texel_mm;
   const GreyImage g = grey(*s.texture);
-  for (const TextureLevel& l : opt.levels) v.levels.push_back(blurred(g, l.blur_mm / texel_mm));
+  for (const TextureLevel& l : opt.levels) v.levels.emplace_back(blurred(g, l.blur_mm / texel_mm));
   v.vertex_uv.assign(X.rows(), Eigen::Vector2d::Zero());
   for (Eigen::Index f = F - 1; f >= 0; --f)
     for (int c = 0; c < 3; ++c) v.vertex_uv[T(f, c)] = v.locator->uv(static_cast<int>(f))[c];
@@ -220,7 +261,14 @@ bool local_uv_map(const ScanView& scan, const std::vector<int>& seeds, const Eig
   std::vector<int> found(seeds);
   std::sort(found.begin(), found.end());
   found.erase(std::unique(found.begin(), found.end()), found.end());
-  auto known = [&](int b) { return std::find(found.begin(), found.end(), b) != found.end(); };
+  // Which vertices `found` holds, by a stamp per vertex rather than a search of the list (up to 128 of
+  // them, for each of their neighbours). One set of stamps per worker thread, kept between calls.
+  thread_local std::vector<std::uint32_t> stamps;
+  thread_local std::uint32_t stamp = 0;
+  if (stamps.size() < static_cast<size_t>(X.rows())) stamps.assign(X.rows(), 0), stamp = 0;
+  if (++stamp == 0) std::fill(stamps.begin(), stamps.end(), 0), stamp = 1;
+  for (int v : found) stamps[v] = stamp;
+  auto known = [&](int b) { return stamps[b] == stamp; };
   // Ring by ring from the seeds, up to kMaxUvVertices (a dense scan's patch holds hundreds, which would cost
   // more than they add); where the scan is coarse, the radius grows until the fit has enough vertices.
   for (int grow = 0; grow < 4 && found.size() < kMinUvVertices; ++grow, radius *= 1.5) {
@@ -237,6 +285,7 @@ bool local_uv_map(const ScanView& scan, const std::vector<int>& seeds, const Eig
               kSeamStretch * scan.texels_per_mm * edge_mm + 1)
             continue;
           found.push_back(b);
+          stamps[b] = stamp;
           next.push_back(b);
         }
       frontier = std::move(next);
@@ -417,7 +466,7 @@ double correlate(const ReferencePatch& p, const TargetFrame& t, const ScanView& 
     value_heap.resize(n), d_heap.resize(n);
     value = value_heap.data(), d = d_heap.data();
   }
-  const GreyImage& image = scan.levels[level];
+  const SampledImage& image = scan.levels[level];
   const Eigen::Vector2d centre = t.uv + t.to_uv * slide;
   const Eigen::Matrix2d to_uv_stretch = t.to_uv * t.stretch;
   double mean = 0;
