@@ -436,14 +436,25 @@ std::string transfer_line(const BuildResult& r) {
   return buf;
 }
 
+// ", N of them left out (…)" when drop_uncorrelated took some out of the second pass's entries.
+std::string left_out_text(const TextureSlideResult& t) {
+  long n = 0;
+  for (long c : t.left_out) n += c;
+  return n > 0
+             ? ", " + std::to_string(n) + " of them left out (their texture matches the reference's nowhere)"
+             : std::string();
+}
+
 std::string texture_slide_line(const BuildResult& r) {
   const TextureSlideResult& t = r.texture_slide;
-  long kept = 0, entries = 0;
+  long kept = 0, entries = 0, left_out = 0;
   double sq = 0, before = 0, after = 0;
   int textured = 0, untextured = 0;
   for (size_t j = 0; j < t.kept.size(); ++j) {
     if (static_cast<int>(j) == r.reference) continue;
     for (std::uint8_t p : r.matched.present[j]) entries += p;
+    left_out += t.left_out[j];
+    entries += t.left_out[j];  // present before they were taken out
     kept += t.kept[j];
     sq += t.slide_rms_mm[j] * t.slide_rms_mm[j] * static_cast<double>(t.kept[j]);
     before += t.median_correlation_before[j];
@@ -459,6 +470,8 @@ std::string texture_slide_line(const BuildResult& r) {
       std::sqrt(sq / static_cast<double>(std::max(1L, kept))), before / std::max(1, textured),
       after / std::max(1, textured));
   std::string line = buf;
+  if (left_out > 0)
+    line += "; " + std::to_string(left_out) + " left out (their texture matches the reference's nowhere)";
   if (untextured > 0)
     line += "; " + std::to_string(untextured) + " scans with nothing to match (no texture or UVs)";
   return line;
@@ -524,6 +537,7 @@ void texture_slide_stage(const TextureSlider& slider, const std::string& referen
                          std::chrono::steady_clock::time_point t0, BuildResult* r) {
   if (slider.usable()) {
     r->texture_slide = slider.slide(&r->matched, nullptr, opt.threads);
+    drop_uncorrelated(opt.texture_slide, &r->texture_slide, &r->matched);
     log.say(texture_slide_line(*r) + log.done("texture slide", t0));
   } else if (opt.texture_slide.enabled) {
     log.say("texture slide: none (the reference scan " + reference_name + " has no texture or no UVs)");
@@ -562,6 +576,7 @@ void second_pass_stage(const Eigen::MatrixXd& alpha, const std::vector<TransferV
     for (size_t v = 0; v < old.size(); ++v)
       old[v] = !r->matched.inner_lip[v] && (r->dense.solved[v] || (min_motion > 0 && reach[v] < min_motion));
     r->second_pass_texture_slide = slider.slide(&r->matched, &old, opt.threads);
+    drop_uncorrelated(opt.texture_slide, &r->second_pass_texture_slide, &r->matched);
   }
   r->dense = densify(r->matched, alpha, r->reference_head, ref_tris, r->densify_options);
   r->second_pass_band = found.band;
@@ -573,8 +588,8 @@ void second_pass_stage(const Eigen::MatrixXd& alpha, const std::vector<TransferV
     return std::string(buf);
   };
   log.say("second pass from the first model: " + counted("lip band", found.band) + ", " +
-          counted("past the solved region", found.past_solved) + "; " + densify_line(r->dense) +
-          log.done("second pass", t0));
+          counted("past the solved region", found.past_solved) + left_out_text(r->second_pass_texture_slide) +
+          "; " + densify_line(r->dense) + log.done("second pass", t0));
 }
 
 // Stage 7a: the painted dots filled with skin in the model's texture (marker_paint_removal.h).

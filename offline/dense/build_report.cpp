@@ -211,19 +211,22 @@ json triangulation_json(const BuildResult& r) {
 }
 
 // One viseme's entries slid by their texture (texture_slide.h), the transfer's and the second pass's: how
-// many were looked at and slid, how far, and how well their patches correlated before and after (medians).
+// many were looked at, slid and left out (they correlated nowhere), how far they slid, and how well their
+// patches correlated before and after (medians).
 json texture_slide_json(const BuildResult& r, size_t j) {
-  long looked = 0, slid = 0;
+  long looked = 0, slid = 0, left_out = 0;
   double sq = 0;
   for (const TextureSlideResult* t : {&r.texture_slide, &r.second_pass_texture_slide}) {
     if (j >= t->kept.size()) continue;
     looked += t->tried[j];
     slid += t->kept[j];
+    if (j < t->left_out.size()) left_out += t->left_out[j];
     sq += t->slide_rms_mm[j] * t->slide_rms_mm[j] * static_cast<double>(t->kept[j]);
   }
   const bool any = j < r.texture_slide.kept.size();
   return {{"looked_at", looked},
           {"slid", slid},
+          {"left_out", left_out},
           {"rms_mm", slid > 0 ? std::sqrt(sq / static_cast<double>(slid)) : 0.0},
           {"correlation_before", any ? r.texture_slide.median_correlation_before[j] : 0.0},
           {"correlation_after", any ? r.texture_slide.median_correlation_after[j] : 0.0}};

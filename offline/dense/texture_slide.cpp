@@ -674,6 +674,7 @@ TextureSlideResult TextureSlider::slide(MatchedVisemes* matched, const std::vect
   result.correlation.assign(d, std::vector<float>(V, std::numeric_limits<float>::quiet_NaN()));
   result.tried.assign(d, 0);
   result.kept.assign(d, 0);
+  result.left_out.assign(d, 0);
   result.slide_rms_mm.assign(d, 0);
   result.median_correlation_before.assign(d, 0);
   result.median_correlation_after.assign(d, 0);
@@ -733,6 +734,23 @@ TextureSlideResult TextureSlider::slide(MatchedVisemes* matched, const std::vect
     result.median_correlation_after[j] = median(after);
   }
   return result;
+}
+
+void drop_uncorrelated(const TextureSlideOptions& options, TextureSlideResult* slid,
+                       MatchedVisemes* matched) {
+  const size_t d = std::min(slid->outcome.size(), matched->present.size());
+  slid->left_out.assign(slid->outcome.size(), 0);
+  if (!options.drop_uncorrelated) return;
+  for (size_t j = 0; j < d; ++j)
+    for (size_t v = 0; v < slid->outcome[j].size() && v < matched->present[j].size(); ++v) {
+      const bool inner_lip = v < matched->inner_lip.size() && matched->inner_lip[v];
+      // `correlation` holds the entry's own where it was not slid: below the threshold, it never matched.
+      if (inner_lip || !matched->present[j][v] || slid->outcome[j][v] != TextureSlideOutcome::Uncorrelated ||
+          !(slid->correlation[j][v] < options.min_correlation))
+        continue;
+      matched->present[j][v] = 0;
+      ++slid->left_out[j];
+    }
 }
 
 }  // namespace dh

@@ -72,6 +72,15 @@ struct TextureSlideOptions {
   // a grey level or two over a patch (8-bit): at 0.004 most of it stayed (the moving region's entries 0.842
   // → 0.823 mm from their true places), at 0.002 0.800, at 0.001 and 0.0005 0.782 mm.
   double min_contrast = 0.0005;
+  // An entry whose patch correlates with the reference's neither where it lies nor wherever it slides is
+  // left out of the densification (drop_uncorrelated), but on the inner lip, whose faint grain seldom
+  // correlates and whose vertices have no other skin to be solved from. Measured (issue 13; moving region,
+  // sample / unseen-lips / face × 1.2; the whole sequence's lip error): kept 0.643 / 0.670 / 0.797 mm,
+  // 1.884 mm; left out from the second pass only 0.643 / 0.668 / 0.775, 1.884; from both passes 0.643 /
+  // 0.663 / 0.716, 1.846 mm (those entries were 2.1–2.3 mm from their true places at × 1.2); the inner lip's
+  // too 0.643 / 0.661 / 0.713, but 1.967 mm. A second, wider search (±3 mm) for the uncorrelated ones instead
+  // of leaving them out found false matches past 4 mm, and beside the lips they raised the lip error.
+  bool drop_uncorrelated = true;
 };
 
 // A scan as the slide sees it: positions in the head frame (mm), its triangles, UVs (per vertex, or per
@@ -99,6 +108,7 @@ struct TextureSlideResult {
   std::vector<std::vector<TextureSlideOutcome>> outcome;  // d × V
   std::vector<std::vector<float>> correlation;  // d × V: ZNCC where the entry ends (NaN: not looked at)
   std::vector<long> tried, kept;                // d: entries looked at, and slid
+  std::vector<long> left_out;                   // d: entries drop_uncorrelated took out (0 until then)
   std::vector<double> slide_rms_mm;             // d: RMS slide of the kept ones
   std::vector<double> median_correlation_before, median_correlation_after;  // d: ZNCC of the kept ones
 };
@@ -129,5 +139,10 @@ class TextureSlider {
   TextureSlideOptions options_;
   std::unique_ptr<Views> views_;
 };
+
+// Takes out of `matched` the entries that `slid` found uncorrelated both where they lay and wherever they
+// slid (TextureSlideOptions::drop_uncorrelated), the inner lip's aside, and counts them in slid->left_out.
+// A vertex left with no entry is solved from its neighbours and the prior (densify.h).
+void drop_uncorrelated(const TextureSlideOptions& options, TextureSlideResult* slid, MatchedVisemes* matched);
 
 }  // namespace dh

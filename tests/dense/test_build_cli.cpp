@@ -364,10 +364,18 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
       CHECK(texture["rms_mm"].get<double>() > 0.05);
       CHECK(texture["rms_mm"].get<double>() < 1.5);
       CHECK(texture["correlation_after"].get<double>() > texture["correlation_before"].get<double>());
+      // A few left out, their patches correlating nowhere (0.6 % of the entries looked at in `densehead
+      // demo`).
+      CHECK(texture["left_out"].get<long>() >= 0);
+      CHECK(texture["left_out"].get<long>() < texture["looked_at"].get<long>() / 10);
+      CHECK(texture["slid"].get<long>() + texture["left_out"].get<long>() <=
+            texture["looked_at"].get<long>());
     } else {
       CHECK(texture["looked_at"].get<long>() == 0);
+      CHECK(texture["left_out"].get<long>() == 0);
     }
     CHECK(w["texture_slide"]["slid"].get<long>() == 0);
+    CHECK(w["texture_slide"]["left_out"].get<long>() == 0);
     CHECK_FALSE(w["marker_dots"]["used"].get<bool>());
     CHECK(w["alpha"] == w["marker_dots"]["surface_fit_alpha"]);
     for (size_t k = 0; k < v["alpha"].size(); ++k)

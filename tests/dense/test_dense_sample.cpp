@@ -269,9 +269,10 @@ TEST_CASE("sample dataset: the lips close at /m/ and the mouth rim reaches its t
 TEST_CASE("sample dataset: dense error at the same physical points over the moving region, against the floor") {
   const Sample& s = sample();
   const CorrespondenceMeasures c = report_correspondence(s, true_viseme_locations(s), "sample");
-  // Issue 13's target is 2x the floor: reached. Measured: 0.643 mm RMS over 3606 moving vertices (0.377
-  // along the normal, 0.521 sliding); the perfect-transfer floor (perfect_transfer_points: the scans as they
-  // are) 0.416 mm, 1.54x; the floor from the true places (scans without noise) 0.284 mm, 2.26x. Our
+  // Issue 13's target is 2x the floor: reached. Measured: 0.643 mm RMS over 3606 moving vertices (0.381
+  // along the normal, 0.518 sliding); the perfect-transfer floor (perfect_transfer_points: the scans as they
+  // are) 0.416 mm, 1.55x; the floor from the true places (scans without noise) 0.284 mm, 2.27x (0.377 /
+  // 0.521 before the entries whose texture correlated nowhere were left out, texture_slide.h). Our
   // densification handed a perfect transfer's points reaches 0.57 mm (the ladder). 0.842 mm (0.387 / 0.748),
   // 2.02x, 2.97x, before the matched points slid to where the scans' texture matches the reference's
   // (texture_slide.h); 0.850 mm (2.04x) before
@@ -293,7 +294,8 @@ TEST_CASE("sample dataset: dense error at the same physical points over the movi
   CHECK(c.rms_mm <= 0.68);
   CHECK(c.transfer_ratio() <= 1.62);
   CHECK(c.ratio() <= 2.38);
-  // Leave-one-viseme-out (issue 13's held-out form): 0.740 mm (0.897 before the texture slide, 0.903 before
+  // Leave-one-viseme-out (issue 13's held-out form): 0.738 mm (0.740 before the uncorrelated entries were
+  // left out, 0.897 before the texture slide, 0.903 before
   // the normal slide) over the 86 % of the moving entries that the
   // held-out models solved (they carry nothing past their solved region; 0.921 over 92 % before the normal
   // agreement test, which leaves more vertices to the second pass; 0.947 with the 10 mm band).
@@ -614,7 +616,8 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   // errors (median 0.6-1.0 mm) take it to 1.15 mm. Random scan noise explains about a quarter of that last
   // step (0.3 mm added to the true points gives 0.84 mm); the rest is systematic, and transferring from the
   // visemes' true marker positions does not remove it (tried: 1.04-1.28 mm).
-  // Today: RMS 0.450 mm over 10383 covered vertices, ratio 68 (0.606 over 10375 before the texture slide,
+  // Today: RMS 0.447 mm over 10345 covered vertices, ratio 68 (0.450 over 10383 before the entries whose
+  // texture correlated nowhere were left out, 0.606 over 10375 before the texture slide,
   // texture_slide.h; 0.608 over 10373 before the slide towards the
   // scans' expected normals, 0.644 over 10379 before the lines from the
   // markers' gradients and the normal agreement test; 0.640 with the 10 mm lip band; 0.738 over 5713 before
@@ -623,15 +626,14 @@ TEST_CASE("sample dataset: whole sequence from the other capture vs an oracle de
   CHECK(rms < 0.48);
   CHECK(ratio < 75);
   // Issue 13's target, the lip error at least halved (5.6 mm when it was filed, 5.53 before the lip band
-  // followed the rim): 1.884 mm (1.994 before the texture slide, texture_slide.h; 2.001 before the slide
-  // towards the scans' expected normals; with every
-  // slide step crossing the scan again 2.015, 2.07 with the lip band's entries slid too, 2.14 with that and
-  // without the densification's residual test; 2.04 before the
-  // normal agreement test; since the band is 0.26 of the
-  // mouth's width, 11.8 mm: 2.14 at 10 mm, 2.12
-  // before the lip band's second pass, 2.18 before the tangent planes, 2.72 before the painted dots; 2.77
-  // with the membrane fill of the band alone, 2.97 with the thin plate alone).
-  CHECK(lip_max_sum / F <= 1.96);
+  // followed the rim): 1.846 mm (1.884 before the entries whose texture correlated nowhere were left out,
+  // 1.967 if the inner lip's were too; 1.994 before the texture slide, texture_slide.h; 2.001 before the
+  // slide towards the scans' expected normals; with every slide step crossing the scan again 2.015, 2.07 with
+  // the lip band's entries slid too, 2.14 with that and without the densification's residual test; 2.04
+  // before the normal agreement test; since the band is 0.26 of the mouth's width, 11.8 mm: 2.14 at 10
+  // mm, 2.12 before the lip band's second pass, 2.18 before the tangent planes, 2.72 before the painted
+  // dots; 2.77 with the membrane fill of the band alone, 2.97 with the thin plate alone).
+  CHECK(lip_max_sum / F <= 1.92);
 }
 
 // The coverage border (densify.h): past the solved vertices the displacement is extended by the screened

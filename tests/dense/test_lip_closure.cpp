@@ -118,34 +118,34 @@ TEST_CASE("unseen-lips variant with the lip-spanning triangles kept: /m/ closes 
 
 TEST_CASE("unseen-lips variant: dense error at the same physical points over the moving region, against the floor") {
   const CorrespondenceMeasures c = report_correspondence(variant(), true_viseme_locations(variant()), "unseen-lips variant");
-  // Issue 13's target is 2x the floor: reached. Measured: 0.670 mm RMS (0.353 along the normal, 0.569
-  // sliding), the perfect-transfer floor (the scans as they are) 0.384 mm, 1.74x; the floor from the true
-  // places 0.236 mm, 2.83x; worst viseme /f/ 1.21 mm. Before the matched points slid to where the scans'
-  // texture matches the reference's (texture_slide.h): 0.914 mm (0.369 / 0.836), 2.38x, 3.87x, /u/ 1.37 mm.
-  // Before the matched points slid towards where the scans
-  // face the expected way (normal_slide.h): 0.932 mm, 2.42x, 3.95x, /u/ 1.79 mm. Before the lines from the
-  // markers' gradients and the normal agreement test (normal_transfer.h; the test alone did most of
-  // it): 1.081 mm, 2.81x, 4.57x. With the lip band 10 mm wide instead of 0.26 of the mouth's width: 1.137 mm
-  // (0.460 / 1.040), 2.96x, 4.81x (the skin 5-10 mm from the rim 1.95 mm off, now 1.6; the band's fill took
-  // after the transfer's entries beyond it, 1.53 mm off); our densification handed a perfect transfer's
-  // points 0.556 mm; the entries 1.12 mm from their true places, 98 % present. 1.148 mm
-  // before the second pass looked for the skin past the solved region (first_model_entries.h). Before the
-  // extension past the solved region (densify.h; the 10 mm fall-off): 1.266 mm (0.553 / 1.139), 5.36x;
-  // ladder then: true points at the transferred entries 0.789, every entry present 0.529, no prior 0.238;
-  // the entries 1.13 mm from their true places, 90 % present (the lip band's from the first model included,
-  // first_model_entries.h). Before that second pass: 1.324 mm, 5.60x.
-  // Before the matched points went onto the scans' tangent planes and the rim snapped to its predicted point
-  // (normal_transfer.h): 1.424 mm (1.220 sliding), 6.02x, the entries 1.11 mm off.
-  // Before the scans' α and sparse meshes came from the painted dots (marker_dot_fit.h): 1.734 mm, floor
-  // 0.519 mm, 3.34x: the error fell by a fifth, the floor (eq. 3 with this build's β) by half. 1.852 mm
-  // while the band cast rays; before the band and the extrapolated coverage edge: 2.580 mm, 4.97x.
+  // Issue 13's target is 2x the floor: reached. Measured: 0.663 mm RMS (0.354 along the normal, 0.560
+  // sliding), the perfect-transfer floor (the scans as they are) 0.384 mm, 1.72x; the floor from the true
+  // places 0.236 mm, 2.80x; worst viseme /f/ 1.21 mm (0.670 mm, 1.74x, 2.83x before the entries whose
+  // texture correlated nowhere were left out, texture_slide.h). Before the matched points slid to where the
+  // scans' texture matches the reference's (texture_slide.h): 0.914 mm (0.369 / 0.836), 2.38x, 3.87x,
+  // /u/ 1.37 mm. Before the matched points slid towards where the scans face the expected way
+  // (normal_slide.h): 0.932 mm, 2.42x, 3.95x, /u/ 1.79 mm. Before the lines from the markers' gradients and
+  // the normal agreement test (normal_transfer.h; the test alone did most of it): 1.081 mm, 2.81x, 4.57x.
+  // With the lip band 10 mm wide instead of 0.26 of the mouth's width: 1.137 mm (0.460 / 1.040), 2.96x, 4.81x
+  // (the skin 5-10 mm from the rim 1.95 mm off, now 1.6; the band's fill took after the transfer's entries
+  // beyond it, 1.53 mm off); our densification handed a perfect transfer's points 0.556 mm; the entries 1.12
+  // mm from their true places, 98 % present. 1.148 mm before the second pass looked for the skin past the
+  // solved region (first_model_entries.h). Before the extension past the solved region (densify.h; the 10 mm
+  // fall-off): 1.266 mm (0.553 / 1.139), 5.36x; ladder then: true points at the transferred entries 0.789,
+  // every entry present 0.529, no prior 0.238; the entries 1.13 mm from their true places, 90 % present (the
+  // lip band's from the first model included, first_model_entries.h). Before that second pass: 1.324
+  // mm, 5.60x. Before the matched points went onto the scans' tangent planes and the rim snapped to its
+  // predicted point (normal_transfer.h): 1.424 mm (1.220 sliding), 6.02x, the entries 1.11 mm off. Before the
+  // scans' α and sparse meshes came from the painted dots (marker_dot_fit.h): 1.734 mm, floor 0.519
+  // mm, 3.34x: the error fell by a fifth, the floor (eq. 3 with this build's β) by half. 1.852 mm while the
+  // band cast rays; before the band and the extrapolated coverage edge: 2.580 mm, 4.97x.
   CHECK(c.moving > 1000);
   CHECK(c.rms_mm <= 0.70);
-  CHECK(c.transfer_ratio() <= 1.82);
-  CHECK(c.ratio() <= 2.95);
-  // Leave-one-viseme-out: 0.758 mm (0.949 before the texture slide, 0.959 before the normal slide) over the
-  // 86 % of the moving entries the held-out models solved (1.121 over 91 % before the normal agreement
-  // test, 1.170 with the 10 mm band).
+  CHECK(c.transfer_ratio() <= 1.80);
+  CHECK(c.ratio() <= 2.92);
+  // Leave-one-viseme-out: 0.754 mm (0.758 before the uncorrelated entries were left out, 0.949 before the
+  // texture slide, 0.959 before the normal slide) over the 86 % of the moving entries the held-out models
+  // solved (1.121 over 91 % before the normal agreement test, 1.170 with the 10 mm band).
   CHECK(c.held_out_rms_mm >= c.rms_mm);
   CHECK(c.held_out_rms_mm <= 0.80);
 }

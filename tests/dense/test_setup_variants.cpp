@@ -110,7 +110,9 @@ void check_variant(const Variant& v) {
 // 3.03x), 1.053 (2.81x; 5.12x), 0.795 mm (2.01x; 3.12x); the rim at /m/ as before. With the matched points
 // slid to where the scans' texture matches the reference's (texture_slide.h): 0.647 (1.60x; 2.44x), 0.485
 // (1.33x; 2.35x), 0.621 (1.50x; 2.20x), 0.797 (2.12x; 3.87x), 0.572 mm (1.45x; 2.24x); the rim at /m/ as
-// before (the slide leaves the rim's entries alone).
+// before (the slide leaves the rim's entries alone). With the entries whose texture correlated nowhere left
+// out (texture_slide.h): 0.650 (1.61x; 2.45x), 0.485 (1.33x; 2.35x), 0.622 (1.50x; 2.21x), 0.716 (1.91x;
+// 3.48x), 0.570 mm (1.44x; 2.24x).
 TEST_CASE("fast head motion (4x faster, twice as large): the whole pipeline against its truth") {
   check_variant({"fast head motion", 4.0, 2.0, 1.0});
 }
@@ -127,12 +129,12 @@ TEST_CASE("a larger face (x 1.1): the whole pipeline against its truth") {
 // pose 13-45 mm off on the rigid markers (inlier RMS 2.5-3.1 mm against the 1 mm limit, on seeds 1-3), so
 // `densehead build` stopped and wrote nothing; x 1.15 refused /S/ the same way.
 TEST_CASE("a larger face (x 1.2): the whole pipeline against its truth, some scans fitted from a fallback pose") {
-  // Its floor from the true places is low (0.206 mm: these β nearly span the truth's motion), hence 3.87x;
-  // 2.12x its perfect-transfer floor (0.375 mm). KNOWN GAP: issue 13's 2x is not reached here (2.81x before
-  // the texture slide). 807 of its moving vertices lie past every marker, where neither the markers nor
-  // the scans' shapes say how far the skin went along itself, and the slide leaves a tenth of the moving
-  // entries where they were (no patch that correlates: the inner lip's faint grain, the mouth's corners).
-  check_variant({"face x 1.2", 1, 1, 1.2, true, 1, 0.83, 4.00, 2.18});
+  // Its floor from the true places is low (0.206 mm: these β nearly span the truth's motion), hence 3.48x;
+  // 1.91x its perfect-transfer floor (0.375 mm): issue 13's 2x, reached since the entries whose texture
+  // correlated nowhere are left out (texture_slide.h; 2.12x before, 2.81x before the texture slide). Those
+  // entries were 2.1-2.3 mm from their true places, most of them the second pass's guesses for the 807
+  // moving vertices that lie past every marker.
+  check_variant({"face x 1.2", 1, 1, 1.2, true, 1, 0.75, 3.60, 2.0});
 }
 
 // The scans written in metres, built with the scale fitted (`build --scale`). Before the fallback rotations

@@ -256,3 +256,63 @@ TEST_CASE("texture slide: the result does not depend on the thread count") {
   TextureSlider(scans, 0, {}, 2).slide(&two.matched, nullptr, 2);
   CHECK(one.matched.positions[1] == two.matched.positions[1]);
 }
+
+TEST_CASE("texture slide: entries that correlate nowhere are left out, but the inner lip's") {
+  // The viewer's skin past material x = 0 painted with colours that have nothing to do with the reference's.
+  SheetScan scrambled = viewer_scan();
+  Eigen::Matrix2d uv_map;
+  uv_map << 0, -1 / 36.0, 1 / 36.0, 0;
+  const Eigen::Matrix2d to_material = uv_map.inverse();
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> grey(0, 255);
+  const int size = scrambled.texture.width;
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      const Eigen::Vector2d uv((x + 0.5) / size, (y + 0.5) / size);
+      if ((to_material * (uv - Eigen::Vector2d(0.45, 0.52))).x() <= 0) continue;
+      const auto c = static_cast<std::uint8_t>(grey(rng));
+      for (int k = 0; k < 3; ++k) scrambled.texture.pixels[(static_cast<size_t>(y) * size + x) * 3 + k] = c;
+    }
+  const std::vector<TexturedScan> scans{textured(reference_scan()), textured(scrambled)};
+  // A band of the sheet (material y > 4) stands for the inner lip.
+  auto trial = [&](const TextureSlideOptions& options, TextureSlideResult* r) {
+    Trial t = entries_off_by(reference_scan(), scrambled, 0.4);
+    t.matched.inner_lip.assign(t.truth.size(), 0);
+    for (size_t v = 0; v < t.truth.size(); ++v) t.matched.inner_lip[v] = reference_scan().material[v].y() > 4;
+    *r = TextureSlider(scans, 0, options, 2).slide(&t.matched, nullptr, 2);
+    const std::vector<std::uint8_t> present = t.matched.present[1];
+    drop_uncorrelated(options, r, &t.matched);
+    return std::make_pair(present, t.matched.present[1]);
+  };
+  TextureSlideResult r;
+  const auto [before, after] = trial({}, &r);
+  long scrambled_skin = 0, scrambled_left_out = 0, lip_left_out = 0, clean_left_out = 0, left_out = 0;
+  for (size_t v = 0; v < before.size(); ++v) {
+    if (!before[v]) continue;
+    const Eigen::Vector2d m = reference_scan().material[v];
+    const bool gone = !after[v];
+    left_out += gone;
+    if (m.y() > 4) {
+      lip_left_out += gone;
+    } else if (m.x() > 3) {  // the patches (±3.2 mm at the coarsest level) lie wholly on the scrambled skin
+      ++scrambled_skin;
+      scrambled_left_out += gone;
+    } else if (m.x() < -3) {
+      clean_left_out += gone;
+    }
+  }
+  std::printf("texture slide, skin with unrelated colours: %ld of %ld entries there left out, %ld in all\n",
+              scrambled_left_out, scrambled_skin, left_out);
+  REQUIRE(scrambled_skin > 50);
+  CHECK(scrambled_left_out >= 0.9 * static_cast<double>(scrambled_skin));
+  CHECK(lip_left_out == 0);
+  CHECK(clean_left_out == 0);
+  CHECK(r.left_out[1] == left_out);
+  CHECK(r.left_out[0] == 0);
+  // Turned off, every entry stays.
+  TextureSlideOptions keep;
+  keep.drop_uncorrelated = false;
+  const auto [kept_before, kept_after] = trial(keep, &r);
+  CHECK(kept_after == kept_before);
+  CHECK(r.left_out[1] == 0);
+}
