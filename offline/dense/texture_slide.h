@@ -78,8 +78,9 @@ struct TextureSlideOptions {
   // sample / unseen-lips / face × 1.2; the whole sequence's lip error): kept 0.643 / 0.670 / 0.797 mm,
   // 1.884 mm; left out from the second pass only 0.643 / 0.668 / 0.775, 1.884; from both passes 0.643 /
   // 0.663 / 0.716, 1.846 mm (those entries were 2.1–2.3 mm from their true places at × 1.2); the inner lip's
-  // too 0.643 / 0.661 / 0.713, but 1.967 mm. A second, wider search (±3 mm) for the uncorrelated ones instead
-  // of leaving them out found false matches past 4 mm, and beside the lips they raised the lip error.
+  // too 0.643 / 0.661 / 0.713, but 1.967 mm. A second, wider search for the uncorrelated ones (±3–8 mm,
+  // kept where it then correlated) found mostly false matches past 4 mm: alone it raised the lip error to
+  // 2.0–2.5 mm; before leaving the rest out it gave × 1.2 0.713 mm rather than 0.716, for no gain elsewhere.
   bool drop_uncorrelated = true;
 };
 
