@@ -34,7 +34,8 @@ struct Args {
   std::vector<std::string> reports;
   int modes = 7, threads = 2, pose_passes = 0;
   bool scale = false, quiet = false, no_loo = false, no_head_parts = false, no_marker_dots = false,
-       keep_marker_paint = false, no_second_pass = false, no_normal_slide = false, no_texture_slide = false;
+       keep_marker_paint = false, no_second_pass = false, no_normal_slide = false, no_texture_slide = false,
+       keep_uncorrelated = false;
 };
 
 // Refuses what would fail at the end before doing the work: report names, output folders where no file can
@@ -142,6 +143,7 @@ dh::BuildOptions build_options(const Args& args, const Inputs& in,
   if (args.no_normal_slide)
     options.transfer.slide.angle_deg = options.first_model_entries.skin_slide.angle_deg = 0;
   options.texture_slide.enabled = !args.no_texture_slide;
+  options.texture_slide.drop_uncorrelated = !args.keep_uncorrelated;
   options.head_parts = !args.no_head_parts;
   options.threads = args.threads;
   options.progress = progress;
@@ -275,6 +277,11 @@ std::function<int()> setup(CLI::App& app) {
   app.add_flag("--no-texture-slide", args->no_texture_slide,
                "Do not slide the matched points to where each scan's texture (the skin's grain, the lips'\n"
                "border, the painted dots) matches the reference scan's around the same vertex");
+  app.add_flag(
+      "--keep-uncorrelated", args->keep_uncorrelated,
+      "Keep the matched points whose texture matches the reference's nowhere around them (by default\n"
+      "they are left out, except on the inner lip): for scans lit or exposed so differently that few\n"
+      "patches correlate");
   app.add_flag("--no-leave-one-out", args->no_loo, "Skip the leave-one-viseme-out errors");
   app.add_flag("--no-head-parts", args->no_head_parts,
                "The scanned face alone: no mouth cavity, teeth, eyeballs or hole patches (extra meshes of MODEL.glb)");

@@ -287,7 +287,12 @@ TEST_CASE("build --sparse: the model built from sparse.json is the model of the 
   CHECK(contains(neither.output, "--markers (a capture) or --sparse"));
 }
 
-TEST_CASE("build: the painted dots in the scans' textures give their coefficients and leave the model's texture, the lip band and the skin past the solved region are looked for from the first model, the matched points slide, by the normals and by the texture, and --no-marker-dots, --keep-marker-paint, --no-second-pass, --no-normal-slide, --no-texture-slide turn each off") {
+TEST_CASE(
+    "build: the painted dots in the scans' textures give their coefficients and leave the model's texture, "
+    "the lip band and the skin past the solved region are looked for from the first model, the matched "
+    "points slide, by the normals and by the texture, and --no-marker-dots, --keep-marker-paint, "
+    "--no-second-pass, --no-normal-slide, --no-texture-slide turn each off, and --keep-uncorrelated keeps "
+    "every entry") {
   const fs::path scans = scan_folder("marker_dots", {"a", "i", "u", "m"}, true);
   const fs::path dir = root() / "marker_dots";
   auto build_with = [&](const std::string& name, const std::string& extra) {
@@ -304,6 +309,7 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
   const auto [with_output, with] = build_with("dots", "");
   const auto [without_output, without] =
       build_with("no_dots", " --no-marker-dots --keep-marker-paint --no-second-pass --no-normal-slide --no-texture-slide");
+  const auto [keep_output, keep] = build_with("keep_uncorrelated", " --keep-uncorrelated");
   CHECK(contains(with_output, "marker dots: α from the painted dots on 4 of 4 scans"));
   CHECK_FALSE(contains(without_output, "marker dots:"));
   // The second pass (first_model_entries.h): the lip band's vertices look for their skin in the 3 other scans.
@@ -338,6 +344,7 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
   CHECK(contains(with_output, "painted dots filled with the skin around them"));
   CHECK(without["marker_paint_removal"]["dots"].get<int>() == 0);
   double largest_change = 0;
+  long left_out = 0;
   for (size_t i = 0; i < with["visemes"].size(); ++i) {
     const auto& v = with["visemes"][i];
     INFO("viseme " << v["label"].get<std::string>());
@@ -376,12 +383,22 @@ TEST_CASE("build: the painted dots in the scans' textures give their coefficient
     }
     CHECK(w["texture_slide"]["slid"].get<long>() == 0);
     CHECK(w["texture_slide"]["left_out"].get<long>() == 0);
+    // --keep-uncorrelated: the slide as before, nothing left out.
+    const auto& kept = keep["visemes"][i]["texture_slide"];
+    CHECK(kept["left_out"].get<long>() == 0);
+    if (v["label"] != "a") CHECK(kept["slid"].get<long>() > kept["looked_at"].get<long>() / 2);
+    left_out += texture["left_out"].get<long>();
     CHECK_FALSE(w["marker_dots"]["used"].get<bool>());
     CHECK(w["alpha"] == w["marker_dots"]["surface_fit_alpha"]);
     for (size_t k = 0; k < v["alpha"].size(); ++k)
       largest_change = std::max(largest_change, std::abs(v["alpha"][k].get<double>() - w["alpha"][k].get<double>()));
   }
   CHECK(largest_change > 0.1);  // mm of mode coefficient: the dots moved some viseme's α
+  // By default some entries are left out here, and the build says so; with the flag it says nothing of it.
+  std::printf("build, 4 scans, 2 modes: %ld entries left out for their texture\n", left_out);
+  CHECK(left_out > 0);
+  CHECK(contains(with_output, "left out (their texture matches the reference's nowhere)"));
+  CHECK_FALSE(contains(keep_output, "left out (their texture"));
 }
 
 TEST_CASE("build: painted dots out of register with their scan are not used, and the build says so") {
