@@ -10,6 +10,7 @@
 #include <memory>
 
 #include "common/error.h"
+#include "common/huge_page_allocator.h"
 #include "common/mesh_adjacency.h"
 #include "common/mesh_normals.h"
 #include "common/parallel_for.h"
@@ -37,10 +38,13 @@ constexpr double kNearEnough = 0.9;
 // Gauss–Newton stops when a step moves the point less than this (mm).
 constexpr double kStillMm = 0.005;
 
+// Texels of a level, in buffers of 4 MB at 1024² (huge_page_allocator.h).
+using Texels = std::vector<float, HugePageAllocator<float>>;
+
 // A grey image in 0..1, texel centres at (i + ½, j + ½).
 struct GreyImage {
   int width = 0, height = 0;
-  std::vector<float> px;
+  Texels px;
 
   float at(int x, int y) const {
     x = std::clamp(x, 0, width - 1);
@@ -61,31 +65,36 @@ class SampledImage {
       for (int x = -kBorder; x < width_ + kBorder; ++x)
         px_[static_cast<size_t>(y + kBorder) * stride_ + (x + kBorder)] = g.at(x, y);
   }
-  // Bilinear value at texel coordinates (x, y), and its gradient (per texel).
-  double sample(double x, double y, Eigen::Vector2d* gradient) const {
+  // Bilinear value at texel coordinates (x, y), and its gradient (per texel), as two numbers rather than a
+  // vector: the slide's inner loop keeps them in registers.
+  double sample(double x, double y, double* gx, double* gy) const {
     // Far outside the image (or not a number) is the border's colour: the clamp keeps every lookup within
     // the repeated border.
     x = std::isfinite(x) ? std::clamp(x, -1.0, width_ + 1.0) : 0.0;
     y = std::isfinite(y) ? std::clamp(y, -1.0, height_ + 1.0) : 0.0;
     const double fx = x - 0.5, fy = y - 0.5;
-    const double x0 = std::floor(fx), y0 = std::floor(fy);
+    // floor(fx), floor(fy): truncated, then one less below zero or wherever truncation rounded up (cheaper
+    // than std::floor without SSE4.1, and the same numbers over the clamped range).
+    int x0 = static_cast<int>(fx), y0 = static_cast<int>(fy);
+    x0 -= x0 > fx;
+    y0 -= y0 > fy;
     const double ax = fx - x0, ay = fy - y0;
     // x0 ∈ [−2, width]: with the border, texels x0 and x0 + 1 both lie in the padded row.
-    const float* row = &px_[static_cast<size_t>(static_cast<int>(y0) + kBorder) * stride_ +
-                            (static_cast<int>(x0) + kBorder)];
+    const float* row = &px_[static_cast<size_t>(y0 + kBorder) * stride_ + (x0 + kBorder)];
     const double p00 = row[0], p10 = row[1], p01 = row[stride_], p11 = row[stride_ + 1];
-    *gradient = {(1 - ay) * (p10 - p00) + ay * (p11 - p01), (1 - ax) * (p01 - p00) + ax * (p11 - p10)};
+    *gx = (1 - ay) * (p10 - p00) + ay * (p11 - p01);
+    *gy = (1 - ax) * (p01 - p00) + ax * (p11 - p10);
     return (1 - ay) * ((1 - ax) * p00 + ax * p10) + ay * ((1 - ax) * p01 + ax * p11);
   }
 
  private:
   static constexpr int kBorder = 2;
   int width_ = 0, height_ = 0, stride_ = 0;
-  std::vector<float> px_;
+  Texels px_;
 };
 
-GreyImage grey(const Image& image) {
-  GreyImage g;
+void grey(const Image& image, GreyImage* out) {
+  GreyImage& g = *out;
   g.width = image.width;
   g.height = image.height;
   g.px.resize(static_cast<size_t>(g.width) * g.height);
@@ -95,29 +104,38 @@ GreyImage grey(const Image& image) {
     g.px[i] = c >= 3 ? static_cast<float>((0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2]) / 255.0)
                      : static_cast<float>(p[0] / 255.0);
   }
-  return g;
+}
+
+// `line` (`length` texels) into `padded` with its end texels repeated `r` + 1 times each way, so that the
+// filters below read texels −r − 1 … length + r without clamping each one; returns where texel 0 lies.
+const float* pad_line(const float* line, int length, int r, std::vector<float>* padded) {
+  padded->resize(static_cast<size_t>(length) + 2 * (r + 1));
+  std::fill_n(padded->begin(), r + 1, line[0]);
+  std::copy_n(line, length, padded->begin() + r + 1);
+  std::fill_n(padded->begin() + r + 1 + length, r + 1, line[length - 1]);
+  return padded->data() + r + 1;
 }
 
 // One box filter of `width` texels (odd) along each row, by a running sum, the borders clamped: its cost
 // does not grow with the width.
-void box_rows(const std::vector<float>& in, std::vector<float>* out, int rows, int length, int width) {
+void box_rows(const Texels& in, Texels* out, int rows, int length, int width) {
   const int r = width / 2;
+  std::vector<float> padded;
   for (int row = 0; row < rows; ++row) {
-    const float* line = &in[static_cast<size_t>(row) * length];
+    const float* at = pad_line(&in[static_cast<size_t>(row) * length], length, r, &padded);
     float* to = &(*out)[static_cast<size_t>(row) * length];
-    auto at = [&](int i) { return line[std::clamp(i, 0, length - 1)]; };
     double sum = 0;
-    for (int i = -r; i <= r; ++i) sum += at(i);
+    for (int i = -r; i <= r; ++i) sum += at[i];
     for (int i = 0; i < length; ++i) {
       to[i] = static_cast<float>(sum / width);
-      sum += at(i + r + 1) - at(i - r);
+      sum += at[i + r + 1] - at[i - r];
     }
   }
 }
 
 // The same box filter down each column, every column's running sum carried at once so that the image is
 // read row by row (walking one column at a time misses the cache on every texel of a 1024² image).
-void box_columns(const std::vector<float>& in, std::vector<float>* out, int rows, int length, int width) {
+void box_columns(const Texels& in, Texels* out, int rows, int length, int width) {
   const int r = width / 2;
   auto row_at = [&](int i) { return &in[static_cast<size_t>(std::clamp(i, 0, rows - 1)) * length]; };
   std::vector<double> sum(length, 0.0);
@@ -138,8 +156,22 @@ void box_columns(const std::vector<float>& in, std::vector<float>* out, int rows
 // The image blurred by (nearly) a Gaussian of σ texels: below 1.2 texels the sampled Gaussian, above it three
 // box filters each way whose widths give that variance (within a few per cent of a Gaussian's shape). The
 // coarse levels' σ is several texels at 1024², where a sampled kernel costs that many times more per texel.
-GreyImage blurred(const GreyImage& in, double sigma) {
-  if (sigma < 0.3) return in;
+// Scratch images that one worker reuses from level to level and scan to scan: each fresh 4 MB costs its page
+// faults (huge_page_allocator.h).
+struct BlurScratch {
+  GreyImage grey, blurred;
+  Texels pass;
+};
+
+void blur(const GreyImage& in, double sigma, GreyImage* out, Texels* pass) {
+  out->width = in.width;
+  out->height = in.height;
+  out->px.resize(in.px.size());
+  pass->resize(in.px.size());
+  if (sigma < 0.3) {
+    std::copy(in.px.begin(), in.px.end(), out->px.begin());
+    return;
+  }
   if (sigma < 1.2) {  // about a texel: the sampled Gaussian itself, separable
     const int radius = static_cast<int>(std::ceil(3 * sigma));
     std::vector<double> kernel(2 * radius + 1);
@@ -147,31 +179,34 @@ GreyImage blurred(const GreyImage& in, double sigma) {
     for (int k = -radius; k <= radius; ++k)
       sum += kernel[k + radius] = std::exp(-0.5 * k * k / (sigma * sigma));
     for (double& k : kernel) k /= sum;
-    GreyImage tmp = in, out = in;
-    for (int y = 0; y < in.height; ++y)
-      for (int x = 0; x < in.width; ++x) {
-        double s = 0;
-        for (int k = -radius; k <= radius; ++k) s += kernel[k + radius] * in.at(x + k, y);
-        tmp.px[static_cast<size_t>(y) * in.width + x] = static_cast<float>(s);
+    // Each texel's sum in the kernel's order, accumulated a row at a time (so that it vectorises).
+    const int w = in.width, h = in.height;
+    std::vector<float> padded;
+    std::vector<double> acc(w);
+    for (int y = 0; y < h; ++y) {
+      const float* at = pad_line(&in.px[static_cast<size_t>(y) * w], w, radius, &padded);
+      std::fill(acc.begin(), acc.end(), 0.0);
+      for (int k = -radius; k <= radius; ++k)
+        for (int x = 0; x < w; ++x) acc[x] += kernel[k + radius] * at[x + k];
+      std::copy(acc.begin(), acc.end(), &(*pass)[static_cast<size_t>(y) * w]);
+    }
+    for (int y = 0; y < h; ++y) {
+      std::fill(acc.begin(), acc.end(), 0.0);
+      for (int k = -radius; k <= radius; ++k) {
+        const float* row = &(*pass)[static_cast<size_t>(std::clamp(y + k, 0, h - 1)) * w];
+        for (int x = 0; x < w; ++x) acc[x] += kernel[k + radius] * row[x];
       }
-    for (int y = 0; y < in.height; ++y)
-      for (int x = 0; x < in.width; ++x) {
-        double s = 0;
-        for (int k = -radius; k <= radius; ++k) s += kernel[k + radius] * tmp.at(x, y + k);
-        out.px[static_cast<size_t>(y) * in.width + x] = static_cast<float>(s);
-      }
-    return out;
+      std::copy(acc.begin(), acc.end(), &out->px[static_cast<size_t>(y) * w]);
+    }
+    return;
   }
   // A box of odd width w has variance (w² − 1)/12: three of them make σ² when w² = 4σ² + 1.
   const int width =
       std::max(1, 2 * static_cast<int>(std::lround((std::sqrt(4 * sigma * sigma + 1) - 1) / 2)) + 1);
-  GreyImage out = in;
-  std::vector<float> tmp(in.px.size());
-  for (int pass = 0; pass < 3; ++pass) {
-    box_rows(out.px, &tmp, in.height, in.width, width);
-    box_columns(tmp, &out.px, in.height, in.width, width);
+  for (int round = 0; round < 3; ++round) {
+    box_rows(round == 0 ? in.px : out->px, pass, in.height, in.width, width);
+    box_columns(*pass, &out->px, in.height, in.width, width);
   }
-  return out;
 }
 
 // One scan ready for the slide: closest points, smooth normals, its UV map and its inverse (uv_locator.h),
@@ -207,7 +242,7 @@ bool has_texture(const TexturedScan& s) {
 }
 
 // The view of one scan; each level's blur converted to texels by the scan's median texel size on the skin.
-ScanView view_of(const TexturedScan& s, const TextureSlideOptions& opt) {
+ScanView view_of(const TexturedScan& s, const TextureSlideOptions& opt, BlurScratch* scratch) {
   ScanView v;
   v.scan = s;
   if (!has_texture(s)) return v;
@@ -232,8 +267,11 @@ ScanView view_of(const TexturedScan& s, const TextureSlideOptions& opt) {
   std::nth_element(mm_per_texel.begin(), mm_per_texel.begin() + mm_per_texel.size() / 2, mm_per_texel.end());
   const double texel_mm = mm_per_texel[mm_per_texel.size() / 2];
   v.texels_per_mm = 1 / texel_mm;
-  const GreyImage g = grey(*s.texture);
-  for (const TextureLevel& l : opt.levels) v.levels.emplace_back(blurred(g, l.blur_mm / texel_mm));
+  grey(*s.texture, &scratch->grey);
+  for (const TextureLevel& l : opt.levels) {
+    blur(scratch->grey, l.blur_mm / texel_mm, &scratch->blurred, &scratch->pass);
+    v.levels.emplace_back(scratch->blurred);
+  }
   v.vertex_uv.assign(X.rows(), Eigen::Vector2d::Zero());
   for (Eigen::Index f = F - 1; f >= 0; --f)
     for (int c = 0; c < 3; ++c) v.vertex_uv[T(f, c)] = v.locator->uv(static_cast<int>(f))[c];
@@ -396,8 +434,8 @@ ReferencePatch reference_patch(const ScanView& ref, int vertex, const TextureSli
         if (!ref.locator->locate(u, &on_skin, &texel_area, &triangle) ||
             (on_skin - p.point - p.basis * g).squaredNorm() > kOffSkinMm * kOffSkinMm)
           continue;
-        Eigen::Vector2d grad;
-        colour[l].push_back(ref.levels[l].sample(u.x(), u.y(), &grad));
+        double gx, gy;
+        colour[l].push_back(ref.levels[l].sample(u.x(), u.y(), &gx, &gy));
         p.offsets[l].push_back(g);
       }
     // A coarser level that sees too little skin (over an opening) or no contrast is left out for this
@@ -449,56 +487,65 @@ Eigen::Matrix2d local_stretch(const ReferencePatch& p, const TargetFrame& t,
 }
 
 // The patches' normalised correlation at slide t on `level`, and (when JtJ, Jtr given) the Gauss–Newton
-// terms of Σ (Î_d − Î_r)². Called a few dozen times per entry: its buffers live on the stack.
+// terms of Σ (Î_d − Î_r)². Called a few million times per build, a few dozen per entry: its buffers live
+// on the stack, and its sums are kept in plain numbers so that they stay in registers.
 double correlate(const ReferencePatch& p, const TargetFrame& t, const ScanView& scan, size_t level,
                  const Eigen::Vector2d& slide, const TextureSlideOptions& opt, Eigen::Matrix2d* JtJ,
                  Eigen::Vector2d* Jtr) {
   const std::vector<Eigen::Vector2d>& offsets = p.offsets[level];
   const size_t n = offsets.size();
+  // Each sample's value and its derivative by the slide (d value / d t, two components).
   constexpr size_t kStack = 128;
-  std::array<double, kStack> value_stack;
-  std::array<Eigen::Vector2d, kStack> d_stack;
-  std::vector<double> value_heap;
-  std::vector<Eigen::Vector2d> d_heap;
-  double* value = value_stack.data();
-  Eigen::Vector2d* d = d_stack.data();  // d value / d slide
-  if (n > kStack) {
-    value_heap.resize(n), d_heap.resize(n);
-    value = value_heap.data(), d = d_heap.data();
-  }
+  std::array<double, 3 * kStack> stack;
+  std::vector<double> heap;
+  double* value = stack.data();
+  if (n > kStack) heap.resize(3 * n), value = heap.data();
+  double *d0 = value + n, *d1 = value + 2 * n;
   const SampledImage& image = scan.levels[level];
   const Eigen::Vector2d centre = t.uv + t.to_uv * slide;
-  const Eigen::Matrix2d to_uv_stretch = t.to_uv * t.stretch;
-  double mean = 0;
-  Eigen::Vector2d dmean = Eigen::Vector2d::Zero();
+  const Eigen::Matrix2d A = t.to_uv * t.stretch;  // texels per mm of reference offset
+  const Eigen::Matrix2d& U = t.to_uv;
+  const bool derivatives = JtJ != nullptr;
+  double mean = 0, dmean0 = 0, dmean1 = 0;
   for (size_t k = 0; k < n; ++k) {
-    const Eigen::Vector2d u = centre + to_uv_stretch * offsets[k];
-    Eigen::Vector2d grad;
-    value[k] = image.sample(u.x(), u.y(), &grad);
+    const double ox = offsets[k].x(), oy = offsets[k].y();
+    double gx, gy;
+    value[k] = image.sample(centre.x() + (A(0, 0) * ox + A(0, 1) * oy),
+                            centre.y() + (A(1, 0) * ox + A(1, 1) * oy), &gx, &gy);
     mean += value[k];
-    if (JtJ) {
-      d[k] = t.to_uv.transpose() * grad;
-      dmean += d[k];
+    if (derivatives) {  // Uᵀ · gradient
+      d0[k] = U(0, 0) * gx + U(1, 0) * gy;
+      d1[k] = U(0, 1) * gx + U(1, 1) * gy;
+      dmean0 += d0[k];
+      dmean1 += d1[k];
     }
   }
-  mean /= static_cast<double>(n);
-  dmean /= static_cast<double>(n);
+  const double count = static_cast<double>(n);
+  mean /= count;
+  dmean0 /= count;
+  dmean1 /= count;
   double sq = 0;
   for (size_t k = 0; k < n; ++k) sq += (value[k] - mean) * (value[k] - mean);
-  const double sd = std::sqrt(sq / static_cast<double>(n));
+  const double sd = std::sqrt(sq / count);
   if (sd < 0.25 * opt.min_contrast) return -1;
   const std::vector<double>& reference = p.colour[level];
-  double corr = 0;
-  if (JtJ) JtJ->setZero(), Jtr->setZero();
+  double corr = 0, h00 = 0, h01 = 0, h11 = 0, g0 = 0, g1 = 0;
   for (size_t k = 0; k < n; ++k) {
     const double v = (value[k] - mean) / sd;
     corr += v * reference[k];
-    if (!JtJ) continue;
-    const Eigen::Vector2d J = (d[k] - dmean) / sd;
-    *JtJ += J * J.transpose();
-    *Jtr += J * (v - reference[k]);
+    if (!derivatives) continue;
+    const double J0 = (d0[k] - dmean0) / sd, J1 = (d1[k] - dmean1) / sd, r = v - reference[k];
+    h00 += J0 * J0;
+    h01 += J0 * J1;
+    h11 += J1 * J1;
+    g0 += J0 * r;
+    g1 += J1 * r;
   }
-  return corr / static_cast<double>(n);
+  if (derivatives) {
+    *JtJ << h00, h01, h01, h11;
+    *Jtr << g0, g1;
+  }
+  return corr / count;
 }
 
 struct Slide {
@@ -632,6 +679,33 @@ std::vector<std::vector<int>> ring_neighbours(const RowMatrixX3i& triangles, Eig
   return out;
 }
 
+// Sorts `vertices` along a Z-order curve through their positions (cells of 1 mm): vertices near each other
+// in space end up near each other in the list.
+void order_along_space(const RowMatrixX3f& positions, std::vector<int>* vertices) {
+  if (vertices->empty()) return;
+  Eigen::RowVector3f lo = positions.row(vertices->front());
+  for (int v : *vertices) lo = lo.cwiseMin(positions.row(v));
+  // Every third bit of a 21-bit cell index, for each axis: 2 km of cells.
+  auto spread = [](std::uint64_t x) {
+    x &= 0x1fffff;
+    x = (x | x << 32) & 0x1f00000000ffffULL;
+    x = (x | x << 16) & 0x1f0000ff0000ffULL;
+    x = (x | x << 8) & 0x100f00f00f00f00fULL;
+    x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+    x = (x | x << 2) & 0x1249249249249249ULL;
+    return x;
+  };
+  std::vector<std::pair<std::uint64_t, int>> keyed;
+  keyed.reserve(vertices->size());
+  for (int v : *vertices) {
+    const Eigen::RowVector3f c = positions.row(v) - lo;  // mm, ≥ 0
+    auto cell = [&](int a) { return static_cast<std::uint64_t>(std::clamp(c[a], 0.0f, 2.0e6f)); };
+    keyed.emplace_back(spread(cell(0)) | spread(cell(1)) << 1 | spread(cell(2)) << 2, v);
+  }
+  std::sort(keyed.begin(), keyed.end());
+  for (size_t i = 0; i < keyed.size(); ++i) (*vertices)[i] = keyed[i].second;
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return 0;
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
@@ -652,7 +726,12 @@ TextureSlider::TextureSlider(const std::vector<TexturedScan>& scans, int referen
   const int d = static_cast<int>(scans.size());
   if (!options.enabled || options.levels.empty() || reference < 0 || reference >= d) return;
   views_->scans.resize(d);
-  parallel_for(d, threads, [&](int j) { views_->scans[j] = view_of(scans[j], options); });
+  // Each worker takes every workers-th scan, with scratch images of its own.
+  const int workers = std::min(d, resolve_thread_count(threads));
+  parallel_for(workers, threads, [&](int worker) {
+    BlurScratch scratch;
+    for (int j = worker; j < d; j += workers) views_->scans[j] = view_of(scans[j], options, &scratch);
+  });
   if (!views_->scans[reference].usable) return;
   views_->reference = reference;
   views_->neighbours =
@@ -691,17 +770,30 @@ TextureSlideResult TextureSlider::slide(MatchedVisemes* matched, const std::vect
     return j != reference && views[j].usable && matched->present[j][v];
   };
 
+  // The entries in blocks of vertices near each other on the reference, and within a block one scan after
+  // the other: a block's patches then read one small region of each scan's textures, which stays in cache
+  // (a scan's vertices come in no order, and entry after entry in that order read textures from all over
+  // 15 scans' 3 levels: 180 MB at 1024²).
+  std::vector<int> work;
+  for (Eigen::Index v = 0; v < V; ++v) {
+    if ((skip && (*skip)[v]) || (!matched->on_rim.empty() && matched->on_rim[v])) continue;
+    bool any = false;
+    for (int j = 0; j < d; ++j) any |= looked_at(j, static_cast<int>(v));
+    if (any) work.push_back(static_cast<int>(v));
+  }
+  order_along_space(ref_positions, &work);
   std::vector<std::vector<EntrySlide>> slides(d, std::vector<EntrySlide>(V));
-  constexpr int kChunks = 64;  // fixed: the result does not depend on the thread count
-  parallel_for(kChunks, threads, [&](int chunk) {
-    const auto [begin, end] = chunk_range(static_cast<int>(V), kChunks, chunk);
-    for (int v = begin; v < end; ++v) {
-      if ((skip && (*skip)[v]) || (!matched->on_rim.empty() && matched->on_rim[v])) continue;
-      bool any = false;
-      for (int j = 0; j < d; ++j) any |= looked_at(j, v);
-      if (!any) continue;
-      const ReferencePatch p = reference_patch(ref, v, options_);
-      for (int j = 0; j < d; ++j) {
+  constexpr int kBlock = 64;  // vertices: their patches a few hundred kB
+  const int blocks = static_cast<int>((work.size() + kBlock - 1) / kBlock);
+  parallel_for(blocks, threads, [&](int block) {
+    const size_t begin = static_cast<size_t>(block) * kBlock, end = std::min(work.size(), begin + kBlock);
+    std::vector<ReferencePatch> patches;
+    patches.reserve(end - begin);
+    for (size_t i = begin; i < end; ++i) patches.push_back(reference_patch(ref, work[i], options_));
+    for (int j = 0; j < d; ++j)
+      for (size_t i = begin; i < end; ++i) {
+        const int v = work[i];
+        const ReferencePatch& p = patches[i - begin];
         if (!looked_at(j, v)) continue;
         if (!p.valid) {
           slides[j][v].outcome = TextureSlideOutcome::NoReferencePatch;
@@ -710,7 +802,6 @@ TextureSlideResult TextureSlider::slide(MatchedVisemes* matched, const std::vect
         slides[j][v] = slide_entry(p, views[j], v, views_->neighbours[v], ref_positions,
                                    matched->positions[j], matched->present[j], options_);
       }
-    }
   });
   for (int j = 0; j < d; ++j) {
     double sq = 0;
