@@ -10,11 +10,11 @@
 #include <memory>
 
 #include "common/error.h"
-#include "common/huge_page_allocator.h"
 #include "common/mesh_adjacency.h"
 #include "common/mesh_normals.h"
 #include "common/parallel_for.h"
 #include "dense/closest_point.h"
+#include "dense/patch_sampling.h"
 #include "dense/uv_locator.h"
 
 namespace dh {
@@ -37,61 +37,6 @@ constexpr size_t kMinUvVertices = 6, kMaxUvVertices = 128;
 constexpr double kNearEnough = 0.9;
 // Gauss–Newton stops when a step moves the point less than this (mm).
 constexpr double kStillMm = 0.005;
-
-// Texels of a level, in buffers of 4 MB at 1024² (huge_page_allocator.h).
-using Texels = std::vector<float, HugePageAllocator<float>>;
-
-// A grey image in 0..1, texel centres at (i + ½, j + ½).
-struct GreyImage {
-  int width = 0, height = 0;
-  Texels px;
-
-  float at(int x, int y) const {
-    x = std::clamp(x, 0, width - 1);
-    y = std::clamp(y, 0, height - 1);
-    return px[static_cast<size_t>(y) * width + x];
-  }
-};
-
-// A grey image to sample: its border repeated twice around it, so that the bilinear lookups that the
-// slide makes by the million read it without clamping each texel (the same values as clamping would).
-class SampledImage {
- public:
-  SampledImage() = default;
-  explicit SampledImage(const GreyImage& g)
-      : width_(g.width), height_(g.height), stride_(g.width + 2 * kBorder) {
-    px_.resize(static_cast<size_t>(stride_) * (height_ + 2 * kBorder));
-    for (int y = -kBorder; y < height_ + kBorder; ++y)
-      for (int x = -kBorder; x < width_ + kBorder; ++x)
-        px_[static_cast<size_t>(y + kBorder) * stride_ + (x + kBorder)] = g.at(x, y);
-  }
-  // Bilinear value at texel coordinates (x, y), and its gradient (per texel), as two numbers rather than a
-  // vector: the slide's inner loop keeps them in registers.
-  double sample(double x, double y, double* gx, double* gy) const {
-    // Far outside the image (or not a number) is the border's colour: the clamp keeps every lookup within
-    // the repeated border.
-    x = std::isfinite(x) ? std::clamp(x, -1.0, width_ + 1.0) : 0.0;
-    y = std::isfinite(y) ? std::clamp(y, -1.0, height_ + 1.0) : 0.0;
-    const double fx = x - 0.5, fy = y - 0.5;
-    // floor(fx), floor(fy): truncated, then one less below zero or wherever truncation rounded up (cheaper
-    // than std::floor without SSE4.1, and the same numbers over the clamped range).
-    int x0 = static_cast<int>(fx), y0 = static_cast<int>(fy);
-    x0 -= x0 > fx;
-    y0 -= y0 > fy;
-    const double ax = fx - x0, ay = fy - y0;
-    // x0 ∈ [−2, width]: with the border, texels x0 and x0 + 1 both lie in the padded row.
-    const float* row = &px_[static_cast<size_t>(y0 + kBorder) * stride_ + (x0 + kBorder)];
-    const double p00 = row[0], p10 = row[1], p01 = row[stride_], p11 = row[stride_ + 1];
-    *gx = (1 - ay) * (p10 - p00) + ay * (p11 - p01);
-    *gy = (1 - ax) * (p01 - p00) + ax * (p11 - p10);
-    return (1 - ay) * ((1 - ax) * p00 + ax * p10) + ay * ((1 - ax) * p01 + ax * p11);
-  }
-
- private:
-  static constexpr int kBorder = 2;
-  int width_ = 0, height_ = 0, stride_ = 0;
-  Texels px_;
-};
 
 void grey(const Image& image, GreyImage* out) {
   GreyImage& g = *out;
@@ -501,51 +446,55 @@ double correlate(const ReferencePatch& p, const TargetFrame& t, const ScanView& 
   double* value = stack.data();
   if (n > kStack) heap.resize(3 * n), value = heap.data();
   double *d0 = value + n, *d1 = value + 2 * n;
-  const SampledImage& image = scan.levels[level];
-  const Eigen::Vector2d centre = t.uv + t.to_uv * slide;
-  const Eigen::Matrix2d A = t.to_uv * t.stretch;  // texels per mm of reference offset
-  const Eigen::Matrix2d& U = t.to_uv;
-  const bool derivatives = JtJ != nullptr;
-  double mean = 0, dmean0 = 0, dmean1 = 0;
-  for (size_t k = 0; k < n; ++k) {
-    const double ox = offsets[k].x(), oy = offsets[k].y();
-    double gx, gy;
-    value[k] = image.sample(centre.x() + (A(0, 0) * ox + A(0, 1) * oy),
-                            centre.y() + (A(1, 0) * ox + A(1, 1) * oy), &gx, &gy);
-    mean += value[k];
-    if (derivatives) {  // Uᵀ · gradient
-      d0[k] = U(0, 0) * gx + U(1, 0) * gy;
-      d1[k] = U(0, 1) * gx + U(1, 1) * gy;
-      dmean0 += d0[k];
-      dmean1 += d1[k];
-    }
-  }
+  const PatchPlacement at{t.uv + t.to_uv * slide, t.to_uv * t.stretch, t.to_uv};
+  sample_patch(scan.levels[level], at, offsets.data(), n, value, d0, d1);
+  // The sums over the samples in four lanes (sample k in lane k mod 4), added up in one order: the
+  // compiler keeps the lanes in vector registers, and every machine gets the same numbers.
+  const size_t n4 = n & ~size_t{3};
+  auto lanes = [](const std::array<double, 4>& l) { return (l[0] + l[1]) + (l[2] + l[3]); };
+  std::array<double, 4> sum_v{}, sum_d0{}, sum_d1{};
+  for (size_t k = 0; k < n4; k += 4)
+    for (size_t j = 0; j < 4; ++j) sum_v[j] += value[k + j], sum_d0[j] += d0[k + j], sum_d1[j] += d1[k + j];
+  double mean = lanes(sum_v), dmean0 = lanes(sum_d0), dmean1 = lanes(sum_d1);
+  for (size_t k = n4; k < n; ++k) mean += value[k], dmean0 += d0[k], dmean1 += d1[k];
   const double count = static_cast<double>(n);
   mean /= count;
   dmean0 /= count;
   dmean1 /= count;
-  double sq = 0;
-  for (size_t k = 0; k < n; ++k) sq += (value[k] - mean) * (value[k] - mean);
+  std::array<double, 4> sum_sq{};
+  for (size_t k = 0; k < n4; k += 4)
+    for (size_t j = 0; j < 4; ++j) sum_sq[j] += (value[k + j] - mean) * (value[k + j] - mean);
+  double sq = lanes(sum_sq);
+  for (size_t k = n4; k < n; ++k) sq += (value[k] - mean) * (value[k] - mean);
   const double sd = std::sqrt(sq / count);
   if (sd < 0.25 * opt.min_contrast) return -1;
-  const std::vector<double>& reference = p.colour[level];
-  double corr = 0, h00 = 0, h01 = 0, h11 = 0, g0 = 0, g1 = 0;
-  for (size_t k = 0; k < n; ++k) {
-    const double v = (value[k] - mean) / sd;
-    corr += v * reference[k];
-    if (!derivatives) continue;
-    const double J0 = (d0[k] - dmean0) / sd, J1 = (d1[k] - dmean1) / sd, r = v - reference[k];
-    h00 += J0 * J0;
-    h01 += J0 * J1;
-    h11 += J1 * J1;
-    g0 += J0 * r;
-    g1 += J1 * r;
+  // Î_d = (value − mean) / sd; J = (d − d̄) / sd its derivative; the terms corr = Σ Î_d Î_r, JᵀJ, Jᵀ(Î_d −
+  // Î_r).
+  const double inverse_sd = 1 / sd;
+  const double* reference = p.colour[level].data();
+  enum { kCorr, kH00, kH01, kH11, kG0, kG1, kTerms };
+  auto add_terms = [&](size_t k, double* to) {
+    const double v = (value[k] - mean) * inverse_sd, r = v - reference[k];
+    const double J0 = (d0[k] - dmean0) * inverse_sd, J1 = (d1[k] - dmean1) * inverse_sd;
+    to[kCorr] += v * reference[k];
+    to[kH00] += J0 * J0;
+    to[kH01] += J0 * J1;
+    to[kH11] += J1 * J1;
+    to[kG0] += J0 * r;
+    to[kG1] += J1 * r;
+  };
+  std::array<std::array<double, kTerms>, 4> lane_terms{};
+  for (size_t k = 0; k < n4; k += 4)
+    for (size_t j = 0; j < 4; ++j) add_terms(k + j, lane_terms[j].data());
+  std::array<double, kTerms> terms;
+  for (int i = 0; i < kTerms; ++i)
+    terms[i] = (lane_terms[0][i] + lane_terms[1][i]) + (lane_terms[2][i] + lane_terms[3][i]);
+  for (size_t k = n4; k < n; ++k) add_terms(k, terms.data());
+  if (JtJ) {
+    *JtJ << terms[kH00], terms[kH01], terms[kH01], terms[kH11];
+    *Jtr << terms[kG0], terms[kG1];
   }
-  if (derivatives) {
-    *JtJ << h00, h01, h01, h11;
-    *Jtr << g0, g1;
-  }
-  return corr / count;
+  return terms[kCorr] / count;
 }
 
 struct Slide {
