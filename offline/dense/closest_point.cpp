@@ -103,29 +103,30 @@ Eigen::Vector3f closest_point_on_triangle(const Eigen::Vector3f& p, const Eigen:
 TriangleBvh::TriangleBvh(const RowMatrixX3f& positions, const RowMatrixX3i& triangles) {
   const int f = static_cast<int>(triangles.rows());
   tri_.resize(f);
-  std::vector<Eigen::Vector3f> centroids(f);
+  std::vector<BuildItem> items(f);
   for (int i = 0; i < f; ++i) {
     for (int c = 0; c < 3; ++c) tri_[i].col(c) = positions.row(triangles(i, c)).transpose();
-    centroids[i] = tri_[i].rowwise().mean();
+    items[i] = {tri_[i].rowwise().mean(), tri_[i].rowwise().minCoeff(), tri_[i].rowwise().maxCoeff(), i};
   }
-  tri_order_.resize(f);
-  std::iota(tri_order_.begin(), tri_order_.end(), 0);
   nodes_.reserve(2 * static_cast<size_t>(f) / 4 + 2);
-  if (f > 0) build(0, f, centroids);
+  if (f > 0) build(0, f, items);
+  tri_order_.resize(f);
+  leaf_tri_.resize(f);
+  for (int i = 0; i < f; ++i) tri_order_[i] = items[i].id, leaf_tri_[i] = tri_[items[i].id];
 }
 
-int TriangleBvh::build(int first, int count, std::vector<Eigen::Vector3f>& centroids) {
+int TriangleBvh::build(int first, int count, std::vector<BuildItem>& items) {
   const int id = static_cast<int>(nodes_.size());
   nodes_.push_back({});
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max());
   Eigen::Vector3f hi = -lo;
   Eigen::Vector3f clo = lo, chi = hi;
   for (int i = first; i < first + count; ++i) {
-    const Eigen::Matrix3f& t = tri_[tri_order_[i]];
-    lo = lo.cwiseMin(t.rowwise().minCoeff());
-    hi = hi.cwiseMax(t.rowwise().maxCoeff());
-    clo = clo.cwiseMin(centroids[tri_order_[i]]);
-    chi = chi.cwiseMax(centroids[tri_order_[i]]);
+    const BuildItem& t = items[i];
+    lo = lo.cwiseMin(t.lo);
+    hi = hi.cwiseMax(t.hi);
+    clo = clo.cwiseMin(t.centroid);
+    chi = chi.cwiseMax(t.centroid);
   }
   nodes_[id].lo = lo;
   nodes_[id].hi = hi;
@@ -138,13 +139,14 @@ int TriangleBvh::build(int first, int count, std::vector<Eigen::Vector3f>& centr
   int axis = 0;
   (chi - clo).maxCoeff(&axis);
   const int mid = first + count / 2;  // median split: balanced, deterministic
-  std::nth_element(tri_order_.begin() + first, tri_order_.begin() + mid, tri_order_.begin() + first + count,
-                   [&](int a, int b) {
-                     if (centroids[a][axis] != centroids[b][axis]) return centroids[a][axis] < centroids[b][axis];
-                     return a < b;
+  std::nth_element(items.begin() + first, items.begin() + mid, items.begin() + first + count,
+                   [&](const BuildItem& a, const BuildItem& b) {
+                     const float ca = a.centroid[axis], cb = b.centroid[axis];
+                     if (ca != cb) return ca < cb;
+                     return a.id < b.id;
                    });
-  const int left = build(first, mid - first, centroids);
-  const int right = build(mid, first + count - mid, centroids);
+  const int left = build(first, mid - first, items);
+  const int right = build(mid, first + count - mid, items);
   nodes_[id].left = left;
   nodes_[id].right = right;
   return id;
@@ -176,7 +178,7 @@ ClosestPointHit TriangleBvh::closest(const Eigen::Vector3f& p, float max_distanc
     if (n.count > 0) {
       for (int i = n.first; i < n.first + n.count; ++i) {
         const int t = tri_order_[i];
-        const float* corners = tri_[t].data();  // column-major: corners at +0, +3, +6
+        const float* corners = leaf_tri_[i].data();  // column-major: corners at +0, +3, +6
         const TriangleClosest c = closest_on_triangle(q, load(corners), load(corners + 3), load(corners + 6));
         const float d = distance_squared(c.point, q);
         if (d < best.distance_squared || (d == best.distance_squared && best.triangle >= 0 && t < best.triangle)) {

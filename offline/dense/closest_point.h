@@ -52,10 +52,17 @@ class TriangleBvh {
     int first = 0, count = 0;  // leaf: tri_order_[first .. first+count); inner: count = 0
     int left = -1, right = -1;
   };
-  int build(int first, int count, std::vector<Eigen::Vector3f>& centroids);
+  // A triangle as the build sorts it: its centroid and bounds carried along, so that each level reads them
+  // in order rather than through the triangle ids.
+  struct BuildItem {
+    Eigen::Vector3f centroid, lo, hi;
+    int id;
+  };
+  int build(int first, int count, std::vector<BuildItem>& items);
 
-  std::vector<Eigen::Matrix3f> tri_;  // columns = corners a, b, c
-  std::vector<int> tri_order_;         // leaf ranges index this; values are triangle ids
+  std::vector<Eigen::Matrix3f> tri_;       // by triangle id; columns = corners a, b, c
+  std::vector<int> tri_order_;             // leaf ranges index this; values are triangle ids
+  std::vector<Eigen::Matrix3f> leaf_tri_;  // tri_ in tri_order_'s order: a leaf's triangles side by side
   std::vector<Node> nodes_;
 };
 

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <memory>
 
@@ -238,27 +239,40 @@ struct UvMap {
   Eigen::Matrix2d map = Eigen::Matrix2d::Zero();  // texels per mm
 };
 
-bool local_uv_map(const ScanView& scan, const std::vector<int>& seeds, const Eigen::Vector3d& centre,
+// The buffers of local_uv_map, one set per worker thread and kept between calls: it runs once per entry
+// and once per reference vertex, and its lists would otherwise be allocated anew each time.
+struct UvMapScratch {
+  std::vector<std::uint32_t> stamps;  // per scan vertex: == stamp where `found` holds it
+  std::uint32_t stamp = 0;
+  std::vector<int> found;
+  std::vector<Eigen::Vector3d> design;
+  std::vector<std::uint8_t> use;
+  std::vector<double> miss, sorted;
+};
+
+bool local_uv_map(const ScanView& scan, std::initializer_list<int> seeds, const Eigen::Vector3d& centre,
                   const Eigen::Matrix<double, 3, 2>& basis, double radius, UvMap* out) {
   const auto& X = *scan.scan.positions;
-  std::vector<int> found(seeds);
+  thread_local UvMapScratch scratch;
+  UvMapScratch& w = scratch;
+  std::vector<int>& found = w.found;
+  found.assign(seeds.begin(), seeds.end());
   std::sort(found.begin(), found.end());
   found.erase(std::unique(found.begin(), found.end()), found.end());
   // Which vertices `found` holds, by a stamp per vertex rather than a search of the list (up to 128 of
-  // them, for each of their neighbours). One set of stamps per worker thread, kept between calls.
-  thread_local std::vector<std::uint32_t> stamps;
-  thread_local std::uint32_t stamp = 0;
-  if (stamps.size() < static_cast<size_t>(X.rows())) stamps.assign(X.rows(), 0), stamp = 0;
-  if (++stamp == 0) std::fill(stamps.begin(), stamps.end(), 0), stamp = 1;
-  for (int v : found) stamps[v] = stamp;
-  auto known = [&](int b) { return stamps[b] == stamp; };
+  // them, for each of their neighbours).
+  if (w.stamps.size() < static_cast<size_t>(X.rows())) w.stamps.assign(X.rows(), 0), w.stamp = 0;
+  if (++w.stamp == 0) std::fill(w.stamps.begin(), w.stamps.end(), 0), w.stamp = 1;
+  for (int v : found) w.stamps[v] = w.stamp;
+  auto known = [&](int b) { return w.stamps[b] == w.stamp; };
   // Ring by ring from the seeds, up to kMaxUvVertices (a dense scan's patch holds hundreds, which would cost
-  // more than they add); where the scan is coarse, the radius grows until the fit has enough vertices.
+  // more than they add); where the scan is coarse, the radius grows until the fit has enough vertices. Each
+  // ring is the stretch of `found` that the ring before it added.
   for (int grow = 0; grow < 4 && found.size() < kMinUvVertices; ++grow, radius *= 1.5) {
-    std::vector<int> frontier(found);
-    while (!frontier.empty() && found.size() < kMaxUvVertices) {
-      std::vector<int> next;
-      for (int a : frontier)
+    size_t ring_begin = 0, ring_end = found.size();
+    while (ring_begin < ring_end && found.size() < kMaxUvVertices) {
+      for (size_t i = ring_begin; i < ring_end; ++i) {
+        const int a = found[i];
         for (int b : scan.neighbours[a]) {
           if (found.size() >= kMaxUvVertices || known(b)) continue;
           if ((X.row(b).cast<double>().transpose() - centre).squaredNorm() > radius * radius) continue;
@@ -268,10 +282,11 @@ bool local_uv_map(const ScanView& scan, const std::vector<int>& seeds, const Eig
               kSeamStretch * scan.texels_per_mm * edge_mm + 1)
             continue;
           found.push_back(b);
-          stamps[b] = stamp;
-          next.push_back(b);
+          w.stamps[b] = w.stamp;
         }
-      frontier = std::move(next);
+      }
+      ring_begin = ring_end;
+      ring_end = found.size();
     }
   }
   // Where the scan is so coarse that even the grown radius holds few vertices, its triangles are large
@@ -280,14 +295,17 @@ bool local_uv_map(const ScanView& scan, const std::vector<int>& seeds, const Eig
   const bool coarse = found.size() < kMinUvVertices;
   // Least squares, then again without the vertices it misses by more than 3× the median (another island
   // of the atlas reached through the mesh, a fold of the UVs at the mouth's corners).
-  std::vector<Eigen::Vector3d> design(found.size());
+  std::vector<Eigen::Vector3d>& design = w.design;
+  design.resize(found.size());
   for (size_t i = 0; i < found.size(); ++i) {
     const Eigen::Vector2d y = basis.transpose() * (X.row(found[i]).cast<double>().transpose() - centre);
     design[i] = {1, y.x(), y.y()};
   }
-  std::vector<std::uint8_t> use(found.size(), 1);
+  std::vector<std::uint8_t>& use = w.use;
+  use.assign(found.size(), 1);
   Eigen::Matrix<double, 3, 2> P;
-  std::vector<double> miss(found.size());
+  std::vector<double>& miss = w.miss;
+  miss.resize(found.size());
   size_t used = found.size();
   for (int round = 0; round < 2; ++round) {
     Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
@@ -300,7 +318,8 @@ bool local_uv_map(const ScanView& scan, const std::vector<int>& seeds, const Eig
     for (size_t i = 0; i < found.size(); ++i)
       miss[i] = (P.transpose() * design[i] - scan.vertex_uv[found[i]]).norm();
     if (round == 1 || coarse) break;
-    std::vector<double> sorted(miss);
+    std::vector<double>& sorted = w.sorted;
+    sorted.assign(miss.begin(), miss.end());
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
     const double limit = std::max(3 * sorted[sorted.size() / 2], 0.5);
     used = 0;

@@ -40,7 +40,8 @@ class UvLocator {
   std::vector<std::array<Eigen::Vector2d, 3>> uv_;  // per triangle, its corners in texels
   std::vector<double> area_per_texel_;              // per triangle: its surface area per texel (scan units²)
   int grid_ = 128;  // cells per side: more for a finer mesh, so a cell holds a few triangles
-  std::vector<std::vector<int>> cells_;
+  std::vector<int> cell_start_;      // grid² + 1: where each cell's triangles begin in cell_triangles_
+  std::vector<int> cell_triangles_;  // the triangles whose UV bounds touch each cell, cell after cell
   int width_ = 0, height_ = 0;
 };
 
