@@ -587,17 +587,20 @@ struct EntrySlide {
   TextureSlideOutcome outcome = TextureSlideOutcome::NotLooked;
 };
 
+// `nearby_triangle`: a triangle of the scan near the entry (the last entry's, in and out; −1 for none).
 EntrySlide slide_entry(const ReferencePatch& p, const ScanView& scan, int vertex,
                        const std::vector<int>& neighbours, const RowMatrixX3f& ref_positions,
                        const Eigen::MatrixX3d& matched, const std::vector<std::uint8_t>& present,
-                       const TextureSlideOptions& opt) {
+                       const TextureSlideOptions& opt, int* nearby_triangle) {
   EntrySlide e;
   e.outcome = TextureSlideOutcome::NoFrame;
   e.point = matched.row(vertex).transpose();
   TargetFrame t;
   t.point = e.point;
-  t.hit = scan.bvh->closest(e.point.cast<float>());
+  // The last entry's triangle bounds the search (the same hit whatever the hint: closest_point.h).
+  t.hit = scan.bvh->closest_with_hint(e.point.cast<float>(), *nearby_triangle);
   if (t.hit.triangle < 0) return e;
+  *nearby_triangle = t.hit.triangle;
   const Eigen::Vector3d n = scan.normal_at(t.hit);
   if (n.squaredNorm() == 0) return e;
   t.basis = turn(p.normal, n) * p.basis;
@@ -758,7 +761,8 @@ TextureSlideResult TextureSlider::slide(MatchedVisemes* matched, const std::vect
     std::vector<ReferencePatch> patches;
     patches.reserve(end - begin);
     for (size_t i = begin; i < end; ++i) patches.push_back(reference_patch(ref, work[i], options_));
-    for (int j = 0; j < d; ++j)
+    for (int j = 0; j < d; ++j) {
+      int nearby_triangle = -1;  // the block's entries lie near each other on each scan too
       for (size_t i = begin; i < end; ++i) {
         const int v = work[i];
         const ReferencePatch& p = patches[i - begin];
@@ -768,8 +772,9 @@ TextureSlideResult TextureSlider::slide(MatchedVisemes* matched, const std::vect
           continue;
         }
         slides[j][v] = slide_entry(p, views[j], v, views_->neighbours[v], ref_positions,
-                                   matched->positions[j], matched->present[j], options_);
+                                   matched->positions[j], matched->present[j], options_, &nearby_triangle);
       }
+    }
   });
   for (int j = 0; j < d; ++j) {
     double sq = 0;
