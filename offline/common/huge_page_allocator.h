@@ -33,12 +33,12 @@ struct HugePageAllocator {
       if (void* p = std::malloc(bytes > 0 ? bytes : 1)) return static_cast<T*>(p);
       throw std::bad_alloc();
     }
-    // Whole huge pages, aligned to one (aligned_alloc wants a multiple of the alignment).
-    const std::size_t rounded = (bytes + kHugePage - 1) / kHugePage * kHugePage;
-    void* p = std::aligned_alloc(kHugePage, rounded);
-    if (!p) throw std::bad_alloc();
+    // Aligned to a huge page; only its whole huge pages are advised, so that the kernel does not clear a
+    // third 2 MB page for the last few kB of a 4.2 MB image (its tail gets ordinary pages).
+    void* p = nullptr;
+    if (posix_memalign(&p, kHugePage, bytes) != 0 || !p) throw std::bad_alloc();
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
-    madvise(p, rounded, MADV_HUGEPAGE);  // advice only: where refused, the pages are ordinary ones
+    madvise(p, bytes / kHugePage * kHugePage, MADV_HUGEPAGE);  // advice only: where refused, ordinary pages
 #endif
     return static_cast<T*>(p);
   }

@@ -165,7 +165,9 @@ struct ScanView {
   std::unique_ptr<UvLocator> locator;
   double texels_per_mm = 0;  // the median over the triangles
   std::vector<SampledImage> levels;
-  std::vector<std::vector<int>> neighbours;  // V: one ring
+  // The one rings, all in one array: vertex v's at ring[ring_start[v]] … ring[ring_start[v + 1]] (the UV-map
+  // fits walk them a few hundred thousand times).
+  std::vector<int> ring_start, ring;
   std::vector<Eigen::Vector2d> vertex_uv;    // V, texels (a vertex's first corner's)
 
   Eigen::Vector2d uv_at(const ClosestPointHit& h) const {
@@ -221,7 +223,12 @@ ScanView view_of(const TexturedScan& s, const TextureSlideOptions& opt, BlurScra
   v.vertex_uv.assign(X.rows(), Eigen::Vector2d::Zero());
   for (Eigen::Index f = F - 1; f >= 0; --f)
     for (int c = 0; c < 3; ++c) v.vertex_uv[T(f, c)] = v.locator->uv(static_cast<int>(f))[c];
-  v.neighbours = vertex_neighbours(T, X.rows());
+  const std::vector<std::vector<int>> one_rings = vertex_neighbours(T, X.rows());
+  v.ring_start.assign(one_rings.size() + 1, 0);
+  for (size_t a = 0; a < one_rings.size(); ++a)
+    v.ring_start[a + 1] = v.ring_start[a] + static_cast<int>(one_rings[a].size());
+  v.ring.reserve(v.ring_start.back());
+  for (const std::vector<int>& r : one_rings) v.ring.insert(v.ring.end(), r.begin(), r.end());
   v.bvh = std::make_unique<TriangleBvh>(X, T);
   v.smooth_normals = smoothed_vertex_normals(T, vertex_normals(X, T), 3);
   v.usable = true;
@@ -273,7 +280,8 @@ bool local_uv_map(const ScanView& scan, std::initializer_list<int> seeds, const 
     while (ring_begin < ring_end && found.size() < kMaxUvVertices) {
       for (size_t i = ring_begin; i < ring_end; ++i) {
         const int a = found[i];
-        for (int b : scan.neighbours[a]) {
+        for (int k = scan.ring_start[a]; k < scan.ring_start[a + 1]; ++k) {
+          const int b = scan.ring[k];
           if (found.size() >= kMaxUvVertices || known(b)) continue;
           if ((X.row(b).cast<double>().transpose() - centre).squaredNorm() > radius * radius) continue;
           // Not across a seam: an edge whose UVs span far more texture than its length says.
