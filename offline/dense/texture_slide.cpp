@@ -99,9 +99,6 @@ void box_columns(const Texels& in, Texels* out, int rows, int length, int width)
   }
 }
 
-// The image blurred by (nearly) a Gaussian of σ texels: below 1.2 texels the sampled Gaussian, above it three
-// box filters each way whose widths give that variance (within a few per cent of a Gaussian's shape). The
-// coarse levels' σ is several texels at 1024², where a sampled kernel costs that many times more per texel.
 // Scratch images that one worker reuses from level to level and scan to scan: each fresh 4 MB costs its page
 // faults (huge_page_allocator.h).
 struct BlurScratch {
@@ -109,6 +106,10 @@ struct BlurScratch {
   Texels pass;
 };
 
+// `in` blurred by (nearly) a Gaussian of σ texels into `out`, `pass` holding the first pass: below 1.2
+// texels the sampled Gaussian, above it three box filters each way whose widths give that variance (within a
+// few per cent of a Gaussian's shape). The coarse levels' σ is several texels at 1024², where a sampled
+// kernel costs that many times more per texel.
 void blur(const GreyImage& in, double sigma, GreyImage* out, Texels* pass) {
   out->width = in.width;
   out->height = in.height;
@@ -460,7 +461,7 @@ Eigen::Matrix2d local_stretch(const ReferencePatch& p, const TargetFrame& t,
 
 // The patches' normalised correlation at slide t on `level`, and (when JtJ, Jtr given) the Gauss–Newton
 // terms of Σ (Î_d − Î_r)². Called a few million times per build, a few dozen per entry: its buffers live
-// on the stack, and its sums are kept in plain numbers so that they stay in registers.
+// on the stack.
 double correlate(const ReferencePatch& p, const TargetFrame& t, const ScanView& scan, size_t level,
                  const Eigen::Vector2d& slide, const TextureSlideOptions& opt, Eigen::Matrix2d* JtJ,
                  Eigen::Vector2d* Jtr) {
@@ -658,8 +659,8 @@ std::vector<std::vector<int>> ring_neighbours(const RowMatrixX3i& triangles, Eig
   return out;
 }
 
-// Sorts `vertices` along a Z-order curve through their positions (cells of 1 mm): vertices near each other
-// in space end up near each other in the list.
+// Sorts `vertices` along a Z-order curve through their positions (cells of one unit: a millimetre in the
+// head frame): vertices near each other in space end up near each other in the list.
 void order_along_space(const RowMatrixX3f& positions, std::vector<int>* vertices) {
   if (vertices->empty()) return;
   Eigen::RowVector3f lo = positions.row(vertices->front());
@@ -678,7 +679,7 @@ void order_along_space(const RowMatrixX3f& positions, std::vector<int>* vertices
   keyed.reserve(vertices->size());
   for (int v : *vertices) {
     const Eigen::RowVector3f c = positions.row(v) - lo;  // mm, ≥ 0
-    auto cell = [&](int a) { return static_cast<std::uint64_t>(std::clamp(c[a], 0.0f, 2.0e6f)); };
+    auto cell = [&](int a) { return static_cast<std::uint64_t>(c[a] > 0 ? std::min(c[a], 2.0e6f) : 0.0f); };
     keyed.emplace_back(spread(cell(0)) | spread(cell(1)) << 1 | spread(cell(2)) << 2, v);
   }
   std::sort(keyed.begin(), keyed.end());
@@ -752,7 +753,8 @@ TextureSlideResult TextureSlider::slide(MatchedVisemes* matched, const std::vect
   // The entries in blocks of vertices near each other on the reference, and within a block one scan after
   // the other: a block's patches then read one small region of each scan's textures, which stays in cache
   // (a scan's vertices come in no order, and entry after entry in that order read textures from all over
-  // 15 scans' 3 levels: 180 MB at 1024²).
+  // 15 scans' 3 levels: 190 MB at 1024²). Each entry's slide depends on its own inputs alone, so neither the
+  // blocks nor the thread count change the result.
   std::vector<int> work;
   for (Eigen::Index v = 0; v < V; ++v) {
     if ((skip && (*skip)[v]) || (!matched->on_rim.empty() && matched->on_rim[v])) continue;
