@@ -258,24 +258,23 @@ struct UvMapScratch {
   std::vector<double> miss, sorted;
 };
 
-bool local_uv_map(const ScanView& scan, std::initializer_list<int> seeds, const Eigen::Vector3d& centre,
-                  const Eigen::Matrix<double, 3, 2>& basis, double radius, UvMap* out) {
+// The scan's vertices for the UV map around `centre` into w->found: ring by ring from `seeds` through the
+// mesh, within `radius`, never across a seam, up to kMaxUvVertices (a dense scan's patch holds hundreds,
+// which would cost more than they add); where the scan is coarse, the radius grows until there are enough.
+void gather_patch_vertices(const ScanView& scan, std::initializer_list<int> seeds,
+                           const Eigen::Vector3d& centre, double radius, UvMapScratch* w) {
   const auto& X = *scan.scan.positions;
-  thread_local UvMapScratch scratch;
-  UvMapScratch& w = scratch;
-  std::vector<int>& found = w.found;
+  std::vector<int>& found = w->found;
   found.assign(seeds.begin(), seeds.end());
   std::sort(found.begin(), found.end());
   found.erase(std::unique(found.begin(), found.end()), found.end());
   // Which vertices `found` holds, by a stamp per vertex rather than a search of the list (up to 128 of
   // them, for each of their neighbours).
-  if (w.stamps.size() < static_cast<size_t>(X.rows())) w.stamps.assign(X.rows(), 0), w.stamp = 0;
-  if (++w.stamp == 0) std::fill(w.stamps.begin(), w.stamps.end(), 0), w.stamp = 1;
-  for (int v : found) w.stamps[v] = w.stamp;
-  auto known = [&](int b) { return w.stamps[b] == w.stamp; };
-  // Ring by ring from the seeds, up to kMaxUvVertices (a dense scan's patch holds hundreds, which would cost
-  // more than they add); where the scan is coarse, the radius grows until the fit has enough vertices. Each
-  // ring is the stretch of `found` that the ring before it added.
+  if (w->stamps.size() < static_cast<size_t>(X.rows())) w->stamps.assign(X.rows(), 0), w->stamp = 0;
+  if (++w->stamp == 0) std::fill(w->stamps.begin(), w->stamps.end(), 0), w->stamp = 1;
+  for (int v : found) w->stamps[v] = w->stamp;
+  auto known = [&](int b) { return w->stamps[b] == w->stamp; };
+  // Each ring is the stretch of `found` that the ring before it added.
   for (int grow = 0; grow < 4 && found.size() < kMinUvVertices; ++grow, radius *= 1.5) {
     size_t ring_begin = 0, ring_end = found.size();
     while (ring_begin < ring_end && found.size() < kMaxUvVertices) {
@@ -291,13 +290,22 @@ bool local_uv_map(const ScanView& scan, std::initializer_list<int> seeds, const 
               kSeamStretch * scan.texels_per_mm * edge_mm + 1)
             continue;
           found.push_back(b);
-          w.stamps[b] = w.stamp;
+          w->stamps[b] = w->stamp;
         }
       }
       ring_begin = ring_end;
       ring_end = found.size();
     }
   }
+}
+
+bool local_uv_map(const ScanView& scan, std::initializer_list<int> seeds, const Eigen::Vector3d& centre,
+                  const Eigen::Matrix<double, 3, 2>& basis, double radius, UvMap* out) {
+  const auto& X = *scan.scan.positions;
+  thread_local UvMapScratch scratch;
+  UvMapScratch& w = scratch;
+  gather_patch_vertices(scan, seeds, centre, radius, &w);
+  const std::vector<int>& found = w.found;
   // Where the scan is so coarse that even the grown radius holds few vertices, its triangles are large
   // against its noise, and the few there are fit the map as they are.
   if (found.size() < 3) return false;
@@ -692,6 +700,35 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// The kept slides into `matched`, and what became of every entry into `result` (its per-viseme lists sized).
+void record_slides(const std::vector<std::vector<EntrySlide>>& slides, MatchedVisemes* matched,
+                   TextureSlideResult* out) {
+  TextureSlideResult& result = *out;
+  const int d = static_cast<int>(slides.size());
+  for (int j = 0; j < d; ++j) {
+    const Eigen::Index V = static_cast<Eigen::Index>(slides[j].size());
+    double sq = 0;
+    std::vector<double> before, after;
+    for (Eigen::Index v = 0; v < V; ++v) {
+      const EntrySlide& e = slides[j][v];
+      result.outcome[j][v] = e.outcome;
+      if (e.tried)
+        result.correlation[j][v] =
+            static_cast<float>(e.outcome == TextureSlideOutcome::Slid ? e.after : e.before);
+      result.tried[j] += e.tried;
+      if (e.outcome != TextureSlideOutcome::Slid) continue;
+      ++result.kept[j];
+      sq += e.slide_mm * e.slide_mm;
+      before.push_back(e.before);
+      after.push_back(e.after);
+      matched->positions[j].row(v) = e.point.transpose();
+    }
+    result.slide_rms_mm[j] = result.kept[j] > 0 ? std::sqrt(sq / static_cast<double>(result.kept[j])) : 0;
+    result.median_correlation_before[j] = median(before);
+    result.median_correlation_after[j] = median(after);
+  }
+}
+
 }  // namespace
 
 struct TextureSlider::Views {
@@ -786,27 +823,7 @@ TextureSlideResult TextureSlider::slide(MatchedVisemes* matched, const std::vect
       }
     }
   });
-  for (int j = 0; j < d; ++j) {
-    double sq = 0;
-    std::vector<double> before, after;
-    for (Eigen::Index v = 0; v < V; ++v) {
-      const EntrySlide& e = slides[j][v];
-      result.outcome[j][v] = e.outcome;
-      if (e.tried)
-        result.correlation[j][v] =
-            static_cast<float>(e.outcome == TextureSlideOutcome::Slid ? e.after : e.before);
-      result.tried[j] += e.tried;
-      if (e.outcome != TextureSlideOutcome::Slid) continue;
-      ++result.kept[j];
-      sq += e.slide_mm * e.slide_mm;
-      before.push_back(e.before);
-      after.push_back(e.after);
-      matched->positions[j].row(v) = e.point.transpose();
-    }
-    result.slide_rms_mm[j] = result.kept[j] > 0 ? std::sqrt(sq / static_cast<double>(result.kept[j])) : 0;
-    result.median_correlation_before[j] = median(before);
-    result.median_correlation_after[j] = median(after);
-  }
+  record_slides(slides, matched, &result);
   return result;
 }
 
