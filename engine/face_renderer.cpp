@@ -10,6 +10,7 @@
 #include "dense_blender.h"
 #include "embedded_shaders.h"
 #include "gpu_context.h"
+#include "graphics_pipeline.h"
 #include "vk_check.h"
 
 namespace dh {
@@ -150,23 +151,14 @@ PipelineShaders load_shaders(VkDevice dev, bool marker, bool wire, bool flat_fra
 
 }  // namespace
 
-// Face (filled, shaded), wire (lines over it, depth-biased, colour only) or marker (points) pipeline.
-// Longer than 80 lines on purpose: it is Vulkan's fixed-function state of one pipeline, one field per line,
-// and reads best in one place (the three kinds differ in a few fields, named where they do).
+// Face (filled, shaded), wire (lines over it, depth-biased, colour only) or marker (points) pipeline: the
+// engine's common state (graphics_pipeline.h) with the fields the three kinds differ in.
 VkPipeline FaceRenderer::create_pipeline(PipelineKind kind, const RenderTarget& target, bool flat_fragment) const {
   const VkDevice dev = ctx_.device();
   const std::array<VkFormat, 3> formats = target.color_formats();
   const bool marker = kind == PipelineKind::marker, wire = kind == PipelineKind::wire;
   const PipelineShaders shader = load_shaders(dev, marker, wire, flat_fragment, formats[DH_OUT_NORMAL] != VK_FORMAT_UNDEFINED);
-  VkPipelineShaderStageCreateInfo stages[2];
-  for (auto& stage : stages) {
-    stage = vk_info<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
-    stage.pName = "main";
-  }
-  stages[0].stage = VK_SHADER_STAGE_VERTEX_BIT;
-  stages[0].module = shader.vert;
-  stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
-  stages[1].module = shader.frag;
+  GraphicsPipelineState state(shader.vert, shader.frag);
 
   // Positions, normals, the surface attributes (UV + albedo, ModelGeometry::surface) and the heat map's
   // difference; the markers: positions only.
@@ -180,69 +172,43 @@ VkPipeline FaceRenderer::create_pipeline(PipelineKind kind, const RenderTarget& 
                                                      {DH_LOC_UV, 2, VK_FORMAT_R32G32_SFLOAT, 0},
                                                      {DH_LOC_DIFFERENCE, 3, VK_FORMAT_R32G32B32_SFLOAT, 0},
                                                      {DH_LOC_ALBEDO, 2, VK_FORMAT_R32G32B32A32_SFLOAT, 8}};
-  auto vertex_input = vk_info<VkPipelineVertexInputStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO);
-  vertex_input.vertexBindingDescriptionCount = marker ? 1 : 4;
-  vertex_input.pVertexBindingDescriptions = vbind;
-  vertex_input.vertexAttributeDescriptionCount = marker ? 1 : 5;
-  vertex_input.pVertexAttributeDescriptions = vattr;
-  auto assembly = vk_info<VkPipelineInputAssemblyStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO);
-  assembly.topology = marker ? VK_PRIMITIVE_TOPOLOGY_POINT_LIST : VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
-  auto viewport = vk_info<VkPipelineViewportStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO);
-  viewport.viewportCount = 1;
-  viewport.scissorCount = 1;
-  auto raster = vk_info<VkPipelineRasterizationStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO);
-  raster.polygonMode = wire ? VK_POLYGON_MODE_LINE : VK_POLYGON_MODE_FILL;
-  raster.cullMode = VK_CULL_MODE_NONE;  // open mesh: back faces (inside the lips) are shaded too
-  raster.frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;  // as in the model (glTF): the y flip in proj keeps it
-  raster.lineWidth = 1.0f;
+  state.vertex_input.vertexBindingDescriptionCount = marker ? 1 : 4;
+  state.vertex_input.pVertexBindingDescriptions = vbind;
+  state.vertex_input.vertexAttributeDescriptionCount = marker ? 1 : 5;
+  state.vertex_input.pVertexAttributeDescriptions = vattr;
+  if (marker) state.assembly.topology = VK_PRIMITIVE_TOPOLOGY_POINT_LIST;
+  if (wire) state.raster.polygonMode = VK_POLYGON_MODE_LINE;
+  // No culling (the default): the mesh is open, and its back faces (inside the lips) are shaded too.
+  state.raster.frontFace =
+      VK_FRONT_FACE_COUNTER_CLOCKWISE;  // as in the model (glTF): the y flip in proj keeps it
   if (wire) {  // pull the lines in front of the surface they lie on
-    raster.depthBiasEnable = VK_TRUE;
-    raster.depthBiasConstantFactor = -1.0f;
-    raster.depthBiasSlopeFactor = -1.0f;
+    state.raster.depthBiasEnable = VK_TRUE;
+    state.raster.depthBiasConstantFactor = -1.0f;
+    state.raster.depthBiasSlopeFactor = -1.0f;
   }
-  auto multisample = vk_info<VkPipelineMultisampleStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO);
-  multisample.rasterizationSamples = target.samples();
-  auto depth = vk_info<VkPipelineDepthStencilStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO);
-  depth.depthTestEnable = VK_TRUE;
-  depth.depthWriteEnable = kind == PipelineKind::face ? VK_TRUE : VK_FALSE;
-  depth.depthCompareOp = kind == PipelineKind::face ? VK_COMPARE_OP_LESS : VK_COMPARE_OP_LESS_OR_EQUAL;
-  VkPipelineColorBlendAttachmentState blend[3] = {};
-  for (int i = 0; i < 3; ++i)  // overlays change the picture, not the data channels
-    blend[i].colorWriteMask = formats[size_t(i)] != VK_FORMAT_UNDEFINED &&
-                                      ((kind == PipelineKind::face && !flat_fragment) || i == DH_OUT_COLOR)
-                                  ? VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT |
-                                        VK_COLOR_COMPONENT_A_BIT
-                                  : 0;
-  auto blend_state = vk_info<VkPipelineColorBlendStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO);
-  blend_state.attachmentCount = 3;
-  blend_state.pAttachments = blend;
-  const VkDynamicState dynamic_states[] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
-  auto dynamic = vk_info<VkPipelineDynamicStateCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO);
-  dynamic.dynamicStateCount = 2;
-  dynamic.pDynamicStates = dynamic_states;
-  auto rendering = vk_info<VkPipelineRenderingCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO);
-  rendering.colorAttachmentCount = 3;
-  rendering.pColorAttachmentFormats = formats.data();
-  rendering.depthAttachmentFormat = target.depth_format();
+  state.multisample.rasterizationSamples = target.samples();
+  state.depth.depthTestEnable = VK_TRUE;
+  state.depth.depthWriteEnable = kind == PipelineKind::face ? VK_TRUE : VK_FALSE;
+  state.depth.depthCompareOp = kind == PipelineKind::face ? VK_COMPARE_OP_LESS : VK_COMPARE_OP_LESS_OR_EQUAL;
+  state.set_color_formats({formats.begin(), formats.end()});
+  for (size_t i = 0; i < formats.size(); ++i)  // overlays change the picture, not the data channels
+    if (formats[i] == VK_FORMAT_UNDEFINED ||
+        !((kind == PipelineKind::face && !flat_fragment) || i == size_t{DH_OUT_COLOR}))
+      state.blend[i].colorWriteMask = 0;
+  state.depth_format = target.depth_format();
 
-  auto info = vk_info<VkGraphicsPipelineCreateInfo>(VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO);
-  info.pNext = &rendering;
-  info.stageCount = 2;
-  info.pStages = stages;
-  info.pVertexInputState = &vertex_input;
-  info.pInputAssemblyState = &assembly;
-  info.pViewportState = &viewport;
-  info.pRasterizationState = &raster;
-  info.pMultisampleState = &multisample;
-  info.pDepthStencilState = &depth;
-  info.pColorBlendState = &blend_state;
-  info.pDynamicState = &dynamic;
-  info.layout = layout_;
+  auto release_shaders = [&] {
+    vkDestroyShaderModule(dev, shader.frag, nullptr);
+    vkDestroyShaderModule(dev, shader.vert, nullptr);
+  };
   VkPipeline pipeline = VK_NULL_HANDLE;
-  const VkResult r = vkCreateGraphicsPipelines(dev, VK_NULL_HANDLE, 1, &info, nullptr, &pipeline);
-  vkDestroyShaderModule(dev, shader.frag, nullptr);
-  vkDestroyShaderModule(dev, shader.vert, nullptr);
-  VK_CHECK(r);
+  try {
+    pipeline = state.create(dev, layout_);
+  } catch (...) {
+    release_shaders();
+    throw;
+  }
+  release_shaders();
   return pipeline;
 }
 

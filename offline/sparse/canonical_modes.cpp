@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "common/dense_decompositions.h"
+#include "common/linear_shape.h"
 
 namespace dh {
 
@@ -13,7 +14,7 @@ CanonicalModes canonicalize_modes(const Eigen::VectorXd& mean, const Eigen::Matr
   const Eigen::Index q = basis.cols();
   CanonicalModes out;
   out.offset = alpha_mean;
-  out.mean = mean + basis * alpha_mean;
+  out.mean = linear_shape(mean, basis, alpha_mean);  // the mean shape at the coefficients' mean
 
   const ThinQr qr = thin_qr(basis);
   const Eigen::MatrixXd& Q = qr.q;

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "common/linear_shape.h"
 #include "common/parallel_for.h"
 #include "sparse/head_motion.h"
 
@@ -29,10 +30,11 @@ FrameMarkers frame_markers(const MarkerSequence& markers, int frame, const std::
   return f;
 }
 
-// α minimising Σ_j w_j ‖h_j − x̄_j − U_j α‖² + prior Σ_k α_k² / σ_k² over the frame's markers (h: 3 × k, head frame).
-Eigen::VectorXd fit_coefficients(const FrameMarkers& f, const Eigen::Matrix3Xd& head, const Eigen::VectorXd& mean,
-                                 const Eigen::MatrixXd& modes, const Eigen::VectorXd& weight,
-                                 const Eigen::VectorXd& prior_diagonal) {
+// α minimising Σ_j w_j ‖h_j − x̄_j − U_j α‖² + prior Σ_k α_k² / σ_k² over the frame's markers (h: 3 × k, head
+// frame).
+Eigen::VectorXd fit_coefficients(const FrameMarkers& f, const Eigen::Matrix3Xd& head,
+                                 const Eigen::VectorXd& mean, const Eigen::MatrixXd& modes,
+                                 const Eigen::VectorXd& weight, const Eigen::VectorXd& prior_diagonal) {
   const Eigen::Index q = modes.cols();
   Eigen::MatrixXd A = prior_diagonal.asDiagonal();
   Eigen::VectorXd b = Eigen::VectorXd::Zero(q);
@@ -40,7 +42,8 @@ Eigen::VectorXd fit_coefficients(const FrameMarkers& f, const Eigen::Matrix3Xd& 
     const int j = f.index[k];
     const auto U = modes.middleRows(3 * j, 3);
     A.noalias() += weight[j] * U.transpose() * U;
-    b.noalias() += weight[j] * U.transpose() * (head.col(static_cast<Eigen::Index>(k)) - mean.segment<3>(3 * j));
+    b.noalias() +=
+        weight[j] * U.transpose() * (head.col(static_cast<Eigen::Index>(k)) - mean.segment<3>(3 * j));
   }
   return A.ldlt().solve(b);
 }
@@ -61,8 +64,9 @@ void weighted_procrustes(const Eigen::Matrix3Xd& src, const Eigen::Matrix3Xd& ds
 // The markers' weights w_j = 1 / (r_j² + μ m_j² + floor²) (header), scaled so that the median marker weighs 1
 // (the prior on α is counted in such markers). r_j² under the current poses, α fitted to every marker alike.
 Eigen::VectorXd marker_weights(const MarkerSequence& markers, const std::vector<int>& frames,
-                               const std::vector<Eigen::Matrix3d>& rotation, const std::vector<Eigen::Vector3d>& translation,
-                               const std::vector<int>& keep, const Eigen::VectorXd& mean, const Eigen::MatrixXd& modes,
+                               const std::vector<Eigen::Matrix3d>& rotation,
+                               const std::vector<Eigen::Vector3d>& translation, const std::vector<int>& keep,
+                               const Eigen::VectorXd& mean, const Eigen::MatrixXd& modes,
                                const Eigen::VectorXd& sigma, const Eigen::VectorXd& prior,
                                const ModelHeadMotionOptions& options) {
   const int F = static_cast<int>(frames.size()), M = static_cast<int>(keep.size());
@@ -76,7 +80,8 @@ Eigen::VectorXd marker_weights(const MarkerSequence& markers, const std::vector<
     const Eigen::VectorXd alpha = fit_coefficients(f, head, mean, modes, ones, prior);
     for (size_t k = 0; k < f.index.size(); ++k) {
       const int j = f.index[k];
-      sums[i][j] += (head.col(static_cast<Eigen::Index>(k)) - mean.segment<3>(3 * j) - modes.middleRows(3 * j, 3) * alpha).squaredNorm();
+      sums[i][j] +=
+          (head.col(static_cast<Eigen::Index>(k)) - linear_shape_point(mean, modes, alpha, j)).squaredNorm();
       counts[i][j] += 1;
     }
   });
@@ -86,7 +91,8 @@ Eigen::VectorXd marker_weights(const MarkerSequence& markers, const std::vector<
   const double floor2 = options.weight_floor_mm * options.weight_floor_mm;
   for (int j = 0; j < M; ++j) {
     if (count[j] == 0) continue;
-    const double motion = (modes.middleRows(3 * j, 3) * sigma.asDiagonal()).squaredNorm();  // Σ_k σ_k² ‖U_jk‖²
+    const double motion =
+        (modes.middleRows(3 * j, 3) * sigma.asDiagonal()).squaredNorm();  // Σ_k σ_k² ‖U_jk‖²
     weight[j] = 1.0 / (sum[j] / count[j] + options.motion_weight * motion + floor2);
   }
   std::vector<double> w(weight.data(), weight.data() + M);
@@ -98,8 +104,8 @@ Eigen::VectorXd marker_weights(const MarkerSequence& markers, const std::vector<
 // One frame's pose: α given the pose, the pose given α, `iterations` times. A frame with fewer than 3
 // markers keeps its pose.
 void refit_frame(const FrameMarkers& f, const Eigen::VectorXd& mean, const Eigen::MatrixXd& modes,
-                 const Eigen::VectorXd& weight, const Eigen::VectorXd& prior, int iterations, Eigen::Matrix3d* R,
-                 Eigen::Vector3d* t) {
+                 const Eigen::VectorXd& weight, const Eigen::VectorXd& prior, int iterations,
+                 Eigen::Matrix3d* R, Eigen::Vector3d* t) {
   if (f.index.size() < 3) return;
   Eigen::VectorXd w(static_cast<Eigen::Index>(f.index.size()));
   for (size_t k = 0; k < f.index.size(); ++k) w[static_cast<Eigen::Index>(k)] = weight[f.index[k]];
@@ -108,39 +114,42 @@ void refit_frame(const FrameMarkers& f, const Eigen::VectorXd& mean, const Eigen
     const Eigen::VectorXd alpha = fit_coefficients(f, head, mean, modes, weight, prior);
     Eigen::Matrix3Xd predicted(3, head.cols());
     for (size_t k = 0; k < f.index.size(); ++k)
-      predicted.col(static_cast<Eigen::Index>(k)) = mean.segment<3>(3 * f.index[k]) + modes.middleRows(3 * f.index[k], 3) * alpha;
+      predicted.col(static_cast<Eigen::Index>(k)) = linear_shape_point(mean, modes, alpha, f.index[k]);
     weighted_procrustes(f.capture, predicted, w, R, t);
   }
 }
 
 }  // namespace
 
-ModelHeadMotionResult refine_head_motion_with_model(const MarkerSequence& markers, const std::vector<int>& frames,
-                                                    const std::vector<Eigen::Matrix3d>& rotation,
-                                                    const std::vector<Eigen::Vector3d>& translation,
-                                                    const std::vector<int>& keep, const Eigen::VectorXd& mean,
-                                                    const Eigen::MatrixXd& modes, const Eigen::VectorXd& sigma,
-                                                    const ModelHeadMotionOptions& options) {
+ModelHeadMotionResult refine_head_motion_with_model(
+    const MarkerSequence& markers, const std::vector<int>& frames,
+    const std::vector<Eigen::Matrix3d>& rotation, const std::vector<Eigen::Vector3d>& translation,
+    const std::vector<int>& keep, const Eigen::VectorXd& mean, const Eigen::MatrixXd& modes,
+    const Eigen::VectorXd& sigma, const ModelHeadMotionOptions& options) {
   const int F = static_cast<int>(frames.size()), M = static_cast<int>(keep.size());
   if (rotation.size() != frames.size() || translation.size() != frames.size())
     throw Error("refine_head_motion_with_model: one pose per frame expected");
   if (mean.size() != 3 * M || modes.rows() != 3 * M || sigma.size() != modes.cols())
     throw Error("refine_head_motion_with_model: the model does not match the kept markers");
   Eigen::VectorXd prior = Eigen::VectorXd::Zero(modes.cols());
-  for (Eigen::Index k = 0; k < sigma.size(); ++k) prior[k] = options.coefficient_prior / std::max(1e-12, sigma[k] * sigma[k]);
+  for (Eigen::Index k = 0; k < sigma.size(); ++k)
+    prior[k] = options.coefficient_prior / std::max(1e-12, sigma[k] * sigma[k]);
 
   ModelHeadMotionResult out;
-  out.marker_weight = marker_weights(markers, frames, rotation, translation, keep, mean, modes, sigma, prior, options);
+  out.marker_weight =
+      marker_weights(markers, frames, rotation, translation, keep, mean, modes, sigma, prior, options);
   std::vector<Eigen::Matrix3d> R = rotation;
   std::vector<Eigen::Vector3d> t = translation;
   parallel_for(F, options.threads, [&](int i) {
-    refit_frame(frame_markers(markers, frames[i], keep), mean, modes, out.marker_weight, prior, options.iterations, &R[i], &t[i]);
+    refit_frame(frame_markers(markers, frames[i], keep), mean, modes, out.marker_weight, prior,
+                options.iterations, &R[i], &t[i]);
   });
 
   if (options.smoothing.half_window != 0) {
     std::vector<double> weight(F, 1.0);
     const Eigen::Vector3d centre = Eigen::Map<const Eigen::Matrix3Xd>(mean.data(), 3, M).rowwise().mean();
-    PoseSmoothingResult smoothed = smooth_rigid_poses(frames, R, t, weight, centre, options.smoothing, options.threads);
+    PoseSmoothingResult smoothed =
+        smooth_rigid_poses(frames, R, t, weight, centre, options.smoothing, options.threads);
     R = std::move(smoothed.rotation);
     t = std::move(smoothed.translation);
   }

@@ -262,8 +262,12 @@ LiveLinkCapture read_live_link_csv(const std::filesystem::path& path,
 
 CaptureTrack resample_capture(const LiveLinkCapture& capture, const ResampleOptions& options) {
   if (!(options.rate_hz > 0)) throw Error("resample: rate must be > 0");
-  if (options.repeat < 1) throw Error("--repeat must be at least 1");
-  if (options.frames < 0) throw Error("--frames must be positive");
+  if (options.repeat < 1)
+    throw Error("resample: the capture must play at least once (repeat " + std::to_string(options.repeat) +
+                ")");
+  if (options.frames < 0)
+    throw Error("resample: a frame count must not be negative (" + std::to_string(options.frames) +
+                "; 0 keeps the capture's own length)");
   CaptureTrack track;
   track.rate_hz = options.rate_hz;
   track.shapes = capture.shapes;

@@ -32,12 +32,14 @@ void say(const SynthOptions& options, const std::string& line) {
 fs::path capture_path(const SynthOptions& options) {
   if (options.capture == "apfel" || options.capture == "facial") {
     const fs::path p = options.assets_dir / "livelink" / (options.capture + ".csv");
-    if (!fs::exists(p)) throw Error(p.string() + ": bundled capture not found (is --assets right?)");
+    if (!fs::exists(p))
+      throw Error(p.string() + ": the bundled capture '" + options.capture +
+                  "' is not in the assets folder " + options.assets_dir.string());
     return p;
   }
   const fs::path p(options.capture);
   if (!fs::exists(p))
-    throw Error("--capture: '" + options.capture + "' is neither a bundled capture (apfel, facial) nor a file");
+    throw Error("capture '" + options.capture + "': neither a bundled capture (apfel, facial) nor a file");
   return p;
 }
 
