@@ -3,6 +3,7 @@
 // viseme table and dominance blending (track/coarticulation.h).
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -17,8 +18,16 @@ struct PhonemeInterval {
 
 struct PhonemeTimeline {
   std::vector<PhonemeInterval> intervals;  // sorted, not overlapping (gaps allowed: silence)
-  std::string tier;                        // TextGrid: the tier read; else empty
-  std::string source;                      // the file, for messages
+  // Seconds: where the recording ends, its trailing silence included (a TextGrid tier's xmax, a last
+  // `sil` row's end); the last interval's end when it is not later.
+  double end = 0;
+  std::string tier;    // TextGrid: the tier read; else empty
+  std::string source;  // the file, for messages
 };
+
+// Where the timeline ends: its recording's end or its last interval's, whichever is later (0 when empty).
+inline double timeline_end(const PhonemeTimeline& timeline) {
+  return timeline.intervals.empty() ? timeline.end : std::max(timeline.end, timeline.intervals.back().end);
+}
 
 }  // namespace dh

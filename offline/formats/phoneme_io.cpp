@@ -81,6 +81,7 @@ PhonemeTimeline read_htk_lab(const std::filesystem::path& path) {
     const double start = field_number(f[0], file, line.number, "a start time in 100 ns units");
     const double end = field_number(f[1], file, line.number, "an end time in 100 ns units");
     const std::string label = normalise_silence(std::string(f[2]));
+    out.end = std::max(out.end, end * 1e-7);     // a trailing silence's end too
     if (label.empty() && end > start) continue;  // silence
     out.intervals.push_back({start * 1e-7, end * 1e-7, label, line.number});
   }
@@ -113,6 +114,7 @@ PhonemeTimeline read_mbrola_pho(const std::filesystem::path& path) {
     if (!label.empty()) out.intervals.push_back({t, t + ms * 1e-3, label, line.number});
     t += ms * 1e-3;
   }
+  out.end = t;  // a trailing pause's end too
   return finish(std::move(out), file);
 }
 
@@ -137,6 +139,7 @@ PhonemeTimeline read_phoneme_csv(const std::filesystem::path& path) {
     const double start = field_number(f[0], file, line.number, "a start time in seconds");
     const double end = field_number(f[1], file, line.number, "an end time in seconds");
     const std::string label = normalise_silence(std::string(f[2]));
+    out.end = std::max(out.end, end);  // a trailing silence's end too
     if (label.empty() && end > start) continue;
     out.intervals.push_back({start, end, label, line.number});
   }
@@ -155,13 +158,20 @@ std::string shortest(double v) {
 
 void write_phoneme_timeline(const std::filesystem::path& path, const PhonemeTimeline& timeline) {
   const std::string name = path.filename().string();
-  if (text::iends_with(name, ".TextGrid")) return write_textgrid(path, timeline, "phones");
+  if (text::iends_with(name, ".TextGrid")) return write_textgrid(path, timeline, "phones", timeline.end);
   check_timeline(timeline);
+  // A trailing silence (timeline.end past the last interval) is written as one, so that reading the file
+  // back gives the same end.
+  const double last = timeline.intervals.back().end, end = timeline_end(timeline);
+  const bool trailing = end > last + 1e-9;
   std::string out;
   if (text::iends_with(name, ".lab")) {
     for (const auto& iv : timeline.intervals)
       out += std::to_string(std::llround(iv.start * 1e7)) + " " + std::to_string(std::llround(iv.end * 1e7)) +
              " " + iv.label + "\n";
+    if (trailing)
+      out +=
+          std::to_string(std::llround(last * 1e7)) + " " + std::to_string(std::llround(end * 1e7)) + " sil\n";
   } else if (text::iends_with(name, ".pho")) {
     double t = 0;
     for (const auto& iv : timeline.intervals) {
@@ -169,10 +179,12 @@ void write_phoneme_timeline(const std::filesystem::path& path, const PhonemeTime
       out += iv.label + " " + shortest((iv.end - iv.start) * 1e3) + "\n";
       t = iv.end;
     }
+    if (trailing) out += "_ " + shortest((end - last) * 1e3) + "\n";
   } else if (text::iends_with(name, ".csv")) {
     out = "start,end,phoneme\n";
     for (const auto& iv : timeline.intervals)
       out += shortest(iv.start) + "," + shortest(iv.end) + "," + iv.label + "\n";
+    if (trailing) out += shortest(last) + "," + shortest(end) + ",sil\n";
   } else {
     throw Error(path.string() +
                 ": unknown phoneme timeline format; expected .TextGrid, .lab (HTK), .pho (MBROLA) or .csv");

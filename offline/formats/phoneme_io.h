@@ -10,7 +10,8 @@
 //   intervals follow each other from t = 0.
 // - CSV (.csv): `start,end,phoneme` per line in seconds; an optional header line `start,end,phoneme`.
 //
-// Silence: the labels "", "sil", "sp", "spn" (MFA), "_" (MBROLA), "#" become "" (silence). Every reader
+// Silence: the labels "", "sil", "sp", "spn" (MFA), "_" (MBROLA), "#" become "" (silence) and are dropped;
+// where the recording ends, its trailing silence included, is kept as PhonemeTimeline::end. Every reader
 // checks the timeline: at least one interval, start < end, sorted, no overlap (a shared boundary is fine);
 // errors name the file, the line and what was expected (dh::Error).
 #pragma once
@@ -39,7 +40,8 @@ void check_timeline(const PhonemeTimeline& timeline);
 
 // Writes the timeline in the format its extension names (as read_phoneme_timeline): TextGrid (tier
 // "phones"), HTK .lab (times rounded to 100 ns), MBROLA .pho (durations in ms, gaps as `_` pauses, from
-// t = 0), CSV `start,end,phoneme` (shortest exact numbers). Silence is not written (gaps). Atomic.
+// t = 0), CSV `start,end,phoneme` (shortest exact numbers). Silence is not written (gaps), but for a trailing
+// one up to timeline.end (a `sil` row, a `_` pause, the TextGrid's xmax). Atomic.
 void write_phoneme_timeline(const std::filesystem::path& path, const PhonemeTimeline& timeline);
 
 // Writes a TextGrid (long text form, UTF-8) with one interval tier `tier`; gaps become empty intervals.

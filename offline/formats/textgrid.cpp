@@ -151,7 +151,7 @@ PhonemeTimeline read_textgrid(const std::filesystem::path& path, const std::stri
     const Token& kind = in.take(Token::Text, "a tier class (\"IntervalTier\" or \"TextTier\")");
     const std::string name = in.take(Token::Text, "the tier's name").value;
     in.number("the tier's xmin");
-    in.number("the tier's xmax");
+    const double tier_end = in.number("the tier's xmax");
     const long size = in.count("the number of intervals or points");
     const bool intervals = kind.value == "IntervalTier";
     if (!intervals && kind.value != "TextTier")
@@ -172,7 +172,7 @@ PhonemeTimeline read_textgrid(const std::filesystem::path& path, const std::stri
           normalise_silence(in.take(Token::Text, intervals ? "an interval's text" : "a point's mark").value);
       if (chosen) out.intervals.push_back(std::move(iv));
     }
-    if (chosen) found = true, out.tier = name;
+    if (chosen) found = true, out.tier = name, out.end = tier_end;
   }
   if (!found) {
     std::string list;

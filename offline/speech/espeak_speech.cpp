@@ -64,6 +64,7 @@ Speech synthesize_speech(const std::string& text, const SpeechOptions& options) 
   }
   if (speech.samples.empty() || speech.timeline.intervals.empty())
     throw Error("espeak-ng produced no speech for the text");
+  speech.timeline.end = speech.duration();  // the audio's trailing silence belongs to the timeline
   return speech;
 }
 

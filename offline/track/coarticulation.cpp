@@ -88,7 +88,7 @@ CoarticulationResult coarticulate(const PhonemeTimeline& timeline, const VisemeT
                                   const std::vector<std::string>& mode_names,
                                   const CoarticulationOptions& options) {
   const double begin = std::min(0.0, timeline.intervals.front().start);
-  const double end = std::max(timeline.intervals.back().end, options.end_time);
+  const double end = std::max(timeline_end(timeline), options.end_time);
   std::map<std::string, int> unknown;
   const std::vector<Segment> segments =
       segments_of(timeline, table, begin, end, options.silence_piece, unknown);

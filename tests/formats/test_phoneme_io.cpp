@@ -10,6 +10,7 @@
 #include <initializer_list>
 #include <string>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 #include "formats/phoneme_io.h"
 
@@ -99,6 +100,9 @@ TEST_CASE("TextGrid: a real MFA file in the short text form (ARPAbet labels, sil
   CHECK(t.intervals[10].start == doctest::Approx(1.71));
   CHECK(t.intervals.back().label == "S");
   CHECK(t.intervals.back().end == doctest::Approx(25.25));
+  // The recording goes on in silence after the last phoneme, to the tier's xmax.
+  CHECK(t.end == doctest::Approx(26.72325));
+  CHECK(dh::timeline_end(t) == doctest::Approx(26.72325));
 }
 
 TEST_CASE("TextGrid: speaker tiers, \"\" escapes, silence labels, point tiers skipped unless chosen") {
@@ -145,6 +149,7 @@ TEST_CASE("phoneme timelines: every format written then read gives the same inte
   t.source = "memory";
   t.intervals = {
       {0.05, 0.1234567, "p", 0}, {0.1234567, 0.2, "ɑ̃", 0}, {0.31, 0.4, "AH0", 0}, {0.4, 0.52, "ʁ", 0}};
+  t.end = 0.75;  // a trailing silence, kept by every format
   for (const char* ext : {".TextGrid", ".lab", ".pho", ".csv"}) {
     CAPTURE(ext);
     const fs::path path = save("", std::string("round_trip") + ext);
@@ -157,7 +162,14 @@ TEST_CASE("phoneme timelines: every format written then read gives the same inte
             1e-9);  // .lab: 100 ns units, exact here
       CHECK(std::abs(back.intervals[i].end - t.intervals[i].end) < 1e-9);
     }
+    CHECK(std::abs(dh::timeline_end(back) - 0.75) < 1e-9);
   }
+  // Without a trailing silence the end is the last interval's, and no silence is written after it.
+  t.end = 0;
+  const fs::path csv = save("", "no_trailing.csv");
+  dh::write_phoneme_timeline(csv, t);
+  CHECK(dh::timeline_end(dh::read_phoneme_timeline(csv)) == 0.52);
+  CHECK(dh::read_file_bytes(csv).find("sil") == std::string::npos);
 }
 
 TEST_CASE("HTK .lab, MBROLA .pho and CSV: known intervals") {
@@ -168,6 +180,10 @@ TEST_CASE("HTK .lab, MBROLA .pho and CSV: known intervals") {
   CHECK(lab.intervals[0].start == doctest::Approx(0.1));
   CHECK(lab.intervals[1].end == doctest::Approx(0.4));
   CHECK(lab.intervals[1].line == 3);
+  CHECK(dh::timeline_end(lab) == doctest::Approx(0.4));
+  const PhonemeTimeline lab_pause =
+      dh::read_phoneme_timeline(save("1000000 2500000 p\n2500000 9000000 sil\n", "pause.lab"));
+  CHECK(dh::timeline_end(lab_pause) == doctest::Approx(0.9));
 
   const PhonemeTimeline pho =
       dh::read_phoneme_timeline(save("; bonjour\n_ 100\nb 60 50 120\nO~ 140 0 110 100 100\n_ 50\n", "t.pho"));
@@ -176,12 +192,16 @@ TEST_CASE("HTK .lab, MBROLA .pho and CSV: known intervals") {
   CHECK(pho.intervals[0].start == doctest::Approx(0.1));
   CHECK(pho.intervals[1].label == "O~");
   CHECK(pho.intervals[1].end == doctest::Approx(0.3));
+  CHECK(dh::timeline_end(pho) == doctest::Approx(0.35));  // the closing `_ 50` pause
 
   const PhonemeTimeline csv =
       dh::read_phoneme_timeline(save("start,end,phoneme\n0.0,0.1,\n0.1,0.2,m\n0.2,0.4,u\n", "t.csv"));
   REQUIRE(csv.intervals.size() == 2);
   CHECK(csv.intervals[0].label == "m");
   CHECK(csv.intervals[1].start == doctest::Approx(0.2));
+  const PhonemeTimeline csv_pause =
+      dh::read_phoneme_timeline(save("0.1,0.2,m\n0.2,0.4,u\n0.4,1.0,sil\n", "pause.csv"));
+  CHECK(dh::timeline_end(csv_pause) == doctest::Approx(1.0));
 }
 
 TEST_CASE("phoneme timelines: bad input names the file, the line and what was expected") {

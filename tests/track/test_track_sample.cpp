@@ -261,6 +261,21 @@ TEST_CASE("track (sample model): continuous, and an isolated long vowel reaches 
   CHECK(miss < 0.05 * span);
 }
 
+TEST_CASE("track (sample model): a trailing silence is played out, and the face comes back to rest in it") {
+  // /a/ from 0.3 s to 0.6 s, then the recording's silence to 1.6 s (a TextGrid's xmax, a last `sil` row).
+  PhonemeTimeline t = timeline({{"a", 0.3}});
+  t.end = 1.6;
+  const Track v = blend(t).track;
+  CHECK(v.times[v.frame_count() - 1] == doctest::Approx(1.6).epsilon(1e-3));
+  const Eigen::VectorXf last = v.coefficients.row(v.frame_count() - 1).transpose();
+  const Eigen::VectorXf target = viseme("a"), rest = viseme("neutral");
+  const double miss = (fixture().model.position_modes * (last - rest)).norm(),
+               span = (fixture().model.position_modes * (target - rest)).norm();
+  std::printf("trailing silence: the last frame's distance to neutral %.2f %% of /a/ - neutral\n",
+              100 * miss / span);
+  CHECK(miss < 0.05 * span);
+}
+
 TEST_CASE("track (sample model): unknown symbols are counted and given the silence shape") {
   const CoarticulationResult r =
       blend(timeline({{"a", 0.1}, {"QQ", 0.1}, {"a", 0.1}, {"QQ", 0.1}, {"XY", 0.1}}));
