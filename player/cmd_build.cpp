@@ -238,7 +238,7 @@ std::function<int()> setup(CLI::App& app) {
       ->required();
   app.add_option("--out", args->out, "Output model (.glb, written atomically)")->required();
   app.add_option("--modes", args->modes, "Number of modes q")
-      ->check(CLI::PositiveNumber)
+      ->check(dh::kPositive)
       ->capture_default_str()
       ->excludes(sparse);
   app.add_option("--reference", args->reference, "Label of the reference scan (its mesh becomes the model's)")
@@ -259,7 +259,7 @@ std::function<int()> setup(CLI::App& app) {
       ->excludes(sparse);
   app.add_option("--threads", args->threads,
                  "Worker threads (0 = all cores; the result does not depend on it)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(dh::kNonNegative)
       ->capture_default_str();
   app.add_flag("--no-marker-dots", args->no_marker_dots,
                "Ignore the painted markers' white dots in the scans' textures: each scan's coefficients from\n"

@@ -351,12 +351,13 @@ std::function<int()> setup(CLI::App& app) {
       ->check(CLI::IsMember({"zip", "piz", "dwaa", "none"}))
       ->capture_default_str();
   app.add_option("--threads", args->threads, "Threads compressing EXR frames (0 = all cores)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(dh::kNonNegative)
       ->capture_default_str();
   app.add_option("--width", args->width, "Image width")->check(CLI::Range(16, 16384))->capture_default_str();
   app.add_option("--height", args->height, "Image height")->check(CLI::Range(16, 16384))->capture_default_str();
   app.add_option("--frames", args->frames, "Frame range A:B (B exclusive), e.g. 0:240");
-  app.add_option("--fps", args->fps, "Resample the track at F frames/s (linear interpolation)")->check(CLI::PositiveNumber);
+  app.add_option("--fps", args->fps, "Resample the track at F frames/s (linear interpolation)")
+      ->check(dh::kPositive);
   app.add_option("--camera", args->camera, "front, three-quarter, profile or mouth (a close-up of the lips)")->capture_default_str();
   app.add_option("--msaa", args->msaa, "Samples per pixel (highest supported <= this)")->check(CLI::Range(1, 64))->capture_default_str();
   app.add_flag("--wireframe", args->wireframe, "Overlay the mesh edges");

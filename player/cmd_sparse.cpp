@@ -138,12 +138,13 @@ std::function<int()> setup(CLI::App& app) {
   app.add_option("--coefficients", args->coefficients,
                  "Also write the coefficient track: CSV `time,mode1,…,modeq`, one row per used frame "
                  "(what `densehead render --track` plays)");
-  auto* modes = app.add_option("--modes", args->modes, "Number of modes q")
-                    ->check(CLI::PositiveNumber)
+  // Speech needs 5-7 (paper §3); the EM's time and memory grow with q² (500 modes: > 10 min, 11 GB).
+  auto* modes = app.add_option("--modes", args->modes, "Number of modes q (1-64)")
+                    ->check(CLI::Range(1, 64))
                     ->capture_default_str();
   app.add_option("--variance", args->variance,
                  "Instead of --modes: the smallest q whose modes explain this fraction of the variance")
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(dh::kFraction)
       ->excludes(modes);
   app.add_option("--rigid-markers", args->rigid,
                  "Regular expression (ECMAScript) for the rigid head markers; none = the capture is already\n"
@@ -162,13 +163,13 @@ std::function<int()> setup(CLI::App& app) {
       ->check(CLI::Range(0, 10))
       ->capture_default_str();
   app.add_option("--tolerance", args->tolerance, "EM stops when the relative decrease is below this")
-      ->check(CLI::NonNegativeNumber)
+      ->check(dh::kNonNegative)
       ->capture_default_str();
   app.add_option("--max-iterations", args->max_iterations, "EM iteration cap")
-      ->check(CLI::PositiveNumber)
+      ->check(dh::kPositive)
       ->capture_default_str();
   app.add_option("--threads", args->threads, "Threads (0 = all cores; the result does not depend on it)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(dh::kNonNegative);
   app.add_flag("-q,--quiet", args->quiet, "No progress on stderr");
   return [args]() {
     const auto start = std::chrono::steady_clock::now();

@@ -33,12 +33,14 @@ std::function<int()> setup(CLI::App& app) {
   app.add_option("--capture", args->capture,
                  "Live Link capture driving the face: apfel or facial (bundled), or a Live Link Face CSV")
       ->capture_default_str();
-  app.add_option("--seed", args->seed, "Seed of every random choice (noise, occlusion, scans)")->capture_default_str();
+  app.add_option("--seed", args->seed, "Seed of every random choice (noise, occlusion, scans)")
+      ->check(dh::kNonNegative)
+      ->capture_default_str();
   auto* repeat = app.add_option("--repeat", args->repeat, "Play the capture K times (forward, backward, …)")
-                     ->check(CLI::PositiveNumber)
+                     ->check(dh::kPositive)
                      ->capture_default_str();
   app.add_option("--frames", args->frames, "Exactly T frames at 120 Hz instead (the capture extended or cut)")
-      ->check(CLI::PositiveNumber)
+      ->check(dh::kPositive)
       ->excludes(repeat);
   app.add_option("--texture-size", args->texture, "Scan texture width = height (texels)")
       ->check(CLI::Range(16, 8192))

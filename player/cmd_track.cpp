@@ -123,7 +123,7 @@ std::function<int()> setup(CLI::App& app) {
   app.add_option("--report", args->report, "With --markers: per-frame residual and missing count (JSON)");
   app.add_option("--noise", args->noise,
                  "With --markers: marker noise (mm) weighing the sigma prior; 0 = none")
-      ->check(CLI::NonNegativeNumber)
+      ->check(dh::kNonNegative)
       ->capture_default_str();
   app.add_option("--out", args->out, "Output track CSV (written atomically)")->required();
   app.add_option("--tier", args->tier, "TextGrid interval tier")->capture_default_str();

@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <initializer_list>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -39,6 +40,29 @@ auto naming_flags(std::initializer_list<std::pair<const char*, const char*>> fla
     throw;
   }
 }
+
+// Checks for numeric options that say what they expect ("expected a number > 0, got '-3'"): CLI11's own
+// PositiveNumber prints its range as "0.000000 to 17976931348623157…" (three hundred digits). They check the
+// text, before it is converted, so "-1" is refused for an unsigned option too.
+inline CLI::Validator number_check(const char* expected, bool (*accepts)(double)) {
+  return CLI::Validator(
+      [expected, accepts](std::string& text) -> std::string {
+        double value = 0;
+        try {
+          std::size_t used = 0;
+          value = std::stod(text, &used);
+          if (used != text.size()) throw std::invalid_argument(text);
+        } catch (const std::exception&) {
+          return std::string("expected a number ") + expected + ", got '" + text + "'";
+        }
+        return accepts(value) ? std::string()
+                              : std::string("expected a number ") + expected + ", got " + text;
+      },
+      expected);
+}
+inline const CLI::Validator kPositive = number_check("> 0", [](double v) { return v > 0; });
+inline const CLI::Validator kNonNegative = number_check(">= 0", [](double v) { return v >= 0; });
+inline const CLI::Validator kFraction = number_check("in (0, 1]", [](double v) { return v > 0 && v <= 1; });
 
 struct CommandRegistration {
   explicit CommandRegistration(Command command) { command_registry().push_back(std::move(command)); }

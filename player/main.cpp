@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <exception>
 #include <memory>
+#include <string>
 
 #include "command.h"
 #include "common/error.h"
@@ -35,15 +36,23 @@ int main(int argc, char** argv) {
     subcommands.push_back(sub);
   }
 
-  if (argc > 1 && argv[1][0] != '-' &&
-      std::none_of(commands.begin(), commands.end(), [&](const dh::Command& c) { return c.name == argv[1]; })) {
-    std::fprintf(stderr, "densehead: unknown command '%s'; `densehead --help` lists the commands\n", argv[1]);
-    return 2;
+  const bool named = argc > 1 && argv[1][0] != '-';
+  if (named && std::none_of(commands.begin(), commands.end(),
+                            [&](const dh::Command& c) { return c.name == argv[1]; })) {
+    std::fprintf(stderr, "densehead: error: unknown command '%s'; `densehead --help` lists the commands\n",
+                 argv[1]);
+    return 1;
   }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    // A wrong command line is a user's error like a bad file: the same form and exit status.
+    const std::string command = named ? std::string(argv[1]) : std::string();
+    std::fprintf(stderr, "densehead: error: %s%s (`densehead %s%s--help` lists the options)\n",
+                 command.empty() ? "" : (command + ": ").c_str(), e.what(), command.c_str(),
+                 command.empty() ? "" : " ");
+    return 1;
   }
   try {
     for (size_t i = 0; i < subcommands.size(); ++i)
