@@ -147,11 +147,14 @@ TEST_CASE("densehead sparse: R too small for q falls back to mean-imputed PCA an
 
 TEST_CASE("densehead sparse: q larger than the data allow is an error (exit 1, no output)") {
   SUBCASE("more modes than frames and coordinates allow") {
-    const auto s = small_capture();
-    const SparseRun r = run_sparse("q_too_large", s.markers, "--modes 400");
+    SyntheticCaptureOptions o;  // few markers, so that a q the command line allows (≤ 64) is too many
+    o.frames = 300;
+    o.markers = 15;
+    const auto s = dh::test::make_synthetic_capture(o);
+    const SparseRun r = run_sparse("q_too_large", s.markers, "--modes 60");
     INFO(r.run.output);
     CHECK(r.run.exit_code == 1);
-    CHECK(has(r.run, "cannot compute 400 modes: 300 usable frames and 60 markers allow at most 180"));
+    CHECK(has(r.run, "cannot compute 60 modes: 300 usable frames and 15 markers allow at most 45"));
     CHECK(!std::filesystem::exists(r.json));
   }
   SUBCASE("more modes than directions the data vary in") {
