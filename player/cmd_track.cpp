@@ -67,6 +67,8 @@ int track_from_marker_file(const Args& args, const dh::DenseModel& model) {
     throw dh::Error(args.markers + ": " + e.what());
   }
   r.track.mode_names = model.mode_names;
+  for (const std::string& w : r.warnings)
+    std::fprintf(stderr, "densehead: warning: %s: %s\n", args.markers.c_str(), w.c_str());
   dh::StagedOutputs outputs;  // the report, the track and the embedded model are renamed into place together
   if (!args.report.empty()) {
     nlohmann::json frames = nlohmann::json::array();
@@ -82,6 +84,7 @@ int track_from_marker_file(const Args& args, const dh::DenseModel& model) {
                                    {"excluded_frames", r.excluded_frames},
                                    {"absent_markers", r.absent_labels},
                                    {"rigid_reference_rms_mm", r.rigid_fit_rms_mm},
+                                   {"warnings", r.warnings},
                                    {"frames", frames}};
     dh::write_file_atomic(outputs.stage(args.report), report.dump(1) + "\n");
   }
@@ -126,12 +129,15 @@ std::function<int()> setup(CLI::App& app) {
       ->check(dh::kNonNegative)
       ->capture_default_str();
   app.add_option("--out", args->out, "Output track CSV (written atomically)")->required();
-  app.add_option("--tier", args->tier, "TextGrid interval tier")->capture_default_str();
-  app.add_option("--rate", args->rate, "Frames per second")
-      ->check(CLI::Range(1.0, 10000.0))
-      ->capture_default_str();
-  app.add_option("--visemes", args->visemes, "Viseme table: fr, en (bundled) or a file")
-      ->capture_default_str();
+  // A timeline's options: a marker track has the capture's frames and the model's modes.
+  const std::vector<CLI::Option*> timeline_only = {
+      app.add_option("--tier", args->tier, "TextGrid interval tier")->capture_default_str(),
+      app.add_option("--rate", args->rate, "Frames per second")
+          ->check(CLI::Range(1.0, 10000.0))
+          ->capture_default_str(),
+      app.add_option("--visemes", args->visemes, "Viseme table: fr, en (bundled) or a file")
+          ->capture_default_str()};
+  for (CLI::Option* o : timeline_only) o->excludes("--markers");
   app.add_flag("-q,--quiet", args->quiet, "No summary on stdout");
   return [args]() {
     if (args->phonemes.empty() == args->markers.empty())

@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "common/dense_decompositions.h"
@@ -144,7 +145,49 @@ MarkerTrackResult track_from_markers(const MarkerSequence& markers, const Sparse
     track.coefficients.row(row) = alpha.cast<float>().transpose();
   }
   track.rate_hz = uniform_rate(track.times);
+  r.warnings = implausible_marker_track(r, model);
   return r;
+}
+
+std::vector<std::string> implausible_marker_track(const MarkerTrackResult& r, const SparseModel& model) {
+  constexpr double kRigidMm = 3, kResidualMm = 3, kSigmas = 15;
+  std::vector<std::string> warnings;
+  char line[320];
+  if (r.rigid_fit_rms_mm > kRigidMm) {
+    std::snprintf(
+        line, sizeof line,
+        "the capture's rigid markers lie %.1f mm RMS from the model's rigid reference (expected under "
+        "%.0f mm for the model's speaker and marker set-up)",
+        r.rigid_fit_rms_mm, kRigidMm);
+    warnings.emplace_back(line);
+  }
+  if (r.residual_rms.size() > 0) {
+    std::vector<double> v(r.residual_rms.data(), r.residual_rms.data() + r.residual_rms.size());
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    const double median = v[v.size() / 2];
+    if (median > kResidualMm) {
+      std::snprintf(line, sizeof line,
+                    "the model's modes explain the capture's markers to %.1f mm (median per frame; expected "
+                    "about the marker noise): another speaker, marker placement or unit?",
+                    median);
+      warnings.emplace_back(line);
+    }
+  }
+  const Eigen::MatrixXf& a = r.track.coefficients;
+  int worst_mode = -1, worst_row = 0;
+  double worst = 0;
+  for (Eigen::Index k = 0; k < a.cols() && k < model.sigma.size(); ++k)
+    for (Eigen::Index row = 0; row < a.rows(); ++row)
+      if (model.sigma[k] > 0 && std::abs(a(row, k)) / model.sigma[k] > worst)
+        worst = std::abs(a(row, k)) / model.sigma[k], worst_mode = static_cast<int>(k),
+        worst_row = static_cast<int>(row);
+  if (worst > kSigmas) {
+    std::snprintf(line, sizeof line,
+                  "mode %d reaches %.0f sigma of the model's capture (frame %d; expected within a few)",
+                  worst_mode + 1, worst, r.frames[static_cast<size_t>(worst_row)]);
+    warnings.emplace_back(line);
+  }
+  return warnings;
 }
 
 }  // namespace dh

@@ -37,7 +37,16 @@ struct MarkerTrackResult {
   std::vector<std::string> absent_labels;  // model markers the capture does not have at all
   double rigid_fit_rms_mm = 0;  // the capture's rigid reference against the model's (Procrustes RMS)
   HeadAlignmentResult head;
+  // A capture that parses but does not fit the model (another speaker, another marker placement, other
+  // units): what looks wrong, with the figures (implausible_marker_track).
+  std::vector<std::string> warnings;
 };
+
+// What makes a track from markers implausible, each with its figure: the capture's rigid markers more than
+// 3 mm RMS from the model's rigid reference, a median residual over 3 mm (the model's own capture: about the
+// marker noise; the sample 0.35 mm), or a coefficient beyond 15 σ of the model's capture (the sample's own
+// capture reaches 6.3 σ).
+std::vector<std::string> implausible_marker_track(const MarkerTrackResult& r, const SparseModel& model);
 
 // Throws dh::Error when fewer than 3 of the model's rigid markers are in the capture, or no frame can be
 // aligned. Markers of the capture that the model does not know are ignored. A model without rigid markers

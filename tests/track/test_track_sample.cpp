@@ -416,6 +416,21 @@ TEST_CASE(
       ours.residual_rms.mean(), ours.missing.cast<double>().mean());
   CHECK(e_ours < 0.5);
   CHECK(e_fewer < 2 * e_ours);
+  // The model's own speaker: nothing implausible. The same capture with the face markers 30 % further from
+  // the head's centre (another face, or other units) and the rigid ones moved: all three warnings.
+  CHECK(ours.warnings.empty());
+  MarkerSequence other = data.markers;
+  const Eigen::Vector3f centre =
+      data.markers_capture.row(0).reshaped(3, other.marker_count()).rowwise().mean();
+  for (int t = 0; t < other.frame_count(); ++t)
+    for (int m = 0; m < other.marker_count(); ++m)
+      other.positions.block<1, 3>(t, 3 * m) =
+          (centre + 1.3f * (other.positions.block<1, 3>(t, 3 * m).transpose() - centre)).transpose();
+  const MarkerTrackResult wrong = track_from_markers(other, *f.model.sparse);
+  for (const std::string& w : wrong.warnings) std::printf("implausible capture: %s\n", w.c_str());
+  REQUIRE(wrong.warnings.size() >= 2);
+  CHECK(wrong.warnings[0].find("rigid markers lie") != std::string::npos);
+  CHECK(wrong.warnings[1].find("explain the capture's markers to") != std::string::npos);
 
   // The same through `densehead track --markers` (a TRC file), with its report.
   const fs::path dir = root() / "markers";
