@@ -14,6 +14,7 @@
 
 #include "command.h"
 #include "common/error.h"
+#include "shell_word.h"
 
 extern char** environ;
 
@@ -34,10 +35,11 @@ bool has_command(const std::string& name) {
   return false;
 }
 
-// Runs this very program with `arguments` (a child process, so each step is exactly what a user would run).
+// Runs this very program with `arguments` (a child process, so each step is exactly what a user would run),
+// shown first as the command line that runs it when pasted into a shell.
 void run_step(const std::vector<std::string>& arguments) {
   std::string shown = "densehead";
-  for (const std::string& a : arguments) shown += " " + a;
+  for (const std::string& a : arguments) shown += " " + shell_word(a);
   std::fprintf(stderr, "\n$ %s\n", shown.c_str());
   std::fflush(stderr);
 
@@ -100,9 +102,10 @@ int run_demo(const DemoOptions& options) {
               "0:" + std::to_string(frame_count), "--width", "640", "--height", "360", "--format", "exr",
               "--out", (out / "frames").string(), "--video", (out / "demo.mp4").string()});
     const std::string sheet = (out / "contact_sheet.png").string();
-    const std::string ffmpeg = "ffmpeg -loglevel error -y -i '" + (out / "demo.mp4").string() +
-                               "' -vf \"select=not(mod(n\\,15)),scale=320:-1,tile=3x2\" -frames:v 1 '" + sheet +
-                               ".tmp.png' && mv '" + sheet + ".tmp.png' '" + sheet + "'";
+    const std::string ffmpeg = "ffmpeg -loglevel error -y -i " + shell_word((out / "demo.mp4").string()) +
+                               " -vf \"select=not(mod(n\\,15)),scale=320:-1,tile=3x2\" -frames:v 1 " +
+                               shell_word(sheet + ".tmp.png") + " && mv " + shell_word(sheet + ".tmp.png") +
+                               " " + shell_word(sheet);
     std::fprintf(stderr, "\n$ %s\n", ffmpeg.c_str());
     if (std::system(ffmpeg.c_str()) != 0) throw Error("demo: contact sheet failed: " + ffmpeg);
   } else {

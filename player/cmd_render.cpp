@@ -26,6 +26,7 @@
 #include "formats/mesh_io.h"
 #include "headless_renderer.h"
 #include "interrupt.h"
+#include "shell_word.h"
 #include "srgb_image.h"
 #include "track/track_csv.h"
 
@@ -112,9 +113,7 @@ int run_ffmpeg(const std::string& command) {
 }
 
 std::string quote(const fs::path& p) {
-  std::string s = "'";
-  for (char c : p.string()) s += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return s + "'";
+  return dh::shell_word(p.string());
 }
 
 void check_validation(const dh::HeadlessRenderer& /*renderer*/) {
