@@ -14,7 +14,7 @@ CameraView parse_camera_view(const std::string& name) {
   if (name == "three-quarter") return CameraView::three_quarter;
   if (name == "profile") return CameraView::profile;
   if (name == "mouth") return CameraView::mouth;
-  throw Error("camera: expected front, three-quarter, profile or mouth, got '" + name + "'");
+  throw Error("expected a camera view (front, three-quarter, profile or mouth), got '" + name + "'");
 }
 
 const char* camera_view_name(CameraView view) {

@@ -236,7 +236,9 @@ std::function<int()> setup(CLI::App& app) {
           ->excludes(markers);
   app.add_option("--scans", args->scans, "Folder of viseme scans (<label>.ply/.obj/.glb; label = file stem)")
       ->required();
-  app.add_option("--out", args->out, "Output model (.glb, written atomically)")->required();
+  app.add_option("--out", args->out, "Output model (.glb, written atomically)")
+      ->required()
+      ->check(dh::file_extension(".glb"));
   app.add_option("--modes", args->modes, "Number of modes q")
       ->check(dh::kPositive)
       ->capture_default_str()

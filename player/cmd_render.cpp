@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -24,6 +25,7 @@
 #include "formats/dense_model_io.h"
 #include "formats/exr_io.h"
 #include "formats/mesh_io.h"
+#include "formats/wav_io.h"
 #include "headless_renderer.h"
 #include "interrupt.h"
 #include "shell_word.h"
@@ -96,6 +98,23 @@ void move_frames_into_place(const fs::path& staging, const fs::path& out) {
     fs::rename(frame, out / frame.filename(), ec);
     if (ec) throw dh::Error((out / frame.filename()).string() + ": cannot write: " + ec.message());
   }
+  // An earlier run's frames that this one did not replace would pass for part of this sequence.
+  std::vector<std::string> earlier;
+  for (const auto& entry : fs::directory_iterator(out)) {
+    const std::string name = entry.path().filename().string();
+    const bool frame = name.starts_with("frame_") && (name.ends_with(".exr") || name.ends_with(".png"));
+    if (frame &&
+        std::none_of(staged.begin(), staged.end(), [&](const fs::path& p) { return p.filename() == name; }))
+      earlier.push_back(name);
+  }
+  if (!earlier.empty()) {
+    std::sort(earlier.begin(), earlier.end());
+    std::fprintf(stderr,
+                 "densehead: warning: %s: %zu frame files from an earlier run are still there (%s … %s), not "
+                 "part of this one's %zu\n",
+                 out.string().c_str(), earlier.size(), earlier.front().c_str(), earlier.back().c_str(),
+                 staged.size());
+  }
 }
 
 void check_model(const dh::DenseModel& model, const fs::path& path) {
@@ -164,6 +183,23 @@ struct Args {
   bool wireframe = false, markers = false, validate = false, quiet = false;
 };
 
+// The audio to mux, read before any frame is rendered: a WAV by our reader (the player's: it names the chunk
+// and byte where the file goes wrong), anything else by ffprobe, which must find an audio stream in it.
+void check_audio(const std::string& audio) {
+  std::string lower = audio;
+  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (lower.ends_with(".wav")) {
+    dh::read_wav(audio);
+    return;
+  }
+  const std::string probe =
+      "ffprobe -v error -select_streams a -show_entries stream=codec_type -of csv=p=0 " + quote(audio) +
+      " 2>/dev/null | grep -q audio";
+  if (run_ffmpeg(probe) != 0)
+    throw dh::Error(audio +
+                    ": no audio stream ffmpeg can read (expected a WAV, or audio ffprobe recognises)");
+}
+
 // Everything the user gave is checked before anything is written.
 void check_arguments(const Args& args) {
   if (args.mode_sheet.empty() && args.track.empty()) throw dh::Error("render: give --track (with --out or --video) or --mode-sheet");
@@ -171,6 +207,12 @@ void check_arguments(const Args& args) {
   if (!args.track.empty() && args.out.empty() && args.video.empty()) throw dh::Error("render: --track needs --out DIR or --video OUT.mp4");
   if (!args.audio.empty() && args.video.empty()) throw dh::Error("render: --audio needs --video");
   if (!args.audio.empty() && !fs::is_regular_file(args.audio)) throw dh::Error(args.audio + ": cannot open the audio file");
+  try {
+    dh::parse_camera_view(args.camera);
+  } catch (const dh::Error& e) {
+    throw dh::Error(std::string("--camera: ") + e.what());
+  }
+  if (!args.audio.empty()) check_audio(args.audio);
 }
 
 dh::HeadlessOptions renderer_options(const Args& args) {
@@ -361,9 +403,11 @@ std::function<int()> setup(CLI::App& app) {
   app.add_option("--msaa", args->msaa, "Samples per pixel (highest supported <= this)")->check(CLI::Range(1, 64))->capture_default_str();
   app.add_flag("--wireframe", args->wireframe, "Overlay the mesh edges");
   app.add_flag("--markers", args->markers, "Overlay the sparse markers (when the model has a sparse model)");
-  app.add_option("--mode-sheet", args->mode_sheet, "Write the mode sheet PNG instead of a track");
+  app.add_option("--mode-sheet", args->mode_sheet, "Write the mode sheet PNG instead of a track")
+      ->check(dh::file_extension(".png"));
   app.add_option("--cell", args->cell, "Mode sheet cell size (pixels)")->check(CLI::Range(32, 2048))->capture_default_str();
-  app.add_option("--video", args->video, "Also encode the frames to this MP4 (ffmpeg, H.264)");
+  app.add_option("--video", args->video, "Also encode the frames to this MP4 (ffmpeg, H.264)")
+      ->check(dh::file_extension(".mp4"));
   app.add_option("--audio", args->audio, "Audio file muxed into the video");
   app.add_flag("--validate", args->validate, "Vulkan validation layer on (also DENSEHEAD_VALIDATION=1); any message fails");
   app.add_flag("-q,--quiet", args->quiet, "No progress on stderr");

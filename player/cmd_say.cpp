@@ -49,7 +49,8 @@ std::function<int()> setup(CLI::App& app) {
       ->check(CLI::Range(1.0, 10000.0))
       ->capture_default_str();
   app.add_option("--visemes", args->visemes, "Viseme table (default: the language's bundled one)");
-  app.add_option("--embed", args->embed, "Also write the model with the track as a glTF animation (OUT.glb)");
+  app.add_option("--embed", args->embed, "Also write the model with the track as a glTF animation (OUT.glb)")
+      ->check(dh::file_extension(".glb"));
   app.add_flag("-q,--quiet", args->quiet, "No summary on stdout");
   return [args]() {
     const fs::path folder = fs::absolute(args->out).parent_path();

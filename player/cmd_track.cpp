@@ -122,7 +122,8 @@ std::function<int()> setup(CLI::App& app) {
   app.add_option("--markers", args->markers,
                  "Instead: a marker capture of the model's speaker (.c3d, .trc, .csv)")
       ->excludes(phonemes);
-  app.add_option("--embed", args->embed, "Also write the model with the track as a glTF animation (OUT.glb)");
+  app.add_option("--embed", args->embed, "Also write the model with the track as a glTF animation (OUT.glb)")
+      ->check(dh::file_extension(".glb"));
   app.add_option("--report", args->report, "With --markers: per-frame residual and missing count (JSON)");
   app.add_option("--noise", args->noise,
                  "With --markers: marker noise (mm) weighing the sigma prior; 0 = none")

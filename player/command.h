@@ -7,6 +7,8 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cctype>
 #include <functional>
 #include <initializer_list>
 #include <stdexcept>
@@ -63,6 +65,19 @@ inline CLI::Validator number_check(const char* expected, bool (*accepts)(double)
 inline const CLI::Validator kPositive = number_check("> 0", [](double v) { return v > 0; });
 inline const CLI::Validator kNonNegative = number_check(">= 0", [](double v) { return v >= 0; });
 inline const CLI::Validator kFraction = number_check("in (0, 1]", [](double v) { return v > 0 && v <= 1; });
+
+// A file name ending in `extension` (any case): the format is the program's, and a file called .obj or
+// .jpg holding a GLB or a PNG would mislead whoever opens it.
+inline CLI::Validator file_extension(std::string extension) {
+  return CLI::Validator(
+      [extension](std::string& name) -> std::string {
+        const bool ends = name.size() > extension.size() &&
+                          std::equal(extension.rbegin(), extension.rend(), name.rbegin(),
+                                     [](char a, char b) { return std::tolower(a) == std::tolower(b); });
+        return ends ? std::string() : "expected a file name ending in " + extension + ", got '" + name + "'";
+      },
+      "*" + extension);
+}
 
 struct CommandRegistration {
   explicit CommandRegistration(Command command) { command_registry().push_back(std::move(command)); }

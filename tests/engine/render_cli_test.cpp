@@ -120,6 +120,15 @@ TEST_CASE("render: PNG frames of a range and a mode sheet") {
   CHECK(files_in(dir / "frames") == std::vector<std::string>{"frame_00001.png", "frame_00002.png"});
   const Image png = read_image(dir / "frames/frame_00001.png");
   CHECK(png.width == 40);
+  // Again into the same folder, one frame: the earlier run's second frame is left, and said to be.
+  const Run again = densehead("render -q --model " + (dir / "model.glb").string() + " --track " +
+                              (dir / "track.csv").string() + " --out " + (dir / "frames").string() +
+                              " --width 40 --height 40 --format png --frames 1:2");
+  INFO(again.output);
+  REQUIRE(again.exit_code == 0);
+  CHECK(again.output.find("warning: " + (dir / "frames").string() +
+                          ": 1 frame files from an earlier run are still there (frame_00002.png") !=
+        std::string::npos);
 
   const Run sheet = densehead("render --validate -q --model " + (dir / "model.glb").string() + " --mode-sheet " +
                               (dir / "modes.png").string() + " --cell 48");
@@ -184,6 +193,38 @@ TEST_CASE("render: bad input gives a clear error and writes nothing") {
                             " --width 32 --height 32 --out " + (dir / "a_file/frames").string());
     CHECK(r.exit_code == 1);
     CHECK(r.output.find("cannot create the output folder") != std::string::npos);
+  }
+  SUBCASE("a camera view that does not exist: refused before the output folder is made") {
+    const Run r = densehead("render --model " + (dir / "model.glb").string() + " --track " +
+                            (dir / "track.csv").string() + common + " --camera side");
+    CHECK(r.exit_code == 1);
+    CHECK(r.output.find(
+              "--camera: expected a camera view (front, three-quarter, profile or mouth), got 'side'") !=
+          std::string::npos);
+  }
+  SUBCASE("audio that is not audio, or a truncated WAV: refused before a frame is rendered") {
+    // The WAV's header promises more samples than the file holds (the real test recording, cut).
+    const std::string wav =
+        read_file_bytes(fs::path(DENSEHEAD_TEST_DATA_DIR) / "mfa-english/cold_corpus3_first2s.wav");
+    write_text(dir / "cut.wav", wav.substr(0, wav.size() / 3));
+    for (const fs::path& audio : {dir / "model.glb", dir / "cut.wav"}) {
+      CAPTURE(audio);
+      const Run r = densehead("render --model " + (dir / "model.glb").string() + " --track " +
+                              (dir / "track.csv").string() + " --width 32 --height 32 --video " +
+                              (dir / "v.mp4").string() + " --audio " + audio.string());
+      CHECK(r.exit_code == 1);
+      CHECK(r.output.find(audio.string() + ": ") != std::string::npos);
+      CHECK(r.output.find("rendered") == std::string::npos);
+    }
+    fs::remove(dir / "cut.wav");
+  }
+  SUBCASE("an output whose name says another format") {
+    for (const std::string& option : {std::string(" --video ") + (dir / "v.avi").string(),
+                                      std::string(" --mode-sheet ") + (dir / "m.jpg").string()}) {
+      const Run r = densehead("render --model " + (dir / "model.glb").string() + option);
+      CHECK(r.exit_code == 1);
+      CHECK(r.output.find("expected a file name ending in") != std::string::npos);
+    }
   }
   SUBCASE("a mode sheet into a missing folder") {
     const Run r = densehead("render --model " + (dir / "model.glb").string() + " --mode-sheet " + (dir / "nope/m.png").string());
