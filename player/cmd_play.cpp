@@ -38,6 +38,9 @@ struct Args {
 void load_track(const Args& args, const dh::DenseModel& model, dh::PlaySession& session, fs::path& audio) {
   if (!args.track.empty()) {
     dh::Track track = dh::read_track_csv(args.track);
+    // A CSV names no audio; `say` writes UTT.wav beside UTT.csv, so that is the track's own.
+    const fs::path beside = fs::path(args.track).replace_extension(".wav");
+    if (track.audio.empty() && fs::is_regular_file(beside)) track.audio = beside;
     if (!track.audio.empty() && audio.empty()) audio = track.audio;
     session.set_track(std::move(track), args.track);
   } else if (!args.phonemes.empty()) {
@@ -69,7 +72,9 @@ std::function<int()> setup(CLI::App& app) {
       ->check(CLI::IsMember({"fr", "en"}));
   app.add_option("--tier", args->tier, "TextGrid tier of --phonemes")->capture_default_str();
   app.add_option("--visemes", args->visemes, "Viseme table for --phonemes (default: --lang's, else fr)");
-  app.add_option("--audio", args->audio, "WAV played in sync with the track (default: the track's own, if any)");
+  app.add_option("--audio", args->audio,
+                 "WAV played in sync with the track (default: the WAV beside it with its name, UTT.csv -> "
+                 "UTT.wav, as `say` writes them)");
   app.add_option("--compare", args->compare, "A second track (e.g. a learner's) compared with the first");
   app.add_option("--script", args->script, "Run the commands of FILE (one per line; README: Player scripts)");
   app.add_option("--width", args->width, "Window width")->check(CLI::Range(16, 16384))->capture_default_str();

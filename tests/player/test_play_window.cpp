@@ -250,6 +250,16 @@ TEST_CASE("play: a bad script line or audio file is an error naming the file, be
   CHECK(audio.exit_code == 1);
   CHECK(audio.output.find("noise.wav") != std::string::npos);
   CHECK(audio.output.find("cannot open a window") == std::string::npos);
+  // The WAV beside a track with its name is the track's own (as `say` writes UTT.csv and UTT.wav): read, and
+  // here refused, without --audio.
+  dh::write_track_csv(dir / "utt.csv", swing_track(0));
+  fs::copy_file(dir / "noise.wav", dir / "utt.wav");
+  const auto beside = dh::test::run_command(
+      std::string("env -u DISPLAY ") + DENSEHEAD_BINARY + " play --model " + (dir / "model.glb").string() +
+      " --script " + (dir / "script.txt").string() + " --track " + (dir / "utt.csv").string());
+  INFO(beside.output);
+  CHECK(beside.exit_code == 1);
+  CHECK(beside.output.find("utt.wav") != std::string::npos);
 }
 
 TEST_CASE("play --aa fxaa: the picture differs from one sample only along edges, and the run says FXAA") {
