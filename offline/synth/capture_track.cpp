@@ -152,6 +152,11 @@ LiveLinkRow read_live_link_row(std::string_view text, std::size_t i, const LiveL
                      "expected a timecode HH:MM:SS:FF[.fff] in column Timecode");
   bool empty_row = count_column >= 0 && static_cast<int>(fields.size()) > count_column &&
                    trim(fields[count_column]) == "0";
+  // A row that stops short (a file cut off while written) would pass for one whose shapes rest.
+  if (!empty_row && fields.size() < header.size())
+    throw file_error(file, "line " + std::to_string(line),
+                     "expected " + std::to_string(header.size()) + " fields as the header has, got " +
+                         std::to_string(fields.size()) + " (a row cut short?)");
   v.assign(shape_count + 3, kNaN);
   bool any = false;
   for (std::size_t k = 0; k < shape_count + 3; ++k) {

@@ -123,6 +123,14 @@ TEST_CASE("capture: bad CSV input names the file and line") {
                        doctest::Contains("at line 3: Timecode does not increase"), Error);
   write_file_atomic(dir / "nomouth.csv", "Timecode,EyeBlinkLeft\n12:00:00:02.000,0.1\n");
   CHECK_THROWS_WITH_AS(read_live_link_csv(dir / "nomouth.csv", shapes), doctest::Contains("no ARKit mouth column"), Error);
+  // A last row cut short while the file was written (4 of 23 fields in a real one).
+  write_file_atomic(dir / "cut.csv",
+                    "Timecode,BlendShapeCount,JawOpen,MouthClose\n"
+                    "12:00:00:00.000,2,0.1,0.2\n"
+                    "12:00:00:02.000,2,0.1\n");
+  CHECK_THROWS_WITH_AS(read_live_link_csv(dir / "cut.csv", shapes),
+                       doctest::Contains("cut.csv: at line 3: expected 4 fields as the header has, got 3"),
+                       Error);
   // Empty fields are missing values, bridged by the spline.
   write_file_atomic(dir / "gaps.csv",
                     "Timecode,BlendShapeCount,JawOpen,MouthClose\n"
