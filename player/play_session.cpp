@@ -40,6 +40,9 @@ PlaySession::PlaySession(const DenseModel& model)
     m.name = k < int(model.mode_names.size()) ? model.mode_names[size_t(k)] : "mode" + std::to_string(k + 1);
     if (k < model.sigma.size() && model.sigma[k] > 0) m.sigma = model.sigma[k];
     if (k < model.explained_variance.size()) m.explained = model.explained_variance[k];
+    for (const auto& [label, alpha] : model.visemes)
+      if (k < alpha.size())
+        m.range_sigmas = std::max(m.range_sigmas, std::ceil(std::abs(alpha[k]) / m.sigma));
     modes_.push_back(m);
   }
   subjects_ = camera_subjects(model);
@@ -98,7 +101,8 @@ std::vector<float> PlaySession::compare_alpha() const {
 void PlaySession::set_mode(int k, double sigmas) {
   if (k < 0 || k >= int(modes_.size())) throw Error("mode index " + std::to_string(k) + " out of range");
   if (!manual_) manual_alpha_ = alpha();  // start from what is on screen
-  manual_alpha_[size_t(k)] = float(std::clamp(sigmas, -3.0, 3.0) * modes_[size_t(k)].sigma);
+  const ModeInfo& m = modes_[size_t(k)];
+  manual_alpha_[size_t(k)] = float(std::clamp(sigmas, -m.range_sigmas, m.range_sigmas) * m.sigma);
   manual_ = true;
   if (clock_) clock_->pause();
 }

@@ -25,6 +25,9 @@ struct ModeInfo {
   std::string name;
   double sigma = 1;      // standard deviation of α_k (the sliders' unit)
   double explained = 0;  // fraction of the sparse variance, 0..1 (0: unknown)
+  // The slider's reach, ± this many σ: 3, or further where a viseme of the model lies (the scans' sustained
+  // sounds reach past the capture's speech on the small modes: the sample's /u/ 15.5 σ).
+  double range_sigmas = 3;
 };
 
 struct ViewState {
@@ -68,7 +71,8 @@ class PlaySession {
   // The α (q) on screen now.
   std::vector<float> alpha() const;
   bool manual() const { return manual_; }
-  // Manual pose: mode k at `sigmas` standard deviations (clamped to ±3, as the sliders); pauses the track.
+  // Manual pose: mode k at `sigmas` standard deviations (clamped to the slider's ±range_sigmas); pauses the
+  // track.
   void set_mode(int k, double sigmas);
   double mode_sigmas(int k) const;  // of the pose on screen
   void set_viseme(const std::string& label);  // the model's viseme α; dh::Error listing the labels

@@ -48,7 +48,8 @@ void PlayerUi::draw_modes(PlaySession& session) {
     char label[96];
     if (m.explained > 0) std::snprintf(label, sizeof label, "%s (%.1f %%)", m.name.c_str(), 100.0 * m.explained);
     else std::snprintf(label, sizeof label, "%s", m.name.c_str());
-    if (ImGui::SliderFloat(label, &sigmas, -3.0f, 3.0f, "%+.2f sigma")) session.set_mode(k, sigmas);
+    const float range = float(m.range_sigmas);
+    if (ImGui::SliderFloat(label, &sigmas, -range, range, "%+.2f sigma")) session.set_mode(k, sigmas);
   }
   if (ImGui::Button("Reset (mean face)")) session.reset_pose();
   if (!session.visemes().empty()) {

@@ -75,6 +75,15 @@ TEST_CASE("player session: sliders in sigma units, clamped, visemes, the track u
   CHECK(session.alpha()[0] == doctest::Approx(3.0f));  // 1.5 σ with σ = 2
   session.set_mode(2, 9.0);
   CHECK(session.mode_sigmas(2) == doctest::Approx(3.0));  // clamped to +3σ as the slider
+  // A viseme past 3σ (8σ on mode 2) widens that slider to reach it, and no other.
+  model.visemes.push_back({"u", Eigen::Vector3d(0.0, 0.0, 4.0)});
+  dh::PlaySession wide(model);
+  CHECK(wide.modes()[0].range_sigmas == 3.0);
+  CHECK(wide.modes()[2].range_sigmas == 8.0);
+  wide.set_mode(2, 9.0);
+  CHECK(wide.mode_sigmas(2) == doctest::Approx(8.0));
+  wide.set_viseme("u");
+  CHECK(std::abs(wide.mode_sigmas(2)) <= wide.modes()[2].range_sigmas);
   session.set_viseme("m");
   CHECK(session.alpha()[1] == doctest::Approx(-1.0f));
   try {
