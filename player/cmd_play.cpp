@@ -76,7 +76,8 @@ std::function<int()> setup(CLI::App& app) {
                  "WAV played in sync with the track (default: the WAV beside it with its name, UTT.csv -> "
                  "UTT.wav, as `say` writes them)");
   app.add_option("--compare", args->compare, "A second track (e.g. a learner's) compared with the first");
-  app.add_option("--script", args->script, "Run the commands of FILE (one per line; README: Player scripts)");
+  app.add_option("--script", args->script,
+                 "Run the commands of FILE (one per line; the README's Scripts, under the player)");
   app.add_option("--width", args->width, "Window width")->check(CLI::Range(16, 16384))->capture_default_str();
   app.add_option("--height", args->height, "Window height")->check(CLI::Range(16, 16384))->capture_default_str();
   app.add_option("--vsync", args->vsync, "Wait for the display's refresh (off: as fast as it renders)")

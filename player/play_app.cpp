@@ -305,7 +305,9 @@ void PlayerApp::run_script() {
     try {
       run_command(c);
     } catch (const Error& e) {
-      std::fprintf(stderr, "play: %s: line %d: %s\n", options_.script_source.c_str(), c.line, e.what());
+      // As every other user error (main.cpp), so that a script run by hand and one run by a test read alike.
+      std::fprintf(stderr, "densehead: error: %s: at line %d: %s\n", options_.script_source.c_str(), c.line,
+                   e.what());
       exit_code_ = 1;
       quit_ = true;
     }

@@ -78,7 +78,7 @@ std::vector<ScriptCommand> parse_script(const std::string& text, const std::stri
     if (const auto hash = line.find('#'); hash != std::string::npos) line.erase(hash);
     std::vector<std::string> words = split_words(line);
     if (words.empty()) continue;
-    const std::string where = source + ": line " + std::to_string(line_number) + ": ";
+    const std::string where = source + ": at line " + std::to_string(line_number) + ": ";
     ScriptCommand c;
     c.name = words[0];
     c.line = line_number;

@@ -56,7 +56,7 @@ TEST_CASE("player script: every command parses with its arguments, numbers check
 }
 
 TEST_CASE("player script: bad lines are errors naming the file and the line") {
-  CHECK(error_of("wait 2\nfly away\n").find("s.txt: line 2: unknown command 'fly'") != std::string::npos);
+  CHECK(error_of("wait 2\nfly away\n").find("s.txt: at line 2: unknown command 'fly'") != std::string::npos);
   CHECK(error_of("wait\n").find("line 1: wait takes 1 argument(s), got 0") != std::string::npos);
   CHECK(error_of("wait 1.5\n").find("whole number") != std::string::npos);
   CHECK(error_of("seek soon\n").find("expected a number, got 'soon'") != std::string::npos);

@@ -238,7 +238,7 @@ TEST_CASE("play: a bad script line or audio file is an error naming the file, be
                                          (dir / "model.glb").string() + " --script " + (dir / "script.txt").string());
   INFO(run.output);
   CHECK(run.exit_code == 1);
-  CHECK(run.output.find("script.txt: line 3") != std::string::npos);
+  CHECK(run.output.find("script.txt: at line 3") != std::string::npos);
   CHECK(run.output.find("set takes 2") != std::string::npos);
   // A WAV that is not one: the reader's message (file, byte, what was expected), also before any window.
   write_text(dir / "script.txt", "quit\n");
