@@ -32,7 +32,7 @@ namespace {
 struct Args {
   std::string markers, sparse, scans, out, reference = "a", triangulation, rigid = "^HEAD", truth;
   std::vector<std::string> reports;
-  int modes = 7, threads = 2, pose_passes = 0;
+  int modes = 7, threads = 0, pose_passes = 0;
   bool scale = false, quiet = false, no_loo = false, no_head_parts = false, no_marker_dots = false,
        keep_marker_paint = false, no_second_pass = false, no_normal_slide = false, no_texture_slide = false,
        keep_uncorrelated = false;

@@ -159,7 +159,7 @@ std::function<int()> setup(CLI::App& app) {
   app.add_option("--pose-from-all-markers", args->pose_passes,
                  "After the first modes, fit each frame's head pose again to every marker, the modes as the\n"
                  "face's deformation, then the PCA again; this many passes (0 = the rigid markers' fits only).\n"
-                 "For a capture with few rigid markers: 5 on the forehead, 3 passes: 2.79x -> 1.52x the oracle")
+                 "For a capture with few rigid markers: 5 on the forehead, 3 passes: 2.79x -> 1.44x the oracle")
       ->check(CLI::Range(0, 10))
       ->capture_default_str();
   app.add_option("--tolerance", args->tolerance, "EM stops when the relative decrease is below this")

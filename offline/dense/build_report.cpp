@@ -266,8 +266,8 @@ json visemes_json(const BuildResult& r) {
                    {"transfer_refused", v.refused},
                    {"transfer_slide_rms_mm", v.slide_rms_mm},
                    {"texture_slide", texture_slide_json(r, j)},
-                   {"leave_one_out_median_mm", v.loo_median},
-                   {"leave_one_out_p95_mm", v.loo_p95}});
+                   {"leave_one_out_median_mm", v.loo_median >= 0 ? json(v.loo_median) : json(nullptr)},
+                   {"leave_one_out_p95_mm", v.loo_median >= 0 ? json(v.loo_p95) : json(nullptr)}});
   }
   return vis;
 }
@@ -452,11 +452,12 @@ std::string build_summary(const BuildResult& r, const TruthReport* truth) {
   s << "viseme  vertices  ICP rms  inliers  iters  dots matched  hit rate  refused  LOO median / p95 (mm)\n";
   for (const auto& v : r.visemes) {
     char buf[240];
-    std::snprintf(buf, sizeof buf, "%-7s %8d  %7.3f  %6.1f%%  %5d  %5d%s  %7.2f%%  %6.1f%%  %6.3f / %.3f%s\n",
+    // A negative leave-one-out error: not computed (the build was told to skip it).
+    const std::string loo = v.loo_median >= 0 ? format("%6.3f / %.3f", v.loo_median, v.loo_p95) : "     - / -";
+    std::snprintf(buf, sizeof buf, "%-7s %8d  %7.3f  %6.1f%%  %5d  %5d%s  %7.2f%%  %6.1f%%  %s%s\n",
                   v.label.c_str(), v.vertices, v.fit.rms, 100 * v.fit.inlier_fraction, v.fit.iterations,
                   v.dot_fit.matched, v.dot_fit.used ? "      " : " (off)", 100 * v.hit_rate, 100 * v.refused,
-                  v.loo_median, v.loo_p95,
-                  &v == &r.visemes[r.reference] ? "  (reference)" : "");
+                  loo.c_str(), &v == &r.visemes[r.reference] ? "  (reference)" : "");
     s << buf;
   }
   s << "dense: " << r.model.vertex_count() << " vertices, " << r.matched.covered << " inside the sparse coverage, "
@@ -524,8 +525,8 @@ std::string build_report_html(const BuildResult& r, const TruthReport* truth) {
       << format("%.1f %%", 100 * v.fit.inlier_fraction) << "</td><td>" << v.fit.iterations << "</td><td>"
       << v.dot_fit.matched << " of " << v.dots_found << (v.dot_fit.used ? "" : " (not used)") << "</td><td>"
       << format("%.2f %%", 100 * v.hit_rate) << "</td><td>" << format("%.1f %%", 100 * v.refused) << "</td><td>"
-      << format("%.3f", v.loo_median) << "</td><td>"
-      << format("%.3f", v.loo_p95) << "</td></tr>";
+      << (v.loo_median >= 0 ? format("%.3f", v.loo_median) : "—") << "</td><td>"
+      << (v.loo_median >= 0 ? format("%.3f", v.loo_p95) : "—") << "</td></tr>";
   h << "</table>";
   if (truth) h << truth_section(*truth);
   h << "<h2>Summary</h2><pre>" << escape(build_summary(r, truth)) << "</pre></body></html>\n";
