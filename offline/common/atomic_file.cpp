@@ -102,9 +102,21 @@ void remove_pending_temporaries() noexcept {
 std::string read_file_bytes(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path.string() + ": cannot open for reading");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return std::move(buffer).str();
+  // Sized once from the file's length (a stream buffer grows by copies); read to the end either way, so a
+  // file that grows or shrinks meanwhile still comes back whole.
+  std::string bytes;
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (!ec) {
+    bytes.resize(static_cast<std::size_t>(size));
+    in.read(bytes.data(), static_cast<std::streamsize>(size));
+    bytes.resize(static_cast<std::size_t>(in.gcount()));
+    if (in.eof() || in.peek() == std::ifstream::traits_type::eof()) return bytes;
+    in.clear();
+  }
+  std::ostringstream rest;
+  rest << in.rdbuf();
+  return bytes.append(std::move(rest).str());
 }
 
 }  // namespace dh

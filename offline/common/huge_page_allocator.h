@@ -11,9 +11,7 @@
 #include <cstdlib>
 #include <new>
 
-#if defined(__linux__)
-#include <sys/mman.h>
-#endif
+#include "common/huge_pages.h"
 
 namespace dh {
 
@@ -37,9 +35,7 @@ struct HugePageAllocator {
     // third 2 MB page for the last few kB of a 4.2 MB image (its tail gets ordinary pages).
     void* p = nullptr;
     if (posix_memalign(&p, kHugePage, bytes) != 0 || !p) throw std::bad_alloc();
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-    madvise(p, bytes / kHugePage * kHugePage, MADV_HUGEPAGE);  // advice only: where refused, ordinary pages
-#endif
+    advise_huge_pages(p, bytes);  // advice only: where refused, ordinary pages
     return static_cast<T*>(p);
   }
   void deallocate(T* p, std::size_t) noexcept {

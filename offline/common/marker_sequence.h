@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "common/huge_pages.h"
+
 namespace dh {
 
 using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -24,13 +26,19 @@ struct MarkerSequence {
   }
   bool is_observed(int frame, int marker) const { return observed(frame, marker) != 0; }
 
-  // Allocates T × N, everything missing.
+  // Allocates T × N, everything missing. The positions (~100 MB at an hour's capture) on huge pages where the
+  // kernel gives them (huge_pages.h): filling them is most of reading a C3D file otherwise.
   static MarkerSequence with_size(int frames, std::vector<std::string> labels, double rate_hz) {
     MarkerSequence s;
     s.labels = std::move(labels);
     s.rate_hz = rate_hz;
-    s.positions = RowMatrixXf::Zero(frames, 3 * static_cast<int>(s.labels.size()));
-    s.observed = RowMatrixXu8::Zero(frames, static_cast<int>(s.labels.size()));
+    const int n = static_cast<int>(s.labels.size());
+    s.positions.resize(frames, 3 * n);
+    s.observed.resize(frames, n);
+    advise_huge_pages(s.positions.data(), sizeof(float) * static_cast<std::size_t>(s.positions.size()));
+    advise_huge_pages(s.observed.data(), static_cast<std::size_t>(s.observed.size()));
+    s.positions.setZero();
+    s.observed.setZero();
     return s;
   }
 };

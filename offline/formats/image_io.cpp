@@ -10,6 +10,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/huge_pages.h"
 #include "formats/mesh_io.h"
 
 namespace dh {
@@ -133,7 +134,10 @@ Image decode_image(std::span<const std::uint8_t> bytes, const std::string& name)
   image.width = w;
   image.height = h;
   image.channels = c;
-  image.pixels.assign(data, data + std::size_t(w) * std::size_t(h) * std::size_t(c));
+  const std::size_t size = std::size_t(w) * std::size_t(h) * std::size_t(c);
+  image.pixels.reserve(size);
+  advise_huge_pages(image.pixels.data(), size);  // a 1024² texture: 3 MB of fresh pages to fill
+  image.pixels.assign(data, data + size);
   stbi_image_free(data);
   return image;
 }

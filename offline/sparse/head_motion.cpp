@@ -10,8 +10,8 @@
 
 #include "common/dense_decompositions.h"
 #include "common/error.h"
+#include "common/huge_pages.h"
 #include "common/parallel_for.h"
-#include "sparse/huge_pages.h"
 #include "sparse/pose_smoothing.h"
 
 namespace dh {
