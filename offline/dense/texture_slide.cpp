@@ -402,23 +402,33 @@ ReferencePatch reference_patch(const ScanView& ref, int vertex, const TextureSli
   const int n = std::max(1, opt.samples);
   std::vector<std::vector<double>> colour(ref.levels.size());
   p.offsets.resize(ref.levels.size());
+  // The grid points on the skin and their texture points, for the last window: levels of the same window
+  // (the middle and fine ones) share them, and locating is most of a reference patch's cost.
+  double located_window = -1;
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> on_skin_points;  // (g, its texture point)
   for (size_t l = 0; l < ref.levels.size(); ++l) {
     const double w = opt.levels[l].window_mm, step = n > 1 ? 2 * w / (n - 1) : 0;
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j) {
-        const Eigen::Vector2d g(-w + i * step, -w + j * step);
-        // On the skin where some triangle holds the grid point's texture point near where the grid says.
-        const Eigen::Vector2d u = uv.origin + uv.map * g;
-        Eigen::Vector3d on_skin;
-        double texel_area;
-        int triangle;
-        if (!ref.locator->locate(u, &on_skin, &texel_area, &triangle) ||
-            (on_skin - p.point - p.basis * g).squaredNorm() > kOffSkinMm * kOffSkinMm)
-          continue;
-        double gx, gy;
-        colour[l].push_back(ref.levels[l].sample(u.x(), u.y(), &gx, &gy));
-        p.offsets[l].push_back(g);
-      }
+    if (w != located_window) {
+      on_skin_points.clear();
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+          const Eigen::Vector2d g(-w + i * step, -w + j * step);
+          // On the skin where some triangle holds the grid point's texture point near where the grid says.
+          const Eigen::Vector2d u = uv.origin + uv.map * g;
+          Eigen::Vector3d on_skin;
+          double texel_area;
+          int triangle;
+          if (ref.locator->locate(u, &on_skin, &texel_area, &triangle) &&
+              !((on_skin - p.point - p.basis * g).squaredNorm() > kOffSkinMm * kOffSkinMm))
+            on_skin_points.emplace_back(g, u);
+        }
+      located_window = w;
+    }
+    for (const auto& [g, u] : on_skin_points) {
+      double gx, gy;
+      colour[l].push_back(ref.levels[l].sample(u.x(), u.y(), &gx, &gy));
+      p.offsets[l].push_back(g);
+    }
     // A coarser level that sees too little skin (over an opening) or no contrast is left out for this
     // vertex; the finest must be there.
     const bool usable = static_cast<double>(p.offsets[l].size()) >= kMinPatchShare * n * n &&
