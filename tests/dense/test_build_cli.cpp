@@ -373,7 +373,6 @@ TEST_CASE(
       CHECK(texture["correlation_after"].get<double>() > texture["correlation_before"].get<double>());
       // A few left out, their patches correlating nowhere (0.6 % of the entries looked at in `densehead
       // demo`).
-      CHECK(texture["left_out"].get<long>() >= 0);
       CHECK(texture["left_out"].get<long>() < texture["looked_at"].get<long>() / 10);
       CHECK(texture["slid"].get<long>() + texture["left_out"].get<long>() <=
             texture["looked_at"].get<long>());

@@ -677,7 +677,9 @@ TEST_CASE("sample dataset: the dense modes carry on smoothly past the solved reg
               dense.solved_count, static_cast<long>(V) - dense.solved_count, l, largest[0], largest[1], largest[2],
               largest[3], count[0], count[1], count[2], count[3]);
   CHECK(count[2] + count[3] > 100);
-  for (int band = 1; band < 4; ++band) CHECK(largest[band] <= 3 * std::exp(-band));
+  // Each decay length costs the weight a factor: e^−1 = 0.37 for a strip's extension, a little less here
+  // (measured 0.62, 0.43, 0.46 band to band); an extension that did not decay would keep about 1.
+  for (int band = 1; band < 4; ++band) CHECK(largest[band] <= 0.75 * largest[band - 1]);
   check_smooth_past_solved(s, dense, "first model");
   check_smooth_past_solved(s, s.build.dense, "final model");
 }

@@ -9,6 +9,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/external_tool.h"
 #include "common/run_command.h"
 #include "engine_test_support.h"
 #include "formats/dense_model_io.h"
@@ -33,16 +34,8 @@ fs::path fresh_dir(const std::string& name) {
   return dir;
 }
 
-// Writes the test face as model.glb; false when the glb writer is not there yet (formats work in progress).
-bool write_model(const fs::path& path, const DenseModel& model) {
-  try {
-    write_dense_model_glb(path, model);
-    return true;
-  } catch (const dh::Error& e) {
-    if (std::string(e.what()).find("not written yet") == std::string::npos) throw;
-    MESSAGE("skipped: " << e.what());
-    return false;
-  }
+void write_model(const fs::path& path, const DenseModel& model) {
+  write_dense_model_glb(path, model);
 }
 
 void write_text(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
@@ -64,7 +57,7 @@ std::vector<std::string> files_in(const fs::path& dir) {
 
 TEST_CASE("render: EXR frames resampled with --fps carry the interpolated coefficients") {
   const fs::path dir = fresh_dir("exr");
-  if (!write_model(dir / "model.glb", test::make_test_face(24, 30))) return;
+  write_model(dir / "model.glb", test::make_test_face(24, 30));
   write_text(dir / "track.csv", kTrack);
   const Run run = densehead("render --validate --model " + (dir / "model.glb").string() + " --track " +
                             (dir / "track.csv").string() + " --out " + (dir / "frames").string() +
@@ -88,7 +81,7 @@ TEST_CASE("render: EXR frames resampled with --fps carry the interpolated coeffi
 
 TEST_CASE("render: --exr-compression piz writes PIZ frames with the same pixels as the default ZIP") {
   const fs::path dir = fresh_dir("exr_piz");
-  if (!write_model(dir / "model.glb", test::make_test_face(24, 30))) return;
+  write_model(dir / "model.glb", test::make_test_face(24, 30));
   write_text(dir / "track.csv", kTrack);
   const std::string common = "render --model " + (dir / "model.glb").string() + " --track " +
                              (dir / "track.csv").string() + " --width 64 --height 48 --frames 1:2 --threads 2 --out ";
@@ -110,7 +103,7 @@ TEST_CASE("render: --exr-compression piz writes PIZ frames with the same pixels 
 
 TEST_CASE("render: PNG frames of a range and a mode sheet") {
   const fs::path dir = fresh_dir("png");
-  if (!write_model(dir / "model.glb", test::make_test_face(24, 30))) return;
+  write_model(dir / "model.glb", test::make_test_face(24, 30));
   write_text(dir / "track.csv", kTrack);
   const Run run = densehead("render --validate -q --model " + (dir / "model.glb").string() + " --track " +
                             (dir / "track.csv").string() + " --out " + (dir / "frames").string() +
@@ -137,15 +130,33 @@ TEST_CASE("render: PNG frames of a range and a mode sheet") {
   const Image modes = read_image(dir / "modes.png");
   CHECK(modes.width == 3 * 48 + 4 * 4);   // one column per mode
   CHECK(modes.height == 3 * 48 + 4 * 4);  // −3σ, mean, +3σ
+  // What the cells show: the mean row is the same face in every column; each mode's −3σ and +3σ cells differ
+  // from it (the test face's modes each move it).
+  REQUIRE(modes.channels == 3);
+  auto cell_difference = [&](int row_a, int col_a, int row_b, int col_b) {
+    long sum = 0;
+    for (int y = 0; y < 48; ++y)
+      for (int x = 0; x < 48 * 3; ++x) {
+        auto at = [&](int row, int col) {
+          const int x0 = 4 + col * 52, y0 = 4 + row * 52;
+          return int(modes.pixels[(size_t(y0 + y) * modes.width + x0) * 3 + x]);
+        };
+        sum += std::abs(at(row_a, col_a) - at(row_b, col_b));
+      }
+    return sum;
+  };
+  for (int k = 0; k < 3; ++k) {
+    CAPTURE(k);
+    CHECK(cell_difference(1, k, 1, 0) == 0);
+    CHECK(cell_difference(0, k, 1, k) > 1000);
+    CHECK(cell_difference(2, k, 1, k) > 1000);
+  }
 }
 
 TEST_CASE("render: an MP4 with audio through ffmpeg and no temporary frames left") {
-  if (std::system("ffmpeg -version > /dev/null 2>&1") != 0) {
-    MESSAGE("skipped: ffmpeg not installed");
-    return;
-  }
+  dh::test::require_command("ffmpeg", "ffmpeg");
   const fs::path dir = fresh_dir("video");
-  if (!write_model(dir / "model.glb", test::make_test_face(24, 30))) return;
+  write_model(dir / "model.glb", test::make_test_face(24, 30));
   write_text(dir / "track.csv", kTrack);
   // Real speech (Montreal Forced Aligner test data, 16 kHz mono): the first 2 s of cold_corpus3.wav.
   const fs::path wav = fs::path(DENSEHEAD_TEST_DATA_DIR) / "mfa-english/cold_corpus3_first2s.wav";
@@ -169,7 +180,7 @@ TEST_CASE("render: an MP4 with audio through ffmpeg and no temporary frames left
 TEST_CASE("render: bad input gives a clear error and writes nothing") {
   const fs::path dir = fresh_dir("bad");
   DenseModel model = test::make_test_face(12, 12);
-  if (!write_model(dir / "model.glb", model)) return;
+  write_model(dir / "model.glb", model);
   // A real glTF head scan without morph targets (our writer refuses to write such a model.glb).
   const fs::path rigid = fs::path(DENSEHEAD_TEST_DATA_DIR) / "leeperrysmith/LeePerrySmith.glb";
   write_text(dir / "track.csv", kTrack);
@@ -250,7 +261,7 @@ std::map<std::string, std::string> snapshot(const fs::path& dir) {
 
 TEST_CASE("render: a full disk or SIGTERM mid-run leaves the previous frames as they were") {
   const fs::path dir = fresh_dir("faults");
-  if (!write_model(dir / "model.glb", test::make_test_face(12, 12))) return;
+  write_model(dir / "model.glb", test::make_test_face(12, 12));
   write_text(dir / "track.csv", kTrack);
   // 0.2 s at 100 frames/s: 21 frames, progress every 10.
   const std::string render = std::string(DENSEHEAD_BINARY) + " render --model " +

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "common/atomic_file.h"
+#include "common/external_tool.h"
 #include "formats/dense_model_io.h"
 #include "formats/mesh_io.h"
 #include "synth/face_basis.h"
@@ -458,17 +459,7 @@ dh::DenseModel ict_model() {
 }  // namespace
 
 TEST_CASE("model.glb: the Khronos validator finds no errors and three.js loads one morph target per mode") {
-  const std::filesystem::path node_dir = std::filesystem::path(DENSEHEAD_SOURCE_DIR) / "tests/node";
-  if (std::system("command -v node > /dev/null 2>&1") != 0) {
-    MESSAGE("SKIPPED: `node` is not installed; the test command (tools/test.sh) installs it");
-    return;
-  }
-  if (!std::filesystem::exists(node_dir / "node_modules/gltf-validator") ||
-      !std::filesystem::exists(node_dir / "node_modules/three")) {
-    MESSAGE("SKIPPED: " << (node_dir / "node_modules").string()
-                        << " lacks gltf-validator or three; run `npm ci` in tests/node (tools/test.sh does)");
-    return;
-  }
+  const std::filesystem::path node_dir = dh::test::require_node_modules();
   const auto dir = mesh_test_dir("glb_node");
   struct Case {
     std::string name;

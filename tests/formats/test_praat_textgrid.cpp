@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/atomic_file.h"
+#include "common/external_tool.h"
 #include "formats/phoneme_io.h"
 #include "formats/text_fields.h"
 
@@ -46,12 +47,7 @@ void check_same(const std::vector<dh::PhonemeInterval>& ours, const std::vector<
 }  // namespace
 
 TEST_CASE("TextGrid: our reader gives Praat's intervals for the MFA files and for what Praat writes") {
-  if (std::system("command -v praat_nogui > /dev/null 2>&1") != 0) {
-    MESSAGE(
-        "SKIPPED: praat_nogui is not installed (Debian package praat; tools/install-deps.sh test installs "
-        "it)");
-    return;
-  }
+  dh::test::require_command("praat_nogui", "praat");
   const fs::path dir = fs::absolute(fs::path(DENSEHEAD_TEST_OUTPUT_DIR) / "praat");
   fs::create_directories(dir);
   const fs::path script = fs::path(DENSEHEAD_SOURCE_DIR) / "tests/formats/praat/intervals.praat";

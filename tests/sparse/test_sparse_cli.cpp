@@ -291,8 +291,10 @@ TEST_CASE("densehead sparse --pose-from-all-markers: the poses refitted to every
   const double before = smallest_cosine(plain.json), after = smallest_cosine(refit.json);
   std::printf("sparse --pose-from-all-markers 2 (3 rigid markers): smallest cosine to the true modes %.5f -> %.5f\n",
               before, after);
-  CHECK(after >= before - 1e-4);
-  CHECK(after > 0.98);  // measured 0.98396 -> 0.98445 (the sample-level effect: test_sample_holdout.cpp)
+  // Closer than before, not merely as close: the option must have changed the poses (measured 0.98396 ->
+  // 0.98445; the sample-level effect, 2.79x -> 1.44x the oracle: test_sample_holdout.cpp).
+  CHECK(after > before);
+  CHECK(after > 0.98);
 }
 
 TEST_CASE("densehead sparse --help documents the options") {

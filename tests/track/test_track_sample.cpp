@@ -18,6 +18,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/external_tool.h"
 #include "common/run_command.h"
 #include "dense/build_model.h"
 #include "formats/dense_model_io.h"
@@ -465,14 +466,7 @@ TEST_CASE(
 
 TEST_CASE("densehead track --embed: the Khronos validator finds no errors and three.js plays the track") {
   const Fixture& f = fixture();
-  const fs::path node_dir = fs::path(DENSEHEAD_SOURCE_DIR) / "tests/node";
-  if (std::system("command -v node > /dev/null 2>&1") != 0 ||
-      !fs::exists(node_dir / "node_modules/gltf-validator") || !fs::exists(node_dir / "node_modules/three")) {
-    MESSAGE(
-        "SKIPPED: node or tests/node/node_modules (gltf-validator, three) missing; tools/test.sh runs `npm "
-        "ci`");
-    return;
-  }
+  const fs::path node_dir = dh::test::require_node_modules();
   const fs::path dir = root() / "embed";
   fs::create_directories(dir);
   const test::CommandResult run =
@@ -553,7 +547,8 @@ TEST_CASE("densehead say: French and English through espeak-ng, the track as lon
       if (p == "b" || p == "p" || p == "m")
         CHECK(lip_distance(f, track.coefficients.row(i).transpose()) < f.true_closed_distance + 0.3);
     }
-    if (std::system("command -v praat_nogui > /dev/null 2>&1") == 0) {  // it opens in Praat
+    dh::test::require_command("praat_nogui", "praat");
+    {  // it opens in Praat
       const fs::path script = fs::path(DENSEHEAD_SOURCE_DIR) / "tests/formats/praat/intervals.praat";
       const std::string listing = out.string() + ".praat.txt";
       CHECK(std::system(("praat_nogui --run '" + script.string() + "' '" + fs::absolute(out).string() +
