@@ -3,6 +3,7 @@
 #include <espeak-ng/speak_lib.h>
 
 #include <cstring>
+#include <mutex>
 #include <string>
 
 #include "common/error.h"
@@ -29,18 +30,33 @@ int collect(short* wav, int count, espeak_EVENT* events) {
   return 0;  // continue
 }
 
+// espeak-ng started once for the process and stopped at its end: started and stopped again for each text, its
+// second espeak_Synchronize never returns (espeak-ng 1.51; the player's sentence field hung on its second
+// sentence). Its sample rate, or 0 where it could not start.
+int espeak_sample_rate() {
+  static const struct Engine {
+    int rate = espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 0, nullptr,
+                                 espeakINITIALIZE_PHONEME_EVENTS | espeakINITIALIZE_PHONEME_IPA);
+    ~Engine() {
+      if (rate > 0) espeak_Terminate();
+    }
+  } engine;
+  return engine.rate;
+}
+
+std::mutex espeak_mutex;  // its state is global: one text at a time
+
 }  // namespace
 
 Speech synthesize_speech(const std::string& text, const SpeechOptions& options) {
-  const int rate = espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 0, nullptr,
-                                     espeakINITIALIZE_PHONEME_EVENTS | espeakINITIALIZE_PHONEME_IPA);
+  const std::lock_guard<std::mutex> lock(espeak_mutex);
+  const int rate = espeak_sample_rate();
   if (rate <= 0) throw Error("espeak-ng could not start (is espeak-ng-data installed?)");
-  struct Terminate {
-    ~Terminate() { espeak_Terminate(); }
-  } terminate;
   if (espeak_SetVoiceByName(options.voice.c_str()) != EE_OK)
     throw Error("espeak-ng has no voice '" + options.voice + "' (try fr, en, en-us, de, es)");
-  if (options.words_per_minute > 0) espeak_SetParameter(espeakRATE, options.words_per_minute, 0);
+  // Every setting each time: they outlast the text they were set for.
+  espeak_SetParameter(espeakRATE, options.words_per_minute > 0 ? options.words_per_minute : espeakRATE_NORMAL,
+                      0);
   espeak_SetSynthCallback(collect);
   Collected collected;
   current = &collected;

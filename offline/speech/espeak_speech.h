@@ -26,7 +26,7 @@ struct Speech {
 };
 
 // Throws dh::Error when espeak-ng cannot start (its data not found), the voice is unknown, or the text gives
-// no speech. Not thread-safe (espeak-ng has global state).
+// no speech. Texts from several threads are said one after the other (espeak-ng has global state).
 Speech synthesize_speech(const std::string& text, const SpeechOptions& options = {});
 
 }  // namespace dh

@@ -308,14 +308,19 @@ TEST_CASE("play --lang fr: a sentence said from the script plays as a track with
   for (const char* label : {"a", "e", "E", "i", "o", "O", "u", "y", "2", "9", "f", "s", "S", "m", "neutral"})
     model.visemes.push_back({label, Eigen::Vector3d(0.5, 0.2, label[0] == 'm' ? 1.0 : 0.0)});
   dh::write_dense_model_glb(dir / "model.glb", model);
-  const auto run = play(dir, "say Bonjour, ça va ?\nwait 2\nreport\nwait 8\nreport\nquit\n", "--lang fr --width 320 --height 240");
+  // Two sentences, one after the other (the second hung the player once: espeak_speech.cpp).
+  const auto run = play(
+      dir, "say Bonjour, ça va ?\nwait 2\nreport\nwait 8\nreport\nsay Un mouton.\nwait 2\nreport\nquit\n",
+      "--lang fr --width 320 --height 240");
   INFO(run.output);
   REQUIRE(run.exit_code == 0);
   const auto r = reports(run.output);
-  REQUIRE(r.size() == 2);
+  REQUIRE(r.size() == 3);
   CHECK(r[0].at("playing") == "1");
   CHECK(number(r[1], "time") > number(r[0], "time"));
   CHECK((r[0].at("phoneme") != "-" || r[1].at("phoneme") != "-"));  // espeak-ng's phonemes reached the strip
+  CHECK(r[2].at("playing") == "1");  // the second sentence playing from its start
+  CHECK(number(r[2], "time") < number(r[1], "time"));
 }
 
 TEST_CASE("play --audio: at 1x the audio clock is the track time, at other speeds the audio holds (muted)") {
