@@ -42,9 +42,32 @@ CameraSubjects camera_subjects(const DenseModel& model) {
     motion[size_t(v)] = std::sqrt(sum);
     largest = std::max(largest, motion[size_t(v)]);
   }
-  for (int v = 0; v < V; ++v)
-    if (largest > 0 && motion[size_t(v)] >= 0.5 * largest)
-      for (int c = 0; c < 3; ++c) out.mouth.push_back(model.mean.positions(v, c));
+  // The mouth itself where the model has its cavity (head_parts.h): it lies right behind the lips. The
+  // vertices that move most are the chin's as much as the lips' (the jaw opening moves the chin furthest),
+  // and framing them put the sample's lips in the top quarter of the close-up.
+  // The cavity as the modes move it (each at ±3σ, the sliders' default reach), so that the open mouth stays
+  // in the frame.
+  for (const ModelPart& part : model.parts) {
+    if (part.name != "mouth_cavity") continue;
+    const Eigen::Index n = part.mesh.positions.rows();
+    for (int k = -1; k < q; ++k)
+      for (const float side : {-3.0f, 3.0f}) {
+        if (k < 0 && side > 0) continue;  // the mean once
+        const float sigma =
+            k >= 0 && k < model.sigma.size() && model.sigma[k] > 0 ? float(model.sigma[k]) : 1.0f;
+        for (Eigen::Index v = 0; v < n; ++v)
+          for (int c = 0; c < 3; ++c)
+            out.mouth.push_back(part.mesh.positions(v, c) +
+                                (k >= 0 && k < part.position_modes.cols()
+                                     ? side * sigma * part.position_modes(3 * v + c, k)
+                                     : 0.0f));
+      }
+    out.mouth_margin = 1.3f;
+  }
+  if (out.mouth.empty())
+    for (int v = 0; v < V; ++v)
+      if (largest > 0 && motion[size_t(v)] >= 0.5 * largest)
+        for (int c = 0; c < 3; ++c) out.mouth.push_back(model.mean.positions(v, c));
   if (out.mouth.empty()) out.mouth = out.face;
   return out;
 }
@@ -52,7 +75,7 @@ CameraSubjects camera_subjects(const DenseModel& model) {
 Camera model_camera(const CameraSubjects& subjects, float aspect, const CameraOptions& options) {
   if (options.view != CameraView::mouth) return frame_camera(subjects.face, aspect, options);
   CameraOptions close_up = options;
-  close_up.margin = 2.2f * options.margin / 1.08f;
+  close_up.margin = subjects.mouth_margin * options.margin / 1.08f;
   return frame_camera(subjects.mouth, aspect, close_up);
 }
 

@@ -38,15 +38,19 @@ struct CameraOptions {
 // them from the front.
 Camera frame_camera(std::span<const float> positions, float aspect, const CameraOptions& options = {});
 
-// The points each view frames on a model: the mean (3V floats), and for the mouth close-up the vertices
+// The points each view frames on a model: the mean (3V floats), and for the mouth close-up the mouth
+// cavity's vertices (the part "mouth_cavity", behind the lips), or, for a model without one, the vertices
 // whose motion over the modes, √(Σ_k (σ_k·|Δ_k(v)|)²), is at least half the largest (the lips and the chin
 // of a speech model; the mean when nothing moves).
 struct CameraSubjects {
   std::vector<float> face;
   std::vector<float> mouth;
+  // The close-up's margin over the front view's: the cavity is the mouth's own size, the moving vertices
+  // reach past the lips to the chin already.
+  float mouth_margin = 2.2f;
 };
 CameraSubjects camera_subjects(const DenseModel& model);
-// frame_camera of the view's subject; the mouth close-up with a wider margin (the lips, chin and some cheek).
+// frame_camera of the view's subject; the mouth close-up with its margin (the lips, chin and some cheek).
 Camera model_camera(const CameraSubjects& subjects, float aspect, const CameraOptions& options = {});
 
 }  // namespace dh

@@ -113,6 +113,21 @@ TEST_CASE("player session: the mouth close-up frames the moving region, closer t
   // there, from nearer.
   CHECK(mouth.eye.y < -20.0f);
   CHECK(glm::length(mouth.eye - glm::vec3(0, -45, 60)) < 0.7f * glm::length(front.eye - glm::vec3(0, -45, 60)));
+
+  // With a mouth cavity (head_parts.h) the close-up looks at it: at the lips, not at the chin the jaw moves
+  // furthest. A cavity 20 mm above the moving region's middle moves the eye up with it.
+  dh::DenseModel with_cavity = model;
+  dh::ModelPart cavity;
+  cavity.name = "mouth_cavity";
+  cavity.mesh.positions.resize(2, 3);
+  cavity.mesh.positions << -15.0f, -10.0f, 5.0f, 15.0f, -2.0f, 0.0f;  // centre (0, −6, 2.5)
+  with_cavity.parts.push_back(cavity);
+  dh::PlaySession at_cavity(with_cavity);
+  at_cavity.view.preset = dh::CameraView::mouth;
+  const dh::Camera lips = at_cavity.camera(1.5f);
+  CHECK(lips.eye.x == doctest::Approx(0.0f).epsilon(1e-3));
+  CHECK(lips.eye.y == doctest::Approx(-6.0f).epsilon(1e-3));
+  CHECK(lips.eye.y > mouth.eye.y + 10.0f);
 }
 
 TEST_CASE("track comparison: itself differs by zero, a delayed track is ranked by phoneme, largest first") {
