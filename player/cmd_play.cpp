@@ -50,6 +50,8 @@ void load_track(const Args& args, const dh::DenseModel& model, dh::PlaySession& 
     const dh::PhonemeTimeline timeline = dh::read_phoneme_timeline(args.phonemes, args.tier);
     dh::CoarticulationResult result = dh::coarticulate(timeline, table, targets, model.mode_names);
     dh::warn_unknown_phonemes(result, args.phonemes, table_path);
+    const fs::path beside = fs::path(args.phonemes).replace_extension(".wav");  // UTT.TextGrid -> UTT.wav
+    if (audio.empty() && fs::is_regular_file(beside)) audio = beside;
     session.set_track(std::move(result.track), args.phonemes);
   }
 }
@@ -91,6 +93,8 @@ std::function<int()> setup(CLI::App& app) {
   app.add_flag("-q,--quiet", args->quiet, "No device line or notices on stderr");
   return [args]() {
     if (!args->text.empty() && args->lang.empty()) throw dh::Error("play: --text needs --lang (fr or en)");
+    if (!args->compare.empty() && args->track.empty() && args->phonemes.empty() && args->text.empty())
+      throw dh::Error("play: --compare needs the track it is compared with (--track, --phonemes or --text)");
     dh::PlayerOptions options;
     if (!args->script.empty()) {  // checked whole before the window opens
       options.script = dh::read_script(args->script);
@@ -102,7 +106,12 @@ std::function<int()> setup(CLI::App& app) {
     fs::path audio = args->audio;
     if (!audio.empty() && !fs::is_regular_file(audio)) throw dh::Error(args->audio + ": cannot open the audio file");
     load_track(*args, model, session, audio);
-    if (!args->compare.empty()) session.set_compare_track(dh::read_track_csv(args->compare), args->compare);
+    if (!args->compare.empty()) {
+      session.set_compare_track(dh::read_track_csv(args->compare), args->compare);
+      if (!session.comparison_note().empty())
+        std::fprintf(stderr, "densehead: warning: %s: %s\n", args->compare.c_str(),
+                     session.comparison_note().c_str());
+    }
     options.width = args->width;
     options.height = args->height;
     options.vsync = args->vsync == "on";

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "common/error.h"
 
@@ -72,7 +73,29 @@ void PlaySession::set_compare_track(Track track, const std::string& what) {
 
 void PlaySession::update_comparison() {
   comparison_ = {};
-  if (track_ && compare_) comparison_ = compare_tracks(model_.position_modes, *track_, *compare_);
+  comparison_note_.clear();
+  if (!track_ || !compare_) return;
+  comparison_ = compare_tracks(model_.position_modes, *track_, *compare_);
+  // The heat map's full scale (red) at the 90th percentile of each frame's largest difference, rounded up
+  // to half a millimetre: a fixed 5 mm turned the lower face solid red for a track 150 ms late (22 mm).
+  if (!comparison_.frame_max_mm.empty()) {
+    std::vector<double> largest = comparison_.frame_max_mm;
+    const auto at = largest.begin() + static_cast<long>(0.9 * static_cast<double>(largest.size() - 1));
+    std::nth_element(largest.begin(), at, largest.end());
+    view.heat_full_scale_mm = float(std::clamp(std::ceil(2 * *at) / 2, 0.5, 20.0));
+  }
+  // Past the shorter track's end its last frame stands, and the table ranks what follows against it.
+  auto duration = [](const Track& t) { return t.times[t.frame_count() - 1] - t.times[0]; };
+  const double a = duration(*track_), b = duration(*compare_);
+  if (std::abs(a - b) > std::max(0.1, 0.05 * std::max(a, b))) {
+    char note[200];
+    std::snprintf(
+        note, sizeof note,
+        "the compared track lasts %.2f s, the track %.2f s: past the shorter one's end its last frame "
+        "is compared",
+        b, a);
+    comparison_note_ = note;
+  }
 }
 
 double PlaySession::current_difference_mm() const {

@@ -65,6 +65,8 @@ class PlaySession {
   std::vector<float> compare_alpha() const;
   // Per-phoneme differences of the two tracks (sorted, largest first); empty until both are set.
   const TrackComparison& comparison() const { return comparison_; }
+  // What the comparison should be read with (tracks of different lengths), or empty.
+  const std::string& comparison_note() const { return comparison_note_; }
   // Largest per-vertex distance between the two poses now (mm; 0 without a compared track).
   double current_difference_mm() const;
 
@@ -99,6 +101,7 @@ class PlaySession {
   std::optional<PlaybackClock> clock_;
   std::vector<PhonemeInterval> strip_;
   TrackComparison comparison_;
+  std::string comparison_note_;
   std::vector<float> manual_alpha_;
   bool manual_ = true;  // no track: the sliders' pose
 };

@@ -3,6 +3,7 @@
 #include <imgui.h>
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <cstdio>
 
@@ -11,11 +12,6 @@ namespace dh {
 namespace {
 
 // Panel placement on first use, relative to the window (the user may move them).
-void place_next_window(float x, float y, float width) {
-  ImGui::SetNextWindowPos(ImVec2(x, y), ImGuiCond_FirstUseEver);
-  ImGui::SetNextWindowSize(ImVec2(width, 0.0f), ImGuiCond_FirstUseEver);
-}
-
 std::string format_time(double t) {
   char text[32];
   std::snprintf(text, sizeof text, "%.2f s", t);
@@ -30,7 +26,17 @@ void PlayerUi::orbit(ViewState& view, float dx_pixels, float dy_pixels, float wh
   view.zoom = std::clamp(view.zoom * std::pow(1.1f, wheel), 0.25f, 8.0f);
 }
 
+void PlayerUi::place_next_window(float x, float y, float width, bool side_panel) const {
+  const ImGuiCond when = relayout_ ? ImGuiCond_Always : ImGuiCond_FirstUseEver;
+  ImGui::SetNextWindowPos(ImVec2(x, y), when);
+  ImGui::SetNextWindowSize(ImVec2(width, 0.0f), when);
+  if (side_panel && relayout_) ImGui::SetNextWindowCollapsed(ImGui::GetIO().DisplaySize.x < 1000, when);
+}
+
 UiRequests PlayerUi::draw(PlaySession& session, const UiStatus& status, float fps_for_steps) {
+  const ImVec2 display = ImGui::GetIO().DisplaySize;
+  relayout_ = display.x != laid_out_width_ || display.y != laid_out_height_;
+  laid_out_width_ = display.x, laid_out_height_ = display.y;
   draw_modes(session);
   UiRequests requests = draw_playback(session, status, fps_for_steps);
   draw_view(session, status);
@@ -40,13 +46,16 @@ UiRequests PlayerUi::draw(PlaySession& session, const UiStatus& status, float fp
 }
 
 void PlayerUi::draw_modes(PlaySession& session) {
-  place_next_window(10, 10, 340);
+  place_next_window(10, 10, 340, true);
   ImGui::Begin("Modes");
   for (int k = 0; k < int(session.modes().size()); ++k) {
     const ModeInfo& m = session.modes()[size_t(k)];
     float sigmas = float(session.mode_sigmas(k));
     char label[96];
-    if (m.explained > 0) std::snprintf(label, sizeof label, "%s (%.1f %%)", m.name.c_str(), 100.0 * m.explained);
+    // Two decimals under 1 %: the small modes' shares (0.2 %, 0.04 %) read as 0.0 % at one.
+    if (m.explained > 0)
+      std::snprintf(label, sizeof label, m.explained >= 0.01 ? "%s (%.1f %%)" : "%s (%.2f %%)",
+                    m.name.c_str(), 100.0 * m.explained);
     else std::snprintf(label, sizeof label, "%s", m.name.c_str());
     const float range = float(m.range_sigmas);
     if (ImGui::SliderFloat(label, &sigmas, -range, range, "%+.2f sigma")) session.set_mode(k, sigmas);
@@ -58,7 +67,8 @@ void PlayerUi::draw_modes(PlaySession& session) {
     int in_row = 0;
     for (const auto& [label, alpha] : session.visemes()) {
       if (in_row++ % 6 != 0) ImGui::SameLine();
-      if (ImGui::Button(label.c_str(), ImVec2(42, 0))) session.set_viseme(label);
+      const float fit = ImGui::CalcTextSize(label.c_str()).x + 2 * ImGui::GetStyle().FramePadding.x;
+      if (ImGui::Button(label.c_str(), ImVec2(std::max(42.0f, fit), 0))) session.set_viseme(label);
     }
   }
   ImGui::TextDisabled(session.manual() ? "pose: sliders" : "pose: track");
@@ -149,7 +159,7 @@ void PlayerUi::draw_phoneme_strip(const PlaySession& session) {
 
 void PlayerUi::draw_view(PlaySession& session, const UiStatus& status) {
   const ImVec2 display = ImGui::GetIO().DisplaySize;
-  place_next_window(std::max(320.0f, display.x - 300.0f), 10, 290);
+  place_next_window(std::max(320.0f, display.x - 300.0f), 10, 290, true);
   ImGui::Begin("View");
   for (CameraView p : {CameraView::front, CameraView::three_quarter, CameraView::profile, CameraView::mouth}) {
     if (p == CameraView::three_quarter || p == CameraView::mouth) ImGui::SameLine();
@@ -201,6 +211,9 @@ static void draw_heat_legend(float full_scale_mm) {
 bool PlayerUi::draw_compare(PlaySession& session) {
   const ImVec2 display = ImGui::GetIO().DisplaySize;
   place_next_window(std::max(360.0f, display.x - 300.0f), 240, 290);
+  // Above the Playback panel (display.y − 165): its table scrolls rather than reach under it.
+  ImGui::SetNextWindowSizeConstraints(ImVec2(0, 0),
+                                      ImVec2(FLT_MAX, std::max(150.0f, display.y - 165.0f - 250.0f)));
   ImGui::Begin("Compare");
   bool seeked = false;
   ImGui::Checkbox("heat map", &session.view.heat_map);
@@ -209,6 +222,8 @@ bool PlayerUi::draw_compare(PlaySession& session) {
   ImGui::SliderFloat("scale", &session.view.heat_full_scale_mm, 0.5f, 20.0f, "%.1f mm");
   draw_heat_legend(session.view.heat_full_scale_mm);
   ImGui::Text("difference now: %.2f mm (largest vertex)", session.current_difference_mm());
+  if (!session.comparison_note().empty())
+    ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%s", session.comparison_note().c_str());
   ImGui::Separator();
   ImGui::TextUnformatted("where they differ most (click: loop it)");
   if (ImGui::BeginTable("phonemes", 3, ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY, ImVec2(0, 180))) {

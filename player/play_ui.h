@@ -45,7 +45,13 @@ class PlayerUi {
   bool draw_compare(PlaySession& session);  // true: it seeked
   void draw_phoneme_strip(const PlaySession& session);
   void handle_keys(PlaySession& session, float fps_for_steps, UiRequests& requests);
+  // The next window at (x, y), `width` wide: where it starts, and again whenever the window's size changes
+  // (the panels keep to the edges they belong to); between, where the user dragged it. A side panel starts
+  // folded in a window under 1000 pixels wide, so that it leaves the face in view.
+  void place_next_window(float x, float y, float width, bool side_panel = false) const;
 
+  float laid_out_width_ = 0, laid_out_height_ = 0;  // the display size the panels were placed for
+  bool relayout_ = true;
   char sentence_[512] = {};
   double mark_a_ = -1, mark_b_ = -1;  // A–B marks set by the buttons (s), −1: not set
 };
