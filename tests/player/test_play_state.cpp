@@ -2,6 +2,7 @@
 // reference comparison (play_script.h, play_session.h, track_comparison.h).
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -145,4 +146,25 @@ TEST_CASE("track comparison: itself differs by zero, a delayed track is ranked b
   CHECK(late.by_phoneme.front().max_mm == doctest::Approx(std::sqrt(2.0) * lips).epsilon(0.01));
   CHECK(late.by_phoneme.front().worst_vertex >= 0);
   CHECK_THROWS_AS(dh::compare_tracks(model.position_modes, reference, sine_track(2, 0, 0.0)), dh::Error);
+}
+
+TEST_CASE(
+    "player session: the heat map's scale from the comparison, and a note for tracks of unequal length") {
+  const dh::DenseModel model = dh::test::make_test_face(16, 20);
+  dh::PlaySession session(model);
+  session.set_track(sine_track(3, 2, 0.0, "abcd"), "reference.csv");
+  session.set_compare_track(sine_track(3, 2, 0.25), "late.csv");
+  // The 90th percentile of the frames' largest differences, rounded up to half a millimetre.
+  std::vector<double> largest = session.comparison().frame_max_mm;
+  std::sort(largest.begin(), largest.end());
+  const double p90 = largest[size_t(0.9 * double(largest.size() - 1))];
+  CHECK(session.view.heat_full_scale_mm == doctest::Approx(std::ceil(2 * p90) / 2));
+  CHECK(session.view.heat_full_scale_mm >= p90);
+  CHECK(session.comparison_note().empty());  // both 1.99 s
+  // A learner's track half as long: said, with both lengths.
+  dh::Track short_track = sine_track(3, 2, 0.25);
+  short_track.times.conservativeResize(120);
+  short_track.coefficients.conservativeResize(120, 3);
+  session.set_compare_track(short_track, "short.csv");
+  CHECK(session.comparison_note().find("lasts 0.99 s, the track 1.99 s") != std::string::npos);
 }

@@ -18,6 +18,7 @@
 #include "engine/engine_test_support.h"
 #include "formats/dense_model_io.h"
 #include "formats/mesh_io.h"
+#include "formats/phoneme_io.h"
 #include "formats/wav_io.h"
 #include "track/track_csv.h"
 #include "xvfb_display.h"
@@ -260,6 +261,27 @@ TEST_CASE("play: a bad script line or audio file is an error naming the file, be
   INFO(beside.output);
   CHECK(beside.exit_code == 1);
   CHECK(beside.output.find("utt.wav") != std::string::npos);
+  // The same beside a timeline (UTT.TextGrid, as `say` writes it), on a model with the French table's
+  // visemes.
+  dh::DenseModel with_visemes = dh::test::make_test_face(24, 30);
+  for (const char* label : {"a", "e", "E", "i", "o", "O", "u", "y", "2", "9", "f", "s", "S", "m", "neutral"})
+    with_visemes.visemes.push_back({label, Eigen::Vector3d(0.5, 0.2, 0.0)});
+  dh::write_dense_model_glb(dir / "visemes.glb", with_visemes);
+  dh::PhonemeTimeline timeline;
+  timeline.intervals = {{0.1, 0.3, "a", 0}};
+  dh::write_phoneme_timeline(dir / "utt.TextGrid", timeline);
+  const auto beside_timeline = dh::test::run_command(
+      std::string("env -u DISPLAY ") + DENSEHEAD_BINARY + " play --model " + (dir / "visemes.glb").string() +
+      " --script " + (dir / "script.txt").string() + " --phonemes " + (dir / "utt.TextGrid").string());
+  INFO(beside_timeline.output);
+  CHECK(beside_timeline.exit_code == 1);
+  CHECK(beside_timeline.output.find("utt.wav") != std::string::npos);
+  // A comparison needs the track it compares with.
+  const auto alone =
+      dh::test::run_command(std::string("env -u DISPLAY ") + DENSEHEAD_BINARY + " play --model " +
+                            (dir / "model.glb").string() + " --compare " + (dir / "utt.csv").string());
+  CHECK(alone.exit_code == 1);
+  CHECK(alone.output.find("--compare needs the track it is compared with") != std::string::npos);
 }
 
 TEST_CASE("play --aa fxaa: the picture differs from one sample only along edges, and the run says FXAA") {
