@@ -12,6 +12,18 @@ namespace dh {
 namespace {
 
 // Panel placement on first use, relative to the window (the user may move them).
+// A viseme's label as the phoneme strip writes sounds (IPA): the scans are named in X-SAMPA (the sample's
+// 2 9 E O S), which a learner reading the strip's ø œ ɛ ɔ ʃ would not match. Other labels as they are.
+std::string ipa_label(const std::string& label) {
+  static const std::pair<const char*, const char*> kXSampa[] = {
+      {"2", "ø"}, {"9", "œ"}, {"E", "ɛ"}, {"O", "ɔ"}, {"S", "ʃ"}, {"Z", "ʒ"}, {"@", "ə"},
+      {"A", "ɑ"}, {"I", "ɪ"}, {"U", "ʊ"}, {"V", "ʌ"}, {"{", "æ"}, {"N", "ŋ"}, {"T", "θ"},
+      {"D", "ð"}, {"R", "ʁ"}, {"H", "ɥ"}, {"J", "ɲ"}, {"Y", "ʏ"}};
+  for (const auto& [x_sampa, ipa] : kXSampa)
+    if (label == x_sampa) return ipa;
+  return label;
+}
+
 std::string format_time(double t) {
   char text[32];
   std::snprintf(text, sizeof text, "%.2f s", t);
@@ -67,8 +79,11 @@ void PlayerUi::draw_modes(PlaySession& session) {
     int in_row = 0;
     for (const auto& [label, alpha] : session.visemes()) {
       if (in_row++ % 6 != 0) ImGui::SameLine();
-      const float fit = ImGui::CalcTextSize(label.c_str()).x + 2 * ImGui::GetStyle().FramePadding.x;
-      if (ImGui::Button(label.c_str(), ImVec2(std::max(42.0f, fit), 0))) session.set_viseme(label);
+      const std::string shown = ipa_label(label) + "##" + label;  // ImGui's id stays the label
+      const float fit =
+          ImGui::CalcTextSize(shown.c_str(), nullptr, true).x + 2 * ImGui::GetStyle().FramePadding.x;
+      if (ImGui::Button(shown.c_str(), ImVec2(std::max(42.0f, fit), 0))) session.set_viseme(label);
+      if (ImGui::IsItemHovered()) ImGui::SetTooltip("the scan '%s'", label.c_str());
     }
   }
   ImGui::TextDisabled(session.manual() ? "pose: sliders" : "pose: track");
