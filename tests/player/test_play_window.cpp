@@ -233,34 +233,33 @@ TEST_CASE("play --compare: a track against itself differs by nothing, a delayed 
 TEST_CASE("play: a bad script line or audio file is an error naming the file, before any window opens") {
   const fs::path dir = case_dir("bad_script");
   dh::write_dense_model_glb(dir / "model.glb", dh::test::make_test_face(24, 30));
+  // No DISPLAY: the arguments, the script and the audio are read and checked first, so a message is theirs,
+  // not the window's.
+  auto without_window = [&](const std::string& arguments) {
+    const auto run =
+        dh::test::run_command(std::string("env -u DISPLAY ") + DENSEHEAD_BINARY + " play " + arguments);
+    INFO(arguments << ": " << run.output);
+    CHECK(run.exit_code == 1);
+    CHECK(run.output.find("cannot open a window") == std::string::npos);
+    return run.output;
+  };
+  const std::string model = " --model " + (dir / "model.glb").string(),
+                    script = " --script " + (dir / "script.txt").string();
   write_text(dir / "script.txt", "wait 2\n# a comment\nset jaw\nquit\n");
-  // No DISPLAY: the script is read and checked first, so the message is the script's, not the window's.
-  const auto run = dh::test::run_command(std::string("env -u DISPLAY ") + DENSEHEAD_BINARY + " play --model " +
-                                         (dir / "model.glb").string() + " --script " + (dir / "script.txt").string());
-  INFO(run.output);
-  CHECK(run.exit_code == 1);
-  CHECK(run.output.find("script.txt: at line 3") != std::string::npos);
-  CHECK(run.output.find("set takes 2") != std::string::npos);
-  // A WAV that is not one: the reader's message (file, byte, what was expected), also before any window.
+  const std::string bad_line = without_window(model + script);
+  CHECK(bad_line.find("script.txt: at line 3") != std::string::npos);
+  CHECK(bad_line.find("set takes 2") != std::string::npos);
+  // A WAV that is not one: the reader's message (file, byte, what was expected).
   write_text(dir / "script.txt", "quit\n");
   write_text(dir / "noise.wav", "RIFF....WAVEjunk");
-  const auto audio = dh::test::run_command(std::string("env -u DISPLAY ") + DENSEHEAD_BINARY + " play --model " +
-                                           (dir / "model.glb").string() + " --script " + (dir / "script.txt").string() +
-                                           " --audio " + (dir / "noise.wav").string());
-  INFO(audio.output);
-  CHECK(audio.exit_code == 1);
-  CHECK(audio.output.find("noise.wav") != std::string::npos);
-  CHECK(audio.output.find("cannot open a window") == std::string::npos);
+  CHECK(without_window(model + script + " --audio " + (dir / "noise.wav").string()).find("noise.wav") !=
+        std::string::npos);
   // The WAV beside a track with its name is the track's own (as `say` writes UTT.csv and UTT.wav): read, and
   // here refused, without --audio.
   dh::write_track_csv(dir / "utt.csv", swing_track(0));
   fs::copy_file(dir / "noise.wav", dir / "utt.wav");
-  const auto beside = dh::test::run_command(
-      std::string("env -u DISPLAY ") + DENSEHEAD_BINARY + " play --model " + (dir / "model.glb").string() +
-      " --script " + (dir / "script.txt").string() + " --track " + (dir / "utt.csv").string());
-  INFO(beside.output);
-  CHECK(beside.exit_code == 1);
-  CHECK(beside.output.find("utt.wav") != std::string::npos);
+  CHECK(without_window(model + script + " --track " + (dir / "utt.csv").string()).find("utt.wav") !=
+        std::string::npos);
   // The same beside a timeline (UTT.TextGrid, as `say` writes it), on a model with the French table's
   // visemes.
   dh::DenseModel with_visemes = dh::test::make_test_face(24, 30);
@@ -270,18 +269,12 @@ TEST_CASE("play: a bad script line or audio file is an error naming the file, be
   dh::PhonemeTimeline timeline;
   timeline.intervals = {{0.1, 0.3, "a", 0}};
   dh::write_phoneme_timeline(dir / "utt.TextGrid", timeline);
-  const auto beside_timeline = dh::test::run_command(
-      std::string("env -u DISPLAY ") + DENSEHEAD_BINARY + " play --model " + (dir / "visemes.glb").string() +
-      " --script " + (dir / "script.txt").string() + " --phonemes " + (dir / "utt.TextGrid").string());
-  INFO(beside_timeline.output);
-  CHECK(beside_timeline.exit_code == 1);
-  CHECK(beside_timeline.output.find("utt.wav") != std::string::npos);
+  CHECK(without_window(" --model " + (dir / "visemes.glb").string() + script + " --phonemes " +
+                       (dir / "utt.TextGrid").string())
+            .find("utt.wav") != std::string::npos);
   // A comparison needs the track it compares with.
-  const auto alone =
-      dh::test::run_command(std::string("env -u DISPLAY ") + DENSEHEAD_BINARY + " play --model " +
-                            (dir / "model.glb").string() + " --compare " + (dir / "utt.csv").string());
-  CHECK(alone.exit_code == 1);
-  CHECK(alone.output.find("--compare needs the track it is compared with") != std::string::npos);
+  CHECK(without_window(model + " --compare " + (dir / "utt.csv").string())
+            .find("--compare needs the track it is compared with") != std::string::npos);
 }
 
 TEST_CASE("play --aa fxaa: the picture differs from one sample only along edges, and the run says FXAA") {
