@@ -34,6 +34,9 @@ Antialiasing parse_antialiasing(const std::string& name) {
 
 namespace {
 
+// One frame back or forward (← / →, the < > buttons, the script's `step`) moves the time by 1/60 s.
+constexpr float kStepsPerSecond = 60.0f;
+
 using Clock = std::chrono::steady_clock;
 
 // GLFW's last error, for the message when the window cannot be opened.
@@ -231,7 +234,7 @@ void PlayerApp::handle_mouse() {
 
 bool PlayerApp::draw_frame() {
   imgui_->new_frame();
-  const UiRequests requests = session_.view.ui ? ui_.draw(session_, status_, 60.0f) : UiRequests{};
+  const UiRequests requests = session_.view.ui ? ui_.draw(session_, status_, kStepsPerSecond) : UiRequests{};
   handle_mouse();
   if (!requests.say.empty()) {
     try {
@@ -328,8 +331,16 @@ void PlayerApp::run_command(const ScriptCommand& c) {
   else if (c.name == "reset") session_.reset_pose();
   else if (c.name == "play") { session_.follow_track(); need_clock().play(); follow_audio(true); }
   else if (c.name == "pause") { need_clock().pause(); follow_audio(false); }
-  else if (c.name == "seek") { session_.follow_track(); need_clock().seek(n[0]); follow_audio(true); }
-  else if (c.name == "speed") { need_clock().set_speed(n[0]); follow_audio(true); }
+  else if (c.name == "seek") { session_.follow_track(); need_clock().seek(n[0]); follow_audio(true);
+  } else if (c.name == "speed") {
+    need_clock().set_speed(n[0]);
+    follow_audio(true);
+  } else if (c.name == "step") {  // as the ← / → keys and the < > buttons
+    session_.follow_track();
+    need_clock().step(int(n[0]), kStepsPerSecond);
+    follow_audio(true);
+  } else if (c.name == "heatscale")
+    session_.view.heat_full_scale_mm = float(n[0]);
   else if (c.name == "loop") {
     if (c.args[0] == "off") need_clock().clear_loop();
     else need_clock().loop(n[0], n[1]);
@@ -388,13 +399,16 @@ void PlayerApp::report() {
   const PlaybackClock* clock = session_.clock();
   const double wall = std::chrono::duration<double>(Clock::now() - start_).count();
   const VkExtent2D e = target_->extent();
-  std::printf("report frame=%ld wall=%.6f time=%.6f speed=%.3f playing=%d phoneme=%s fps=%.2f frame_ms=%.3f size=%ux%u "
-              "audio=%s diff_mm=%.6f\n",
-              frames_drawn_, wall, clock ? clock->time() : 0.0, clock ? clock->speed() : 1.0,
-              clock && clock->playing() ? 1 : 0,
-              session_.current_phoneme().empty() ? "-" : session_.current_phoneme().c_str(), status_.fps,
-              fps_.median_frame_ms(), e.width,
-              e.height, audio_ ? std::to_string(audio_->clock_seconds()).c_str() : "-", session_.current_difference_mm());
+  std::printf(
+      "report frame=%ld wall=%.6f time=%.6f speed=%.3f playing=%d phoneme=%s fps=%.2f frame_ms=%.3f "
+      "size=%ux%u "
+      "audio=%s diff_mm=%.6f heat_mm=%.2f\n",
+      frames_drawn_, wall, clock ? clock->time() : 0.0, clock ? clock->speed() : 1.0,
+      clock && clock->playing() ? 1 : 0,
+      session_.current_phoneme().empty() ? "-" : session_.current_phoneme().c_str(), status_.fps,
+      fps_.median_frame_ms(), e.width, e.height,
+      audio_ ? std::to_string(audio_->clock_seconds()).c_str() : "-", session_.current_difference_mm(),
+      session_.view.heat_full_scale_mm);
   std::fflush(stdout);
 }
 

@@ -20,13 +20,13 @@ struct Signature {
 
 const std::map<std::string, Signature>& signatures() {
   static const std::map<std::string, Signature> table = {
-      {"wait", {1, 1, true}},     {"set", {2, 2, false}},      {"viseme", {1, 1, false}},
-      {"reset", {0, 0, false}},   {"play", {0, 0, false}},     {"pause", {0, 0, false}},
-      {"seek", {1, 1, true}},     {"speed", {1, 1, true}},     {"loop", {1, 2, false}},
-      {"camera", {1, 1, false}},  {"orbit", {3, 3, true}},     {"toggle", {2, 2, false}},
-      {"resize", {2, 2, true}},   {"minimize", {0, 0, false}}, {"restore", {0, 0, false}},
-      {"say", {1, 1, false}},     {"report", {0, 0, false}},   {"screenshot", {1, 1, false}},
-      {"quit", {0, 0, false}}};
+      {"wait", {1, 1, true}},    {"set", {2, 2, false}},      {"viseme", {1, 1, false}},
+      {"reset", {0, 0, false}},  {"play", {0, 0, false}},     {"pause", {0, 0, false}},
+      {"seek", {1, 1, true}},    {"speed", {1, 1, true}},     {"loop", {1, 2, false}},
+      {"camera", {1, 1, false}}, {"orbit", {3, 3, true}},     {"toggle", {2, 2, false}},
+      {"resize", {2, 2, true}},  {"minimize", {0, 0, false}}, {"restore", {0, 0, false}},
+      {"say", {1, 1, false}},    {"report", {0, 0, false}},   {"screenshot", {1, 1, false}},
+      {"step", {1, 1, true}},    {"heatscale", {1, 1, true}}, {"quit", {0, 0, false}}};
   return table;
 }
 
@@ -52,6 +52,10 @@ void check_arguments(ScriptCommand& c, const std::string& where) {
   if (c.name == "set") c.numbers = {number(c.args[1], where)};
   if (c.name == "wait" && (c.numbers[0] < 1 || c.numbers[0] != std::floor(c.numbers[0])))
     throw Error(where + "wait takes a whole number of frames ≥ 1, got " + c.args[0]);
+  if (c.name == "step" && c.numbers[0] != std::floor(c.numbers[0]))
+    throw Error(where + "step takes a whole number of frames (negative: back), got " + c.args[0]);
+  if (c.name == "heatscale" && !(c.numbers[0] >= 0.5 && c.numbers[0] <= 20))
+    throw Error(where + "heatscale takes the heat map's full scale, 0.5 to 20 mm, got " + c.args[0]);
   if (c.name == "resize" && (c.numbers[0] < 16 || c.numbers[1] < 16 || c.numbers[0] > 16384 || c.numbers[1] > 16384))
     throw Error(where + "resize takes a width and a height of 16 to 16384 pixels");
   if (c.name == "loop" && !(c.args.size() == 1 && c.args[0] == "off")) {

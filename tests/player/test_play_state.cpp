@@ -64,6 +64,8 @@ TEST_CASE("player script: bad lines are errors naming the file and the line") {
   CHECK(error_of("\n\nloop 2 1\n").find("line 3: loop needs A < B") != std::string::npos);
   CHECK(error_of("toggle sound on\n").find("toggle takes") != std::string::npos);
   CHECK(error_of("resize 8 8\n").find("16 to 16384") != std::string::npos);
+  CHECK(error_of("step 1.5\n").find("whole number of frames") != std::string::npos);
+  CHECK(error_of("heatscale 40\n").find("0.5 to 20 mm") != std::string::npos);
   CHECK(error_of("say\n").find("say") != std::string::npos);
 }
 

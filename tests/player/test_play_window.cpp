@@ -195,16 +195,21 @@ TEST_CASE("play --compare: a track against itself differs by nothing, a delayed 
   dh::write_track_csv(dir / "reference.csv", swing_track(2));           // mode 2 "pucker": the lips
   dh::write_track_csv(dir / "delayed.csv", swing_track(2, 0.25));       // a quarter period late
   const std::string model_track = "--width 640 --height 480 --track " + (dir / "reference.csv").string();
-  const auto same = play(dir, "seek 0.5\nwait 2\nreport\nquit\n", model_track + " --compare " + (dir / "reference.csv").string());
+  // Frame steps from the script as from the arrow keys: 1/60 s each, forward and back.
+  const auto same = play(dir, "seek 0.5\nstep 6\nwait 2\nreport\nstep -12\nwait 1\nreport\nquit\n",
+                         model_track + " --compare " + (dir / "reference.csv").string());
   INFO(same.output);
   REQUIRE(same.exit_code == 0);
   const auto r_same = reports(same.output);
-  REQUIRE(r_same.size() == 1);
+  REQUIRE(r_same.size() == 2);
   CHECK(number(r_same[0], "diff_mm") == doctest::Approx(0.0).epsilon(1e-9));
+  CHECK(number(r_same[0], "time") == doctest::Approx(0.6).epsilon(1e-6));
+  CHECK(number(r_same[1], "time") == doctest::Approx(0.4).epsilon(1e-6));
 
   // At t = 0.25 s the reference is at +1.5σ and the delayed track at rest: they differ by the pucker alone.
   const auto delayed = play(dir,
-                            "toggle ui off\nseek 0.25\nwait 2\nreport\nscreenshot " + (dir / "heat.png").string() + "\nquit\n",
+                            "toggle ui off\nheatscale 5\nseek 0.25\nwait 2\nreport\nscreenshot " +
+                                (dir / "heat.png").string() + "\nquit\n",
                             model_track + " --compare " + (dir / "delayed.csv").string());
   INFO(delayed.output);
   REQUIRE(delayed.exit_code == 0);
@@ -213,6 +218,7 @@ TEST_CASE("play --compare: a track against itself differs by nothing, a delayed 
   double pucker_max = 0;
   for (int v = 0; v < model.vertex_count(); ++v) pucker_max = std::max(pucker_max, 1.5 * std::abs(double(model.position_modes(3 * v + 2, 2))));
   CHECK(number(r[0], "diff_mm") == doctest::Approx(pucker_max).epsilon(0.01));
+  CHECK(number(r[0], "heat_mm") == 5.0);  // the script's scale over the comparison's own
   // The hottest pixels (yellow to red: above ~60 % of the 5 mm full scale) sit on the lips, inside the screen
   // box of the vertices the pucker moves by more than half the full scale.
   const Image heat = dh::read_image(dir / "heat.png");
