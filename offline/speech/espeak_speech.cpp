@@ -73,7 +73,10 @@ Speech synthesize_speech(const std::string& text, const SpeechOptions& options) 
   for (size_t k = 0; k < p.size(); ++k) {
     const double start = p[k].first * 1e-3;
     const double end = k + 1 < p.size() ? p[k + 1].first * 1e-3 : speech.duration();
-    const std::string label = normalise_silence(p[k].second);
+    std::string label = normalise_silence(p[k].second);
+    // espeak-ng writes its reduced vowels with a '-' after the IPA ("a-" in « la », "ə-" in « je »): no IPA
+    // symbol, and the viseme tables know the vowels (« de la » took the silence shape on its /a/).
+    if (label.size() > 1 && label.back() == '-') label.pop_back();
     if (label.empty() || label.front() == '(' || !(end > start)) continue;
     if (!speech.timeline.intervals.empty() && start < speech.timeline.intervals.back().end) continue;
     speech.timeline.intervals.push_back({start, end, label, 0});

@@ -30,3 +30,17 @@ TEST_CASE("espeak-ng: sentence after sentence in one process, each as said alone
   CHECK(dh::synthesize_speech("Bonjour.", fast).duration() < 0.8 * first.duration());
   CHECK(std::abs(dh::synthesize_speech("Bonjour.").duration() - first.duration()) < 0.01 * first.duration());
 }
+
+TEST_CASE("espeak-ng: its reduced vowels come as the IPA vowels") {
+  // « je » and « la »: espeak-ng names their vowels "ə-" and "a-".
+  const dh::Speech s = dh::synthesize_speech("Je suis de la fenêtre.");
+  bool schwa = false, a = false;
+  for (const auto& iv : s.timeline.intervals) {
+    CAPTURE(iv.label);
+    CHECK(iv.label.back() != '-');
+    schwa |= iv.label == "ə";
+    a |= iv.label == "a";
+  }
+  CHECK(schwa);
+  CHECK(a);
+}
