@@ -12,6 +12,7 @@
 #include "common/error.h"
 #include "common/parallel_for.h"
 #include "common/timing.h"
+#include "dense/folded_triangles.h"
 #include "formats/triangulation_file.h"
 
 namespace dh {
@@ -592,6 +593,14 @@ void second_pass_stage(const Eigen::MatrixXd& alpha, const std::vector<TransferV
           "; " + densify_line(r->dense) + log.done("second pass", t0));
 }
 
+// Stage 7, after the model: how many of its face's triangles each viseme turns over (folded_triangles.h).
+void count_folds(const Eigen::MatrixXd& alpha, BuildResult* r) {
+  for (size_t i = 0; i < r->visemes.size(); ++i)
+    r->visemes[i].folded_triangles =
+        folded_triangle_count(r->model.mean.positions, r->model.mean.triangles, r->model.position_modes,
+                              alpha.row(Eigen::Index(i)).transpose());
+}
+
 // Stage 7a: the painted dots filled with skin in the model's texture (marker_paint_removal.h).
 void marker_paint_stage(const BuildOptions& opt, const StageLog& log, BuildResult* r) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -704,6 +713,7 @@ BuildResult build_dense_model(const MarkerSequence& markers, const std::vector<L
   // 7. The DenseModel.
   t0 = std::chrono::steady_clock::now();
   r.model = assemble_dense_model(r, scans[r.reference].mesh, opt.threads);
+  count_folds(alpha, &r);
   log.say("model: " + std::to_string(r.model.vertex_count()) + " vertices, " +
           std::to_string(r.model.mean.triangle_count()) + " triangles, " + std::to_string(q) + " morph targets" +
           log.done("model", t0));

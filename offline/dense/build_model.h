@@ -85,6 +85,7 @@ struct VisemeBuildInfo {
                                      // (NormalTransferOptions::normal_agreement_factor)
   double slide_rms_mm = 0;           // how far the kept hits slid along the scan (RMS, mm; normal_slide.h)
   double loo_median = -1, loo_p95 = -1;  // leave-one-out point-to-surface error (mm), −1 = not computed
+  int folded_triangles = 0;  // of the model's face at this viseme's α, turned over (folded_triangles.h)
 };
 
 struct BuildResult {

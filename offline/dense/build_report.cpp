@@ -266,6 +266,7 @@ json visemes_json(const BuildResult& r) {
                    {"transfer_refused", v.refused},
                    {"transfer_slide_rms_mm", v.slide_rms_mm},
                    {"texture_slide", texture_slide_json(r, j)},
+                   {"folded_triangles", v.folded_triangles},
                    {"leave_one_out_median_mm", v.loo_median >= 0 ? json(v.loo_median) : json(nullptr)},
                    {"leave_one_out_p95_mm", v.loo_median >= 0 ? json(v.loo_p95) : json(nullptr)}});
   }
@@ -449,15 +450,16 @@ std::string build_summary(const BuildResult& r, const TruthReport* truth) {
   for (int k = 0; k < m.mode_count(); ++k) cum += m.explained_variance[k];
   s << format(" %.1f %%", 100 * cum) << ", EM " << r.sparse.pca.iterations << " iterations ("
     << to_string(r.sparse.pca.stop_reason) << ")\n";
-  s << "viseme  vertices  ICP rms  inliers  iters  dots matched  hit rate  refused  LOO median / p95 (mm)\n";
+  s << "viseme  vertices  ICP rms  inliers  iters  dots matched  hit rate  refused  folds  LOO median / p95 "
+       "(mm)\n";
   for (const auto& v : r.visemes) {
     char buf[240];
     // A negative leave-one-out error: not computed (the build was told to skip it).
     const std::string loo = v.loo_median >= 0 ? format("%6.3f / %.3f", v.loo_median, v.loo_p95) : "     - / -";
-    std::snprintf(buf, sizeof buf, "%-7s %8d  %7.3f  %6.1f%%  %5d  %5d%s  %7.2f%%  %6.1f%%  %s%s\n",
+    std::snprintf(buf, sizeof buf, "%-7s %8d  %7.3f  %6.1f%%  %5d  %5d%s  %7.2f%%  %6.1f%%  %5d  %s%s\n",
                   v.label.c_str(), v.vertices, v.fit.rms, 100 * v.fit.inlier_fraction, v.fit.iterations,
                   v.dot_fit.matched, v.dot_fit.used ? "      " : " (off)", 100 * v.hit_rate, 100 * v.refused,
-                  loo.c_str(), &v == &r.visemes[r.reference] ? "  (reference)" : "");
+                  v.folded_triangles, loo.c_str(), &v == &r.visemes[r.reference] ? "  (reference)" : "");
     s << buf;
   }
   s << "dense: " << r.model.vertex_count() << " vertices, " << r.matched.covered << " inside the sparse coverage, "

@@ -366,6 +366,9 @@ TEST_CASE(
     // fraction of a millimetre to a millimetre, their patches correlating better; none with the flag.
     const auto& texture = v["texture_slide"];
     INFO("texture slide: " << texture.dump());
+    // The folds of the model's face at the viseme (folded_triangles.h): a small share of its triangles (the
+    // demo's model: 21 to 278 of ~21 000).
+    CHECK(v["folded_triangles"].get<long>() < v["triangles"].get<long>() / 20);
     if (v["label"] != "a") {
       CHECK(texture["slid"].get<long>() > texture["looked_at"].get<long>() / 2);
       CHECK(texture["rms_mm"].get<double>() > 0.05);
