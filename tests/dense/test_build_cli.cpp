@@ -367,7 +367,7 @@ TEST_CASE(
     const auto& texture = v["texture_slide"];
     INFO("texture slide: " << texture.dump());
     // The folds of the model's face at the viseme (folded_triangles.h): a small share of its triangles (the
-    // demo's model: 21 to 278 of ~21 000).
+    // bench's 13 k build: 21 to 278 of ~21 000).
     CHECK(v["folded_triangles"].get<long>() < v["triangles"].get<long>() / 20);
     if (v["label"] != "a") {
       CHECK(texture["slid"].get<long>() > texture["looked_at"].get<long>() / 2);
