@@ -11,7 +11,6 @@ namespace dh {
 
 namespace {
 
-// Panel placement on first use, relative to the window (the user may move them).
 // A viseme's label as the phoneme strip writes sounds (IPA): the scans are named in X-SAMPA (the sample's
 // 2 9 E O S), which a learner reading the strip's ø œ ɛ ɔ ʃ would not match. Other labels as they are.
 std::string ipa_label(const std::string& label) {
@@ -237,8 +236,11 @@ bool PlayerUi::draw_compare(PlaySession& session) {
   ImGui::SliderFloat("scale", &session.view.heat_full_scale_mm, 0.5f, 20.0f, "%.1f mm");
   draw_heat_legend(session.view.heat_full_scale_mm);
   ImGui::Text("difference now: %.2f mm (largest vertex)", session.current_difference_mm());
-  if (!session.comparison_note().empty())
-    ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%s", session.comparison_note().c_str());
+  if (!session.comparison_note().empty()) {
+    ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.0f, 0.8f, 0.3f, 1.0f));
+    ImGui::TextWrapped("%s", session.comparison_note().c_str());
+    ImGui::PopStyleColor();
+  }
   ImGui::Separator();
   ImGui::TextUnformatted("where they differ most (click: loop it)");
   if (ImGui::BeginTable("phonemes", 3, ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY, ImVec2(0, 180))) {
