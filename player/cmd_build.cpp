@@ -35,7 +35,7 @@ struct Args {
   int modes = 7, threads = 0, pose_passes = 0;
   bool scale = false, quiet = false, no_loo = false, no_head_parts = false, no_marker_dots = false,
        keep_marker_paint = false, no_second_pass = false, no_normal_slide = false, no_texture_slide = false,
-       keep_uncorrelated = false;
+       keep_uncorrelated = false, no_unfold = false;
 };
 
 // Refuses what would fail at the end before doing the work: report names, output folders where no file can
@@ -144,6 +144,7 @@ dh::BuildOptions build_options(const Args& args, const Inputs& in,
     options.transfer.slide.angle_deg = options.first_model_entries.skin_slide.angle_deg = 0;
   options.texture_slide.enabled = !args.no_texture_slide;
   options.texture_slide.drop_uncorrelated = !args.keep_uncorrelated;
+  if (args.no_unfold) options.densify.unfold.rounds = 0;
   options.head_parts = !args.no_head_parts;
   options.threads = args.threads;
   options.progress = progress;
@@ -284,6 +285,10 @@ std::function<int()> setup(CLI::App& app) {
       "Keep the matched points whose texture matches the reference's nowhere around them (by default\n"
       "they are left out, except on the inner lip): for scans lit or exposed so differently that few\n"
       "patches correlate");
+  app.add_flag(
+      "--no-unfold", args->no_unfold,
+      "Keep each vertex's modes as eq. 3 solves them: by default they are smoothed towards their\n"
+      "neighbours' where a viseme's coefficients turn the skin's triangles over (dark specks, crumples)");
   app.add_flag("--no-leave-one-out", args->no_loo, "Skip the leave-one-viseme-out errors");
   app.add_flag("--no-head-parts", args->no_head_parts,
                "The scanned face alone: no mouth cavity, teeth, eyeballs or hole patches (extra meshes of MODEL.glb)");

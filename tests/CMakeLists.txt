@@ -25,14 +25,14 @@ function(dh_test_area area)
     return()
   endif()
   # doctest_discover_tests hands names to CTest as a list: a ';' in a name splits it into tests that run
-  # nothing, and an unmatched '[' (a CMake list bracket) swallows the names after it.
+  # nothing, and an unmatched '[' or ']' (CMake's list brackets) swallows the names after it.
   set(one_process_files)
   set(one_process_entries)  # a file name, or a group name; files_of_<entry> lists its files
   set(release_only_files)
   foreach(source ${sources})
-    file(STRINGS ${source} bad_names REGEX "TEST_CASE\\(\"[^\"]*[;[]" ENCODING UTF-8)
+    file(STRINGS ${source} bad_names REGEX "TEST_CASE\\(\"[^\"]*[];[]" ENCODING UTF-8)
     if(bad_names)
-      message(FATAL_ERROR "${source}: a TEST_CASE name contains ';' or '[' (CTest would run the wrong tests)")
+      message(FATAL_ERROR "${source}: a TEST_CASE name contains ';', '[' or ']' (CTest would run the wrong tests)")
     endif()
     file(STRINGS ${source} first_line LIMIT_COUNT 1)
     if(first_line MATCHES "^// ctest: one-process")

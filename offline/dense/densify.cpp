@@ -10,10 +10,11 @@
 #include <map>
 
 #include "common/dense_decompositions.h"
-#include "common/linear_shape.h"
 #include "common/error.h"
 #include "common/harmonic_extension.h"
+#include "common/linear_shape.h"
 #include "common/mesh_adjacency.h"
+#include "dense/unfold_modes.h"
 
 namespace dh {
 namespace {
@@ -457,7 +458,7 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
   const int min_visemes = opt.min_visemes > 0 ? opt.min_visemes : std::min(d, q + 2);
   DensifyResult r;
   // (A plain solve needs no mesh: the leave-one-out models skip it.)
-  const bool need_mesh = opt.reject_outliers || opt.diagnostics ||
+  const bool need_mesh = opt.reject_outliers || opt.diagnostics || opt.unfold.rounds > 0 ||
                          std::find(m.inner_lip.begin(), m.inner_lip.end(), 1) != m.inner_lip.end();
   const Neighbours neighbours = need_mesh ? vertex_neighbours(triangles, V) : Neighbours{};
 
@@ -489,7 +490,10 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
     r.residual_history.push_back(solve_vertices(m, present, r.beta, opt, r.solved, &r.mean, &r.modes));
   }
   fill_inner_lip(m, reference, neighbours, opt.inner_lip_membrane_weight, &r);
-  r.mode_roughness_mm = opt.diagnostics ? mode_roughness(r, neighbours) : std::vector<double>(q, 0.0);
+  // The modes smoothed where the visemes' α fold the skin (unfold_modes.h), before the extension carries
+  // them on.
+  if (opt.unfold.rounds > 0)
+    r.unfold = unfold_modes(r.mean, triangles, neighbours, r.solved, r.beta, opt.unfold, &r.modes);
 
   if (opt.extension_length_mm > 0) {
     extend_beyond_solved(reference, triangles, opt, &r);
@@ -497,6 +501,7 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
     r.weight = Eigen::VectorXd::Zero(V);
     for (Eigen::Index v = 0; v < V; ++v) r.weight[v] = r.solved[v] ? 1.0 : 0.0;
   }
+  r.mode_roughness_mm = opt.diagnostics ? mode_roughness(r, neighbours) : std::vector<double>(q, 0.0);
   return r;
 }
 

@@ -22,10 +22,11 @@
 #include "common/error.h"
 #include "common/surface_distance.h"
 #include "dense/build_model.h"
+#include "dense/built_sample.h"
 #include "dense/closest_point.h"
 #include "dense/correspondence_measures.h"
 #include "dense/densify.h"
-#include "dense/built_sample.h"
+#include "dense/folded_triangles.h"
 #include "dense/lip_closure_measures.h"
 #include "dense/synthetic_face.h"
 #include "synth/build_truth.h"
@@ -87,9 +88,13 @@ void check_smooth_past_solved(const Sample& s, const DensifyResult& dense, const
       }
     std::printf("  %s, mode %d at 3 sigma: largest displacement gradient along an edge: inside %.3f, touching an "
                 "unsolved vertex %.3f (mm/mm)\n", name, k + 1, inside, across);
-    // Reached: 0.06x-0.28x (mode 1, the jaw: 1.27 and 2.00 against 7.25 mm/mm). The 10 mm smoothstep fall-off
-    // the extension replaced reached 1.55x there (its chin motion faded over the band).
-    CHECK(across <= 0.4 * inside);
+    // Reached: 0.06x-0.56x (mode 1, the jaw: 1.66 and 0.98 against 10.7 and 15.4 mm/mm; the largest, mode 7
+    // of the first model: 0.454 against 0.808). The 10 mm smoothstep fall-off the extension replaced reached
+    // 1.55x at mode 1 (its chin motion faded over the band), and a coarse-to-fine slide of 2 steps put one
+    // border edge at 2.9x (2.17 against 0.74). The bound was 0.4x until the modes were smoothed where they
+    // fold (unfold_modes.h): that took the inside's largest edges, single spikes, down (mode 7 of the first
+    // model 1.607 -> 0.808 mm/mm) and left every edge at the border as it was (0.454).
+    CHECK(across <= 0.6 * inside);
   }
 }
 
@@ -302,6 +307,76 @@ TEST_CASE("sample dataset: dense error at the same physical points over the movi
   CHECK(c.held_out_rms_mm >= c.rms_mm);
   CHECK(c.held_out_rms_mm <= 0.78);
   CHECK(c.held_out_entries >= 0.8 * c.moving * static_cast<double>(s.build.visemes.size()));
+}
+
+// The model's face at each viseme's α, its triangles folded against the mean (folded_triangles.h), summed
+// over the visemes; and the RMS over `rows` of every viseme rebuilt through `dense` against the truth.
+long folds_over_visemes(const Sample& s, const DensifyResult& dense) {
+  long n = 0;
+  const Eigen::MatrixXd alpha = visemes_alpha(s);
+  for (Eigen::Index i = 0; i < alpha.rows(); ++i)
+    for (std::uint8_t f : folded_triangle_mask(dense.mean, s.build.model.mean.triangles, dense.modes,
+                                               alpha.row(i).transpose()))
+      n += f;
+  return n;
+}
+
+double rms_over_visemes(const Sample& s, const DensifyResult& dense,
+                        const std::vector<Eigen::MatrixX3d>& truth, const std::vector<int>& rows) {
+  double sum = 0;
+  for (size_t i = 0; i < truth.size(); ++i)
+    sum += std::pow(rms_over(dense_shape(dense, s.build.visemes[i].fit.alpha), truth[i], rows), 2);
+  return std::sqrt(sum / static_cast<double>(truth.size()));
+}
+
+TEST_CASE(
+    "sample dataset: the modes smoothed where they fold fold a quarter as much, and are nearer the truth") {
+  // The final densification again with its modes as eq. 3 solves them (unfold_modes.h off), against the
+  // model as built. Measured: 2194 -> 556 folds over the 15 visemes (the truth's own places fold 213); the
+  // moving region 0.644 -> 0.639 mm, the lip corners (the vertices within 8 mm of the rim's ends) 0.746 ->
+  // 0.735 mm, the rim at /m/ 0.676 -> 0.629 mm. (A build without it anywhere: 2254 folds, 0.643, 0.744 and
+  // 0.676 mm.) The rendered /f/ lost its dark specks at the corners of the lower lip (the backs of folded
+  // triangles).
+  const Sample& s = sample();
+  const std::vector<Eigen::MatrixX3d> truth = true_viseme_locations(s);
+  DensifyOptions raw_options = s.build.densify_options;
+  raw_options.unfold.rounds = 0;
+  const DensifyResult raw = densify(s.build.matched, visemes_alpha(s), s.build.reference_head,
+                                    s.build.model.mean.triangles, raw_options);
+  const DensifyResult& built = s.build.dense;
+  REQUIRE(built.unfold.rounds > 0);
+  const std::vector<int> moving = moving_vertices(truth), rim = mouth_rim_vertices(s);
+  const int ref = s.build.reference;
+  int left = rim.front(), right = rim.front();  // the rim's ends along the model's x (across the face)
+  for (int v : rim) {
+    if (truth[ref](v, 0) < truth[ref](left, 0)) left = v;
+    if (truth[ref](v, 0) > truth[ref](right, 0)) right = v;
+  }
+  std::vector<int> corners;
+  for (Eigen::Index v = 0; v < truth[ref].rows(); ++v)
+    if (std::min((truth[ref].row(v) - truth[ref].row(left)).norm(),
+                 (truth[ref].row(v) - truth[ref].row(right)).norm()) < 8)
+      corners.push_back(static_cast<int>(v));
+  const int m = viseme_index(s, "m");
+  const long folds_raw = folds_over_visemes(s, raw), folds_built = folds_over_visemes(s, built);
+  const double moving_raw = rms_over_visemes(s, raw, truth, moving),
+               moving_built = rms_over_visemes(s, built, truth, moving);
+  const double corners_raw = rms_over_visemes(s, raw, truth, corners),
+               corners_built = rms_over_visemes(s, built, truth, corners);
+  const double rim_raw = rms_over(dense_shape(raw, s.build.visemes[m].fit.alpha), truth[m], rim);
+  const double rim_built = rms_over(dense_shape(built, s.build.visemes[m].fit.alpha), truth[m], rim);
+  std::printf(
+      "unfolded modes (as eq. 3 solves them -> as built): folds over the visemes %ld -> %ld (the solved "
+      "face before the extension: %ld -> %ld in %d rounds, %s); moving region %.3f -> %.3f mm; lip corners "
+      "(%zu vertices) %.3f -> %.3f mm; rim at /m/ %.3f -> %.3f mm\n",
+      folds_raw, folds_built, built.unfold.folded_before, built.unfold.folded_after, built.unfold.rounds,
+      built.unfold.stop_reason.c_str(), moving_raw, moving_built, corners.size(), corners_raw, corners_built,
+      rim_raw, rim_built);
+  CHECK(folds_built <= folds_raw / 3);
+  CHECK(built.unfold.folded_after < built.unfold.folded_before);
+  CHECK(moving_built <= moving_raw);
+  CHECK(corners_built <= corners_raw);
+  CHECK(rim_built <= rim_raw);
 }
 
 // `build --truth` reads the truth from the dataset's files (synth/build_truth.h) and finds its own frame; the

@@ -1,0 +1,183 @@
+#include "dense/unfold_modes.h"
+
+#include <Eigen/Geometry>
+#include <cstdint>
+
+#include "common/error.h"
+
+namespace dh {
+namespace {
+
+using RowMatrixX3d = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+using RowMatrixXd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Each vertex's mode vectors in one row (V × 3q: x y z of mode 1, then of mode 2 …), so that a vertex's
+// modes and its neighbours' lie together in memory; and back.
+RowMatrixXd per_vertex(const Eigen::MatrixXd& modes) {
+  const Eigen::Index V = modes.rows() / 3, q = modes.cols();
+  RowMatrixXd w(V, 3 * q);
+  for (Eigen::Index v = 0; v < V; ++v)
+    for (Eigen::Index k = 0; k < q; ++k)
+      for (int a = 0; a < 3; ++a) w(v, 3 * k + a) = modes(3 * v + a, k);
+  return w;
+}
+
+void store(const RowMatrixXd& w, Eigen::MatrixXd* modes) {
+  for (Eigen::Index v = 0; v < w.rows(); ++v)
+    for (Eigen::Index k = 0; k < modes->cols(); ++k)
+      for (int a = 0; a < 3; ++a) (*modes)(3 * v + a, k) = w(v, 3 * k + a);
+}
+
+// The visemes' shapes mean + modes·α_i (linear_shape.h) and which of their triangles fold against the mean
+// (folded_triangles.h's test), kept up to date as the modes of a few vertices change: only the triangles
+// around a changed vertex are tested again. A triangle with a corner that eq. 3 did not solve is not
+// tested: that corner has no modes yet (the extension past the solved region gives it some afterwards).
+class FoldTracker {
+ public:
+  FoldTracker(const Eigen::MatrixX3d& mean, const RowMatrixX3i& triangles,
+              const std::vector<std::uint8_t>& solved, const Eigen::MatrixXd& alpha, const RowMatrixXd& modes)
+      : mean_(mean), triangles_(triangles), alpha_(alpha), triangles_at_(mean.rows()) {
+    const Eigen::Index F = triangles.rows(), V = mean.rows(), d = alpha.rows();
+    rest_normals_ = RowMatrixX3d::Zero(F, 3);  // zero: not tested
+    shapes_.assign(d, RowMatrixX3d(V, 3));
+    for (Eigen::Index v = 0; v < V; ++v) update_shapes(static_cast<int>(v), modes);
+    const RowMatrixX3d rest = mean;
+    for (Eigen::Index f = 0; f < F; ++f) {
+      if (!(solved[triangles(f, 0)] && solved[triangles(f, 1)] && solved[triangles(f, 2)])) continue;
+      rest_normals_.row(f) = normal(rest, f).transpose();
+      for (int c = 0; c < 3; ++c) triangles_at_[triangles(f, c)].push_back(static_cast<int>(f));
+    }
+    folded_.assign(d, std::vector<std::uint8_t>(F, 0));
+    tested_.assign(F, 0);
+    for (Eigen::Index f = 0; f < F; ++f)
+      for (size_t i = 0; i < shapes_.size(); ++i) test(i, f);
+  }
+
+  long folds() const { return folds_; }
+
+  // The corners of every folded triangle of any viseme (V: 1).
+  std::vector<std::uint8_t> fold_corners() const {
+    std::vector<std::uint8_t> corners(mean_.rows(), 0);
+    for (const auto& viseme : folded_)
+      for (size_t f = 0; f < viseme.size(); ++f)
+        if (viseme[f])
+          for (int c = 0; c < 3; ++c) corners[triangles_(static_cast<Eigen::Index>(f), c)] = 1;
+    return corners;
+  }
+
+  // The vertices `moved` changed their rows of `modes`: their shapes follow, and the triangles around them
+  // are tested again, each once.
+  void moved(const std::vector<int>& moved, const RowMatrixXd& modes) {
+    for (int v : moved) update_shapes(v, modes);
+    ++stamp_;
+    for (int v : moved)
+      for (int f : triangles_at_[v]) {
+        if (tested_[f] == stamp_) continue;
+        tested_[f] = stamp_;
+        for (size_t i = 0; i < shapes_.size(); ++i) test(i, f);
+      }
+  }
+
+ private:
+  void update_shapes(int v, const RowMatrixXd& modes) {
+    const Eigen::Index q = alpha_.cols();
+    for (size_t i = 0; i < shapes_.size(); ++i) {
+      Eigen::RowVector3d x = mean_.row(v);
+      for (Eigen::Index k = 0; k < q; ++k)
+        x += alpha_(static_cast<Eigen::Index>(i), k) * modes.block<1, 3>(v, 3 * k);
+      shapes_[i].row(v) = x;
+    }
+  }
+  Eigen::Vector3d normal(const RowMatrixX3d& x, Eigen::Index f) const {
+    const Eigen::Vector3d a = x.row(triangles_(f, 0)), b = x.row(triangles_(f, 1)),
+                          c = x.row(triangles_(f, 2));
+    return (b - a).cross(c - a);
+  }
+  void test(size_t i, Eigen::Index f) {
+    const Eigen::Vector3d rest = rest_normals_.row(f).transpose();
+    const bool now = rest.squaredNorm() > 0 && rest.dot(normal(shapes_[i], f)) < 0;
+    folds_ += static_cast<long>(now) - static_cast<long>(folded_[i][f]);
+    folded_[i][f] = now;
+  }
+
+  const Eigen::MatrixX3d& mean_;
+  const RowMatrixX3i& triangles_;
+  const Eigen::MatrixXd& alpha_;
+  std::vector<std::vector<int>> triangles_at_;     // V: the tested triangles at each vertex
+  RowMatrixX3d rest_normals_;                      // F × 3, on the mean
+  std::vector<RowMatrixX3d> shapes_;               // d × (V × 3)
+  std::vector<std::vector<std::uint8_t>> folded_;  // d × F
+  std::vector<int> tested_;                        // F: the last update that tested the triangle
+  int stamp_ = 0;
+  long folds_ = 0;
+};
+
+// `marked` grown by `rings` rings of the mesh.
+std::vector<std::uint8_t> grown(std::vector<std::uint8_t> marked,
+                                const std::vector<std::vector<int>>& neighbours, int rings) {
+  for (int ring = 0; ring < rings; ++ring) {
+    std::vector<std::uint8_t> next = marked;
+    for (size_t v = 0; v < marked.size(); ++v)
+      if (marked[v])
+        for (int u : neighbours[v]) next[u] = 1;
+    marked = std::move(next);
+  }
+  return marked;
+}
+
+// One Jacobi step of Δu = 0 on the marked solved vertices' mode vectors (a row of `modes` each), over their
+// solved neighbours, the moved ones reported to `folds`; returns how many moved.
+long smooth_step(const std::vector<std::vector<int>>& neighbours, const std::vector<std::uint8_t>& solved,
+                 const std::vector<std::uint8_t>& marked, double step, RowMatrixXd* modes,
+                 FoldTracker* folds) {
+  std::vector<int> moved;
+  std::vector<Eigen::RowVectorXd> moved_to;
+  Eigen::RowVectorXd average(modes->cols());
+  for (size_t v = 0; v < marked.size(); ++v) {
+    if (!marked[v] || !solved[v]) continue;
+    average.setZero();
+    int n = 0;
+    for (int u : neighbours[v])
+      if (solved[u]) average += modes->row(u), ++n;
+    if (n == 0) continue;
+    average /= static_cast<double>(n);
+    moved.push_back(static_cast<int>(v));
+    moved_to.push_back(modes->row(static_cast<Eigen::Index>(v)) +
+                       step * (average - modes->row(static_cast<Eigen::Index>(v))));
+  }
+  for (size_t j = 0; j < moved.size(); ++j) modes->row(moved[j]) = moved_to[j];  // every average from before
+  folds->moved(moved, *modes);
+  return static_cast<long>(moved.size());
+}
+
+}  // namespace
+
+UnfoldResult unfold_modes(const Eigen::MatrixX3d& mean, const RowMatrixX3i& triangles,
+                          const std::vector<std::vector<int>>& neighbours,
+                          const std::vector<std::uint8_t>& solved, const Eigen::MatrixXd& alpha,
+                          const UnfoldOptions& options, Eigen::MatrixXd* modes) {
+  const Eigen::Index V = mean.rows();
+  if (modes->rows() != 3 * V || static_cast<Eigen::Index>(neighbours.size()) != V ||
+      static_cast<Eigen::Index>(solved.size()) != V || alpha.cols() != modes->cols())
+    throw Error("unfold modes: " + std::to_string(V) + " vertices with " + std::to_string(modes->rows()) +
+                " mode rows, " + std::to_string(neighbours.size()) + " neighbour lists, " +
+                std::to_string(solved.size()) + " solved flags and α of " + std::to_string(alpha.cols()) +
+                " columns for " + std::to_string(modes->cols()) + " modes");
+  if (!(options.step > 0 && options.step <= 1))
+    throw Error("unfold modes: the step must be in (0, 1], not " + std::to_string(options.step));
+  UnfoldResult r;
+  RowMatrixXd w = per_vertex(*modes);
+  FoldTracker folds(mean, triangles, solved, alpha, w);
+  r.folded_before = r.folded_after = folds.folds();
+  r.stop_reason = "rounds done";
+  for (; r.rounds < options.rounds && folds.folds() > 0; ++r.rounds) {
+    r.smoothed += smooth_step(neighbours, solved, grown(folds.fold_corners(), neighbours, options.rings),
+                              options.step, &w, &folds);
+    r.folded_after = folds.folds();
+  }
+  if (r.folded_after == 0) r.stop_reason = "no fold left";
+  if (r.smoothed > 0) store(w, modes);
+  return r;
+}
+
+}  // namespace dh
