@@ -308,7 +308,9 @@ TEST_CASE(
   };
   const auto [with_output, with] = build_with("dots", "");
   const auto [without_output, without] =
-      build_with("no_dots", " --no-marker-dots --keep-marker-paint --no-second-pass --no-normal-slide --no-texture-slide");
+      build_with("no_dots",
+                 " --no-marker-dots --keep-marker-paint --no-second-pass --no-normal-slide --no-texture-slide"
+                 " --no-unfold");
   const auto [keep_output, keep] = build_with("keep_uncorrelated", " --keep-uncorrelated");
   CHECK(contains(with_output, "marker dots: α from the painted dots on 4 of 4 scans"));
   CHECK_FALSE(contains(without_output, "marker dots:"));
@@ -339,6 +341,16 @@ TEST_CASE(
     CHECK(without["dense"][set]["entries_from_first_model"].get<long>() == 0);
   }
   CHECK_FALSE(contains(without_output, "second pass"));
+  // The modes smoothed where the visemes' α fold the skin (unfold_modes.h): fewer folds after than before;
+  // with the flag, not at all.
+  const auto& unfold = with["dense"]["unfold"];
+  INFO("unfold: " << unfold.dump());
+  CHECK(unfold["rounds"].get<int>() > 0);
+  CHECK(unfold["folded_after"].get<long>() < unfold["folded_before"].get<long>());
+  CHECK(contains(with_output, "the modes smoothed where they fold the skin: "));
+  CHECK(without["dense"]["unfold"]["rounds"].get<int>() == 0);
+  CHECK(without["dense"]["unfold"]["vertex_updates"].get<long>() == 0);
+  CHECK_FALSE(contains(without_output, "the modes smoothed where they fold"));
   // The model's texture: the dots filled with skin, or kept.
   CHECK(with["marker_paint_removal"]["dots"].get<int>() >= 200);
   CHECK(contains(with_output, "painted dots filled with the skin around them"));
