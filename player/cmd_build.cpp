@@ -287,8 +287,9 @@ std::function<int()> setup(CLI::App& app) {
       "patches correlate");
   app.add_flag(
       "--no-unfold", args->no_unfold,
-      "Keep each vertex's modes as eq. 3 solves them: by default they are smoothed towards their\n"
-      "neighbours' where a viseme's coefficients turn the skin's triangles over (dark specks, crumples)");
+      "Keep each vertex's mean and modes as eq. 3 solves them: by default they are smoothed towards\n"
+      "their neighbours' where a viseme's coefficients turn the skin's triangles over, or the mean's\n"
+      "triangles show their backs (dark specks, crumples at the lip corners)");
   app.add_flag("--no-leave-one-out", args->no_loo, "Skip the leave-one-viseme-out errors");
   app.add_flag("--no-head-parts", args->no_head_parts,
                "The scanned face alone: no mouth cavity, teeth, eyeballs or hole patches (extra meshes of MODEL.glb)");

@@ -270,7 +270,7 @@ void leave_one_viseme_out(const Eigen::MatrixXd& alpha, const RowMatrixX3i& ref_
   // held-out viseme is not scored against entries the full build already discarded as mis-transfers).
   lo.reject_outliers = false;
   lo.diagnostics = false;
-  // Nor do they smooth their folds (unfold_modes.h): on the sample that moved their correspondence error over
+  // Nor do they smooth their folds (unfold.h): on the sample that moved their correspondence error over
   // the moving region by 1.5 % (0.739 mm without, 0.728 with) for 40 % more time in this stage; the held-out
   // error is a little pessimistic for it.
   lo.unfold.rounds = 0;
@@ -505,10 +505,12 @@ std::string densify_line(const DensifyResult& dense) {
       dense.solved_count, dense.inner_lip_filled, dense.restored_refused, rejected,
       dense.residual_history.back(), dense.ill_conditioned);
   std::string line = buf;
-  if (dense.unfold.rounds > 0)
+  if (dense.unfold.rounds > 0 || dense.unfold_mean.rounds > 0)
     line += ", the modes smoothed where they fold the skin: " + std::to_string(dense.unfold.folded_before) +
-            " -> " + std::to_string(dense.unfold.folded_after) + " folded triangles over the visemes (" +
-            std::to_string(dense.unfold.rounds) + " rounds, " + dense.unfold.stop_reason + ")";
+            " -> " + std::to_string(dense.unfold.folded_after) +
+            " folded triangles over the visemes, the mean's creased " +
+            std::to_string(dense.unfold_mean.folded_before) + " -> " +
+            std::to_string(dense.unfold_mean.folded_after);
   return line;
 }
 

@@ -297,13 +297,18 @@ json dense_json(const BuildResult& r) {
   dn["residual_threshold_mm"] = r.dense.residual_threshold_mm > 0 ? json(r.dense.residual_threshold_mm)
                                                                   : json(nullptr);  // null: not tested
   dn["mode_roughness_mm"] = r.dense.mode_roughness_mm;
-  // The modes smoothed where the visemes' α fold the skin (unfold_modes.h): the solved face's folded
-  // triangles summed over the visemes, before and after.
-  dn["unfold"] = {{"folded_before", r.dense.unfold.folded_before},
-                  {"folded_after", r.dense.unfold.folded_after},
-                  {"rounds", r.dense.unfold.rounds},
-                  {"vertex_updates", r.dense.unfold.smoothed},
-                  {"stop_reason", r.dense.unfold.stop_reason}};
+  // The modes smoothed where the visemes' α fold the skin, and the mean where its triangles show their
+  // backs (unfold.h): the solved face's folded triangles summed over the visemes, and the mean's creased
+  // triangles, before and after.
+  auto unfold_json = [](const UnfoldResult& u) {
+    return json{{"folded_before", u.folded_before},
+                {"folded_after", u.folded_after},
+                {"rounds", u.rounds},
+                {"vertex_updates", u.smoothed},
+                {"stop_reason", u.stop_reason}};
+  };
+  dn["unfold"] = unfold_json(r.dense.unfold);
+  dn["unfold_mean"] = unfold_json(r.dense.unfold_mean);
   // The inner lip: its vertices, those filled between the rim and the skin beyond, and its entries found from
   // the first model; the skin past the first model's solved region and its entries (first_model_entries.h;
   // 0 of 0 when the second pass was off).

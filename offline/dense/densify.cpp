@@ -14,7 +14,7 @@
 #include "common/harmonic_extension.h"
 #include "common/linear_shape.h"
 #include "common/mesh_adjacency.h"
-#include "dense/unfold_modes.h"
+#include "dense/unfold.h"
 
 namespace dh {
 namespace {
@@ -490,7 +490,7 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
     r.residual_history.push_back(solve_vertices(m, present, r.beta, opt, r.solved, &r.mean, &r.modes));
   }
   fill_inner_lip(m, reference, neighbours, opt.inner_lip_membrane_weight, &r);
-  // The modes smoothed where the visemes' α fold the skin (unfold_modes.h), before the extension carries
+  // The modes smoothed where the visemes' α fold the skin (unfold.h), before the extension carries
   // them on.
   if (opt.unfold.rounds > 0)
     r.unfold = unfold_modes(r.mean, triangles, neighbours, r.solved, r.beta, opt.unfold, &r.modes);
@@ -501,6 +501,8 @@ DensifyResult densify(const MatchedVisemes& m, const Eigen::MatrixXd& alpha, con
     r.weight = Eigen::VectorXd::Zero(V);
     for (Eigen::Index v = 0; v < V; ++v) r.weight[v] = r.solved[v] ? 1.0 : 0.0;
   }
+  // … and the mean where the reference's noise tangled its triangles.
+  if (opt.unfold.rounds > 0) r.unfold_mean = unfold_mean(triangles, neighbours, opt.unfold, &r.mean);
   r.mode_roughness_mm = opt.diagnostics ? mode_roughness(r, neighbours) : std::vector<double>(q, 0.0);
   return r;
 }

@@ -29,7 +29,7 @@
 
 #include "common/mesh.h"
 #include "dense/normal_transfer.h"
-#include "dense/unfold_modes.h"
+#include "dense/unfold.h"
 
 namespace dh {
 
@@ -97,8 +97,8 @@ struct DensifyOptions {
   // 0.5 / 0.1 / 0.2 % of the /a/ opening left; sample /u/ 30 / 25 / 29 % open (scan 9 %); sample
   // whole-sequence lip error 2.77 / 2.97 / 2.73 mm; sample moving-region RMS 1.588 / 1.579 / 1.580 mm.
   double inner_lip_membrane_weight = 1.0;
-  // The modes smoothed where the visemes' α fold the skin, after the extension (unfold_modes.h; rounds 0 =
-  // off).
+  // The modes smoothed where the visemes' α fold the skin, before the extension, and the mean where its
+  // triangles turn their backs, after it (unfold.h; rounds 0 = off).
   UnfoldOptions unfold;
   double neighbour_factor = 5.0, neighbour_floor_mm = 1.5;  // test 1 threshold
   double residual_factor = 5.0, residual_floor_mm = 2.0;    // test 2 threshold
@@ -124,7 +124,8 @@ struct DensifyResult {
   std::vector<int> rejected_neighbour;   // d: entries dropped by test 1, per viseme
   std::vector<int> rejected_residual;    // d: entries dropped by test 2, per viseme
   double neighbour_threshold_mm = 0, residual_threshold_mm = 0;
-  UnfoldResult unfold;  // the folds before and after (DensifyOptions::unfold)
+  UnfoldResult unfold;       // the modes' folds before and after (DensifyOptions::unfold)
+  UnfoldResult unfold_mean;  // the mean's creases before and after (the same)
   // Per mode, the largest deviation of a solved vertex's mode vector from its neighbours' mean, at one
   // standard deviation of β_k over the visemes (mm): a spike measure (smooth modes give ~noise level).
   std::vector<double> mode_roughness_mm;

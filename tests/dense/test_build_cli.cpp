@@ -341,14 +341,17 @@ TEST_CASE(
     CHECK(without["dense"][set]["entries_from_first_model"].get<long>() == 0);
   }
   CHECK_FALSE(contains(without_output, "second pass"));
-  // The modes smoothed where the visemes' α fold the skin (unfold_modes.h): fewer folds after than before;
+  // The modes smoothed where the visemes' α fold the skin (unfold.h): fewer folds after than before;
   // with the flag, not at all.
   const auto& unfold = with["dense"]["unfold"];
   INFO("unfold: " << unfold.dump());
   CHECK(unfold["rounds"].get<int>() > 0);
   CHECK(unfold["folded_after"].get<long>() < unfold["folded_before"].get<long>());
   CHECK(contains(with_output, "the modes smoothed where they fold the skin: "));
+  CHECK(with["dense"]["unfold_mean"]["folded_after"].get<long>() <
+        with["dense"]["unfold_mean"]["folded_before"].get<long>());
   CHECK(without["dense"]["unfold"]["rounds"].get<int>() == 0);
+  CHECK(without["dense"]["unfold_mean"]["vertex_updates"].get<long>() == 0);
   CHECK(without["dense"]["unfold"]["vertex_updates"].get<long>() == 0);
   CHECK_FALSE(contains(without_output, "the modes smoothed where they fold"));
   // The model's texture: the dots filled with skin, or kept.

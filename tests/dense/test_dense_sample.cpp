@@ -92,7 +92,7 @@ void check_smooth_past_solved(const Sample& s, const DensifyResult& dense, const
     // of the first model: 0.454 against 0.808). The 10 mm smoothstep fall-off the extension replaced reached
     // 1.55x at mode 1 (its chin motion faded over the band), and a coarse-to-fine slide of 2 steps put one
     // border edge at 2.9x (2.17 against 0.74). The bound was 0.4x until the modes were smoothed where they
-    // fold (unfold_modes.h): that took the inside's largest edges, single spikes, down (mode 7 of the first
+    // fold (unfold.h): that took the inside's largest edges, single spikes, down (mode 7 of the first
     // model 1.607 -> 0.808 mm/mm) and left every edge at the border as it was (0.454).
     CHECK(across <= 0.6 * inside);
   }
@@ -329,13 +329,49 @@ double rms_over_visemes(const Sample& s, const DensifyResult& dense,
   return std::sqrt(sum / static_cast<double>(truth.size()));
 }
 
-TEST_CASE(
-    "sample dataset: the modes smoothed where they fold fold a quarter as much, and are nearer the truth") {
-  // The final densification again with its modes as eq. 3 solves them (unfold_modes.h off), against the
-  // model as built. Measured: 2194 -> 556 folds over the 15 visemes (the truth's own places fold 213); the
-  // moving region 0.644 -> 0.639 mm, the lip corners (the vertices within 8 mm of the rim's ends) 0.746 ->
-  // 0.735 mm, the rim at /m/ 0.676 -> 0.629 mm. (A build without it anywhere: 2254 folds, 0.643, 0.744 and
-  // 0.676 mm.) The rendered /f/ lost its dark specks at the corners of the lower lip (the backs of folded
+// The RMS angle (degrees) between each triangle's normal on `shape` and on the truth, over the triangles
+// whose corners all lie in `rows` (what a viewer sees of the surface's shape: its shading).
+double normal_error_deg(const Eigen::MatrixX3d& shape, const Eigen::MatrixX3d& truth,
+                        const RowMatrixX3i& triangles, const std::vector<int>& rows) {
+  std::vector<std::uint8_t> in(truth.rows(), 0);
+  for (int v : rows) in[v] = 1;
+  double sum = 0;
+  long n = 0;
+  for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
+    if (!(in[triangles(f, 0)] && in[triangles(f, 1)] && in[triangles(f, 2)])) continue;
+    auto normal = [&](const Eigen::MatrixX3d& x) {
+      const Eigen::Vector3d a = x.row(triangles(f, 0)), b = x.row(triangles(f, 1)),
+                            c = x.row(triangles(f, 2));
+      return Eigen::Vector3d((b - a).cross(c - a));
+    };
+    const Eigen::Vector3d t = normal(truth), m = normal(shape);
+    if (t.norm() == 0 || m.norm() == 0) continue;
+    const double angle = std::acos(std::clamp(t.normalized().dot(m.normalized()), -1.0, 1.0)) * 180 / M_PI;
+    sum += angle * angle;
+    ++n;
+  }
+  return n ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
+}
+
+double normal_error_over_visemes(const Sample& s, const DensifyResult& dense,
+                                 const std::vector<Eigen::MatrixX3d>& truth, const std::vector<int>& rows) {
+  double sum = 0;
+  for (size_t i = 0; i < truth.size(); ++i)
+    sum += std::pow(normal_error_deg(dense_shape(dense, s.build.visemes[i].fit.alpha), truth[i],
+                                     s.build.model.mean.triangles, rows),
+                    2);
+  return std::sqrt(sum / static_cast<double>(truth.size()));
+}
+
+TEST_CASE("sample dataset: the folds smoothed away, the shading and the lip corners nearer the truth") {
+  // The final densification again with its mean and modes as eq. 3 solves them (unfold.h off), against
+  // the model as built. Measured: 2309 -> 351 folds over the 15 visemes (the truth's own places fold 213);
+  // the mean's creased triangles 195 -> 7 (`densehead demo`'s model: 282 -> 5); the triangles' normals
+  // against the truth's over the moving region 22.7 -> 13.7 degrees RMS, at the lip corners (the vertices
+  // within 8 mm of the rim's ends) 55.2 -> 28.8 degrees (the reference scan's own noise tangles its smallest
+  // triangles there); the moving region 0.635 -> 0.631 mm, the lip corners 0.696 -> 0.650 mm, the rim at /m/
+  // 0.676 -> 0.625 mm. (A build without it anywhere: 2254 folds, normals 26.3 and 65.5 degrees, 0.643,
+  // 0.744 and 0.676 mm.) The rendered /f/ and /a/ lost their dark specks at the lips (the backs of folded
   // triangles).
   const Sample& s = sample();
   const std::vector<Eigen::MatrixX3d> truth = true_viseme_locations(s);
@@ -365,14 +401,23 @@ TEST_CASE(
                corners_built = rms_over_visemes(s, built, truth, corners);
   const double rim_raw = rms_over(dense_shape(raw, s.build.visemes[m].fit.alpha), truth[m], rim);
   const double rim_built = rms_over(dense_shape(built, s.build.visemes[m].fit.alpha), truth[m], rim);
+  const double normals_raw = normal_error_over_visemes(s, raw, truth, moving);
+  const double normals_built = normal_error_over_visemes(s, built, truth, moving);
+  const double corner_normals_raw = normal_error_over_visemes(s, raw, truth, corners);
+  const double corner_normals_built = normal_error_over_visemes(s, built, truth, corners);
   std::printf(
-      "unfolded modes (as eq. 3 solves them -> as built): folds over the visemes %ld -> %ld (the solved "
-      "face before the extension: %ld -> %ld in %d rounds, %s); moving region %.3f -> %.3f mm; lip corners "
-      "(%zu vertices) %.3f -> %.3f mm; rim at /m/ %.3f -> %.3f mm\n",
+      "unfolded (as eq. 3 solves them -> as built): folds over the visemes %ld -> %ld (the solved face "
+      "before the extension: %ld -> %ld in %d rounds, %s); the mean's creased triangles %ld -> %ld; normals "
+      "against the truth's, moving region %.1f -> %.1f deg, lip corners %.1f -> %.1f deg; moving region "
+      "%.3f -> %.3f mm; lip corners (%zu vertices) %.3f -> %.3f mm; rim at /m/ %.3f -> %.3f mm\n",
       folds_raw, folds_built, built.unfold.folded_before, built.unfold.folded_after, built.unfold.rounds,
-      built.unfold.stop_reason.c_str(), moving_raw, moving_built, corners.size(), corners_raw, corners_built,
-      rim_raw, rim_built);
-  CHECK(folds_built <= folds_raw / 3);
+      built.unfold.stop_reason.c_str(), built.unfold_mean.folded_before, built.unfold_mean.folded_after,
+      normals_raw, normals_built, corner_normals_raw, corner_normals_built, moving_raw, moving_built,
+      corners.size(), corners_raw, corners_built, rim_raw, rim_built);
+  CHECK(folds_built <= folds_raw / 5);
+  CHECK(built.unfold_mean.folded_after <= built.unfold_mean.folded_before / 10);
+  CHECK(normals_built <= 2.0 / 3.0 * normals_raw);
+  CHECK(corner_normals_built <= 2.0 / 3.0 * corner_normals_raw);
   CHECK(built.unfold.folded_after < built.unfold.folded_before);
   CHECK(moving_built <= moving_raw);
   CHECK(corners_built <= corners_raw);

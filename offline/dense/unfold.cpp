@@ -1,9 +1,11 @@
-#include "dense/unfold_modes.h"
+#include "dense/unfold.h"
 
 #include <Eigen/Geometry>
 #include <cstdint>
 
 #include "common/error.h"
+#include "common/mesh_boundary.h"
+#include "common/mesh_normals.h"
 
 namespace dh {
 namespace {
@@ -150,7 +152,66 @@ long smooth_step(const std::vector<std::vector<int>>& neighbours, const std::vec
   return static_cast<long>(moved.size());
 }
 
+// The vertices of the mesh's boundary loops (V: 1): the mouth's and the eyes' rims, the scan's border and its
+// holes. Averaged with neighbours on one side only, they would move off the rim.
+std::vector<std::uint8_t> border_vertices(const RowMatrixX3i& triangles, Eigen::Index vertex_count) {
+  std::vector<std::uint8_t> border(vertex_count, 0);
+  for (const BoundaryLoop& loop : boundary_loops(triangles, static_cast<int>(vertex_count)))
+    for (int v : loop.vertices) border[v] = 1;
+  return border;
+}
+
+// The corners of the triangles of `mean` whose normal points against the sum of their corners' vertex
+// normals (V: 1); returns how many.
+long creased_corners(const Eigen::MatrixX3d& mean, const RowMatrixX3i& triangles,
+                     std::vector<std::uint8_t>* corners) {
+  const Eigen::MatrixX3d normals = vertex_normals(mean, triangles);
+  corners->assign(mean.rows(), 0);
+  long creased = 0;
+  for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
+    const Eigen::Vector3d a = mean.row(triangles(f, 0)), b = mean.row(triangles(f, 1)),
+                          c = mean.row(triangles(f, 2));
+    const Eigen::Vector3d around =
+        (normals.row(triangles(f, 0)) + normals.row(triangles(f, 1)) + normals.row(triangles(f, 2)))
+            .transpose();
+    if ((b - a).cross(c - a).dot(around) >= 0) continue;
+    ++creased;
+    for (int k = 0; k < 3; ++k) (*corners)[triangles(f, k)] = 1;
+  }
+  return creased;
+}
+
 }  // namespace
+
+UnfoldResult unfold_mean(const RowMatrixX3i& triangles, const std::vector<std::vector<int>>& neighbours,
+                         const UnfoldOptions& options, Eigen::MatrixX3d* mean) {
+  if (static_cast<Eigen::Index>(neighbours.size()) != mean->rows())
+    throw Error("unfold mean: " + std::to_string(mean->rows()) + " vertices and " +
+                std::to_string(neighbours.size()) + " neighbour lists");
+  if (!(options.step > 0 && options.step <= 1))
+    throw Error("unfold mean: the step must be in (0, 1], not " + std::to_string(options.step));
+  UnfoldResult r;
+  const std::vector<std::uint8_t> on_border = border_vertices(triangles, mean->rows());
+  std::vector<std::uint8_t> corners;
+  r.folded_before = r.folded_after = creased_corners(*mean, triangles, &corners);
+  r.stop_reason = "rounds done";
+  for (; r.rounds < options.rounds && r.folded_after > 0; ++r.rounds) {
+    const std::vector<std::uint8_t> marked = grown(corners, neighbours, options.rings);
+    const Eigen::MatrixX3d before = *mean;
+    for (size_t v = 0; v < marked.size(); ++v) {
+      if (!marked[v] || on_border[v] || neighbours[v].empty()) continue;
+      Eigen::RowVector3d average = Eigen::RowVector3d::Zero();
+      for (int u : neighbours[v]) average += before.row(u);
+      average /= static_cast<double>(neighbours[v].size());
+      mean->row(static_cast<Eigen::Index>(v)) +=
+          options.step * (average - before.row(static_cast<Eigen::Index>(v)));
+      ++r.smoothed;
+    }
+    r.folded_after = creased_corners(*mean, triangles, &corners);
+  }
+  if (r.folded_after == 0) r.stop_reason = "no fold left";
+  return r;
+}
 
 UnfoldResult unfold_modes(const Eigen::MatrixX3d& mean, const RowMatrixX3i& triangles,
                           const std::vector<std::vector<int>>& neighbours,

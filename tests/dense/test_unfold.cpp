@@ -1,4 +1,4 @@
-// unfold_modes.h: the modes smoothed where they fold the skin, and nowhere else.
+// unfold.h: the modes and the mean smoothed where they fold the skin, and nowhere else.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -7,7 +7,7 @@
 #include "common/error.h"
 #include "common/mesh_adjacency.h"
 #include "dense/folded_triangles.h"
-#include "dense/unfold_modes.h"
+#include "dense/unfold.h"
 
 namespace {
 
@@ -130,4 +130,40 @@ TEST_CASE("unfold modes: mismatched sizes and a step outside 0 to 1 are refused"
   Eigen::MatrixXd short_modes = Eigen::MatrixXd::Zero(3 * g.mean.rows() - 3, 2);
   CHECK_THROWS_WITH_AS(dh::unfold_modes(g.mean, g.triangles, neighbours, solved, alpha, {}, &short_modes),
                        doctest::Contains("mode rows"), dh::Error);
+}
+
+TEST_CASE("unfold mean: a vertex tangled across its neighbour is drawn back, the border and the rest stay") {
+  const Grid g(12);
+  const auto neighbours = dh::vertex_neighbours(g.triangles, g.mean.rows());
+  Eigen::MatrixX3d mean = g.mean;
+  const int tangled = g.at(5, 5);
+  mean(tangled, 0) += 1.6;  // past its neighbour (6, 5): the triangles around it show their backs
+  const Eigen::MatrixX3d before = mean;
+  const dh::UnfoldResult r = dh::unfold_mean(g.triangles, neighbours, {}, &mean);
+  CHECK(r.folded_before > 0);
+  CHECK(r.folded_after == 0);
+  CHECK(r.stop_reason == "no fold left");
+  // Back towards its place, and the plane stays a plane.
+  CHECK((mean.row(tangled) - g.mean.row(tangled)).norm() < 1.0);
+  CHECK(mean.col(2).cwiseAbs().maxCoeff() == 0);
+  for (int y = 0; y < g.n; ++y)
+    for (int x = 0; x < g.n; ++x) {
+      const int v = g.at(x, y);
+      const bool border = x == 0 || y == 0 || x == g.n - 1 || y == g.n - 1;
+      const bool far = std::max(std::abs(x - 5), std::abs(y - 5)) > 2 + r.rounds;
+      if (border || far) CHECK(mean.row(v) == before.row(v));
+    }
+}
+
+TEST_CASE("unfold mean: a mesh with no crease is left exactly as it is") {
+  const Grid g(6);
+  const auto neighbours = dh::vertex_neighbours(g.triangles, g.mean.rows());
+  Eigen::MatrixX3d mean = g.mean;
+  for (Eigen::Index v = 0; v < mean.rows(); ++v)
+    mean(v, 2) = 0.3 * std::sin(mean(v, 0));  // curved, not creased
+  const Eigen::MatrixX3d before = mean;
+  const dh::UnfoldResult r = dh::unfold_mean(g.triangles, neighbours, {}, &mean);
+  CHECK(r.folded_before == 0);
+  CHECK(r.smoothed == 0);
+  CHECK(mean == before);
 }
