@@ -4,7 +4,6 @@
 #include <cstdint>
 
 #include "common/error.h"
-#include "common/mesh_boundary.h"
 #include "common/mesh_normals.h"
 
 namespace dh {
@@ -51,8 +50,8 @@ class FoldTracker {
     }
     folded_.assign(d, std::vector<std::uint8_t>(F, 0));
     tested_.assign(F, 0);
-    for (Eigen::Index f = 0; f < F; ++f)
-      for (size_t i = 0; i < shapes_.size(); ++i) test(i, f);
+    for (size_t i = 0; i < shapes_.size(); ++i)  // one viseme's shape at a time: it stays in cache
+      for (Eigen::Index f = 0; f < F; ++f) test(i, f);
   }
 
   long folds() const { return folds_; }
@@ -133,31 +132,38 @@ long smooth_step(const std::vector<std::vector<int>>& neighbours, const std::vec
                  const std::vector<std::uint8_t>& marked, double step, RowMatrixXd* modes,
                  FoldTracker* folds) {
   std::vector<int> moved;
-  std::vector<Eigen::RowVectorXd> moved_to;
+  for (size_t v = 0; v < marked.size(); ++v)
+    if (marked[v] && solved[v]) moved.push_back(static_cast<int>(v));
+  RowMatrixXd moved_to(moved.size(), modes->cols());  // every average from the modes before the step
   Eigen::RowVectorXd average(modes->cols());
-  for (size_t v = 0; v < marked.size(); ++v) {
-    if (!marked[v] || !solved[v]) continue;
+  size_t kept = 0;
+  for (int v : moved) {
     average.setZero();
     int n = 0;
     for (int u : neighbours[v])
       if (solved[u]) average += modes->row(u), ++n;
     if (n == 0) continue;
     average /= static_cast<double>(n);
-    moved.push_back(static_cast<int>(v));
-    moved_to.push_back(modes->row(static_cast<Eigen::Index>(v)) +
-                       step * (average - modes->row(static_cast<Eigen::Index>(v))));
+    moved_to.row(static_cast<Eigen::Index>(kept)) = modes->row(v) + step * (average - modes->row(v));
+    moved[kept++] = v;
   }
-  for (size_t j = 0; j < moved.size(); ++j) modes->row(moved[j]) = moved_to[j];  // every average from before
+  moved.resize(kept);
+  for (size_t j = 0; j < moved.size(); ++j) modes->row(moved[j]) = moved_to.row(static_cast<Eigen::Index>(j));
   folds->moved(moved, *modes);
   return static_cast<long>(moved.size());
 }
 
-// The vertices of the mesh's boundary loops (V: 1): the mouth's and the eyes' rims, the scan's border and its
-// holes. Averaged with neighbours on one side only, they would move off the rim.
-std::vector<std::uint8_t> border_vertices(const RowMatrixX3i& triangles, Eigen::Index vertex_count) {
-  std::vector<std::uint8_t> border(vertex_count, 0);
-  for (const BoundaryLoop& loop : boundary_loops(triangles, static_cast<int>(vertex_count)))
-    for (int v : loop.vertices) border[v] = 1;
+// The vertices on the mesh's border (V: 1): the mouth's and the eyes' rims, the scan's edge and its holes.
+// Averaged with neighbours on one side only, they would move off the rim. A vertex inside a manifold mesh
+// has as many triangles as neighbours (a closed fan); one on a border has a neighbour more (or, where the
+// mesh is not manifold, some other count: those stay too).
+std::vector<std::uint8_t> border_vertices(const RowMatrixX3i& triangles,
+                                          const std::vector<std::vector<int>>& neighbours) {
+  std::vector<int> fan(neighbours.size(), 0);
+  for (Eigen::Index f = 0; f < triangles.rows(); ++f)
+    for (int c = 0; c < 3; ++c) ++fan[triangles(f, c)];
+  std::vector<std::uint8_t> border(neighbours.size(), 0);
+  for (size_t v = 0; v < neighbours.size(); ++v) border[v] = fan[v] != static_cast<int>(neighbours[v].size());
   return border;
 }
 
@@ -191,7 +197,7 @@ UnfoldResult unfold_mean(const RowMatrixX3i& triangles, const std::vector<std::v
   if (!(options.step > 0 && options.step <= 1))
     throw Error("unfold mean: the step must be in (0, 1], not " + std::to_string(options.step));
   UnfoldResult r;
-  const std::vector<std::uint8_t> on_border = border_vertices(triangles, mean->rows());
+  const std::vector<std::uint8_t> on_border = border_vertices(triangles, neighbours);
   std::vector<std::uint8_t> corners;
   r.folded_before = r.folded_after = creased_corners(*mean, triangles, &corners);
   r.stop_reason = "rounds done";
