@@ -379,6 +379,8 @@ json truth_json(const TruthReport& t) {
             {"ratio_to_perfect_transfer_floor", c.transfer_floor_ratio()},
             {"floor_from_true_places_mm", c.floor_mm},
             {"ratio_to_floor_from_true_places", c.floor_ratio()},
+            {"moving_normal_angle_deg", c.normal_angle_deg},
+            {"perfect_transfer_floor_normal_angle_deg", c.transfer_floor_normal_angle_deg},
             {"worst_viseme", c.worst_viseme},
             {"perfect_transfer_points_off_the_scans", t.off_the_scans},
             {"frame_fit_rms_mm", t.frame_fit_rms_mm}};
@@ -389,7 +391,9 @@ json truth_json(const TruthReport& t) {
               {"all", error_summary_json(v.all)},
               {"moving", error_summary_json(v.moving)},
               {"perfect_transfer_floor_mm", v.transfer_floor_mm},
-              {"floor_from_true_places_mm", v.floor_mm}};
+              {"floor_from_true_places_mm", v.floor_mm},
+              {"moving_normal_angle_deg", v.normal_angle_deg},
+              {"perfect_transfer_floor_normal_angle_deg", v.transfer_floor_normal_angle_deg}};
     if (v.held_out_moving.entries > 0) e["held_out_moving"] = error_summary_json(v.held_out_moving);
     j["visemes"].push_back(std::move(e));
   }
@@ -405,6 +409,10 @@ std::string truth_summary(const TruthReport& t) {
                          t.source.c_str(), c.moving_vertices, c.vertices, c.moving.rms_mm, c.moving.normal_mm,
                          c.moving.sliding_mm, c.moving.p95_mm, c.transfer_floor_ratio(), c.transfer_floor_mm,
                          c.floor_ratio(), c.floor_mm, c.worst_viseme.c_str());
+  s += format(
+      "truth, the shading: the moving region's triangle normals %.1f deg RMS from the truth's (the "
+      "perfect-transfer floor's %.1f deg)\n",
+      c.normal_angle_deg, c.transfer_floor_normal_angle_deg);
   if (c.held_out_moving.entries > 0)
     s += format("truth, each viseme left out of its model: %.3f mm RMS over the moving vertices those models solved "
                 "(p95 %.3f)\n", c.held_out_moving.rms_mm, c.held_out_moving.p95_mm);
@@ -414,20 +422,30 @@ std::string truth_summary(const TruthReport& t) {
 std::string truth_section(const TruthReport& t) {
   const CorrespondenceReport& c = t.correspondence;
   std::ostringstream h;
-  h << "<h2>Against the truth</h2><p>" << escape(t.source) << ": every viseme rebuilt through the model against "
+  h << "<h2>Against the truth</h2><p>" << escape(t.source)
+    << ": every viseme rebuilt through the model against "
     << "the true places of its vertices (the same physical points), over the " << c.moving_vertices << " of "
-    << c.vertices << " vertices that move more than 2 mm. Floors: eq. 3 from a perfect transfer's points on the "
-    << "scans as they are, and from the true places (scans without noise).</p><table><tr><th>viseme</th>"
+    << c.vertices
+    << " vertices that move more than 2 mm. Floors: eq. 3 from a perfect transfer's points on the "
+    << "scans as they are, and from the true places (scans without noise). Normals: the RMS angle between "
+       "the "
+    << "moving triangles' normals and the truth's, what the shading shows.</p><table><tr><th>viseme</th>"
     << "<th>RMS (mm)</th><th>p95</th><th>along the normal</th><th>sliding</th><th>perfect-transfer floor</th>"
-    << "<th>floor from the true places</th><th>left out of the model</th></tr>";
-  auto row = [&](const std::string& label, const ErrorSummary& e, double tf, double f, const ErrorSummary& held) {
+    << "<th>floor from the true places</th><th>left out of the model</th><th>normals (deg)</th>"
+    << "<th>perfect-transfer floor's normals</th></tr>";
+  auto row = [&](const std::string& label, const ErrorSummary& e, double tf, double f,
+                 const ErrorSummary& held, double angle, double floor_angle) {
     h << "<tr><td>" << escape(label) << "</td><td>" << format("%.3f", e.rms_mm) << "</td><td>"
       << format("%.3f", e.p95_mm) << "</td><td>" << format("%.3f", e.normal_mm) << "</td><td>"
       << format("%.3f", e.sliding_mm) << "</td><td>" << format("%.3f", tf) << "</td><td>" << format("%.3f", f)
-      << "</td><td>" << (held.entries > 0 ? format("%.3f", held.rms_mm) : std::string("-")) << "</td></tr>";
+      << "</td><td>" << (held.entries > 0 ? format("%.3f", held.rms_mm) : std::string("-")) << "</td><td>"
+      << format("%.1f", angle) << "</td><td>" << format("%.1f", floor_angle) << "</td></tr>";
   };
-  for (const VisemeCorrespondence& v : c.visemes) row(v.label, v.moving, v.transfer_floor_mm, v.floor_mm, v.held_out_moving);
-  row("all", c.moving, c.transfer_floor_mm, c.floor_mm, c.held_out_moving);
+  for (const VisemeCorrespondence& v : c.visemes)
+    row(v.label, v.moving, v.transfer_floor_mm, v.floor_mm, v.held_out_moving, v.normal_angle_deg,
+        v.transfer_floor_normal_angle_deg);
+  row("all", c.moving, c.transfer_floor_mm, c.floor_mm, c.held_out_moving, c.normal_angle_deg,
+      c.transfer_floor_normal_angle_deg);
   h << "</table>";
   return h.str();
 }

@@ -1,8 +1,11 @@
 #include "dense/truth_comparison.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <numbers>
 
 #include "common/error.h"
 #include "common/format.h"
@@ -46,6 +49,31 @@ struct ErrorSums {
     return s;
   }
 };
+
+// The angles between each triangle's normal on `shape` and on `places` (degrees), over the triangles whose
+// corners are all `in`: their squares summed into *sum and counted into *count; returns this shape's RMS.
+double normal_angles(const Eigen::MatrixX3d& shape, const Eigen::MatrixX3d& places,
+                     const RowMatrixX3i& triangles, const std::vector<std::uint8_t>& in, double* sum,
+                     long* count) {
+  double here = 0;
+  long n = 0;
+  for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
+    const int a = triangles(f, 0), b = triangles(f, 1), c = triangles(f, 2);
+    if (!(in[a] && in[b] && in[c])) continue;
+    auto normal = [&](const Eigen::MatrixX3d& x) {
+      const Eigen::Vector3d pa = x.row(a), pb = x.row(b), pc = x.row(c);
+      return Eigen::Vector3d((pb - pa).cross(pc - pa));
+    };
+    const Eigen::Vector3d truth = normal(places), model = normal(shape);
+    if (truth.squaredNorm() == 0 || model.squaredNorm() == 0) continue;
+    const double angle = std::atan2(truth.cross(model).norm(), truth.dot(model)) * 180 / std::numbers::pi;
+    here += angle * angle;
+    ++n;
+  }
+  *sum += here;
+  *count += n;
+  return n ? std::sqrt(here / static_cast<double>(n)) : 0.0;
+}
 
 double rms_over(const Eigen::MatrixX3d& a, const Eigen::MatrixX3d& b, const std::vector<int>& rows, double* sum) {
   double here = 0;
@@ -135,6 +163,10 @@ CorrespondenceReport compare_with_truth(const DensifyResult& dense, const Eigen:
   r.moving_vertices = static_cast<int>(moving.size());
   ErrorSums all, moving_sums, held_sums;
   double floor_sum = 0, transfer_floor_sum = 0, worst = -1;
+  std::vector<std::uint8_t> in_moving(every.size(), 0);
+  for (int v : moving) in_moving[static_cast<size_t>(v)] = 1;
+  double angle_sum = 0, floor_angle_sum = 0;
+  long angles = 0, floor_angles = 0;
   for (size_t i = 0; i < truth.size(); ++i) {
     const int at = static_cast<int>(i);
     const Eigen::MatrixX3d model = dense_shape(dense, alpha.row(at).transpose());
@@ -147,7 +179,11 @@ CorrespondenceReport compare_with_truth(const DensifyResult& dense, const Eigen:
     c.all = here_all.summary();
     c.moving = here_moving.summary();
     c.floor_mm = rms_over(least_squares_floor(alpha, places, at), places[i], moving, &floor_sum);
-    c.transfer_floor_mm = rms_over(least_squares_floor(alpha, scan_points, at), places[i], moving, &transfer_floor_sum);
+    const Eigen::MatrixX3d transfer_floor = least_squares_floor(alpha, scan_points, at);
+    c.transfer_floor_mm = rms_over(transfer_floor, places[i], moving, &transfer_floor_sum);
+    c.normal_angle_deg = normal_angles(model, places[i], triangles, in_moving, &angle_sum, &angles);
+    c.transfer_floor_normal_angle_deg =
+        normal_angles(transfer_floor, places[i], triangles, in_moving, &floor_angle_sum, &floor_angles);
     if (!held_out.empty()) {
       std::vector<int> solved;
       for (int v : moving)
@@ -168,6 +204,9 @@ CorrespondenceReport compare_with_truth(const DensifyResult& dense, const Eigen:
   const double n = static_cast<double>(std::max<long>(1, r.moving.entries));
   r.floor_mm = std::sqrt(floor_sum / n);
   r.transfer_floor_mm = std::sqrt(transfer_floor_sum / n);
+  r.normal_angle_deg = angles ? std::sqrt(angle_sum / static_cast<double>(angles)) : 0.0;
+  r.transfer_floor_normal_angle_deg =
+      floor_angles ? std::sqrt(floor_angle_sum / static_cast<double>(floor_angles)) : 0.0;
   return r;
 }
 

@@ -57,6 +57,9 @@ struct VisemeCorrespondence {
   std::string label;
   ErrorSummary all, moving;                   // the model at this viseme's α
   double floor_mm = 0, transfer_floor_mm = 0;  // the floors' RMS over the moving region
+  // The shading: the RMS angle (degrees) between each triangle's normal on the model and on the true places,
+  // over the triangles whose corners all move; and the same for the perfect-transfer floor.
+  double normal_angle_deg = 0, transfer_floor_normal_angle_deg = 0;
   ErrorSummary held_out_moving;               // the model built without this viseme, over the moving vertices
                                               // it solved (entries 0: not given)
 };
@@ -65,6 +68,7 @@ struct CorrespondenceReport {
   int vertices = 0, moving_vertices = 0;
   ErrorSummary all, moving, held_out_moving;   // over every viseme
   double floor_mm = 0, transfer_floor_mm = 0;  // the floors' RMS over the moving region and every viseme
+  double normal_angle_deg = 0, transfer_floor_normal_angle_deg = 0;  // the shading, as above, every viseme
   std::string worst_viseme;                    // largest moving-region RMS
   std::vector<VisemeCorrespondence> visemes;
   double transfer_floor_ratio() const { return transfer_floor_mm > 0 ? moving.rms_mm / transfer_floor_mm : 0; }

@@ -481,8 +481,16 @@ TEST_CASE("build --truth: the model measured against the dataset's truth at the 
   CHECK(held["rms_mm"].get<double>() < 8.0);
   CHECK(held["entries"].get<long>() > 0);
   CHECK(held["entries"].get<long>() < m["entries"].get<long>());
+  // The shading: the moving triangles' normals against the truth's, a few to tens of degrees (the scans'
+  // noise tilts their small triangles; 2 modes miss much of the motion), each viseme's in its row.
+  const double angle = truth["moving_normal_angle_deg"].get<double>();
+  CHECK(angle > 1.0);
+  CHECK(angle < 90.0);
+  CHECK(truth["perfect_transfer_floor_normal_angle_deg"].get<double>() > 0.0);
+  for (const auto& v : truth["visemes"]) CHECK(v["moving_normal_angle_deg"].get<double>() > 0.0);
   CHECK(contains(r.output, "truth ("));
   CHECK(contains(r.output, "perfect-transfer floor"));
+  CHECK(contains(r.output, "truth, the shading: the moving region's triangle normals"));
   std::ifstream html(dir / "report.html");
   CHECK(contains(std::string(std::istreambuf_iterator<char>(html), {}), "Against the truth"));
 

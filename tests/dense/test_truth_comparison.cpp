@@ -99,6 +99,29 @@ TEST_CASE("truth comparison: a model offset from a truth it spans gives the offs
   CHECK(r.held_out_moving.entries == 0);
 }
 
+TEST_CASE("truth comparison: the shading, the triangles' normals against the truth's") {
+  const Plane p = plane();
+  // Offset: every triangle parallel to the truth's, no angle.
+  const CorrespondenceReport offset = compare_with_truth(offset_model(p, Eigen::RowVector3d(0.4, 0.0, 0.3)),
+                                                         p.alpha, truth_of(p, p.places), p.triangles);
+  CHECK(offset.normal_angle_deg < 1e-6);
+  CHECK(offset.transfer_floor_normal_angle_deg < 1e-6);
+  // The mean tilted to z = 0.1 x: at viseme i the modes stretch x by 1 + 3 α₁ / W, so every triangle's slope
+  // there is 0.1 / (1 + 3 α₁ / W), its normal that far from the truth's +z.
+  DensifyResult tilted = offset_model(p, Eigen::RowVector3d::Zero());
+  tilted.mean.col(2) = 0.1 * tilted.mean.col(0);
+  const CorrespondenceReport r = compare_with_truth(tilted, p.alpha, truth_of(p, p.places), p.triangles);
+  double sum = 0;
+  for (int i = 0; i < kVisemes; ++i) {
+    const double expected = std::atan(0.1 / (1 + 3 * p.alpha(i, 0) / kW)) * 180 / M_PI;
+    CHECK(r.visemes[i].normal_angle_deg == doctest::Approx(expected).epsilon(1e-9));
+    CHECK(r.visemes[i].transfer_floor_normal_angle_deg < 1e-6);  // the floor is the truth here
+    sum += expected * expected;
+  }
+  // Every viseme counts the same moving triangles.
+  CHECK(r.normal_angle_deg == doctest::Approx(std::sqrt(sum / kVisemes)).epsilon(1e-9));
+}
+
 TEST_CASE("truth comparison: the perfect-transfer floor is eq. 3's least squares of the scans' points") {
   const Plane p = plane();
   // The scans' points: the true places plus a noise known per viseme and vertex (along z, ±0.2 mm).
