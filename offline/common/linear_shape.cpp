@@ -22,4 +22,11 @@ Eigen::Vector3d linear_shape_point(const Eigen::VectorXd& mean, const Eigen::Mat
   return p;
 }
 
+Eigen::Vector3d linear_shape_point(const Eigen::MatrixX3d& mean, const Eigen::MatrixXd& modes,
+                                   const Eigen::VectorXd& alpha, int i) {
+  Eigen::Vector3d p = mean.row(i).transpose();
+  if (modes.cols() > 0) p += modes.middleRows<3>(3 * static_cast<Eigen::Index>(i)) * alpha;
+  return p;
+}
+
 }  // namespace dh

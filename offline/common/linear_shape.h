@@ -22,4 +22,8 @@ Eigen::MatrixX3d linear_shape(const Eigen::MatrixX3d& mean, const Eigen::MatrixX
 Eigen::Vector3d linear_shape_point(const Eigen::VectorXd& mean, const Eigen::MatrixXd& modes,
                                    const Eigen::VectorXd& alpha, int i);
 
+// Vertex i alone of the rows form, for smoothing that changes a few vertices' modes at a time.
+Eigen::Vector3d linear_shape_point(const Eigen::MatrixX3d& mean, const Eigen::MatrixXd& modes,
+                                   const Eigen::VectorXd& alpha, int i);
+
 }  // namespace dh

@@ -4,30 +4,11 @@
 #include <cstdint>
 
 #include "common/error.h"
+#include "common/linear_shape.h"
 #include "common/mesh_normals.h"
 
 namespace dh {
 namespace {
-
-using RowMatrixX3d = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
-using RowMatrixXd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
-// Each vertex's mode vectors in one row (V × 3q: x y z of mode 1, then of mode 2 …), so that a vertex's
-// modes and its neighbours' lie together in memory; and back.
-RowMatrixXd per_vertex(const Eigen::MatrixXd& modes) {
-  const Eigen::Index V = modes.rows() / 3, q = modes.cols();
-  RowMatrixXd w(V, 3 * q);
-  for (Eigen::Index v = 0; v < V; ++v)
-    for (Eigen::Index k = 0; k < q; ++k)
-      for (int a = 0; a < 3; ++a) w(v, 3 * k + a) = modes(3 * v + a, k);
-  return w;
-}
-
-void store(const RowMatrixXd& w, Eigen::MatrixXd* modes) {
-  for (Eigen::Index v = 0; v < w.rows(); ++v)
-    for (Eigen::Index k = 0; k < modes->cols(); ++k)
-      for (int a = 0; a < 3; ++a) (*modes)(3 * v + a, k) = w(v, 3 * k + a);
-}
 
 // The visemes' shapes mean + modes·α_i (linear_shape.h) and which of their triangles fold against the mean
 // (folded_triangles.h's test), kept up to date as the modes of a few vertices change: only the triangles
@@ -36,17 +17,19 @@ void store(const RowMatrixXd& w, Eigen::MatrixXd* modes) {
 class FoldTracker {
  public:
   FoldTracker(const Eigen::MatrixX3d& mean, const RowMatrixX3i& triangles,
-              const std::vector<std::uint8_t>& solved, const Eigen::MatrixXd& alpha, const RowMatrixXd& modes)
-      : mean_(mean), triangles_(triangles), alpha_(alpha), triangles_at_(mean.rows()) {
-    const Eigen::Index F = triangles.rows(), V = mean.rows(), d = alpha.rows();
-    rest_normals_ = RowMatrixX3d::Zero(F, 3);  // zero: not tested
-    shapes_.assign(d, RowMatrixX3d(V, 3));
-    for (Eigen::Index v = 0; v < V; ++v) update_shapes(static_cast<int>(v), modes);
-    const RowMatrixX3d rest = mean;
+              const std::vector<std::uint8_t>& solved, const Eigen::MatrixXd& alpha,
+              const Eigen::MatrixXd& modes)
+      : mean_(mean), triangles_(triangles), triangles_at_(mean.rows()) {
+    const Eigen::Index F = triangles.rows(), d = alpha.rows();
+    rest_normals_ = Eigen::MatrixX3d::Zero(F, 3);  // zero: not tested
     for (Eigen::Index f = 0; f < F; ++f) {
       if (!(solved[triangles(f, 0)] && solved[triangles(f, 1)] && solved[triangles(f, 2)])) continue;
-      rest_normals_.row(f) = normal(rest, f).transpose();
+      rest_normals_.row(f) = normal(mean, f).transpose();
       for (int c = 0; c < 3; ++c) triangles_at_[triangles(f, c)].push_back(static_cast<int>(f));
+    }
+    for (Eigen::Index i = 0; i < d; ++i) {
+      alphas_.push_back(alpha.row(i).transpose());
+      shapes_.push_back(linear_shape(mean, modes, alphas_.back()));
     }
     folded_.assign(d, std::vector<std::uint8_t>(F, 0));
     tested_.assign(F, 0);
@@ -66,10 +49,12 @@ class FoldTracker {
     return corners;
   }
 
-  // The vertices `moved` changed their rows of `modes`: their shapes follow, and the triangles around them
-  // are tested again, each once.
-  void moved(const std::vector<int>& moved, const RowMatrixXd& modes) {
-    for (int v : moved) update_shapes(v, modes);
+  // The vertices `moved` changed their rows of `modes` (3V × q): their shapes follow, and the triangles
+  // around them are tested again, each once.
+  void moved(const std::vector<int>& moved, const Eigen::MatrixXd& modes) {
+    for (int v : moved)
+      for (size_t i = 0; i < shapes_.size(); ++i)
+        shapes_[i].row(v) = linear_shape_point(mean_, modes, alphas_[i], v).transpose();
     ++stamp_;
     for (int v : moved)
       for (int f : triangles_at_[v]) {
@@ -80,16 +65,7 @@ class FoldTracker {
   }
 
  private:
-  void update_shapes(int v, const RowMatrixXd& modes) {
-    const Eigen::Index q = alpha_.cols();
-    for (size_t i = 0; i < shapes_.size(); ++i) {
-      Eigen::RowVector3d x = mean_.row(v);
-      for (Eigen::Index k = 0; k < q; ++k)
-        x += alpha_(static_cast<Eigen::Index>(i), k) * modes.block<1, 3>(v, 3 * k);
-      shapes_[i].row(v) = x;
-    }
-  }
-  Eigen::Vector3d normal(const RowMatrixX3d& x, Eigen::Index f) const {
+  Eigen::Vector3d normal(const Eigen::MatrixX3d& x, Eigen::Index f) const {
     const Eigen::Vector3d a = x.row(triangles_(f, 0)), b = x.row(triangles_(f, 1)),
                           c = x.row(triangles_(f, 2));
     return (b - a).cross(c - a);
@@ -103,10 +79,10 @@ class FoldTracker {
 
   const Eigen::MatrixX3d& mean_;
   const RowMatrixX3i& triangles_;
-  const Eigen::MatrixXd& alpha_;
+  std::vector<Eigen::VectorXd> alphas_;            // d: each viseme's α
   std::vector<std::vector<int>> triangles_at_;     // V: the tested triangles at each vertex
-  RowMatrixX3d rest_normals_;                      // F × 3, on the mean
-  std::vector<RowMatrixX3d> shapes_;               // d × (V × 3)
+  Eigen::MatrixX3d rest_normals_;                  // F × 3, on the mean
+  std::vector<Eigen::MatrixX3d> shapes_;           // d × (V × 3)
   std::vector<std::vector<std::uint8_t>> folded_;  // d × F
   std::vector<int> tested_;                        // F: the last update that tested the triangle
   int stamp_ = 0;
@@ -126,29 +102,34 @@ std::vector<std::uint8_t> grown(std::vector<std::uint8_t> marked,
   return marked;
 }
 
-// One Jacobi step of Δu = 0 on the marked solved vertices' mode vectors (a row of `modes` each), over their
-// solved neighbours, the moved ones reported to `folds`; returns how many moved.
+// One Jacobi step of Δu = 0 on the marked solved vertices' mode vectors (rows 3v..3v+2 of `modes`, 3 × q),
+// over their solved neighbours, the moved ones reported to `folds`; returns how many moved.
 long smooth_step(const std::vector<std::vector<int>>& neighbours, const std::vector<std::uint8_t>& solved,
-                 const std::vector<std::uint8_t>& marked, double step, RowMatrixXd* modes,
+                 const std::vector<std::uint8_t>& marked, double step, Eigen::MatrixXd* modes,
                  FoldTracker* folds) {
   std::vector<int> moved;
   for (size_t v = 0; v < marked.size(); ++v)
     if (marked[v] && solved[v]) moved.push_back(static_cast<int>(v));
-  RowMatrixXd moved_to(moved.size(), modes->cols());  // every average from the modes before the step
-  Eigen::RowVectorXd average(modes->cols());
+  const Eigen::Index q = modes->cols();
+  Eigen::MatrixXd moved_to(3 * static_cast<Eigen::Index>(moved.size()),
+                           q);  // every average from before the step
+  Eigen::MatrixXd average(3, q);
   size_t kept = 0;
   for (int v : moved) {
     average.setZero();
     int n = 0;
     for (int u : neighbours[v])
-      if (solved[u]) average += modes->row(u), ++n;
+      if (solved[u]) average += modes->middleRows<3>(3 * static_cast<Eigen::Index>(u)), ++n;
     if (n == 0) continue;
     average /= static_cast<double>(n);
-    moved_to.row(static_cast<Eigen::Index>(kept)) = modes->row(v) + step * (average - modes->row(v));
+    const auto own = modes->middleRows<3>(3 * static_cast<Eigen::Index>(v));
+    moved_to.middleRows<3>(3 * static_cast<Eigen::Index>(kept)) = own + step * (average - own);
     moved[kept++] = v;
   }
   moved.resize(kept);
-  for (size_t j = 0; j < moved.size(); ++j) modes->row(moved[j]) = moved_to.row(static_cast<Eigen::Index>(j));
+  for (size_t j = 0; j < moved.size(); ++j)
+    modes->middleRows<3>(3 * static_cast<Eigen::Index>(moved[j])) =
+        moved_to.middleRows<3>(3 * static_cast<Eigen::Index>(j));
   folds->moved(moved, *modes);
   return static_cast<long>(moved.size());
 }
@@ -233,17 +214,15 @@ UnfoldResult unfold_modes(const Eigen::MatrixX3d& mean, const RowMatrixX3i& tria
   if (!(options.step > 0 && options.step <= 1))
     throw Error("unfold modes: the step must be in (0, 1], not " + std::to_string(options.step));
   UnfoldResult r;
-  RowMatrixXd w = per_vertex(*modes);
-  FoldTracker folds(mean, triangles, solved, alpha, w);
+  FoldTracker folds(mean, triangles, solved, alpha, *modes);
   r.folded_before = r.folded_after = folds.folds();
   r.stop_reason = "rounds done";
   for (; r.rounds < options.rounds && folds.folds() > 0; ++r.rounds) {
     r.smoothed += smooth_step(neighbours, solved, grown(folds.fold_corners(), neighbours, options.rings),
-                              options.step, &w, &folds);
+                              options.step, modes, &folds);
     r.folded_after = folds.folds();
   }
   if (r.folded_after == 0) r.stop_reason = "no fold left";
-  if (r.smoothed > 0) store(w, modes);
   return r;
 }
 
