@@ -28,7 +28,7 @@
 // 12 after four (5 when each densification does it). With both: the sample's moving region 0.631 mm, rim
 // 0.625 mm, 351 folds, the lip corners 0.650 mm, the triangles' normals against the truth's 26.3° -> 13.7°
 // RMS over the moving region and 65.5° -> 28.8° at the lip corners, the whole-sequence lip error 1.85 -> 1.65
-// mm; every harder set-up 1-2.5 % better.
+// mm; every harder set-up 1.7-3.5 % better.
 #pragma once
 
 #include <Eigen/Core>
